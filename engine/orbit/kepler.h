@@ -1,0 +1,37 @@
+#pragma once
+// Osculating Keplerian elements <-> Cartesian state in an inertial frame.
+// Angles in rad, lengths in m. The argument of latitude u = omega + nu is carried
+// explicitly so that near-circular orbits (where omega and nu are ill-defined) keep a
+// well-defined position angle.
+
+#include <Eigen/Core>
+
+namespace orbitlab::orbit {
+
+struct KeplerElements {
+  double semi_major_axis_m = 0;
+  double eccentricity = 0;
+  double inclination_rad = 0;
+  double raan_rad = 0;
+  double arg_perigee_rad = 0;
+  double true_anomaly_rad = 0;
+  double arg_latitude_rad = 0;  // omega + nu, in [0, 2 pi)
+};
+
+struct CartesianState {
+  Eigen::Vector3d r_m;
+  Eigen::Vector3d v_m_s;
+};
+
+// State from elements; uses raan, inclination, arg_latitude (u) and arg_perigee (omega);
+// the true anomaly is taken as u - omega. Requires 0 <= e < 1 and a > 0.
+CartesianState state_from_elements(const KeplerElements& elements, double mu_m3_s2);
+
+// Elements from a bound state (specific energy < 0). For e below ~1e-10 the argument of
+// perigee is set to 0 and nu = u; for equatorial orbits the node is set to the x axis.
+KeplerElements elements_from_state(const CartesianState& state, double mu_m3_s2);
+
+// Wraps an angle into [0, 2 pi).
+double wrap_two_pi(double angle_rad);
+
+}  // namespace orbitlab::orbit

@@ -1,0 +1,48 @@
+#pragma once
+// The `orbit` job kind: one spacecraft propagated from osculating Keplerian elements with a
+// point-mass or J2 Earth and fixed-step RK4, in the Earth-centred inertial frame of the mean
+// equator and equinox of date. Inputs are in the API's edge units (km, deg) and named so;
+// everything past validation is SI.
+
+#include <optional>
+#include <vector>
+
+#include "engine/environment/gravity.h"
+#include "engine/orbit/kepler.h"
+#include "engine/scenario/run.h"
+
+namespace orbitlab::scenario {
+
+struct OrbitScenarioInput {
+  // Size: both apsis altitudes (above the WGS-84 equatorial radius), or a and e.
+  std::optional<double> perigee_altitude_km;
+  std::optional<double> apogee_altitude_km;
+  std::optional<double> semi_major_axis_km;
+  std::optional<double> eccentricity;
+  double inclination_deg = 0;
+  double raan_deg = 0;
+  double arg_perigee_deg = 0;
+  double initial_arg_latitude_deg = 0;
+  environment::GravityKind gravity = environment::GravityKind::kJ2;
+  std::optional<double> step_s;
+};
+
+inline constexpr double kDefaultOrbitStep_s = 10.0;
+
+// Errors use paths under "orbit." (the JSON field names). Empty means valid.
+std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& input,
+                                                const JobTiming& timing,
+                                                const JobLimits& limits);
+
+// Initial osculating elements in SI; input must be valid.
+orbit::KeplerElements initial_elements(const OrbitScenarioInput& input);
+
+// The columns of every sample, in order.
+std::vector<ColumnInfo> orbit_columns();
+
+// Runs a validated scenario. Throws std::invalid_argument on invalid input and
+// std::runtime_error when the state stops being physical (non-finite, below the surface).
+RunOutcome run_orbit_scenario(const OrbitScenarioInput& input, const JobTiming& timing,
+                              SampleSink& sink, RunControl& control);
+
+}  // namespace orbitlab::scenario

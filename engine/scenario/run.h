@@ -1,0 +1,78 @@
+#pragma once
+// What every scenario run shares: validation errors with field paths, the sample sink a run
+// feeds, and the control through which its caller observes progress and asks it to stop.
+// The engine calls these synchronously from the caller's thread; it owns no threads or I/O.
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace orbitlab::scenario {
+
+// A rejected input field. `path` uses the API's JSON field names, e.g. "orbit.eccentricity".
+struct FieldError {
+  std::string path;
+  std::string message;
+};
+
+// Limits the caller (the server) imposes on a job; checked by validation.
+struct JobLimits {
+  double max_duration_s = 200.0 * 86400.0;
+  std::size_t max_samples = 200000;
+  double max_integration_steps = 5e8;
+};
+
+// Timing fields shared by every job kind.
+struct JobTiming {
+  double duration_s = 0;
+  double sample_interval_s = 0;
+};
+
+struct ColumnInfo {
+  std::string name;
+  std::string unit;
+};
+
+struct SummaryMetric {
+  std::string name;
+  double value;
+  std::string unit;
+};
+
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  // Called once, before the first sample.
+  virtual void on_columns(const std::vector<ColumnInfo>& columns) = 0;
+  virtual void on_sample(double t_s, std::span<const double> values) = 0;
+};
+
+class RunControl {
+ public:
+  virtual ~RunControl() = default;
+  // Polled at least once per integration step; true makes the run return kCancelled.
+  virtual bool stop_requested() const = 0;
+  // Fraction of simulated time done, 0..1, reported after every sample.
+  virtual void on_progress(double fraction) = 0;
+};
+
+enum class RunStatus { kCompleted, kCancelled };
+
+struct RunOutcome {
+  RunStatus status = RunStatus::kCompleted;
+  std::vector<SummaryMetric> summary;
+};
+
+// Number of samples a run with this timing produces: t = 0, dt, 2 dt, ..., and a final one at
+// the duration when it is not on the grid.
+std::size_t sample_count(const JobTiming& timing);
+
+// Appends the errors of the shared timing fields (duration, interval, sample count).
+void validate_timing(const JobTiming& timing, const JobLimits& limits,
+                     std::vector<FieldError>& errors);
+
+// Sample times in order; the same rule as sample_count.
+std::vector<double> sample_times(const JobTiming& timing);
+
+}  // namespace orbitlab::scenario

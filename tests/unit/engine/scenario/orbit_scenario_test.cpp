@@ -1,0 +1,200 @@
+#include "engine/scenario/orbit_scenario.h"
+
+#include <cmath>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "engine/core/constants.h"
+
+namespace orbitlab::scenario {
+namespace {
+
+using ::testing::Contains;
+using ::testing::Field;
+using ::testing::HasSubstr;
+
+struct Recorder : SampleSink {
+  std::vector<ColumnInfo> columns;
+  std::vector<double> times;
+  std::vector<std::vector<double>> rows;
+  void on_columns(const std::vector<ColumnInfo>& c) override { columns = c; }
+  void on_sample(double t, std::span<const double> v) override {
+    times.push_back(t);
+    rows.emplace_back(v.begin(), v.end());
+  }
+  std::size_t column(const std::string& name) const {
+    for (std::size_t k = 0; k < columns.size(); ++k)
+      if (columns[k].name == name) return k;
+    throw std::out_of_range(name);
+  }
+};
+
+struct Control : RunControl {
+  long polls_before_stop = -1;  // -1: never stop
+  mutable long polls = 0;
+  double last_progress = -1;
+  bool stop_requested() const override {
+    return polls_before_stop >= 0 && ++polls > polls_before_stop;
+  }
+  void on_progress(double f) override { last_progress = f; }
+};
+
+// The orbit of seed 000 (S0 section 1): 400 x 450 km, i 63 deg, RAAN 164 deg, omega 53.5 deg,
+// starting at the ascending node.
+OrbitScenarioInput seed000_orbit() {
+  OrbitScenarioInput in;
+  in.perigee_altitude_km = 400;
+  in.apogee_altitude_km = 450;
+  in.inclination_deg = 63;
+  in.raan_deg = 164;
+  in.arg_perigee_deg = 53.5;
+  in.initial_arg_latitude_deg = 0;
+  return in;
+}
+
+double summary(const RunOutcome& out, const std::string& name) {
+  for (const auto& m : out.summary)
+    if (m.name == name) return m.value;
+  throw std::out_of_range(name);
+}
+
+// Point-mass gravity conserves energy and angular momentum; RK4 with 10 s steps on a 93-minute
+// orbit (~560 steps per revolution) keeps both to better than 1e-9 over a day. The measured
+// drift is ~1e-12; the bound leaves room for other compilers' rounding, not for a wrong method.
+TEST(OrbitScenario, TwoBodyConservesEnergyAndAngularMomentum) {
+  OrbitScenarioInput in = seed000_orbit();
+  in.gravity = environment::GravityKind::kPointMass;
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_orbit_scenario(in, {86400, 600}, rec, control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted);
+  EXPECT_LT(summary(out, "max_abs_relative_energy_drift"), 1e-9);
+
+  const auto h_of = [&](const std::vector<double>& row) {
+    const Eigen::Vector3d r(row[0], row[1], row[2]), v(row[3], row[4], row[5]);
+    return r.cross(v);
+  };
+  const Eigen::Vector3d h0 = h_of(rec.rows.front());
+  for (const auto& row : rec.rows) EXPECT_LT((h_of(row) - h0).norm() / h0.norm(), 1e-9);
+  EXPECT_DOUBLE_EQ(control.last_progress, 1.0);
+}
+
+// J2 makes the node regress at dOmega/dt = -3/2 n J2 (R/p)^2 cos i (first-order secular rate).
+// A least-squares slope of the osculating RAAN over one day averages the short-period terms;
+// the 0.5 % tolerance covers the osculating-vs-mean difference of a and second-order terms.
+TEST(OrbitScenario, J2NodalRegressionMatchesAnalyticRate) {
+  const OrbitScenarioInput in = seed000_orbit();
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_orbit_scenario(in, {86400, 60}, rec, control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted);
+  const std::size_t raan = rec.column("raan");
+  double unwrapped = rec.rows[0][raan], previous = unwrapped;
+  double st = 0, sy = 0, stt = 0, sty = 0;
+  for (std::size_t k = 0; k < rec.rows.size(); ++k) {
+    unwrapped += std::remainder(rec.rows[k][raan] - previous, 360.0);
+    previous = rec.rows[k][raan];
+    const double t = rec.times[k];
+    st += t, sy += unwrapped, stt += t * t, sty += t * unwrapped;
+  }
+  const double n_samples = static_cast<double>(rec.rows.size());
+  const double slope_deg_s = (n_samples * sty - st * sy) / (n_samples * stt - st * st);
+
+  const auto el = initial_elements(in);
+  const double a = el.semi_major_axis_m, e = el.eccentricity;
+  const double p = a * (1 - e * e);
+  const double n = std::sqrt(constants::kEarthMu_m3_s2 / (a * a * a));
+  const double ratio = constants::kEarthGravityRadius_m / p;
+  const double analytic_deg_s =
+      -1.5 * n * constants::kEarthJ2 * ratio * ratio * std::cos(el.inclination_rad) *
+      constants::kRadToDeg;
+  EXPECT_NEAR(slope_deg_s / analytic_deg_s, 1.0, 5e-3);
+  // About -3.6 deg/day for this orbit.
+  EXPECT_NEAR(analytic_deg_s * 86400, -3.6, 0.05);
+  EXPECT_LT(summary(out, "max_abs_relative_energy_drift"), 1e-9);
+}
+
+TEST(OrbitScenario, SamplesLandOnTheGridAndTheEnd) {
+  Recorder rec;
+  Control control;
+  run_orbit_scenario(seed000_orbit(), {1000, 300}, rec, control);
+  EXPECT_EQ(rec.times, (std::vector<double>{0, 300, 600, 900, 1000}));
+  EXPECT_EQ(rec.columns.size(), rec.rows.front().size());
+  EXPECT_NEAR(rec.rows.front()[rec.column("altitude")], 400.0 + 50.0 * 0, 30.0);
+}
+
+TEST(OrbitScenario, SameInputGivesBitIdenticalSamples) {
+  Recorder first, second;
+  Control c1, c2;
+  run_orbit_scenario(seed000_orbit(), {7200, 60}, first, c1);
+  run_orbit_scenario(seed000_orbit(), {7200, 60}, second, c2);
+  EXPECT_EQ(first.rows, second.rows);
+}
+
+TEST(OrbitScenario, StopRequestEndsTheRunAsCancelled) {
+  Recorder rec;
+  Control control;
+  control.polls_before_stop = 100;
+  const RunOutcome out = run_orbit_scenario(seed000_orbit(), {86400, 60}, rec, control);
+  EXPECT_EQ(out.status, RunStatus::kCancelled);
+  EXPECT_LT(rec.rows.size(), 20u);
+}
+
+std::vector<FieldError> errors_for(const OrbitScenarioInput& in, JobTiming timing = {3600, 60}) {
+  return validate_orbit_scenario(in, timing, JobLimits{});
+}
+
+TEST(OrbitValidation, AcceptsTheSeedOrbit) { EXPECT_TRUE(errors_for(seed000_orbit()).empty()); }
+
+TEST(OrbitValidation, RejectsBadFieldsWithTheirPaths) {
+  const auto path_is = [](const std::string& p) { return Field(&FieldError::path, p); };
+  EXPECT_THAT(errors_for(seed000_orbit(), {-5, 60}), Contains(path_is("duration_s")));
+  EXPECT_THAT(errors_for(seed000_orbit(), {3600, 0}), Contains(path_is("sample_interval_s")));
+  // Absurd sample count: a year at 1 ms.
+  EXPECT_THAT(errors_for(seed000_orbit(), {3600, 1e-4}), Contains(path_is("sample_interval_s")));
+
+  OrbitScenarioInput below = seed000_orbit();
+  below.perigee_altitude_km = -10;
+  EXPECT_THAT(errors_for(below), Contains(path_is("orbit.perigee_altitude_km")));
+
+  OrbitScenarioInput hyperbolic;
+  hyperbolic.semi_major_axis_km = 7000;
+  hyperbolic.eccentricity = 1.2;
+  const auto e_errors = errors_for(hyperbolic);
+  ASSERT_THAT(e_errors, Contains(path_is("orbit.eccentricity")));
+  EXPECT_THAT(e_errors.front().message, HasSubstr("[0, 1)"));
+
+  OrbitScenarioInput grazing;
+  grazing.semi_major_axis_km = 7000;
+  grazing.eccentricity = 0.2;  // perigee 5600 km from the centre
+  EXPECT_THAT(errors_for(grazing), Contains(path_is("orbit.semi_major_axis_km")));
+
+  OrbitScenarioInput half = seed000_orbit();
+  half.apogee_altitude_km.reset();
+  EXPECT_THAT(errors_for(half), Contains(path_is("orbit.apogee_altitude_km")));
+
+  OrbitScenarioInput inverted = seed000_orbit();
+  inverted.apogee_altitude_km = 300;
+  EXPECT_THAT(errors_for(inverted), Contains(path_is("orbit.apogee_altitude_km")));
+
+  OrbitScenarioInput steep = seed000_orbit();
+  steep.inclination_deg = 190;
+  EXPECT_THAT(errors_for(steep), Contains(path_is("orbit.inclination_deg")));
+
+  OrbitScenarioInput coarse = seed000_orbit();
+  coarse.step_s = 1000;  // fewer than 20 steps per 93-minute revolution
+  EXPECT_THAT(errors_for(coarse), Contains(path_is("orbit.step_s")));
+}
+
+TEST(OrbitValidation, RunRefusesInvalidInput) {
+  Recorder rec;
+  Control control;
+  EXPECT_THROW(run_orbit_scenario(seed000_orbit(), {-1, 60}, rec, control),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace orbitlab::scenario
