@@ -1,0 +1,52 @@
+# Presets: clients/examples/*.json compiled in, so the server reads nothing outside its data
+# directory at run time. Re-configures when an example changes.
+file(GLOB ORBITLAB_PRESET_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/clients/examples/*.json)
+list(SORT ORBITLAB_PRESET_FILES)
+set(ORBITLAB_PRESET_ENTRIES "")
+foreach(preset_file IN LISTS ORBITLAB_PRESET_FILES)
+  get_filename_component(preset_name ${preset_file} NAME_WE)
+  file(READ ${preset_file} preset_json)
+  string(APPEND ORBITLAB_PRESET_ENTRIES "    {\"${preset_name}\", R\"orbitlab_json(${preset_json})orbitlab_json\"},\n")
+endforeach()
+set(ORBITLAB_PRESETS_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/presets_data.cpp)
+file(CONFIGURE OUTPUT ${ORBITLAB_PRESETS_CPP} CONTENT
+"// Generated from clients/examples/*.json by server/CMakeLists.txt; do not edit.
+#include <string>
+#include <utility>
+#include <vector>
+namespace orbitlab::server {
+extern const std::vector<std::pair<std::string, std::string>> kBuiltInPresetSources;
+const std::vector<std::pair<std::string, std::string>> kBuiltInPresetSources = {
+@ORBITLAB_PRESET_ENTRIES@};
+}  // namespace orbitlab::server
+" @ONLY)
+
+# Jobs, store and streaming: no HTTP here (httplib's <resolv.h> and Eigen do not mix).
+add_library(orbitlab_jobs STATIC
+  store/sqlite_job_store.cpp
+  jobs/job_channel.cpp
+  jobs/job_manager.cpp
+  jobs/job_watch.cpp
+  jobs/scenario_runner.cpp
+  util/metrics.cpp
+  api/json_mapping.cpp
+  presets.cpp
+  ${ORBITLAB_PRESETS_CPP})
+target_include_directories(orbitlab_jobs PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(orbitlab_jobs PUBLIC orbitlab_engine orbitlab_proto SQLite::SQLite3
+  spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads)
+
+# Transports: gRPC service, REST gateway, static files, configuration.
+add_library(orbitlab_api STATIC
+  api/grpc_service.cpp
+  api/rest_gateway.cpp
+  config.cpp
+  server.cpp)
+target_link_libraries(orbitlab_api PUBLIC orbitlab_jobs PkgConfig::HTTPLIB gRPC::grpc++
+  CLI11::CLI11)
+target_compile_definitions(orbitlab_api PRIVATE
+  ORBITLAB_DEFAULT_WEB_ROOT="${CMAKE_BINARY_DIR}/web")
+
+add_executable(orbitlab-server main.cpp)
+target_link_libraries(orbitlab-server PRIVATE orbitlab_api)
+set_target_properties(orbitlab-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

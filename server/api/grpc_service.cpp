@@ -1,0 +1,139 @@
+#include "server/api/grpc_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include "server/jobs/job_watch.h"
+
+namespace orbitlab::server {
+
+namespace {
+
+grpc::StatusCode grpc_code(JobError::Code code) {
+  switch (code) {
+    case JobError::Code::kInvalidArgument:
+      return grpc::StatusCode::INVALID_ARGUMENT;
+    case JobError::Code::kNotFound:
+      return grpc::StatusCode::NOT_FOUND;
+    case JobError::Code::kQueueFull:
+      return grpc::StatusCode::RESOURCE_EXHAUSTED;
+    case JobError::Code::kFailedPrecondition:
+      return grpc::StatusCode::FAILED_PRECONDITION;
+    case JobError::Code::kUnavailable:
+      return grpc::StatusCode::UNAVAILABLE;
+  }
+  return grpc::StatusCode::UNKNOWN;
+}
+
+const char* code_name(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    default: return "INTERNAL";
+  }
+}
+
+}  // namespace
+
+GrpcJobService::GrpcJobService(JobManager& manager, const PresetCatalog& presets,
+                               Metrics& metrics)
+    : manager_(manager), presets_(presets), metrics_(metrics) {
+  metrics_.describe("orbitlab_grpc_requests_total", Metrics::Type::kCounter,
+                    "gRPC calls, by method and status code.");
+  metrics_.describe_histogram("orbitlab_grpc_request_seconds",
+                              "gRPC call latency (streams: whole stream), by method.",
+                              {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5,
+                               5, 10, 60, 600});
+}
+
+template <class F>
+grpc::Status GrpcJobService::handle(const char* method, F&& body) {
+  const auto t0 = std::chrono::steady_clock::now();
+  grpc::Status status;
+  try {
+    status = body();
+  } catch (const JobError& e) {
+    status = grpc::Status(grpc_code(e.code()), e.what());
+  } catch (const std::exception& e) {
+    spdlog::error("grpc {}: {}", method, e.what());
+    status = grpc::Status(grpc::StatusCode::INTERNAL, e.what());
+  }
+  metrics_.increment("orbitlab_grpc_requests_total",
+                     {{"method", method}, {"code", code_name(status.error_code())}});
+  metrics_.observe("orbitlab_grpc_request_seconds", {{"method", method}},
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return status;
+}
+
+grpc::Status GrpcJobService::SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest* request,
+                                       v1::Job* response) {
+  return handle("SubmitJob", [&] {
+    *response = manager_.submit(request->spec());
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status GrpcJobService::GetJob(grpc::ServerContext*, const v1::GetJobRequest* request,
+                                    v1::Job* response) {
+  return handle("GetJob", [&] {
+    *response = manager_.get(request->id());
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status GrpcJobService::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest* request,
+                                      v1::ListJobsResponse* response) {
+  return handle("ListJobs", [&] {
+    JobPage page = manager_.list(request->state(), request->page_size(), request->page_token());
+    for (auto& job : page.jobs) *response->add_jobs() = std::move(job);
+    response->set_next_page_token(page.next_page_token);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status GrpcJobService::CancelJob(grpc::ServerContext*, const v1::CancelJobRequest* request,
+                                       v1::Job* response) {
+  return handle("CancelJob", [&] {
+    *response = manager_.cancel(request->id());
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status GrpcJobService::WatchJob(grpc::ServerContext* context,
+                                      const v1::WatchJobRequest* request,
+                                      grpc::ServerWriter<v1::JobEvent>* writer) {
+  return handle("WatchJob", [&] {
+    JobWatch watch(manager_, request->id());
+    while (!watch.finished()) {
+      if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "client left");
+      if (auto event = watch.next(std::chrono::milliseconds(500))) {
+        if (!writer->Write(*event)) {
+          return grpc::Status(grpc::StatusCode::CANCELLED, "client left");
+        }
+      }
+    }
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status GrpcJobService::GetResult(grpc::ServerContext*, const v1::GetResultRequest* request,
+                                       v1::Result* response) {
+  return handle("GetResult", [&] {
+    *response = manager_.result(request->id());
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status GrpcJobService::ListPresets(grpc::ServerContext*, const v1::ListPresetsRequest*,
+                                         v1::ListPresetsResponse* response) {
+  return handle("ListPresets", [&] {
+    for (const auto& preset : presets_.all()) *response->add_presets() = preset;
+    return grpc::Status::OK;
+  });
+}
+
+}  // namespace orbitlab::server

@@ -1,0 +1,37 @@
+#pragma once
+// gRPC JobService over the JobManager. Maps JobError codes to gRPC status codes
+// (INVALID_ARGUMENT, NOT_FOUND, RESOURCE_EXHAUSTED, FAILED_PRECONDITION, UNAVAILABLE) with the
+// same messages the REST gateway returns.
+
+#include "orbitlab/v1/orbitlab.grpc.pb.h"
+#include "server/jobs/job_manager.h"
+#include "server/presets.h"
+#include "server/util/metrics.h"
+
+namespace orbitlab::server {
+
+class GrpcJobService final : public v1::JobService::Service {
+ public:
+  GrpcJobService(JobManager& manager, const PresetCatalog& presets, Metrics& metrics);
+
+  grpc::Status SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest*, v1::Job*) override;
+  grpc::Status GetJob(grpc::ServerContext*, const v1::GetJobRequest*, v1::Job*) override;
+  grpc::Status ListJobs(grpc::ServerContext*, const v1::ListJobsRequest*,
+                        v1::ListJobsResponse*) override;
+  grpc::Status CancelJob(grpc::ServerContext*, const v1::CancelJobRequest*, v1::Job*) override;
+  grpc::Status WatchJob(grpc::ServerContext*, const v1::WatchJobRequest*,
+                        grpc::ServerWriter<v1::JobEvent>*) override;
+  grpc::Status GetResult(grpc::ServerContext*, const v1::GetResultRequest*, v1::Result*) override;
+  grpc::Status ListPresets(grpc::ServerContext*, const v1::ListPresetsRequest*,
+                           v1::ListPresetsResponse*) override;
+
+ private:
+  template <class F>
+  grpc::Status handle(const char* method, F&& body);
+
+  JobManager& manager_;
+  const PresetCatalog& presets_;
+  Metrics& metrics_;
+};
+
+}  // namespace orbitlab::server

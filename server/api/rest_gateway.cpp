@@ -1,0 +1,332 @@
+#include "server/api/rest_gateway.h"
+
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
+#include <charconv>
+#include <chrono>
+#include <regex>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "server/api/json_mapping.h"
+#include "server/jobs/job_watch.h"
+
+namespace orbitlab::server {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kJsonType = "application/json";
+constexpr const char* kProtobufType = "application/x-protobuf";
+
+struct HttpError {
+  int status;
+  const char* code;
+};
+
+HttpError http_error(JobError::Code code) {
+  switch (code) {
+    case JobError::Code::kInvalidArgument: return {400, "INVALID_ARGUMENT"};
+    case JobError::Code::kNotFound: return {404, "NOT_FOUND"};
+    case JobError::Code::kQueueFull: return {429, "RESOURCE_EXHAUSTED"};
+    case JobError::Code::kFailedPrecondition: return {409, "FAILED_PRECONDITION"};
+    case JobError::Code::kUnavailable: return {503, "UNAVAILABLE"};
+  }
+  return {500, "INTERNAL"};
+}
+
+void send_error(httplib::Response& res, int status, const std::string& code,
+                const std::string& message, const json& fields = json::array()) {
+  json body = {{"error", {{"code", status}, {"status", code}, {"message", message}}}};
+  if (!fields.empty()) body["error"]["fields"] = fields;
+  res.status = status;
+  res.set_content(body.dump(), kJsonType);
+}
+
+void send_job_error(httplib::Response& res, const JobError& e) {
+  const HttpError h = http_error(e.code());
+  json fields = json::array();
+  for (const auto& f : e.fields()) fields.push_back({{"path", f.path}, {"message", f.message}});
+  if (e.code() == JobError::Code::kQueueFull) res.set_header("Retry-After", "1");
+  send_error(res, h.status, h.code, e.what(), fields);
+}
+
+void send_message(httplib::Response& res, int status, const google::protobuf::Message& message) {
+  res.status = status;
+  res.set_content(to_json(message), kJsonType);
+}
+
+// Runs a handler, turning JobError and unexpected exceptions into error bodies.
+template <class F>
+void guarded(httplib::Response& res, F&& body) {
+  try {
+    body();
+  } catch (const JobError& e) {
+    send_job_error(res, e);
+  } catch (const std::exception& e) {
+    spdlog::error("http handler: {}", e.what());
+    send_error(res, 500, "INTERNAL", e.what());
+  }
+}
+
+std::string format_double(double v) {
+  char buffer[32];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return ec == std::errc() ? std::string(buffer, end) : std::string("nan");
+}
+
+std::string result_csv(const v1::Result& result) {
+  std::string out = "t_s";
+  for (const auto& c : result.columns()) {
+    out += ',' + c.name();
+    if (!c.unit().empty() && c.unit() != "1") out += '_' + std::regex_replace(c.unit(), std::regex("/"), "_per_");
+  }
+  out += '\n';
+  for (const auto& s : result.samples()) {
+    out += format_double(s.t_s());
+    for (double v : s.values()) out += ',' + format_double(v);
+    out += '\n';
+  }
+  return out;
+}
+
+// Accepts "QUEUED" or "JOB_STATE_QUEUED".
+std::optional<v1::JobState> parse_state(const std::string& text) {
+  v1::JobState state;
+  if (v1::JobState_Parse(text, &state)) return state;
+  if (v1::JobState_Parse("JOB_STATE_" + text, &state)) return state;
+  return std::nullopt;
+}
+
+// Route label for metrics: job ids collapsed so the series stay few.
+std::string route_of(const std::string& path) {
+  static const std::regex job_path("^/v1/jobs/[^/:]+");
+  if (path.rfind("/v1/", 0) == 0 || path == "/healthz" || path == "/readyz" || path == "/metrics") {
+    return std::regex_replace(path, job_path, "/v1/jobs/{id}");
+  }
+  return "static";
+}
+
+thread_local std::chrono::steady_clock::time_point request_start;
+
+}  // namespace
+
+RestGateway::RestGateway(JobManager& manager, const PresetCatalog& presets, Metrics& metrics,
+                         const ServerConfig& config)
+    : manager_(manager),
+      presets_(presets),
+      metrics_(metrics),
+      config_(config),
+      http_(std::make_unique<httplib::Server>()) {
+  metrics_.describe("orbitlab_http_requests_total", Metrics::Type::kCounter,
+                    "HTTP requests, by method, route and status code.");
+  metrics_.describe_histogram("orbitlab_http_request_seconds",
+                              "HTTP request latency (SSE: whole stream), by route.",
+                              {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5,
+                               5, 10, 60, 600});
+  // SSE streams hold a thread each; dozens of watchers must not starve the API.
+  http_->new_task_queue = [] { return new httplib::ThreadPool(64); };
+  http_->set_payload_max_length(config_.max_body_bytes);
+  install_routes();
+}
+
+RestGateway::~RestGateway() = default;
+
+int RestGateway::bind(const std::string& host, int port) {
+  const int bound = port == 0 ? http_->bind_to_any_port(host) : (http_->bind_to_port(host, port) ? port : -1);
+  if (bound <= 0) {
+    throw std::runtime_error("cannot listen for HTTP on " + host + ":" + std::to_string(port));
+  }
+  return bound;
+}
+
+void RestGateway::serve() { http_->listen_after_bind(); }
+
+void RestGateway::stop() {
+  stopping_ = true;
+  http_->stop();
+}
+
+void RestGateway::install_routes() {
+  httplib::Server& s = *http_;
+
+  static const std::regex cancel_path(R"(^/v1/jobs/([^/:]+):cancel$)");
+  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    request_start = std::chrono::steady_clock::now();
+    // cpp-httplib 0.11 answers 400 to a POST without Content-Length before routing, and
+    // `curl -X POST .../JOB:cancel` sends none. Cancel needs no body, so it is served here.
+    std::smatch match;
+    if (req.method == "POST" && !req.has_header("Content-Length") &&
+        !req.has_header("Transfer-Encoding") && std::regex_match(req.path, match, cancel_path)) {
+      guarded(res, [&] { send_message(res, 200, manager_.cancel(match[1])); });
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  s.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
+    const std::string route = route_of(req.path);
+    metrics_.increment("orbitlab_http_requests_total",
+                       {{"method", req.method}, {"route", route}, {"code", std::to_string(res.status)}});
+    metrics_.observe("orbitlab_http_request_seconds", {{"route", route}},
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - request_start).count());
+  });
+  s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return;
+    if (res.status == 413) {
+      send_error(res, 413, "INVALID_ARGUMENT", "request body too large");
+    } else if (res.status == 404) {
+      send_error(res, 404, "NOT_FOUND", "no route " + req.method + " " + req.path);
+    } else {
+      send_error(res, res.status, "ERROR", "HTTP " + std::to_string(res.status));
+    }
+  });
+  s.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+    std::string what = "unexpected error";
+    try {
+      std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    send_error(res, 500, "INTERNAL", what);
+  });
+
+  s.Post("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res) {
+    guarded(res, [&] {
+      v1::JobSpec spec;
+      JsonError error;
+      if (!from_json(req.body, spec, error)) {
+        json fields = json::array();
+        if (!error.path.empty()) fields.push_back({{"path", error.path}, {"message", error.message}});
+        send_error(res, 400, "INVALID_ARGUMENT", error.text(), fields);
+        return;
+      }
+      const v1::Job job = manager_.submit(spec);
+      res.set_header("Location", "/v1/jobs/" + job.id());
+      send_message(res, 201, job);
+    });
+  });
+
+  s.Get("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res) {
+    guarded(res, [&] {
+      v1::JobState state = v1::JOB_STATE_UNSPECIFIED;
+      if (req.has_param("state") && !req.get_param_value("state").empty()) {
+        const auto parsed = parse_state(req.get_param_value("state"));
+        if (!parsed) {
+          send_error(res, 400, "INVALID_ARGUMENT",
+                     "state: unknown job state \"" + req.get_param_value("state") + "\"");
+          return;
+        }
+        state = *parsed;
+      }
+      int page_size = 0;
+      if (req.has_param("page_size")) {
+        const std::string text = req.get_param_value("page_size");
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), page_size);
+        if (ec != std::errc() || end != text.data() + text.size() || page_size < 0) {
+          send_error(res, 400, "INVALID_ARGUMENT", "page_size: expected a non-negative integer");
+          return;
+        }
+      }
+      JobPage page = manager_.list(state, page_size, req.get_param_value("page_token"));
+      v1::ListJobsResponse response;
+      for (auto& job : page.jobs) *response.add_jobs() = std::move(job);
+      response.set_next_page_token(page.next_page_token);
+      send_message(res, 200, response);
+    });
+  });
+
+  s.Get(R"(/v1/jobs/([^/:]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    guarded(res, [&] { send_message(res, 200, manager_.get(req.matches[1])); });
+  });
+
+  s.Post(R"(/v1/jobs/([^/:]+):cancel)", [this](const httplib::Request& req, httplib::Response& res) {
+    guarded(res, [&] { send_message(res, 200, manager_.cancel(req.matches[1])); });
+  });
+
+  s.Get(R"(/v1/jobs/([^/:]+)/result)", [this](const httplib::Request& req, httplib::Response& res) {
+    guarded(res, [&] {
+      const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
+      const bool wants_protobuf = req.get_header_value("Accept").find(kProtobufType) != std::string::npos;
+      if (!format.empty() && format != "json" && format != "csv" && format != "protobuf") {
+        send_error(res, 400, "INVALID_ARGUMENT", "format: expected json, csv or protobuf");
+        return;
+      }
+      const v1::Result result = manager_.result(req.matches[1]);
+      if (format == "csv") {
+        res.set_header("Content-Disposition",
+                       "attachment; filename=\"" + std::string(req.matches[1]) + ".csv\"");
+        res.set_content(result_csv(result), "text/csv");
+      } else if (format == "protobuf" || (format.empty() && wants_protobuf)) {
+        std::string bytes;
+        result.SerializeToString(&bytes);
+        res.set_content(bytes, kProtobufType);
+      } else {
+        send_message(res, 200, result);
+      }
+    });
+  });
+
+  s.Get(R"(/v1/jobs/([^/:]+)/events)", [this](const httplib::Request& req, httplib::Response& res) {
+    guarded(res, [&] {
+      auto watch = std::make_shared<JobWatch>(manager_, req.matches[1]);
+      res.set_header("Cache-Control", "no-cache");
+      res.set_header("X-Accel-Buffering", "no");
+      res.set_chunked_content_provider(
+          "text/event-stream", [this, watch](std::size_t, httplib::DataSink& sink) {
+            // Blocks for at most one second, then sends a keep-alive comment, so that
+            // a client that left is noticed and shutdown is never held up.
+            if (stopping_ || watch->finished()) {
+              sink.done();
+              return true;
+            }
+            std::string chunk;
+            if (auto event = watch->next(std::chrono::milliseconds(1000))) {
+              const char* type = event->has_status() ? "status" : "samples";
+              chunk = "id: " + std::to_string(event->sequence()) + "\nevent: " + type +
+                      "\ndata: " + to_json(*event) + "\n\n";
+            } else {
+              chunk = ": keep-alive\n\n";
+            }
+            if (!sink.write(chunk.data(), chunk.size())) return false;
+            if (watch->finished()) sink.done();
+            return true;
+          });
+    });
+  });
+
+  s.Get("/v1/presets", [this](const httplib::Request&, httplib::Response& res) {
+    v1::ListPresetsResponse response;
+    for (const auto& p : presets_.all()) *response.add_presets() = p;
+    send_message(res, 200, response);
+  });
+
+  s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
+    res.set_content(R"({"status":"ok"})", kJsonType);
+  });
+  s.Get("/readyz", [this](const httplib::Request&, httplib::Response& res) {
+    const bool ready = manager_.accepting() && !stopping_;
+    res.status = ready ? 200 : 503;
+    res.set_content(json{{"status", ready ? "ready" : "not ready"},
+                         {"queue_depth", manager_.queue_depth()},
+                         {"workers", manager_.worker_count()},
+                         {"busy_workers", manager_.busy_workers()}}
+                        .dump(),
+                    kJsonType);
+  });
+  s.Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
+    res.set_content(metrics_.render(), "text/plain; version=0.0.4");
+  });
+
+  if (!config_.web_root.empty()) {
+    if (!s.set_mount_point("/", config_.web_root.string())) {
+      spdlog::warn("dashboard directory {} does not exist; / will answer 404",
+                   config_.web_root.string());
+    }
+  }
+}
+
+}  // namespace orbitlab::server

@@ -1,0 +1,82 @@
+#include "server/config.h"
+
+#include <CLI/CLI.hpp>
+
+#include <stdexcept>
+
+namespace orbitlab::server {
+
+std::pair<std::string, int> split_listen_address(const std::string& flag,
+                                                 const std::string& value) {
+  const auto colon = value.rfind(':');
+  if (colon == std::string::npos || colon == 0) {
+    throw std::invalid_argument(flag + " must be HOST:PORT, got \"" + value + "\"");
+  }
+  std::string host = value.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  int port = -1;
+  try {
+    std::size_t used = 0;
+    port = std::stoi(value.substr(colon + 1), &used);
+    if (used != value.size() - colon - 1) port = -1;
+  } catch (const std::exception&) {
+  }
+  if (port < 0 || port > 65535) {
+    throw std::invalid_argument(flag + " has an invalid port in \"" + value + "\"");
+  }
+  return {host, port};
+}
+
+bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
+  CLI::App app{"orbitlab-server: spacecraft flight-dynamics simulation service"};
+  app.set_config("--config", "", "config file (key = value, keys are the long flag names)");
+  app.add_option("--http-listen", c.http_listen, "REST/dashboard address HOST:PORT (port 0: any)")
+      ->capture_default_str();
+  app.add_option("--grpc-listen", c.grpc_listen, "gRPC address HOST:PORT (port 0: any)")
+      ->capture_default_str();
+  app.add_option("--data-dir", c.data_dir, "directory of the job store and ports.json")
+      ->capture_default_str();
+  app.add_option("--web-root", c.web_root, "directory of the dashboard's static files");
+  app.add_option("--workers", c.workers, "simulation worker threads (0: one per core)")
+      ->capture_default_str();
+  app.add_option("--queue-capacity", c.queue_capacity, "queued jobs before submissions get 429")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-duration-s", c.max_duration_s, "longest simulated duration a job may ask")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-samples", c.max_samples, "most samples a job may store")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-attempts", c.max_attempts,
+                 "runs of a job interrupted by crashes before it is marked FAILED")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-body-bytes", c.max_body_bytes, "largest accepted HTTP request body")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--drain-timeout-s", c.drain_timeout_s,
+                 "on SIGTERM, how long running jobs may finish before they are re-queued")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+    split_listen_address("--http-listen", c.http_listen);
+    split_listen_address("--grpc-listen", c.grpc_listen);
+  } catch (const CLI::ParseError& e) {
+    exit_code = app.exit(e);
+    return false;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    exit_code = 2;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace orbitlab::server

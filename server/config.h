@@ -1,0 +1,32 @@
+#pragma once
+// Server configuration: command-line flags, optionally preceded by a config file (--config,
+// TOML-style `key = value` with the long flag names as keys). Flags override the file.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace orbitlab::server {
+
+struct ServerConfig {
+  std::string http_listen = "127.0.0.1:8080";
+  std::string grpc_listen = "127.0.0.1:50051";
+  std::filesystem::path data_dir = "data";
+  std::filesystem::path web_root;  // default: the dashboard built next to the binary
+  unsigned workers = 0;            // 0: one per core
+  std::size_t queue_capacity = 256;
+  double max_duration_s = 200.0 * 86400.0;
+  std::size_t max_samples = 200000;
+  std::uint32_t max_attempts = 3;
+  std::size_t max_body_bytes = 1 << 20;
+  double drain_timeout_s = 10.0;
+  std::string log_level = "info";
+};
+
+// Splits "host:port"; throws std::invalid_argument with the flag name in the message.
+std::pair<std::string, int> split_listen_address(const std::string& flag, const std::string& value);
+
+// Parses argv. Returns false and sets exit_code when the process should exit (help, bad flags).
+bool parse_config(int argc, char** argv, ServerConfig& config, int& exit_code);
+
+}  // namespace orbitlab::server

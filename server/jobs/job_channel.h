@@ -1,0 +1,56 @@
+#pragma once
+// JobChannel: the live stream of one job while it is queued or running. The worker appends
+// samples and status snapshots; any number of subscribers read with their own cursor, so a
+// slow subscriber never blocks the worker (the worker only takes a short lock to append).
+// Memory is bounded by the job's sample limit. A late subscriber starts at cursor 0 and so
+// first receives everything already produced, then live events.
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include "orbitlab/v1/orbitlab.pb.h"
+
+namespace orbitlab::server {
+
+class JobChannel {
+ public:
+  explicit JobChannel(v1::Job initial_status);
+
+  void set_columns(std::vector<v1::Column> columns);
+  void append_sample(v1::Sample sample);
+  void publish_status(const v1::Job& status);
+  // Marks the stream finished after `final_status`; no further events.
+  void close(const v1::Job& final_status);
+
+  v1::Job latest_status() const;
+
+  struct Cursor {
+    std::size_t samples_sent = 0;
+    std::uint64_t status_version_seen = 0;
+    bool columns_sent = false;
+    bool finished = false;  // the final status was delivered
+  };
+
+  // Next event for a subscriber at `cursor`: a batch of at most `max_batch` samples, else a
+  // status change. Waits up to `timeout`; nullopt when nothing new arrived in time or the
+  // stream is finished (check cursor.finished).
+  std::optional<v1::JobEvent> next(Cursor& cursor, std::chrono::milliseconds timeout,
+                                   std::size_t max_batch = 2000) const;
+
+ private:
+  std::optional<v1::JobEvent> take_locked(Cursor& cursor, std::size_t max_batch) const;
+
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  std::vector<v1::Column> columns_;
+  std::vector<v1::Sample> samples_;
+  v1::Job status_;
+  std::uint64_t status_version_ = 1;
+  bool closed_ = false;
+};
+
+}  // namespace orbitlab::server

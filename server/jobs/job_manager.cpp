@@ -1,0 +1,366 @@
+#include "server/jobs/job_manager.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+
+#include "server/jobs/scenario_runner.h"
+
+namespace orbitlab::server {
+
+namespace {
+
+std::int64_t now_unix_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+bool is_terminal(v1::JobState s) {
+  return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED ||
+         s == v1::JOB_STATE_CANCELLED;
+}
+
+// Collects the run's result and mirrors every sample into the live channel.
+class ResultSink final : public scenario::SampleSink {
+ public:
+  ResultSink(v1::Result& result, JobChannel& channel) : result_(result), channel_(channel) {}
+  void on_columns(const std::vector<scenario::ColumnInfo>& columns) override {
+    std::vector<v1::Column> proto_columns;
+    for (const auto& c : columns) {
+      v1::Column* column = result_.add_columns();
+      column->set_name(c.name);
+      column->set_unit(c.unit);
+      proto_columns.push_back(*column);
+    }
+    channel_.set_columns(std::move(proto_columns));
+  }
+  void on_sample(double t_s, std::span<const double> values) override {
+    v1::Sample* sample = result_.add_samples();
+    sample->set_t_s(t_s);
+    sample->mutable_values()->Add(values.begin(), values.end());
+    channel_.append_sample(*sample);
+  }
+
+ private:
+  v1::Result& result_;
+  JobChannel& channel_;
+};
+
+class JobControl final : public scenario::RunControl {
+ public:
+  JobControl(const std::atomic<bool>& cancel, const std::atomic<bool>& abort, v1::Job& job,
+             JobChannel& channel, std::chrono::milliseconds interval)
+      : cancel_(cancel), abort_(abort), job_(job), channel_(channel), interval_(interval) {}
+  bool stop_requested() const override {
+    return cancel_.load(std::memory_order_relaxed) || abort_.load(std::memory_order_relaxed);
+  }
+  void on_progress(double fraction) override {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_publish_ < interval_) return;
+    last_publish_ = now;
+    job_.set_progress(fraction);
+    channel_.publish_status(job_);
+  }
+
+ private:
+  const std::atomic<bool>& cancel_;
+  const std::atomic<bool>& abort_;
+  v1::Job& job_;
+  JobChannel& channel_;
+  std::chrono::milliseconds interval_;
+  std::chrono::steady_clock::time_point last_publish_{};
+};
+
+}  // namespace
+
+JobManager::JobManager(JobStore& store, Metrics& metrics, JobManagerConfig config)
+    : store_(store), metrics_(metrics), config_(std::move(config)), id_random_(std::random_device{}()) {
+  if (config_.workers == 0) config_.workers = std::max(1u, std::thread::hardware_concurrency());
+  metrics_.describe("orbitlab_jobs_submitted_total", Metrics::Type::kCounter,
+                    "Jobs accepted, by scenario kind.");
+  metrics_.describe("orbitlab_jobs_rejected_total", Metrics::Type::kCounter,
+                    "Submissions refused, by reason.");
+  metrics_.describe("orbitlab_jobs_finished_total", Metrics::Type::kCounter,
+                    "Runs that ended, by kind and final state.");
+  metrics_.describe_histogram("orbitlab_job_run_seconds", "Wall time of job runs, by kind.",
+                              {0.01, 0.1, 0.5, 1, 5, 10, 30, 60, 300, 1800, 3600, 14400});
+  metrics_.describe("orbitlab_store_errors_total", Metrics::Type::kCounter,
+                    "Job store operations that failed.");
+}
+
+JobManager::~JobManager() { shutdown(std::chrono::milliseconds(0)); }
+
+std::string JobManager::new_job_id() {
+  char buffer[20];
+  std::snprintf(buffer, sizeof buffer, "j%016llx",
+                static_cast<unsigned long long>(id_random_()));
+  return buffer;
+}
+
+void JobManager::start() {
+  std::vector<v1::Job> interrupted = store_.jobs_in_state(v1::JOB_STATE_RUNNING);
+  for (v1::Job& job : interrupted) {
+    if (job.attempt() >= config_.max_attempts) {
+      job.set_state(v1::JOB_STATE_FAILED);
+      job.set_error("interrupted by a server stop in " + std::to_string(job.attempt()) +
+                    " attempts; not retried again");
+      job.set_finished_unix_ms(now_unix_ms());
+      spdlog::warn("job={} recovery: failed after {} interrupted attempts", job.id(),
+                   job.attempt());
+    } else {
+      job.set_state(v1::JOB_STATE_QUEUED);
+      job.set_progress(0);
+      spdlog::info("job={} recovery: attempt {} was interrupted, queued again", job.id(),
+                   job.attempt());
+    }
+    store_.update_job(job);
+  }
+  std::lock_guard lock(mutex_);
+  for (v1::Job& job : store_.jobs_in_state(v1::JOB_STATE_QUEUED)) {
+    channels_[job.id()] = std::make_shared<JobChannel>(job);
+    queue_.push_back(job.id());
+  }
+  if (!queue_.empty()) spdlog::info("recovery: {} queued jobs", queue_.size());
+  for (unsigned k = 0; k < config_.workers; ++k) workers_.emplace_back([this] { worker_loop(); });
+  accepting_ = true;
+}
+
+void JobManager::shutdown(std::chrono::milliseconds drain) {
+  accepting_ = false;
+  {
+    std::unique_lock lock(mutex_);
+    if (stopping_.exchange(true) && workers_.empty()) return;
+    queue_changed_.notify_all();
+    if (!running_changed_.wait_for(lock, drain, [this] { return running_.empty(); })) {
+      spdlog::info("shutdown: {} running jobs did not finish within {} ms; they will run again "
+                   "at the next start",
+                   running_.size(), drain.count());
+    }
+    aborting_ = true;
+  }
+  for (auto& worker : workers_) {
+    if (worker.joinable()) worker.join();
+  }
+  workers_.clear();
+}
+
+v1::Job JobManager::submit(const v1::JobSpec& spec) {
+  if (!accepting_) throw JobError(JobError::Code::kUnavailable, "server is shutting down");
+  const auto errors = validate_spec(spec, config_.limits);
+  if (!errors.empty()) {
+    metrics_.increment("orbitlab_jobs_rejected_total", {{"reason", "invalid"}});
+    throw JobError(JobError::Code::kInvalidArgument, describe_errors(errors), errors);
+  }
+  v1::Job job;
+  *job.mutable_spec() = spec;
+  job.set_state(v1::JOB_STATE_QUEUED);
+  job.set_kind(scenario_kind(spec));
+  job.set_created_unix_ms(now_unix_ms());
+
+  std::lock_guard lock(mutex_);
+  if (queue_.size() >= config_.queue_capacity) {
+    metrics_.increment("orbitlab_jobs_rejected_total", {{"reason", "queue_full"}});
+    throw JobError(JobError::Code::kQueueFull,
+                   "queue is full (" + std::to_string(config_.queue_capacity) +
+                       " jobs waiting); retry later");
+  }
+  job.set_id(new_job_id());
+  try {
+    store_.insert_job(job);
+  } catch (const StoreError& e) {
+    metrics_.increment("orbitlab_store_errors_total");
+    spdlog::error("job={} submit: store failed: {}", job.id(), e.what());
+    throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
+  }
+  channels_[job.id()] = std::make_shared<JobChannel>(job);
+  queue_.push_back(job.id());
+  queue_changed_.notify_one();
+  metrics_.increment("orbitlab_jobs_submitted_total", {{"kind", job.kind()}});
+  spdlog::info("job={} submitted kind={} name=\"{}\" duration_s={}", job.id(), job.kind(),
+               spec.name(), spec.duration_s());
+  return job;
+}
+
+v1::Job JobManager::get(const std::string& id) {
+  if (auto live = channel(id)) return live->latest_status();
+  if (auto job = store_.get_job(id)) return *job;
+  throw JobError(JobError::Code::kNotFound, "no job " + id);
+}
+
+JobPage JobManager::list(v1::JobState state, int page_size, const std::string& page_token) {
+  if (page_size <= 0) page_size = 50;
+  page_size = std::min(page_size, 500);
+  JobPage page;
+  try {
+    page = store_.list_jobs(state, page_size, page_token);
+  } catch (const std::invalid_argument& e) {
+    throw JobError(JobError::Code::kInvalidArgument, e.what());
+  }
+  // Running jobs carry live progress in their channel.
+  for (v1::Job& job : page.jobs) {
+    if (auto live = channel(job.id())) job = live->latest_status();
+  }
+  return page;
+}
+
+v1::Job JobManager::cancel(const std::string& id) {
+  std::unique_lock lock(mutex_);
+  if (auto it = running_.find(id); it != running_.end()) {
+    it->second->cancel_requested = true;
+    spdlog::info("job={} cancel requested while running", id);
+    return channels_.at(id)->latest_status();
+  }
+  std::optional<v1::Job> job = store_.get_job(id);
+  if (!job) throw JobError(JobError::Code::kNotFound, "no job " + id);
+  if (is_terminal(job->state())) {
+    throw JobError(JobError::Code::kFailedPrecondition,
+                   "job " + id + " already finished as " + v1::JobState_Name(job->state()));
+  }
+  job->set_state(v1::JOB_STATE_CANCELLED);
+  job->set_error("cancelled by request before it started");
+  job->set_finished_unix_ms(now_unix_ms());
+  store_.update_job(*job);
+  std::erase(queue_, id);
+  if (auto it = channels_.find(id); it != channels_.end()) {
+    it->second->close(*job);
+    channels_.erase(it);
+  }
+  spdlog::info("job={} cancelled while queued", id);
+  return *job;
+}
+
+v1::Result JobManager::result(const std::string& id) {
+  if (auto result = store_.get_result(id)) return *result;
+  const v1::Job job = get(id);
+  throw JobError(JobError::Code::kFailedPrecondition,
+                 "job " + id + " has no result: it is " + v1::JobState_Name(job.state()) +
+                     (job.error().empty() ? "" : " (" + job.error() + ")"));
+}
+
+std::shared_ptr<const JobChannel> JobManager::channel(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  auto it = channels_.find(id);
+  return it == channels_.end() ? nullptr : it->second;
+}
+
+std::size_t JobManager::queue_depth() const {
+  std::lock_guard lock(mutex_);
+  return queue_.size();
+}
+
+void JobManager::worker_loop() {
+  for (;;) {
+    std::string id;
+    {
+      std::unique_lock lock(mutex_);
+      queue_changed_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      id = queue_.front();
+      queue_.pop_front();
+    }
+    ++busy_;
+    try {
+      run_job(id);
+    } catch (const std::exception& e) {
+      // The worker survives anything a job does; the job itself was marked in run_job.
+      spdlog::error("job={} worker caught: {}", id, e.what());
+    }
+    --busy_;
+  }
+}
+
+void JobManager::finish_channel(const std::string& id, const v1::Job& final_status) {
+  std::lock_guard lock(mutex_);
+  if (auto it = channels_.find(id); it != channels_.end()) {
+    it->second->close(final_status);
+    channels_.erase(it);
+  }
+  running_.erase(id);
+  running_changed_.notify_all();
+}
+
+void JobManager::run_job(const std::string& id) {
+  std::shared_ptr<JobChannel> channel;
+  std::shared_ptr<Running> running;
+  v1::Job job;
+  {
+    std::lock_guard lock(mutex_);
+    std::optional<v1::Job> stored = store_.get_job(id);
+    if (!stored || stored->state() != v1::JOB_STATE_QUEUED) return;  // cancelled meanwhile
+    job = *stored;
+    job.set_state(v1::JOB_STATE_RUNNING);
+    job.set_attempt(job.attempt() + 1);
+    job.set_started_unix_ms(now_unix_ms());
+    job.set_progress(0);
+    store_.update_job(job);
+    channel = channels_.at(id);
+    running = std::make_shared<Running>();
+    running_[id] = running;
+  }
+  channel->publish_status(job);
+  spdlog::info("job={} running attempt={}", id, job.attempt());
+
+  const auto t0 = std::chrono::steady_clock::now();
+  v1::Result result;
+  result.set_job_id(id);
+  ResultSink sink(result, *channel);
+  JobControl control(running->cancel_requested, aborting_, job, *channel,
+                     config_.progress_interval);
+  std::optional<scenario::RunOutcome> outcome;
+  std::string failure;
+  try {
+    outcome = run_spec(job.spec(), sink, control);
+  } catch (const std::exception& e) {
+    failure = e.what();
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  if (!outcome) {
+    job.set_state(v1::JOB_STATE_FAILED);
+    job.set_error("run failed: " + failure);
+  } else if (outcome->status == scenario::RunStatus::kCompleted) {
+    job.set_state(v1::JOB_STATE_SUCCEEDED);
+    job.set_progress(1.0);
+    for (const auto& m : outcome->summary) {
+      v1::Metric* metric = result.add_summary();
+      metric->set_name(m.name);
+      metric->set_value(m.value);
+      metric->set_unit(m.unit);
+    }
+  } else if (running->cancel_requested) {
+    job.set_state(v1::JOB_STATE_CANCELLED);
+    job.set_error("cancelled by request while running");
+  } else {
+    // Server shutdown: back to the queue, to run again at the next start.
+    job.set_state(v1::JOB_STATE_QUEUED);
+    job.set_progress(0);
+  }
+  if (job.state() != v1::JOB_STATE_QUEUED) job.set_finished_unix_ms(now_unix_ms());
+
+  try {
+    if (job.state() == v1::JOB_STATE_SUCCEEDED) {
+      store_.complete_job(job, result);
+    } else {
+      store_.update_job(job);
+    }
+  } catch (const StoreError& e) {
+    metrics_.increment("orbitlab_store_errors_total");
+    spdlog::error("job={} store failed while finishing: {}", id, e.what());
+    job.set_state(v1::JOB_STATE_FAILED);
+    job.set_error(std::string("result could not be stored: ") + e.what());
+    try {
+      store_.update_job(job);
+    } catch (const StoreError&) {
+      // The job stays RUNNING on disk and is recovered at the next start.
+    }
+  }
+  finish_channel(id, job);
+  metrics_.observe("orbitlab_job_run_seconds", {{"kind", job.kind()}}, seconds);
+  metrics_.increment("orbitlab_jobs_finished_total",
+                     {{"kind", job.kind()}, {"state", v1::JobState_Name(job.state())}});
+  spdlog::info("job={} {} in {:.3f} s{}{}", id, v1::JobState_Name(job.state()), seconds,
+               job.error().empty() ? "" : ": ", job.error());
+}
+
+}  // namespace orbitlab::server

@@ -1,0 +1,107 @@
+#pragma once
+// JobManager: accepts jobs, queues them (bounded), runs them on a worker pool, and keeps their
+// live channels. It owns the worker threads; the engine runs synchronously on them.
+// Promises:
+//  - submit() returns only after the job is durable in the store (or throws and stores nothing);
+//  - a full queue is refused (kQueueFull), never silently dropped;
+//  - cancel() stops a running job within one integration step (well under a second);
+//  - on start(), jobs left RUNNING by a crash are re-queued (attempt counter) or, after
+//    max_attempts, FAILED with the reason; QUEUED jobs are re-queued in submission order;
+//  - shutdown() stops taking jobs, lets running ones finish within the drain time, and puts
+//    the rest back to QUEUED so that the next start runs them again.
+// Never: block a worker on a subscriber (channels are cursor-based), lose an accepted job.
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "engine/scenario/run.h"
+#include "server/jobs/job_channel.h"
+#include "server/store/job_store.h"
+#include "server/util/metrics.h"
+
+namespace orbitlab::server {
+
+class JobError : public std::runtime_error {
+ public:
+  enum class Code { kInvalidArgument, kNotFound, kQueueFull, kFailedPrecondition, kUnavailable };
+  JobError(Code code, const std::string& message, std::vector<scenario::FieldError> fields = {})
+      : std::runtime_error(message), code_(code), fields_(std::move(fields)) {}
+  Code code() const { return code_; }
+  // For kInvalidArgument: each rejected field with its path.
+  const std::vector<scenario::FieldError>& fields() const { return fields_; }
+
+ private:
+  Code code_;
+  std::vector<scenario::FieldError> fields_;
+};
+
+struct JobManagerConfig {
+  unsigned workers = 0;  // 0: one per core
+  std::size_t queue_capacity = 256;
+  scenario::JobLimits limits;
+  std::uint32_t max_attempts = 3;
+  std::chrono::milliseconds progress_interval{250};
+};
+
+class JobManager {
+ public:
+  JobManager(JobStore& store, Metrics& metrics, JobManagerConfig config);
+  ~JobManager();
+  JobManager(const JobManager&) = delete;
+  JobManager& operator=(const JobManager&) = delete;
+
+  // Recovers jobs from the store and starts the workers.
+  void start();
+  void shutdown(std::chrono::milliseconds drain);
+
+  v1::Job submit(const v1::JobSpec& spec);
+  v1::Job get(const std::string& id);
+  JobPage list(v1::JobState state, int page_size, const std::string& page_token);
+  v1::Job cancel(const std::string& id);
+  v1::Result result(const std::string& id);
+  // The live channel of a queued or running job; nullptr once the job is finished.
+  std::shared_ptr<const JobChannel> channel(const std::string& id) const;
+
+  std::size_t queue_depth() const;
+  unsigned busy_workers() const { return busy_.load(); }
+  unsigned worker_count() const { return static_cast<unsigned>(workers_.size()); }
+  bool accepting() const { return accepting_.load(); }
+  const JobManagerConfig& config() const { return config_; }
+
+ private:
+  struct Running {
+    std::atomic<bool> cancel_requested{false};
+  };
+  void worker_loop();
+  void run_job(const std::string& id);
+  std::string new_job_id();
+  void finish_channel(const std::string& id, const v1::Job& final_status);
+
+  JobStore& store_;
+  Metrics& metrics_;
+  JobManagerConfig config_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable queue_changed_;
+  std::condition_variable running_changed_;
+  std::deque<std::string> queue_;
+  std::map<std::string, std::shared_ptr<JobChannel>> channels_;
+  std::map<std::string, std::shared_ptr<Running>> running_;
+  std::vector<std::thread> workers_;
+  std::mt19937_64 id_random_;
+  std::atomic<bool> accepting_{false};
+  std::atomic<bool> stopping_{false};   // workers take no new jobs
+  std::atomic<bool> aborting_{false};   // running jobs stop and go back to QUEUED
+  std::atomic<unsigned> busy_{0};
+};
+
+}  // namespace orbitlab::server

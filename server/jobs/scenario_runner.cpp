@@ -1,0 +1,102 @@
+#include "server/jobs/scenario_runner.h"
+
+#include <stdexcept>
+
+#include "engine/scenario/orbit_scenario.h"
+
+namespace orbitlab::server {
+
+namespace {
+
+constexpr std::size_t kMaxNameLength = 200;
+constexpr std::size_t kMaxDescriptionLength = 4000;
+
+template <class T>
+std::optional<double> optional_field(bool present, T value) {
+  return present ? std::optional<double>(value) : std::nullopt;
+}
+
+scenario::OrbitScenarioInput orbit_input(const v1::OrbitScenario& o) {
+  scenario::OrbitScenarioInput in;
+  in.perigee_altitude_km = optional_field(o.has_perigee_altitude_km(), o.perigee_altitude_km());
+  in.apogee_altitude_km = optional_field(o.has_apogee_altitude_km(), o.apogee_altitude_km());
+  in.semi_major_axis_km = optional_field(o.has_semi_major_axis_km(), o.semi_major_axis_km());
+  in.eccentricity = optional_field(o.has_eccentricity(), o.eccentricity());
+  in.inclination_deg = o.inclination_deg();
+  in.raan_deg = o.raan_deg();
+  in.arg_perigee_deg = o.arg_perigee_deg();
+  in.initial_arg_latitude_deg = o.initial_arg_latitude_deg();
+  in.gravity = o.gravity() == v1::OrbitScenario::GRAVITY_POINT_MASS
+                   ? environment::GravityKind::kPointMass
+                   : environment::GravityKind::kJ2;
+  in.step_s = optional_field(o.has_step_s(), o.step_s());
+  return in;
+}
+
+scenario::JobTiming timing_of(const v1::JobSpec& spec) {
+  return {spec.duration_s(), spec.sample_interval_s()};
+}
+
+}  // namespace
+
+std::string scenario_kind(const v1::JobSpec& spec) {
+  switch (spec.scenario_case()) {
+    case v1::JobSpec::kOrbit:
+      return "orbit";
+    case v1::JobSpec::SCENARIO_NOT_SET:
+      return "";
+  }
+  return "";
+}
+
+std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec,
+                                                const scenario::JobLimits& limits) {
+  std::vector<scenario::FieldError> errors;
+  if (spec.name().size() > kMaxNameLength) {
+    errors.push_back({"name", "longer than " + std::to_string(kMaxNameLength) + " characters"});
+  }
+  if (spec.description().size() > kMaxDescriptionLength) {
+    errors.push_back(
+        {"description", "longer than " + std::to_string(kMaxDescriptionLength) + " characters"});
+  }
+  if (spec.orbit().gravity() != v1::OrbitScenario::GRAVITY_UNSPECIFIED &&
+      !v1::OrbitScenario::Gravity_IsValid(spec.orbit().gravity())) {
+    errors.push_back({"orbit.gravity", "unknown gravity model"});
+  }
+  switch (spec.scenario_case()) {
+    case v1::JobSpec::kOrbit: {
+      auto more = scenario::validate_orbit_scenario(orbit_input(spec.orbit()), timing_of(spec),
+                                                    limits);
+      errors.insert(errors.end(), more.begin(), more.end());
+      break;
+    }
+    case v1::JobSpec::SCENARIO_NOT_SET:
+      scenario::validate_timing(timing_of(spec), limits, errors);
+      errors.push_back({"scenario", "required: set one scenario kind (orbit)"});
+      break;
+  }
+  return errors;
+}
+
+scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sink,
+                              scenario::RunControl& control) {
+  switch (spec.scenario_case()) {
+    case v1::JobSpec::kOrbit:
+      return scenario::run_orbit_scenario(orbit_input(spec.orbit()), timing_of(spec), sink,
+                                          control);
+    case v1::JobSpec::SCENARIO_NOT_SET:
+      break;
+  }
+  throw std::invalid_argument("job spec has no scenario");
+}
+
+std::string describe_errors(const std::vector<scenario::FieldError>& errors) {
+  std::string text;
+  for (const auto& e : errors) {
+    if (!text.empty()) text += "; ";
+    text += e.path + ": " + e.message;
+  }
+  return text;
+}
+
+}  // namespace orbitlab::server

@@ -1,0 +1,27 @@
+#pragma once
+// The seam between the API's job spec (protobuf) and the engine's typed scenario inputs:
+// maps fields one to one, validates with the API's field paths, and runs the chosen kind.
+// Adding a scenario kind means one case in each function here.
+
+#include <string>
+#include <vector>
+
+#include "engine/scenario/run.h"
+#include "orbitlab/v1/orbitlab.pb.h"
+
+namespace orbitlab::server {
+
+// "orbit", ...; empty when no scenario is set.
+std::string scenario_kind(const v1::JobSpec& spec);
+
+std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec,
+                                                const scenario::JobLimits& limits);
+
+// Runs a validated spec; exceptions from the engine propagate.
+scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sink,
+                              scenario::RunControl& control);
+
+// "path: message; path: message" — the text of INVALID_ARGUMENT errors.
+std::string describe_errors(const std::vector<scenario::FieldError>& errors);
+
+}  // namespace orbitlab::server

@@ -1,0 +1,39 @@
+// orbitlab-server: parses the configuration, starts the service and waits for SIGTERM/SIGINT.
+
+#include <csignal>
+#include <cstdio>
+
+#include <spdlog/spdlog.h>
+
+#include "server/config.h"
+#include "server/server.h"
+
+int main(int argc, char** argv) {
+  orbitlab::server::ServerConfig config;
+  int exit_code = 0;
+  if (!orbitlab::server::parse_config(argc, argv, config, exit_code)) return exit_code;
+
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e%z %^%l%$ [%t] %v");
+  spdlog::set_level(spdlog::level::from_str(config.log_level));
+
+  // Block the stop signals in every thread; this one waits for them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  try {
+    orbitlab::server::Server server(config);
+    server.start();
+    int signal_number = 0;
+    sigwait(&stop_signals, &signal_number);
+    spdlog::info("received signal {}", signal_number);
+    server.stop();
+  } catch (const std::exception& e) {
+    spdlog::critical("cannot run: {}", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,120 @@
+#include "server/server.h"
+
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/spdlog.h>
+
+#include <fstream>
+#include <system_error>
+
+#include "server/api/grpc_service.h"
+#include "server/api/rest_gateway.h"
+#include "server/jobs/job_manager.h"
+#include "server/presets.h"
+#include "server/store/sqlite_job_store.h"
+#include "server/util/metrics.h"
+
+namespace orbitlab::server {
+
+namespace {
+
+void write_ports_file(const std::filesystem::path& dir, int http, int grpc_port) {
+  // Written to a temporary name and renamed, so a reader never sees half a file.
+  const auto final_path = dir / "ports.json";
+  const auto temp_path = dir / "ports.json.tmp";
+  {
+    std::ofstream out(temp_path, std::ios::trunc);
+    out << "{\"http\": " << http << ", \"grpc\": " << grpc_port << "}\n";
+    if (!out) throw std::runtime_error("cannot write " + temp_path.string());
+  }
+  std::filesystem::rename(temp_path, final_path);
+}
+
+}  // namespace
+
+Server::Server(ServerConfig config) : config_(std::move(config)) {
+  if (config_.web_root.empty()) config_.web_root = ORBITLAB_DEFAULT_WEB_ROOT;
+  std::error_code ec;
+  std::filesystem::create_directories(config_.data_dir, ec);
+  if (ec || !std::filesystem::is_directory(config_.data_dir)) {
+    throw std::runtime_error("data directory " + config_.data_dir.string() +
+                             " cannot be created: " + (ec ? ec.message() : "not a directory"));
+  }
+  metrics_ = std::make_unique<Metrics>();
+  presets_ = std::make_unique<PresetCatalog>(PresetCatalog::built_in());
+  store_ = std::make_unique<SqliteJobStore>(config_.data_dir / "orbitlab.db");
+
+  JobManagerConfig jm;
+  jm.workers = config_.workers;
+  jm.queue_capacity = config_.queue_capacity;
+  jm.limits.max_duration_s = config_.max_duration_s;
+  jm.limits.max_samples = config_.max_samples;
+  jm.max_attempts = config_.max_attempts;
+  manager_ = std::make_unique<JobManager>(*store_, *metrics_, jm);
+  grpc_service_ = std::make_unique<GrpcJobService>(*manager_, *presets_, *metrics_);
+  rest_ = std::make_unique<RestGateway>(*manager_, *presets_, *metrics_, config_);
+
+  metrics_->describe("orbitlab_jobs", Metrics::Type::kGauge, "Jobs in the store, by state.");
+  metrics_->describe("orbitlab_queue_depth", Metrics::Type::kGauge, "Jobs waiting for a worker.");
+  metrics_->describe("orbitlab_workers_busy", Metrics::Type::kGauge, "Workers running a job.");
+  metrics_->describe("orbitlab_workers", Metrics::Type::kGauge, "Worker threads.");
+  metrics_->on_render([this](Metrics& m) {
+    const auto counts = store_->count_by_state();
+    for (int s = v1::JOB_STATE_QUEUED; s <= v1::JOB_STATE_CANCELLED; ++s) {
+      const auto state = static_cast<v1::JobState>(s);
+      const auto it = counts.find(state);
+      m.set("orbitlab_jobs", {{"state", v1::JobState_Name(state)}},
+            it == counts.end() ? 0.0 : static_cast<double>(it->second));
+    }
+    m.set("orbitlab_queue_depth", {}, static_cast<double>(manager_->queue_depth()));
+    m.set("orbitlab_workers_busy", {}, manager_->busy_workers());
+    m.set("orbitlab_workers", {}, manager_->worker_count());
+  });
+}
+
+Server::~Server() { stop(); }
+
+void Server::start() {
+  manager_->start();
+
+  const auto [grpc_host, grpc_port] = split_listen_address("--grpc-listen", config_.grpc_listen);
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::ServerBuilder builder;
+  const std::string grpc_address =
+      (grpc_host.find(':') != std::string::npos ? "[" + grpc_host + "]" : grpc_host) + ":" +
+      std::to_string(grpc_port);
+  builder.AddListeningPort(grpc_address, grpc::InsecureServerCredentials(), &grpc_port_);
+  builder.RegisterService(grpc_service_.get());
+  builder.SetMaxReceiveMessageSize(static_cast<int>(config_.max_body_bytes));
+  grpc_server_ = builder.BuildAndStart();
+  if (!grpc_server_ || grpc_port_ == 0) {
+    throw std::runtime_error("cannot listen for gRPC on " + config_.grpc_listen);
+  }
+
+  const auto [http_host, http_port] = split_listen_address("--http-listen", config_.http_listen);
+  http_port_ = rest_->bind(http_host, http_port);
+  http_thread_ = std::thread([this] { rest_->serve(); });
+
+  write_ports_file(config_.data_dir, http_port_, grpc_port_);
+  spdlog::info("listening http={}:{} grpc={}:{} data_dir={} workers={}", http_host, http_port_,
+               grpc_host, grpc_port_, config_.data_dir.string(), manager_->worker_count());
+  spdlog::info("dashboard at http://{}:{}/", http_host, http_port_);
+}
+
+void Server::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  spdlog::info("shutting down: no new requests; draining running jobs for up to {} s",
+               config_.drain_timeout_s);
+  if (rest_) rest_->stop();
+  if (http_thread_.joinable()) http_thread_.join();
+  if (grpc_server_) grpc_server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  if (manager_) {
+    manager_->shutdown(std::chrono::milliseconds(static_cast<long>(config_.drain_timeout_s * 1000)));
+  }
+  manager_.reset();
+  store_.reset();
+  spdlog::info("stopped; job store closed");
+}
+
+}  // namespace orbitlab::server

@@ -1,0 +1,261 @@
+#include "server/store/sqlite_job_store.h"
+
+#include <sqlite3.h>
+
+#include <string>
+
+namespace orbitlab::server {
+
+namespace {
+
+constexpr int kSchemaVersion = 1;
+
+// RAII prepared statement with typed binds; every failure becomes a StoreError.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) fail("prepare");
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& bind(int index, const std::string& text) {
+    check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
+                            SQLITE_TRANSIENT));
+    return *this;
+  }
+  Statement& bind_blob(int index, const std::string& bytes) {
+    check(sqlite3_bind_blob(stmt_, index, bytes.data(), static_cast<int>(bytes.size()),
+                            SQLITE_TRANSIENT));
+    return *this;
+  }
+  Statement& bind(int index, std::int64_t value) {
+    check(sqlite3_bind_int64(stmt_, index, value));
+    return *this;
+  }
+  // True while a row is available.
+  bool step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    fail("step");
+  }
+  void run() {
+    while (step()) {
+    }
+  }
+  std::int64_t column_int(int i) { return sqlite3_column_int64(stmt_, i); }
+  std::string column_blob(int i) {
+    const void* data = sqlite3_column_blob(stmt_, i);
+    const int size = sqlite3_column_bytes(stmt_, i);
+    return data ? std::string(static_cast<const char*>(data), size) : std::string();
+  }
+
+ private:
+  void check(int rc) {
+    if (rc != SQLITE_OK) fail("bind");
+  }
+  [[noreturn]] void fail(const char* what) {
+    throw StoreError(std::string("job store ") + what + " failed: " + sqlite3_errmsg(db_));
+  }
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+v1::Job parse_job(const std::string& bytes) {
+  v1::Job job;
+  if (!job.ParseFromString(bytes)) throw StoreError("job store holds an unreadable job record");
+  return job;
+}
+
+std::string serialize(const google::protobuf::Message& message) {
+  std::string bytes;
+  if (!message.SerializeToString(&bytes)) throw StoreError("cannot serialize record");
+  return bytes;
+}
+
+// Every statement of one logical change runs inside one transaction; an exception rolls back.
+class Transaction {
+ public:
+  explicit Transaction(sqlite3* db) : db_(db) { exec("BEGIN IMMEDIATE"); }
+  ~Transaction() {
+    if (!committed_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  void commit() {
+    exec("COMMIT");
+    committed_ = true;
+  }
+
+ private:
+  void exec(const char* sql) {
+    char* error = nullptr;
+    if (sqlite3_exec(db_, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+      std::string message = error ? error : "unknown error";
+      sqlite3_free(error);
+      throw StoreError(std::string("job store: ") + sql + " failed: " + message);
+    }
+  }
+  sqlite3* db_;
+  bool committed_ = false;
+};
+
+}  // namespace
+
+SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
+  if (sqlite3_open_v2(file.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
+      SQLITE_OK) {
+    const std::string reason = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw StoreError("cannot open job store " + file.string() + ": " + reason);
+  }
+  try {
+    sqlite3_busy_timeout(db_, 5000);
+    // Checks the file is a database at all before changing anything.
+    exec("PRAGMA quick_check");
+    exec("PRAGMA journal_mode=WAL");
+    exec("PRAGMA synchronous=FULL");
+    exec("PRAGMA foreign_keys=ON");
+    exec(
+        "CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);"
+        "CREATE TABLE IF NOT EXISTS jobs(seq INTEGER PRIMARY KEY AUTOINCREMENT,"
+        " id TEXT UNIQUE NOT NULL, state INTEGER NOT NULL, job BLOB NOT NULL);"
+        "CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state, seq);"
+        "CREATE TABLE IF NOT EXISTS results(job_id TEXT PRIMARY KEY REFERENCES jobs(id),"
+        " result BLOB NOT NULL);");
+    Statement version(db_, "SELECT value FROM meta WHERE key = 'schema_version'");
+    if (version.step()) {
+      const std::string stored = version.column_blob(0);
+      if (stored != std::to_string(kSchemaVersion)) {
+        throw StoreError("job store " + file.string() + " has schema version " + stored +
+                         ", this server understands " + std::to_string(kSchemaVersion));
+      }
+    } else {
+      Statement(db_, "INSERT INTO meta(key, value) VALUES('schema_version', ?)")
+          .bind(1, std::to_string(kSchemaVersion))
+          .run();
+    }
+  } catch (const StoreError& e) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw StoreError("job store " + file.string() + " is not usable: " + e.what());
+  }
+}
+
+SqliteJobStore::~SqliteJobStore() {
+  if (db_) sqlite3_close(db_);
+}
+
+void SqliteJobStore::exec(const char* sql) {
+  char* error = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+    std::string message = error ? error : sqlite3_errmsg(db_);
+    sqlite3_free(error);
+    throw StoreError(message);
+  }
+}
+
+void SqliteJobStore::insert_job(const v1::Job& job) {
+  std::lock_guard lock(mutex_);
+  Statement(db_, "INSERT INTO jobs(id, state, job) VALUES(?, ?, ?)")
+      .bind(1, job.id())
+      .bind(2, static_cast<std::int64_t>(job.state()))
+      .bind_blob(3, serialize(job))
+      .run();
+}
+
+void SqliteJobStore::update_job_locked(const v1::Job& job) {
+  Statement stmt(db_, "UPDATE jobs SET state = ?, job = ? WHERE id = ?");
+  stmt.bind(1, static_cast<std::int64_t>(job.state())).bind_blob(2, serialize(job)).bind(3, job.id());
+  stmt.run();
+  if (sqlite3_changes(db_) != 1) throw StoreError("job store has no job " + job.id());
+}
+
+void SqliteJobStore::update_job(const v1::Job& job) {
+  std::lock_guard lock(mutex_);
+  update_job_locked(job);
+}
+
+void SqliteJobStore::complete_job(const v1::Job& job, const v1::Result& result) {
+  const std::string result_bytes = serialize(result);
+  std::lock_guard lock(mutex_);
+  Transaction tx(db_);
+  Statement(db_, "INSERT OR REPLACE INTO results(job_id, result) VALUES(?, ?)")
+      .bind(1, job.id())
+      .bind_blob(2, result_bytes)
+      .run();
+  update_job_locked(job);
+  tx.commit();
+}
+
+std::optional<v1::Job> SqliteJobStore::get_job(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement stmt(db_, "SELECT job FROM jobs WHERE id = ?");
+  stmt.bind(1, id);
+  if (!stmt.step()) return std::nullopt;
+  return parse_job(stmt.column_blob(0));
+}
+
+std::optional<v1::Result> SqliteJobStore::get_result(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement stmt(db_, "SELECT result FROM results WHERE job_id = ?");
+  stmt.bind(1, id);
+  if (!stmt.step()) return std::nullopt;
+  v1::Result result;
+  if (!result.ParseFromString(stmt.column_blob(0))) {
+    throw StoreError("job store holds an unreadable result for " + id);
+  }
+  return result;
+}
+
+JobPage SqliteJobStore::list_jobs(v1::JobState state, int page_size,
+                                  const std::string& page_token) {
+  std::int64_t before = INT64_MAX;
+  if (!page_token.empty()) {
+    try {
+      std::size_t used = 0;
+      before = std::stoll(page_token, &used);
+      if (used != page_token.size() || before <= 0) throw std::invalid_argument("token");
+    } catch (const std::exception&) {
+      throw std::invalid_argument("page_token is not a token this server issued");
+    }
+  }
+  std::lock_guard lock(mutex_);
+  const bool all = state == v1::JOB_STATE_UNSPECIFIED;
+  Statement stmt(db_, all ? "SELECT seq, job FROM jobs WHERE seq < ?1 ORDER BY seq DESC LIMIT ?2"
+                          : "SELECT seq, job FROM jobs WHERE seq < ?1 AND state = ?3 "
+                            "ORDER BY seq DESC LIMIT ?2");
+  stmt.bind(1, before).bind(2, static_cast<std::int64_t>(page_size) + 1);
+  if (!all) stmt.bind(3, static_cast<std::int64_t>(state));
+  JobPage page;
+  std::int64_t last_seq = 0;
+  while (stmt.step()) {
+    if (static_cast<int>(page.jobs.size()) == page_size) {
+      page.next_page_token = std::to_string(last_seq);
+      break;
+    }
+    last_seq = stmt.column_int(0);
+    page.jobs.push_back(parse_job(stmt.column_blob(1)));
+  }
+  return page;
+}
+
+std::vector<v1::Job> SqliteJobStore::jobs_in_state(v1::JobState state) {
+  std::lock_guard lock(mutex_);
+  Statement stmt(db_, "SELECT job FROM jobs WHERE state = ? ORDER BY seq ASC");
+  stmt.bind(1, static_cast<std::int64_t>(state));
+  std::vector<v1::Job> jobs;
+  while (stmt.step()) jobs.push_back(parse_job(stmt.column_blob(0)));
+  return jobs;
+}
+
+std::map<v1::JobState, std::int64_t> SqliteJobStore::count_by_state() {
+  std::lock_guard lock(mutex_);
+  Statement stmt(db_, "SELECT state, COUNT(*) FROM jobs GROUP BY state");
+  std::map<v1::JobState, std::int64_t> counts;
+  while (stmt.step()) counts[static_cast<v1::JobState>(stmt.column_int(0))] = stmt.column_int(1);
+  return counts;
+}
+
+}  // namespace orbitlab::server

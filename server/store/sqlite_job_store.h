@@ -1,0 +1,42 @@
+#pragma once
+// SQLite implementation of JobStore: one database file in the data directory, WAL journal with
+// synchronous=FULL so that every commit survives kill -9 and power loss. Jobs and results are
+// stored as serialized protobuf messages (the API types are the schema) with the columns needed
+// for filtering and ordering beside them. One connection behind a mutex: the store is not the
+// bottleneck of a simulation service, and SQLite serialises writers anyway.
+
+#include <filesystem>
+#include <mutex>
+
+#include "server/store/job_store.h"
+
+struct sqlite3;
+
+namespace orbitlab::server {
+
+class SqliteJobStore final : public JobStore {
+ public:
+  // Opens or creates the database; throws StoreError with a clear reason when the file is not
+  // a usable orbitlab store (corrupt, foreign schema, newer schema version, unwritable).
+  explicit SqliteJobStore(const std::filesystem::path& database_file);
+  ~SqliteJobStore() override;
+  SqliteJobStore(const SqliteJobStore&) = delete;
+  SqliteJobStore& operator=(const SqliteJobStore&) = delete;
+
+  void insert_job(const v1::Job& job) override;
+  void update_job(const v1::Job& job) override;
+  void complete_job(const v1::Job& job, const v1::Result& result) override;
+  std::optional<v1::Job> get_job(const std::string& id) override;
+  std::optional<v1::Result> get_result(const std::string& id) override;
+  JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token) override;
+  std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
+  std::map<v1::JobState, std::int64_t> count_by_state() override;
+
+ private:
+  void exec(const char* sql);
+  void update_job_locked(const v1::Job& job);
+  sqlite3* db_ = nullptr;
+  std::mutex mutex_;
+};
+
+}  // namespace orbitlab::server
