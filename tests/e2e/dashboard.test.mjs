@@ -1,0 +1,86 @@
+// Dashboard end to end, in Debian's headless Chromium driven by playwright-core: open the page,
+// submit a preset, watch the plot receive points, see SUCCEEDED, see the summary and the CSV
+// link; then an invalid spec shows its field errors inline. A screenshot is kept as an artifact
+// in tests/e2e/artifacts/ (or $ORBITLAB_ARTIFACTS).
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { mkdirSync } from 'node:fs';
+import { join, dirname } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { startServer } from '../support/server.mjs';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const artifacts = process.env.ORBITLAB_ARTIFACTS || join(here, 'artifacts');
+let server;
+let browser;
+
+before(async () => {
+  server = await startServer();
+  browser = await chromium.launch({
+    executablePath: '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--no-first-run'],
+  });
+});
+
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
+  const pageErrors = [];
+  page.on('pageerror', (e) => pageErrors.push(e.message));
+  await page.goto(server.url + '/');
+  await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
+  await page.selectOption('[data-testid=preset-select]', 'orbit-leo-j2-1day');
+  const spec = JSON.parse(await page.inputValue('[data-testid=spec-editor]'));
+  assert.equal(spec.orbit.inclination_deg, 63);
+
+  await page.click('[data-testid=submit-button]');
+  await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED', { timeout: 30000 });
+  // The preset samples every 60 s over a day: 1441 points, all of which reach the plot.
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
+  const plots = await page.locator('[data-testid=plots] .plot canvas').count();
+  assert.ok(plots >= 3, `expected at least 3 plots, got ${plots}`);
+  await page.waitForSelector('[data-testid=summary-table] tr');
+  const summary = await page.textContent('[data-testid=summary-table]');
+  assert.match(summary, /raan_drift_rate/);
+  const csvHref = await page.getAttribute('[data-testid=download-csv]', 'href');
+  const csv = await (await fetch(server.url + csvHref)).text();
+  assert.equal(csv.trim().split('\n').length, 1442);
+
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-job.png'), fullPage: true });
+
+  await page.goto(server.url + '/#/');
+  await page.waitForSelector('[data-testid=job-table] tbody tr .state.SUCCEEDED');
+  assert.deepEqual(pageErrors, []);
+  await page.close();
+});
+
+test('an invalid spec shows the field errors inline and submits nothing', async () => {
+  const page = await browser.newPage();
+  await page.goto(server.url + '/');
+  await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
+  const before = (await (await fetch(server.url + '/v1/jobs')).json()).jobs.length;
+  await page.fill('[data-testid=spec-editor]', JSON.stringify({
+    duration_s: -5, sample_interval_s: 60,
+    orbit: { semi_major_axis_km: 7000, eccentricity: 1.3 },
+  }));
+  await page.click('[data-testid=submit-button]');
+  const error = page.locator('[data-testid=submit-error]');
+  await error.waitFor({ state: 'visible' });
+  const text = await error.textContent();
+  assert.match(text, /duration_s/);
+  assert.match(text, /orbit\.eccentricity/);
+  await page.fill('[data-testid=spec-editor]', '{ not json');
+  await page.click('[data-testid=submit-button]');
+  await page.waitForFunction(() => /not valid JSON/.test(document.querySelector('[data-testid=submit-error]').textContent));
+  const afterCount = (await (await fetch(server.url + '/v1/jobs')).json()).jobs.length;
+  assert.equal(afterCount, before);
+  await page.close();
+});

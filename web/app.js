@@ -1,0 +1,321 @@
+// orbitlab dashboard: job list, submit panel, and a live job page. Talks only to the REST
+// gateway of the server that serves it (same origin); no build step, no CDN.
+
+const TERMINAL = new Set(['SUCCEEDED', 'FAILED', 'CANCELLED']);
+const $ = (id) => document.getElementById(id);
+const stateName = (s) => String(s || '').replace(/^JOB_STATE_/, '');
+
+async function api(path, options = {}) {
+  const response = await fetch(path, {
+    ...options,
+    headers: { 'Content-Type': 'application/json', ...(options.headers || {}) },
+  });
+  const text = await response.text();
+  let body = null;
+  try { body = text ? JSON.parse(text) : null; } catch { body = { raw: text }; }
+  if (!response.ok) {
+    const error = new Error(body?.error?.message || `HTTP ${response.status}`);
+    error.status = response.status;
+    error.body = body;
+    throw error;
+  }
+  return body;
+}
+
+function formatTime(unixMs) {
+  const ms = Number(unixMs);
+  return ms ? new Date(ms).toLocaleString() : '';
+}
+
+function stateBadge(state) {
+  const span = document.createElement('span');
+  const name = stateName(state);
+  span.className = `state ${name}`;
+  span.textContent = name;
+  return span;
+}
+
+// ---------- server status ----------
+async function pollReady() {
+  const badge = $('server-status');
+  try {
+    const r = await api('/readyz');
+    badge.textContent = `ready · ${r.busy_workers}/${r.workers} workers busy · ${r.queue_depth} queued`;
+    badge.className = 'server-status ok';
+  } catch (e) {
+    badge.textContent = `server not ready (${e.message})`;
+    badge.className = 'server-status bad';
+  }
+}
+
+// ---------- job list ----------
+let nextPageToken = '';
+async function refreshJobs({ append = false } = {}) {
+  const filter = $('state-filter').value;
+  const params = new URLSearchParams({ page_size: '50' });
+  if (filter) params.set('state', filter);
+  if (append && nextPageToken) params.set('page_token', nextPageToken);
+  let page;
+  try { page = await api(`/v1/jobs?${params}`); } catch { return; }
+  const tbody = $('job-table').querySelector('tbody');
+  if (!append) tbody.replaceChildren();
+  for (const job of page.jobs || []) {
+    const row = document.createElement('tr');
+    row.dataset.jobId = job.id;
+    const cells = [job.spec?.name || job.id, job.kind, null, null, formatTime(job.created_unix_ms)];
+    cells.forEach((value, k) => {
+      const td = document.createElement('td');
+      if (k === 2) td.append(stateBadge(job.state));
+      else if (k === 3) {
+        const bar = document.createElement('progress');
+        bar.max = 1; bar.value = Number(job.progress || 0);
+        td.append(bar);
+      } else td.textContent = value ?? '';
+      if (k === 0) td.title = job.id;
+      row.append(td);
+    });
+    row.addEventListener('click', () => { location.hash = `#/jobs/${job.id}`; });
+    tbody.append(row);
+  }
+  nextPageToken = page.next_page_token || '';
+  $('more-button').hidden = !nextPageToken;
+}
+
+// ---------- submit panel ----------
+let presets = [];
+async function loadPresets() {
+  const select = $('preset-select');
+  try { presets = (await api('/v1/presets')).presets || []; } catch { presets = []; }
+  select.replaceChildren(...presets.map((p) => new Option(p.name, p.name)));
+  select.append(new Option('(empty)', ''));
+  showPreset(select.value);
+}
+
+function showPreset(name) {
+  const preset = presets.find((p) => p.name === name);
+  $('preset-description').textContent = preset?.description || '';
+  const spec = preset ? { ...preset.spec } : { duration_s: 3600, sample_interval_s: 60, orbit: {} };
+  $('spec-editor').value = JSON.stringify(spec, null, 2);
+}
+
+function showSubmitError(message, fields = []) {
+  const box = $('submit-error');
+  box.replaceChildren(document.createTextNode(message));
+  if (fields.length) {
+    const list = document.createElement('ul');
+    for (const f of fields) {
+      const item = document.createElement('li');
+      item.textContent = `${f.path}: ${f.message}`;
+      list.append(item);
+    }
+    box.append(list);
+  }
+  box.hidden = false;
+}
+
+async function submitJob() {
+  $('submit-error').hidden = true;
+  let spec;
+  try { spec = JSON.parse($('spec-editor').value); } catch (e) {
+    showSubmitError(`The spec is not valid JSON: ${e.message}`);
+    return;
+  }
+  try {
+    const job = await api('/v1/jobs', { method: 'POST', body: JSON.stringify(spec) });
+    location.hash = `#/jobs/${job.id}`;
+  } catch (e) {
+    const retry = e.status === 429 ? ' The queue is full; try again in a moment.' : '';
+    showSubmitError(e.message + retry, e.body?.error?.fields || []);
+  }
+}
+
+// ---------- job page ----------
+const DEFAULT_PLOTS = ['altitude', 'semi_major_axis', 'eccentricity', 'raan', 'inclination', 'energy_drift'];
+const view = { id: null, source: null, columns: [], t: [], series: [], charts: new Map(), selected: new Set(), redraw: 0 };
+
+function resetSeries() {
+  view.t = [];
+  view.series = view.columns.map(() => []);
+}
+
+function closeStream() {
+  if (view.source) view.source.close();
+  view.source = null;
+}
+
+function renderJobHeader(job) {
+  const state = stateName(job.state);
+  $('job-title').textContent = job.spec?.name || job.id;
+  $('job-title').title = job.id;
+  const badge = $('job-state');
+  badge.textContent = state;
+  badge.className = `state ${state}`;
+  $('job-progress').value = Number(job.progress || 0);
+  $('cancel-button').hidden = TERMINAL.has(state);
+  const err = $('job-error');
+  err.textContent = job.error || '';
+  err.hidden = !job.error;
+  $('job-spec').textContent = JSON.stringify(job.spec, null, 2);
+  const done = state === 'SUCCEEDED';
+  for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json']]) {
+    const link = $(id);
+    link.hidden = !done;
+    link.href = `/v1/jobs/${job.id}/result?format=${format}`;
+    link.download = `${job.id}.${format}`;
+  }
+}
+
+function buildPlotControls() {
+  const box = $('plot-controls');
+  box.replaceChildren();
+  view.columns.forEach((c, k) => {
+    const label = document.createElement('label');
+    const check = document.createElement('input');
+    check.type = 'checkbox';
+    check.checked = view.selected.has(k);
+    check.addEventListener('change', () => {
+      if (check.checked) view.selected.add(k); else view.selected.delete(k);
+      buildCharts();
+    });
+    label.append(check, `${c.name} [${c.unit}]`);
+    box.append(label);
+  });
+}
+
+function buildCharts() {
+  const plots = $('plots');
+  plots.replaceChildren();
+  view.charts.clear();
+  const width = Math.max(420, Math.floor((plots.clientWidth || 960) / 2) - 24);
+  for (const k of [...view.selected].sort((a, b) => a - b)) {
+    const column = view.columns[k];
+    const holder = document.createElement('div');
+    holder.className = 'plot';
+    holder.dataset.column = column.name;
+    plots.append(holder);
+    const options = {
+      title: `${column.name} [${column.unit}]`,
+      width, height: 240,
+      scales: { x: { time: false } },
+      axes: [{ label: 't [h]', stroke: '#8a99a8', grid: { stroke: '#2a3440' } },
+             { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70 }],
+      series: [{ label: 't [h]' }, { label: column.name, stroke: '#4ea1ff', width: 1.5 }],
+      legend: { show: true },
+    };
+    view.charts.set(k, new uPlot(options, [view.t, view.series[k]], holder));
+  }
+}
+
+function scheduleRedraw() {
+  if (view.redraw) return;
+  view.redraw = requestAnimationFrame(() => {
+    view.redraw = 0;
+    for (const [k, chart] of view.charts) chart.setData([view.t, view.series[k]]);
+    $('job-points').textContent = `${view.t.length} points`;
+    $('job-points').dataset.count = String(view.t.length);
+  });
+}
+
+function onSamples(batch) {
+  if (batch.columns?.length && view.columns.length === 0) {
+    view.columns = batch.columns;
+    resetSeries();
+    const names = view.columns.map((c) => c.name);
+    const wanted = DEFAULT_PLOTS.map((n) => names.indexOf(n)).filter((k) => k >= 0);
+    view.selected = new Set(wanted.length ? wanted.slice(0, 4) : [0, 1, 2, 3].filter((k) => k < names.length));
+    buildPlotControls();
+    buildCharts();
+  }
+  for (const s of batch.samples || []) {
+    view.t.push(Number(s.t_s) / 3600);
+    (s.values || []).forEach((v, k) => view.series[k]?.push(Number(v)));
+  }
+  scheduleRedraw();
+}
+
+async function showSummary(id) {
+  try {
+    const result = await api(`/v1/jobs/${id}/result?format=json`);
+    const tbody = $('summary-table').querySelector('tbody');
+    tbody.replaceChildren(...(result.summary || []).map((m) => {
+      const row = document.createElement('tr');
+      const value = Number(m.value);
+      const text = Math.abs(value) !== 0 && (Math.abs(value) < 1e-3 || Math.abs(value) >= 1e7)
+        ? value.toExponential(4) : value.toPrecision(8);
+      for (const t of [m.name, text, m.unit === '1' ? '' : m.unit]) {
+        const td = document.createElement('td');
+        td.textContent = t;
+        row.append(td);
+      }
+      return row;
+    }));
+    $('summary-panel').hidden = false;
+  } catch { /* no result: the state line says why */ }
+}
+
+function showJob(id) {
+  closeStream();
+  Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set() });
+  $('jobs-view').hidden = true;
+  $('job-view').hidden = false;
+  $('summary-panel').hidden = true;
+  $('plots').replaceChildren();
+  $('plot-controls').replaceChildren();
+  $('job-points').textContent = '';
+  $('stream-note').textContent = 'connecting to the event stream…';
+  api(`/v1/jobs/${id}`).then(renderJobHeader).catch((e) => {
+    $('job-title').textContent = id;
+    $('job-error').textContent = e.message;
+    $('job-error').hidden = false;
+  });
+
+  const source = new EventSource(`/v1/jobs/${id}/events`);
+  view.source = source;
+  // Every (re)connection replays the stream from the start, so the series start afresh.
+  source.addEventListener('open', () => {
+    resetSeries();
+    $('stream-note').textContent = 'live';
+  });
+  source.addEventListener('samples', (e) => onSamples(JSON.parse(e.data).samples));
+  source.addEventListener('status', (e) => {
+    const job = JSON.parse(e.data).status;
+    renderJobHeader(job);
+    if (TERMINAL.has(stateName(job.state))) {
+      closeStream();
+      $('stream-note').textContent = `finished · ${view.t.length} samples`;
+      showSummary(id);
+    }
+  });
+  source.addEventListener('error', () => {
+    if (view.source === source) $('stream-note').textContent = 'stream interrupted; reconnecting…';
+  });
+}
+
+function showList() {
+  closeStream();
+  view.id = null;
+  $('job-view').hidden = true;
+  $('jobs-view').hidden = false;
+  refreshJobs();
+}
+
+function route() {
+  const match = location.hash.match(/^#\/jobs\/([^/]+)$/);
+  if (match) showJob(decodeURIComponent(match[1])); else showList();
+}
+
+// ---------- start ----------
+$('preset-select').addEventListener('change', (e) => showPreset(e.target.value));
+$('submit-button').addEventListener('click', submitJob);
+$('state-filter').addEventListener('change', () => refreshJobs());
+$('more-button').addEventListener('click', () => refreshJobs({ append: true }));
+$('cancel-button').addEventListener('click', async () => {
+  try { renderJobHeader(await api(`/v1/jobs/${view.id}:cancel`, { method: 'POST', body: '{}' })); }
+  catch (e) { $('job-error').textContent = e.message; $('job-error').hidden = false; }
+});
+window.addEventListener('hashchange', route);
+setInterval(() => { if (!view.id) refreshJobs(); }, 2000);
+setInterval(pollReady, 3000);
+pollReady();
+loadPresets();
+route();
