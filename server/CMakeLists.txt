@@ -45,7 +45,7 @@ add_library(orbitlab_api STATIC
 target_link_libraries(orbitlab_api PUBLIC orbitlab_jobs PkgConfig::HTTPLIB gRPC::grpc++
   CLI11::CLI11)
 target_compile_definitions(orbitlab_api PRIVATE
-  ORBITLAB_DEFAULT_WEB_ROOT="${CMAKE_BINARY_DIR}/web")
+  ORBITLAB_DEFAULT_WEB_ROOT="${CMAKE_BINARY_DIR}/dashboard")
 
 add_executable(orbitlab-server main.cpp)
 target_link_libraries(orbitlab-server PRIVATE orbitlab_api)

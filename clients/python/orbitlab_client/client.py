@@ -1,0 +1,151 @@
+"""Submit, watch and fetch orbitlab jobs over gRPC."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Callable, Iterator, Mapping, Optional, Union
+
+import grpc
+from google.protobuf import json_format
+
+from orbitlab.v1 import orbitlab_pb2 as pb
+from orbitlab.v1 import orbitlab_pb2_grpc as pb_grpc
+
+TERMINAL_STATES = frozenset(
+    {pb.JOB_STATE_SUCCEEDED, pb.JOB_STATE_FAILED, pb.JOB_STATE_CANCELLED}
+)
+
+SpecLike = Union[pb.JobSpec, Mapping, str]
+
+
+class OrbitlabError(Exception):
+    """A call the server refused; `code` is the gRPC status code, `message` its reason."""
+
+    def __init__(self, code: grpc.StatusCode, message: str):
+        super().__init__(f"{code.name}: {message}")
+        self.code = code
+        self.message = message
+
+
+def _spec(spec: SpecLike) -> pb.JobSpec:
+    if isinstance(spec, pb.JobSpec):
+        return spec
+    if isinstance(spec, str):
+        spec = json.loads(spec)
+    message = pb.JobSpec()
+    json_format.ParseDict(spec, message)
+    return message
+
+
+def state_name(state: int) -> str:
+    return pb.JobState.Name(state).removeprefix("JOB_STATE_")
+
+
+def to_dict(message) -> dict:
+    return json_format.MessageToDict(
+        message, preserving_proto_field_name=True, including_default_value_fields=True
+    )
+
+
+def _number(value: float) -> str:
+    """Shortest round-trip text, integers without a decimal point (as the server's to_chars)."""
+    value = float(value)
+    if value.is_integer() and abs(value) < 1e16:
+        return str(int(value))
+    return repr(value)
+
+
+def result_to_csv(result: pb.Result) -> str:
+    """CSV with the same header as the REST gateway's ?format=csv."""
+    header = ["t_s"]
+    for column in result.columns:
+        unit = column.unit.replace("/", "_per_")
+        header.append(column.name if unit in ("", "1") else f"{column.name}_{unit}")
+    lines = [",".join(header)]
+    for sample in result.samples:
+        lines.append(",".join([_number(sample.t_s)] + [_number(v) for v in sample.values]))
+    return "\n".join(lines) + "\n"
+
+
+class OrbitlabClient:
+    """A thin, typed wrapper of JobService. Every method raises OrbitlabError on refusal."""
+
+    def __init__(self, target: str = "127.0.0.1:50051", timeout_s: float = 30.0):
+        self.target = target
+        self.timeout_s = timeout_s
+        self._channel = grpc.insecure_channel(target)
+        self._stub = pb_grpc.JobServiceStub(self._channel)
+
+    def close(self) -> None:
+        self._channel.close()
+
+    def __enter__(self) -> "OrbitlabClient":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _call(self, method, request):
+        try:
+            return method(request, timeout=self.timeout_s)
+        except grpc.RpcError as error:
+            raise OrbitlabError(error.code(), error.details()) from None
+
+    def submit(self, spec: SpecLike) -> pb.Job:
+        return self._call(self._stub.SubmitJob, pb.SubmitJobRequest(spec=_spec(spec)))
+
+    def get(self, job_id: str) -> pb.Job:
+        return self._call(self._stub.GetJob, pb.GetJobRequest(id=job_id))
+
+    def list(self, state: Optional[str] = None, page_size: int = 50,
+             page_token: str = "") -> pb.ListJobsResponse:
+        request = pb.ListJobsRequest(page_size=page_size, page_token=page_token)
+        if state:
+            name = state if state.startswith("JOB_STATE_") else "JOB_STATE_" + state.upper()
+            request.state = pb.JobState.Value(name)
+        return self._call(self._stub.ListJobs, request)
+
+    def cancel(self, job_id: str) -> pb.Job:
+        return self._call(self._stub.CancelJob, pb.CancelJobRequest(id=job_id))
+
+    def result(self, job_id: str) -> pb.Result:
+        return self._call(self._stub.GetResult, pb.GetResultRequest(id=job_id))
+
+    def presets(self) -> list:
+        return list(self._call(self._stub.ListPresets, pb.ListPresetsRequest()).presets)
+
+    def watch(self, job_id: str) -> Iterator[pb.JobEvent]:
+        """Events of a job: what was already produced first, then live, until it finishes."""
+        try:
+            for event in self._stub.WatchJob(pb.WatchJobRequest(id=job_id)):
+                yield event
+        except grpc.RpcError as error:
+            raise OrbitlabError(error.code(), error.details()) from None
+
+    def wait(self, job_id: str,
+             on_event: Optional[Callable[[pb.JobEvent], None]] = None) -> pb.Job:
+        """Follows the job's stream to its end and returns the final status."""
+        last = None
+        for event in self.watch(job_id):
+            if on_event:
+                on_event(event)
+            if event.HasField("status"):
+                last = event.status
+        return last if last is not None else self.get(job_id)
+
+    def health(self) -> str:
+        """The standard grpc.health.v1 check of the whole server: SERVING, NOT_SERVING, ..."""
+        check = self._channel.unary_unary(
+            "/grpc.health.v1.Health/Check",
+            request_serializer=lambda _: b"",  # HealthCheckRequest{service: ""}
+            response_deserializer=lambda data: data,
+        )
+        try:
+            response = check(None, timeout=self.timeout_s)
+        except grpc.RpcError as error:
+            raise OrbitlabError(error.code(), error.details()) from None
+        # HealthCheckResponse{status = 1}: field 1, varint.
+        status = response[1] if len(response) >= 2 and response[0] == 0x08 else 0
+        return {0: "UNKNOWN", 1: "SERVING", 2: "NOT_SERVING", 3: "SERVICE_UNKNOWN"}.get(
+            status, str(status))
