@@ -8,3 +8,39 @@ add_executable(engine_unit_tests
   unit/engine/scenario/orbit_scenario_test.cpp)
 target_link_libraries(engine_unit_tests PRIVATE orbitlab_engine GTest::gmock GTest::gtest_main)
 gtest_discover_tests(engine_unit_tests PROPERTIES LABELS unit)
+
+add_executable(server_unit_tests
+  unit/server/store/sqlite_job_store_test.cpp
+  unit/server/jobs/job_channel_test.cpp
+  unit/server/jobs/job_manager_test.cpp
+  unit/server/api/json_mapping_test.cpp
+  unit/server/util/metrics_test.cpp
+  unit/server/presets_test.cpp)
+target_link_libraries(server_unit_tests PRIVATE orbitlab_jobs GTest::gmock GTest::gtest_main)
+gtest_discover_tests(server_unit_tests PROPERTIES LABELS unit)
+
+# Integration: a real orbitlab-server on 127.0.0.1 with ephemeral ports, driven over REST and
+# through the Python gRPC client. Debian's /usr/bin/python3 carries grpcio and protobuf.
+set(ORBITLAB_TEST_ENV
+  "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>"
+  "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
+  "ORBITLAB_BUILD_DIR=${CMAKE_BINARY_DIR}")
+foreach(suite rest grpc_client restart)
+  add_test(NAME integration.${suite}
+    COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_${suite}.py -v)
+  set_tests_properties(integration.${suite} PROPERTIES
+    ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS integration TIMEOUT 300)
+endforeach()
+
+# End to end: the dashboard in Debian's headless Chromium (playwright-core from tests/e2e).
+find_program(NODE_EXECUTABLE node REQUIRED)
+add_test(NAME e2e.dashboard
+  COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.test.mjs)
+set_tests_properties(e2e.dashboard PROPERTIES
+  ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
+  LABELS e2e TIMEOUT 300)
+
+# Benchmarks: built with the tests, never run by CTest (timings are not assertions).
+find_package(benchmark REQUIRED)
+add_executable(orbit_bench bench/orbit_bench.cpp)
+target_link_libraries(orbit_bench PRIVATE orbitlab_engine benchmark::benchmark)

@@ -1,0 +1,125 @@
+"""The Python gRPC client (clients/python) against a real server: submit, watch with a late
+subscriber, results, list, cancel, errors with the same messages as REST, health, and the
+command line."""
+
+import json
+import subprocess
+import sys
+import time
+import unittest
+from pathlib import Path
+
+import grpc
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
+from orbitlab_server import REPO, OrbitlabServer, example, long_orbit_spec  # noqa: E402
+
+from orbitlab_client import OrbitlabClient, OrbitlabError, result_to_csv  # noqa: E402
+from orbitlab.v1 import orbitlab_pb2 as pb  # noqa: E402
+
+
+class GrpcClientTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.server = OrbitlabServer("--workers", "2").start()
+        cls.client = OrbitlabClient(cls.server.grpc_target)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.client.close()
+        cls.server.cleanup()
+
+    def test_submit_watch_and_fetch_the_result(self):
+        job = self.client.submit(example("orbit-leo-j2-1day"))
+        self.assertEqual(job.state, pb.JOB_STATE_QUEUED)
+        samples, states = 0, []
+
+        def on_event(event):
+            nonlocal samples
+            if event.HasField("samples"):
+                samples += len(event.samples.samples)
+            else:
+                states.append(event.status.state)
+
+        final = self.client.wait(job.id, on_event)
+        self.assertEqual(final.state, pb.JOB_STATE_SUCCEEDED)
+        self.assertEqual(states[-1], pb.JOB_STATE_SUCCEEDED)
+        self.assertEqual(samples, 1441)
+        result = self.client.result(job.id)
+        self.assertEqual(len(result.samples), 1441)
+        # The same bytes as the REST gateway's CSV.
+        rest_csv = self.server.request("GET", f"/v1/jobs/{job.id}/result?format=csv", raw=True)[2]
+        self.assertEqual(result_to_csv(result), rest_csv.decode())
+
+    def test_late_subscriber_first_receives_what_was_already_produced(self):
+        spec = example("orbit-leo-j2-1day")
+        spec.update(name="late", duration_s=30 * 86400, sample_interval_s=600)
+        spec["orbit"]["step_s"] = 2
+        job = self.client.submit(spec)
+        while self.client.get(job.id).progress < 0.3:
+            time.sleep(0.01)
+        events = list(self.client.watch(job.id))
+        first_batch = next(e for e in events if e.HasField("samples"))
+        self.assertEqual(first_batch.samples.columns[0].name, "x")
+        self.assertEqual(first_batch.samples.samples[0].t_s, 0.0)  # history from t = 0
+        times = [s.t_s for e in events if e.HasField("samples") for s in e.samples.samples]
+        self.assertEqual(times, [600.0 * k for k in range(30 * 144 + 1)])
+        self.assertEqual([e.sequence for e in events], list(range(1, len(events) + 1)))
+        self.assertEqual(events[-1].status.state, pb.JOB_STATE_SUCCEEDED)
+
+    def test_errors_carry_the_rest_messages(self):
+        bad = {"duration_s": -1, "sample_interval_s": 60,
+               "orbit": {"semi_major_axis_km": 7000, "eccentricity": 1.5}}
+        with self.assertRaises(OrbitlabError) as caught:
+            self.client.submit(bad)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+        rest = self.server.request("POST", "/v1/jobs", bad)[2]
+        self.assertEqual(caught.exception.message, rest["error"]["message"])
+        self.assertIn("orbit.eccentricity", caught.exception.message)
+        with self.assertRaises(OrbitlabError) as caught:
+            self.client.get("jmissing")
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+        with self.assertRaises(OrbitlabError) as caught:
+            list(self.client.watch("jmissing"))
+        self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+
+    def test_cancel_list_presets_and_health(self):
+        job = self.client.submit(long_orbit_spec("grpc-cancel"))
+        while self.client.get(job.id).state != pb.JOB_STATE_RUNNING:
+            time.sleep(0.01)
+        self.client.cancel(job.id)
+        final = self.client.wait(job.id)
+        self.assertEqual(final.state, pb.JOB_STATE_CANCELLED)
+        with self.assertRaises(OrbitlabError) as caught:
+            self.client.result(job.id)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
+
+        cancelled = self.client.list(state="CANCELLED")
+        self.assertIn(job.id, [j.id for j in cancelled.jobs])
+        self.assertIn("orbit-leo-j2-1day", [p.name for p in self.client.presets()])
+        self.assertEqual(self.client.health(), "SERVING")
+        metrics = self.server.request("GET", "/metrics", raw=True)[2].decode()
+        self.assertIn('orbitlab_grpc_requests_total{method="CancelJob",code="OK"}', metrics)
+
+    def test_command_line(self):
+        cli = [str(REPO / "clients" / "orbitlab"), "--server", self.server.grpc_target]
+        run = subprocess.run(cli + ["submit", "orbit-leo-two-body-1orbit", "--watch"],
+                             capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        job = json.loads(run.stdout)
+        self.assertEqual(job["state"], "JOB_STATE_SUCCEEDED")
+        self.assertIn("100.0 %", run.stderr)  # the progress line
+        run = subprocess.run(cli + ["result", job["id"], "--format", "csv"],
+                             capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        self.assertEqual(len(run.stdout.strip().split("\n")), 1 + 187)  # 5580 s every 30 s
+        run = subprocess.run(cli + ["list", "--state", "SUCCEEDED"], capture_output=True,
+                             text=True, timeout=60)
+        self.assertIn(job["id"], run.stdout)
+        run = subprocess.run(cli + ["get", "jmissing"], capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 2)
+        self.assertIn("NOT_FOUND", run.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()

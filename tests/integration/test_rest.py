@@ -1,0 +1,277 @@
+"""REST gateway against a real server on 127.0.0.1: submit, get, list, result formats, SSE,
+cancel, backpressure, bad input, limits, health/metrics and static files."""
+
+import json
+import socket
+import sys
+import time
+import unittest
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
+from orbitlab_server import EXAMPLES, OrbitlabServer, example, long_orbit_spec  # noqa: E402
+
+from orbitlab.v1 import orbitlab_pb2 as pb  # noqa: E402  (generated into build/python)
+
+
+class RestGatewayTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.server = OrbitlabServer("--workers", "2").start()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.cleanup()
+
+    def test_submit_then_fetch_the_result_as_json_csv_and_protobuf(self):
+        s = self.server
+        status, headers, job = s.request("POST", "/v1/jobs", example("orbit-leo-j2-1day"))
+        self.assertEqual(status, 201)
+        self.assertRegex(job["id"], r"^j[0-9a-f]{16}$")
+        self.assertIn(job["state"], ("JOB_STATE_QUEUED", "JOB_STATE_RUNNING"))
+        self.assertEqual(headers["Location"], f"/v1/jobs/{job['id']}")
+
+        done = s.wait(job["id"])
+        self.assertEqual(done["state"], "JOB_STATE_SUCCEEDED", done)
+        self.assertEqual(done["progress"], 1)
+        self.assertEqual(done["attempt"], 1)
+
+        _, _, result = s.request("GET", f"/v1/jobs/{job['id']}/result?format=json")
+        self.assertEqual(len(result["samples"]), 1441)  # one day every 60 s, both ends
+        names = [c["name"] for c in result["columns"]]
+        self.assertIn("altitude", names)
+        summary = {m["name"]: m["value"] for m in result["summary"]}
+        self.assertAlmostEqual(summary["raan_drift_rate"], -3.6, delta=0.1)  # J2, i = 63 deg
+        self.assertLess(abs(summary["relative_energy_drift"]), 1e-8)
+
+        _, headers, csv = s.request("GET", f"/v1/jobs/{job['id']}/result?format=csv", raw=True)
+        self.assertTrue(headers["Content-Type"].startswith("text/csv"))
+        lines = csv.decode().strip().split("\n")
+        self.assertEqual(len(lines), 1442)
+        self.assertTrue(lines[0].startswith("t_s,x_km,y_km,z_km,vx_km_per_s"))
+        self.assertEqual(lines[-1].split(",")[0], "86400")
+
+        _, headers, blob = s.request("GET", f"/v1/jobs/{job['id']}/result",
+                                     headers={"Accept": "application/x-protobuf"}, raw=True)
+        self.assertEqual(headers["Content-Type"], "application/x-protobuf")
+        message = pb.Result.FromString(blob)
+        self.assertEqual(len(message.samples), 1441)
+        self.assertEqual(list(message.samples[5].values), result["samples"][5]["values"])
+
+    def test_every_example_file_is_a_preset_accepted_unchanged(self):
+        s = self.server
+        _, _, presets = s.request("GET", "/v1/presets")
+        names = {p["name"] for p in presets["presets"]}
+        files = {p.stem for p in EXAMPLES.glob("*.json")}
+        self.assertEqual(names, files)
+        self.assertIn("orbit-leo-j2-1day", names)
+        for path in EXAMPLES.glob("*.json"):
+            status, _, body = s.request("POST", "/v1/jobs", path.read_bytes())
+            self.assertEqual(status, 201, (path.name, body))
+            self.assertEqual(s.wait(body["id"])["state"], "JOB_STATE_SUCCEEDED", path.name)
+
+    def test_bad_input_is_refused_with_the_field_path_and_changes_nothing(self):
+        s = self.server
+        before = len(s.request("GET", "/v1/jobs?page_size=500")[2]["jobs"])
+        good = example("orbit-leo-j2-1day")
+
+        def variant(**changes):
+            spec = json.loads(json.dumps(good))
+            for path, value in changes.items():
+                node = spec
+                keys = path.split("__")
+                for key in keys[:-1]:
+                    node = node[key]
+                if value is None:
+                    node.pop(keys[-1])
+                else:
+                    node[keys[-1]] = value
+            return spec
+
+        cases = [
+            (b'{"duration_s": 10,', "", "malformed JSON"),
+            (b'[1, 2, 3]', "body", "expected a JSON object"),
+            (variant(colour="red"), "colour", "unknown field"),
+            (variant(orbit__perigee_km=400), "orbit.perigee_km", "unknown field"),
+            (variant(name=12), "name", "expected a string"),
+            (variant(orbit__gravity="GRAVITY_MOON"), "orbit.gravity", "unknown value"),
+            (variant(orbit=None), "scenario", "required"),
+            (variant(duration_s=-60), "duration_s", "positive"),
+            (variant(orbit__perigee_altitude_km=-50), "orbit.perigee_altitude_km", "surface"),
+            (variant(orbit__apogee_altitude_km=None), "orbit.apogee_altitude_km", "required"),
+            (variant(sample_interval_s=0.001), "sample_interval_s", "server limit"),
+            (variant(orbit__step_s=5000), "orbit.step_s", ""),
+        ]
+        for body, path, reason in cases:
+            with self.subTest(path=path, reason=reason):
+                status, _, error = s.request("POST", "/v1/jobs", body)
+                self.assertEqual(status, 400, error)
+                self.assertEqual(error["error"]["status"], "INVALID_ARGUMENT")
+                self.assertIn(reason, error["error"]["message"])
+                if path:
+                    self.assertIn(path, [f["path"] for f in error["error"].get("fields", [])],
+                                  error)
+
+        hyperbolic = variant(orbit__perigee_altitude_km=None, orbit__apogee_altitude_km=None)
+        hyperbolic["orbit"].update(semi_major_axis_km=7000, eccentricity=1.0)
+        status, _, error = s.request("POST", "/v1/jobs", hyperbolic)
+        self.assertEqual(status, 400)
+        self.assertEqual(error["error"]["fields"][0]["path"], "orbit.eccentricity")
+
+        status, _, error = s.request("POST", "/v1/jobs", b'{"name": "' + b"x" * (2 << 20) + b'"}')
+        self.assertEqual(status, 413)
+
+        after = len(s.request("GET", "/v1/jobs?page_size=500")[2]["jobs"])
+        self.assertEqual(before, after)
+
+    def test_unknown_jobs_filters_and_tokens(self):
+        s = self.server
+        for method, path in [("GET", "/v1/jobs/jnope"), ("GET", "/v1/jobs/jnope/result"),
+                             ("GET", "/v1/jobs/jnope/events"), ("POST", "/v1/jobs/jnope:cancel")]:
+            with self.subTest(path=path):
+                status, _, error = s.request(method, path)
+                self.assertEqual(status, 404)
+                self.assertEqual(error["error"]["status"], "NOT_FOUND")
+        self.assertEqual(s.request("GET", "/v1/jobs?state=SLEEPING")[0], 400)
+        self.assertEqual(s.request("GET", "/v1/jobs?page_token=xyz")[0], 400)
+        self.assertEqual(s.request("GET", "/v1/jobs?page_size=-3")[0], 400)
+
+    def test_list_filters_by_state_and_pages_without_overlap(self):
+        s = self.server
+        ids = {s.submit(example("orbit-leo-two-body-1orbit"))["id"] for _ in range(5)}
+        for job_id in ids:
+            s.wait(job_id)
+        seen, token = [], ""
+        while True:
+            _, _, page = s.request("GET", f"/v1/jobs?state=SUCCEEDED&page_size=2&page_token={token}")
+            self.assertLessEqual(len(page["jobs"]), 2)
+            seen += [j["id"] for j in page["jobs"]]
+            for j in page["jobs"]:
+                self.assertEqual(j["state"], "JOB_STATE_SUCCEEDED")
+            token = page["next_page_token"]
+            if not token:
+                break
+        self.assertEqual(len(seen), len(set(seen)))
+        self.assertTrue(ids <= set(seen))
+        _, _, queued = s.request("GET", "/v1/jobs?state=JOB_STATE_QUEUED")
+        self.assertFalse(ids & {j["id"] for j in queued["jobs"]})
+
+    def test_sse_delivers_the_same_samples_live_and_after_the_fact(self):
+        s = self.server
+        spec = example("orbit-leo-j2-1day")
+        spec.update(name="sse", duration_s=20 * 86400, sample_interval_s=600)
+        spec["orbit"]["step_s"] = 2  # ~1-2 s of work, so the stream is caught live
+        job = s.submit(spec)
+        live = s.sse_events(job["id"])
+        kinds = [k for k, _ in live]
+        self.assertEqual(kinds[-1], "status")
+        self.assertEqual(live[-1][1]["status"]["state"], "JOB_STATE_SUCCEEDED")
+        statuses = [d["status"]["state"] for k, d in live if k == "status"]
+        self.assertIn("JOB_STATE_RUNNING", statuses)
+        sequences = [int(d["sequence"]) for _, d in live]
+        self.assertEqual(sequences, list(range(1, len(live) + 1)))
+        live_samples = [smp for k, d in live if k == "samples" for smp in d["samples"]["samples"]]
+        self.assertEqual(len(live_samples), 20 * 144 + 1)
+
+        replay = s.sse_events(job["id"])  # a late subscriber: history from the store
+        replay_samples = [smp for k, d in replay if k == "samples" for smp in d["samples"]["samples"]]
+        self.assertEqual(replay_samples, live_samples)
+        self.assertEqual(replay[0][1]["samples"]["columns"][0]["name"], "x")
+
+    def test_cancel_stops_a_running_job_within_a_second(self):
+        s = self.server
+        job = s.submit(long_orbit_spec("to-cancel"))
+        self.assertEqual(s.wait(job["id"], states=("RUNNING",))["state"], "JOB_STATE_RUNNING")
+        t0 = time.monotonic()
+        status, _, body = s.request("POST", f"/v1/jobs/{job['id']}:cancel")  # no body, as curl -X POST
+        self.assertEqual(status, 200, body)
+        final = s.wait(job["id"], timeout_s=5)
+        self.assertEqual(final["state"], "JOB_STATE_CANCELLED")
+        self.assertLess(time.monotonic() - t0, 1.0)
+        status, _, error = s.request("GET", f"/v1/jobs/{job['id']}/result")
+        self.assertEqual(status, 409)
+        self.assertIn("CANCELLED", error["error"]["message"])
+        self.assertEqual(s.request("POST", f"/v1/jobs/{job['id']}:cancel", b"{}")[0], 409)
+
+    def test_health_readiness_metrics_and_static_files(self):
+        s = self.server
+        self.assertEqual(s.request("GET", "/healthz")[0], 200)
+        status, _, ready = s.request("GET", "/readyz")
+        self.assertEqual((status, ready["status"], ready["workers"]), (200, "ready", 2))
+        s.wait(s.submit(example("orbit-leo-two-body-1orbit"))["id"])
+        _, _, metrics = s.request("GET", "/metrics", raw=True)
+        text = metrics.decode()
+        for series in ['orbitlab_jobs{state="JOB_STATE_SUCCEEDED"}', "orbitlab_queue_depth ",
+                       'orbitlab_job_run_seconds_bucket{kind="orbit",le="+Inf"}',
+                       'orbitlab_http_requests_total{method="POST",route="/v1/jobs",code="201"}',
+                       'orbitlab_http_request_seconds_count{route="/v1/jobs/{id}"}',
+                       "orbitlab_workers 2"]:
+            self.assertIn(series, text)
+
+        status, headers, page = s.request("GET", "/", raw=True)
+        self.assertEqual(status, 200)
+        self.assertIn(b"<title>orbitlab</title>", page)
+        self.assertEqual(s.request("GET", "/vendor/uPlot.iife.min.js", raw=True)[0], 200)
+        # Path traversal never leaves the web root.
+        with socket.create_connection(("127.0.0.1", s.http_port), timeout=5) as sock:
+            sock.sendall(b"GET /../../../../etc/passwd HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+            reply = b""
+            while chunk := sock.recv(65536):
+                reply += chunk
+        self.assertNotIn(b"root:", reply)
+        self.assertRegex(reply.split(b"\r\n")[0], rb" (400|404) ")
+
+
+class BackpressureAndLimitsTest(unittest.TestCase):
+    def setUp(self):
+        self.server = OrbitlabServer("--workers", "1", "--queue-capacity", "1",
+                                     "--max-duration-s", "2e7").start()
+
+    def tearDown(self):
+        self.server.cleanup()
+
+    def test_full_queue_answers_429_with_retry_after(self):
+        s = self.server
+        running = s.submit(long_orbit_spec("a"))
+        s.wait(running["id"], states=("RUNNING",))
+        queued = s.submit(long_orbit_spec("b"))
+        status, headers, error = s.request("POST", "/v1/jobs", long_orbit_spec("c"))
+        self.assertEqual(status, 429)
+        self.assertEqual(headers["Retry-After"], "1")
+        self.assertEqual(error["error"]["status"], "RESOURCE_EXHAUSTED")
+        for job in (queued, running):
+            s.request("POST", f"/v1/jobs/{job['id']}:cancel")
+        self.assertEqual(s.wait(running["id"])["state"], "JOB_STATE_CANCELLED")
+        self.assertEqual(s.request("POST", "/v1/jobs", example("orbit-leo-two-body-1orbit"))[0], 201)
+
+    def test_duration_above_the_server_limit_is_refused(self):
+        spec = example("orbit-leo-j2-1day")
+        spec["duration_s"] = 3e7
+        status, _, error = self.server.request("POST", "/v1/jobs", spec)
+        self.assertEqual(status, 400)
+        self.assertEqual(error["error"]["fields"][0]["path"], "duration_s")
+        self.assertIn("server limit", error["error"]["message"])
+
+
+class ConfigFileTest(unittest.TestCase):
+    def test_config_file_sets_options_and_flags_override_it(self):
+        server = OrbitlabServer()
+        try:
+            config = server.data_dir / "orbitlab.conf"
+            config.write_text('workers = 3\nqueue-capacity = 7\nmax-duration-s = 100\n'
+                              'http-listen = "127.0.0.1:1"\n')
+            # The harness's own --http-listen 127.0.0.1:0 comes after --config and wins.
+            server.extra_args = ["--config", str(config)]
+            server.start()
+            _, _, ready = server.request("GET", "/readyz")
+            self.assertEqual(ready["workers"], 3)
+            spec = example("orbit-leo-two-body-1orbit")
+            status, _, error = server.request("POST", "/v1/jobs", spec)
+            self.assertEqual(status, 400)
+            self.assertIn("server limit of 100 s", error["error"]["message"])
+        finally:
+            server.cleanup()
+
+
+if __name__ == "__main__":
+    unittest.main()

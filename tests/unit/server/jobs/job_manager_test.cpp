@@ -1,0 +1,190 @@
+#include "server/jobs/job_manager.h"
+
+#include <filesystem>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "server/store/sqlite_job_store.h"
+
+namespace orbitlab::server {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+v1::JobSpec orbit_spec(double duration_s, double interval_s, double step_s = 10) {
+  v1::JobSpec spec;
+  spec.set_name("test");
+  spec.set_duration_s(duration_s);
+  spec.set_sample_interval_s(interval_s);
+  v1::OrbitScenario* o = spec.mutable_orbit();
+  o->set_perigee_altitude_km(400);
+  o->set_apogee_altitude_km(450);
+  o->set_inclination_deg(63);
+  o->set_raan_deg(164);
+  o->set_arg_perigee_deg(53.5);
+  o->set_step_s(step_s);
+  return spec;
+}
+
+// About ten seconds of work on this machine: long enough to be caught running.
+v1::JobSpec long_spec() { return orbit_spec(200 * 86400.0, 86400, 1); }
+
+class JobManagerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("orbitlab-manager-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    store_ = std::make_unique<SqliteJobStore>(dir_ / "orbitlab.db");
+  }
+  void TearDown() override {
+    manager_.reset();
+    store_.reset();
+    fs::remove_all(dir_);
+  }
+  JobManager& start(unsigned workers = 1, std::size_t capacity = 16) {
+    JobManagerConfig config;
+    config.workers = workers;
+    config.queue_capacity = capacity;
+    manager_ = std::make_unique<JobManager>(*store_, metrics_, config);
+    manager_->start();
+    return *manager_;
+  }
+  v1::Job wait_for(const std::string& id, std::function<bool(const v1::Job&)> done,
+                   std::chrono::milliseconds timeout = 20s) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      v1::Job job = manager_->get(id);
+      if (done(job) || std::chrono::steady_clock::now() > deadline) return job;
+      std::this_thread::sleep_for(5ms);
+    }
+  }
+  static bool terminal(const v1::Job& j) {
+    return j.state() == v1::JOB_STATE_SUCCEEDED || j.state() == v1::JOB_STATE_FAILED ||
+           j.state() == v1::JOB_STATE_CANCELLED;
+  }
+  fs::path dir_;
+  Metrics metrics_;
+  std::unique_ptr<SqliteJobStore> store_;
+  std::unique_ptr<JobManager> manager_;
+};
+
+TEST_F(JobManagerTest, InvalidSpecIsRejectedWithFieldsAndNothingIsStored) {
+  JobManager& m = start();
+  v1::JobSpec spec = orbit_spec(-1, 60);
+  spec.mutable_orbit()->clear_apogee_altitude_km();
+  try {
+    m.submit(spec);
+    FAIL() << "accepted an invalid spec";
+  } catch (const JobError& e) {
+    EXPECT_EQ(e.code(), JobError::Code::kInvalidArgument);
+    ASSERT_EQ(e.fields().size(), 2u);
+    EXPECT_EQ(e.fields()[0].path, "duration_s");
+    EXPECT_EQ(e.fields()[1].path, "orbit.apogee_altitude_km");
+  }
+  EXPECT_TRUE(store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "").jobs.empty());
+}
+
+TEST_F(JobManagerTest, AcceptedJobIsDurableAndRunsToSuccessWithItsResult) {
+  JobManager& m = start();
+  const v1::Job accepted = m.submit(orbit_spec(3600, 60));
+  EXPECT_EQ(accepted.state(), v1::JOB_STATE_QUEUED);
+  ASSERT_TRUE(store_->get_job(accepted.id()).has_value());  // durable at acknowledgement
+  const v1::Job done = wait_for(accepted.id(), terminal);
+  ASSERT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error();
+  EXPECT_EQ(done.attempt(), 1u);
+  EXPECT_DOUBLE_EQ(done.progress(), 1.0);
+  const v1::Result result = m.result(accepted.id());
+  EXPECT_EQ(result.samples_size(), 61);
+  EXPECT_EQ(result.columns_size(), result.samples(0).values_size());
+  EXPECT_GT(result.summary_size(), 0);
+}
+
+TEST_F(JobManagerTest, CancelStopsARunningJobWithinASecond) {
+  JobManager& m = start();
+  const v1::Job job = m.submit(long_spec());
+  ASSERT_EQ(wait_for(job.id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; })
+                .state(),
+            v1::JOB_STATE_RUNNING);
+  const auto t0 = std::chrono::steady_clock::now();
+  m.cancel(job.id());
+  const v1::Job cancelled = wait_for(job.id(), terminal, 5s);
+  EXPECT_EQ(cancelled.state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+  EXPECT_EQ(store_->get_job(job.id())->state(), v1::JOB_STATE_CANCELLED);
+  try {
+    m.result(job.id());
+    FAIL() << "a cancelled job has a result";
+  } catch (const JobError& e) {
+    EXPECT_EQ(e.code(), JobError::Code::kFailedPrecondition);
+  }
+}
+
+TEST_F(JobManagerTest, FullQueueRefusesAndQueuedJobCanBeCancelled) {
+  JobManager& m = start(/*workers=*/1, /*capacity=*/1);
+  const v1::Job running = m.submit(long_spec());
+  wait_for(running.id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; });
+  const v1::Job queued = m.submit(long_spec());
+  try {
+    m.submit(long_spec());
+    FAIL() << "a full queue accepted a job";
+  } catch (const JobError& e) {
+    EXPECT_EQ(e.code(), JobError::Code::kQueueFull);
+  }
+  EXPECT_EQ(m.cancel(queued.id()).state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(m.queue_depth(), 0u);
+  m.cancel(running.id());
+  EXPECT_EQ(wait_for(running.id(), terminal).state(), v1::JOB_STATE_CANCELLED);
+  try {
+    m.cancel(running.id());
+    FAIL() << "cancelled a finished job twice";
+  } catch (const JobError& e) {
+    EXPECT_EQ(e.code(), JobError::Code::kFailedPrecondition);
+  }
+  EXPECT_THROW(m.get("no-such-job"), JobError);
+}
+
+TEST_F(JobManagerTest, RecoveryRerunsInterruptedJobsAndGivesUpAfterMaxAttempts) {
+  v1::Job interrupted;
+  interrupted.set_id("interrupted");
+  interrupted.set_state(v1::JOB_STATE_RUNNING);
+  interrupted.set_attempt(1);
+  interrupted.set_kind("orbit");
+  *interrupted.mutable_spec() = orbit_spec(600, 60);
+  store_->insert_job(interrupted);
+  v1::Job hopeless = interrupted;
+  hopeless.set_id("hopeless");
+  hopeless.set_attempt(3);
+  store_->insert_job(hopeless);
+
+  start();
+  const v1::Job rerun = wait_for("interrupted", terminal);
+  EXPECT_EQ(rerun.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(rerun.attempt(), 2u);
+  const v1::Job failed = manager_->get("hopeless");
+  EXPECT_EQ(failed.state(), v1::JOB_STATE_FAILED);
+  EXPECT_NE(failed.error().find("interrupted"), std::string::npos) << failed.error();
+}
+
+TEST_F(JobManagerTest, ShutdownPutsARunningJobBackInTheQueue) {
+  JobManager& m = start();
+  const v1::Job job = m.submit(long_spec());
+  wait_for(job.id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; });
+  const auto t0 = std::chrono::steady_clock::now();
+  m.shutdown(0ms);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  EXPECT_EQ(store_->get_job(job.id())->state(), v1::JOB_STATE_QUEUED);
+  try {
+    m.submit(orbit_spec(60, 60));
+    FAIL() << "accepted a job while shut down";
+  } catch (const JobError& e) {
+    EXPECT_EQ(e.code(), JobError::Code::kUnavailable);
+  }
+}
+
+}  // namespace
+}  // namespace orbitlab::server

@@ -1,0 +1,121 @@
+#include "server/store/sqlite_job_store.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+namespace orbitlab::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+class SqliteJobStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("orbitlab-store-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path db() const { return dir_ / "orbitlab.db"; }
+
+  static v1::Job job(const std::string& id, v1::JobState state = v1::JOB_STATE_QUEUED) {
+    v1::Job j;
+    j.set_id(id);
+    j.set_state(state);
+    j.set_kind("orbit");
+    j.mutable_spec()->set_duration_s(60);
+    return j;
+  }
+  fs::path dir_;
+};
+
+TEST_F(SqliteJobStoreTest, InsertedJobSurvivesReopening) {
+  {
+    SqliteJobStore store(db());
+    store.insert_job(job("a"));
+  }
+  SqliteJobStore reopened(db());
+  const auto j = reopened.get_job("a");
+  ASSERT_TRUE(j.has_value());
+  EXPECT_EQ(j->state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(j->spec().duration_s(), 60);
+  EXPECT_FALSE(reopened.get_job("b").has_value());
+}
+
+TEST_F(SqliteJobStoreTest, DuplicateIdIsRefused) {
+  SqliteJobStore store(db());
+  store.insert_job(job("a"));
+  EXPECT_THROW(store.insert_job(job("a")), StoreError);
+}
+
+TEST_F(SqliteJobStoreTest, CompleteStoresResultWithFinalState) {
+  SqliteJobStore store(db());
+  store.insert_job(job("a"));
+  v1::Job done = job("a", v1::JOB_STATE_SUCCEEDED);
+  v1::Result result;
+  result.set_job_id("a");
+  result.add_samples()->set_t_s(5);
+  store.complete_job(done, result);
+  EXPECT_EQ(store.get_job("a")->state(), v1::JOB_STATE_SUCCEEDED);
+  ASSERT_TRUE(store.get_result("a").has_value());
+  EXPECT_EQ(store.get_result("a")->samples(0).t_s(), 5);
+}
+
+TEST_F(SqliteJobStoreTest, CompleteOfUnknownJobStoresNothing) {
+  SqliteJobStore store(db());
+  v1::Result result;
+  EXPECT_THROW(store.complete_job(job("ghost", v1::JOB_STATE_SUCCEEDED), result), StoreError);
+  EXPECT_FALSE(store.get_result("ghost").has_value());  // rolled back with the failed update
+}
+
+TEST_F(SqliteJobStoreTest, ListsNewestFirstWithFilterAndPages) {
+  SqliteJobStore store(db());
+  for (int k = 0; k < 7; ++k) {
+    store.insert_job(job("j" + std::to_string(k),
+                         k % 2 ? v1::JOB_STATE_SUCCEEDED : v1::JOB_STATE_QUEUED));
+  }
+  JobPage first = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "");
+  ASSERT_EQ(first.jobs.size(), 3u);
+  EXPECT_EQ(first.jobs[0].id(), "j6");
+  EXPECT_FALSE(first.next_page_token.empty());
+  JobPage second = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, first.next_page_token);
+  EXPECT_EQ(second.jobs[0].id(), "j3");
+  JobPage third = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, second.next_page_token);
+  ASSERT_EQ(third.jobs.size(), 1u);
+  EXPECT_TRUE(third.next_page_token.empty());
+
+  JobPage succeeded = store.list_jobs(v1::JOB_STATE_SUCCEEDED, 10, "");
+  ASSERT_EQ(succeeded.jobs.size(), 3u);
+  for (const auto& j : succeeded.jobs) EXPECT_EQ(j.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_THROW(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "garbage"), std::invalid_argument);
+
+  EXPECT_EQ(store.count_by_state()[v1::JOB_STATE_QUEUED], 4);
+  const auto queued = store.jobs_in_state(v1::JOB_STATE_QUEUED);
+  ASSERT_EQ(queued.size(), 4u);
+  EXPECT_EQ(queued.front().id(), "j0");  // oldest first, for re-queueing
+}
+
+TEST_F(SqliteJobStoreTest, CorruptFileGivesAClearError) {
+  {
+    std::ofstream out(db(), std::ios::binary);
+    out << std::string(8192, 'x');
+  }
+  try {
+    SqliteJobStore store(db());
+    FAIL() << "a corrupt file was accepted";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("not usable"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(SqliteJobStoreTest, UsesWriteAheadLogging) {
+  SqliteJobStore store(db());
+  store.insert_job(job("a"));
+  EXPECT_TRUE(fs::exists(dir_ / "orbitlab.db-wal"));
+}
+
+}  // namespace
+}  // namespace orbitlab::server
