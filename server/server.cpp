@@ -108,7 +108,11 @@ void Server::stop() {
                config_.drain_timeout_s);
   if (rest_) rest_->stop();
   if (http_thread_.joinable()) http_thread_.join();
-  if (grpc_server_) grpc_server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  if (grpc_server_) {
+    // Health checkers see NOT_SERVING while the server drains.
+    if (auto* health = grpc_server_->GetHealthCheckService()) health->Shutdown();
+    grpc_server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  }
   if (manager_) {
     manager_->shutdown(std::chrono::milliseconds(static_cast<long>(config_.drain_timeout_s * 1000)));
   }
