@@ -1,5 +1,7 @@
 # The engine: a pure library (no I/O, no threads, no global state). Depends on Eigen only.
 add_library(orbitlab_engine STATIC
+  core/time.cpp
+  core/frames.cpp
   environment/gravity.cpp
   orbit/kepler.cpp
   scenario/run.cpp

@@ -3,6 +3,8 @@ include(GoogleTest)
 
 # One executable per layer keeps link time low on a 2-core machine.
 add_executable(engine_unit_tests
+  unit/engine/core/time_test.cpp
+  unit/engine/core/frames_test.cpp
   unit/engine/orbit/kepler_test.cpp
   unit/engine/environment/gravity_test.cpp
   unit/engine/scenario/orbit_scenario_test.cpp)
