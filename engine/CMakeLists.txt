@@ -1,10 +1,32 @@
 # The engine: a pure library (no I/O, no threads, no global state). Depends on Eigen only.
+# Reference data (engine/environment/data, copied from shared/data with provenance) is embedded
+# as text in generated sources; models parse it when they are built.
+set(ORBITLAB_ENGINE_GEN ${CMAKE_CURRENT_BINARY_DIR}/generated)
+function(orbitlab_embed_text source symbol output)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${source})
+  file(READ ${source} text)
+  file(CONFIGURE OUTPUT ${output} CONTENT
+"// Generated from ${source} by engine/CMakeLists.txt; do not edit.
+#include <string_view>
+namespace orbitlab::environment {
+extern const std::string_view ${symbol};
+const std::string_view ${symbol} = R\"orbitlab_data(@text@)orbitlab_data\";
+}  // namespace orbitlab::environment
+" @ONLY)
+endfunction()
+orbitlab_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/environment/data/earth_gravity_egm96_n70.csv
+  kEgm96CoefficientsCsv ${ORBITLAB_ENGINE_GEN}/egm96_data.cpp)
+
 add_library(orbitlab_engine STATIC
   core/time.cpp
   core/frames.cpp
   environment/gravity.cpp
+  environment/spherical_harmonics.cpp
+  ${ORBITLAB_ENGINE_GEN}/egm96_data.cpp
   orbit/kepler.cpp
   scenario/run.cpp
   scenario/orbit_scenario.cpp)
 target_include_directories(orbitlab_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(orbitlab_engine PUBLIC Eigen3::Eigen)
+# The gravity recursion is the engine's hottest loop (issue target: 16x16 in <= 1 us).
+set_source_files_properties(environment/spherical_harmonics.cpp PROPERTIES COMPILE_OPTIONS -O3)

@@ -7,6 +7,7 @@ add_executable(engine_unit_tests
   unit/engine/core/frames_test.cpp
   unit/engine/orbit/kepler_test.cpp
   unit/engine/environment/gravity_test.cpp
+  unit/engine/environment/spherical_harmonics_test.cpp
   unit/engine/scenario/orbit_scenario_test.cpp)
 target_link_libraries(engine_unit_tests PRIVATE orbitlab_engine GTest::gmock GTest::gtest_main)
 gtest_discover_tests(engine_unit_tests PROPERTIES LABELS unit)

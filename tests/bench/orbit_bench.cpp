@@ -5,6 +5,7 @@
 #include <span>
 
 #include "engine/environment/gravity.h"
+#include "engine/environment/spherical_harmonics.h"
 #include "engine/scenario/orbit_scenario.h"
 
 namespace {
@@ -21,6 +22,28 @@ void BM_GravityAcceleration(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_GravityAcceleration)->Arg(0)->Arg(1);
+
+// Target of the engine-foundation issue: 16x16 acceleration <= 1 us per call on this machine.
+void BM_SphericalHarmonicAcceleration(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const environment::SphericalHarmonicGravity g(environment::egm96_coefficients(n), n, n);
+  Eigen::Vector3d r(6.0e6, 2.0e6, 2.5e6);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(g.acceleration(r));
+    r.x() += 1e-3;
+  }
+}
+BENCHMARK(BM_SphericalHarmonicAcceleration)->Arg(2)->Arg(8)->Arg(16)->Arg(70);
+
+void BM_SphericalHarmonicGradient(benchmark::State& state) {
+  const environment::SphericalHarmonicGravity g(environment::egm96_coefficients(16), 16, 16);
+  Eigen::Vector3d r(6.0e6, 2.0e6, 2.5e6);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(g.acceleration_gradient(r));
+    r.x() += 1e-3;
+  }
+}
+BENCHMARK(BM_SphericalHarmonicGradient);
 
 struct NullSink final : scenario::SampleSink {
   void on_columns(const std::vector<scenario::ColumnInfo>&) override {}
