@@ -206,11 +206,55 @@ function buildCharts() {
   }
 }
 
+// Equirectangular map: longitude -180..180 to x, latitude 90..-90 to y, a 30 deg grid, and the
+// track as a line that breaks where it wraps around the date line.
+function drawGroundTrack() {
+  const names = view.columns.map((c) => c.name);
+  const lat = view.series[names.indexOf('latitude')];
+  const lon = view.series[names.indexOf('longitude')];
+  const panel = $('ground-panel');
+  if (!lat || !lon) { panel.hidden = true; return; }
+  panel.hidden = false;
+  const canvas = $('ground-track');
+  const ctx = canvas.getContext('2d');
+  const w = canvas.width, h = canvas.height;
+  const x = (deg) => ((deg + 180) / 360) * w;
+  const y = (deg) => ((90 - deg) / 180) * h;
+  ctx.clearRect(0, 0, w, h);
+  ctx.strokeStyle = '#2a3440';
+  ctx.lineWidth = 1;
+  ctx.fillStyle = '#8a99a8';
+  ctx.font = '11px sans-serif';
+  for (let g = -180; g <= 180; g += 30) {
+    ctx.beginPath(); ctx.moveTo(x(g), 0); ctx.lineTo(x(g), h); ctx.stroke();
+    if (g > -180 && g < 180) ctx.fillText(`${g}°`, x(g) + 2, h - 4);
+  }
+  for (let g = -90; g <= 90; g += 30) {
+    ctx.beginPath(); ctx.moveTo(0, y(g)); ctx.lineTo(w, y(g)); ctx.stroke();
+    if (g > -90 && g < 90) ctx.fillText(`${g}°`, 2, y(g) - 2);
+  }
+  ctx.strokeStyle = '#4ea1ff';
+  ctx.lineWidth = 1.5;
+  ctx.beginPath();
+  for (let k = 0; k < lat.length; k++) {
+    const jump = k > 0 && Math.abs(lon[k] - lon[k - 1]) > 180;
+    if (k === 0 || jump) ctx.moveTo(x(lon[k]), y(lat[k])); else ctx.lineTo(x(lon[k]), y(lat[k]));
+  }
+  ctx.stroke();
+  if (lat.length) {
+    const last = lat.length - 1;
+    ctx.fillStyle = '#f0b429';
+    ctx.beginPath(); ctx.arc(x(lon[last]), y(lat[last]), 4, 0, 2 * Math.PI); ctx.fill();
+  }
+  canvas.dataset.points = String(lat.length);
+}
+
 function scheduleRedraw() {
   if (view.redraw) return;
   view.redraw = requestAnimationFrame(() => {
     view.redraw = 0;
     for (const [k, chart] of view.charts) chart.setData([view.t, view.series[k]]);
+    drawGroundTrack();
     $('job-points').textContent = `${view.t.length} points`;
     $('job-points').dataset.count = String(view.t.length);
   });
@@ -259,6 +303,7 @@ function showJob(id) {
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
+  $('ground-panel').hidden = true;
   $('plots').replaceChildren();
   $('plot-controls').replaceChildren();
   $('job-points').textContent = '';

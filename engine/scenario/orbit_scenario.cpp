@@ -8,6 +8,9 @@
 #include <Eigen/Core>
 
 #include "engine/core/constants.h"
+#include "engine/core/frames.h"
+#include "engine/core/time.h"
+#include "engine/environment/spherical_harmonics.h"
 #include "engine/integrate/rk4.h"
 
 namespace orbitlab::scenario {
@@ -116,10 +119,53 @@ void validate_size(const OrbitScenarioInput& in, std::vector<FieldError>& errors
   size_ok = true;
 }
 
-// Specific orbital energy v^2/2 - U, conserved by both gravity models in the inertial frame
-// (the J2 field is axially symmetric and the frame does not rotate).
-double specific_energy(const environment::GravityModel& g, const State6& x) {
-  return 0.5 * x.tail<3>().squaredNorm() - g.potential(x.head<3>());
+// The Earth's gravity in the inertial frame. The harmonic field is evaluated Earth-fixed at the
+// rotation angle theta(t) = GMST(epoch) + w_E t (UT1 = UTC; GMST's own rate differs from w_E by
+// 1e-7 relative, far below the field's accuracy).
+class EarthGravity {
+ public:
+  EarthGravity(const OrbitScenarioInput& in, double theta0_rad) : theta0_(theta0_rad) {
+    if (in.gravity == OrbitGravity::kSphericalHarmonics) {
+      const int degree = in.gravity_degree.value_or(kDefaultGravityDegree);
+      const int order = in.gravity_order.value_or(degree);
+      harmonic_.emplace(environment::egm96_coefficients(degree), degree, order);
+    } else {
+      inertial_ = environment::make_gravity(environment::earth_gravity_settings(
+          in.gravity == OrbitGravity::kPointMass ? environment::GravityKind::kPointMass
+                                                 : environment::GravityKind::kJ2));
+    }
+  }
+  double mu() const { return harmonic_ ? harmonic_->mu() : inertial_->mu(); }
+  double rotation_angle(double t) const { return theta0_ + frames::kEarthRotationRate_rad_s * t; }
+  Eigen::Matrix3d eci_to_ecef(double t) const {
+    const double theta = rotation_angle(t);
+    Eigen::Matrix3d m;
+    m << std::cos(theta), std::sin(theta), 0, -std::sin(theta), std::cos(theta), 0, 0, 0, 1;
+    return m;
+  }
+  Vector3d acceleration(double t, const Vector3d& r_eci) const {
+    if (!harmonic_) return inertial_->acceleration(r_eci);
+    const Eigen::Matrix3d to_ecef = eci_to_ecef(t);
+    return to_ecef.transpose() * harmonic_->acceleration(to_ecef * r_eci);
+  }
+  // The conserved energy integral (see orbit_scenario.h).
+  double energy_integral(double t, const State6& x) const {
+    const Vector3d r = x.head<3>(), v = x.tail<3>();
+    if (!harmonic_) return 0.5 * v.squaredNorm() - inertial_->potential(r);
+    const double h_z = r.x() * v.y() - r.y() * v.x();
+    return 0.5 * v.squaredNorm() - harmonic_->potential(eci_to_ecef(t) * r) -
+           frames::kEarthRotationRate_rad_s * h_z;
+  }
+
+ private:
+  double theta0_;
+  std::unique_ptr<environment::GravityModel> inertial_;
+  std::optional<environment::SphericalHarmonicGravity> harmonic_;
+};
+
+double initial_rotation_angle(const OrbitScenarioInput& in) {
+  const std::string epoch = in.epoch_utc.empty() ? kDefaultEpochUtc : in.epoch_utc;
+  return time::greenwich_mean_sidereal_angle_rad(time::julian_date(time::parse_iso8601(epoch)));
 }
 
 }  // namespace
@@ -151,6 +197,30 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& in,
         errors.push_back({"orbit.step_s", "too large: RK4 needs at least 20 steps per "
                                           "revolution (period " + describe(period) + " s)"});
       }
+    }
+  }
+  if (in.gravity == OrbitGravity::kSphericalHarmonics) {
+    const int degree = in.gravity_degree.value_or(kDefaultGravityDegree);
+    if (degree < 0 || degree > environment::kEgm96MaxDegree) {
+      errors.push_back({"orbit.gravity_degree",
+                        "must be in 0.." + std::to_string(environment::kEgm96MaxDegree) +
+                            " (EGM96 as compiled in)"});
+    } else if (in.gravity_order && (*in.gravity_order < 0 || *in.gravity_order > degree)) {
+      errors.push_back({"orbit.gravity_order", "must be in 0..gravity_degree (" +
+                                                   std::to_string(degree) + ")"});
+    }
+  } else if (in.gravity_degree || in.gravity_order) {
+    errors.push_back({in.gravity_degree ? "orbit.gravity_degree" : "orbit.gravity_order",
+                      "applies only with gravity GRAVITY_SPHERICAL_HARMONICS"});
+  }
+  if (!in.epoch_utc.empty()) {
+    try {
+      const auto date = time::parse_iso8601(in.epoch_utc);
+      if (date.year < 1900 || date.year > 2199) {
+        errors.push_back({"orbit.epoch_utc", "must lie between 1900 and 2199"});
+      }
+    } catch (const std::invalid_argument& e) {
+      errors.push_back({"orbit.epoch_utc", e.what()});
     }
   }
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
@@ -190,6 +260,8 @@ std::vector<ColumnInfo> orbit_columns() {
           {"raan", "deg"},
           {"arg_perigee", "deg"},
           {"arg_latitude", "deg"},
+          {"latitude", "deg"},
+          {"longitude", "deg"},
           {"energy_drift", "1"}};
 }
 
@@ -198,20 +270,20 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   if (!validate_orbit_scenario(in, timing, JobLimits{}).empty()) {
     throw std::invalid_argument("orbit scenario input is invalid");
   }
-  const auto gravity = environment::make_gravity(environment::earth_gravity_settings(in.gravity));
-  const double mu = gravity->mu();
+  const EarthGravity gravity(in, initial_rotation_angle(in));
+  const double mu = gravity.mu();
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
 
   const orbit::CartesianState s0 = orbit::state_from_elements(initial_elements(in), mu);
   State6 x;
   x << s0.r_m, s0.v_m_s;
-  const auto derivative = [&gravity](double, const State6& y) {
+  const auto derivative = [&gravity](double t, const State6& y) {
     State6 dy;
-    dy << y.tail<3>(), gravity->acceleration(y.head<3>());
+    dy << y.tail<3>(), gravity.acceleration(t, y.head<3>());
     return dy;
   };
 
-  const double energy0 = specific_energy(*gravity, x);
+  const double energy0 = gravity.energy_integral(0.0, x);
   const auto columns = orbit_columns();
   sink.on_columns(columns);
   std::vector<double> row(columns.size());
@@ -246,7 +318,9 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       raan_unwrapped += std::remainder(el.raan_rad - previous_raan, 2 * kPi);
       previous_raan = el.raan_rad;
     }
-    const double drift = (specific_energy(*gravity, x) - energy0) / std::abs(energy0);
+    const double drift = (gravity.energy_integral(t, x) - energy0) / std::abs(energy0);
+    const frames::Spherical ground =
+        frames::spherical_from_cartesian(gravity.eci_to_ecef(t) * Vector3d(x.head<3>()));
     max_abs_drift = std::max(max_abs_drift, std::abs(drift));
     row = {x[0] / kKm,
            x[1] / kKm,
@@ -261,6 +335,8 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
            el.raan_rad * kRadToDeg,
            el.arg_perigee_rad * kRadToDeg,
            el.arg_latitude_rad * kRadToDeg,
+           ground.latitude_rad * kRadToDeg,
+           ground.longitude_rad * kRadToDeg,
            drift};
     sink.on_sample(t_sample, row);
     control.on_progress(t_sample / timing.duration_s);
@@ -276,7 +352,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       {"final_arg_perigee", el.arg_perigee_rad * kRadToDeg, "deg"},
       {"final_arg_latitude", el.arg_latitude_rad * kRadToDeg, "deg"},
       {"final_altitude", (x.head<3>().norm() - constants::kEarthEquatorialRadius_m) / kKm, "km"},
-      {"relative_energy_drift", (specific_energy(*gravity, x) - energy0) / std::abs(energy0), "1"},
+      {"relative_energy_drift", (gravity.energy_integral(t, x) - energy0) / std::abs(energy0), "1"},
       {"max_abs_relative_energy_drift", max_abs_drift, "1"},
       {"raan_drift_rate", (raan_unwrapped - initial_raan) * kRadToDeg / days, "deg/day"},
   };

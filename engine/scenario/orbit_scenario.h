@@ -5,6 +5,7 @@
 // everything past validation is SI.
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "engine/environment/gravity.h"
@@ -12,6 +13,8 @@
 #include "engine/scenario/run.h"
 
 namespace orbitlab::scenario {
+
+enum class OrbitGravity { kPointMass, kJ2, kSphericalHarmonics };
 
 struct OrbitScenarioInput {
   // Size: both apsis altitudes (above the WGS-84 equatorial radius), or a and e.
@@ -23,16 +26,26 @@ struct OrbitScenarioInput {
   double raan_deg = 0;
   double arg_perigee_deg = 0;
   double initial_arg_latitude_deg = 0;
-  environment::GravityKind gravity = environment::GravityKind::kJ2;
+  OrbitGravity gravity = OrbitGravity::kJ2;
+  std::optional<int> gravity_degree;  // spherical harmonics only; default kDefaultGravityDegree
+  std::optional<int> gravity_order;   // default = degree
   std::optional<double> step_s;
+  std::string epoch_utc;              // ISO 8601 UTC; empty = J2000.0
 };
 
 inline constexpr double kDefaultOrbitStep_s = 10.0;
+inline constexpr int kDefaultGravityDegree = 16;
+inline constexpr const char* kDefaultEpochUtc = "2000-01-01T12:00:00Z";
 
 // Errors use paths under "orbit." (the JSON field names). Empty means valid.
 std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& input,
                                                 const JobTiming& timing,
                                                 const JobLimits& limits);
+
+// Conserved energy integral of the chosen field: the specific energy v^2/2 - U for the point-mass
+// and J2 fields (static and axially symmetric in the inertial frame) and the Jacobi integral
+// v^2/2 - U - w_E . (r x v) for the Earth-fixed harmonic field (uniformly rotating). The sampled
+// `energy_drift` is its relative change, a direct measure of integration error.
 
 // Initial osculating elements in SI; input must be valid.
 orbit::KeplerElements initial_elements(const OrbitScenarioInput& input);

@@ -1,5 +1,6 @@
 #include "server/jobs/scenario_runner.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "engine/scenario/orbit_scenario.h"
@@ -26,10 +27,20 @@ scenario::OrbitScenarioInput orbit_input(const v1::OrbitScenario& o) {
   in.raan_deg = o.raan_deg();
   in.arg_perigee_deg = o.arg_perigee_deg();
   in.initial_arg_latitude_deg = o.initial_arg_latitude_deg();
-  in.gravity = o.gravity() == v1::OrbitScenario::GRAVITY_POINT_MASS
-                   ? environment::GravityKind::kPointMass
-                   : environment::GravityKind::kJ2;
+  switch (o.gravity()) {
+    case v1::OrbitScenario::GRAVITY_POINT_MASS:
+      in.gravity = scenario::OrbitGravity::kPointMass;
+      break;
+    case v1::OrbitScenario::GRAVITY_SPHERICAL_HARMONICS:
+      in.gravity = scenario::OrbitGravity::kSphericalHarmonics;
+      break;
+    default:
+      in.gravity = scenario::OrbitGravity::kJ2;
+  }
+  if (o.has_gravity_degree()) in.gravity_degree = static_cast<int>(std::min(o.gravity_degree(), 100000u));
+  if (o.has_gravity_order()) in.gravity_order = static_cast<int>(std::min(o.gravity_order(), 100000u));
   in.step_s = optional_field(o.has_step_s(), o.step_s());
+  in.epoch_utc = o.epoch_utc();
   return in;
 }
 

@@ -44,6 +44,8 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   await page.waitForSelector('[data-testid=job-state].SUCCEEDED', { timeout: 30000 });
   // The preset samples every 60 s over a day: 1441 points, all of which reach the plot.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
+  // The ground track is drawn from the latitude/longitude columns, every sample.
+  await page.waitForFunction(() => document.querySelector('[data-testid=ground-track]').dataset.points === '1441');
   const plots = await page.locator('[data-testid=plots] .plot canvas').count();
   assert.ok(plots >= 3, `expected at least 3 plots, got ${plots}`);
   await page.waitForSelector('[data-testid=summary-table] tr');
