@@ -20,6 +20,7 @@ orbitlab_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/environment/data/earth_gravity_e
 add_library(orbitlab_engine STATIC
   core/time.cpp
   core/frames.cpp
+  environment/ephemeris.cpp
   environment/gravity.cpp
   environment/spherical_harmonics.cpp
   ${ORBITLAB_ENGINE_GEN}/egm96_data.cpp

@@ -6,6 +6,7 @@ add_executable(engine_unit_tests
   unit/engine/core/time_test.cpp
   unit/engine/core/frames_test.cpp
   unit/engine/orbit/kepler_test.cpp
+  unit/engine/environment/ephemeris_test.cpp
   unit/engine/environment/gravity_test.cpp
   unit/engine/environment/spherical_harmonics_test.cpp
   unit/engine/scenario/orbit_scenario_test.cpp)

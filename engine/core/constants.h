@@ -17,4 +17,7 @@ inline constexpr double kEarthJ2 = 1.0826266836e-3;
 // (S0 quotes altitudes above 6378.137 km, see spec/physics.md Part A).
 inline constexpr double kEarthEquatorialRadius_m = 6378137.0;
 
+// IAU 2012 astronomical unit.
+inline constexpr double kAstronomicalUnit_m = 149597870700.0;
+
 }  // namespace orbitlab::constants

@@ -1,0 +1,30 @@
+#pragma once
+// Low-precision analytic Sun and Moon (Montenbruck & Gill, "Satellite Orbits", sec. 3.3.2,
+// eqs. 3.43-3.49; the same numbers as shared/data/sun_moon_lowprecision_mg.csv).
+// Geocentric positions in metres, in the mean equator and equinox of date (the engine's ECI):
+// ecliptic longitude + 1.3972 deg T for precession, rotated by the J2000 obliquity (the change
+// of obliquity, 47" per century, is below the series' accuracy).
+// Stated accuracy (M&G): Sun ~0.1-0.2 % in position (~1'), Moon a few ' and a few hundred km.
+
+#include <Eigen/Core>
+
+#include "engine/core/time.h"
+
+namespace orbitlab::environment {
+
+struct EclipticPosition {
+  double longitude_rad;  // of date
+  double latitude_rad;
+  double distance_m;
+};
+
+EclipticPosition sun_ecliptic(const time::JulianDate& tt);
+EclipticPosition moon_ecliptic(const time::JulianDate& tt);
+
+Eigen::Vector3d sun_position_eci(const time::JulianDate& tt);
+Eigen::Vector3d moon_position_eci(const time::JulianDate& tt);
+
+// Ecliptic (of date, J2000 obliquity) to equatorial (of date).
+Eigen::Vector3d equatorial_from_ecliptic(const EclipticPosition& p);
+
+}  // namespace orbitlab::environment

@@ -1,0 +1,52 @@
+#include "engine/environment/ephemeris.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "engine/core/constants.h"
+
+namespace orbitlab::environment {
+namespace {
+
+using constants::kRadToDeg;
+
+double wrap_deg(double rad) {
+  const double deg = std::fmod(rad * kRadToDeg, 360.0);
+  return deg < 0 ? deg + 360.0 : deg;
+}
+
+time::JulianDate jd(double value) { return time::JulianDate::normalised(std::floor(value), value - std::floor(value)); }
+
+// shared/data README section 4 (values computed from the series, "of date"), with Meeus
+// examples 47.a (Moon, 1992-04-12 0h TT: lambda 133.162655, beta -3.229126, 368409.7 km) and
+// 25.a (Sun, 1992-10-13 0h TT: 199.90988 geometric, 0.99766 AU). The series' own values are
+// matched to their printed digits; the comparison with Meeus uses the series' stated accuracy.
+TEST(Ephemeris, MoonMatchesTheSeriesAndMeeusExample47a) {
+  const EclipticPosition moon = moon_ecliptic(jd(2448724.5));
+  EXPECT_NEAR(wrap_deg(moon.longitude_rad), 133.15740, 1e-5);
+  EXPECT_NEAR(moon.latitude_rad * kRadToDeg, -3.22691, 1e-5);
+  EXPECT_NEAR(moon.distance_m / 1e3, 368461.0, 0.1);
+  EXPECT_NEAR(wrap_deg(moon.longitude_rad), 133.162655, 20.0 / 3600);  // 20" (M&G: a few ')
+  EXPECT_NEAR(moon.latitude_rad * kRadToDeg, -3.229126, 10.0 / 3600);
+  EXPECT_NEAR(moon.distance_m / 1e3, 368409.7, 100.0);
+}
+
+TEST(Ephemeris, SunMatchesTheSeriesAndMeeusExample25a) {
+  const EclipticPosition sun = sun_ecliptic(jd(2448908.5));
+  EXPECT_NEAR(wrap_deg(sun.longitude_rad), 199.93260, 1e-5);
+  EXPECT_NEAR(sun.distance_m / 1e3, 149248452, 1.0);
+  EXPECT_NEAR(wrap_deg(sun.longitude_rad), 199.90988, 100.0 / 3600);  // 82" found, M&G ~1'
+  EXPECT_NEAR(sun.distance_m / constants::kAstronomicalUnit_m, 0.99766, 2e-4);
+}
+
+// EME2000 vectors at J2000.0 (README section 4): of date = J2000 at T = 0.
+TEST(Ephemeris, EquatorialVectorsAtJ2000) {
+  const Eigen::Vector3d moon = moon_position_eci(jd(2451545.0)) / 1e3;
+  const Eigen::Vector3d sun = sun_position_eci(jd(2451545.0)) / 1e3;
+  EXPECT_LT((moon - Eigen::Vector3d(-291490.8, -266631.6, -76099.2)).norm(), 0.5);
+  EXPECT_LT((sun - Eigen::Vector3d(26507201, -132753639, -57555747)).norm(), 5.0);
+}
+
+}  // namespace
+}  // namespace orbitlab::environment
