@@ -14,8 +14,17 @@ const std::string_view ${symbol} = R\"orbitlab_data(@text@)orbitlab_data\";
 }  // namespace orbitlab::environment
 " @ONLY)
 endfunction()
-orbitlab_embed_text(${CMAKE_CURRENT_SOURCE_DIR}/environment/data/earth_gravity_egm96_n70.csv
+set(ORBITLAB_ENGINE_DATA ${CMAKE_CURRENT_SOURCE_DIR}/environment/data)
+orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/earth_gravity_egm96_n70.csv
   kEgm96CoefficientsCsv ${ORBITLAB_ENGINE_GEN}/egm96_data.cpp)
+orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/gost_r_25645_166_2004_coefficients.csv
+  kGostCoefficientsCsv ${ORBITLAB_ENGINE_GEN}/gost_coefficients_data.cpp)
+orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/gost_r_25645_166_2004_table1_A_doy.csv
+  kGostSemiannualCsv ${ORBITLAB_ENGINE_GEN}/gost_semiannual_data.cpp)
+orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/gost_r_25645_166_2004_tableA1_ap_kp.csv
+  kGostApKpCsv ${ORBITLAB_ENGINE_GEN}/gost_ap_kp_data.cpp)
+orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/density_exponential_vallado.csv
+  kExponentialAtmosphereCsv ${ORBITLAB_ENGINE_GEN}/exponential_atmosphere_data.cpp)
 
 add_library(orbitlab_engine STATIC
   core/time.cpp
@@ -24,6 +33,11 @@ add_library(orbitlab_engine STATIC
   environment/gravity.cpp
   environment/spherical_harmonics.cpp
   ${ORBITLAB_ENGINE_GEN}/egm96_data.cpp
+  ${ORBITLAB_ENGINE_GEN}/gost_coefficients_data.cpp
+  ${ORBITLAB_ENGINE_GEN}/gost_semiannual_data.cpp
+  ${ORBITLAB_ENGINE_GEN}/gost_ap_kp_data.cpp
+  ${ORBITLAB_ENGINE_GEN}/exponential_atmosphere_data.cpp
+  environment/atmosphere.cpp
   orbit/kepler.cpp
   scenario/run.cpp
   scenario/orbit_scenario.cpp)
