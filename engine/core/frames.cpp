@@ -84,4 +84,32 @@ Spherical spherical_from_cartesian(const Vector3d& r) {
   return {std::atan2(r.z(), std::hypot(r.x(), r.y())), std::atan2(r.y(), r.x()), r.norm()};
 }
 
+namespace {
+constexpr double kWgs84A_m = 6378137.0;
+constexpr double kWgs84F = 1.0 / 298.257223563;
+constexpr double kWgs84E2 = kWgs84F * (2 - kWgs84F);
+}  // namespace
+
+Geodetic geodetic_from_ecef(const Vector3d& r) {
+  const double p = std::hypot(r.x(), r.y());
+  Geodetic g{0, std::atan2(r.y(), r.x()), 0};
+  double lat = std::atan2(r.z(), p * (1 - kWgs84E2));
+  for (int k = 0; k < 5; ++k) {
+    const double s = std::sin(lat), c = std::cos(lat);
+    const double n = kWgs84A_m / std::sqrt(1 - kWgs84E2 * s * s);
+    // Height from whichever of p, z is better conditioned at this latitude.
+    g.height_m = std::abs(c) > 0.7 ? p / c - n : r.z() / s - n * (1 - kWgs84E2);
+    lat = std::atan2(r.z(), p * (1 - kWgs84E2 * n / (n + g.height_m)));
+  }
+  g.latitude_rad = lat;
+  return g;
+}
+
+Vector3d ecef_from_geodetic(const Geodetic& g) {
+  const double s = std::sin(g.latitude_rad), c = std::cos(g.latitude_rad);
+  const double n = kWgs84A_m / std::sqrt(1 - kWgs84E2 * s * s);
+  return Vector3d((n + g.height_m) * c * std::cos(g.longitude_rad),
+                  (n + g.height_m) * c * std::sin(g.longitude_rad), (n * (1 - kWgs84E2) + g.height_m) * s);
+}
+
 }  // namespace orbitlab::frames

@@ -46,4 +46,15 @@ struct Spherical {
 };
 Spherical spherical_from_cartesian(const Eigen::Vector3d& r);
 
+// Geodetic coordinates on the WGS-84 ellipsoid (a = 6378137 m, f = 1/298.257223563).
+struct Geodetic {
+  double latitude_rad;
+  double longitude_rad;
+  double height_m;
+};
+// Iterative (Bowring-type) inversion; converges to < 1 mm in height within 4 iterations from
+// the surface to beyond GEO.
+Geodetic geodetic_from_ecef(const Eigen::Vector3d& r_ecef);
+Eigen::Vector3d ecef_from_geodetic(const Geodetic& g);
+
 }  // namespace orbitlab::frames

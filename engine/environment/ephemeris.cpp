@@ -69,4 +69,10 @@ Eigen::Vector3d moon_position_eci(const time::JulianDate& tt) {
   return equatorial_from_ecliptic(moon_ecliptic(tt));
 }
 
+Eigen::Vector3d third_body_acceleration(double mu, const Eigen::Vector3d& r_body,
+                                        const Eigen::Vector3d& r) {
+  const Eigen::Vector3d d = r_body - r;
+  return mu * (d / std::pow(d.norm(), 3) - r_body / std::pow(r_body.norm(), 3));
+}
+
 }  // namespace orbitlab::environment

@@ -27,4 +27,12 @@ Eigen::Vector3d moon_position_eci(const time::JulianDate& tt);
 // Ecliptic (of date, J2000 obliquity) to equatorial (of date).
 Eigen::Vector3d equatorial_from_ecliptic(const EclipticPosition& p);
 
+inline constexpr double kSunMu_m3_s2 = 1.32712440018e20;  // DE430
+inline constexpr double kMoonMu_m3_s2 = 4.9028000661e12;  // DE430
+
+// Perturbing acceleration of a third body on a satellite at r (both geocentric), in the form of
+// S1: direct minus indirect term, a = mu_b [(r_b - r)/|r_b - r|^3 - r_b/|r_b|^3].
+Eigen::Vector3d third_body_acceleration(double mu_body, const Eigen::Vector3d& r_body,
+                                        const Eigen::Vector3d& r);
+
 }  // namespace orbitlab::environment

@@ -6,10 +6,12 @@
 #include <stdexcept>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "engine/core/constants.h"
 #include "engine/core/frames.h"
 #include "engine/core/time.h"
+#include "engine/environment/ephemeris.h"
 #include "engine/environment/spherical_harmonics.h"
 #include "engine/integrate/rk4.h"
 
@@ -163,10 +165,63 @@ class EarthGravity {
   std::optional<environment::SphericalHarmonicGravity> harmonic_;
 };
 
-double initial_rotation_angle(const OrbitScenarioInput& in) {
-  const std::string epoch = in.epoch_utc.empty() ? kDefaultEpochUtc : in.epoch_utc;
-  return time::greenwich_mean_sidereal_angle_rad(time::julian_date(time::parse_iso8601(epoch)));
+time::JulianDate epoch_of(const OrbitScenarioInput& in) {
+  return time::julian_date(time::parse_iso8601(in.epoch_utc.empty() ? kDefaultEpochUtc : in.epoch_utc));
 }
+
+double initial_rotation_angle(const OrbitScenarioInput& in) {
+  return time::greenwich_mean_sidereal_angle_rad(epoch_of(in));
+}
+
+// Drag in an atmosphere co-rotating with the Earth, and Sun/Moon attraction. The TT - UTC offset
+// is taken at the epoch (a leap second during a run shifts the ephemerides by 1 s: negligible).
+class Perturbations {
+ public:
+  Perturbations(const OrbitScenarioInput& in, const EarthGravity& earth)
+      : earth_(earth), epoch_utc_(epoch_of(in)), sun_(in.sun_gravity), moon_(in.moon_gravity) {
+    tt_minus_utc_s_ = time::tai_minus_utc_s(epoch_utc_) + time::kTTMinusTAI_s;
+    if (in.drag) {
+      environment::AtmosphereSettings settings;
+      settings.kind = in.drag->atmosphere;
+      settings.weather = {in.drag->f10_7_sfu, in.drag->f81_sfu, environment::kp_from_ap(in.drag->ap),
+                          false};
+      atmosphere_ = environment::make_atmosphere(settings);
+      cd_area_over_mass_ = in.drag->cd_area_over_mass_m2_kg;
+    }
+  }
+  bool active() const { return atmosphere_ || sun_ || moon_; }
+
+  Vector3d acceleration(double t, const Vector3d& r, const Vector3d& v) const {
+    Vector3d a = Vector3d::Zero();
+    const time::JulianDate tt = epoch_utc_.plus_seconds(t + tt_minus_utc_s_);
+    Vector3d sun_position = Vector3d::Zero();
+    if (atmosphere_ || sun_) sun_position = environment::sun_position_eci(tt);
+    if (sun_) a += environment::third_body_acceleration(environment::kSunMu_m3_s2, sun_position, r);
+    if (moon_) {
+      a += environment::third_body_acceleration(environment::kMoonMu_m3_s2,
+                                                environment::moon_position_eci(tt), r);
+    }
+    if (atmosphere_) {
+      const Eigen::Matrix3d to_ecef = earth_.eci_to_ecef(t);
+      const Vector3d r_ecef = to_ecef * r;
+      environment::AtmosphereQuery q{r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
+                                     epoch_utc_.plus_seconds(t), sun_position,
+                                     earth_.rotation_angle(t)};
+      const double rho = atmosphere_->density(q);
+      const Vector3d v_rel = v - Vector3d(0, 0, frames::kEarthRotationRate_rad_s).cross(r);
+      a -= 0.5 * rho * cd_area_over_mass_ * v_rel.norm() * v_rel;
+    }
+    return a;
+  }
+
+ private:
+  const EarthGravity& earth_;
+  time::JulianDate epoch_utc_;
+  double tt_minus_utc_s_ = 0;
+  bool sun_, moon_;
+  std::unique_ptr<environment::AtmosphereModel> atmosphere_;
+  double cd_area_over_mass_ = 0;
+};
 
 }  // namespace
 
@@ -213,11 +268,35 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& in,
     errors.push_back({in.gravity_degree ? "orbit.gravity_degree" : "orbit.gravity_order",
                       "applies only with gravity GRAVITY_SPHERICAL_HARMONICS"});
   }
+  if (in.drag) {
+    const DragInput& d = *in.drag;
+    if (!finite(d.cd_area_over_mass_m2_kg) || d.cd_area_over_mass_m2_kg <= 0 ||
+        d.cd_area_over_mass_m2_kg > 1) {
+      errors.push_back({"orbit.drag.cd_area_over_mass_m2_kg", "must be in (0, 1] m^2/kg"});
+    }
+    if (!finite(d.f10_7_sfu) || d.f10_7_sfu < 50 || d.f10_7_sfu > 400) {
+      errors.push_back({"orbit.drag.f10_7_sfu", "must be in [50, 400] sfu"});
+    }
+    if (!finite(d.f81_sfu) || d.f81_sfu < 50 || d.f81_sfu > 400) {
+      errors.push_back({"orbit.drag.f81_sfu", "must be in [50, 400] sfu"});
+    }
+    if (!finite(d.ap) || d.ap < 0 || d.ap > 400) {
+      errors.push_back({"orbit.drag.ap", "must be in [0, 400] nT"});
+    }
+    if (size_ok && d.atmosphere == environment::AtmosphereKind::kGost2004) {
+      const SizeSI size = orbit_size(in);
+      const double perigee_km = (size.a_m * (1 - size.e) - constants::kEarthEquatorialRadius_m) / kKm;
+      if (perigee_km < environment::GostAtmosphere::kMinHeight_km) {
+        errors.push_back({"orbit.drag", "the GOST atmosphere starts at 120 km; this perigee is at " +
+                                            describe(perigee_km) + " km"});
+      }
+    }
+  }
   if (!in.epoch_utc.empty()) {
     try {
       const auto date = time::parse_iso8601(in.epoch_utc);
-      if (date.year < 1900 || date.year > 2199) {
-        errors.push_back({"orbit.epoch_utc", "must lie between 1900 and 2199"});
+      if (date.year < 1972 || date.year > 2199) {
+        errors.push_back({"orbit.epoch_utc", "must lie between 1972 (UTC leap seconds) and 2199"});
       }
     } catch (const std::invalid_argument& e) {
       errors.push_back({"orbit.epoch_utc", e.what()});
@@ -271,15 +350,18 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
     throw std::invalid_argument("orbit scenario input is invalid");
   }
   const EarthGravity gravity(in, initial_rotation_angle(in));
+  const Perturbations perturbations(in, gravity);
   const double mu = gravity.mu();
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
 
   const orbit::CartesianState s0 = orbit::state_from_elements(initial_elements(in), mu);
   State6 x;
   x << s0.r_m, s0.v_m_s;
-  const auto derivative = [&gravity](double t, const State6& y) {
+  const auto derivative = [&](double t, const State6& y) {
     State6 dy;
-    dy << y.tail<3>(), gravity.acceleration(t, y.head<3>());
+    Vector3d a = gravity.acceleration(t, y.head<3>());
+    if (perturbations.active()) a += perturbations.acceleration(t, y.head<3>(), y.tail<3>());
+    dy << y.tail<3>(), a;
     return dy;
   };
 
@@ -289,6 +371,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   std::vector<double> row(columns.size());
 
   RunOutcome outcome;
+  std::vector<std::pair<double, double>> semi_major_axis_history;
   double t = 0;
   double max_abs_drift = 0;
   double raan_unwrapped = 0, previous_raan = 0;
@@ -300,7 +383,11 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
         return outcome;
       }
       const double h = (t_sample - t < step * (1.0 + 1e-12)) ? t_sample - t : step;
-      x = integrate::rk4_step(derivative, t, x, h);
+      try {
+        x = integrate::rk4_step(derivative, t, x, h);
+      } catch (const std::domain_error& e) {
+        throw std::runtime_error("stopped at t = " + describe(t) + " s: " + e.what());
+      }
       t = (h == t_sample - t) ? t_sample : t + h;
       if (!x.allFinite()) {
         throw std::runtime_error("state became non-finite at t = " + describe(t) + " s");
@@ -339,10 +426,26 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
            ground.longitude_rad * kRadToDeg,
            drift};
     sink.on_sample(t_sample, row);
+    semi_major_axis_history.emplace_back(t_sample, el.semi_major_axis_m);
     control.on_progress(t_sample / timing.duration_s);
   }
 
   const double initial_raan = initial_elements(in).raan_rad;
+  // Secular change of a: means over the first and the last revolution remove the short-period
+  // J2 terms (+-10 km at LEO) that make end-point differences useless.
+  const double period = 2 * kPi * std::sqrt(std::pow(initial_elements(in).semi_major_axis_m, 3) / mu);
+  std::optional<double> semi_major_axis_rate;
+  if (timing.duration_s >= 2 * period) {
+    double first = 0, last = 0;
+    int n_first = 0, n_last = 0;
+    for (const auto& [ts, a] : semi_major_axis_history) {
+      if (ts <= period) first += a, ++n_first;
+      if (ts >= timing.duration_s - period) last += a, ++n_last;
+    }
+    if (n_first >= 8 && n_last >= 8) {
+      semi_major_axis_rate = (last / n_last - first / n_first) / kKm / ((timing.duration_s - period) / 86400.0);
+    }
+  }
   const double days = timing.duration_s / 86400.0;
   outcome.summary = {
       {"final_semi_major_axis", el.semi_major_axis_m / kKm, "km"},
@@ -356,6 +459,9 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       {"max_abs_relative_energy_drift", max_abs_drift, "1"},
       {"raan_drift_rate", (raan_unwrapped - initial_raan) * kRadToDeg / days, "deg/day"},
   };
+  if (semi_major_axis_rate) {
+    outcome.summary.push_back({"mean_semi_major_axis_rate", *semi_major_axis_rate, "km/day"});
+  }
   return outcome;
 }
 

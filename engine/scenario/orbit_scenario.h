@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/environment/atmosphere.h"
 #include "engine/environment/gravity.h"
 #include "engine/orbit/kepler.h"
 #include "engine/scenario/run.h"
@@ -15,6 +16,14 @@
 namespace orbitlab::scenario {
 
 enum class OrbitGravity { kPointMass, kJ2, kSphericalHarmonics };
+
+struct DragInput {
+  environment::AtmosphereKind atmosphere = environment::AtmosphereKind::kGost2004;
+  double cd_area_over_mass_m2_kg = 0;
+  double f10_7_sfu = 150;
+  double f81_sfu = 150;
+  double ap = 12;
+};
 
 struct OrbitScenarioInput {
   // Size: both apsis altitudes (above the WGS-84 equatorial radius), or a and e.
@@ -31,6 +40,9 @@ struct OrbitScenarioInput {
   std::optional<int> gravity_order;   // default = degree
   std::optional<double> step_s;
   std::string epoch_utc;              // ISO 8601 UTC; empty = J2000.0
+  std::optional<DragInput> drag;
+  bool sun_gravity = false;
+  bool moon_gravity = false;
 };
 
 inline constexpr double kDefaultOrbitStep_s = 10.0;
@@ -45,7 +57,8 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& input,
 // Conserved energy integral of the chosen field: the specific energy v^2/2 - U for the point-mass
 // and J2 fields (static and axially symmetric in the inertial frame) and the Jacobi integral
 // v^2/2 - U - w_E . (r x v) for the Earth-fixed harmonic field (uniformly rotating). The sampled
-// `energy_drift` is its relative change, a direct measure of integration error.
+// `energy_drift` is its relative change: a measure of integration error for gravity alone, the
+// physical energy change when drag or third bodies act.
 
 // Initial osculating elements in SI; input must be valid.
 orbit::KeplerElements initial_elements(const OrbitScenarioInput& input);

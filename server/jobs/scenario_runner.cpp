@@ -41,6 +41,20 @@ scenario::OrbitScenarioInput orbit_input(const v1::OrbitScenario& o) {
   if (o.has_gravity_order()) in.gravity_order = static_cast<int>(std::min(o.gravity_order(), 100000u));
   in.step_s = optional_field(o.has_step_s(), o.step_s());
   in.epoch_utc = o.epoch_utc();
+  if (o.has_drag()) {
+    const auto& d = o.drag();
+    scenario::DragInput drag;
+    drag.atmosphere = d.atmosphere() == v1::OrbitScenario::Drag::ATMOSPHERE_EXPONENTIAL
+                          ? environment::AtmosphereKind::kExponential
+                          : environment::AtmosphereKind::kGost2004;
+    drag.cd_area_over_mass_m2_kg = d.cd_area_over_mass_m2_kg();
+    if (d.has_f10_7_sfu()) drag.f10_7_sfu = d.f10_7_sfu();
+    if (d.has_f81_sfu()) drag.f81_sfu = d.f81_sfu();
+    if (d.has_ap()) drag.ap = d.ap();
+    in.drag = drag;
+  }
+  in.sun_gravity = o.sun_gravity();
+  in.moon_gravity = o.moon_gravity();
   return in;
 }
 

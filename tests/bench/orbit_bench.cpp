@@ -2,6 +2,7 @@
 //   build/tests/orbit_bench --benchmark_min_time=0.5
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <span>
 
 #include "engine/environment/gravity.h"
@@ -71,6 +72,46 @@ void BM_OrbitScenarioOneDay(benchmark::State& state) {
       benchmark::Counter(8640.0 * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_OrbitScenarioOneDay)->Unit(benchmark::kMillisecond);
+
+// Target of the engine-foundation issue: one simulated day of the seed-000 orbit with the 16x16
+// field and GOST drag at 1 m accuracy in <= 0.1 s on one core. Accuracy: final position against
+// a run with 1 s steps (RK4 converges as h^4, so that reference is ~1e4 times closer).
+struct LastState final : scenario::SampleSink {
+  std::vector<double> last;
+  void on_columns(const std::vector<scenario::ColumnInfo>&) override {}
+  void on_sample(double, std::span<const double> v) override { last.assign(v.begin(), v.end()); }
+};
+
+scenario::OrbitScenarioInput seed000_full(double step_s) {
+  scenario::OrbitScenarioInput in;
+  in.perigee_altitude_km = 400;
+  in.apogee_altitude_km = 450;
+  in.inclination_deg = 63;
+  in.raan_deg = 164;
+  in.arg_perigee_deg = 53.5;
+  in.epoch_utc = "2007-09-21T09:10:34Z";
+  in.gravity = scenario::OrbitGravity::kSphericalHarmonics;
+  in.gravity_degree = 16;
+  scenario::DragInput drag;
+  drag.cd_area_over_mass_m2_kg = 1.81e-3;
+  in.drag = drag;
+  in.step_s = step_s;
+  return in;
+}
+
+void BM_Seed000FullModelOneDay(benchmark::State& state) {
+  const double step = static_cast<double>(state.range(0));
+  NoStop control;
+  LastState reference, run;
+  scenario::run_orbit_scenario(seed000_full(1.0), {86400, 3600}, reference, control);
+  for (auto _ : state) {
+    scenario::run_orbit_scenario(seed000_full(step), {86400, 3600}, run, control);
+  }
+  double error_m = 0;
+  for (int k = 0; k < 3; ++k) error_m += std::pow(1e3 * (run.last[k] - reference.last[k]), 2);
+  state.counters["position_error_m"] = std::sqrt(error_m);
+}
+BENCHMARK(BM_Seed000FullModelOneDay)->Arg(5)->Arg(10)->Arg(20)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -97,5 +97,20 @@ TEST(Frames, EarthFixedVelocityRemovesTheEarthRotation) {
   EXPECT_NEAR(geo.longitude_rad, constants::kPi / 2, 1e-15);
 }
 
+TEST(Geodesy, GeodeticRoundTripAndKnownPoints) {
+  for (double lat : {-89.9, -63.0, -30.0, 0.0, 10.0, 45.0, 63.0, 89.99}) {
+    for (double h : {0.0, 400e3, 36000e3}) {
+      const Geodetic g{lat * constants::kDegToRad, 1.1, h};
+      const Geodetic back = geodetic_from_ecef(ecef_from_geodetic(g));
+      EXPECT_NEAR(back.height_m, h, 1e-3) << lat << " " << h;
+      EXPECT_NEAR(back.latitude_rad, g.latitude_rad, 1e-12) << lat << " " << h;
+      EXPECT_NEAR(back.longitude_rad, 1.1, 1e-15);
+    }
+  }
+  // On the equator the height is above the equatorial radius, at a pole above the polar radius.
+  EXPECT_NEAR(geodetic_from_ecef(Vector3d(6778137, 0, 0)).height_m, 400e3, 1e-6);
+  EXPECT_NEAR(geodetic_from_ecef(Vector3d(0, 0, 6356752.314245 + 400e3)).height_m, 400e3, 1e-3);
+}
+
 }  // namespace
 }  // namespace orbitlab::frames

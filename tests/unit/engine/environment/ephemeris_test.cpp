@@ -48,5 +48,16 @@ TEST(Ephemeris, EquatorialVectorsAtJ2000) {
   EXPECT_LT((sun - Eigen::Vector3d(26507201, -132753639, -57555747)).norm(), 5.0);
 }
 
+// Direct minus indirect: zero at the geocentre, and for |r| << |r_b| the tidal field
+// mu_b/|r_b|^3 (3 (r.u) u - r), to first order in |r|/|r_b| (here 1e-3).
+TEST(ThirdBody, VanishesAtTheGeocentreAndTendsToTheTidalField) {
+  const Eigen::Vector3d moon(-291490.8e3, -266631.6e3, -76099.2e3);
+  EXPECT_LT(third_body_acceleration(kMoonMu_m3_s2, moon, Eigen::Vector3d::Zero()).norm(), 1e-25);
+  const Eigen::Vector3d r = 4e-4 * Eigen::Vector3d(1, -2, 2).normalized() * moon.norm();
+  const Eigen::Vector3d u = moon.normalized();
+  const Eigen::Vector3d tidal = kMoonMu_m3_s2 / std::pow(moon.norm(), 3) * (3 * r.dot(u) * u - r);
+  EXPECT_LT((third_body_acceleration(kMoonMu_m3_s2, moon, r) - tidal).norm(), 2e-3 * tidal.norm());
+}
+
 }  // namespace
 }  // namespace orbitlab::environment

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "engine/core/constants.h"
+#include "engine/core/frames.h"
 #include "engine/core/time.h"
 
 namespace orbitlab::scenario {
@@ -158,6 +159,60 @@ TEST(OrbitScenario, GroundTrackStartsAtTheNodeLongitude) {
   EXPECT_GT(rec.rows[1][rec.column("latitude")], 0.0);  // going north
 }
 
+// Drag on a circular equatorial orbit in the static exponential atmosphere (point-mass field, so
+// the geodetic height stays 400 km): da/dt = -rho B a^2 v_rel^2 v / mu with v_rel = v - w_E r
+// (the atmosphere co-rotates). Over a day a falls ~40 m, changing rho by < 0.1 %; 1 % tolerance.
+TEST(OrbitScenario, DragDecayMatchesTheAnalyticRateOnAnEquatorialOrbit) {
+  OrbitScenarioInput in;
+  in.semi_major_axis_km = 6778.137;
+  in.eccentricity = 0;
+  in.gravity = OrbitGravity::kPointMass;
+  DragInput drag;
+  drag.atmosphere = environment::AtmosphereKind::kExponential;
+  drag.cd_area_over_mass_m2_kg = 0.01;
+  in.drag = drag;
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_orbit_scenario(in, {86400, 60}, rec, control);
+  const double mu = constants::kEarthMu_m3_s2, a = 6778137.0;
+  const double v = std::sqrt(mu / a), v_rel = v - frames::kEarthRotationRate_rad_s * a;
+  const double rate_km_day = -3.725e-12 * 0.01 * a * a * v_rel * v_rel * v / mu * 86400 / 1e3;
+  EXPECT_NEAR(summary(out, "mean_semi_major_axis_rate") / rate_km_day, 1.0, 0.01);
+  EXPECT_LT(summary(out, "relative_energy_drift"), 0.0);  // energy only leaves
+}
+
+// S0's configuration: 16x16 field and GOST drag (F10.7 = F81 = 150, Ap = 12). The orbit decays
+// by tens of metres a day, as expected at 400-450 km for C_D A/m = 1.8e-3 m^2/kg.
+TEST(OrbitScenario, Seed000FullModelDecays) {
+  OrbitScenarioInput in = seed000_orbit();
+  in.gravity = OrbitGravity::kSphericalHarmonics;
+  in.epoch_utc = "2007-09-21T09:10:34Z";
+  DragInput drag;
+  drag.cd_area_over_mass_m2_kg = 1.8e-3;
+  in.drag = drag;
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_orbit_scenario(in, {2 * 86400, 60}, rec, control);
+  const double rate = summary(out, "mean_semi_major_axis_rate");
+  EXPECT_LT(rate, -0.01);
+  EXPECT_GT(rate, -0.2);
+}
+
+TEST(OrbitScenario, MoonAndSunPerturbTheOrbitSlightly) {
+  OrbitScenarioInput in = seed000_orbit();
+  in.epoch_utc = "2023-01-30T00:00:00Z";
+  Recorder plain, perturbed;
+  Control control;
+  run_orbit_scenario(in, {86400, 3600}, plain, control);
+  in.sun_gravity = in.moon_gravity = true;
+  run_orbit_scenario(in, {86400, 3600}, perturbed, control);
+  const auto& a = plain.rows.back();
+  const auto& b = perturbed.rows.back();
+  const double shift_m = 1e3 * std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+  EXPECT_GT(shift_m, 1.0);      // ~1e-6 m/s^2 over a day
+  EXPECT_LT(shift_m, 2000.0);
+}
+
 TEST(OrbitScenario, SamplesLandOnTheGridAndTheEnd) {
   Recorder rec;
   Control control;
@@ -238,6 +293,16 @@ TEST(OrbitValidation, RejectsBadFieldsWithTheirPaths) {
   OrbitScenarioInput bad_epoch = seed000_orbit();
   bad_epoch.epoch_utc = "21.09.2007";
   EXPECT_THAT(errors_for(bad_epoch), Contains(path_is("orbit.epoch_utc")));
+
+  OrbitScenarioInput draggy = seed000_orbit();
+  draggy.drag = DragInput{};
+  EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag.cd_area_over_mass_m2_kg")));
+  draggy.drag->cd_area_over_mass_m2_kg = 0.01;
+  draggy.drag->ap = 500;
+  EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag.ap")));
+  draggy.drag->ap = 12;
+  draggy.perigee_altitude_km = 100;
+  EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag")));
 
   OrbitScenarioInput coarse = seed000_orbit();
   coarse.step_s = 1000;  // fewer than 20 steps per 93-minute revolution
