@@ -38,6 +38,7 @@ add_library(orbitlab_engine STATIC
   ${ORBITLAB_ENGINE_GEN}/gost_ap_kp_data.cpp
   ${ORBITLAB_ENGINE_GEN}/exponential_atmosphere_data.cpp
   environment/atmosphere.cpp
+  orbit/force_model.cpp
   orbit/kepler.cpp
   scenario/run.cpp
   scenario/orbit_scenario.cpp)

@@ -6,6 +6,7 @@ add_executable(engine_unit_tests
   unit/engine/core/time_test.cpp
   unit/engine/core/frames_test.cpp
   unit/engine/orbit/kepler_test.cpp
+  unit/engine/orbit/force_model_test.cpp
   unit/engine/environment/atmosphere_test.cpp
   unit/engine/environment/ephemeris_test.cpp
   unit/engine/environment/gravity_test.cpp

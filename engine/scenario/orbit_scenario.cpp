@@ -11,9 +11,8 @@
 #include "engine/core/constants.h"
 #include "engine/core/frames.h"
 #include "engine/core/time.h"
-#include "engine/environment/ephemeris.h"
 #include "engine/environment/spherical_harmonics.h"
-#include "engine/integrate/rk4.h"
+#include "engine/orbit/force_model.h"
 
 namespace orbitlab::scenario {
 
@@ -23,7 +22,6 @@ using constants::kDegToRad;
 using constants::kPi;
 using constants::kRadToDeg;
 using Eigen::Vector3d;
-using State6 = Eigen::Matrix<double, 6, 1>;
 
 constexpr double kKm = 1000.0;
 // RK4 needs enough steps per revolution to be meaningful; fewer is rejected as an input error.
@@ -121,107 +119,38 @@ void validate_size(const OrbitScenarioInput& in, std::vector<FieldError>& errors
   size_ok = true;
 }
 
-// The Earth's gravity in the inertial frame. The harmonic field is evaluated Earth-fixed at the
-// rotation angle theta(t) = GMST(epoch) + w_E t (UT1 = UTC; GMST's own rate differs from w_E by
-// 1e-7 relative, far below the field's accuracy).
-class EarthGravity {
- public:
-  EarthGravity(const OrbitScenarioInput& in, double theta0_rad) : theta0_(theta0_rad) {
-    if (in.gravity == OrbitGravity::kSphericalHarmonics) {
-      const int degree = in.gravity_degree.value_or(kDefaultGravityDegree);
-      const int order = in.gravity_order.value_or(degree);
-      harmonic_.emplace(environment::egm96_coefficients(degree), degree, order);
-    } else {
-      inertial_ = environment::make_gravity(environment::earth_gravity_settings(
-          in.gravity == OrbitGravity::kPointMass ? environment::GravityKind::kPointMass
-                                                 : environment::GravityKind::kJ2));
-    }
-  }
-  double mu() const { return harmonic_ ? harmonic_->mu() : inertial_->mu(); }
-  double rotation_angle(double t) const { return theta0_ + frames::kEarthRotationRate_rad_s * t; }
-  Eigen::Matrix3d eci_to_ecef(double t) const {
-    const double theta = rotation_angle(t);
-    Eigen::Matrix3d m;
-    m << std::cos(theta), std::sin(theta), 0, -std::sin(theta), std::cos(theta), 0, 0, 0, 1;
-    return m;
-  }
-  Vector3d acceleration(double t, const Vector3d& r_eci) const {
-    if (!harmonic_) return inertial_->acceleration(r_eci);
-    const Eigen::Matrix3d to_ecef = eci_to_ecef(t);
-    return to_ecef.transpose() * harmonic_->acceleration(to_ecef * r_eci);
-  }
-  // The conserved energy integral (see orbit_scenario.h).
-  double energy_integral(double t, const State6& x) const {
-    const Vector3d r = x.head<3>(), v = x.tail<3>();
-    if (!harmonic_) return 0.5 * v.squaredNorm() - inertial_->potential(r);
-    const double h_z = r.x() * v.y() - r.y() * v.x();
-    return 0.5 * v.squaredNorm() - harmonic_->potential(eci_to_ecef(t) * r) -
-           frames::kEarthRotationRate_rad_s * h_z;
-  }
-
- private:
-  double theta0_;
-  std::unique_ptr<environment::GravityModel> inertial_;
-  std::optional<environment::SphericalHarmonicGravity> harmonic_;
-};
-
 time::JulianDate epoch_of(const OrbitScenarioInput& in) {
   return time::julian_date(time::parse_iso8601(in.epoch_utc.empty() ? kDefaultEpochUtc : in.epoch_utc));
 }
 
-double initial_rotation_angle(const OrbitScenarioInput& in) {
-  return time::greenwich_mean_sidereal_angle_rad(epoch_of(in));
+orbit::ForceModelSettings force_settings(const OrbitScenarioInput& in) {
+  orbit::ForceModelSettings s;
+  switch (in.gravity) {
+    case OrbitGravity::kPointMass:
+      s.gravity = orbit::ForceModelSettings::Gravity::kPointMass;
+      break;
+    case OrbitGravity::kJ2:
+      s.gravity = orbit::ForceModelSettings::Gravity::kJ2;
+      break;
+    case OrbitGravity::kSphericalHarmonics:
+      s.gravity = orbit::ForceModelSettings::Gravity::kSphericalHarmonics;
+      break;
+  }
+  s.degree = in.gravity_degree.value_or(kDefaultGravityDegree);
+  s.order = in.gravity_order.value_or(s.degree);
+  s.epoch_utc = epoch_of(in);
+  if (in.drag) {
+    orbit::DragSettings drag;
+    drag.atmosphere.kind = in.drag->atmosphere;
+    drag.atmosphere.weather = {in.drag->f10_7_sfu, in.drag->f81_sfu,
+                               environment::kp_from_ap(in.drag->ap), false};
+    drag.cd_area_over_mass_m2_kg = in.drag->cd_area_over_mass_m2_kg;
+    s.drag = drag;
+  }
+  s.sun = in.sun_gravity;
+  s.moon = in.moon_gravity;
+  return s;
 }
-
-// Drag in an atmosphere co-rotating with the Earth, and Sun/Moon attraction. The TT - UTC offset
-// is taken at the epoch (a leap second during a run shifts the ephemerides by 1 s: negligible).
-class Perturbations {
- public:
-  Perturbations(const OrbitScenarioInput& in, const EarthGravity& earth)
-      : earth_(earth), epoch_utc_(epoch_of(in)), sun_(in.sun_gravity), moon_(in.moon_gravity) {
-    tt_minus_utc_s_ = time::tai_minus_utc_s(epoch_utc_) + time::kTTMinusTAI_s;
-    if (in.drag) {
-      environment::AtmosphereSettings settings;
-      settings.kind = in.drag->atmosphere;
-      settings.weather = {in.drag->f10_7_sfu, in.drag->f81_sfu, environment::kp_from_ap(in.drag->ap),
-                          false};
-      atmosphere_ = environment::make_atmosphere(settings);
-      cd_area_over_mass_ = in.drag->cd_area_over_mass_m2_kg;
-    }
-  }
-  bool active() const { return atmosphere_ || sun_ || moon_; }
-
-  Vector3d acceleration(double t, const Vector3d& r, const Vector3d& v) const {
-    Vector3d a = Vector3d::Zero();
-    const time::JulianDate tt = epoch_utc_.plus_seconds(t + tt_minus_utc_s_);
-    Vector3d sun_position = Vector3d::Zero();
-    if (atmosphere_ || sun_) sun_position = environment::sun_position_eci(tt);
-    if (sun_) a += environment::third_body_acceleration(environment::kSunMu_m3_s2, sun_position, r);
-    if (moon_) {
-      a += environment::third_body_acceleration(environment::kMoonMu_m3_s2,
-                                                environment::moon_position_eci(tt), r);
-    }
-    if (atmosphere_) {
-      const Eigen::Matrix3d to_ecef = earth_.eci_to_ecef(t);
-      const Vector3d r_ecef = to_ecef * r;
-      environment::AtmosphereQuery q{r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
-                                     epoch_utc_.plus_seconds(t), sun_position,
-                                     earth_.rotation_angle(t)};
-      const double rho = atmosphere_->density(q);
-      const Vector3d v_rel = v - Vector3d(0, 0, frames::kEarthRotationRate_rad_s).cross(r);
-      a -= 0.5 * rho * cd_area_over_mass_ * v_rel.norm() * v_rel;
-    }
-    return a;
-  }
-
- private:
-  const EarthGravity& earth_;
-  time::JulianDate epoch_utc_;
-  double tt_minus_utc_s_ = 0;
-  bool sun_, moon_;
-  std::unique_ptr<environment::AtmosphereModel> atmosphere_;
-  double cd_area_over_mass_ = 0;
-};
 
 }  // namespace
 
@@ -349,23 +278,14 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   if (!validate_orbit_scenario(in, timing, JobLimits{}).empty()) {
     throw std::invalid_argument("orbit scenario input is invalid");
   }
-  const EarthGravity gravity(in, initial_rotation_angle(in));
-  const Perturbations perturbations(in, gravity);
-  const double mu = gravity.mu();
+  const orbit::ForceModel forces(force_settings(in));
+  const double mu = forces.mu();
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
-
   const orbit::CartesianState s0 = orbit::state_from_elements(initial_elements(in), mu);
-  State6 x;
-  x << s0.r_m, s0.v_m_s;
-  const auto derivative = [&](double t, const State6& y) {
-    State6 dy;
-    Vector3d a = gravity.acceleration(t, y.head<3>());
-    if (perturbations.active()) a += perturbations.acceleration(t, y.head<3>(), y.tail<3>());
-    dy << y.tail<3>(), a;
-    return dy;
-  };
+  orbit::CenterOfMassPropagator propagator(forces, in.formulation, {s0.r_m, s0.v_m_s}, step);
+  frames::State x{s0.r_m, s0.v_m_s};
 
-  const double energy0 = gravity.energy_integral(0.0, x);
+  const double energy0 = forces.energy_integral(0.0, x.r, x.v);
   const auto columns = orbit_columns();
   sink.on_columns(columns);
   std::vector<double> row(columns.size());
@@ -382,22 +302,22 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
         outcome.status = RunStatus::kCancelled;
         return outcome;
       }
-      const double h = (t_sample - t < step * (1.0 + 1e-12)) ? t_sample - t : step;
       try {
-        x = integrate::rk4_step(derivative, t, x, h);
+        propagator.step_toward(t_sample);
       } catch (const std::domain_error& e) {
         throw std::runtime_error("stopped at t = " + describe(t) + " s: " + e.what());
       }
-      t = (h == t_sample - t) ? t_sample : t + h;
-      if (!x.allFinite()) {
+      t = propagator.time();
+      x = propagator.state_eci();
+      if (!x.r.allFinite() || !x.v.allFinite()) {
         throw std::runtime_error("state became non-finite at t = " + describe(t) + " s");
       }
-      if (x.head<3>().norm() < constants::kEarthEquatorialRadius_m * 0.99) {
+      if (x.r.norm() < constants::kEarthEquatorialRadius_m * 0.99) {
         throw std::runtime_error("spacecraft reached the Earth's surface at t = " +
                                  describe(t) + " s");
       }
     }
-    el = orbit::elements_from_state({x.head<3>(), x.tail<3>()}, mu);
+    el = orbit::elements_from_state({x.r, x.v}, mu);
     if (t_sample == 0) {
       previous_raan = el.raan_rad;
       raan_unwrapped = el.raan_rad;
@@ -405,17 +325,17 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       raan_unwrapped += std::remainder(el.raan_rad - previous_raan, 2 * kPi);
       previous_raan = el.raan_rad;
     }
-    const double drift = (gravity.energy_integral(t, x) - energy0) / std::abs(energy0);
+    const double drift = (forces.energy_integral(t, x.r, x.v) - energy0) / std::abs(energy0);
     const frames::Spherical ground =
-        frames::spherical_from_cartesian(gravity.eci_to_ecef(t) * Vector3d(x.head<3>()));
+        frames::spherical_from_cartesian(forces.eci_to_ecef(t) * x.r);
     max_abs_drift = std::max(max_abs_drift, std::abs(drift));
-    row = {x[0] / kKm,
-           x[1] / kKm,
-           x[2] / kKm,
-           x[3] / kKm,
-           x[4] / kKm,
-           x[5] / kKm,
-           (x.head<3>().norm() - constants::kEarthEquatorialRadius_m) / kKm,
+    row = {x.r.x() / kKm,
+           x.r.y() / kKm,
+           x.r.z() / kKm,
+           x.v.x() / kKm,
+           x.v.y() / kKm,
+           x.v.z() / kKm,
+           (x.r.norm() - constants::kEarthEquatorialRadius_m) / kKm,
            el.semi_major_axis_m / kKm,
            el.eccentricity,
            el.inclination_rad * kRadToDeg,
@@ -454,8 +374,8 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       {"final_raan", el.raan_rad * kRadToDeg, "deg"},
       {"final_arg_perigee", el.arg_perigee_rad * kRadToDeg, "deg"},
       {"final_arg_latitude", el.arg_latitude_rad * kRadToDeg, "deg"},
-      {"final_altitude", (x.head<3>().norm() - constants::kEarthEquatorialRadius_m) / kKm, "km"},
-      {"relative_energy_drift", (gravity.energy_integral(t, x) - energy0) / std::abs(energy0), "1"},
+      {"final_altitude", (x.r.norm() - constants::kEarthEquatorialRadius_m) / kKm, "km"},
+      {"relative_energy_drift", (forces.energy_integral(t, x.r, x.v) - energy0) / std::abs(energy0), "1"},
       {"max_abs_relative_energy_drift", max_abs_drift, "1"},
       {"raan_drift_rate", (raan_unwrapped - initial_raan) * kRadToDeg / days, "deg/day"},
   };

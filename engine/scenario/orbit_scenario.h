@@ -10,6 +10,7 @@
 
 #include "engine/environment/atmosphere.h"
 #include "engine/environment/gravity.h"
+#include "engine/orbit/force_model.h"
 #include "engine/orbit/kepler.h"
 #include "engine/scenario/run.h"
 
@@ -43,6 +44,7 @@ struct OrbitScenarioInput {
   std::optional<DragInput> drag;
   bool sun_gravity = false;
   bool moon_gravity = false;
+  orbit::Formulation formulation = orbit::Formulation::kInertial;
 };
 
 inline constexpr double kDefaultOrbitStep_s = 10.0;

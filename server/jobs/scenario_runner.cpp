@@ -55,6 +55,9 @@ scenario::OrbitScenarioInput orbit_input(const v1::OrbitScenario& o) {
   }
   in.sun_gravity = o.sun_gravity();
   in.moon_gravity = o.moon_gravity();
+  in.formulation = o.formulation() == v1::OrbitScenario::FORMULATION_GREENWICH
+                       ? orbit::Formulation::kGreenwich
+                       : orbit::Formulation::kInertial;
   return in;
 }
 

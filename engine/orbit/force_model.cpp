@@ -1,0 +1,124 @@
+#include "engine/orbit/force_model.h"
+
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+#include "engine/environment/ephemeris.h"
+#include "engine/integrate/rk4.h"
+
+namespace orbitlab::orbit {
+
+using Eigen::Vector3d;
+
+namespace {
+const Vector3d kEarthRate(0, 0, frames::kEarthRotationRate_rad_s);
+}
+
+ForceModel::ForceModel(const ForceModelSettings& s)
+    : settings_(s),
+      theta0_(time::greenwich_mean_sidereal_angle_rad(s.epoch_utc)),
+      // TT - UTC at the epoch: a leap second during a run shifts the ephemerides by 1 s only.
+      tt_minus_utc_s_(time::tai_minus_utc_s(s.epoch_utc) + time::kTTMinusTAI_s) {
+  if (s.gravity == ForceModelSettings::Gravity::kSphericalHarmonics) {
+    earth_fixed_gravity_.emplace(environment::egm96_coefficients(s.degree), s.degree, s.order);
+  } else {
+    inertial_gravity_ = environment::make_gravity(environment::earth_gravity_settings(
+        s.gravity == ForceModelSettings::Gravity::kPointMass ? environment::GravityKind::kPointMass
+                                                             : environment::GravityKind::kJ2));
+  }
+  if (s.drag) atmosphere_ = environment::make_atmosphere(s.drag->atmosphere);
+}
+
+double ForceModel::mu() const {
+  return earth_fixed_gravity_ ? earth_fixed_gravity_->mu() : inertial_gravity_->mu();
+}
+
+Eigen::Matrix3d ForceModel::eci_to_ecef(double t) const {
+  const double theta = rotation_angle(t);
+  Eigen::Matrix3d m;
+  m << std::cos(theta), std::sin(theta), 0, -std::sin(theta), std::cos(theta), 0, 0, 0, 1;
+  return m;
+}
+
+Vector3d ForceModel::gravity(double t, const Vector3d& r) const {
+  if (!earth_fixed_gravity_) return inertial_gravity_->acceleration(r);
+  const Eigen::Matrix3d to_ecef = eci_to_ecef(t);
+  return to_ecef.transpose() * earth_fixed_gravity_->acceleration(to_ecef * r);
+}
+
+Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v) const {
+  Vector3d a = gravity(t, r);
+  if (!atmosphere_ && !settings_.sun && !settings_.moon) return a;
+  const time::JulianDate tt = settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_);
+  Vector3d sun = Vector3d::Zero();
+  if (atmosphere_ || settings_.sun) sun = environment::sun_position_eci(tt);
+  if (settings_.sun) a += environment::third_body_acceleration(environment::kSunMu_m3_s2, sun, r);
+  if (settings_.moon) {
+    a += environment::third_body_acceleration(environment::kMoonMu_m3_s2,
+                                              environment::moon_position_eci(tt), r);
+  }
+  if (atmosphere_) {
+    const Vector3d r_ecef = eci_to_ecef(t) * r;
+    const environment::AtmosphereQuery query{r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
+                                             settings_.epoch_utc.plus_seconds(t), sun,
+                                             rotation_angle(t)};
+    const double rho = atmosphere_->density(query);
+    // The atmosphere co-rotates with the Earth.
+    const Vector3d v_rel = v - kEarthRate.cross(r);
+    a -= 0.5 * rho * settings_.drag->cd_area_over_mass_m2_kg * v_rel.norm() * v_rel;
+  }
+  return a;
+}
+
+double ForceModel::energy_integral(double t, const Vector3d& r, const Vector3d& v) const {
+  if (!earth_fixed_gravity_) return 0.5 * v.squaredNorm() - inertial_gravity_->potential(r);
+  const double h_z = r.x() * v.y() - r.y() * v.x();
+  return 0.5 * v.squaredNorm() - earth_fixed_gravity_->potential(eci_to_ecef(t) * r) -
+         frames::kEarthRotationRate_rad_s * h_z;
+}
+
+CenterOfMassPropagator::CenterOfMassPropagator(const ForceModel& forces, Formulation formulation,
+                                               const frames::State& eci, double step_s)
+    : forces_(forces), formulation_(formulation), step_(step_s) {
+  if (formulation_ == Formulation::kInertial) {
+    y_ << eci.r, eci.v;
+  } else {
+    const Eigen::Matrix3d m = forces_.eci_to_ecef(0);
+    const Vector3d r = m * eci.r;
+    y_ << r, m * eci.v - kEarthRate.cross(r);
+  }
+}
+
+CenterOfMassPropagator::State6 CenterOfMassPropagator::derivative(double t, const State6& y) const {
+  State6 dy;
+  if (formulation_ == Formulation::kInertial) {
+    dy << y.tail<3>(), forces_.acceleration(t, y.head<3>(), y.tail<3>());
+    return dy;
+  }
+  // S0's Greenwich formulation: r'' = a - 2 w x r' - w x (w x r), with a the specific force
+  // rotated into the Earth-fixed frame.
+  const Vector3d r = y.head<3>(), v = y.tail<3>();
+  const Eigen::Matrix3d m = forces_.eci_to_ecef(t);
+  const Vector3d r_eci = m.transpose() * r;
+  const Vector3d v_eci = m.transpose() * (v + kEarthRate.cross(r));
+  const Vector3d a = m * forces_.acceleration(t, r_eci, v_eci) - 2 * kEarthRate.cross(v) -
+                     kEarthRate.cross(kEarthRate.cross(r));
+  dy << v, a;
+  return dy;
+}
+
+void CenterOfMassPropagator::step_toward(double t_target) {
+  const double h = (t_target - t_ < step_ * (1.0 + 1e-12)) ? t_target - t_ : step_;
+  y_ = integrate::rk4_step([this](double t, const State6& y) { return derivative(t, y); }, t_, y_, h);
+  t_ = (h == t_target - t_) ? t_target : t_ + h;
+}
+
+frames::State CenterOfMassPropagator::state_eci() const {
+  if (formulation_ == Formulation::kInertial) return {y_.head<3>(), y_.tail<3>()};
+  const Eigen::Matrix3d mt = forces_.eci_to_ecef(t_).transpose();
+  const Vector3d r = y_.head<3>(), v = y_.tail<3>();
+  return {mt * r, mt * (v + kEarthRate.cross(r))};
+}
+
+}  // namespace orbitlab::orbit

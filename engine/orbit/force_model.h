@@ -1,0 +1,88 @@
+#pragma once
+// Forces on a spacecraft's centre of mass, and the propagator of its motion in either of the two
+// formulations the seeds use: the inertial frame (S1) or the rotating Greenwich frame (S0, with
+// the Coriolis and centrifugal terms). Settings struct + model, as elsewhere in the engine.
+// Frames: ECI = mean equator and equinox of date; the Earth-fixed frame turns from it by
+// theta(t) = GMST(epoch) + w_E t (UT1 = UTC; GMST's own rate differs from w_E by 1e-7 relative).
+
+#include <memory>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "engine/core/frames.h"
+#include "engine/core/time.h"
+#include "engine/environment/atmosphere.h"
+#include "engine/environment/gravity.h"
+#include "engine/environment/spherical_harmonics.h"
+
+namespace orbitlab::orbit {
+
+struct DragSettings {
+  environment::AtmosphereSettings atmosphere;
+  double cd_area_over_mass_m2_kg = 0;  // C_D A / m
+};
+
+struct ForceModelSettings {
+  enum class Gravity { kPointMass, kJ2, kSphericalHarmonics };
+  Gravity gravity = Gravity::kJ2;
+  int degree = 16;  // spherical harmonics only
+  int order = 16;
+  time::JulianDate epoch_utc = time::JulianDate::normalised(time::kJulianDateJ2000, 0);
+  std::optional<DragSettings> drag;
+  bool sun = false;
+  bool moon = false;
+};
+
+class ForceModel {
+ public:
+  explicit ForceModel(const ForceModelSettings& settings);
+
+  double mu() const;
+  double rotation_angle(double t) const { return theta0_ + frames::kEarthRotationRate_rad_s * t; }
+  Eigen::Matrix3d eci_to_ecef(double t) const;
+  // Total acceleration (gravity + drag + third bodies) in ECI at t seconds after the epoch.
+  Eigen::Vector3d acceleration(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci) const;
+  // The energy integral the gravity field conserves: v^2/2 - U for the point-mass and J2 fields,
+  // the Jacobi integral v^2/2 - U - w_E (r x v)_z for the Earth-fixed harmonic field.
+  double energy_integral(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci) const;
+
+ private:
+  Eigen::Vector3d gravity(double t, const Eigen::Vector3d& r_eci) const;
+
+  ForceModelSettings settings_;
+  double theta0_;
+  double tt_minus_utc_s_;
+  std::unique_ptr<environment::GravityModel> inertial_gravity_;
+  std::optional<environment::SphericalHarmonicGravity> earth_fixed_gravity_;
+  std::unique_ptr<environment::AtmosphereModel> atmosphere_;
+};
+
+enum class Formulation {
+  kInertial,   // r, v in ECI (S1 (1.2))
+  kGreenwich,  // r, v relative to the rotating Earth (S0 section 1)
+};
+
+// Fixed-step RK4 propagation of the centre of mass; the state is exposed in ECI whatever the
+// formulation, so the two can be compared directly.
+class CenterOfMassPropagator {
+ public:
+  CenterOfMassPropagator(const ForceModel& forces, Formulation formulation,
+                         const frames::State& eci_at_epoch, double step_s);
+  // One step of at most step_s toward t_target (> time()), landing on it exactly.
+  void step_toward(double t_target);
+  double time() const { return t_; }
+  frames::State state_eci() const;
+
+ private:
+  using State6 = Eigen::Matrix<double, 6, 1>;
+  State6 derivative(double t, const State6& y) const;
+
+  const ForceModel& forces_;
+  Formulation formulation_;
+  double step_;
+  double t_ = 0;
+  State6 y_;
+};
+
+}  // namespace orbitlab::orbit
