@@ -30,6 +30,7 @@ add_library(orbitlab_jobs STATIC
   jobs/scenario_runner.cpp
   util/metrics.cpp
   api/json_mapping.cpp
+  api/result_export.cpp
   presets.cpp
   ${ORBITLAB_PRESETS_CPP})
 target_include_directories(orbitlab_jobs PUBLIC ${PROJECT_SOURCE_DIR})

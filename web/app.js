@@ -157,9 +157,9 @@ function renderJobHeader(job) {
   err.hidden = !job.error;
   $('job-spec').textContent = JSON.stringify(job.spec, null, 2);
   const done = state === 'SUCCEEDED';
-  for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json']]) {
+  for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem']]) {
     const link = $(id);
-    link.hidden = !done;
+    link.hidden = !done || (format === 'oem' && job.kind !== 'orbit');
     link.href = `/v1/jobs/${job.id}/result?format=${format}`;
     link.download = `${job.id}.${format}`;
   }

@@ -144,4 +144,14 @@ std::string format_iso8601(const CalendarDate& d, int decimals) {
   return buffer;
 }
 
+std::string format_iso8601(const JulianDate& jd, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  const JulianDate normal = JulianDate::normalised(jd.day, jd.fraction);
+  const double ticks = std::round(normal.fraction * kSecondsPerDay * scale);
+  const JulianDate rounded = JulianDate::normalised(normal.day, ticks / (kSecondsPerDay * scale));
+  CalendarDate date = calendar_date(rounded);
+  date.second = std::round(date.second * scale) / scale;
+  return format_iso8601(date, decimals);
+}
+
 }  // namespace orbitlab::time

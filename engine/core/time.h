@@ -58,5 +58,8 @@ double greenwich_mean_sidereal_angle_rad(const JulianDate& ut1);
 // Parses "YYYY-MM-DDTHH:MM:SS[.fff][Z]" (UTC); throws std::invalid_argument otherwise.
 CalendarDate parse_iso8601(const std::string& text);
 std::string format_iso8601(const CalendarDate& date, int decimals = 3);
+// A Julian date as "YYYY-MM-DDTHH:MM:SS.fff", rounded to `decimals` first so that 59.9996 s
+// never prints as "60.000".
+std::string format_iso8601(const JulianDate& jd, int decimals = 3);
 
 }  // namespace orbitlab::time

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "server/api/result_export.h"
 #include "server/jobs/job_watch.h"
 
 namespace orbitlab::server {
@@ -132,6 +133,24 @@ grpc::Status GrpcJobService::ListPresets(grpc::ServerContext*, const v1::ListPre
                                          v1::ListPresetsResponse* response) {
   return handle("ListPresets", [&] {
     for (const auto& preset : presets_.all()) *response->add_presets() = preset;
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status GrpcJobService::ExportResult(grpc::ServerContext*,
+                                          const v1::ExportResultRequest* request,
+                                          v1::ExportedResult* response) {
+  return handle("ExportResult", [&] {
+    const v1::Result result = manager_.result(request->id());
+    if (request->format() == v1::EXPORT_FORMAT_OEM) {
+      response->set_content(result_oem(manager_.get(request->id()), result, utc_now_iso8601()));
+      response->set_content_type("application/ccsds-oem");
+      response->set_filename(request->id() + ".oem");
+    } else {
+      response->set_content(result_csv(result));
+      response->set_content_type("text/csv");
+      response->set_filename(request->id() + ".csv");
+    }
     return grpc::Status::OK;
   });
 }

@@ -24,6 +24,8 @@ class GrpcJobService final : public v1::JobService::Service {
   grpc::Status GetResult(grpc::ServerContext*, const v1::GetResultRequest*, v1::Result*) override;
   grpc::Status ListPresets(grpc::ServerContext*, const v1::ListPresetsRequest*,
                            v1::ListPresetsResponse*) override;
+  grpc::Status ExportResult(grpc::ServerContext*, const v1::ExportResultRequest*,
+                            v1::ExportedResult*) override;
 
  private:
   template <class F>

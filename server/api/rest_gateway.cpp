@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/api/json_mapping.h"
+#include "server/api/result_export.h"
 #include "server/jobs/job_watch.h"
 
 namespace orbitlab::server {
@@ -70,27 +71,6 @@ void guarded(httplib::Response& res, F&& body) {
     spdlog::error("http handler: {}", e.what());
     send_error(res, 500, "INTERNAL", e.what());
   }
-}
-
-std::string format_double(double v) {
-  char buffer[32];
-  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);
-  return ec == std::errc() ? std::string(buffer, end) : std::string("nan");
-}
-
-std::string result_csv(const v1::Result& result) {
-  std::string out = "t_s";
-  for (const auto& c : result.columns()) {
-    out += ',' + c.name();
-    if (!c.unit().empty() && c.unit() != "1") out += '_' + std::regex_replace(c.unit(), std::regex("/"), "_per_");
-  }
-  out += '\n';
-  for (const auto& s : result.samples()) {
-    out += format_double(s.t_s());
-    for (double v : s.values()) out += ',' + format_double(v);
-    out += '\n';
-  }
-  return out;
 }
 
 // Accepts "QUEUED" or "JOB_STATE_QUEUED".
@@ -251,12 +231,18 @@ void RestGateway::install_routes() {
     guarded(res, [&] {
       const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
       const bool wants_protobuf = req.get_header_value("Accept").find(kProtobufType) != std::string::npos;
-      if (!format.empty() && format != "json" && format != "csv" && format != "protobuf") {
-        send_error(res, 400, "INVALID_ARGUMENT", "format: expected json, csv or protobuf");
+      if (!format.empty() && format != "json" && format != "csv" && format != "protobuf" &&
+          format != "oem") {
+        send_error(res, 400, "INVALID_ARGUMENT", "format: expected json, csv, oem or protobuf");
         return;
       }
       const v1::Result result = manager_.result(req.matches[1]);
-      if (format == "csv") {
+      if (format == "oem") {
+        const std::string oem = result_oem(manager_.get(req.matches[1]), result, utc_now_iso8601());
+        res.set_header("Content-Disposition",
+                       "attachment; filename=\"" + std::string(req.matches[1]) + ".oem\"");
+        res.set_content(oem, "application/ccsds-oem");
+      } else if (format == "csv") {
         res.set_header("Content-Disposition",
                        "attachment; filename=\"" + std::string(req.matches[1]) + ".csv\"");
         res.set_content(result_csv(result), "text/csv");

@@ -54,6 +54,9 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   const csvHref = await page.getAttribute('[data-testid=download-csv]', 'href');
   const csv = await (await fetch(server.url + csvHref)).text();
   assert.equal(csv.trim().split('\n').length, 1442);
+  const oemHref = await page.getAttribute('[data-testid=download-oem]', 'href');
+  const oem = await (await fetch(server.url + oemHref)).text();
+  assert.match(oem, /^CCSDS_OEM_VERS = 2\.0/);
 
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-job.png'), fullPage: true });

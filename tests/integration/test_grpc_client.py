@@ -14,7 +14,7 @@ import grpc
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
 from orbitlab_server import REPO, OrbitlabServer, example, long_orbit_spec  # noqa: E402
 
-from orbitlab_client import OrbitlabClient, OrbitlabError, result_to_csv  # noqa: E402
+from orbitlab_client import OrbitlabClient, OrbitlabError  # noqa: E402
 from orbitlab.v1 import orbitlab_pb2 as pb  # noqa: E402
 
 
@@ -47,9 +47,12 @@ class GrpcClientTest(unittest.TestCase):
         self.assertEqual(samples, 1441)
         result = self.client.result(job.id)
         self.assertEqual(len(result.samples), 1441)
-        # The same bytes as the REST gateway's CSV.
+        # The same bytes as the REST gateway's CSV and OEM (the OEM's creation date aside).
         rest_csv = self.server.request("GET", f"/v1/jobs/{job.id}/result?format=csv", raw=True)[2]
-        self.assertEqual(result_to_csv(result), rest_csv.decode())
+        self.assertEqual(self.client.export(job.id, "csv"), rest_csv)
+        rest_oem = self.server.request("GET", f"/v1/jobs/{job.id}/result?format=oem", raw=True)[2]
+        strip = lambda text: [l for l in text.decode().split("\n") if not l.startswith("CREATION_DATE")]
+        self.assertEqual(strip(self.client.export(job.id, "oem")), strip(rest_oem))
 
     def test_late_subscriber_first_receives_what_was_already_produced(self):
         spec = example("orbit-leo-j2-1day")
@@ -113,6 +116,10 @@ class GrpcClientTest(unittest.TestCase):
                              capture_output=True, text=True, timeout=60)
         self.assertEqual(run.returncode, 0, run.stderr)
         self.assertEqual(len(run.stdout.strip().split("\n")), 1 + 187)  # 5580 s every 30 s
+        run = subprocess.run(cli + ["result", job["id"], "--format", "oem"],
+                             capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        self.assertTrue(run.stdout.startswith("CCSDS_OEM_VERS = 2.0"))
         run = subprocess.run(cli + ["list", "--state", "SUCCEEDED"], capture_output=True,
                              text=True, timeout=60)
         self.assertIn(job["id"], run.stdout)

@@ -6,6 +6,6 @@ clients/orbitlab wrapper, which does it for you. Runs on Debian's /usr/bin/pytho
 python3-grpcio and python3-protobuf.
 """
 
-from orbitlab_client.client import OrbitlabClient, OrbitlabError, TERMINAL_STATES, result_to_csv
+from orbitlab_client.client import OrbitlabClient, OrbitlabError, TERMINAL_STATES
 
-__all__ = ["OrbitlabClient", "OrbitlabError", "TERMINAL_STATES", "result_to_csv"]
+__all__ = ["OrbitlabClient", "OrbitlabError", "TERMINAL_STATES"]

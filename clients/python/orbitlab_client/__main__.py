@@ -15,8 +15,7 @@ import sys
 
 from google.protobuf import json_format
 
-from orbitlab_client.client import (
-    OrbitlabClient, OrbitlabError, result_to_csv, state_name, to_dict)
+from orbitlab_client.client import OrbitlabClient, OrbitlabError, state_name, to_dict
 
 
 def _target(args) -> str:
@@ -93,7 +92,8 @@ def main(argv=None) -> int:
     p.add_argument("id")
     p = sub.add_parser("result", help="fetch a finished job's result")
     p.add_argument("id")
-    p.add_argument("--format", choices=["json", "csv", "protobuf"], default="json")
+    p.add_argument("--format", choices=["json", "csv", "oem", "protobuf"], default="json",
+                   help="oem = CCSDS orbit ephemeris message (orbit jobs)")
     p.add_argument("-o", "--output", help="write to a file instead of stdout")
     sub.add_parser("presets", help="list the server's presets")
     sub.add_parser("health", help="standard gRPC health check")
@@ -123,12 +123,13 @@ def main(argv=None) -> int:
             elif args.command == "cancel":
                 _print(client.cancel(args.id))
             elif args.command == "result":
-                result = client.result(args.id)
+                if args.format in ("csv", "oem"):
+                    data = client.export(args.id, args.format)
+                else:
+                    result = client.result(args.id)
                 if args.format == "protobuf":
                     data = result.SerializeToString()
-                elif args.format == "csv":
-                    data = result_to_csv(result).encode()
-                else:
+                elif args.format == "json":
                     data = json_format.MessageToJson(
                         result, preserving_proto_field_name=True).encode() + b"\n"
                 if args.output:

@@ -48,26 +48,6 @@ def to_dict(message) -> dict:
     )
 
 
-def _number(value: float) -> str:
-    """Shortest round-trip text, integers without a decimal point (as the server's to_chars)."""
-    value = float(value)
-    if value.is_integer() and abs(value) < 1e16:
-        return str(int(value))
-    return repr(value)
-
-
-def result_to_csv(result: pb.Result) -> str:
-    """CSV with the same header as the REST gateway's ?format=csv."""
-    header = ["t_s"]
-    for column in result.columns:
-        unit = column.unit.replace("/", "_per_")
-        header.append(column.name if unit in ("", "1") else f"{column.name}_{unit}")
-    lines = [",".join(header)]
-    for sample in result.samples:
-        lines.append(",".join([_number(sample.t_s)] + [_number(v) for v in sample.values]))
-    return "\n".join(lines) + "\n"
-
-
 class OrbitlabClient:
     """A thin, typed wrapper of JobService. Every method raises OrbitlabError on refusal."""
 
@@ -111,6 +91,14 @@ class OrbitlabClient:
 
     def result(self, job_id: str) -> pb.Result:
         return self._call(self._stub.GetResult, pb.GetResultRequest(id=job_id))
+
+    def export(self, job_id: str, fmt: str = "csv") -> bytes:
+        """The result as the server formats it: "csv" or "oem" (CCSDS OEM 2.0, orbit jobs)."""
+        formats = {"csv": pb.EXPORT_FORMAT_CSV, "oem": pb.EXPORT_FORMAT_OEM}
+        if fmt not in formats:
+            raise ValueError(f"format must be one of {sorted(formats)}")
+        request = pb.ExportResultRequest(id=job_id, format=formats[fmt])
+        return self._call(self._stub.ExportResult, request).content
 
     def presets(self) -> list:
         return list(self._call(self._stub.ListPresets, pb.ListPresetsRequest()).presets)

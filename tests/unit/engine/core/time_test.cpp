@@ -76,6 +76,9 @@ TEST(Iso8601, ParsesAndRejects) {
   EXPECT_EQ(d.minute, 10);
   EXPECT_DOUBLE_EQ(d.second, 34.25);
   EXPECT_EQ(format_iso8601(d), "2007-09-21T09:10:34.250");
+  EXPECT_EQ(format_iso8601(julian_date({2007, 9, 21, 9, 10, 34}).plus_seconds(86400 * 8 + 0.25)),
+            "2007-09-29T09:10:34.250");
+  EXPECT_EQ(format_iso8601(julian_date({2007, 12, 31, 23, 59, 59.9996})), "2008-01-01T00:00:00.000");
   EXPECT_THROW(parse_iso8601("2007-13-21T09:10:34"), std::invalid_argument);
   EXPECT_THROW(parse_iso8601("21.09.2007 12:10"), std::invalid_argument);
   EXPECT_THROW(parse_iso8601("2007-09-21T09:10:34+03:00"), std::invalid_argument);
