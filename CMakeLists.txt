@@ -13,6 +13,7 @@ endif()
 set(ORBITLAB_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with grpc_tools and grpcio")
 
 find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Odeint
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -38,11 +38,12 @@ add_library(orbitlab_engine STATIC
   ${ORBITLAB_ENGINE_GEN}/gost_ap_kp_data.cpp
   ${ORBITLAB_ENGINE_GEN}/exponential_atmosphere_data.cpp
   environment/atmosphere.cpp
+  integrate/adaptive.cpp
   orbit/force_model.cpp
   orbit/kepler.cpp
   scenario/run.cpp
   scenario/orbit_scenario.cpp)
 target_include_directories(orbitlab_engine PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(orbitlab_engine PUBLIC Eigen3::Eigen)
+target_link_libraries(orbitlab_engine PUBLIC Eigen3::Eigen PRIVATE Boost::headers)
 # The gravity recursion is the engine's hottest loop (issue target: 16x16 in <= 1 us).
 set_source_files_properties(environment/spherical_harmonics.cpp PROPERTIES COMPILE_OPTIONS -O3)

@@ -5,6 +5,7 @@ include(GoogleTest)
 add_executable(engine_unit_tests
   unit/engine/core/time_test.cpp
   unit/engine/core/frames_test.cpp
+  unit/engine/integrate/integrators_test.cpp
   unit/engine/orbit/kepler_test.cpp
   unit/engine/orbit/force_model_test.cpp
   unit/engine/environment/atmosphere_test.cpp

@@ -1,6 +1,7 @@
 #include "engine/orbit/force_model.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include <Eigen/Geometry>
 
@@ -79,8 +80,9 @@ double ForceModel::energy_integral(double t, const Vector3d& r, const Vector3d& 
 }
 
 CenterOfMassPropagator::CenterOfMassPropagator(const ForceModel& forces, Formulation formulation,
-                                               const frames::State& eci, double step_s)
-    : forces_(forces), formulation_(formulation), step_(step_s) {
+                                               const frames::State& eci,
+                                               const IntegratorSettings& integrator)
+    : forces_(forces), formulation_(formulation), settings_(integrator) {
   if (formulation_ == Formulation::kInertial) {
     y_ << eci.r, eci.v;
   } else {
@@ -88,7 +90,20 @@ CenterOfMassPropagator::CenterOfMassPropagator(const ForceModel& forces, Formula
     const Vector3d r = m * eci.r;
     y_ << r, m * eci.v - kEarthRate.cross(r);
   }
+  if (settings_.kind == IntegratorSettings::Kind::kRkf78) {
+    adaptive_.emplace(
+        [this](const integrate::AdaptiveIntegrator::State& y,
+               integrate::AdaptiveIntegrator::State& dydt, double t) {
+          const State6 d = derivative(t, Eigen::Map<const State6>(y.data()));
+          dydt.assign(d.data(), d.data() + 6);
+        },
+        0.0, integrate::AdaptiveIntegrator::State(y_.data(), y_.data() + 6),
+        integrate::AdaptiveIntegrator::Settings{settings_.abs_tolerance, settings_.rel_tolerance,
+                                                settings_.step_s, 0.0});
+  }
 }
+
+double CenterOfMassPropagator::time() const { return adaptive_ ? adaptive_->time() : t_; }
 
 CenterOfMassPropagator::State6 CenterOfMassPropagator::derivative(double t, const State6& y) const {
   State6 dy;
@@ -108,17 +123,32 @@ CenterOfMassPropagator::State6 CenterOfMassPropagator::derivative(double t, cons
   return dy;
 }
 
-void CenterOfMassPropagator::step_toward(double t_target) {
-  const double h = (t_target - t_ < step_ * (1.0 + 1e-12)) ? t_target - t_ : step_;
+void CenterOfMassPropagator::step(double t_limit) {
+  ++steps_;
+  if (adaptive_) {
+    adaptive_->step(t_limit);
+    return;
+  }
+  const double step = settings_.step_s;
+  const double h = (t_limit - t_ < step * (1.0 + 1e-12)) ? t_limit - t_ : step;
   y_ = integrate::rk4_step([this](double t, const State6& y) { return derivative(t, y); }, t_, y_, h);
-  t_ = (h == t_target - t_) ? t_target : t_ + h;
+  t_ = (h == t_limit - t_) ? t_limit : t_ + h;
 }
 
-frames::State CenterOfMassPropagator::state_eci() const {
-  if (formulation_ == Formulation::kInertial) return {y_.head<3>(), y_.tail<3>()};
-  const Eigen::Matrix3d mt = forces_.eci_to_ecef(t_).transpose();
-  const Vector3d r = y_.head<3>(), v = y_.tail<3>();
+frames::State CenterOfMassPropagator::to_eci(double t, const State6& y) const {
+  if (formulation_ == Formulation::kInertial) return {y.head<3>(), y.tail<3>()};
+  const Eigen::Matrix3d mt = forces_.eci_to_ecef(t).transpose();
+  const Vector3d r = y.head<3>(), v = y.tail<3>();
   return {mt * r, mt * (v + kEarthRate.cross(r))};
+}
+
+frames::State CenterOfMassPropagator::state_at(double t) const {
+  if (adaptive_) {
+    const auto y = t == adaptive_->time() ? adaptive_->state() : adaptive_->dense(t);
+    return to_eci(t, Eigen::Map<const State6>(y.data()));
+  }
+  if (t != t_) throw std::logic_error("RK4 state requested off its step");
+  return to_eci(t_, y_);
 }
 
 }  // namespace orbitlab::orbit

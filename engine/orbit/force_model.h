@@ -15,6 +15,7 @@
 #include "engine/environment/atmosphere.h"
 #include "engine/environment/gravity.h"
 #include "engine/environment/spherical_harmonics.h"
+#include "engine/integrate/adaptive.h"
 
 namespace orbitlab::orbit {
 
@@ -63,26 +64,40 @@ enum class Formulation {
   kGreenwich,  // r, v relative to the rotating Earth (S0 section 1)
 };
 
-// Fixed-step RK4 propagation of the centre of mass; the state is exposed in ECI whatever the
-// formulation, so the two can be compared directly.
+struct IntegratorSettings {
+  enum class Kind { kRk4, kRkf78 };
+  Kind kind = Kind::kRk4;
+  double step_s = 10;              // RK4 step; RKF78 initial step
+  double rel_tolerance = 1e-12;    // RKF78
+  double abs_tolerance = 1e-6;     // RKF78, in the state's units (m, m/s)
+};
+
+// Propagation of the centre of mass by fixed-step RK4 (the seeds' method) or adaptive RKF7(8);
+// the state is exposed in ECI whatever the formulation, so the two can be compared directly.
 class CenterOfMassPropagator {
  public:
   CenterOfMassPropagator(const ForceModel& forces, Formulation formulation,
-                         const frames::State& eci_at_epoch, double step_s);
-  // One step of at most step_s toward t_target (> time()), landing on it exactly.
-  void step_toward(double t_target);
-  double time() const { return t_; }
-  frames::State state_eci() const;
+                         const frames::State& eci_at_epoch, const IntegratorSettings& integrator);
+  // One step toward t_limit (> time()), never beyond it. RK4 lands on t_limit when it is within
+  // one step; RKF78 takes the step its error control allows.
+  void step(double t_limit);
+  double time() const;
+  // ECI state at t within the last step (RKF78: dense output; RK4: t must be time()).
+  frames::State state_at(double t) const;
+  std::size_t steps() const { return steps_; }
 
  private:
   using State6 = Eigen::Matrix<double, 6, 1>;
   State6 derivative(double t, const State6& y) const;
+  frames::State to_eci(double t, const State6& y) const;
 
   const ForceModel& forces_;
   Formulation formulation_;
-  double step_;
+  IntegratorSettings settings_;
   double t_ = 0;
   State6 y_;
+  std::optional<integrate::AdaptiveIntegrator> adaptive_;
+  std::size_t steps_ = 0;
 };
 
 }  // namespace orbitlab::orbit

@@ -197,6 +197,13 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& in,
     errors.push_back({in.gravity_degree ? "orbit.gravity_degree" : "orbit.gravity_order",
                       "applies only with gravity GRAVITY_SPHERICAL_HARMONICS"});
   }
+  if (in.rel_tolerance) {
+    if (!in.adaptive) {
+      errors.push_back({"orbit.rel_tolerance", "applies only with integrator INTEGRATOR_RKF78"});
+    } else if (!finite(*in.rel_tolerance) || *in.rel_tolerance < 1e-14 || *in.rel_tolerance > 1e-6) {
+      errors.push_back({"orbit.rel_tolerance", "must be in [1e-14, 1e-6]"});
+    }
+  }
   if (in.drag) {
     const DragInput& d = *in.drag;
     if (!finite(d.cd_area_over_mass_m2_kg) || d.cd_area_over_mass_m2_kg <= 0 ||
@@ -282,7 +289,13 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   const double mu = forces.mu();
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
   const orbit::CartesianState s0 = orbit::state_from_elements(initial_elements(in), mu);
-  orbit::CenterOfMassPropagator propagator(forces, in.formulation, {s0.r_m, s0.v_m_s}, step);
+  orbit::IntegratorSettings integrator;
+  integrator.kind = in.adaptive ? orbit::IntegratorSettings::Kind::kRkf78 : orbit::IntegratorSettings::Kind::kRk4;
+  integrator.step_s = step;
+  integrator.rel_tolerance = in.rel_tolerance.value_or(kDefaultRelTolerance);
+  // Absolute floor in metres and m/s: far below what the relative tolerance asks at orbital scale.
+  integrator.abs_tolerance = 1e-9;
+  orbit::CenterOfMassPropagator propagator(forces, in.formulation, {s0.r_m, s0.v_m_s}, integrator);
   frames::State x{s0.r_m, s0.v_m_s};
 
   const double energy0 = forces.energy_integral(0.0, x.r, x.v);
@@ -303,12 +316,13 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
         return outcome;
       }
       try {
-        propagator.step_toward(t_sample);
+        // RK4 lands on every sample; RKF78 steps freely and samples by dense output.
+        propagator.step(in.adaptive ? timing.duration_s : t_sample);
       } catch (const std::domain_error& e) {
         throw std::runtime_error("stopped at t = " + describe(t) + " s: " + e.what());
       }
       t = propagator.time();
-      x = propagator.state_eci();
+      x = propagator.state_at(t);
       if (!x.r.allFinite() || !x.v.allFinite()) {
         throw std::runtime_error("state became non-finite at t = " + describe(t) + " s");
       }
@@ -317,6 +331,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
                                  describe(t) + " s");
       }
     }
+    if (t != t_sample) x = propagator.state_at(t_sample);
     el = orbit::elements_from_state({x.r, x.v}, mu);
     if (t_sample == 0) {
       previous_raan = el.raan_rad;
@@ -325,9 +340,9 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       raan_unwrapped += std::remainder(el.raan_rad - previous_raan, 2 * kPi);
       previous_raan = el.raan_rad;
     }
-    const double drift = (forces.energy_integral(t, x.r, x.v) - energy0) / std::abs(energy0);
+    const double drift = (forces.energy_integral(t_sample, x.r, x.v) - energy0) / std::abs(energy0);
     const frames::Spherical ground =
-        frames::spherical_from_cartesian(forces.eci_to_ecef(t) * x.r);
+        frames::spherical_from_cartesian(forces.eci_to_ecef(t_sample) * x.r);
     max_abs_drift = std::max(max_abs_drift, std::abs(drift));
     row = {x.r.x() / kKm,
            x.r.y() / kKm,

@@ -45,7 +45,11 @@ struct OrbitScenarioInput {
   bool sun_gravity = false;
   bool moon_gravity = false;
   orbit::Formulation formulation = orbit::Formulation::kInertial;
+  bool adaptive = false;                 // RKF7(8) instead of fixed-step RK4
+  std::optional<double> rel_tolerance;   // RKF78 only; default kDefaultRelTolerance
 };
+
+inline constexpr double kDefaultRelTolerance = 1e-12;
 
 inline constexpr double kDefaultOrbitStep_s = 10.0;
 inline constexpr int kDefaultGravityDegree = 16;

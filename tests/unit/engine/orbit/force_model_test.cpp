@@ -33,10 +33,16 @@ frames::State seed000_state(double mu) {
   return {s.r_m, s.v_m_s};
 }
 
-frames::State propagate(const ForceModel& forces, Formulation f, double duration, double step) {
-  CenterOfMassPropagator p(forces, f, seed000_state(forces.mu()), step);
-  while (p.time() < duration) p.step_toward(duration);
-  return p.state_eci();
+frames::State propagate(const ForceModel& forces, Formulation f, double duration, double step,
+                        IntegratorSettings::Kind kind = IntegratorSettings::Kind::kRk4) {
+  IntegratorSettings integrator;
+  integrator.kind = kind;
+  integrator.step_s = step;
+  integrator.rel_tolerance = 1e-13;
+  integrator.abs_tolerance = 1e-9;
+  CenterOfMassPropagator p(forces, f, seed000_state(forces.mu()), integrator);
+  while (p.time() < duration) p.step(duration);
+  return p.state_at(duration);
 }
 
 // The two formulations of the seeds (S1: inertial; S0: Greenwich, with Coriolis and centrifugal
@@ -52,12 +58,27 @@ TEST(CenterOfMassPropagator, InertialAndGreenwichFormulationsAgree) {
   EXPECT_LT((inertial.v - greenwich.v).norm(), 2e-4);
 }
 
+// The adaptive RKF7(8) at rel_tol 1e-13 is the "tighter run" for the RK4 results: on the full
+// seed-000 model the two agree after a day to the RK4 error measured by the benchmark (~2 cm at
+// 5 s steps), and the Greenwich formulation agrees with the inertial one under RKF78 too.
+TEST(CenterOfMassPropagator, AdaptiveRkf78AgreesWithFineRk4) {
+  const ForceModel forces(seed000_forces());
+  const frames::State rk4 = propagate(forces, Formulation::kInertial, 86400, 5);
+  const frames::State rkf78 =
+      propagate(forces, Formulation::kInertial, 86400, 60, IntegratorSettings::Kind::kRkf78);
+  const frames::State rkf78_greenwich =
+      propagate(forces, Formulation::kGreenwich, 86400, 60, IntegratorSettings::Kind::kRkf78);
+  RecordProperty("rk4_vs_rkf78_m", std::to_string((rk4.r - rkf78.r).norm()));
+  EXPECT_LT((rk4.r - rkf78.r).norm(), 0.1);
+  EXPECT_LT((rkf78_greenwich.r - rkf78.r).norm(), 0.05);
+}
+
 TEST(CenterOfMassPropagator, GreenwichStateRoundTripsAtTheStart) {
   const ForceModel forces(seed000_forces());
   const frames::State start = seed000_state(forces.mu());
-  const CenterOfMassPropagator p(forces, Formulation::kGreenwich, start, 10);
-  EXPECT_LT((p.state_eci().r - start.r).norm(), 1e-8);
-  EXPECT_LT((p.state_eci().v - start.v).norm(), 1e-11);
+  const CenterOfMassPropagator p(forces, Formulation::kGreenwich, start, IntegratorSettings{});
+  EXPECT_LT((p.state_at(0).r - start.r).norm(), 1e-8);
+  EXPECT_LT((p.state_at(0).v - start.v).norm(), 1e-11);
 }
 
 // Drag removes energy: over one revolution the energy integral falls, at about the rate

@@ -213,6 +213,26 @@ TEST(OrbitScenario, MoonAndSunPerturbTheOrbitSlightly) {
   EXPECT_LT(shift_m, 2000.0);
 }
 
+// RKF78 samples by dense output on the same grid as RK4, and both agree to the RK4 error (5 s
+// steps: ~1 mm after two hours, 5 mm allowed).
+TEST(OrbitScenario, AdaptiveIntegratorSamplesTheSameGrid) {
+  OrbitScenarioInput in = seed000_orbit();
+  Recorder fixed, adaptive;
+  Control control;
+  in.step_s = 5;
+  run_orbit_scenario(in, {7200, 100}, fixed, control);
+  in.adaptive = true;
+  in.step_s = 60;
+  const RunOutcome out = run_orbit_scenario(in, {7200, 100}, adaptive, control);
+  ASSERT_EQ(adaptive.times, fixed.times);
+  for (std::size_t k = 0; k < fixed.rows.size(); ++k) {
+    const auto& a = fixed.rows[k];
+    const auto& b = adaptive.rows[k];
+    EXPECT_LT(1e3 * std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]), 5e-3) << fixed.times[k];
+  }
+  EXPECT_LT(summary(out, "max_abs_relative_energy_drift"), 1e-12);
+}
+
 TEST(OrbitScenario, SamplesLandOnTheGridAndTheEnd) {
   Recorder rec;
   Control control;
@@ -303,6 +323,13 @@ TEST(OrbitValidation, RejectsBadFieldsWithTheirPaths) {
   draggy.drag->ap = 12;
   draggy.perigee_altitude_km = 100;
   EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag")));
+
+  OrbitScenarioInput loose = seed000_orbit();
+  loose.rel_tolerance = 1e-9;  // without RKF78
+  EXPECT_THAT(errors_for(loose), Contains(path_is("orbit.rel_tolerance")));
+  loose.adaptive = true;
+  loose.rel_tolerance = 1e-3;
+  EXPECT_THAT(errors_for(loose), Contains(path_is("orbit.rel_tolerance")));
 
   OrbitScenarioInput coarse = seed000_orbit();
   coarse.step_s = 1000;  // fewer than 20 steps per 93-minute revolution

@@ -1,0 +1,140 @@
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+
+#include "engine/core/constants.h"
+#include "engine/integrate/adaptive.h"
+#include "engine/integrate/rk4.h"
+#include "engine/orbit/kepler.h"
+
+namespace orbitlab::integrate {
+namespace {
+
+using State = AdaptiveIntegrator::State;
+constexpr double kMu = constants::kEarthMu_m3_s2;
+
+void two_body(const State& y, State& dydt, double) {
+  const double r3 = std::pow(std::sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]), 3);
+  dydt = {y[3], y[4], y[5], -kMu * y[0] / r3, -kMu * y[1] / r3, -kMu * y[2] / r3};
+}
+
+struct Orbit {
+  State start;
+  double period;
+};
+
+// e = 0.1 LEO-ish orbit: after exactly one period the exact solution is the start again.
+Orbit eccentric_orbit() {
+  orbit::KeplerElements el;
+  el.semi_major_axis_m = 7.5e6;
+  el.eccentricity = 0.1;
+  el.inclination_rad = 0.9;
+  el.raan_rad = 0.3;
+  el.arg_perigee_rad = 0.5;
+  el.arg_latitude_rad = 0.5;
+  const auto s = orbit::state_from_elements(el, kMu);
+  return {{s.r_m.x(), s.r_m.y(), s.r_m.z(), s.v_m_s.x(), s.v_m_s.y(), s.v_m_s.z()},
+          2 * constants::kPi * std::sqrt(std::pow(7.5e6, 3) / kMu)};
+}
+
+double position_error_after_one_period_rkf78(int steps) {
+  const Orbit o = eccentric_orbit();
+  const double h = o.period / steps;
+  // A tolerance far above the error and max_step = h make every step exactly h: a fixed-step
+  // RKF78, whose order we measure.
+  AdaptiveIntegrator integrator(two_body, 0, o.start, {1e3, 1e3, h, h});
+  while (integrator.time() < o.period) integrator.step(o.period);
+  const State& y = integrator.state();
+  return std::hypot(y[0] - o.start[0], y[1] - o.start[1], y[2] - o.start[2]);
+}
+
+double position_error_after_one_period_rk4(int steps) {
+  using V6 = Eigen::Matrix<double, 6, 1>;
+  const Orbit o = eccentric_orbit();
+  V6 x = Eigen::Map<const V6>(o.start.data());
+  const auto f = [](double t, const V6& y) {
+    State in(y.data(), y.data() + 6), out(6);
+    two_body(in, out, t);
+    return V6(Eigen::Map<V6>(out.data()));
+  };
+  const V6 end = rk4_advance(f, 0.0, x, o.period, o.period / steps);
+  return (end.head<3>() - x.head<3>()).norm();
+}
+
+// Halving the step divides the global error by 2^p: measured p must be the method's order
+// within 0.5 (the asymptotic regime is reached at these step counts).
+TEST(Integrators, MeasuredOrdersOfConvergence) {
+  const double rkf78_order =
+      std::log2(position_error_after_one_period_rkf78(40) / position_error_after_one_period_rkf78(80));
+  EXPECT_NEAR(rkf78_order, 8.0, 0.5);
+  const double rk4_order =
+      std::log2(position_error_after_one_period_rk4(400) / position_error_after_one_period_rk4(800));
+  EXPECT_NEAR(rk4_order, 4.0, 0.2);
+  RecordProperty("rkf78_order", std::to_string(rkf78_order));
+  RecordProperty("rk4_order", std::to_string(rk4_order));
+}
+
+// With rel_tol 1e-13 the adaptive method keeps ten revolutions of the e = 0.1 orbit within
+// a centimetre (the error grows linearly along track: ~1e-13 relative per step).
+TEST(Integrators, AdaptiveStepsMeetTheTolerance) {
+  const Orbit o = eccentric_orbit();
+  AdaptiveIntegrator integrator(two_body, 0, o.start, {1e-9, 1e-13, 10, 0});
+  const double end = 10 * o.period;
+  while (integrator.time() < end) integrator.step(end);
+  const State& y = integrator.state();
+  EXPECT_DOUBLE_EQ(integrator.time(), end);
+  EXPECT_LT(std::hypot(y[0] - o.start[0], y[1] - o.start[1], y[2] - o.start[2]), 1e-2);
+  RecordProperty("steps", std::to_string(integrator.accepted_steps()));
+  RecordProperty("error_m", std::to_string(std::hypot(y[0] - o.start[0], y[1] - o.start[1], y[2] - o.start[2])));
+  EXPECT_LT(integrator.accepted_steps(), 2000u);
+  EXPECT_GT(integrator.accepted_steps(), 100u);
+}
+
+void oscillator(const State& y, State& dydt, double) { dydt = {y[1], -y[0]}; }
+
+// y'' = -y from (1, 0): y = cos t. Dense output anywhere inside a step and the zeros of y
+// (t = pi/2 + k pi) to the integrator's tolerance.
+TEST(Integrators, DenseOutputAndEventTimesAreAccurate) {
+  AdaptiveIntegrator integrator(oscillator, 0, {1.0, 0.0}, {1e-13, 1e-13, 0.1, 0});
+  std::vector<double> zeros;
+  double worst_dense = 0;
+  while (integrator.time() < 20) {
+    integrator.step(20);
+    const double mid = 0.5 * (integrator.previous_time() + integrator.time());
+    worst_dense = std::max(worst_dense, std::abs(integrator.dense(mid)[0] - std::cos(mid)));
+    const auto event = locate_sign_change(
+        integrator, [](double, const State& y) { return y[0]; }, 1e-12);
+    if (event) zeros.push_back(event->t);
+  }
+  EXPECT_LT(worst_dense, 1e-11);
+  ASSERT_EQ(zeros.size(), 6u);  // pi/2 ... 11 pi/2 < 20
+  for (std::size_t k = 0; k < zeros.size(); ++k) {
+    EXPECT_NEAR(zeros[k], constants::kPi / 2 + k * constants::kPi, 1e-10);
+  }
+}
+
+// An orbital event: a circular inclined orbit starting at the ascending node crosses the
+// equator (descending node) at exactly half a period.
+TEST(Integrators, LocatesTheDescendingNode) {
+  orbit::KeplerElements el;
+  el.semi_major_axis_m = 6.9e6;
+  el.inclination_rad = 1.1;
+  const auto s = orbit::state_from_elements(el, kMu);
+  const State start{s.r_m.x(), s.r_m.y(), s.r_m.z(), s.v_m_s.x(), s.v_m_s.y(), s.v_m_s.z()};
+  const double period = 2 * constants::kPi * std::sqrt(std::pow(6.9e6, 3) / kMu);
+  AdaptiveIntegrator integrator(two_body, 0, start, {1e-9, 1e-13, 10, 0});
+  std::optional<Event> node;
+  while (!node && integrator.time() < period) {
+    integrator.step(period);
+    if (integrator.previous_time() > 1.0) {
+      node = locate_sign_change(integrator, [](double, const State& y) { return y[2]; }, 1e-9);
+    }
+  }
+  ASSERT_TRUE(node.has_value());
+  EXPECT_NEAR(node->t, period / 2, 1e-6);
+}
+
+}  // namespace
+}  // namespace orbitlab::integrate
