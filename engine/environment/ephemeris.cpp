@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "engine/core/constants.h"
+#include "engine/orbit/kepler.h"
 
 namespace orbitlab::environment {
 
@@ -67,6 +68,16 @@ Eigen::Vector3d sun_position_eci(const time::JulianDate& tt) {
 
 Eigen::Vector3d moon_position_eci(const time::JulianDate& tt) {
   return equatorial_from_ecliptic(moon_ecliptic(tt));
+}
+
+TwoBodyMoon::TwoBodyMoon() : epoch_tt_(time::julian_date({2023, 1, 30, 0, 0, 0})) {
+  r0_ = moon_position_eci(epoch_tt_);
+  v0_ = (moon_position_eci(epoch_tt_.plus_seconds(60)) - moon_position_eci(epoch_tt_.plus_seconds(-60))) / 120.0;
+}
+
+Eigen::Vector3d TwoBodyMoon::position_eci(const time::JulianDate& tt) const {
+  const double dt = ((tt.day - epoch_tt_.day) + (tt.fraction - epoch_tt_.fraction)) * time::kSecondsPerDay;
+  return orbit::propagate_kepler({r0_, v0_}, constants::kEarthMu_m3_s2 + kMoonMu_m3_s2, dt).r_m;
 }
 
 Eigen::Vector3d third_body_acceleration(double mu, const Eigen::Vector3d& r_body,

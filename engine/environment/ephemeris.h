@@ -27,6 +27,21 @@ Eigen::Vector3d moon_position_eci(const time::JulianDate& tt);
 // Ecliptic (of date, J2000 obliquity) to equatorial (of date).
 Eigen::Vector3d equatorial_from_ecliptic(const EclipticPosition& p);
 
+// S1's Moon (ch. 1, model (1.2)): a two-body orbit about the Earth with mu_E + mu_M, started
+// from the Moon's position at 2023-01-30 00:00. S1 does not print that state; it is taken here
+// from the analytic series (position, and velocity by a +-60 s central difference), at
+// 2023-01-30 00:00 TT. Positions in ECI (mean of date), metres.
+class TwoBodyMoon {
+ public:
+  TwoBodyMoon();
+  Eigen::Vector3d position_eci(const time::JulianDate& tt) const;
+  const time::JulianDate& reference_epoch_tt() const { return epoch_tt_; }
+
+ private:
+  time::JulianDate epoch_tt_;
+  Eigen::Vector3d r0_, v0_;
+};
+
 inline constexpr double kSunMu_m3_s2 = 1.32712440018e20;  // DE430
 inline constexpr double kMoonMu_m3_s2 = 4.9028000661e12;  // DE430
 

@@ -29,6 +29,9 @@ ForceModel::ForceModel(const ForceModelSettings& s)
                                                              : environment::GravityKind::kJ2));
   }
   if (s.drag) atmosphere_ = environment::make_atmosphere(s.drag->atmosphere);
+  if (s.moon && s.moon_ephemeris == ForceModelSettings::MoonEphemeris::kTwoBodyS1) {
+    two_body_moon_.emplace();
+  }
 }
 
 double ForceModel::mu() const {
@@ -56,8 +59,9 @@ Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v
   if (atmosphere_ || settings_.sun) sun = environment::sun_position_eci(tt);
   if (settings_.sun) a += environment::third_body_acceleration(environment::kSunMu_m3_s2, sun, r);
   if (settings_.moon) {
-    a += environment::third_body_acceleration(environment::kMoonMu_m3_s2,
-                                              environment::moon_position_eci(tt), r);
+    const Vector3d moon = two_body_moon_ ? two_body_moon_->position_eci(tt)
+                                         : environment::moon_position_eci(tt);
+    a += environment::third_body_acceleration(environment::kMoonMu_m3_s2, moon, r);
   }
   if (atmosphere_) {
     const Vector3d r_ecef = eci_to_ecef(t) * r;

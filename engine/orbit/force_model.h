@@ -13,6 +13,7 @@
 #include "engine/core/frames.h"
 #include "engine/core/time.h"
 #include "engine/environment/atmosphere.h"
+#include "engine/environment/ephemeris.h"
 #include "engine/environment/gravity.h"
 #include "engine/environment/spherical_harmonics.h"
 #include "engine/integrate/adaptive.h"
@@ -33,6 +34,9 @@ struct ForceModelSettings {
   std::optional<DragSettings> drag;
   bool sun = false;
   bool moon = false;
+  // kSeries: the analytic low-precision Moon; kTwoBodyS1: S1's two-body Moon from 2023-01-30.
+  enum class MoonEphemeris { kSeries, kTwoBodyS1 };
+  MoonEphemeris moon_ephemeris = MoonEphemeris::kSeries;
 };
 
 class ForceModel {
@@ -57,6 +61,7 @@ class ForceModel {
   std::unique_ptr<environment::GravityModel> inertial_gravity_;
   std::optional<environment::SphericalHarmonicGravity> earth_fixed_gravity_;
   std::unique_ptr<environment::AtmosphereModel> atmosphere_;
+  std::optional<environment::TwoBodyMoon> two_body_moon_;
 };
 
 enum class Formulation {

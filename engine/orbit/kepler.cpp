@@ -71,4 +71,29 @@ KeplerElements elements_from_state(const CartesianState& s, double mu) {
   return el;
 }
 
+double mean_from_true_anomaly(double nu, double e) {
+  const double E = 2 * std::atan2(std::sqrt(1 - e) * std::sin(nu / 2), std::sqrt(1 + e) * std::cos(nu / 2));
+  return E - e * std::sin(E);
+}
+
+double true_from_mean_anomaly(double M, double e) {
+  M = std::remainder(M, 2 * kPi);
+  double E = e < 0.8 ? M : (M >= 0 ? kPi : -kPi);
+  for (int k = 0; k < 50; ++k) {
+    const double delta = (E - e * std::sin(E) - M) / (1 - e * std::cos(E));
+    E -= delta;
+    if (std::abs(delta) < 1e-15) break;
+  }
+  return 2 * std::atan2(std::sqrt(1 + e) * std::sin(E / 2), std::sqrt(1 - e) * std::cos(E / 2));
+}
+
+CartesianState propagate_kepler(const CartesianState& state, double mu, double dt) {
+  KeplerElements el = elements_from_state(state, mu);
+  const double n = std::sqrt(mu / std::pow(el.semi_major_axis_m, 3));
+  const double M = mean_from_true_anomaly(el.true_anomaly_rad, el.eccentricity) + n * dt;
+  el.true_anomaly_rad = wrap_two_pi(true_from_mean_anomaly(M, el.eccentricity));
+  el.arg_latitude_rad = wrap_two_pi(el.arg_perigee_rad + el.true_anomaly_rad);
+  return state_from_elements(el, mu);
+}
+
 }  // namespace orbitlab::orbit

@@ -31,6 +31,14 @@ CartesianState state_from_elements(const KeplerElements& elements, double mu_m3_
 // perigee is set to 0 and nu = u; for equatorial orbits the node is set to the x axis.
 KeplerElements elements_from_state(const CartesianState& state, double mu_m3_s2);
 
+// Anomaly conversions for 0 <= e < 1. true_from_mean solves Kepler's equation M = E - e sin E by
+// Newton iteration to machine precision.
+double mean_from_true_anomaly(double true_anomaly_rad, double e);
+double true_from_mean_anomaly(double mean_anomaly_rad, double e);
+
+// Two-body (Keplerian) propagation of a bound state by dt seconds.
+CartesianState propagate_kepler(const CartesianState& state, double mu_m3_s2, double dt_s);
+
 // Wraps an angle into [0, 2 pi).
 double wrap_two_pi(double angle_rad);
 

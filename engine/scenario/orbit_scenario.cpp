@@ -149,6 +149,8 @@ orbit::ForceModelSettings force_settings(const OrbitScenarioInput& in) {
   }
   s.sun = in.sun_gravity;
   s.moon = in.moon_gravity;
+  s.moon_ephemeris = in.moon_two_body_s1 ? orbit::ForceModelSettings::MoonEphemeris::kTwoBodyS1
+                                         : orbit::ForceModelSettings::MoonEphemeris::kSeries;
   return s;
 }
 
@@ -196,6 +198,9 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& in,
   } else if (in.gravity_degree || in.gravity_order) {
     errors.push_back({in.gravity_degree ? "orbit.gravity_degree" : "orbit.gravity_order",
                       "applies only with gravity GRAVITY_SPHERICAL_HARMONICS"});
+  }
+  if (in.moon_two_body_s1 && !in.moon_gravity) {
+    errors.push_back({"orbit.moon_ephemeris", "applies only with moon_gravity"});
   }
   if (in.rel_tolerance) {
     if (!in.adaptive) {

@@ -44,6 +44,7 @@ struct OrbitScenarioInput {
   std::optional<DragInput> drag;
   bool sun_gravity = false;
   bool moon_gravity = false;
+  bool moon_two_body_s1 = false;  // S1's two-body Moon instead of the analytic series
   orbit::Formulation formulation = orbit::Formulation::kInertial;
   bool adaptive = false;                 // RKF7(8) instead of fixed-step RK4
   std::optional<double> rel_tolerance;   // RKF78 only; default kDefaultRelTolerance

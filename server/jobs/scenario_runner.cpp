@@ -55,6 +55,7 @@ scenario::OrbitScenarioInput orbit_input(const v1::OrbitScenario& o) {
   }
   in.sun_gravity = o.sun_gravity();
   in.moon_gravity = o.moon_gravity();
+  in.moon_two_body_s1 = o.moon_ephemeris() == v1::OrbitScenario::MOON_EPHEMERIS_S1_TWO_BODY;
   in.adaptive = o.integrator() == v1::OrbitScenario::INTEGRATOR_RKF78;
   if (o.has_rel_tolerance()) in.rel_tolerance = o.rel_tolerance();
   in.formulation = o.formulation() == v1::OrbitScenario::FORMULATION_GREENWICH

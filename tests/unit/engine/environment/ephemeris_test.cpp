@@ -48,6 +48,23 @@ TEST(Ephemeris, EquatorialVectorsAtJ2000) {
   EXPECT_LT((sun - Eigen::Vector3d(26507201, -132753639, -57555747)).norm(), 5.0);
 }
 
+// S1's two-body Moon starts on the series' position and stays a bound lunar orbit: perigee and
+// apogee of the 2023 orbit lie between 356,000 and 407,000 km, and one day on it stays within
+// 1 % of the series (the real Moon's perturbations act slowly; over a month the osculating
+// period, not the sidereal one, governs the two-body orbit).
+TEST(TwoBodyMoon, StartsOnTheSeriesAndKeepsALunarOrbit) {
+  const TwoBodyMoon moon;
+  const time::JulianDate t0 = moon.reference_epoch_tt();
+  EXPECT_LT((moon.position_eci(t0) - moon_position_eci(t0)).norm(), 1e-3);
+  for (int day = 0; day <= 60; ++day) {
+    const double r = moon.position_eci(t0.plus_seconds(day * 86400.0)).norm();
+    EXPECT_GT(r, 3.50e8) << day;
+    EXPECT_LT(r, 4.10e8) << day;
+  }
+  const time::JulianDate t1 = t0.plus_seconds(86400);
+  EXPECT_LT((moon.position_eci(t1) - moon_position_eci(t1)).norm(), 0.01 * moon_position_eci(t1).norm());
+}
+
 // Direct minus indirect: zero at the geocentre, and for |r| << |r_b| the tidal field
 // mu_b/|r_b|^3 (3 (r.u) u - r), to first order in |r|/|r_b| (here 1e-3).
 TEST(ThirdBody, VanishesAtTheGeocentreAndTendsToTheTidalField) {

@@ -81,5 +81,25 @@ TEST(KeplerState, AscendingNodeIsOnTheNodeLine) {
   EXPECT_NEAR(std::atan2(s.r_m.y(), s.r_m.x()), angle_diff(164 * kDegToRad, 0), 1e-12);
 }
 
+TEST(KeplerPropagation, AnomaliesRoundTripAndOnePeriodReturnsToTheStart) {
+  for (double e : {0.0, 0.1, 0.74, 0.95}) {
+    for (double nu : {0.1, 1.5, 3.0, -2.0}) {
+      EXPECT_NEAR(std::remainder(true_from_mean_anomaly(mean_from_true_anomaly(nu, e), e) - nu, 2 * constants::kPi), 0.0, 1e-12);
+    }
+  }
+  KeplerElements el;
+  el.semi_major_axis_m = 26553e3;
+  el.eccentricity = 0.74;
+  el.inclination_rad = 1.1;
+  el.arg_perigee_rad = 4.7;
+  el.arg_latitude_rad = 5.0;
+  const CartesianState s = state_from_elements(el, kMu);
+  const double period = 2 * constants::kPi * std::sqrt(std::pow(el.semi_major_axis_m, 3) / kMu);
+  const CartesianState back = propagate_kepler(s, kMu, period);
+  EXPECT_LT((back.r_m - s.r_m).norm(), 1e-3);
+  const CartesianState half = propagate_kepler(s, kMu, period / 2);
+  EXPECT_GT((half.r_m - s.r_m).norm(), 1e6);
+}
+
 }  // namespace
 }  // namespace orbitlab::orbit
