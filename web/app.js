@@ -130,7 +130,7 @@ async function submitJob() {
 }
 
 // ---------- job page ----------
-const DEFAULT_PLOTS = ['altitude', 'semi_major_axis', 'eccentricity', 'raan', 'inclination', 'energy_drift'];
+const DEFAULT_PLOTS = ['altitude', 'mean_semi_major_axis', 'eccentricity', 'raan', 'inclination', 'energy_drift'];
 const view = { id: null, source: null, columns: [], t: [], series: [], charts: new Map(), selected: new Set(), redraw: 0 };
 
 function resetSeries() {
@@ -272,7 +272,11 @@ function onSamples(batch) {
   }
   for (const s of batch.samples || []) {
     view.t.push(Number(s.t_s) / 3600);
-    (s.values || []).forEach((v, k) => view.series[k]?.push(Number(v)));
+    // Undefined values (NaN, e.g. a moving mean before its first window) are gaps.
+    (s.values || []).forEach((v, k) => {
+      const n = Number(v);
+      view.series[k]?.push(Number.isFinite(n) ? n : null);
+    });
   }
   scheduleRedraw();
 }

@@ -1,6 +1,7 @@
 #include "engine/scenario/orbit_scenario.h"
 
 #include <array>
+#include <limits>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -275,6 +276,7 @@ std::vector<ColumnInfo> orbit_columns() {
           {"vz", "km/s"},
           {"altitude", "km"},
           {"semi_major_axis", "km"},
+          {"mean_semi_major_axis", "km"},
           {"eccentricity", "1"},
           {"inclination", "deg"},
           {"raan", "deg"},
@@ -310,6 +312,12 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
 
   RunOutcome outcome;
   std::vector<std::pair<double, double>> semi_major_axis_history;
+  // Moving mean of a over the last revolution: averages out the short-period J2 terms so that
+  // the secular decay shows in the samples. Undefined (NaN) until one revolution has passed.
+  const double revolution_s =
+      2 * kPi * std::sqrt(std::pow(initial_elements(in).semi_major_axis_m, 3) / mu);
+  std::size_t window_start = 0;
+  double window_sum = 0;
   double t = 0;
   double max_abs_drift = 0;
   double raan_unwrapped = 0, previous_raan = 0;
@@ -345,6 +353,15 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       raan_unwrapped += std::remainder(el.raan_rad - previous_raan, 2 * kPi);
       previous_raan = el.raan_rad;
     }
+    semi_major_axis_history.emplace_back(t_sample, el.semi_major_axis_m);
+    window_sum += el.semi_major_axis_m;
+    while (semi_major_axis_history[window_start].first < t_sample - revolution_s) {
+      window_sum -= semi_major_axis_history[window_start++].second;
+    }
+    const double mean_a =
+        t_sample + 1e-9 < revolution_s
+            ? std::numeric_limits<double>::quiet_NaN()
+            : window_sum / static_cast<double>(semi_major_axis_history.size() - window_start);
     const double drift = (forces.energy_integral(t_sample, x.r, x.v) - energy0) / std::abs(energy0);
     const frames::Spherical ground =
         frames::spherical_from_cartesian(forces.eci_to_ecef(t_sample) * x.r);
@@ -357,6 +374,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
            x.v.z() / kKm,
            (x.r.norm() - constants::kEarthEquatorialRadius_m) / kKm,
            el.semi_major_axis_m / kKm,
+           mean_a / kKm,
            el.eccentricity,
            el.inclination_rad * kRadToDeg,
            el.raan_rad * kRadToDeg,
@@ -366,7 +384,6 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
            ground.longitude_rad * kRadToDeg,
            drift};
     sink.on_sample(t_sample, row);
-    semi_major_axis_history.emplace_back(t_sample, el.semi_major_axis_m);
     control.on_progress(t_sample / timing.duration_s);
   }
 

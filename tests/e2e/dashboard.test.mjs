@@ -67,6 +67,28 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   await page.close();
 });
 
+test('the seed-000 full-model preset plots its altitude decay and ground track', async () => {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
+  await page.goto(server.url + '/');
+  await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
+  await page.selectOption('[data-testid=preset-select]', 'orbit-s0-full-8day');
+  await page.click('[data-testid=submit-button]');
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED', { timeout: 60000 });
+  // 8 days every 60 s.
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 11521);
+  await page.waitForFunction(() => document.querySelector('[data-testid=ground-track]').dataset.points === '11521');
+  assert.equal(await page.locator('[data-testid=plots] .plot[data-column=altitude] canvas').count(), 1);
+  assert.equal(await page.locator('[data-testid=plots] .plot[data-column=mean_semi_major_axis] canvas').count(), 1);
+  await page.waitForSelector('[data-testid=summary-table] tr');
+  const rows = await page.locator('[data-testid=summary-table] tr').allTextContents();
+  const decay = rows.find((r) => r.startsWith('mean_semi_major_axis_rate'));
+  assert.ok(decay, 'the summary reports the decay rate');
+  assert.match(decay, /-0\.0[1-4]\d*/);  // tens of metres per day lost to drag
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-s0-full-8day.png'), fullPage: true });
+  await page.close();
+});
+
 test('an invalid spec shows the field errors inline and submits nothing', async () => {
   const page = await browser.newPage();
   await page.goto(server.url + '/');

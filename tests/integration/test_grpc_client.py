@@ -54,6 +54,21 @@ class GrpcClientTest(unittest.TestCase):
         strip = lambda text: [l for l in text.decode().split("\n") if not l.startswith("CREATION_DATE")]
         self.assertEqual(strip(self.client.export(job.id, "oem")), strip(rest_oem))
 
+    def test_seed000_full_model_preset_decays_and_exports_oem(self):
+        preset = next(p for p in self.client.presets() if p.name == "orbit-s0-full-8day")
+        job = self.client.submit(preset.spec)
+        self.assertEqual(self.client.wait(job.id).state, pb.JOB_STATE_SUCCEEDED)
+        result = self.client.result(job.id)
+        self.assertEqual(len(result.samples), 8 * 1440 + 1)
+        summary = {m.name: m.value for m in result.summary}
+        # Drag at 400-450 km with C_D A/m = 1.81e-3 m^2/kg and F10.7 = 150: ~25 m/day.
+        self.assertLess(summary["mean_semi_major_axis_rate"], -0.01)
+        self.assertGreater(summary["mean_semi_major_axis_rate"], -0.05)
+        altitude = [s.values[6] for s in result.samples]
+        self.assertLess(min(altitude), 400.0)   # spherical altitude dips below the perigee height
+        oem = self.client.export(job.id, "oem").decode().split("\n")
+        self.assertIn("STOP_TIME = 2007-09-29T09:10:34.000", oem)
+
     def test_late_subscriber_first_receives_what_was_already_produced(self):
         spec = example("orbit-leo-j2-1day")
         spec.update(name="late", duration_s=30 * 86400, sample_interval_s=600)

@@ -72,7 +72,9 @@ class RestGatewayTest(unittest.TestCase):
         self.assertEqual(headers["Content-Type"], "application/x-protobuf")
         message = pb.Result.FromString(blob)
         self.assertEqual(len(message.samples), 1441)
-        self.assertEqual(list(message.samples[5].values), result["samples"][5]["values"])
+        # JSON carries NaN (a moving mean's first revolution) as the string "NaN".
+        as_text = lambda values: [repr(float(v)) for v in values]
+        self.assertEqual(as_text(message.samples[5].values), as_text(result["samples"][5]["values"]))
 
     def test_every_example_file_is_a_preset_accepted_unchanged(self):
         s = self.server

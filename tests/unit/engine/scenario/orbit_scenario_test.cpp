@@ -1,6 +1,7 @@
 #include "engine/scenario/orbit_scenario.h"
 
 #include <cmath>
+#include <cstring>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -196,6 +197,12 @@ TEST(OrbitScenario, Seed000FullModelDecays) {
   const double rate = summary(out, "mean_semi_major_axis_rate");
   EXPECT_LT(rate, -0.01);
   EXPECT_GT(rate, -0.2);
+  // The one-revolution moving mean of a shows the decay sample by sample: it falls by about
+  // the secular rate over the second day (measured 34 m against 24 m/day), while the osculating
+  // a swings by +-8 km. The tesseral terms move the mean itself by ~10 m within a day, hence 50 %.
+  const std::size_t mean_a = rec.column("mean_semi_major_axis");
+  const double fall_km = rec.rows[1440][mean_a] - rec.rows.back()[mean_a];
+  EXPECT_NEAR(fall_km, -rate, 0.5 * std::abs(rate));
 }
 
 TEST(OrbitScenario, MoonAndSunPerturbTheOrbitSlightly) {
@@ -247,7 +254,12 @@ TEST(OrbitScenario, SameInputGivesBitIdenticalSamples) {
   Control c1, c2;
   run_orbit_scenario(seed000_orbit(), {7200, 60}, first, c1);
   run_orbit_scenario(seed000_orbit(), {7200, 60}, second, c2);
-  EXPECT_EQ(first.rows, second.rows);
+  // Bit for bit (NaN included, which == would not call equal).
+  ASSERT_EQ(first.rows.size(), second.rows.size());
+  for (std::size_t k = 0; k < first.rows.size(); ++k) {
+    ASSERT_EQ(first.rows[k].size(), second.rows[k].size());
+    EXPECT_EQ(std::memcmp(first.rows[k].data(), second.rows[k].data(), first.rows[k].size() * sizeof(double)), 0);
+  }
 }
 
 TEST(OrbitScenario, StopRequestEndsTheRunAsCancelled) {
