@@ -52,3 +52,9 @@ set_tests_properties(e2e.dashboard PROPERTIES
 find_package(benchmark REQUIRED)
 add_executable(orbit_bench bench/orbit_bench.cpp)
 target_link_libraries(orbit_bench PRIVATE orbitlab_engine benchmark::benchmark)
+
+# Validation against the seeds' published numbers (one file per seed chapter).
+add_executable(validation_tests
+  validation/s0_linear_analysis_test.cpp)
+target_link_libraries(validation_tests PRIVATE orbitlab_engine GTest::gtest_main)
+gtest_discover_tests(validation_tests PROPERTIES LABELS validation)
