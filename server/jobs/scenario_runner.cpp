@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "engine/scenario/attitude_analysis.h"
 #include "engine/scenario/orbit_scenario.h"
 
 namespace orbitlab::server {
@@ -64,6 +65,21 @@ scenario::OrbitScenarioInput orbit_input(const v1::OrbitScenario& o) {
   return in;
 }
 
+scenario::AttitudeAnalysisInput attitude_analysis_input(const v1::AttitudeAnalysisScenario& a) {
+  scenario::AttitudeAnalysisInput in;
+  in.law = a.law() == v1::AttitudeAnalysisScenario::LAW_17   ? scenario::AttitudeAnalysisInput::Law::kLaw17
+           : a.law() == v1::AttitudeAnalysisScenario::LAW_19 ? scenario::AttitudeAnalysisInput::Law::kLaw19
+                                                               : scenario::AttitudeAnalysisInput::Law::kUnspecified;
+  in.inertia_kg_m2.assign(a.inertia_kg_m2().begin(), a.inertia_kg_m2().end());
+  if (a.has_orbit_rate_rad_s()) in.orbit_rate_rad_s = a.orbit_rate_rad_s();
+  in.k_omega.assign(a.k_omega().begin(), a.k_omega().end());
+  in.k_h.assign(a.k_h().begin(), a.k_h().end());
+  in.k_a.assign(a.k_a().begin(), a.k_a().end());
+  if (a.has_alpha()) in.alpha = a.alpha();
+  in.keep_given_gains = a.keep_given_gains();
+  return in;
+}
+
 scenario::JobTiming timing_of(const v1::JobSpec& spec) {
   return {spec.duration_s(), spec.sample_interval_s()};
 }
@@ -74,6 +90,8 @@ std::string scenario_kind(const v1::JobSpec& spec) {
   switch (spec.scenario_case()) {
     case v1::JobSpec::kOrbit:
       return "orbit";
+    case v1::JobSpec::kAttitudeAnalysis:
+      return "attitude_analysis";
     case v1::JobSpec::SCENARIO_NOT_SET:
       return "";
   }
@@ -101,9 +119,19 @@ std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec,
       errors.insert(errors.end(), more.begin(), more.end());
       break;
     }
+    case v1::JobSpec::kAttitudeAnalysis: {
+      // An analysis has no simulated time: duration and sampling must stay unset.
+      if (spec.duration_s() != 0 || spec.sample_interval_s() != 0) {
+        errors.push_back({"duration_s", "an attitude_analysis job has no duration or sampling; leave "
+                                        "duration_s and sample_interval_s unset"});
+      }
+      auto more = scenario::validate_attitude_analysis(attitude_analysis_input(spec.attitude_analysis()));
+      errors.insert(errors.end(), more.begin(), more.end());
+      break;
+    }
     case v1::JobSpec::SCENARIO_NOT_SET:
       scenario::validate_timing(timing_of(spec), limits, errors);
-      errors.push_back({"scenario", "required: set one scenario kind (orbit)"});
+      errors.push_back({"scenario", "required: set one scenario kind (orbit, attitude_analysis)"});
       break;
   }
   return errors;
@@ -115,6 +143,9 @@ scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sin
     case v1::JobSpec::kOrbit:
       return scenario::run_orbit_scenario(orbit_input(spec.orbit()), timing_of(spec), sink,
                                           control);
+    case v1::JobSpec::kAttitudeAnalysis:
+      return scenario::run_attitude_analysis(attitude_analysis_input(spec.attitude_analysis()),
+                                             sink, control);
     case v1::JobSpec::SCENARIO_NOT_SET:
       break;
   }

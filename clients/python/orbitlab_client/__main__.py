@@ -131,7 +131,8 @@ def main(argv=None) -> int:
                     data = result.SerializeToString()
                 elif args.format == "json":
                     data = json_format.MessageToJson(
-                        result, preserving_proto_field_name=True).encode() + b"\n"
+                        result, preserving_proto_field_name=True,
+                        including_default_value_fields=True).encode() + b"\n"
                 if args.output:
                     with open(args.output, "wb") as f:
                         f.write(data)

@@ -1,0 +1,169 @@
+#include "engine/scenario/attitude_analysis.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "engine/attitude/linear_analysis.h"
+
+namespace orbitlab::scenario {
+
+namespace {
+
+using attitude::ControlGains;
+using attitude::ControlLaw;
+using attitude::GyrostatParameters;
+using Eigen::Vector3d;
+
+constexpr double kDefaultYawAlpha = 5.30e-3;  // S0 section 6
+
+bool all_finite(const std::vector<double>& v) {
+  for (double x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+Vector3d as_vector(const std::vector<double>& v) { return Vector3d(v[0], v[1], v[2]); }
+
+GyrostatParameters parameters(const AttitudeAnalysisInput& in) {
+  GyrostatParameters p = attitude::seed000_gyrostat();
+  if (!in.inertia_kg_m2.empty()) p.inertia_kg_m2 = as_vector(in.inertia_kg_m2);
+  if (in.orbit_rate_rad_s) p.orbit_rate_rad_s = *in.orbit_rate_rad_s;
+  return p;
+}
+
+// S0's gains: section 5 for law (17), section 6 for law (19); the triple-root axis is filled in
+// by the synthesis.
+ControlGains default_gains(AttitudeAnalysisInput::Law law) {
+  ControlGains k;
+  if (law == AttitudeAnalysisInput::Law::kLaw17) {
+    k.k_omega = Vector3d(78.00, 0, 26.16);
+    k.k_h = Vector3d(3.00e-4, 0, 3.00e-4);
+  } else {
+    k.k_omega = Vector3d(300, 300, 0);
+    k.k_h = Vector3d(-0.1, 0.05, 0);
+    k.k_a = Vector3d(0.055, 0.1, 0);
+  }
+  return k;
+}
+
+}  // namespace
+
+std::vector<FieldError> validate_attitude_analysis(const AttitudeAnalysisInput& in) {
+  std::vector<FieldError> errors;
+  if (in.law == AttitudeAnalysisInput::Law::kUnspecified) {
+    errors.push_back({"attitude_analysis.law", "required: LAW_17 or LAW_19"});
+  }
+  const auto check3 = [&](const std::vector<double>& v, const char* path) {
+    if (!v.empty() && (v.size() != 3 || !all_finite(v))) {
+      errors.push_back({path, "must list 3 finite values (axes 1, 2, 3)"});
+    }
+  };
+  check3(in.inertia_kg_m2, "attitude_analysis.inertia_kg_m2");
+  check3(in.k_omega, "attitude_analysis.k_omega");
+  check3(in.k_h, "attitude_analysis.k_h");
+  check3(in.k_a, "attitude_analysis.k_a");
+  if (in.inertia_kg_m2.size() == 3 && all_finite(in.inertia_kg_m2)) {
+    const double i1 = in.inertia_kg_m2[0], i2 = in.inertia_kg_m2[1], i3 = in.inertia_kg_m2[2];
+    if (i1 <= 0 || i2 <= 0 || i3 <= 0 || i1 + i2 < i3 || i2 + i3 < i1 || i1 + i3 < i2) {
+      errors.push_back({"attitude_analysis.inertia_kg_m2",
+                        "must be positive and satisfy the triangle inequalities of a rigid body"});
+    } else if (in.law == AttitudeAnalysisInput::Law::kLaw17 && !(i1 < i3 && i3 < i2)) {
+      errors.push_back({"attitude_analysis.inertia_kg_m2",
+                        "law 17 is designed about the equilibrium (7), stable only for I1 < I3 < I2"});
+    } else if (in.law == AttitudeAnalysisInput::Law::kLaw19 && !(i1 < i2)) {
+      errors.push_back({"attitude_analysis.inertia_kg_m2", "the law-19 synthesis needs I1 < I2"});
+    }
+  }
+  if (in.orbit_rate_rad_s && !(*in.orbit_rate_rad_s > 0 && *in.orbit_rate_rad_s < 0.01)) {
+    errors.push_back({"attitude_analysis.orbit_rate_rad_s", "must be in (0, 0.01) rad/s"});
+  }
+  if (in.alpha) {
+    if (in.law != AttitudeAnalysisInput::Law::kLaw19) {
+      errors.push_back({"attitude_analysis.alpha", "applies to LAW_19 (law 17's alpha is fixed by the inertia)"});
+    } else if (!(*in.alpha > 0 && *in.alpha < 1)) {
+      errors.push_back({"attitude_analysis.alpha", "must be in (0, 1) 1/s"});
+    }
+  }
+  if (in.keep_given_gains && (in.k_omega.empty() || in.k_h.empty() ||
+                              (in.law == AttitudeAnalysisInput::Law::kLaw19 && in.k_a.empty()))) {
+    errors.push_back({"attitude_analysis.keep_given_gains", "needs all gains of the law given"});
+  }
+  return errors;
+}
+
+RunOutcome run_attitude_analysis(const AttitudeAnalysisInput& in, SampleSink& sink,
+                                 RunControl& control) {
+  if (!validate_attitude_analysis(in).empty()) {
+    throw std::invalid_argument("attitude analysis input is invalid");
+  }
+  sink.on_columns({});
+  const GyrostatParameters p = parameters(in);
+  ControlGains k = default_gains(in.law);
+  if (!in.k_omega.empty()) k.k_omega = as_vector(in.k_omega);
+  if (!in.k_h.empty()) k.k_h = as_vector(in.k_h);
+  if (!in.k_a.empty()) k.k_a = as_vector(in.k_a);
+
+  RunOutcome out;
+  auto& m = out.summary;
+  const bool law17 = in.law == AttitudeAnalysisInput::Law::kLaw17;
+  if (law17) {
+    const auto g = attitude::law17_triple_root_gains(p);
+    if (!in.keep_given_gains) {
+      k.k_h[1] = g.k_h2;
+      k.k_omega[1] = g.k_omega2;
+    }
+    m.push_back({"triple_root_alpha", g.alpha, "1/s"});
+  } else {
+    const double alpha = in.alpha.value_or(kDefaultYawAlpha);
+    const auto g = attitude::law19_triple_root_gains(p, alpha);
+    if (!in.keep_given_gains) {
+      k.k_h[2] = g.k_h3;
+      k.k_omega[2] = g.k_omega3;
+      k.k_a[2] = g.k_a3;
+    }
+    m.push_back({"triple_root_alpha", alpha, "1/s"});
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::string n = std::to_string(axis + 1);
+    m.push_back({"k_omega" + n, k.k_omega[axis], "N m s"});
+    m.push_back({"k_h" + n, k.k_h[axis], "1/s"});
+    if (!law17) m.push_back({"k_a" + n, k.k_a[axis], "N m"});
+  }
+  m.push_back({"orbit_rate", p.orbit_rate_rad_s, "rad/s"});
+
+  const ControlLaw law = law17 ? ControlLaw::kLaw17 : ControlLaw::kLaw19;
+  const attitude::Vector9 x0 = law17 ? attitude::equilibrium_7(p) : attitude::equilibrium_20(p);
+  attitude::Vector9 steps;
+  steps << Vector3d::Constant(1e-6 * p.orbit_rate_rad_s), Vector3d::Constant(1e-6), Vector3d::Constant(1e-3);
+  const attitude::Matrix9 j = attitude::numerical_jacobian(
+      [&](const attitude::Vector9& x) { return attitude::simplified_derivative(p, law, k, x); }, x0, steps);
+  const auto& z1 = law17 ? attitude::kLaw17Z1 : attitude::kLaw19Z1;
+  const auto& z2 = law17 ? attitude::kLaw17Z2 : attitude::kLaw19Z2;
+  const attitude::Subsystems numeric = attitude::extract_subsystems(j, z1, z2);
+  const attitude::Subsystems closed =
+      law17 ? attitude::law17_closed_form(p, k) : attitude::law19_closed_form(p, k);
+  m.push_back({"jacobian_vs_closed_form_q1", (numeric.q1 - closed.q1).norm() / closed.q1.norm(), "1"});
+  m.push_back({"jacobian_vs_closed_form_q2", (numeric.q2 - closed.q2).norm() / closed.q2.norm(), "1"});
+  m.push_back({"subsystem_coupling", attitude::coupling(j, z1, z2), "1/s"});
+
+  const auto roots1 = attitude::eigenvalues(closed.q1);
+  const auto roots2 = attitude::eigenvalues(closed.q2);
+  const auto all9 = attitude::eigenvalues(j);
+  m.push_back({"stability_degree_q1", attitude::stability_degree(roots1), "1/s"});
+  m.push_back({"stability_degree_q2", attitude::stability_degree(roots2), "1/s"});
+  m.push_back({"stability_degree", attitude::stability_degree(all9), "1/s"});
+  for (std::size_t r = 0; r < roots1.size(); ++r) {
+    m.push_back({"q1_root" + std::to_string(r + 1) + "_re", roots1[r].real(), "1/s"});
+    m.push_back({"q1_root" + std::to_string(r + 1) + "_im", roots1[r].imag(), "1/s"});
+  }
+  for (std::size_t r = 0; r < roots2.size(); ++r) {
+    m.push_back({"q2_root" + std::to_string(r + 1) + "_re", roots2[r].real(), "1/s"});
+    m.push_back({"q2_root" + std::to_string(r + 1) + "_im", roots2[r].imag(), "1/s"});
+  }
+  control.on_progress(1.0);
+  return out;
+}
+
+}  // namespace orbitlab::scenario

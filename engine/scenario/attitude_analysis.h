@@ -1,0 +1,30 @@
+#pragma once
+// The `attitude_analysis` job kind: S0's linear analysis of laws (17) and (19) (sections 5-6)
+// as a job whose result is a set of summary metrics.
+
+#include <optional>
+#include <vector>
+
+#include "engine/attitude/gyrostat.h"
+#include "engine/scenario/run.h"
+
+namespace orbitlab::scenario {
+
+struct AttitudeAnalysisInput {
+  enum class Law { kUnspecified, kLaw17, kLaw19 };
+  Law law = Law::kUnspecified;
+  std::vector<double> inertia_kg_m2;  // empty = S0's
+  std::optional<double> orbit_rate_rad_s;
+  std::vector<double> k_omega, k_h, k_a;  // empty = S0's
+  std::optional<double> alpha;
+  bool keep_given_gains = false;
+};
+
+std::vector<FieldError> validate_attitude_analysis(const AttitudeAnalysisInput& input);
+
+// Summary: the gains used, the synthesised triple root, stability degrees, all roots of Q1 and
+// Q2, and how far the numerical Jacobian is from the closed form and from decoupling.
+RunOutcome run_attitude_analysis(const AttitudeAnalysisInput& input, SampleSink& sink,
+                                 RunControl& control);
+
+}  // namespace orbitlab::scenario
