@@ -56,6 +56,7 @@ target_link_libraries(orbit_bench PRIVATE orbitlab_engine benchmark::benchmark)
 
 # Validation against the seeds' published numbers (one file per seed chapter).
 add_executable(validation_tests
-  validation/s0_linear_analysis_test.cpp)
+  validation/s0_linear_analysis_test.cpp
+  validation/s0_full_model_test.cpp)
 target_link_libraries(validation_tests PRIVATE orbitlab_engine GTest::gtest_main)
 gtest_discover_tests(validation_tests PROPERTIES LABELS validation)

@@ -76,6 +76,22 @@ Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v
   return a;
 }
 
+double ForceModel::density(double t, const Vector3d& r) const {
+  if (!atmosphere_) return 0.0;
+  const time::JulianDate tt = settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_);
+  const Vector3d r_ecef = eci_to_ecef(t) * r;
+  return atmosphere_->density({r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
+                               settings_.epoch_utc.plus_seconds(t), environment::sun_position_eci(tt),
+                               rotation_angle(t)});
+}
+
+Vector3d ForceModel::greenwich_acceleration(double t, const Vector3d& r, const Vector3d& v) const {
+  const Eigen::Matrix3d m = eci_to_ecef(t);
+  const Vector3d r_eci = m.transpose() * r;
+  const Vector3d v_eci = m.transpose() * (v + kEarthRate.cross(r));
+  return m * acceleration(t, r_eci, v_eci) - 2 * kEarthRate.cross(v) - kEarthRate.cross(kEarthRate.cross(r));
+}
+
 double ForceModel::energy_integral(double t, const Vector3d& r, const Vector3d& v) const {
   if (!earth_fixed_gravity_) return 0.5 * v.squaredNorm() - inertial_gravity_->potential(r);
   const double h_z = r.x() * v.y() - r.y() * v.x();
@@ -115,15 +131,7 @@ CenterOfMassPropagator::State6 CenterOfMassPropagator::derivative(double t, cons
     dy << y.tail<3>(), forces_.acceleration(t, y.head<3>(), y.tail<3>());
     return dy;
   }
-  // S0's Greenwich formulation: r'' = a - 2 w x r' - w x (w x r), with a the specific force
-  // rotated into the Earth-fixed frame.
-  const Vector3d r = y.head<3>(), v = y.tail<3>();
-  const Eigen::Matrix3d m = forces_.eci_to_ecef(t);
-  const Vector3d r_eci = m.transpose() * r;
-  const Vector3d v_eci = m.transpose() * (v + kEarthRate.cross(r));
-  const Vector3d a = m * forces_.acceleration(t, r_eci, v_eci) - 2 * kEarthRate.cross(v) -
-                     kEarthRate.cross(kEarthRate.cross(r));
-  dy << v, a;
+  dy << y.tail<3>(), forces_.greenwich_acceleration(t, y.head<3>(), y.tail<3>());
   return dy;
 }
 

@@ -51,6 +51,12 @@ class ForceModel {
   // The energy integral the gravity field conserves: v^2/2 - U for the point-mass and J2 fields,
   // the Jacobi integral v^2/2 - U - w_E (r x v)_z for the Earth-fixed harmonic field.
   double energy_integral(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci) const;
+  // Atmospheric density at the spacecraft (kg/m^3); 0 without drag.
+  double density(double t, const Eigen::Vector3d& r_eci) const;
+  // Acceleration relative to the rotating Earth (S0's Greenwich formulation):
+  // r'' = a - 2 w x r' - w x (w x r), all in the Earth-fixed frame.
+  Eigen::Vector3d greenwich_acceleration(double t, const Eigen::Vector3d& r_ecef,
+                                         const Eigen::Vector3d& v_ecef) const;
 
  private:
   Eigen::Vector3d gravity(double t, const Eigen::Vector3d& r_eci) const;

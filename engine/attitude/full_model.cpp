@@ -1,0 +1,168 @@
+#include "engine/attitude/full_model.h"
+
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+#include "engine/core/constants.h"
+
+namespace orbitlab::attitude {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+namespace {
+
+const Vector3d kEarthRate(0, 0, frames::kEarthRotationRate_rad_s);
+
+Matrix3d b_of(const Vector18& x) {
+  Matrix3d b;
+  b.row(0) = x.segment<3>(9).transpose();
+  b.row(1) = x.segment<3>(12).transpose();
+  b.row(2) = x.segment<3>(9).cross(x.segment<3>(12)).transpose();
+  return b;
+}
+
+// Skew part of S0 (12): theta with [theta]x = (A0^T A - A^T A0) / 2.
+Vector3d small_rotation(const Matrix3d& a0, const Matrix3d& a) {
+  const Matrix3d s = 0.5 * (a0.transpose() * a - a.transpose() * a0);
+  return Vector3d(s(2, 1), s(0, 2), s(1, 0));
+}
+
+}  // namespace
+
+FullModel::FullModel(const orbit::ForceModel& forces, FullModelSettings settings, FullLaw law)
+    : forces_(forces), settings_(std::move(settings)), law_(law) {
+  a0_ = orbital_from_body(settings_.reference_a0.value_or(Angles{0, 0, 0}));
+}
+
+Matrix3d FullModel::orbital_to_greenwich(const Vector3d& r, const Vector3d& v) {
+  const Vector3d v_abs = v + kEarthRate.cross(r);
+  Matrix3d c;
+  c.col(2) = r.normalized();
+  c.col(1) = r.cross(v_abs).normalized();
+  c.col(0) = c.col(1).cross(c.col(2));
+  return c;
+}
+
+Angles FullModel::angles_from(const Matrix3d& a) {
+  // a21 = sin(beta), a22 = cos(beta) cos(gamma), a23 = -cos(beta) sin(gamma),
+  // a11 = -sin(delta) cos(beta), a31 = -cos(delta) cos(beta)  (S0 section 2).
+  return {std::atan2(-a(1, 2), a(1, 1)), std::atan2(-a(0, 0), -a(2, 0)),
+          std::asin(std::clamp(a(1, 0), -1.0, 1.0))};
+}
+
+Vector18 FullModel::initial_state(const frames::State& eci, const Matrix3d& a, const Vector3d& omega,
+                                  const Vector3d& h) const {
+  const Matrix3d m = forces_.eci_to_ecef(0);
+  const Vector3d r = m * eci.r;
+  const Vector3d v = m * eci.v - kEarthRate.cross(r);
+  const Matrix3d b = orbital_to_greenwich(r, v) * a;  // B = C A
+  Vector18 x;
+  x << r, v, omega, b.row(0).transpose(), b.row(1).transpose(), h;
+  return x;
+}
+
+Vector18 FullModel::initial_state(const frames::State& eci, const Angles& angles,
+                                  const Vector3d& omega, const Vector3d& h) const {
+  return initial_state(eci, orbital_from_body(angles), omega, h);
+}
+
+Vector3d FullModel::control(const Matrix3d& a, const Vector3d& omega, const Vector3d& h) const {
+  const Vector3d I = settings_.inertia_kg_m2;
+  const double w0 = settings_.orbit_rate_rad_s;
+  const ControlGains& k = settings_.gains;
+  const Vector3d E2 = a.row(1).transpose(), E3 = a.row(2).transpose();
+  const Vector3d e1 = Vector3d::UnitX(), e2 = Vector3d::UnitY(), e3 = Vector3d::UnitZ();
+  switch (law_) {
+    case FullLaw::kPassive:
+      return Vector3d::Zero();
+    case FullLaw::kLaw11:  // S0 (11)
+      return -k.xi * k.xi * I.cwiseProduct(small_rotation(a0_, a)) -
+             2 * k.xi * I.cwiseProduct(omega - w0 * E2);
+    case FullLaw::kLaw15:  // S0 (15)
+      return k.xi * k.xi * I.cwiseProduct(e2.cross(E2) + E3.cross(e1)) -
+             2 * k.xi * I.cwiseProduct(omega - w0 * E2);
+    case FullLaw::kLaw17:  // S0 (17)
+      return k.k_h.cwiseProduct(h) - k.k_omega.cwiseProduct(omega - w0 * e2);
+    case FullLaw::kLaw19:  // S0 (19)
+      return k.k_a.cwiseProduct(e2.cross(E3) + E2.cross(e3)) -
+             k.k_omega.cwiseProduct(omega - w0 * E2) + k.k_h.cwiseProduct(h);
+  }
+  return Vector3d::Zero();
+}
+
+FullModelOutputs FullModel::outputs(double t, const Vector18& x) const {
+  const Vector3d r = x.segment<3>(0), v = x.segment<3>(3), omega = x.segment<3>(6), h = x.segment<3>(15);
+  const Vector3d I = settings_.inertia_kg_m2;
+  const Matrix3d b = b_of(x);
+  const Matrix3d a = orbital_to_greenwich(r, v).transpose() * b;  // A = C^T B
+  const Vector3d r_body = b.transpose() * r;
+  const Vector3d v_body = b.transpose() * v;  // relative to the co-rotating atmosphere
+
+  FullModelOutputs out;
+  out.angles = angles_from(a);
+  out.omega = omega;
+  out.h = h;
+  const double mu = forces_.mu();
+  const double rn = r.norm();
+  out.gravity_torque = 3 * mu / std::pow(rn, 5) * r_body.cross(I.cwiseProduct(r_body));  // (1)
+  // (1): rho p (0, v3, -v2), p = pi R^2 x_c |v1| + S_b x_b |v2| + 2 R L x_c sqrt(v2^2 + v3^2).
+  const SpacecraftShape& s = settings_.shape;
+  const double p = constants::kPi * s.radius_m * s.radius_m * s.body_centre_m * std::abs(v_body[0]) +
+                   s.panel_area_m2 * s.panel_centre_m * std::abs(v_body[1]) +
+                   2 * s.radius_m * s.length_m * s.body_centre_m * std::hypot(v_body[1], v_body[2]);
+  const Matrix3d to_eci = forces_.eci_to_ecef(t).transpose();
+  const double rho = forces_.density(t, to_eci * r);
+  out.aero_torque = rho * p * Vector3d(0, v_body[2], -v_body[1]);
+
+  Vector3d m = control(a, omega, h);
+  const WheelLimits& lim = settings_.limits;
+  if (lim.max_torque_n_m) m = m.cwiseMax(-*lim.max_torque_n_m).cwiseMin(*lim.max_torque_n_m);
+  if (lim.max_momentum_n_m_s) {
+    // A saturated wheel takes no torque that would drive it further (9): h' = (H x omega)_i - m_i.
+    const Vector3d gyroscopic = h.cross(omega);
+    for (int i = 0; i < 3; ++i) {
+      const double h_dot = gyroscopic[i] - m[i];
+      if (std::abs(h[i]) >= *lim.max_momentum_n_m_s && h_dot * h[i] > 0) m[i] = gyroscopic[i];
+    }
+  }
+  out.control_torque = m;
+  return out;
+}
+
+Vector18 FullModel::derivative(double t, const Vector18& x) const {
+  const Vector3d r = x.segment<3>(0), v = x.segment<3>(3), omega = x.segment<3>(6), h = x.segment<3>(15);
+  const Vector3d I = settings_.inertia_kg_m2;
+  const FullModelOutputs o = outputs(t, x);
+  const Matrix3d b = b_of(x);
+
+  Vector18 dx;
+  dx.segment<3>(0) = v;
+  dx.segment<3>(3) = forces_.greenwich_acceleration(t, r, v);
+  // (10): I omega' + omega x I omega = M_grav + M_aero + M_c.
+  dx.segment<3>(6) = (o.gravity_torque + o.aero_torque + o.control_torque -
+                      omega.cross(I.cwiseProduct(omega)))
+                         .cwiseQuotient(I);
+  // (2): B' = B [omega]x - [w_E]x B, first two rows.
+  const Matrix3d omega_x = (Matrix3d() << 0, -omega[2], omega[1], omega[2], 0, -omega[0], -omega[1],
+                            omega[0], 0)
+                               .finished();
+  const Matrix3d earth_x = (Matrix3d() << 0, -kEarthRate[2], 0, kEarthRate[2], 0, 0, 0, 0, 0).finished();
+  const Matrix3d b_dot = b * omega_x - earth_x * b;
+  dx.segment<3>(9) = b_dot.row(0).transpose();
+  dx.segment<3>(12) = b_dot.row(1).transpose();
+  // (9): H' = H x omega - M_c.
+  dx.segment<3>(15) = h.cross(omega) - o.control_torque;
+  return dx;
+}
+
+void FullModel::orthonormalise(Vector18& x) {
+  Vector3d b1 = x.segment<3>(9).normalized();
+  Vector3d b2 = x.segment<3>(12);
+  b2 = (b2 - b1.dot(b2) * b1).normalized();
+  x.segment<3>(9) = b1;
+  x.segment<3>(12) = b2;
+}
+
+}  // namespace orbitlab::attitude

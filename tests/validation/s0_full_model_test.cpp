@@ -1,0 +1,156 @@
+// Validation of seed 000's full model (section 2): the orbit under 16x16 gravity and GOST drag in
+// the Greenwich frame, coupled with the attitude under gravity-gradient, aerodynamic and control
+// torques. Runs cover the paper's cases over one to eight days (the 140-day law-17 run is a
+// benchmark); bounds are stated per case.
+#include <cmath>
+#include <functional>
+
+#include <gtest/gtest.h>
+
+#include "engine/attitude/full_model.h"
+#include "engine/attitude/linear_analysis.h"
+#include "engine/core/constants.h"
+#include "engine/integrate/rk4.h"
+#include "engine/orbit/kepler.h"
+
+namespace orbitlab::attitude {
+namespace {
+
+using Eigen::Vector3d;
+using constants::kDegToRad;
+using constants::kRadToDeg;
+
+orbit::ForceModelSettings seed000_forces() {
+  orbit::ForceModelSettings s;
+  s.gravity = orbit::ForceModelSettings::Gravity::kSphericalHarmonics;
+  s.degree = s.order = 16;
+  s.epoch_utc = time::moscow_decree_to_utc({2007, 9, 21, 12, 10, 34});
+  orbit::DragSettings drag;
+  drag.atmosphere.kind = environment::AtmosphereKind::kGost2004;
+  drag.atmosphere.weather = {150, 150, environment::kp_from_ap(12), false};
+  drag.cd_area_over_mass_m2_kg = 1.81e-3;
+  s.drag = drag;
+  return s;
+}
+
+frames::State seed000_orbit(double mu) {
+  orbit::KeplerElements el;
+  const double rp = constants::kEarthEquatorialRadius_m + 400e3, ra = constants::kEarthEquatorialRadius_m + 450e3;
+  el.semi_major_axis_m = 0.5 * (rp + ra);
+  el.eccentricity = (ra - rp) / (ra + rp);
+  el.inclination_rad = 63 * kDegToRad;
+  el.raan_rad = 164 * kDegToRad;
+  el.arg_perigee_rad = 53.5 * kDegToRad;
+  el.arg_latitude_rad = 0;
+  const auto s = orbit::state_from_elements(el, mu);
+  return {s.r_m, s.v_m_s};
+}
+
+struct Extremes {
+  double max_abs_h = 0;        // max over the run of |H|
+  Vector3d final_h;
+  Angles final_angles{};
+  double max_gamma_deg = 0, max_beta_deg = 0, max_delta_dev_deg = 0;  // after the transient
+};
+
+// RK4 with 2 s steps (the fastest closed-loop root, -0.077 1/s for law 19, times 2 s is far
+// inside RK4's stability region), B re-orthonormalised after every step.
+Extremes run(FullLaw law, const FullModelSettings& settings, const Angles& angles, const Vector3d& omega,
+             double duration_s, double transient_s, const Angles& reference) {
+  static const orbit::ForceModel forces(seed000_forces());
+  const FullModel model(forces, settings, law);
+  Vector18 x = model.initial_state(seed000_orbit(forces.mu()), angles, omega, Vector3d::Zero());
+  const auto f = [&](double t, const Vector18& y) { return model.derivative(t, y); };
+  Extremes e;
+  for (double t = 0; t < duration_s;) {
+    x = integrate::rk4_step(f, t, x, 2.0);
+    t += 2.0;
+    FullModel::orthonormalise(x);
+    const Vector3d h = x.segment<3>(15);
+    e.max_abs_h = std::max(e.max_abs_h, h.norm());
+    if (t >= transient_s && std::fmod(t, 60.0) == 0) {
+      const FullModelOutputs o = model.outputs(t, x);
+      e.max_gamma_deg = std::max(e.max_gamma_deg, std::abs(std::remainder(o.angles.gamma - reference.gamma, 2 * constants::kPi)) * kRadToDeg);
+      e.max_beta_deg = std::max(e.max_beta_deg, std::abs(o.angles.beta - reference.beta) * kRadToDeg);
+      e.max_delta_dev_deg = std::max(e.max_delta_dev_deg, std::abs(o.angles.delta - reference.delta) * kRadToDeg);
+    }
+  }
+  e.final_h = x.segment<3>(15);
+  return e;
+}
+
+double seed000_omega0() {
+  return std::sqrt(constants::kEarthMu_m3_s2 / std::pow(constants::kEarthEquatorialRadius_m + 425e3, 3));
+}
+
+// Section 5 / fig 9-11: law (17) from (14) (rate errors 0.01 deg/s) with gamma = delta = beta = 0
+// and H = 0. Over two days the angles settle near (7) (delta offset by the aerodynamic torque,
+// as in S0's fig 9) and H stays bounded. Measured: gamma, beta within 0.06 deg, delta offset
+// 1.08 deg, |H| <= 1.84 N m s; the bounds leave a factor of about 3 to 8.
+TEST(S0FullModel, Law17HoldsOrbitalOrientationWithBoundedMomentum) {
+  FullModelSettings s;
+  s.orbit_rate_rad_s = seed000_omega0();
+  const auto pitch = law17_triple_root_gains(seed000_gyrostat());
+  s.gains.k_h = Vector3d(3.00e-4, pitch.k_h2, 3.00e-4);
+  s.gains.k_omega = Vector3d(78.00, pitch.k_omega2, 26.16);
+  const double e = 0.01 * kDegToRad;
+  const Extremes r = run(FullLaw::kLaw17, s, {0, 0, 0}, Vector3d(e, s.orbit_rate_rad_s + e, e), 2 * 86400, 6 * 3600, {0, 0, 0});
+  RecordProperty("max_abs_h", std::to_string(r.max_abs_h));
+  RecordProperty("max_gamma_deg", std::to_string(r.max_gamma_deg));
+  RecordProperty("max_beta_deg", std::to_string(r.max_beta_deg));
+  RecordProperty("max_delta_dev_deg", std::to_string(r.max_delta_dev_deg));
+  EXPECT_LT(r.max_gamma_deg, 0.5);
+  EXPECT_LT(r.max_beta_deg, 0.5);
+  EXPECT_LT(r.max_delta_dev_deg, 3.0);
+  EXPECT_LT(r.max_abs_h, 10.0);
+}
+
+// Section 6 / figs 12-14: law (19) holds the unstable equilibrium (20) with H near zero, from
+// omega1 = omega2 = omega3 + omega0 = 0.01 deg/s. Measured after the 7 h transient: gamma within
+// 0.64 deg, beta 0.10, delta 0.05 deg of (20); |H| = 0.05 N m s at the end (6.6 at most during
+// the transient).
+TEST(S0FullModel, Law19HoldsTheUnstableEquilibriumWithMomentumNearZero) {
+  FullModelSettings s;
+  s.orbit_rate_rad_s = seed000_omega0();
+  const auto yaw = law19_triple_root_gains(seed000_gyrostat(), 5.30e-3);
+  s.gains.k_h = Vector3d(-0.1, 0.05, yaw.k_h3);
+  s.gains.k_omega = Vector3d(300, 300, yaw.k_omega3);
+  s.gains.k_a = Vector3d(0.055, 0.1, yaw.k_a3);
+  const double e = 0.01 * kDegToRad;
+  const Angles eq20{constants::kPi / 2, -constants::kPi / 2, 0};
+  const Extremes r = run(FullLaw::kLaw19, s, eq20, Vector3d(e, e, -s.orbit_rate_rad_s + e), 2 * 86400, 7 * 3600, eq20);
+  RecordProperty("max_abs_h", std::to_string(r.max_abs_h));
+  RecordProperty("final_h", std::to_string(r.final_h.norm()));
+  RecordProperty("max_gamma_deg", std::to_string(r.max_gamma_deg));
+  RecordProperty("max_beta_deg", std::to_string(r.max_beta_deg));
+  RecordProperty("max_delta_dev_deg", std::to_string(r.max_delta_dev_deg));
+  EXPECT_LT(r.max_gamma_deg, 2.0);
+  EXPECT_LT(r.max_beta_deg, 0.5);
+  EXPECT_LT(r.max_delta_dev_deg, 0.5);
+  EXPECT_LT(r.final_h.norm(), 0.5);
+}
+
+// Section 4: over 8 days law (15) (toward gamma = delta = beta = 0) accumulates about 23 times the
+// wheel momentum of law (11) toward the averaged A0 (gamma = -0.002, delta = 0.801,
+// beta = -0.005 deg), both with xi = 0.01 1/s from (14). Measured: |H| = 302.5 N m s with (15),
+// 13.0 with (11): ratio 23.26. The tolerance (+-2) allows for the unprinted ballistic coefficient
+// and omega_0, which set the aerodynamic torque both laws fight.
+TEST(S0FullModel, Law11WithAveragedA0AccumulatesFarLessMomentumThanLaw15) {
+  FullModelSettings s;
+  s.orbit_rate_rad_s = seed000_omega0();
+  s.gains.xi = 0.01;
+  const double e = 0.01 * kDegToRad;
+  const Vector3d omega14(e, s.orbit_rate_rad_s + e, e);
+  const Extremes law15 = run(FullLaw::kLaw15, s, {0, 0, 0}, omega14, 8 * 86400, 0, {0, 0, 0});
+  const Angles a0{-0.002 * kDegToRad, 0.801 * kDegToRad, -0.005 * kDegToRad};
+  s.reference_a0 = a0;
+  const Extremes law11 = run(FullLaw::kLaw11, s, a0, omega14, 8 * 86400, 0, a0);
+  const double ratio = law15.final_h.norm() / law11.final_h.norm();
+  RecordProperty("h15", std::to_string(law15.final_h.norm()));
+  RecordProperty("h11", std::to_string(law11.final_h.norm()));
+  RecordProperty("ratio", std::to_string(ratio));
+  EXPECT_NEAR(ratio, 23.0, 2.0);
+}
+
+}  // namespace
+}  // namespace orbitlab::attitude
