@@ -45,6 +45,7 @@ add_library(orbitlab_engine STATIC
   orbit/force_model.cpp
   orbit/kepler.cpp
   scenario/attitude_analysis.cpp
+  scenario/attitude_scenario.cpp
   scenario/run.cpp
   scenario/orbit_scenario.cpp)
 target_include_directories(orbitlab_engine PUBLIC ${PROJECT_SOURCE_DIR})

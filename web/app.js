@@ -131,6 +131,8 @@ async function submitJob() {
 
 // ---------- job page ----------
 const DEFAULT_PLOTS = ['altitude', 'mean_semi_major_axis', 'eccentricity', 'raan', 'inclination', 'energy_drift'];
+// Attitude jobs (seed 000's figures): the angles and the wheel momentum.
+const ATTITUDE_PLOTS = ['gamma', 'delta', 'beta', 'h_norm'];
 const view = { id: null, source: null, columns: [], t: [], series: [], charts: new Map(), selected: new Set(), redraw: 0 };
 
 function resetSeries() {
@@ -265,7 +267,8 @@ function onSamples(batch) {
     view.columns = batch.columns;
     resetSeries();
     const names = view.columns.map((c) => c.name);
-    const wanted = DEFAULT_PLOTS.map((n) => names.indexOf(n)).filter((k) => k >= 0);
+    const defaults = names.includes('gamma') ? ATTITUDE_PLOTS : DEFAULT_PLOTS;
+    const wanted = defaults.map((n) => names.indexOf(n)).filter((k) => k >= 0);
     view.selected = new Set(wanted.length ? wanted.slice(0, 4) : [0, 1, 2, 3].filter((k) => k < names.length));
     buildPlotControls();
     buildCharts();

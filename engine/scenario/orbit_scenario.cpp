@@ -124,7 +124,9 @@ time::JulianDate epoch_of(const OrbitScenarioInput& in) {
   return time::julian_date(time::parse_iso8601(in.epoch_utc.empty() ? kDefaultEpochUtc : in.epoch_utc));
 }
 
-orbit::ForceModelSettings force_settings(const OrbitScenarioInput& in) {
+}  // namespace
+
+orbit::ForceModelSettings force_model_settings(const OrbitScenarioInput& in) {
   orbit::ForceModelSettings s;
   switch (in.gravity) {
     case OrbitGravity::kPointMass:
@@ -154,6 +156,8 @@ orbit::ForceModelSettings force_settings(const OrbitScenarioInput& in) {
                                          : orbit::ForceModelSettings::MoonEphemeris::kSeries;
   return s;
 }
+
+namespace {
 
 }  // namespace
 
@@ -292,7 +296,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   if (!validate_orbit_scenario(in, timing, JobLimits{}).empty()) {
     throw std::invalid_argument("orbit scenario input is invalid");
   }
-  const orbit::ForceModel forces(force_settings(in));
+  const orbit::ForceModel forces(force_model_settings(in));
   const double mu = forces.mu();
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
   const orbit::CartesianState s0 = orbit::state_from_elements(initial_elements(in), mu);

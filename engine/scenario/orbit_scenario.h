@@ -70,6 +70,9 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& input,
 // Initial osculating elements in SI; input must be valid.
 orbit::KeplerElements initial_elements(const OrbitScenarioInput& input);
 
+// The force model an orbit input describes (input must be valid).
+orbit::ForceModelSettings force_model_settings(const OrbitScenarioInput& input);
+
 // The columns of every sample, in order.
 std::vector<ColumnInfo> orbit_columns();
 

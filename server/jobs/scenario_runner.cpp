@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "engine/scenario/attitude_analysis.h"
+#include "engine/scenario/attitude_scenario.h"
 #include "engine/scenario/orbit_scenario.h"
 
 namespace orbitlab::server {
@@ -80,6 +81,38 @@ scenario::AttitudeAnalysisInput attitude_analysis_input(const v1::AttitudeAnalys
   return in;
 }
 
+std::vector<double> list(const google::protobuf::RepeatedField<double>& field) {
+  return std::vector<double>(field.begin(), field.end());
+}
+
+scenario::AttitudeScenarioInput attitude_input(const v1::AttitudeScenario& a) {
+  using In = scenario::AttitudeScenarioInput;
+  In in;
+  in.model = a.model() == v1::AttitudeScenario::MODEL_SIMPLIFIED ? In::Model::kSimplified : In::Model::kFull;
+  if (a.has_orbit()) in.orbit = orbit_input(a.orbit());
+  switch (a.law()) {
+    case v1::AttitudeScenario::LAW_11: in.law = In::Law::kLaw11; break;
+    case v1::AttitudeScenario::LAW_15: in.law = In::Law::kLaw15; break;
+    case v1::AttitudeScenario::LAW_17: in.law = In::Law::kLaw17; break;
+    case v1::AttitudeScenario::LAW_19: in.law = In::Law::kLaw19; break;
+    default: in.law = In::Law::kPassive;
+  }
+  in.k_omega = list(a.k_omega());
+  in.k_h = list(a.k_h());
+  in.k_a = list(a.k_a());
+  if (a.has_xi()) in.xi = a.xi();
+  in.a0_angles_deg = list(a.a0_angles_deg());
+  in.initial_angles_deg = list(a.initial_angles_deg());
+  in.initial_rates_deg_s = list(a.initial_rates_deg_s());
+  in.initial_wheel_momentum_n_m_s = list(a.initial_wheel_momentum_n_m_s());
+  if (a.has_max_wheel_momentum_n_m_s()) in.max_wheel_momentum_n_m_s = a.max_wheel_momentum_n_m_s();
+  if (a.has_max_wheel_torque_n_m()) in.max_wheel_torque_n_m = a.max_wheel_torque_n_m();
+  in.inertia_kg_m2 = list(a.inertia_kg_m2());
+  if (a.has_step_s()) in.step_s = a.step_s();
+  if (a.has_orbit_rate_rad_s()) in.orbit_rate_rad_s = a.orbit_rate_rad_s();
+  return in;
+}
+
 scenario::JobTiming timing_of(const v1::JobSpec& spec) {
   return {spec.duration_s(), spec.sample_interval_s()};
 }
@@ -92,6 +125,8 @@ std::string scenario_kind(const v1::JobSpec& spec) {
       return "orbit";
     case v1::JobSpec::kAttitudeAnalysis:
       return "attitude_analysis";
+    case v1::JobSpec::kAttitude:
+      return "attitude";
     case v1::JobSpec::SCENARIO_NOT_SET:
       return "";
   }
@@ -129,9 +164,14 @@ std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec,
       errors.insert(errors.end(), more.begin(), more.end());
       break;
     }
+    case v1::JobSpec::kAttitude: {
+      auto more = scenario::validate_attitude_scenario(attitude_input(spec.attitude()), timing_of(spec), limits);
+      errors.insert(errors.end(), more.begin(), more.end());
+      break;
+    }
     case v1::JobSpec::SCENARIO_NOT_SET:
       scenario::validate_timing(timing_of(spec), limits, errors);
-      errors.push_back({"scenario", "required: set one scenario kind (orbit, attitude_analysis)"});
+      errors.push_back({"scenario", "required: set one scenario kind (orbit, attitude, attitude_analysis)"});
       break;
   }
   return errors;
@@ -146,6 +186,9 @@ scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sin
     case v1::JobSpec::kAttitudeAnalysis:
       return scenario::run_attitude_analysis(attitude_analysis_input(spec.attitude_analysis()),
                                              sink, control);
+    case v1::JobSpec::kAttitude:
+      return scenario::run_attitude_scenario(attitude_input(spec.attitude()), timing_of(spec), sink,
+                                             control);
     case v1::JobSpec::SCENARIO_NOT_SET:
       break;
   }

@@ -83,10 +83,20 @@ class RestGatewayTest(unittest.TestCase):
         files = {p.stem for p in EXAMPLES.glob("*.json")}
         self.assertEqual(names, files)
         self.assertIn("orbit-leo-j2-1day", names)
-        for path in EXAMPLES.glob("*.json"):
+        long_runs = []
+        for path in sorted(EXAMPLES.glob("*.json")):
+            spec = json.loads(path.read_bytes())
             status, _, body = s.request("POST", "/v1/jobs", path.read_bytes())
             self.assertEqual(status, 201, (path.name, body))
+            # Attitude presets run for seconds to a minute (the paper's 8 and 140 days): accepted,
+            # started, then cancelled here; the validation suite checks their physics.
+            if "attitude" in spec:
+                long_runs.append(body["id"])
+                continue
             self.assertEqual(s.wait(body["id"])["state"], "JOB_STATE_SUCCEEDED", path.name)
+        for job_id in long_runs:
+            s.request("POST", f"/v1/jobs/{job_id}:cancel")
+            self.assertIn(s.wait(job_id)["state"], ("JOB_STATE_CANCELLED", "JOB_STATE_SUCCEEDED"))
 
     def test_bad_input_is_refused_with_the_field_path_and_changes_nothing(self):
         s = self.server

@@ -1,0 +1,283 @@
+#include "engine/scenario/attitude_scenario.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "engine/attitude/full_model.h"
+#include "engine/attitude/linear_analysis.h"
+#include "engine/core/constants.h"
+#include "engine/integrate/rk4.h"
+
+namespace orbitlab::scenario {
+
+namespace {
+
+using attitude::Angles;
+using attitude::ControlGains;
+using Eigen::Vector3d;
+using constants::kDegToRad;
+using constants::kRadToDeg;
+using Law = AttitudeScenarioInput::Law;
+using Model = AttitudeScenarioInput::Model;
+
+// S0 section 4: the averaged A0 (gamma, delta, beta).
+constexpr double kSeed000A0Deg[3] = {-0.002, 0.801, -0.005};
+
+bool valid3(const std::vector<double>& v) {
+  if (v.size() != 3) return false;
+  for (double x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+Vector3d vec(const std::vector<double>& v) { return Vector3d(v[0], v[1], v[2]); }
+
+attitude::GyrostatParameters parameters(const AttitudeScenarioInput& in, double omega0) {
+  attitude::GyrostatParameters p{Vector3d(2600, 11100, 10900), omega0};
+  if (!in.inertia_kg_m2.empty()) p.inertia_kg_m2 = vec(in.inertia_kg_m2);
+  return p;
+}
+
+ControlGains gains_for(const AttitudeScenarioInput& in, const attitude::GyrostatParameters& p) {
+  ControlGains k;
+  k.xi = in.xi.value_or(0.01);
+  if (in.law == Law::kLaw17) {
+    const auto pitch = attitude::law17_triple_root_gains(p);
+    k.k_h = Vector3d(3.00e-4, pitch.k_h2, 3.00e-4);
+    k.k_omega = Vector3d(78.00, pitch.k_omega2, 26.16);
+  } else if (in.law == Law::kLaw19) {
+    const auto yaw = attitude::law19_triple_root_gains(p, 5.30e-3);
+    k.k_h = Vector3d(-0.1, 0.05, yaw.k_h3);
+    k.k_omega = Vector3d(300, 300, yaw.k_omega3);
+    k.k_a = Vector3d(0.055, 0.1, yaw.k_a3);
+  }
+  if (!in.k_omega.empty()) k.k_omega = vec(in.k_omega);
+  if (!in.k_h.empty()) k.k_h = vec(in.k_h);
+  if (!in.k_a.empty()) k.k_a = vec(in.k_a);
+  return k;
+}
+
+attitude::FullLaw full_law(Law law) {
+  switch (law) {
+    case Law::kPassive: return attitude::FullLaw::kPassive;
+    case Law::kLaw11: return attitude::FullLaw::kLaw11;
+    case Law::kLaw15: return attitude::FullLaw::kLaw15;
+    case Law::kLaw17: return attitude::FullLaw::kLaw17;
+    case Law::kLaw19: return attitude::FullLaw::kLaw19;
+  }
+  return attitude::FullLaw::kPassive;
+}
+
+attitude::ControlLaw simplified_law(Law law) {
+  switch (law) {
+    case Law::kLaw15: return attitude::ControlLaw::kLaw15;
+    case Law::kLaw17: return attitude::ControlLaw::kLaw17;
+    case Law::kLaw19: return attitude::ControlLaw::kLaw19;
+    default: return attitude::ControlLaw::kPassive;
+  }
+}
+
+Angles angles_deg(const std::vector<double>& v) {
+  return v.empty() ? Angles{0, 0, 0} : Angles{v[0] * kDegToRad, v[1] * kDegToRad, v[2] * kDegToRad};
+}
+
+}  // namespace
+
+std::vector<FieldError> validate_attitude_scenario(const AttitudeScenarioInput& in,
+                                                   const JobTiming& timing, const JobLimits& limits) {
+  std::vector<FieldError> errors;
+  if (in.model == Model::kFull) {
+    if (!in.orbit) {
+      errors.push_back({"attitude.orbit", "required for the full model (the centre of mass)"});
+      validate_timing(timing, limits, errors);
+    } else {
+      for (FieldError e : validate_orbit_scenario(*in.orbit, timing, limits)) {
+        if (e.path.rfind("orbit", 0) == 0) e.path = "attitude." + e.path;
+        errors.push_back(e);
+      }
+    }
+  } else {
+    validate_timing(timing, limits, errors);
+    if (in.law == Law::kLaw11) {
+      errors.push_back({"attitude.law", "LAW_11 needs the full model (its A0 comes from the full passive motion)"});
+    }
+    if (!in.orbit_rate_rad_s && !in.orbit) {
+      errors.push_back({"attitude.orbit_rate_rad_s", "the simplified model needs omega_0 (or an orbit)"});
+    }
+  }
+  const auto check3 = [&](const std::vector<double>& v, const char* path) {
+    if (!v.empty() && !valid3(v)) errors.push_back({path, "must list 3 finite values"});
+  };
+  check3(in.k_omega, "attitude.k_omega");
+  check3(in.k_h, "attitude.k_h");
+  check3(in.k_a, "attitude.k_a");
+  check3(in.a0_angles_deg, "attitude.a0_angles_deg");
+  check3(in.initial_angles_deg, "attitude.initial_angles_deg");
+  check3(in.initial_rates_deg_s, "attitude.initial_rates_deg_s");
+  check3(in.initial_wheel_momentum_n_m_s, "attitude.initial_wheel_momentum_n_m_s");
+  check3(in.inertia_kg_m2, "attitude.inertia_kg_m2");
+  if (valid3(in.inertia_kg_m2)) {
+    const Vector3d i = vec(in.inertia_kg_m2);
+    if (i.minCoeff() <= 0 || i[0] + i[1] < i[2] || i[1] + i[2] < i[0] || i[0] + i[2] < i[1]) {
+      errors.push_back({"attitude.inertia_kg_m2", "must be positive and satisfy the triangle inequalities"});
+    }
+  }
+  if (valid3(in.initial_angles_deg) && std::abs(in.initial_angles_deg[2]) >= 89) {
+    errors.push_back({"attitude.initial_angles_deg", "beta must stay within (-89, 89) deg (the angles are singular at 90)"});
+  }
+  if (in.xi && !(*in.xi > 0 && *in.xi < 10)) errors.push_back({"attitude.xi", "must be in (0, 10) 1/s"});
+  if (in.max_wheel_momentum_n_m_s && !(*in.max_wheel_momentum_n_m_s > 0)) {
+    errors.push_back({"attitude.max_wheel_momentum_n_m_s", "must be positive"});
+  }
+  if (in.max_wheel_torque_n_m && !(*in.max_wheel_torque_n_m > 0)) {
+    errors.push_back({"attitude.max_wheel_torque_n_m", "must be positive"});
+  }
+  if (in.step_s && !(*in.step_s > 0 && *in.step_s <= 30)) {
+    errors.push_back({"attitude.step_s", "must be in (0, 30] s (the fastest closed-loop roots need it)"});
+  }
+  if (in.orbit_rate_rad_s && !(*in.orbit_rate_rad_s > 0 && *in.orbit_rate_rad_s < 0.01)) {
+    errors.push_back({"attitude.orbit_rate_rad_s", "must be in (0, 0.01) rad/s"});
+  }
+  const double step = in.step_s.value_or(kDefaultAttitudeStep_s);
+  if (std::isfinite(timing.duration_s) && step > 0 && timing.duration_s / step > limits.max_integration_steps) {
+    errors.push_back({"attitude.step_s", "gives too many integration steps for the server limit"});
+  }
+  return errors;
+}
+
+std::vector<ColumnInfo> attitude_columns(Model model) {
+  std::vector<ColumnInfo> c = {{"gamma", "deg"},   {"delta", "deg"},   {"beta", "deg"},
+                               {"omega1", "deg/s"}, {"omega2", "deg/s"}, {"omega3", "deg/s"},
+                               {"h1", "N m s"},     {"h2", "N m s"},     {"h3", "N m s"},
+                               {"h_norm", "N m s"}, {"m1", "N m"},       {"m2", "N m"},
+                               {"m3", "N m"}};
+  if (model == Model::kFull) c.push_back({"altitude", "km"});
+  return c;
+}
+
+RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTiming& timing,
+                                 SampleSink& sink, RunControl& control) {
+  if (!validate_attitude_scenario(in, timing, JobLimits{}).empty()) {
+    throw std::invalid_argument("attitude scenario input is invalid");
+  }
+  const double step = in.step_s.value_or(kDefaultAttitudeStep_s);
+  const auto columns = attitude_columns(in.model);
+  sink.on_columns(columns);
+
+  std::optional<orbit::ForceModel> forces;
+  frames::State orbit0{};
+  double omega0 = in.orbit_rate_rad_s.value_or(0);
+  if (in.orbit) {
+    forces.emplace(force_model_settings(*in.orbit));
+    const auto el = initial_elements(*in.orbit);
+    const auto s = orbit::state_from_elements(el, forces->mu());
+    orbit0 = {s.r_m, s.v_m_s};
+    // S0: omega_0 is the mean motion at the initial moment.
+    if (!in.orbit_rate_rad_s) omega0 = std::sqrt(forces->mu() / std::pow(el.semi_major_axis_m, 3));
+  }
+  const attitude::GyrostatParameters p = parameters(in, omega0);
+  const ControlGains gains = gains_for(in, p);
+  const Angles angles0 = angles_deg(in.initial_angles_deg);
+  const Vector3d rates0 = in.initial_rates_deg_s.empty() ? Vector3d(0, omega0, 0)
+                                                         : Vector3d(vec(in.initial_rates_deg_s) * kDegToRad);
+  const Vector3d h0 = in.initial_wheel_momentum_n_m_s.empty() ? Vector3d::Zero()
+                                                              : vec(in.initial_wheel_momentum_n_m_s);
+
+  double max_h = 0, steady_gamma = 0, steady_beta = 0, steady_delta_lo = INFINITY, steady_delta_hi = -INFINITY;
+  std::vector<double> row(columns.size());
+  RunOutcome outcome;
+  Angles last_angles{};
+  Vector3d last_h = h0;
+
+  const auto record = [&](double t, const Angles& a, const Vector3d& omega, const Vector3d& h,
+                          const Vector3d& m, double altitude_km) {
+    row = {a.gamma * kRadToDeg, a.delta * kRadToDeg, a.beta * kRadToDeg, omega[0] * kRadToDeg,
+           omega[1] * kRadToDeg, omega[2] * kRadToDeg, h[0], h[1], h[2], h.norm(), m[0], m[1], m[2]};
+    if (in.model == Model::kFull) row.push_back(altitude_km);
+    sink.on_sample(t, row);
+    max_h = std::max(max_h, h.norm());
+    if (t >= 0.5 * timing.duration_s) {  // the second half: steady state after the transient
+      steady_gamma = std::max(steady_gamma, std::abs(a.gamma) * kRadToDeg);
+      steady_beta = std::max(steady_beta, std::abs(a.beta) * kRadToDeg);
+      steady_delta_lo = std::min(steady_delta_lo, a.delta * kRadToDeg);
+      steady_delta_hi = std::max(steady_delta_hi, a.delta * kRadToDeg);
+    }
+    last_angles = a;
+    last_h = h;
+    control.on_progress(t / timing.duration_s);
+  };
+
+  const auto times = sample_times(timing);
+  if (in.model == Model::kFull) {
+    attitude::FullModelSettings settings;
+    settings.inertia_kg_m2 = p.inertia_kg_m2;
+    settings.gains = gains;
+    settings.orbit_rate_rad_s = omega0;
+    if (in.law == Law::kLaw11) {
+      settings.reference_a0 = in.a0_angles_deg.empty()
+                                  ? Angles{kSeed000A0Deg[0] * kDegToRad, kSeed000A0Deg[1] * kDegToRad, kSeed000A0Deg[2] * kDegToRad}
+                                  : angles_deg(in.a0_angles_deg);
+    }
+    settings.limits.max_momentum_n_m_s = in.max_wheel_momentum_n_m_s;
+    settings.limits.max_torque_n_m = in.max_wheel_torque_n_m;
+    const attitude::FullModel model(*forces, settings, full_law(in.law));
+    attitude::Vector18 x = model.initial_state(orbit0, angles0, rates0, h0);
+    const auto f = [&](double t, const attitude::Vector18& y) { return model.derivative(t, y); };
+    double t = 0;
+    for (double t_sample : times) {
+      while (t < t_sample) {
+        if (control.stop_requested()) {
+          outcome.status = RunStatus::kCancelled;
+          return outcome;
+        }
+        const double h = (t_sample - t < step * (1.0 + 1e-12)) ? t_sample - t : step;
+        try {
+          x = integrate::rk4_step(f, t, x, h);
+        } catch (const std::domain_error& e) {
+          throw std::runtime_error("stopped at t = " + std::to_string(t) + " s: " + e.what());
+        }
+        t = (h == t_sample - t) ? t_sample : t + h;
+        attitude::FullModel::orthonormalise(x);
+        if (!x.allFinite()) throw std::runtime_error("state became non-finite at t = " + std::to_string(t) + " s");
+      }
+      const attitude::FullModelOutputs o = model.outputs(t, x);
+      record(t_sample, o.angles, o.omega, o.h, o.control_torque,
+             (x.head<3>().norm() - constants::kEarthEquatorialRadius_m) / 1e3);
+    }
+  } else {
+    const attitude::ControlLaw law = simplified_law(in.law);
+    attitude::Vector9 x;
+    x << rates0, angles0.gamma, angles0.delta, angles0.beta, h0;
+    const auto f = [&](double, const attitude::Vector9& y) { return attitude::simplified_derivative(p, law, gains, y); };
+    double t = 0;
+    for (double t_sample : times) {
+      while (t < t_sample) {
+        if (control.stop_requested()) {
+          outcome.status = RunStatus::kCancelled;
+          return outcome;
+        }
+        const double h = (t_sample - t < step * (1.0 + 1e-12)) ? t_sample - t : step;
+        x = integrate::rk4_step(f, t, x, h);
+        t = (h == t_sample - t) ? t_sample : t + h;
+        if (!x.allFinite()) throw std::runtime_error("state became non-finite at t = " + std::to_string(t) + " s");
+      }
+      const Vector3d m = law == attitude::ControlLaw::kPassive ? Vector3d::Zero()
+                                                                : attitude::control_torque(law, gains, p, x);
+      record(t_sample, {x[3], x[4], x[5]}, x.head<3>(), x.tail<3>(), m, 0);
+    }
+  }
+  outcome.summary = {
+      {"final_gamma", last_angles.gamma * kRadToDeg, "deg"},
+      {"final_delta", last_angles.delta * kRadToDeg, "deg"},
+      {"final_beta", last_angles.beta * kRadToDeg, "deg"},
+      {"final_wheel_momentum", last_h.norm(), "N m s"},
+      {"max_wheel_momentum", max_h, "N m s"},
+      {"steady_max_abs_gamma", steady_gamma, "deg"},
+      {"steady_max_abs_beta", steady_beta, "deg"},
+      {"steady_delta_range", steady_delta_hi - steady_delta_lo, "deg"},
+      {"orbit_rate", omega0, "rad/s"},
+  };
+  return outcome;
+}
+
+}  // namespace orbitlab::scenario

@@ -1,0 +1,112 @@
+#include "engine/scenario/attitude_scenario.h"
+
+#include <cmath>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "engine/core/constants.h"
+
+namespace orbitlab::scenario {
+namespace {
+
+using ::testing::Contains;
+using ::testing::Field;
+
+struct Recorder : SampleSink {
+  std::vector<ColumnInfo> columns;
+  std::vector<std::vector<double>> rows;
+  void on_columns(const std::vector<ColumnInfo>& c) override { columns = c; }
+  void on_sample(double, std::span<const double> v) override { rows.emplace_back(v.begin(), v.end()); }
+};
+struct Control : RunControl {
+  long stop_after = -1;
+  mutable long polls = 0;
+  bool stop_requested() const override { return stop_after >= 0 && ++polls > stop_after; }
+  void on_progress(double) override {}
+};
+
+OrbitScenarioInput seed000_orbit() {
+  OrbitScenarioInput o;
+  o.perigee_altitude_km = 400;
+  o.apogee_altitude_km = 450;
+  o.inclination_deg = 63;
+  o.raan_deg = 164;
+  o.arg_perigee_deg = 53.5;
+  o.epoch_utc = "2007-09-21T09:10:34Z";
+  o.gravity = OrbitGravity::kSphericalHarmonics;
+  DragInput drag;
+  drag.cd_area_over_mass_m2_kg = 1.81e-3;
+  o.drag = drag;
+  return o;
+}
+
+// The simplified model under law 17 from rate errors returns to (7) and the samples carry the
+// columns the dashboard plots.
+TEST(AttitudeScenario, SimplifiedLaw17Settles) {
+  AttitudeScenarioInput in;
+  in.model = AttitudeScenarioInput::Model::kSimplified;
+  in.law = AttitudeScenarioInput::Law::kLaw17;
+  in.orbit_rate_rad_s = 1.125e-3;
+  const double w0_deg = 1.125e-3 * constants::kRadToDeg;
+  in.initial_rates_deg_s = {0.01, w0_deg + 0.01, 0.01};
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_attitude_scenario(in, {86400, 600}, rec, control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted);
+  ASSERT_EQ(rec.columns.front().name, "gamma");
+  EXPECT_EQ(rec.rows.size(), 145u);
+  EXPECT_LT(std::abs(rec.rows.back()[0]), 1e-6);  // gamma, deg
+  EXPECT_LT(rec.rows.back()[9], 1e-4);            // |H|, N m s
+}
+
+// On the full model a wheel momentum limit caps |h_i| (law 15 accumulates hundreds of N m s
+// in 8 days without it).
+TEST(AttitudeScenario, WheelMomentumLimitIsRespected) {
+  AttitudeScenarioInput in;
+  in.orbit = seed000_orbit();
+  in.law = AttitudeScenarioInput::Law::kLaw15;
+  in.initial_rates_deg_s = {0.01, 0.0645 + 0.01, 0.01};
+  in.max_wheel_momentum_n_m_s = 5.0;
+  Recorder rec;
+  Control control;
+  run_attitude_scenario(in, {6 * 3600, 60}, rec, control);
+  double largest = 0;
+  for (const auto& row : rec.rows) {
+    for (int axis = 6; axis <= 8; ++axis) {
+      EXPECT_LT(std::abs(row[axis]), 5.0 + 0.05);
+      largest = std::max(largest, std::abs(row[axis]));
+    }
+  }
+  EXPECT_GT(largest, 4.9);  // the limit was reached, so the cap was exercised
+}
+
+TEST(AttitudeScenario, CancelsAndValidates) {
+  AttitudeScenarioInput in;
+  in.orbit = seed000_orbit();
+  in.law = AttitudeScenarioInput::Law::kLaw17;
+  Recorder rec;
+  Control control;
+  control.stop_after = 10;
+  EXPECT_EQ(run_attitude_scenario(in, {86400, 60}, rec, control).status, RunStatus::kCancelled);
+
+  const auto path_is = [](const std::string& p) { return Field(&FieldError::path, p); };
+  AttitudeScenarioInput bad;
+  EXPECT_THAT(validate_attitude_scenario(bad, {60, 10}, {}), Contains(path_is("attitude.orbit")));
+  bad.model = AttitudeScenarioInput::Model::kSimplified;
+  bad.law = AttitudeScenarioInput::Law::kLaw11;
+  EXPECT_THAT(validate_attitude_scenario(bad, {60, 10}, {}), Contains(path_is("attitude.law")));
+  EXPECT_THAT(validate_attitude_scenario(bad, {60, 10}, {}), Contains(path_is("attitude.orbit_rate_rad_s")));
+  AttitudeScenarioInput steep;
+  steep.orbit = seed000_orbit();
+  steep.initial_angles_deg = {0, 0, 90};
+  steep.step_s = 60;
+  steep.orbit->perigee_altitude_km = -3;
+  const auto errors = validate_attitude_scenario(steep, {60, 10}, {});
+  EXPECT_THAT(errors, Contains(path_is("attitude.initial_angles_deg")));
+  EXPECT_THAT(errors, Contains(path_is("attitude.step_s")));
+  EXPECT_THAT(errors, Contains(path_is("attitude.orbit.perigee_altitude_km")));
+}
+
+}  // namespace
+}  // namespace orbitlab::scenario
