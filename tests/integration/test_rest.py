@@ -187,8 +187,8 @@ class RestGatewayTest(unittest.TestCase):
     def test_sse_delivers_the_same_samples_live_and_after_the_fact(self):
         s = self.server
         spec = example("orbit-leo-j2-1day")
-        spec.update(name="sse", duration_s=20 * 86400, sample_interval_s=600)
-        spec["orbit"]["step_s"] = 2  # ~1-2 s of work, so the stream is caught live
+        spec.update(name="sse", duration_s=100 * 86400, sample_interval_s=3600)
+        spec["orbit"]["step_s"] = 2  # ~3 s of work, so the stream is caught live even under load
         job = s.submit(spec)
         live = s.sse_events(job["id"])
         kinds = [k for k, _ in live]
@@ -199,7 +199,7 @@ class RestGatewayTest(unittest.TestCase):
         sequences = [int(d["sequence"]) for _, d in live]
         self.assertEqual(sequences, list(range(1, len(live) + 1)))
         live_samples = [smp for k, d in live if k == "samples" for smp in d["samples"]["samples"]]
-        self.assertEqual(len(live_samples), 20 * 144 + 1)
+        self.assertEqual(len(live_samples), 100 * 24 + 1)
 
         replay = s.sse_events(job["id"])  # a late subscriber: history from the store
         replay_samples = [smp for k, d in replay if k == "samples" for smp in d["samples"]["samples"]]
