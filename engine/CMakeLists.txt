@@ -27,6 +27,7 @@ orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/density_exponential_vallado.csv
   kExponentialAtmosphereCsv ${ORBITLAB_ENGINE_GEN}/exponential_atmosphere_data.cpp)
 
 add_library(orbitlab_engine STATIC
+  attitude/averaging.cpp
   attitude/full_model.cpp
   attitude/gyrostat.cpp
   attitude/linear_analysis.cpp

@@ -7,6 +7,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
+#include "engine/attitude/averaging.h"
 #include "engine/attitude/full_model.h"
 #include "engine/attitude/linear_analysis.h"
 #include "engine/core/constants.h"
@@ -150,6 +153,50 @@ TEST(S0FullModel, Law11WithAveragedA0AccumulatesFarLessMomentumThanLaw15) {
   RecordProperty("h11", std::to_string(law11.final_h.norm()));
   RecordProperty("ratio", std::to_string(ratio));
   EXPECT_NEAR(ratio, 23.0, 2.0);
+}
+
+// Section 4: A0 = the orthogonal matrix closest in the mean (13) to A(t) of the passive mode of
+// section 3 over T = 2 days. From the paper's passive initial conditions (gamma = 0.06,
+// delta = 1.34, beta = -0.07 deg, omega = (-1.35e-5, 0.0655, 8.68e-6) deg/s) the Gauss-Newton
+// averaging must land near the printed A0: gamma = -0.002, delta = 0.801, beta = -0.005 deg.
+// Measured: -0.0022, 0.8023, -0.0066 deg in 4 iterations. Tolerances (0.002 / 0.01 / 0.003 deg)
+// cover the unprinted ballistic coefficient, which sets the aerodynamic share of A(t).
+TEST(S0FullModel, AveragingThePassiveModeGivesThePrintedA0) {
+  static const orbit::ForceModel forces(seed000_forces());
+  FullModelSettings s;
+  s.orbit_rate_rad_s = seed000_omega0();
+  const FullModel model(forces, s, FullLaw::kPassive);
+  const double d = kDegToRad;
+  Vector18 x = model.initial_state(seed000_orbit(forces.mu()), Angles{0.06 * d, 1.34 * d, -0.07 * d},
+                                   Vector3d(-1.35e-5 * d, 0.0655 * d, 8.68e-6 * d), Vector3d::Zero());
+  const auto f = [&](double t, const Vector18& y) { return model.derivative(t, y); };
+  std::vector<Eigen::Matrix3d> samples;
+  for (double t = 0; t <= 2 * 86400;) {
+    if (std::fmod(t, 60.0) == 0) {
+      const Eigen::Matrix3d c = FullModel::orbital_to_greenwich(x.segment<3>(0), x.segment<3>(3));
+      Eigen::Matrix3d b;
+      b.row(0) = x.segment<3>(9).transpose();
+      b.row(1) = x.segment<3>(12).transpose();
+      b.row(2) = x.segment<3>(9).cross(x.segment<3>(12)).transpose();
+      samples.push_back(c.transpose() * b);
+    }
+    x = integrate::rk4_step(f, t, x, 2.0);
+    t += 2.0;
+    FullModel::orthonormalise(x);
+  }
+  const AveragingResult r = average_attitude(samples, {0, 0, 0});
+  RecordProperty("gamma_deg", std::to_string(r.angles.gamma * kRadToDeg));
+  RecordProperty("delta_deg", std::to_string(r.angles.delta * kRadToDeg));
+  RecordProperty("beta_deg", std::to_string(r.angles.beta * kRadToDeg));
+  RecordProperty("iterations", std::to_string(r.iterations));
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(r.psi_history.back(), r.psi_history.front());
+  // Gauss-Newton and the closed-form polar factor agree.
+  EXPECT_NEAR(r.angles.delta, r.polar_angles.delta, 1e-9);
+  EXPECT_NEAR(r.angles.gamma, r.polar_angles.gamma, 1e-9);
+  EXPECT_NEAR(r.angles.delta * kRadToDeg, 0.801, 0.01);
+  EXPECT_NEAR(r.angles.gamma * kRadToDeg, -0.002, 0.002);
+  EXPECT_NEAR(r.angles.beta * kRadToDeg, -0.005, 0.003);
 }
 
 }  // namespace
