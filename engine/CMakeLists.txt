@@ -31,6 +31,7 @@ add_library(orbitlab_engine STATIC
   attitude/full_model.cpp
   attitude/gyrostat.cpp
   attitude/linear_analysis.cpp
+  attitude/passive_search.cpp
   core/time.cpp
   core/frames.cpp
   environment/ephemeris.cpp

@@ -113,7 +113,7 @@ FullModelOutputs FullModel::outputs(double t, const Vector18& x) const {
                    s.panel_area_m2 * s.panel_centre_m * std::abs(v_body[1]) +
                    2 * s.radius_m * s.length_m * s.body_centre_m * std::hypot(v_body[1], v_body[2]);
   const Matrix3d to_eci = forces_.eci_to_ecef(t).transpose();
-  const double rho = forces_.density(t, to_eci * r);
+  const double rho = settings_.aerodynamic_torque ? forces_.density(t, to_eci * r) : 0.0;
   out.aero_torque = rho * p * Vector3d(0, v_body[2], -v_body[1]);
 
   Vector3d m = control(a, omega, h);

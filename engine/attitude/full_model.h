@@ -39,6 +39,7 @@ struct FullModelSettings {
   std::optional<Angles> reference_a0;  // law (11): the matrix A0 by its angles
   WheelLimits limits;
   double orbit_rate_rad_s = 0;         // omega_0 used by the laws (S0: mean motion at t = 0)
+  bool aerodynamic_torque = true;      // off: the torque-free-of-aero variant (S0 section 3 partials)
 };
 
 // The laws available on the full model: the simplified model's plus (11)-(12) toward A0.

@@ -12,6 +12,7 @@
 #include "engine/attitude/averaging.h"
 #include "engine/attitude/full_model.h"
 #include "engine/attitude/linear_analysis.h"
+#include "engine/attitude/passive_search.h"
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
 #include "engine/orbit/kepler.h"
@@ -197,6 +198,35 @@ TEST(S0FullModel, AveragingThePassiveModeGivesThePrintedA0) {
   EXPECT_NEAR(r.angles.delta * kRadToDeg, 0.801, 0.01);
   EXPECT_NEAR(r.angles.gamma * kRadToDeg, -0.002, 0.002);
   EXPECT_NEAR(r.angles.beta * kRadToDeg, -0.005, 0.003);
+}
+
+// Section 3: Gauss-Newton on Phi' (8) over two orbital periods, N = 80, from the equilibrium (7),
+// with the partials taken without the aerodynamic torque as the paper does. Printed result:
+// gamma = 0.06, delta = 1.34, beta = -0.07 deg, omega = (-1.35e-5, 0.0655, 8.68e-6) deg/s.
+// Measured: 0.052, 1.348, -0.067 deg, (-1.0e-5, 0.06547, 1.6e-5) deg/s in 7 iterations. The
+// tolerances (0.02 deg, 1e-4 deg/s on omega2, 2e-5 deg/s on omega1,3) cover the printed digits
+// and the unprinted ballistic coefficient. (With exact partials, aerodynamics included, the
+// iteration settles elsewhere, near gamma = -1.4, delta = 2.1 deg: the paper's point is the
+// fixed point of its approximate Gauss-Newton, not the exact minimum of Phi'.)
+TEST(S0FullModel, PassiveSearchFindsThePrintedInitialConditions) {
+  static const orbit::ForceModel forces(seed000_forces());
+  FullModelSettings s;
+  s.orbit_rate_rad_s = seed000_omega0();
+  const PassiveSearchResult r = search_passive_mode(forces, s, seed000_orbit(forces.mu()), {});
+  RecordProperty("gamma_deg", std::to_string(r.angles.gamma * kRadToDeg));
+  RecordProperty("delta_deg", std::to_string(r.angles.delta * kRadToDeg));
+  RecordProperty("beta_deg", std::to_string(r.angles.beta * kRadToDeg));
+  RecordProperty("omega_deg_s", std::to_string(r.omega[0] * kRadToDeg) + " " + std::to_string(r.omega[1] * kRadToDeg) + " " + std::to_string(r.omega[2] * kRadToDeg));
+  RecordProperty("iterations", std::to_string(r.iterations));
+  RecordProperty("phi", std::to_string(r.phi_history.front()) + " -> " + std::to_string(r.phi_history.back()));
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(r.phi_history.back(), r.phi_history.front());
+  EXPECT_NEAR(r.angles.gamma * kRadToDeg, 0.06, 0.02);
+  EXPECT_NEAR(r.angles.delta * kRadToDeg, 1.34, 0.02);
+  EXPECT_NEAR(r.angles.beta * kRadToDeg, -0.07, 0.01);
+  EXPECT_NEAR(r.omega[0] * kRadToDeg, -1.35e-5, 2e-5);
+  EXPECT_NEAR(r.omega[1] * kRadToDeg, 0.0655, 1e-4);
+  EXPECT_NEAR(r.omega[2] * kRadToDeg, 8.68e-6, 2e-5);
 }
 
 }  // namespace

@@ -1,0 +1,39 @@
+#pragma once
+// S0 section 3: initial conditions of the passive gravity-gradient mode (h = 0) that keep the
+// full-model motion closest to rest in the orbital frame, by Gauss-Newton on
+// Phi' = sum_{n=0..N} sum_i [omega_i(n tau) - omega_0 a_2i(n tau)]^2, tau = T/N (S0 (8); the
+// paper takes T = 4 pi / omega_0, N = 80). Unknowns: gamma, delta, beta, omega_1..3 at t = 0.
+// Partial derivatives: S0 integrates variational equations without the aerodynamic terms; here
+// they are central differences of the full flow (aerodynamics included), which gives the same
+// Gauss-Newton steps up to the dropped terms.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "engine/attitude/full_model.h"
+
+namespace orbitlab::attitude {
+
+struct PassiveSearchSettings {
+  double horizon_s = 0;   // T; 0 = 4 pi / omega_0
+  int intervals = 80;     // N
+  double step_s = 2.0;    // RK4 step of the flow
+  int max_iterations = 15;
+  // S0 drops the aerodynamic terms from the variational equations: the partials then come from
+  // the flow without the aerodynamic torque (the residuals always from the full model).
+  bool partials_without_aero = true;
+};
+
+struct PassiveSearchResult {
+  Angles angles;
+  Eigen::Vector3d omega;
+  std::vector<double> phi_history;  // Phi' per iteration, the start first
+  int iterations = 0;
+  bool converged = false;
+};
+
+PassiveSearchResult search_passive_mode(const orbit::ForceModel& forces, const FullModelSettings& model,
+                                        const frames::State& orbit_eci, const PassiveSearchSettings& s);
+
+}  // namespace orbitlab::attitude
