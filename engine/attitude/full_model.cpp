@@ -45,6 +45,10 @@ Matrix3d FullModel::orbital_to_greenwich(const Vector3d& r, const Vector3d& v) {
   return c;
 }
 
+Matrix3d FullModel::attitude_matrix(const Vector18& x) {
+  return orbital_to_greenwich(x.segment<3>(0), x.segment<3>(3)).transpose() * b_of(x);
+}
+
 Angles FullModel::angles_from(const Matrix3d& a) {
   // a21 = sin(beta), a22 = cos(beta) cos(gamma), a23 = -cos(beta) sin(gamma),
   // a11 = -sin(delta) cos(beta), a31 = -cos(delta) cos(beta)  (S0 section 2).

@@ -75,6 +75,8 @@ class FullModel {
   // orbital angular momentum.
   static Eigen::Matrix3d orbital_to_greenwich(const Eigen::Vector3d& r, const Eigen::Vector3d& v);
   static Angles angles_from(const Eigen::Matrix3d& a);
+  // A = C^T B of a state (body -> orbital).
+  static Eigen::Matrix3d attitude_matrix(const Vector18& x);
 
  private:
   Eigen::Vector3d control(const Eigen::Matrix3d& a, const Eigen::Vector3d& omega,

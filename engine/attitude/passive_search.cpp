@@ -28,12 +28,7 @@ Eigen::VectorXd residuals(const FullModel& model, const frames::State& orbit, co
       t = (h == target - t) ? target : t + h;
       FullModel::orthonormalise(x);
     }
-    const Eigen::Matrix3d c = FullModel::orbital_to_greenwich(x.segment<3>(0), x.segment<3>(3));
-    Eigen::Matrix3d b;
-    b.row(0) = x.segment<3>(9).transpose();
-    b.row(1) = x.segment<3>(12).transpose();
-    b.row(2) = x.segment<3>(9).cross(x.segment<3>(12)).transpose();
-    const Vector3d e2_body = b.transpose() * c.col(1);  // a_2i = sum_j c_j2 b_ji
+    const Vector3d e2_body = FullModel::attitude_matrix(x).row(1).transpose();  // a_2i = sum_j c_j2 b_ji
     r.segment<3>(3 * n) = x.segment<3>(6) - omega0 * e2_body;
   }
   return r;

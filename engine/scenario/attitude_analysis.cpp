@@ -4,7 +4,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/attitude/averaging.h"
 #include "engine/attitude/linear_analysis.h"
+#include "engine/attitude/passive_search.h"
+#include "engine/core/constants.h"
+#include "engine/integrate/rk4.h"
 
 namespace orbitlab::scenario {
 
@@ -52,6 +56,28 @@ ControlGains default_gains(AttitudeAnalysisInput::Law law) {
 
 std::vector<FieldError> validate_attitude_analysis(const AttitudeAnalysisInput& in) {
   std::vector<FieldError> errors;
+  if (in.analysis != AttitudeAnalysisInput::Analysis::kLinearisation) {
+    if (!in.orbit) {
+      errors.push_back({"attitude_analysis.orbit", "required: the search and the averaging run the full model"});
+    } else {
+      // The orbit's own timing is not used: validate it with a nominal day.
+      for (FieldError e : validate_orbit_scenario(*in.orbit, {86400, 60}, JobLimits{})) {
+        if (e.path.rfind("orbit", 0) == 0) e.path = "attitude_analysis." + e.path;
+        errors.push_back(e);
+      }
+    }
+    for (const auto* v : {&in.initial_angles_deg, &in.initial_rates_deg_s}) {
+      if (!v->empty() && (v->size() != 3 || !all_finite(*v))) {
+        errors.push_back({v == &in.initial_angles_deg ? "attitude_analysis.initial_angles_deg"
+                                                      : "attitude_analysis.initial_rates_deg_s",
+                          "must list 3 finite values"});
+      }
+    }
+    if (in.averaging_span_s && !(*in.averaging_span_s >= 3600 && *in.averaging_span_s <= 30 * 86400)) {
+      errors.push_back({"attitude_analysis.averaging_span_s", "must be in [3600, 2592000] s"});
+    }
+    return errors;
+  }
   if (in.law == AttitudeAnalysisInput::Law::kUnspecified) {
     errors.push_back({"attitude_analysis.law", "required: LAW_17 or LAW_19"});
   }
@@ -93,12 +119,78 @@ std::vector<FieldError> validate_attitude_analysis(const AttitudeAnalysisInput& 
   return errors;
 }
 
+namespace {
+
+// Sections 3 and 4 on the full model; the convergence history is in the summary.
+RunOutcome run_search_or_averaging(const AttitudeAnalysisInput& in, RunControl& control) {
+  using constants::kDegToRad;
+  using constants::kRadToDeg;
+  const orbit::ForceModel forces(force_model_settings(*in.orbit));
+  const auto el = initial_elements(*in.orbit);
+  const auto s0 = orbit::state_from_elements(el, forces.mu());
+  attitude::FullModelSettings model;
+  if (!in.inertia_kg_m2.empty()) model.inertia_kg_m2 = as_vector(in.inertia_kg_m2);
+  model.orbit_rate_rad_s = in.orbit_rate_rad_s.value_or(std::sqrt(forces.mu() / std::pow(el.semi_major_axis_m, 3)));
+  RunOutcome out;
+  auto& m = out.summary;
+  const auto history = [&m](const std::vector<double>& values, const std::string& name) {
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      m.push_back({name + "_iteration_" + std::to_string(k), values[k], ""});
+    }
+  };
+  if (in.analysis == AttitudeAnalysisInput::Analysis::kPassiveSearch) {
+    const attitude::PassiveSearchResult r = attitude::search_passive_mode(forces, model, {s0.r_m, s0.v_m_s}, {});
+    m = {{"gamma", r.angles.gamma * kRadToDeg, "deg"},   {"delta", r.angles.delta * kRadToDeg, "deg"},
+         {"beta", r.angles.beta * kRadToDeg, "deg"},     {"omega1", r.omega[0] * kRadToDeg, "deg/s"},
+         {"omega2", r.omega[1] * kRadToDeg, "deg/s"},    {"omega3", r.omega[2] * kRadToDeg, "deg/s"},
+         {"iterations", static_cast<double>(r.iterations), ""}, {"converged", r.converged ? 1.0 : 0.0, ""}};
+    history(r.phi_history, "phi");
+  } else {
+    const attitude::FullModel passive(forces, model, attitude::FullLaw::kPassive);
+    const std::vector<double> a = in.initial_angles_deg.empty() ? std::vector<double>{0.06, 1.34, -0.07} : in.initial_angles_deg;
+    const std::vector<double> w = in.initial_rates_deg_s.empty() ? std::vector<double>{-1.35e-5, 0.0655, 8.68e-6} : in.initial_rates_deg_s;
+    attitude::Vector18 x = passive.initial_state({s0.r_m, s0.v_m_s}, attitude::Angles{a[0] * kDegToRad, a[1] * kDegToRad, a[2] * kDegToRad},
+                                                 Vector3d(w[0], w[1], w[2]) * kDegToRad, Vector3d::Zero());
+    const auto f = [&](double t, const attitude::Vector18& y) { return passive.derivative(t, y); };
+    const double span = in.averaging_span_s.value_or(2 * 86400.0);
+    std::vector<Eigen::Matrix3d> samples;
+    for (double t = 0;;) {
+      if (std::fmod(t, 60.0) == 0) {
+        samples.push_back(attitude::FullModel::attitude_matrix(x));
+        control.on_progress(t / span);
+      }
+      if (t >= span) break;
+      if (control.stop_requested()) {
+        out.status = RunStatus::kCancelled;
+        return out;
+      }
+      x = integrate::rk4_step(f, t, x, 2.0);
+      t += 2.0;
+      attitude::FullModel::orthonormalise(x);
+    }
+    const attitude::AveragingResult r = attitude::average_attitude(samples, {0, 0, 0});
+    m = {{"gamma", r.angles.gamma * kRadToDeg, "deg"}, {"delta", r.angles.delta * kRadToDeg, "deg"},
+         {"beta", r.angles.beta * kRadToDeg, "deg"},
+         {"polar_gamma", r.polar_angles.gamma * kRadToDeg, "deg"}, {"polar_delta", r.polar_angles.delta * kRadToDeg, "deg"},
+         {"polar_beta", r.polar_angles.beta * kRadToDeg, "deg"},
+         {"iterations", static_cast<double>(r.iterations), ""}, {"converged", r.converged ? 1.0 : 0.0, ""}};
+    history(r.psi_history, "psi");
+  }
+  control.on_progress(1.0);
+  return out;
+}
+
+}  // namespace
+
 RunOutcome run_attitude_analysis(const AttitudeAnalysisInput& in, SampleSink& sink,
                                  RunControl& control) {
   if (!validate_attitude_analysis(in).empty()) {
     throw std::invalid_argument("attitude analysis input is invalid");
   }
   sink.on_columns({});
+  if (in.analysis != AttitudeAnalysisInput::Analysis::kLinearisation) {
+    return run_search_or_averaging(in, control);
+  }
   const GyrostatParameters p = parameters(in);
   ControlGains k = default_gains(in.law);
   if (!in.k_omega.empty()) k.k_omega = as_vector(in.k_omega);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "engine/attitude/gyrostat.h"
+#include "engine/scenario/orbit_scenario.h"
 #include "engine/scenario/run.h"
 
 namespace orbitlab::scenario {
@@ -18,6 +19,12 @@ struct AttitudeAnalysisInput {
   std::vector<double> k_omega, k_h, k_a;  // empty = S0's
   std::optional<double> alpha;
   bool keep_given_gains = false;
+  enum class Analysis { kLinearisation, kPassiveSearch, kA0Averaging };
+  Analysis analysis = Analysis::kLinearisation;
+  std::optional<OrbitScenarioInput> orbit;     // passive search, A0 averaging
+  std::vector<double> initial_angles_deg;      // A0 averaging
+  std::vector<double> initial_rates_deg_s;
+  std::optional<double> averaging_span_s;
 };
 
 std::vector<FieldError> validate_attitude_analysis(const AttitudeAnalysisInput& input);

@@ -78,6 +78,20 @@ scenario::AttitudeAnalysisInput attitude_analysis_input(const v1::AttitudeAnalys
   in.k_a.assign(a.k_a().begin(), a.k_a().end());
   if (a.has_alpha()) in.alpha = a.alpha();
   in.keep_given_gains = a.keep_given_gains();
+  switch (a.analysis()) {
+    case v1::AttitudeAnalysisScenario::ANALYSIS_PASSIVE_SEARCH:
+      in.analysis = scenario::AttitudeAnalysisInput::Analysis::kPassiveSearch;
+      break;
+    case v1::AttitudeAnalysisScenario::ANALYSIS_A0_AVERAGING:
+      in.analysis = scenario::AttitudeAnalysisInput::Analysis::kA0Averaging;
+      break;
+    default:
+      in.analysis = scenario::AttitudeAnalysisInput::Analysis::kLinearisation;
+  }
+  if (a.has_orbit()) in.orbit = orbit_input(a.orbit());
+  in.initial_angles_deg.assign(a.initial_angles_deg().begin(), a.initial_angles_deg().end());
+  in.initial_rates_deg_s.assign(a.initial_rates_deg_s().begin(), a.initial_rates_deg_s().end());
+  if (a.has_averaging_span_s()) in.averaging_span_s = a.averaging_span_s();
   return in;
 }
 

@@ -174,12 +174,7 @@ TEST(S0FullModel, AveragingThePassiveModeGivesThePrintedA0) {
   std::vector<Eigen::Matrix3d> samples;
   for (double t = 0; t <= 2 * 86400;) {
     if (std::fmod(t, 60.0) == 0) {
-      const Eigen::Matrix3d c = FullModel::orbital_to_greenwich(x.segment<3>(0), x.segment<3>(3));
-      Eigen::Matrix3d b;
-      b.row(0) = x.segment<3>(9).transpose();
-      b.row(1) = x.segment<3>(12).transpose();
-      b.row(2) = x.segment<3>(9).cross(x.segment<3>(12)).transpose();
-      samples.push_back(c.transpose() * b);
+      samples.push_back(FullModel::attitude_matrix(x));
     }
     x = integrate::rk4_step(f, t, x, 2.0);
     t += 2.0;

@@ -75,6 +75,16 @@ TEST(AttitudeAnalysis, RejectsBadInputWithPaths) {
   in.alpha.reset();
   in.orbit_rate_rad_s = -1;
   EXPECT_THAT(validate_attitude_analysis(in), Contains(path_is("attitude_analysis.orbit_rate_rad_s")));
+
+  AttitudeAnalysisInput search;
+  search.analysis = AttitudeAnalysisInput::Analysis::kPassiveSearch;
+  EXPECT_THAT(validate_attitude_analysis(search), Contains(path_is("attitude_analysis.orbit")));
+  search.orbit = OrbitScenarioInput{};
+  search.orbit->perigee_altitude_km = 400;  // apogee missing
+  EXPECT_THAT(validate_attitude_analysis(search), Contains(path_is("attitude_analysis.orbit.apogee_altitude_km")));
+  search.orbit->apogee_altitude_km = 450;
+  search.averaging_span_s = 10;
+  EXPECT_THAT(validate_attitude_analysis(search), Contains(path_is("attitude_analysis.averaging_span_s")));
 }
 
 }  // namespace
