@@ -77,6 +77,27 @@ attitude::ControlLaw simplified_law(Law law) {
   }
 }
 
+// RK4 from t to t_sample in steps of at most `step` (the last one shortened to land on the
+// sample), polling for cancellation every step; `after_step` may project the state (B rows).
+// Returns false when cancelled.
+template <class State, class Derivative, class AfterStep>
+bool advance_to_sample(double& t, double t_sample, double step, State& x, const Derivative& f,
+                       const RunControl& control, const AfterStep& after_step) {
+  while (t < t_sample) {
+    if (control.stop_requested()) return false;
+    const double h = (t_sample - t < step * (1.0 + 1e-12)) ? t_sample - t : step;
+    try {
+      x = integrate::rk4_step(f, t, x, h);
+    } catch (const std::domain_error& e) {
+      throw std::runtime_error("stopped at t = " + std::to_string(t) + " s: " + e.what());
+    }
+    t = (h == t_sample - t) ? t_sample : t + h;
+    after_step(x);
+    if (!x.allFinite()) throw std::runtime_error("state became non-finite at t = " + std::to_string(t) + " s");
+  }
+  return true;
+}
+
 Angles angles_deg(const std::vector<double>& v) {
   return v.empty() ? Angles{0, 0, 0} : Angles{v[0] * kDegToRad, v[1] * kDegToRad, v[2] * kDegToRad};
 }
@@ -225,20 +246,10 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
     const auto f = [&](double t, const attitude::Vector18& y) { return model.derivative(t, y); };
     double t = 0;
     for (double t_sample : times) {
-      while (t < t_sample) {
-        if (control.stop_requested()) {
-          outcome.status = RunStatus::kCancelled;
-          return outcome;
-        }
-        const double h = (t_sample - t < step * (1.0 + 1e-12)) ? t_sample - t : step;
-        try {
-          x = integrate::rk4_step(f, t, x, h);
-        } catch (const std::domain_error& e) {
-          throw std::runtime_error("stopped at t = " + std::to_string(t) + " s: " + e.what());
-        }
-        t = (h == t_sample - t) ? t_sample : t + h;
-        attitude::FullModel::orthonormalise(x);
-        if (!x.allFinite()) throw std::runtime_error("state became non-finite at t = " + std::to_string(t) + " s");
+      if (!advance_to_sample(t, t_sample, step, x, f, control,
+                             [](attitude::Vector18& y) { attitude::FullModel::orthonormalise(y); })) {
+        outcome.status = RunStatus::kCancelled;
+        return outcome;
       }
       const attitude::FullModelOutputs o = model.outputs(t, x);
       record(t_sample, o.angles, o.omega, o.h, o.control_torque,
@@ -251,15 +262,9 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
     const auto f = [&](double, const attitude::Vector9& y) { return attitude::simplified_derivative(p, law, gains, y); };
     double t = 0;
     for (double t_sample : times) {
-      while (t < t_sample) {
-        if (control.stop_requested()) {
-          outcome.status = RunStatus::kCancelled;
-          return outcome;
-        }
-        const double h = (t_sample - t < step * (1.0 + 1e-12)) ? t_sample - t : step;
-        x = integrate::rk4_step(f, t, x, h);
-        t = (h == t_sample - t) ? t_sample : t + h;
-        if (!x.allFinite()) throw std::runtime_error("state became non-finite at t = " + std::to_string(t) + " s");
+      if (!advance_to_sample(t, t_sample, step, x, f, control, [](attitude::Vector9&) {})) {
+        outcome.status = RunStatus::kCancelled;
+        return outcome;
       }
       const Vector3d m = law == attitude::ControlLaw::kPassive ? Vector3d::Zero()
                                                                 : attitude::control_torque(law, gains, p, x);
