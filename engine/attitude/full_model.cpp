@@ -97,6 +97,11 @@ Vector3d FullModel::control(const Matrix3d& a, const Vector3d& omega, const Vect
 }
 
 FullModelOutputs FullModel::outputs(double t, const Vector18& x) const {
+  const Vector3d r_eci = forces_.eci_to_ecef(t).transpose() * Vector3d(x.segment<3>(0));
+  return outputs(t, x, settings_.aerodynamic_torque ? forces_.density(t, r_eci) : 0.0);
+}
+
+FullModelOutputs FullModel::outputs(double t, const Vector18& x, double rho) const {
   const Vector3d r = x.segment<3>(0), v = x.segment<3>(3), omega = x.segment<3>(6), h = x.segment<3>(15);
   const Vector3d I = settings_.inertia_kg_m2;
   const Matrix3d b = b_of(x);
@@ -116,8 +121,7 @@ FullModelOutputs FullModel::outputs(double t, const Vector18& x) const {
   const double p = constants::kPi * s.radius_m * s.radius_m * s.body_centre_m * std::abs(v_body[0]) +
                    s.panel_area_m2 * s.panel_centre_m * std::abs(v_body[1]) +
                    2 * s.radius_m * s.length_m * s.body_centre_m * std::hypot(v_body[1], v_body[2]);
-  const Matrix3d to_eci = forces_.eci_to_ecef(t).transpose();
-  const double rho = settings_.aerodynamic_torque ? forces_.density(t, to_eci * r) : 0.0;
+  if (!settings_.aerodynamic_torque) rho = 0.0;
   out.aero_torque = rho * p * Vector3d(0, v_body[2], -v_body[1]);
 
   Vector3d m = control(a, omega, h);
@@ -138,12 +142,14 @@ FullModelOutputs FullModel::outputs(double t, const Vector18& x) const {
 Vector18 FullModel::derivative(double t, const Vector18& x) const {
   const Vector3d r = x.segment<3>(0), v = x.segment<3>(3), omega = x.segment<3>(6), h = x.segment<3>(15);
   const Vector3d I = settings_.inertia_kg_m2;
-  const FullModelOutputs o = outputs(t, x);
+  // One density evaluation serves both the drag and the aerodynamic torque.
+  const double rho = forces_.density(t, forces_.eci_to_ecef(t).transpose() * r);
+  const FullModelOutputs o = outputs(t, x, rho);
   const Matrix3d b = b_of(x);
 
   Vector18 dx;
   dx.segment<3>(0) = v;
-  dx.segment<3>(3) = forces_.greenwich_acceleration(t, r, v);
+  dx.segment<3>(3) = forces_.greenwich_acceleration(t, r, v, rho);
   // (10): I omega' + omega x I omega = M_grav + M_aero + M_c.
   dx.segment<3>(6) = (o.gravity_torque + o.aero_torque + o.control_torque -
                       omega.cross(I.cwiseProduct(omega)))

@@ -68,6 +68,8 @@ class FullModel {
 
   Vector18 derivative(double t, const Vector18& x) const;
   FullModelOutputs outputs(double t, const Vector18& x) const;
+  // The same, with the atmospheric density at the spacecraft already known.
+  FullModelOutputs outputs(double t, const Vector18& x, double density) const;
   // Gram-Schmidt on the B rows after a step (RK4 does not keep B orthogonal).
   static void orthonormalise(Vector18& x);
 

@@ -51,12 +51,13 @@ Vector3d ForceModel::gravity(double t, const Vector3d& r) const {
   return to_ecef.transpose() * earth_fixed_gravity_->acceleration(to_ecef * r);
 }
 
-Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v) const {
+Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v,
+                                  std::optional<double> known_density) const {
   Vector3d a = gravity(t, r);
   if (!atmosphere_ && !settings_.sun && !settings_.moon) return a;
   const time::JulianDate tt = settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_);
   Vector3d sun = Vector3d::Zero();
-  if (atmosphere_ || settings_.sun) sun = environment::sun_position_eci(tt);
+  if ((atmosphere_ && !known_density) || settings_.sun) sun = environment::sun_position_eci(tt);
   if (settings_.sun) a += environment::third_body_acceleration(environment::kSunMu_m3_s2, sun, r);
   if (settings_.moon) {
     const Vector3d moon = two_body_moon_ ? two_body_moon_->position_eci(tt)
@@ -64,11 +65,14 @@ Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v
     a += environment::third_body_acceleration(environment::kMoonMu_m3_s2, moon, r);
   }
   if (atmosphere_) {
-    const Vector3d r_ecef = eci_to_ecef(t) * r;
-    const environment::AtmosphereQuery query{r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
-                                             settings_.epoch_utc.plus_seconds(t), sun,
-                                             rotation_angle(t)};
-    const double rho = atmosphere_->density(query);
+    double rho = 0;
+    if (known_density) {
+      rho = *known_density;
+    } else {
+      const Vector3d r_ecef = eci_to_ecef(t) * r;
+      rho = atmosphere_->density({r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
+                                  settings_.epoch_utc.plus_seconds(t), sun, rotation_angle(t)});
+    }
     // The atmosphere co-rotates with the Earth.
     const Vector3d v_rel = v - kEarthRate.cross(r);
     a -= 0.5 * rho * settings_.drag->cd_area_over_mass_m2_kg * v_rel.norm() * v_rel;
@@ -85,11 +89,13 @@ double ForceModel::density(double t, const Vector3d& r) const {
                                rotation_angle(t)});
 }
 
-Vector3d ForceModel::greenwich_acceleration(double t, const Vector3d& r, const Vector3d& v) const {
+Vector3d ForceModel::greenwich_acceleration(double t, const Vector3d& r, const Vector3d& v,
+                                            std::optional<double> density) const {
   const Eigen::Matrix3d m = eci_to_ecef(t);
   const Vector3d r_eci = m.transpose() * r;
   const Vector3d v_eci = m.transpose() * (v + kEarthRate.cross(r));
-  return m * acceleration(t, r_eci, v_eci) - 2 * kEarthRate.cross(v) - kEarthRate.cross(kEarthRate.cross(r));
+  return m * acceleration(t, r_eci, v_eci, density) - 2 * kEarthRate.cross(v) -
+         kEarthRate.cross(kEarthRate.cross(r));
 }
 
 double ForceModel::energy_integral(double t, const Vector3d& r, const Vector3d& v) const {

@@ -47,7 +47,10 @@ class ForceModel {
   double rotation_angle(double t) const { return theta0_ + frames::kEarthRotationRate_rad_s * t; }
   Eigen::Matrix3d eci_to_ecef(double t) const;
   // Total acceleration (gravity + drag + third bodies) in ECI at t seconds after the epoch.
-  Eigen::Vector3d acceleration(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci) const;
+  // `density`, when given, is the atmospheric density there (saves a second evaluation when the
+  // caller needs it too, e.g. for the aerodynamic torque).
+  Eigen::Vector3d acceleration(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci,
+                               std::optional<double> density = std::nullopt) const;
   // The energy integral the gravity field conserves: v^2/2 - U for the point-mass and J2 fields,
   // the Jacobi integral v^2/2 - U - w_E (r x v)_z for the Earth-fixed harmonic field.
   double energy_integral(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci) const;
@@ -56,7 +59,8 @@ class ForceModel {
   // Acceleration relative to the rotating Earth (S0's Greenwich formulation):
   // r'' = a - 2 w x r' - w x (w x r), all in the Earth-fixed frame.
   Eigen::Vector3d greenwich_acceleration(double t, const Eigen::Vector3d& r_ecef,
-                                         const Eigen::Vector3d& v_ecef) const;
+                                         const Eigen::Vector3d& v_ecef,
+                                         std::optional<double> density = std::nullopt) const;
 
  private:
   Eigen::Vector3d gravity(double t, const Eigen::Vector3d& r_eci) const;

@@ -5,8 +5,12 @@
 #include <cmath>
 #include <span>
 
+#include "engine/attitude/full_model.h"
+#include "engine/attitude/linear_analysis.h"
 #include "engine/environment/gravity.h"
+#include "engine/integrate/rk4.h"
 #include "engine/environment/spherical_harmonics.h"
+#include "engine/core/constants.h"
 #include "engine/scenario/orbit_scenario.h"
 
 namespace {
@@ -112,6 +116,37 @@ void BM_Seed000FullModelOneDay(benchmark::State& state) {
   state.counters["position_error_m"] = std::sqrt(error_m);
 }
 BENCHMARK(BM_Seed000FullModelOneDay)->Arg(5)->Arg(10)->Arg(20)->Unit(benchmark::kMillisecond);
+
+// Issue #4 target: the 140-day law-17 run in <= 20 s. One simulated day of it here (RK4, 2 s
+// steps, full model); the 140-day time is 140 x this.
+void BM_Seed000Law17AttitudeOneDay(benchmark::State& state) {
+  const orbit::ForceModel forces(orbit::ForceModelSettings{
+      orbit::ForceModelSettings::Gravity::kSphericalHarmonics, 16, 16,
+      time::julian_date({2007, 9, 21, 9, 10, 34}),
+      orbit::DragSettings{{environment::AtmosphereKind::kGost2004, {150, 150, 2.6667, false}}, 1.81e-3},
+      false, false});
+  attitude::FullModelSettings settings;
+  settings.orbit_rate_rad_s = 1.1251361e-3;
+  const auto pitch = attitude::law17_triple_root_gains(attitude::seed000_gyrostat());
+  settings.gains.k_h = Eigen::Vector3d(3e-4, pitch.k_h2, 3e-4);
+  settings.gains.k_omega = Eigen::Vector3d(78, pitch.k_omega2, 26.16);
+  const attitude::FullModel model(forces, settings, attitude::FullLaw::kLaw17);
+  scenario::OrbitScenarioInput orbit_in = seed000_full(10);
+  const auto s0 = orbit::state_from_elements(scenario::initial_elements(orbit_in), forces.mu());
+  const double e = 0.01 * constants::kDegToRad;
+  for (auto _ : state) {
+    attitude::Vector18 x = model.initial_state({s0.r_m, s0.v_m_s}, attitude::Angles{0, 0, 0},
+                                               Eigen::Vector3d(e, settings.orbit_rate_rad_s + e, e),
+                                               Eigen::Vector3d::Zero());
+    const auto f = [&](double t, const attitude::Vector18& y) { return model.derivative(t, y); };
+    for (double t = 0; t < 86400; t += 2) {
+      x = integrate::rk4_step(f, t, x, 2.0);
+      attitude::FullModel::orthonormalise(x);
+    }
+    benchmark::DoNotOptimize(x);
+  }
+}
+BENCHMARK(BM_Seed000Law17AttitudeOneDay)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 
