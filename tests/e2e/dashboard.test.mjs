@@ -31,6 +31,8 @@ after(async () => {
 
 test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => {
   const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
+  // Generous: CI machines share two cores with the parallel C++ and Python suites.
+  page.setDefaultTimeout(90000);
   const pageErrors = [];
   page.on('pageerror', (e) => pageErrors.push(e.message));
   await page.goto(server.url + '/');
@@ -41,7 +43,7 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
 
   await page.click('[data-testid=submit-button]');
   await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED', { timeout: 30000 });
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
   // The preset samples every 60 s over a day: 1441 points, all of which reach the plot.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
   // The ground track is drawn from the latitude/longitude columns, every sample.
@@ -69,11 +71,12 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
 
 test('the seed-000 full-model preset plots its altitude decay and ground track', async () => {
   const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
+  page.setDefaultTimeout(90000);
   await page.goto(server.url + '/');
   await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
   await page.selectOption('[data-testid=preset-select]', 'orbit-s0-full-8day');
   await page.click('[data-testid=submit-button]');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED', { timeout: 60000 });
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
   // 8 days every 60 s.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 11521);
   await page.waitForFunction(() => document.querySelector('[data-testid=ground-track]').dataset.points === '11521');
@@ -91,6 +94,7 @@ test('the seed-000 full-model preset plots its altitude decay and ground track',
 
 test('an invalid spec shows the field errors inline and submits nothing', async () => {
   const page = await browser.newPage();
+  page.setDefaultTimeout(90000);
   await page.goto(server.url + '/');
   await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
   const before = (await (await fetch(server.url + '/v1/jobs')).json()).jobs.length;
