@@ -65,6 +65,7 @@ class RestartTest(unittest.TestCase):
         # Five kills can interrupt one job five times; allow that many attempts so that every
         # job must end SUCCEEDED (the give-up rule is tested in the job manager's unit tests).
         s = OrbitlabServer("--workers", "1", "--max-attempts", "10", data_dir=self.server.data_dir)
+        self.addCleanup(s.kill)  # the data directory belongs to self.server
         for _ in range(5):
             s.start()
             for k in range(3):
@@ -84,6 +85,7 @@ class RestartTest(unittest.TestCase):
     def test_sigterm_drains_and_requeues_a_long_running_job(self):
         s = OrbitlabServer("--workers", "1", "--drain-timeout-s", "0.5",
                            data_dir=self.server.data_dir)
+        self.addCleanup(s.kill)
         s.start()
         job = s.submit(long_orbit_spec("drained"))
         s.wait(job["id"], states=("RUNNING",))
