@@ -47,8 +47,7 @@ GrpcJobService::GrpcJobService(JobManager& manager, const PresetCatalog& presets
                     "gRPC calls, by method and status code.");
   metrics_.describe_histogram("orbitlab_grpc_request_seconds",
                               "gRPC call latency (streams: whole stream), by method.",
-                              {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5,
-                               5, 10, 60, 600});
+                              kRequestLatencyBuckets);
 }
 
 template <class F>

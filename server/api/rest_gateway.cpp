@@ -105,8 +105,7 @@ RestGateway::RestGateway(JobManager& manager, const PresetCatalog& presets, Metr
                     "HTTP requests, by method, route and status code.");
   metrics_.describe_histogram("orbitlab_http_request_seconds",
                               "HTTP request latency (SSE: whole stream), by route.",
-                              {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5,
-                               5, 10, 60, 600});
+                              kRequestLatencyBuckets);
   // SSE streams hold a thread each; dozens of watchers must not starve the API.
   http_->new_task_queue = [] { return new httplib::ThreadPool(64); };
   http_->set_payload_max_length(config_.max_body_bytes);

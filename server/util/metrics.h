@@ -14,6 +14,11 @@ namespace orbitlab::server {
 
 using Labels = std::vector<std::pair<std::string, std::string>>;
 
+// Buckets (s) for request latencies of both transports; the long tail covers streams (SSE,
+// WatchJob), which are observed once, when they end.
+inline const std::vector<double> kRequestLatencyBuckets = {
+    0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 60, 600};
+
 class Metrics {
  public:
   enum class Type { kCounter, kGauge, kHistogram };
