@@ -24,6 +24,7 @@ add_executable(server_unit_tests
   unit/server/jobs/job_channel_test.cpp
   unit/server/jobs/job_manager_test.cpp
   unit/server/api/json_mapping_test.cpp
+  unit/server/api/result_export_test.cpp
   unit/server/util/metrics_test.cpp
   unit/server/presets_test.cpp)
 target_link_libraries(server_unit_tests PRIVATE orbitlab_jobs GTest::gmock GTest::gtest_main)
@@ -54,6 +55,8 @@ set_tests_properties(e2e.dashboard PROPERTIES
 find_package(benchmark REQUIRED)
 add_executable(orbit_bench bench/orbit_bench.cpp)
 target_link_libraries(orbit_bench PRIVATE orbitlab_engine benchmark::benchmark)
+add_executable(s0_law17_140day_bench bench/s0_law17_140day_bench.cpp)
+target_link_libraries(s0_law17_140day_bench PRIVATE orbitlab_jobs)
 
 # Validation against the seeds' published numbers (one file per seed chapter).
 add_executable(validation_tests

@@ -49,6 +49,10 @@ Matrix3d FullModel::attitude_matrix(const Vector18& x) {
   return orbital_to_greenwich(x.segment<3>(0), x.segment<3>(3)).transpose() * b_of(x);
 }
 
+Matrix3d FullModel::body_to_inertial(double t, const Vector18& x) const {
+  return forces_.eci_to_ecef(t).transpose() * b_of(x);
+}
+
 Angles FullModel::angles_from(const Matrix3d& a) {
   // a21 = sin(beta), a22 = cos(beta) cos(gamma), a23 = -cos(beta) sin(gamma),
   // a11 = -sin(delta) cos(beta), a31 = -cos(delta) cos(beta)  (S0 section 2).
@@ -101,7 +105,7 @@ FullModelOutputs FullModel::outputs(double t, const Vector18& x) const {
   return outputs(t, x, settings_.aerodynamic_torque ? forces_.density(t, r_eci) : 0.0);
 }
 
-FullModelOutputs FullModel::outputs(double t, const Vector18& x, double rho) const {
+FullModelOutputs FullModel::outputs(double /*t*/, const Vector18& x, double rho) const {
   const Vector3d r = x.segment<3>(0), v = x.segment<3>(3), omega = x.segment<3>(6), h = x.segment<3>(15);
   const Vector3d I = settings_.inertia_kg_m2;
   const Matrix3d b = b_of(x);

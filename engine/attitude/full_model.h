@@ -79,6 +79,9 @@ class FullModel {
   static Angles angles_from(const Eigen::Matrix3d& a);
   // A = C^T B of a state (body -> orbital).
   static Eigen::Matrix3d attitude_matrix(const Vector18& x);
+  // Body -> mean-of-date inertial frame at t (B rotated out of the Greenwich frame): the
+  // attitude an AEM reports.
+  Eigen::Matrix3d body_to_inertial(double t, const Vector18& x) const;
 
  private:
   Eigen::Vector3d control(const Eigen::Matrix3d& a, const Eigen::Vector3d& omega,

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
+
 #include "engine/attitude/full_model.h"
 #include "engine/attitude/linear_analysis.h"
 #include "engine/core/constants.h"
@@ -172,7 +174,12 @@ std::vector<ColumnInfo> attitude_columns(Model model) {
                                {"h1", "N m s"},     {"h2", "N m s"},     {"h3", "N m s"},
                                {"h_norm", "N m s"}, {"m1", "N m"},       {"m2", "N m"},
                                {"m3", "N m"}};
-  if (model == Model::kFull) c.push_back({"altitude", "km"});
+  if (model == Model::kFull) {
+    c.push_back({"altitude", "km"});
+    // The attitude quaternion of the CCSDS AEM (ATTITUDE_DIR = A2B, scalar last): it turns
+    // mean-of-date inertial components into body components, x_body = R(q)^T x_inertial.
+    for (const char* name : {"q1", "q2", "q3", "q4"}) c.push_back({name, "1"});
+  }
   return c;
 }
 
@@ -211,10 +218,10 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
   Vector3d last_h = h0;
 
   const auto record = [&](double t, const Angles& a, const Vector3d& omega, const Vector3d& h,
-                          const Vector3d& m, double altitude_km) {
+                          const Vector3d& m, double altitude_km, const Eigen::Quaterniond& q) {
     row = {a.gamma * kRadToDeg, a.delta * kRadToDeg, a.beta * kRadToDeg, omega[0] * kRadToDeg,
            omega[1] * kRadToDeg, omega[2] * kRadToDeg, h[0], h[1], h[2], h.norm(), m[0], m[1], m[2]};
-    if (in.model == Model::kFull) row.push_back(altitude_km);
+    if (in.model == Model::kFull) row.insert(row.end(), {altitude_km, q.x(), q.y(), q.z(), q.w()});
     sink.on_sample(t, row);
     max_h = std::max(max_h, h.norm());
     if (t >= 0.5 * timing.duration_s) {  // the second half: steady state after the transient
@@ -243,6 +250,8 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
     settings.limits.max_torque_n_m = in.max_wheel_torque_n_m;
     const attitude::FullModel model(*forces, settings, full_law(in.law));
     attitude::Vector18 x = model.initial_state(orbit0, angles0, rates0, h0);
+    Eigen::Quaterniond last_q(model.body_to_inertial(0, x));
+    if (last_q.w() < 0) last_q.coeffs() = -last_q.coeffs();
     const auto f = [&](double t, const attitude::Vector18& y) { return model.derivative(t, y); };
     double t = 0;
     for (double t_sample : times) {
@@ -252,8 +261,13 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
         return outcome;
       }
       const attitude::FullModelOutputs o = model.outputs(t, x);
+      Eigen::Quaterniond q(model.body_to_inertial(t, x));
+      // q and -q are one attitude; keep the sign nearest the previous sample so that the AEM
+      // is continuous (an orbitally oriented body turns once per orbit in inertial space).
+      if (q.coeffs().dot(last_q.coeffs()) < 0) q.coeffs() = -q.coeffs();
+      last_q = q;
       record(t_sample, o.angles, o.omega, o.h, o.control_torque,
-             (x.head<3>().norm() - constants::kEarthEquatorialRadius_m) / 1e3);
+             (x.head<3>().norm() - constants::kEarthEquatorialRadius_m) / 1e3, q.normalized());
     }
   } else {
     const attitude::ControlLaw law = simplified_law(in.law);
@@ -268,7 +282,7 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
       }
       const Vector3d m = law == attitude::ControlLaw::kPassive ? Vector3d::Zero()
                                                                 : attitude::control_torque(law, gains, p, x);
-      record(t_sample, {x[3], x[4], x[5]}, x.head<3>(), x.tail<3>(), m, 0);
+      record(t_sample, {x[3], x[4], x[5]}, x.head<3>(), x.tail<3>(), m, 0, Eigen::Quaterniond::Identity());
     }
   }
   outcome.summary = {

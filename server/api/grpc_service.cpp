@@ -141,15 +141,13 @@ grpc::Status GrpcJobService::ExportResult(grpc::ServerContext*,
                                           v1::ExportedResult* response) {
   return handle("ExportResult", [&] {
     const v1::Result result = manager_.result(request->id());
-    if (request->format() == v1::EXPORT_FORMAT_OEM) {
-      response->set_content(result_oem(manager_.get(request->id()), result, utc_now_iso8601()));
-      response->set_content_type("application/ccsds-oem");
-      response->set_filename(request->id() + ".oem");
-    } else {
-      response->set_content(result_csv(result));
-      response->set_content_type("text/csv");
-      response->set_filename(request->id() + ".csv");
-    }
+    const char* format = request->format() == v1::EXPORT_FORMAT_OEM   ? "oem"
+                         : request->format() == v1::EXPORT_FORMAT_AEM ? "aem"
+                                                                      : "csv";
+    TextExport text = export_result(format, manager_.get(request->id()), result);
+    response->set_content(std::move(text.content));
+    response->set_content_type(std::move(text.content_type));
+    response->set_filename(std::move(text.filename));
     return grpc::Status::OK;
   });
 }

@@ -231,20 +231,15 @@ void RestGateway::install_routes() {
       const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
       const bool wants_protobuf = req.get_header_value("Accept").find(kProtobufType) != std::string::npos;
       if (!format.empty() && format != "json" && format != "csv" && format != "protobuf" &&
-          format != "oem") {
-        send_error(res, 400, "INVALID_ARGUMENT", "format: expected json, csv, oem or protobuf");
+          format != "oem" && format != "aem") {
+        send_error(res, 400, "INVALID_ARGUMENT", "format: expected json, csv, oem, aem or protobuf");
         return;
       }
       const v1::Result result = manager_.result(req.matches[1]);
-      if (format == "oem") {
-        const std::string oem = result_oem(manager_.get(req.matches[1]), result, utc_now_iso8601());
-        res.set_header("Content-Disposition",
-                       "attachment; filename=\"" + std::string(req.matches[1]) + ".oem\"");
-        res.set_content(oem, "application/ccsds-oem");
-      } else if (format == "csv") {
-        res.set_header("Content-Disposition",
-                       "attachment; filename=\"" + std::string(req.matches[1]) + ".csv\"");
-        res.set_content(result_csv(result), "text/csv");
+      if (format == "csv" || format == "oem" || format == "aem") {
+        const TextExport text = export_result(format, manager_.get(req.matches[1]), result);
+        res.set_header("Content-Disposition", "attachment; filename=\"" + text.filename + "\"");
+        res.set_content(text.content, text.content_type);
       } else if (format == "protobuf" || (format.empty() && wants_protobuf)) {
         std::string bytes;
         result.SerializeToString(&bytes);

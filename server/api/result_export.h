@@ -3,7 +3,9 @@
 // that both give the same bytes:
 //  - CSV: header t_s,<name>_<unit>..., one row per sample, shortest round-trip numbers;
 //  - CCSDS OEM 2.0 (CCSDS 502.0-B-2, KVN text) for orbit jobs: epochs in UTC from the job's
-//    epoch_utc, position/velocity in km and km/s in the engine's mean-of-date inertial frame.
+//    epoch_utc, position/velocity in km and km/s in the engine's mean-of-date inertial frame;
+//  - CCSDS AEM 1.0 (CCSDS 504.0-B-1, KVN text) for full-model attitude jobs: the quaternion
+//    (scalar last, A2B) from the mean-of-date inertial frame to the body frame.
 
 #include <string>
 
@@ -16,6 +18,19 @@ std::string result_csv(const v1::Result& result);
 // Throws JobError(kFailedPrecondition) for jobs that are not of the orbit kind.
 std::string result_oem(const v1::Job& job, const v1::Result& result,
                        const std::string& creation_date_utc);
+
+// Throws JobError(kFailedPrecondition) unless the job is a full-model attitude job.
+std::string result_aem(const v1::Job& job, const v1::Result& result,
+                       const std::string& creation_date_utc);
+
+// One text export as both transports serve it.
+struct TextExport {
+  std::string content;
+  std::string content_type;  // text/csv, application/ccsds-oem, application/ccsds-aem
+  std::string filename;      // <job id>.<format>
+};
+// format: "csv", "oem" or "aem" (anything else is the caller's error to report).
+TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result);
 
 // Now, UTC, as the OEM header wants it.
 std::string utc_now_iso8601();

@@ -69,6 +69,42 @@ class GrpcClientTest(unittest.TestCase):
         oem = self.client.export(job.id, "oem").decode().split("\n")
         self.assertIn("STOP_TIME = 2007-09-29T09:10:34.000", oem)
 
+    def test_attitude_history_exports_as_ccsds_aem_on_both_transports(self):
+        spec = example("s0-law17-140day")
+        spec.update(name="aem", duration_s=7200, sample_interval_s=60)
+        job = self.client.submit(spec)
+        self.assertEqual(self.client.wait(job.id).state, pb.JOB_STATE_SUCCEEDED)
+        status, headers, rest_aem = self.server.request("GET", f"/v1/jobs/{job.id}/result?format=aem", raw=True)
+        self.assertEqual(status, 200)
+        self.assertEqual(headers["Content-Type"], "application/ccsds-aem")
+        self.assertIn(f'filename="{job.id}.aem"', headers["Content-Disposition"])
+        strip = lambda text: [l for l in text.decode().split("\n") if not l.startswith("CREATION_DATE")]
+        self.assertEqual(strip(self.client.export(job.id, "aem")), strip(rest_aem))
+        lines = strip(rest_aem)
+        self.assertEqual(lines[0], "CCSDS_AEM_VERS = 1.0")
+        data = lines[lines.index("DATA_START") + 1:lines.index("DATA_STOP")]
+        self.assertEqual(len(data), 121)
+        self.assertTrue(data[0].startswith("2007-09-21T09:10:34.000 "))
+        for line in data:
+            q = [float(v) for v in line.split()[1:]]
+            self.assertAlmostEqual(sum(c * c for c in q), 1.0, places=9)
+        # The command line writes the same file.
+        cli = [str(REPO / "clients" / "orbitlab"), "--server", self.server.grpc_target]
+        run = subprocess.run(cli + ["result", job.id, "--format", "aem"], capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        self.assertEqual(strip(run.stdout.encode()), lines)
+
+    def test_aem_of_a_job_without_inertial_attitude_is_a_failed_precondition(self):
+        job = self.client.submit(example("orbit-leo-two-body-1orbit"))
+        self.assertEqual(self.client.wait(job.id).state, pb.JOB_STATE_SUCCEEDED)
+        status, _, body = self.server.request("GET", f"/v1/jobs/{job.id}/result?format=aem")
+        self.assertEqual(status, 409)
+        self.assertIn("full model", body["error"]["message"])
+        with self.assertRaises(OrbitlabError) as caught:
+            self.client.export(job.id, "aem")
+        self.assertEqual(caught.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
+        self.assertIn("format aem applies to attitude jobs", str(caught.exception))
+
     def test_late_subscriber_first_receives_what_was_already_produced(self):
         spec = example("orbit-leo-j2-1day")
         spec.update(name="late", duration_s=30 * 86400, sample_interval_s=600)

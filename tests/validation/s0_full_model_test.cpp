@@ -1,8 +1,10 @@
 // Validation of seed 000's full model (section 2): the orbit under 16x16 gravity and GOST drag in
 // the Greenwich frame, coupled with the attitude under gravity-gradient, aerodynamic and control
-// torques. Runs cover the paper's cases over one to eight days (the 140-day law-17 run is a
-// benchmark); bounds are stated per case.
+// torques. Runs cover the paper's cases over one to 140 days; bounds are stated per case.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <vector>
 #include <functional>
 
 #include <gtest/gtest.h>
@@ -107,6 +109,73 @@ TEST(S0FullModel, Law17HoldsOrbitalOrientationWithBoundedMomentum) {
   EXPECT_LT(r.max_beta_deg, 0.5);
   EXPECT_LT(r.max_delta_dev_deg, 3.0);
   EXPECT_LT(r.max_abs_h, 10.0);
+}
+
+// Section 5 / figs 9-11 over the paper's whole 140 days, with the preset's 10 s RK4 step
+// (halving it moves the angles by < 5e-4 deg and H by < 2e-4 N m s, see the issue-4 benchmark).
+// "The gyrostatic moment stays bounded": after the first 10 days (which hold the transient's
+// 1.84 N m s) no 10-day window exceeds 0.7 N m s (measured 0.35..0.52) and the last window holds
+// no more than 1.25 times the second (measured 0.94): nothing accumulates. "The angles settle":
+// after the 4 h transient of the figures' left halves, gamma and beta stay within 0.15 deg
+// (measured 0.081/0.079) and delta keeps the aerodynamic offset of fig 9 within -0.3..2.5 deg
+// (measured 0.009..1.44), its mean over the last 10 days within 0.3..1.5 deg (measured 0.79).
+TEST(S0FullModel, Law17Over140DaysKeepsMomentumBoundedAndAnglesSettled) {
+  static const orbit::ForceModel forces(seed000_forces());
+  FullModelSettings s;
+  s.orbit_rate_rad_s = seed000_omega0();
+  const auto pitch = law17_triple_root_gains(seed000_gyrostat());
+  s.gains.k_h = Vector3d(3.00e-4, pitch.k_h2, 3.00e-4);
+  s.gains.k_omega = Vector3d(78.00, pitch.k_omega2, 26.16);
+  const FullModel model(forces, s, FullLaw::kLaw17);
+  const double e = 0.01 * kDegToRad;
+  Vector18 x = model.initial_state(seed000_orbit(forces.mu()), Angles{0, 0, 0},
+                                   Vector3d(e, s.orbit_rate_rad_s + e, e), Vector3d::Zero());
+  const auto f = [&](double t, const Vector18& y) { return model.derivative(t, y); };
+  constexpr double kStep = 10, kDay = 86400, kWindow = 10 * kDay, kTransient = 4 * 3600;
+  std::vector<double> window_max_h(14, 0.0);
+  double max_gamma = 0, max_beta = 0, min_delta = INFINITY, max_delta = -INFINITY;
+  double last_window_delta_sum = 0;
+  int last_window_count = 0;
+  for (double t = 0; t < 140 * kDay;) {
+    x = integrate::rk4_step(f, t, x, kStep);
+    t += kStep;
+    FullModel::orthonormalise(x);
+    ASSERT_TRUE(x.allFinite()) << "t = " << t;
+    const auto window = std::min<std::size_t>(13, static_cast<std::size_t>(t / kWindow));
+    window_max_h[window] = std::max(window_max_h[window], x.segment<3>(15).norm());
+    if (t >= kTransient && std::fmod(t, 60.0) == 0) {
+      const Angles a = FullModel::angles_from(FullModel::attitude_matrix(x));
+      max_gamma = std::max(max_gamma, std::abs(a.gamma) * kRadToDeg);
+      max_beta = std::max(max_beta, std::abs(a.beta) * kRadToDeg);
+      min_delta = std::min(min_delta, a.delta * kRadToDeg);
+      max_delta = std::max(max_delta, a.delta * kRadToDeg);
+      if (window == 13) {
+        last_window_delta_sum += a.delta * kRadToDeg;
+        ++last_window_count;
+      }
+    }
+  }
+  const double later_max_h = *std::max_element(window_max_h.begin() + 1, window_max_h.end());
+  const double last_mean_delta = last_window_delta_sum / last_window_count;
+  RecordProperty("first_window_max_h", std::to_string(window_max_h[0]));
+  RecordProperty("later_windows_max_h", std::to_string(later_max_h));
+  RecordProperty("max_gamma_deg", std::to_string(max_gamma));
+  RecordProperty("max_beta_deg", std::to_string(max_beta));
+  RecordProperty("delta_range_deg", std::to_string(min_delta) + ".." + std::to_string(max_delta));
+  RecordProperty("last_window_mean_delta_deg", std::to_string(last_mean_delta));
+  for (std::size_t k = 0; k < window_max_h.size(); ++k) {
+    std::printf("days %3zu-%3zu: max |H| = %.4f N m s\n", 10 * k, 10 * k + 10, window_max_h[k]);
+  }
+  std::printf("gamma <= %.4f, beta <= %.4f, delta %.4f..%.4f deg, last-10-day mean delta %.4f deg\n",
+              max_gamma, max_beta, min_delta, max_delta, last_mean_delta);
+  EXPECT_LT(later_max_h, 0.7);
+  EXPECT_LT(window_max_h[13], 1.25 * window_max_h[1]);
+  EXPECT_LT(max_gamma, 0.15);
+  EXPECT_LT(max_beta, 0.15);
+  EXPECT_GT(min_delta, -0.3);
+  EXPECT_LT(max_delta, 2.5);
+  EXPECT_GT(last_mean_delta, 0.3);
+  EXPECT_LT(last_mean_delta, 1.5);
 }
 
 // Section 6 / figs 12-14: law (19) holds the unstable equilibrium (20) with H near zero, from

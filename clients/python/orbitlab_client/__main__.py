@@ -92,8 +92,9 @@ def main(argv=None) -> int:
     p.add_argument("id")
     p = sub.add_parser("result", help="fetch a finished job's result")
     p.add_argument("id")
-    p.add_argument("--format", choices=["json", "csv", "oem", "protobuf"], default="json",
-                   help="oem = CCSDS orbit ephemeris message (orbit jobs)")
+    p.add_argument("--format", choices=["json", "csv", "oem", "aem", "protobuf"], default="json",
+                   help="oem = CCSDS orbit ephemeris message (orbit jobs), "
+                        "aem = CCSDS attitude ephemeris message (full-model attitude jobs)")
     p.add_argument("-o", "--output", help="write to a file instead of stdout")
     sub.add_parser("presets", help="list the server's presets")
     sub.add_parser("health", help="standard gRPC health check")
@@ -123,7 +124,7 @@ def main(argv=None) -> int:
             elif args.command == "cancel":
                 _print(client.cancel(args.id))
             elif args.command == "result":
-                if args.format in ("csv", "oem"):
+                if args.format in ("csv", "oem", "aem"):
                     data = client.export(args.id, args.format)
                 else:
                     result = client.result(args.id)

@@ -93,8 +93,9 @@ class OrbitlabClient:
         return self._call(self._stub.GetResult, pb.GetResultRequest(id=job_id))
 
     def export(self, job_id: str, fmt: str = "csv") -> bytes:
-        """The result as the server formats it: "csv" or "oem" (CCSDS OEM 2.0, orbit jobs)."""
-        formats = {"csv": pb.EXPORT_FORMAT_CSV, "oem": pb.EXPORT_FORMAT_OEM}
+        """The result as the server formats it: "csv", "oem" (CCSDS OEM 2.0, orbit jobs) or
+        "aem" (CCSDS AEM 1.0, full-model attitude jobs)."""
+        formats = {"csv": pb.EXPORT_FORMAT_CSV, "oem": pb.EXPORT_FORMAT_OEM, "aem": pb.EXPORT_FORMAT_AEM}
         if fmt not in formats:
             raise ValueError(f"format must be one of {sorted(formats)}")
         request = pb.ExportResultRequest(id=job_id, format=formats[fmt])
