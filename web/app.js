@@ -131,9 +131,22 @@ async function submitJob() {
 
 // ---------- job page ----------
 const DEFAULT_PLOTS = ['altitude', 'mean_semi_major_axis', 'eccentricity', 'raan', 'inclination', 'energy_drift'];
-// Attitude jobs (seed 000's figures): the angles and the wheel momentum.
-const ATTITUDE_PLOTS = ['gamma', 'delta', 'beta', 'h_norm'];
-const view = { id: null, source: null, columns: [], t: [], series: [], charts: new Map(), selected: new Set(), redraw: 0 };
+// Attitude jobs: the figures panel shows the angles, rates and wheel momentum; the generic plots
+// start with what the figures do not.
+const ATTITUDE_PLOTS = ['h_norm', 'm1', 'm2', 'm3'];
+// Seed 000's figures: one row per figure, the transient window (left, 4 h as in figs 9-11) and
+// the whole run (right).
+const FIGURES = [
+  { title: 'γ, δ, β [deg]', names: ['gamma', 'delta', 'beta'] },
+  { title: 'ω1, ω2, ω3 [deg/s]', names: ['omega1', 'omega2', 'omega3'] },
+  { title: 'h1, h2, h3 [N m s]', names: ['h1', 'h2', 'h3'] },
+];
+const TRANSIENT_H = 4;
+const FIGURE_COLOURS = ['#ff6b6b', '#3fb950', '#4ea1ff'];
+const view = {
+  id: null, source: null, columns: [], t: [], series: [], charts: new Map(), selected: new Set(), redraw: 0,
+  figures: [], attitude: null, followLive: true,
+};
 
 function resetSeries() {
   view.t = [];
@@ -159,9 +172,10 @@ function renderJobHeader(job) {
   err.hidden = !job.error;
   $('job-spec').textContent = JSON.stringify(job.spec, null, 2);
   const done = state === 'SUCCEEDED';
-  for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem']]) {
+  const inertialAttitude = job.kind === 'attitude' && job.spec?.attitude?.model !== 'MODEL_SIMPLIFIED';
+  for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem'], ['download-aem', 'aem']]) {
     const link = $(id);
-    link.hidden = !done || (format === 'oem' && job.kind !== 'orbit');
+    link.hidden = !done || (format === 'oem' && job.kind !== 'orbit') || (format === 'aem' && !inertialAttitude);
     link.href = `/v1/jobs/${job.id}/result?format=${format}`;
     link.download = `${job.id}.${format}`;
   }
@@ -251,11 +265,104 @@ function drawGroundTrack() {
   canvas.dataset.points = String(lat.length);
 }
 
+// Index one past the last sample within the transient window (t is in hours, increasing).
+function transientEnd() {
+  let lo = 0, hi = view.t.length;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (view.t[mid] <= TRANSIENT_H) lo = mid + 1; else hi = mid;
+  }
+  return lo;
+}
+
+function buildFigures() {
+  const names = view.columns.map((c) => c.name);
+  const box = $('figures');
+  box.replaceChildren();
+  view.figures = [];
+  const present = FIGURES.filter((f) => f.names.every((n) => names.includes(n)));
+  $('figures-panel').hidden = present.length === 0;
+  if (!present.length) return;
+  const width = Math.max(320, Math.floor((box.clientWidth || 900) / 2) - 16);
+  for (const figure of present) {
+    const ks = figure.names.map((n) => names.indexOf(n));
+    for (const transient of [true, false]) {
+      const holder = document.createElement('div');
+      holder.className = 'plot';
+      holder.dataset.figure = figure.names[0];
+      holder.dataset.window = transient ? 'transient' : 'whole';
+      box.append(holder);
+      const chart = new uPlot({
+        title: `${figure.title} · ${transient ? `first ${TRANSIENT_H} h` : 'whole run'}`,
+        width, height: 200,
+        scales: { x: { time: false } },
+        axes: [{ label: 't [h]', stroke: '#8a99a8', grid: { stroke: '#2a3440' } },
+               { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70 }],
+        series: [{ label: 't [h]' }, ...figure.names.map((n, j) => ({ label: n, stroke: FIGURE_COLOURS[j], width: 1.2 }))],
+        legend: { show: true },
+      }, [[], ...ks.map(() => [])], holder);
+      view.figures.push({ chart, ks, transient, holder });
+    }
+  }
+  startAttitudeView();
+}
+
+function redrawFigures() {
+  const end = transientEnd();
+  for (const f of view.figures) {
+    const n = f.transient ? end : view.t.length;
+    if (f.transient && f.drawn === n) continue;  // the window is full: nothing changes
+    f.drawn = n;
+    f.chart.setData([view.t.slice(0, n), ...f.ks.map((k) => view.series[k].slice(0, n))]);
+    f.holder.dataset.points = String(n);
+  }
+}
+
+// The 3D body-axes view (three.js, loaded only for attitude jobs).
+async function startAttitudeView() {
+  const canvas = $('attitude-canvas');
+  if (view.attitude) { showAttitudeSample(); return; }
+  try {
+    const { AttitudeView } = await import('./attitude_view.js');
+    view.attitude = view.attitude || new AttitudeView(canvas);
+    canvas.dataset.ready = 'true';
+  } catch (e) {
+    $('attitude-readout').textContent = `3D view unavailable: ${e.message}`;
+    return;
+  }
+  showAttitudeSample();
+}
+
+function showAttitudeSample() {
+  const slider = $('attitude-time');
+  const n = view.t.length;
+  slider.max = String(Math.max(0, n - 1));
+  if (view.followLive) slider.value = slider.max;
+  if (!view.attitude || n === 0) return;
+  const names = view.columns.map((c) => c.name);
+  const k = Math.min(Number(slider.value), n - 1);
+  const deg = ['gamma', 'delta', 'beta'].map((name) => view.series[names.indexOf(name)][k]);
+  const scale = Number($('attitude-scale').value);
+  const rad = deg.map((d) => (d ?? 0) * scale * Math.PI / 180);
+  view.attitude.setAngles(rad[0], rad[1], rad[2]);
+  const canvas = $('attitude-canvas');
+  const text = deg.map((d) => (Math.abs(d) < 5e-5 ? 0 : d).toFixed(4));  // no "-0.0000"
+  canvas.dataset.sample = String(k);
+  canvas.dataset.angles = text.join(',');
+  $('attitude-readout').textContent =
+    `t = ${view.t[k].toFixed(3)} h · γ = ${text[0]}°, δ = ${text[1]}°, β = ${text[2]}°` +
+    (scale !== 1 ? ` (drawn ×${scale})` : '') + (view.followLive ? ' · live' : '');
+}
+
 function scheduleRedraw() {
   if (view.redraw) return;
   view.redraw = requestAnimationFrame(() => {
     view.redraw = 0;
     for (const [k, chart] of view.charts) chart.setData([view.t, view.series[k]]);
+    if (view.figures.length) {
+      redrawFigures();
+      showAttitudeSample();
+    }
     drawGroundTrack();
     $('job-points').textContent = `${view.t.length} points`;
     $('job-points').dataset.count = String(view.t.length);
@@ -272,6 +379,7 @@ function onSamples(batch) {
     view.selected = new Set(wanted.length ? wanted.slice(0, 4) : [0, 1, 2, 3].filter((k) => k < names.length));
     buildPlotControls();
     buildCharts();
+    buildFigures();
   }
   for (const s of batch.samples || []) {
     view.t.push(Number(s.t_s) / 3600);
@@ -306,11 +414,13 @@ async function showSummary(id) {
 
 function showJob(id) {
   closeStream();
-  Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set() });
+  Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true });
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
   $('ground-panel').hidden = true;
+  $('figures-panel').hidden = true;
+  $('figures').replaceChildren();
   $('plots').replaceChildren();
   $('plot-controls').replaceChildren();
   $('job-points').textContent = '';
@@ -365,6 +475,12 @@ $('cancel-button').addEventListener('click', async () => {
   try { renderJobHeader(await api(`/v1/jobs/${view.id}:cancel`, { method: 'POST', body: '{}' })); }
   catch (e) { $('job-error').textContent = e.message; $('job-error').hidden = false; }
 });
+$('attitude-time').addEventListener('input', (e) => {
+  view.followLive = Number(e.target.value) >= Number(e.target.max);
+  showAttitudeSample();
+});
+$('attitude-scale').addEventListener('change', showAttitudeSample);
+window.addEventListener('resize', () => view.attitude?.resize());
 window.addEventListener('hashchange', route);
 setInterval(() => { if (!view.id) refreshJobs(); }, 2000);
 setInterval(pollReady, 3000);

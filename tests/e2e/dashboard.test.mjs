@@ -1,6 +1,7 @@
 // Dashboard end to end, in Debian's headless Chromium driven by playwright-core: open the page,
 // submit a preset, watch the plot receive points, see SUCCEEDED, see the summary and the CSV
-// link; then an invalid spec shows its field errors inline. A screenshot is kept as an artifact
+// link; an attitude job shows the paper-style figures and the live 3D body-axes view; then an
+// invalid spec shows its field errors inline. A screenshot is kept as an artifact
 // in tests/e2e/artifacts/ (or $ORBITLAB_ARTIFACTS).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -89,6 +90,73 @@ test('the seed-000 full-model preset plots its altitude decay and ground track',
   assert.match(decay, /-0\.0[1-4]\d*/);  // tens of metres per day lost to drag
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-s0-full-8day.png'), fullPage: true });
+  await page.close();
+});
+
+// Counts the pixels of the WebGL canvas that differ from its background: the body and its axes
+// were really drawn.
+async function litPixels(page) {
+  return page.evaluate(() => {
+    const gl = document.querySelector('[data-testid=attitude-canvas]');
+    const copy = document.createElement('canvas');
+    copy.width = gl.width; copy.height = gl.height;
+    const ctx = copy.getContext('2d');
+    ctx.drawImage(gl, 0, 0);
+    const data = ctx.getImageData(0, 0, copy.width, copy.height).data;
+    let lit = 0;
+    for (let k = 0; k < data.length; k += 4) {
+      if (Math.abs(data[k] - 0x0c) + Math.abs(data[k + 1] - 0x11) + Math.abs(data[k + 2] - 0x16) > 30) lit++;
+    }
+    return lit;
+  });
+}
+
+test('an attitude job shows the paper-style figures and a live 3D view of the body axes', async () => {
+  const page = await browser.newPage({ viewport: { width: 1500, height: 1100 } });
+  page.setDefaultTimeout(120000);
+  const pageErrors = [];
+  page.on('pageerror', (e) => pageErrors.push(e.message));
+  await page.goto(server.url + '/');
+  await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
+  // Figs 9-11: law (17) over 140 days, a sample every 600 s; long enough to be seen running.
+  await page.selectOption('[data-testid=preset-select]', 's0-law17-140day');
+  await page.click('[data-testid=submit-button]');
+  await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
+  await page.waitForSelector('[data-testid=figures-panel]:not([hidden])');
+  // Three figures (angles, rates, momentum), each as a transient window and the whole run.
+  assert.equal(await page.locator('[data-testid=figures] .plot[data-window=transient] canvas').count(), 3);
+  assert.equal(await page.locator('[data-testid=figures] .plot[data-window=whole] canvas').count(), 3);
+  await page.waitForSelector('[data-testid=attitude-canvas][data-ready=true]');
+
+  // Live: while the job runs, the 3D view follows the newest sample.
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=attitude-canvas]').dataset.sample) > 0);
+  const first = Number(await page.getAttribute('[data-testid=attitude-canvas]', 'data-sample'));
+  const running = await page.textContent('[data-testid=job-state]');
+  await page.waitForFunction((k) => Number(document.querySelector('[data-testid=attitude-canvas]').dataset.sample) > k, first);
+  assert.ok(await litPixels(page) > 2000, 'the body and its axes are drawn');
+
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED', { timeout: 240000 });
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 20161);
+  // The transient window holds the first 4 h (t = 0, 600, ..., 14400 s); the whole run all.
+  const points = await page.locator('[data-testid=figures] .plot[data-figure=gamma]').evaluateAll(
+    (nodes) => nodes.map((n) => [n.dataset.window, Number(n.dataset.points)]));
+  assert.deepEqual(Object.fromEntries(points), { transient: 25, whole: 20161 });
+  // The slider picks any sample: t = 0 is the preset's initial attitude, gamma = delta = beta = 0.
+  await page.fill('[data-testid=attitude-time]', '0');
+  await page.dispatchEvent('[data-testid=attitude-time]', 'input');
+  assert.equal(await page.getAttribute('[data-testid=attitude-canvas]', 'data-angles'), '0.0000,0.0000,0.0000');
+  assert.match(await page.textContent('[data-testid=attitude-readout]'), /t = 0\.000 h/);
+  // The AEM link serves the CCSDS attitude ephemeris of the run.
+  const aemHref = await page.getAttribute('[data-testid=download-aem]', 'href');
+  assert.ok(await page.isVisible('[data-testid=download-aem]'));
+  const aem = await (await fetch(server.url + aemHref)).text();
+  assert.match(aem, /^CCSDS_AEM_VERS = 1\.0/);
+  assert.match(aem, /STOP_TIME = 2008-02-08T09:10:34\.000/);
+
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-s0-law17-140day.png'), fullPage: true });
+  assert.deepEqual(pageErrors, []);
+  assert.ok(running.length > 0);
   await page.close();
 });
 
