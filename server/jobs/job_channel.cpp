@@ -17,6 +17,29 @@ void JobChannel::append_sample(v1::Sample sample) {
   changed_.notify_all();
 }
 
+void JobChannel::discard_before(std::size_t index) {
+  std::lock_guard lock(mutex_);
+  while (!samples_.empty() && first_index_ < index) {
+    samples_.pop_front();
+    ++first_index_;
+  }
+}
+
+std::size_t JobChannel::retained_from() const {
+  std::lock_guard lock(mutex_);
+  return first_index_;
+}
+
+std::size_t JobChannel::retained_count() const {
+  std::lock_guard lock(mutex_);
+  return samples_.size();
+}
+
+std::vector<v1::Column> JobChannel::columns() const {
+  std::lock_guard lock(mutex_);
+  return columns_;
+}
+
 void JobChannel::publish_status(const v1::Job& status) {
   {
     std::lock_guard lock(mutex_);
@@ -43,16 +66,19 @@ v1::Job JobChannel::latest_status() const {
 }
 
 std::optional<v1::JobEvent> JobChannel::take_locked(Cursor& cursor, std::size_t max_batch) const {
-  // Samples first, so that a terminal status always follows every sample of the run.
-  if (cursor.samples_sent < samples_.size()) {
+  // Samples first, so that a terminal status always follows every sample of the run; a cursor
+  // behind the retained window gets nothing until it has read the gap from the store.
+  if (cursor.samples_sent < first_index_) return std::nullopt;
+  const std::size_t appended = first_index_ + samples_.size();
+  if (cursor.samples_sent < appended) {
     v1::JobEvent event;
     v1::SampleBatch* batch = event.mutable_samples();
     if (!cursor.columns_sent) {
       for (const auto& c : columns_) *batch->add_columns() = c;
       cursor.columns_sent = true;
     }
-    const std::size_t end = std::min(samples_.size(), cursor.samples_sent + max_batch);
-    for (std::size_t k = cursor.samples_sent; k < end; ++k) *batch->add_samples() = samples_[k];
+    const std::size_t end = std::min(appended, cursor.samples_sent + max_batch);
+    for (std::size_t k = cursor.samples_sent; k < end; ++k) *batch->add_samples() = samples_[k - first_index_];
     cursor.samples_sent = end;
     return event;
   }
@@ -71,8 +97,10 @@ std::optional<v1::JobEvent> JobChannel::next(Cursor& cursor, std::chrono::millis
   std::unique_lock lock(mutex_);
   if (cursor.finished) return std::nullopt;
   if (auto event = take_locked(cursor, max_batch)) return event;
+  if (cursor.samples_sent < first_index_) return std::nullopt;
   changed_.wait_for(lock, timeout, [&] {
-    return cursor.samples_sent < samples_.size() || cursor.status_version_seen < status_version_;
+    return cursor.samples_sent < first_index_ + samples_.size() || cursor.samples_sent < first_index_ ||
+           cursor.status_version_seen < status_version_;
   });
   return take_locked(cursor, max_batch);
 }

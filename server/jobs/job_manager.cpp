@@ -21,10 +21,15 @@ bool is_terminal(v1::JobState s) {
          s == v1::JOB_STATE_CANCELLED;
 }
 
-// Collects the run's result and mirrors every sample into the live channel.
-class ResultSink final : public scenario::SampleSink {
+// Streams a run's samples: each goes to the live channel at once and, in chunks of
+// kSamplesPerChunk, to the store, after which the channel lets it go. The run's columns go to
+// the result, which thus never holds the samples themselves.
+class StreamingSink final : public scenario::SampleSink {
  public:
-  ResultSink(v1::Result& result, JobChannel& channel) : result_(result), channel_(channel) {}
+  static constexpr std::size_t kSamplesPerChunk = 1024;
+
+  StreamingSink(const std::string& id, v1::Result& result, JobChannel& channel, JobStore& store, Metrics& metrics)
+      : id_(id), result_(result), channel_(channel), store_(store), metrics_(metrics) {}
   void on_columns(const std::vector<scenario::ColumnInfo>& columns) override {
     std::vector<v1::Column> proto_columns;
     for (const auto& c : columns) {
@@ -36,15 +41,35 @@ class ResultSink final : public scenario::SampleSink {
     channel_.set_columns(std::move(proto_columns));
   }
   void on_sample(double t_s, std::span<const double> values) override {
-    v1::Sample* sample = result_.add_samples();
-    sample->set_t_s(t_s);
-    sample->mutable_values()->Add(values.begin(), values.end());
-    channel_.append_sample(*sample);
+    v1::Sample sample;
+    sample.set_t_s(t_s);
+    sample.mutable_values()->Add(values.begin(), values.end());
+    pending_.push_back(sample);
+    channel_.append_sample(std::move(sample));
+    if (pending_.size() >= kSamplesPerChunk) flush();
+  }
+  // Writes the pending samples; a store failure ends the run with the store's reason.
+  void flush() {
+    if (pending_.empty()) return;
+    try {
+      store_.append_samples(id_, static_cast<std::int64_t>(flushed_), pending_);
+    } catch (const StoreError& e) {
+      metrics_.increment("orbitlab_store_errors_total");
+      throw StoreError(std::string("samples could not be stored: ") + e.what());
+    }
+    flushed_ += pending_.size();
+    pending_.clear();
+    channel_.discard_before(flushed_);
   }
 
  private:
+  const std::string& id_;
   v1::Result& result_;
   JobChannel& channel_;
+  JobStore& store_;
+  Metrics& metrics_;
+  std::vector<v1::Sample> pending_;
+  std::size_t flushed_ = 0;
 };
 
 class JobControl final : public scenario::RunControl {
@@ -232,6 +257,20 @@ v1::Job JobManager::cancel(const std::string& id) {
 
 v1::Result JobManager::result(const std::string& id) {
   if (auto result = store_.get_result(id)) return *result;
+  throw_no_result(id);
+}
+
+v1::Result JobManager::result_header(const std::string& id) {
+  if (auto result = store_.get_result_header(id)) return *result;
+  throw_no_result(id);
+}
+
+std::vector<v1::Sample> JobManager::stored_samples(const std::string& id, std::size_t from,
+                                                   std::size_t max_count) {
+  return store_.read_samples(id, static_cast<std::int64_t>(from), static_cast<std::int64_t>(max_count));
+}
+
+void JobManager::throw_no_result(const std::string& id) {
   const v1::Job job = get(id);
   throw JobError(JobError::Code::kFailedPrecondition,
                  "job " + id + " has no result: it is " + v1::JobState_Name(job.state()) +
@@ -304,14 +343,17 @@ void JobManager::run_job(const std::string& id) {
   const auto t0 = std::chrono::steady_clock::now();
   v1::Result result;
   result.set_job_id(id);
-  ResultSink sink(result, *channel);
+  StreamingSink sink(id, result, *channel, store_, metrics_);
   JobControl control(running->cancel_requested, aborting_, job, *channel,
                      config_.progress_interval);
   std::optional<scenario::RunOutcome> outcome;
   std::string failure;
   try {
+    store_.discard_samples(id);  // an interrupted earlier attempt's
     outcome = run_spec(job.spec(), sink, control);
+    if (outcome->status == scenario::RunStatus::kCompleted) sink.flush();
   } catch (const std::exception& e) {
+    outcome.reset();
     failure = e.what();
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -342,6 +384,8 @@ void JobManager::run_job(const std::string& id) {
     if (job.state() == v1::JOB_STATE_SUCCEEDED) {
       store_.complete_job(job, result);
     } else {
+      // A queued job runs again from the start; failed or cancelled runs have no result.
+      store_.discard_samples(id);
       store_.update_job(job);
     }
   } catch (const StoreError& e) {

@@ -68,6 +68,10 @@ class JobManager {
   JobPage list(v1::JobState state, int page_size, const std::string& page_token);
   v1::Job cancel(const std::string& id);
   v1::Result result(const std::string& id);
+  // The result without its streamed samples, and those samples read in pieces: how a watcher
+  // replays a long run without holding it whole.
+  v1::Result result_header(const std::string& id);
+  std::vector<v1::Sample> stored_samples(const std::string& id, std::size_t from, std::size_t max_count);
   // The live channel of a queued or running job; nullptr once the job is finished.
   std::shared_ptr<const JobChannel> channel(const std::string& id) const;
 
@@ -85,6 +89,7 @@ class JobManager {
   void run_job(const std::string& id);
   std::string new_job_id();
   void finish_channel(const std::string& id, const v1::Job& final_status);
+  [[noreturn]] void throw_no_result(const std::string& id);
 
   JobStore& store_;
   Metrics& metrics_;

@@ -3,7 +3,7 @@
 namespace orbitlab::server {
 
 namespace {
-constexpr int kReplayBatch = 2000;
+constexpr std::size_t kBatch = 2000;
 
 bool is_terminal(v1::JobState s) {
   return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED ||
@@ -11,7 +11,7 @@ bool is_terminal(v1::JobState s) {
 }
 }  // namespace
 
-JobWatch::JobWatch(JobManager& manager, const std::string& id) {
+JobWatch::JobWatch(JobManager& manager, const std::string& id) : manager_(manager), id_(id) {
   channel_ = manager.channel(id);
   if (channel_) return;
   v1::Job job = manager.get(id);  // throws kNotFound
@@ -21,36 +21,69 @@ JobWatch::JobWatch(JobManager& manager, const std::string& id) {
     if (channel_) return;
     job = manager.get(id);
   }
-  replay_stored(manager, job);
+  if (job.state() == v1::JOB_STATE_SUCCEEDED) stored_header_ = manager.result_header(id);
+  stored_job_ = std::move(job);
 }
 
-void JobWatch::replay_stored(JobManager& manager, const v1::Job& job) {
-  if (job.state() == v1::JOB_STATE_SUCCEEDED) {
-    const v1::Result result = manager.result(job.id());
-    for (int start = 0; start < result.samples_size(); start += kReplayBatch) {
-      v1::JobEvent event;
-      v1::SampleBatch* batch = event.mutable_samples();
-      if (start == 0) *batch->mutable_columns() = result.columns();
-      const int end = std::min(result.samples_size(), start + kReplayBatch);
-      for (int k = start; k < end; ++k) *batch->add_samples() = result.samples(k);
-      replay_.push_back(std::move(event));
+std::optional<v1::JobEvent> JobWatch::stored_batch(const std::vector<v1::Column>& columns, std::size_t until) {
+  std::vector<v1::Sample> samples =
+      manager_.stored_samples(id_, cursor_.samples_sent, std::min(kBatch, until - cursor_.samples_sent));
+  if (samples.empty()) return std::nullopt;
+  v1::JobEvent event;
+  v1::SampleBatch* batch = event.mutable_samples();
+  if (!cursor_.columns_sent) {
+    for (const auto& c : columns) *batch->add_columns() = c;
+    cursor_.columns_sent = true;
+  }
+  for (auto& s : samples) *batch->add_samples() = std::move(s);
+  cursor_.samples_sent += samples.size();
+  return event;
+}
+
+std::optional<v1::JobEvent> JobWatch::next_stored() {
+  const std::vector<v1::Column> columns =
+      stored_header_ ? std::vector<v1::Column>(stored_header_->columns().begin(), stored_header_->columns().end())
+                     : std::vector<v1::Column>();
+  if (stored_header_ && !stored_chunks_done_) {
+    if (auto event = stored_batch(columns, SIZE_MAX)) return event;
+    stored_chunks_done_ = true;
+  }
+  if (stored_header_ && inline_sent_ < stored_header_->samples_size()) {
+    v1::JobEvent event;
+    v1::SampleBatch* batch = event.mutable_samples();
+    if (!cursor_.columns_sent) {
+      for (const auto& c : columns) *batch->add_columns() = c;
+      cursor_.columns_sent = true;
     }
+    const int end = std::min(stored_header_->samples_size(), inline_sent_ + static_cast<int>(kBatch));
+    for (; inline_sent_ < end; ++inline_sent_) *batch->add_samples() = stored_header_->samples(inline_sent_);
+    return event;
   }
   v1::JobEvent status;
-  *status.mutable_status() = job;
-  replay_.push_back(std::move(status));
+  *status.mutable_status() = *stored_job_;
+  finished_ = true;
+  return status;
 }
 
 std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
   if (finished_) return std::nullopt;
   std::optional<v1::JobEvent> event;
   if (channel_) {
-    event = channel_->next(cursor_, timeout);
+    for (;;) {
+      const std::size_t retained = channel_->retained_from();
+      if (cursor_.samples_sent < retained) {
+        // The channel has let these go: they are durable in the store. If the run was
+        // discarded meanwhile (cancelled, failed), they are gone; skip to what is retained.
+        event = stored_batch(channel_->columns(), retained);
+        if (event) break;
+        cursor_.samples_sent = retained;
+      }
+      event = channel_->next(cursor_, timeout);
+      if (event || cursor_.finished || cursor_.samples_sent >= channel_->retained_from()) break;
+    }
     finished_ = cursor_.finished;
-  } else if (!replay_.empty()) {
-    event = std::move(replay_.front());
-    replay_.pop_front();
-    finished_ = replay_.empty();
+  } else {
+    event = next_stored();
   }
   if (event) event->set_sequence(++sequence_);
   return event;

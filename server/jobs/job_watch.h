@@ -1,11 +1,11 @@
 #pragma once
 // JobWatch: the event stream of one job as WatchJob and the SSE route deliver it. For a queued
-// or running job it follows the live channel from its start (history first, then live); for a
-// finished job it replays the stored result and the final status. Sequence numbers count up
-// from 1 within one watch.
+// or running job it follows the live channel from its start (history first, read from the store
+// where the channel has already let it go, then live); for a finished job it replays the stored
+// result in batches and the final status. Either way it holds one batch at a time. Sequence
+// numbers count up from 1 within one watch.
 
 #include <chrono>
-#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -23,11 +23,19 @@ class JobWatch {
   bool finished() const { return finished_; }
 
  private:
-  void replay_stored(JobManager& manager, const v1::Job& job);
+  std::optional<v1::JobEvent> next_stored();
+  // The next batch of stored samples from cursor_.samples_sent, with the columns if not yet sent.
+  std::optional<v1::JobEvent> stored_batch(const std::vector<v1::Column>& columns, std::size_t until);
 
+  JobManager& manager_;
+  std::string id_;
   std::shared_ptr<const JobChannel> channel_;
   JobChannel::Cursor cursor_;
-  std::deque<v1::JobEvent> replay_;
+  // A finished job: its final status, its result's columns and inline samples (schema-1 stores).
+  std::optional<v1::Job> stored_job_;
+  std::optional<v1::Result> stored_header_;
+  bool stored_chunks_done_ = false;
+  int inline_sent_ = 0;
   std::uint64_t sequence_ = 0;
   bool finished_ = false;
 };

@@ -8,7 +8,9 @@ namespace orbitlab::server {
 
 namespace {
 
-constexpr int kSchemaVersion = 1;
+// 1: jobs and whole results; 2: + result_chunks (samples streamed while a job runs). A version-1
+// store opens unchanged: its results hold their samples inline.
+constexpr int kSchemaVersion = 2;
 
 // RAII prepared statement with typed binds; every failure becomes a StoreError.
 class Statement {
@@ -123,13 +125,21 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
         " id TEXT UNIQUE NOT NULL, state INTEGER NOT NULL, job BLOB NOT NULL);"
         "CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state, seq);"
         "CREATE TABLE IF NOT EXISTS results(job_id TEXT PRIMARY KEY REFERENCES jobs(id),"
-        " result BLOB NOT NULL);");
+        " result BLOB NOT NULL);"
+        "CREATE TABLE IF NOT EXISTS result_chunks(job_id TEXT NOT NULL REFERENCES jobs(id),"
+        " first_index INTEGER NOT NULL, count INTEGER NOT NULL, samples BLOB NOT NULL,"
+        " PRIMARY KEY(job_id, first_index));");
     Statement version(db_, "SELECT value FROM meta WHERE key = 'schema_version'");
     if (version.step()) {
       const std::string stored = version.column_blob(0);
-      if (stored != std::to_string(kSchemaVersion)) {
+      if (stored == "1") {
+        // The only change from 1 is the table created above.
+        Statement(db_, "UPDATE meta SET value = ? WHERE key = 'schema_version'")
+            .bind(1, std::to_string(kSchemaVersion))
+            .run();
+      } else if (stored != std::to_string(kSchemaVersion)) {
         throw StoreError("job store " + file.string() + " has schema version " + stored +
-                         ", this server understands " + std::to_string(kSchemaVersion));
+                         ", this server understands 1 and " + std::to_string(kSchemaVersion));
       }
     } else {
       Statement(db_, "INSERT INTO meta(key, value) VALUES('schema_version', ?)")
@@ -197,14 +207,82 @@ std::optional<v1::Job> SqliteJobStore::get_job(const std::string& id) {
   return parse_job(stmt.column_blob(0));
 }
 
-std::optional<v1::Result> SqliteJobStore::get_result(const std::string& id) {
+void SqliteJobStore::append_samples(const std::string& id, std::int64_t first_index,
+                                    const std::vector<v1::Sample>& samples) {
+  if (samples.empty()) return;
+  v1::SampleBatch batch;
+  for (const auto& s : samples) *batch.add_samples() = s;
+  const std::string bytes = serialize(batch);
   std::lock_guard lock(mutex_);
+  Statement(db_, "INSERT OR REPLACE INTO result_chunks(job_id, first_index, count, samples) VALUES(?, ?, ?, ?)")
+      .bind(1, id)
+      .bind(2, first_index)
+      .bind(3, static_cast<std::int64_t>(samples.size()))
+      .bind_blob(4, bytes)
+      .run();
+}
+
+void SqliteJobStore::discard_samples(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement(db_, "DELETE FROM result_chunks WHERE job_id = ?").bind(1, id).run();
+}
+
+std::vector<v1::Sample> SqliteJobStore::read_samples_locked(const std::string& id, std::int64_t from,
+                                                            std::int64_t max_count) {
+  std::vector<v1::Sample> out;
+  if (max_count <= 0) return out;
+  Statement stmt(db_,
+                 "SELECT first_index, samples FROM result_chunks WHERE job_id = ?1 AND "
+                 "first_index + count > ?2 AND first_index < ?2 + ?3 ORDER BY first_index");
+  stmt.bind(1, id).bind(2, from).bind(3, max_count);
+  std::int64_t next = from;
+  while (stmt.step()) {
+    const std::int64_t first = stmt.column_int(0);
+    if (first > next) break;  // a gap: what follows is not contiguous with what was asked
+    v1::SampleBatch batch;
+    if (!batch.ParseFromString(stmt.column_blob(1))) {
+      throw StoreError("job store holds an unreadable sample chunk for " + id);
+    }
+    for (std::int64_t k = next - first; k < batch.samples_size() && next < from + max_count; ++k, ++next) {
+      out.push_back(batch.samples(static_cast<int>(k)));
+    }
+  }
+  return out;
+}
+
+std::vector<v1::Sample> SqliteJobStore::read_samples(const std::string& id, std::int64_t from,
+                                                     std::int64_t max_count) {
+  std::lock_guard lock(mutex_);
+  return read_samples_locked(id, from, max_count);
+}
+
+std::optional<v1::Result> SqliteJobStore::get_result_header_locked(const std::string& id) {
   Statement stmt(db_, "SELECT result FROM results WHERE job_id = ?");
   stmt.bind(1, id);
   if (!stmt.step()) return std::nullopt;
   v1::Result result;
   if (!result.ParseFromString(stmt.column_blob(0))) {
     throw StoreError("job store holds an unreadable result for " + id);
+  }
+  return result;
+}
+
+std::optional<v1::Result> SqliteJobStore::get_result_header(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  return get_result_header_locked(id);
+}
+
+std::optional<v1::Result> SqliteJobStore::get_result(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  std::optional<v1::Result> result = get_result_header_locked(id);
+  if (!result) return result;
+  // Chunked samples come first; samples stored inline (schema 1, or a caller's own) follow.
+  std::vector<v1::Sample> chunked = read_samples_locked(id, 0, INT64_MAX / 2);
+  if (!chunked.empty()) {
+    google::protobuf::RepeatedPtrField<v1::Sample> inline_samples;
+    inline_samples.Swap(result->mutable_samples());
+    for (auto& s : chunked) *result->add_samples() = std::move(s);
+    for (auto& s : inline_samples) *result->add_samples() = std::move(s);
   }
   return result;
 }

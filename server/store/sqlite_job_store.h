@@ -2,7 +2,8 @@
 // SQLite implementation of JobStore: one database file in the data directory, WAL journal with
 // synchronous=FULL so that every commit survives kill -9 and power loss. Jobs and results are
 // stored as serialized protobuf messages (the API types are the schema) with the columns needed
-// for filtering and ordering beside them. One connection behind a mutex: the store is not the
+// for filtering and ordering beside them; a result's samples are rows of result_chunks, each a
+// serialized SampleBatch of consecutive samples keyed by the index of its first. One connection behind a mutex: the store is not the
 // bottleneck of a simulation service, and SQLite serialises writers anyway.
 
 #include <filesystem>
@@ -26,8 +27,14 @@ class SqliteJobStore final : public JobStore {
   void insert_job(const v1::Job& job) override;
   void update_job(const v1::Job& job) override;
   void complete_job(const v1::Job& job, const v1::Result& result) override;
+  void append_samples(const std::string& id, std::int64_t first_index,
+                      const std::vector<v1::Sample>& samples) override;
+  void discard_samples(const std::string& id) override;
+  std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from,
+                                       std::int64_t max_count) override;
   std::optional<v1::Job> get_job(const std::string& id) override;
   std::optional<v1::Result> get_result(const std::string& id) override;
+  std::optional<v1::Result> get_result_header(const std::string& id) override;
   JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token) override;
   std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
   std::map<v1::JobState, std::int64_t> count_by_state() override;
@@ -35,6 +42,9 @@ class SqliteJobStore final : public JobStore {
  private:
   void exec(const char* sql);
   void update_job_locked(const v1::Job& job);
+  std::optional<v1::Result> get_result_header_locked(const std::string& id);
+  std::vector<v1::Sample> read_samples_locked(const std::string& id, std::int64_t from,
+                                              std::int64_t max_count);
   sqlite3* db_ = nullptr;
   std::mutex mutex_;
 };

@@ -118,8 +118,12 @@ test('an attitude job shows the paper-style figures and a live 3D view of the bo
   page.on('pageerror', (e) => pageErrors.push(e.message));
   await page.goto(server.url + '/');
   await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
-  // Figs 9-11: law (17) over 140 days, a sample every 600 s; long enough to be seen running.
+  // Figs 9-11: law (17) over 140 days, a sample every 600 s; at half the preset's step the run
+  // takes long enough (about 16 s alone) to be watched while it runs.
   await page.selectOption('[data-testid=preset-select]', 's0-law17-140day');
+  const spec = JSON.parse(await page.inputValue('[data-testid=spec-editor]'));
+  spec.attitude.step_s = 5;
+  await page.fill('[data-testid=spec-editor]', JSON.stringify(spec));
   await page.click('[data-testid=submit-button]');
   await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
   await page.waitForSelector('[data-testid=figures-panel]:not([hidden])');
@@ -129,9 +133,11 @@ test('an attitude job shows the paper-style figures and a live 3D view of the bo
   await page.waitForSelector('[data-testid=attitude-canvas][data-ready=true]');
 
   // Live: while the job runs, the 3D view follows the newest sample.
-  await page.waitForFunction(() => Number(document.querySelector('[data-testid=attitude-canvas]').dataset.sample) > 0);
-  const first = Number(await page.getAttribute('[data-testid=attitude-canvas]', 'data-sample'));
-  const running = await page.textContent('[data-testid=job-state]');
+  const first = await page.waitForFunction(() => {
+    const k = Number(document.querySelector('[data-testid=attitude-canvas]').dataset.sample);
+    const running = document.querySelector('[data-testid=job-state]').textContent === 'RUNNING';
+    return running && k > 0 ? k : 0;
+  }).then((handle) => handle.jsonValue());
   await page.waitForFunction((k) => Number(document.querySelector('[data-testid=attitude-canvas]').dataset.sample) > k, first);
   assert.ok(await litPixels(page) > 2000, 'the body and its axes are drawn');
 
@@ -156,7 +162,6 @@ test('an attitude job shows the paper-style figures and a live 3D view of the bo
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-s0-law17-140day.png'), fullPage: true });
   assert.deepEqual(pageErrors, []);
-  assert.ok(running.length > 0);
   await page.close();
 });
 

@@ -82,5 +82,33 @@ TEST(JobChannel, NextTimesOutWhenNothingHappens) {
   EXPECT_FALSE(cursor.finished);
 }
 
+// Samples durable in the store leave the channel; a cursor behind what is retained is told so
+// at once (nullopt without waiting) and never handed a later sample first.
+TEST(JobChannel, DiscardedSamplesAreNotServedAndABehindCursorIsNotKeptWaiting) {
+  JobChannel channel(status(v1::JOB_STATE_RUNNING));
+  channel.set_columns({v1::Column()});
+  for (int k = 0; k < 10; ++k) channel.append_sample(sample(k));
+  channel.discard_before(6);
+  EXPECT_EQ(channel.retained_from(), 6u);
+  EXPECT_EQ(channel.retained_count(), 4u);
+
+  JobChannel::Cursor behind;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(channel.next(behind, milliseconds(2000)).has_value());
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, milliseconds(500));
+  EXPECT_EQ(behind.samples_sent, 0u);
+
+  JobChannel::Cursor caught_up;
+  caught_up.samples_sent = 6;  // as after reading 0..5 from the store
+  const auto event = channel.next(caught_up, milliseconds(100));
+  ASSERT_TRUE(event && event->has_samples());
+  ASSERT_EQ(event->samples().samples_size(), 4);
+  EXPECT_EQ(event->samples().samples(0).t_s(), 6);
+  EXPECT_EQ(event->samples().columns_size(), 1);  // the first batch this cursor gets
+  channel.discard_before(100);  // more than retained: drops all, keeps the count
+  EXPECT_EQ(channel.retained_from(), 10u);
+  EXPECT_EQ(channel.retained_count(), 0u);
+}
+
 }  // namespace
 }  // namespace orbitlab::server

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "server/jobs/job_watch.h"
 #include "server/store/sqlite_job_store.h"
 
 namespace orbitlab::server {
@@ -184,6 +185,49 @@ TEST_F(JobManagerTest, ShutdownPutsARunningJobBackInTheQueue) {
   } catch (const JobError& e) {
     EXPECT_EQ(e.code(), JobError::Code::kUnavailable);
   }
+}
+
+// A run longer than a few chunks streams to the store: the live channel never retains more than
+// a chunk or so, a watcher that joins mid-run still gets every sample once and in order (the
+// start from the store, the rest live), and the stored result and a replay after the end agree.
+TEST_F(JobManagerTest, LongRunStreamsToTheStoreAndWatchersStillSeeEverySampleInOrder) {
+  JobManager& m = start();
+  // 60 days sampled every 60 s: 86401 samples, about 85 chunks.
+  const v1::Job job = m.submit(orbit_spec(60 * 86400.0, 60, 10));
+  wait_for(job.id(), [&](const v1::Job&) {
+    auto channel = m.channel(job.id());
+    return channel && channel->retained_from() > 4096;  // several chunks already in the store
+  });
+  std::size_t max_retained = 0;
+  std::vector<double> watched;
+  JobWatch watch(m, job.id());
+  while (!watch.finished()) {
+    if (auto channel = m.channel(job.id())) max_retained = std::max(max_retained, channel->retained_count());
+    auto event = watch.next(1000ms);
+    if (event && event->has_samples()) {
+      if (watched.empty()) {
+        EXPECT_GT(event->samples().columns_size(), 0);
+      }
+      for (const auto& s : event->samples().samples()) watched.push_back(s.t_s());
+    }
+  }
+  ASSERT_EQ(watched.size(), 86401u);
+  for (std::size_t k = 0; k < watched.size(); ++k) ASSERT_EQ(watched[k], 60.0 * k) << k;
+  EXPECT_GT(max_retained, 0u);  // the watch followed the live channel, not a replay
+  EXPECT_LE(max_retained, 2048u);
+  ASSERT_EQ(wait_for(job.id(), terminal).state(), v1::JOB_STATE_SUCCEEDED);
+
+  const v1::Result result = m.result(job.id());
+  ASSERT_EQ(result.samples_size(), 86401);
+  std::vector<double> replayed;
+  JobWatch replay(m, job.id());
+  while (!replay.finished()) {
+    auto event = replay.next(1000ms);
+    if (event && event->has_samples()) {
+      for (const auto& s : event->samples().samples()) replayed.push_back(s.t_s());
+    }
+  }
+  EXPECT_EQ(replayed, watched);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 namespace orbitlab::server {
 namespace {
@@ -115,6 +116,84 @@ TEST_F(SqliteJobStoreTest, UsesWriteAheadLogging) {
   SqliteJobStore store(db());
   store.insert_job(job("a"));
   EXPECT_TRUE(fs::exists(dir_ / "orbitlab.db-wal"));
+}
+
+std::vector<v1::Sample> samples(int from, int count) {
+  std::vector<v1::Sample> out;
+  for (int k = from; k < from + count; ++k) {
+    v1::Sample s;
+    s.set_t_s(k);
+    s.add_values(10.0 * k);
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<double> times(const std::vector<v1::Sample>& samples) {
+  std::vector<double> t;
+  for (const auto& s : samples) t.push_back(s.t_s());
+  return t;
+}
+
+TEST_F(SqliteJobStoreTest, StreamedChunksAreReadAcrossTheirBordersAndJoinTheResultOnCompletion) {
+  SqliteJobStore store(db());
+  store.insert_job(job("a", v1::JOB_STATE_RUNNING));
+  store.append_samples("a", 0, samples(0, 4));
+  store.append_samples("a", 4, samples(4, 4));
+  store.append_samples("a", 8, samples(8, 2));
+  EXPECT_EQ(times(store.read_samples("a", 3, 3)), (std::vector<double>{3, 4, 5}));
+  EXPECT_EQ(times(store.read_samples("a", 7, 100)), (std::vector<double>{7, 8, 9}));
+  EXPECT_TRUE(store.read_samples("a", 10, 5).empty());
+  EXPECT_TRUE(store.read_samples("b", 0, 5).empty());
+  EXPECT_FALSE(store.get_result("a").has_value());  // not before complete_job
+
+  v1::Result header;
+  header.set_job_id("a");
+  header.add_columns()->set_name("x");
+  store.complete_job(job("a", v1::JOB_STATE_SUCCEEDED), header);
+  const auto result = store.get_result("a");
+  ASSERT_TRUE(result.has_value());
+  ASSERT_EQ(result->samples_size(), 10);
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(result->samples(k).values(0), 10.0 * k);
+  EXPECT_EQ(store.get_result_header("a")->samples_size(), 0);
+  EXPECT_EQ(store.get_result_header("a")->columns(0).name(), "x");
+}
+
+TEST_F(SqliteJobStoreTest, DiscardedSamplesAreGoneAndAReRunStartsAfresh) {
+  SqliteJobStore store(db());
+  store.insert_job(job("a", v1::JOB_STATE_RUNNING));
+  store.append_samples("a", 0, samples(0, 5));
+  store.discard_samples("a");
+  EXPECT_TRUE(store.read_samples("a", 0, 10).empty());
+  store.append_samples("a", 0, samples(100, 2));
+  EXPECT_EQ(times(store.read_samples("a", 0, 10)), (std::vector<double>{100, 101}));
+}
+
+// A store written by the first schema (whole results inline) opens, upgrades and reads back.
+TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead) {
+  {
+    SqliteJobStore store(db());
+    store.insert_job(job("old"));
+    v1::Result inline_result;
+    inline_result.set_job_id("old");
+    for (const auto& s : samples(0, 3)) *inline_result.add_samples() = s;
+    store.complete_job(job("old", v1::JOB_STATE_SUCCEEDED), inline_result);
+  }
+  {
+    // Make it look like schema 1: no chunk table, version 1.
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(db().c_str(), &raw), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(raw, "DROP TABLE result_chunks; UPDATE meta SET value = '1' WHERE key = 'schema_version';",
+                           nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  SqliteJobStore reopened(db());
+  const auto old = reopened.get_result("old");
+  ASSERT_TRUE(old.has_value());
+  EXPECT_EQ(times({old->samples().begin(), old->samples().end()}), (std::vector<double>{0, 1, 2}));
+  reopened.insert_job(job("new", v1::JOB_STATE_RUNNING));
+  reopened.append_samples("new", 0, samples(0, 2));  // the chunk table exists now
+  EXPECT_EQ(reopened.read_samples("new", 0, 5).size(), 2u);
 }
 
 }  // namespace
