@@ -14,7 +14,8 @@ add_executable(engine_unit_tests
   unit/engine/environment/spherical_harmonics_test.cpp
   unit/engine/scenario/orbit_scenario_test.cpp
   unit/engine/scenario/attitude_analysis_test.cpp
-  unit/engine/scenario/attitude_scenario_test.cpp)
+  unit/engine/scenario/attitude_scenario_test.cpp
+  unit/engine/attitude/passive_search_test.cpp)
 target_link_libraries(engine_unit_tests PRIVATE orbitlab_engine GTest::gmock GTest::gtest_main)
 target_compile_definitions(engine_unit_tests PRIVATE ORBITLAB_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(engine_unit_tests PROPERTIES LABELS unit)

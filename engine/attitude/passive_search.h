@@ -3,9 +3,9 @@
 // full-model motion closest to rest in the orbital frame, by Gauss-Newton on
 // Phi' = sum_{n=0..N} sum_i [omega_i(n tau) - omega_0 a_2i(n tau)]^2, tau = T/N (S0 (8); the
 // paper takes T = 4 pi / omega_0, N = 80). Unknowns: gamma, delta, beta, omega_1..3 at t = 0.
-// Partial derivatives: S0 integrates variational equations without the aerodynamic terms; here
-// they are central differences of the full flow (aerodynamics included), which gives the same
-// Gauss-Newton steps up to the dropped terms.
+// Partial derivatives: as S0, from the variational equations of the rotational motion, integrated
+// with it (the orbit does not depend on the attitude: the drag's ballistic coefficient is fixed),
+// their Jacobian by automatic differentiation; S0 drops the aerodynamic terms from them.
 
 #include <vector>
 
@@ -24,6 +24,16 @@ struct PassiveSearchSettings {
   // the flow without the aerodynamic torque (the residuals always from the full model).
   bool partials_without_aero = true;
 };
+
+// The residuals of S0 (8) at p = (gamma, delta, beta, omega_1..3) and, from the variational
+// equations, their Jacobian with respect to p; exposed for tests.
+struct PassiveResiduals {
+  Eigen::VectorXd residuals;      // 3 (N + 1): omega(n tau) - omega_0 a_2(n tau)
+  Eigen::MatrixXd jacobian;       // 3 (N + 1) x 6
+};
+PassiveResiduals passive_residuals(const FullModel& model, const orbit::ForceModel& forces,
+                                   const FullModelSettings& settings, const frames::State& orbit_eci,
+                                   const Eigen::Matrix<double, 6, 1>& p, double tau, int intervals, double step_s);
 
 struct PassiveSearchResult {
   Angles angles;

@@ -18,6 +18,7 @@
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
 #include "engine/orbit/kepler.h"
+#include "tests/support/seed000_orbit.h"
 
 namespace orbitlab::attitude {
 namespace {
@@ -39,19 +40,6 @@ orbit::ForceModelSettings seed000_forces() {
   return s;
 }
 
-frames::State seed000_orbit(double mu) {
-  orbit::KeplerElements el;
-  const double rp = constants::kEarthEquatorialRadius_m + 400e3, ra = constants::kEarthEquatorialRadius_m + 450e3;
-  el.semi_major_axis_m = 0.5 * (rp + ra);
-  el.eccentricity = (ra - rp) / (ra + rp);
-  el.inclination_rad = 63 * kDegToRad;
-  el.raan_rad = 164 * kDegToRad;
-  el.arg_perigee_rad = 53.5 * kDegToRad;
-  el.arg_latitude_rad = 0;
-  const auto s = orbit::state_from_elements(el, mu);
-  return {s.r_m, s.v_m_s};
-}
-
 struct Extremes {
   double max_abs_h = 0;        // max over the run of |H|
   Vector3d final_h;
@@ -65,7 +53,7 @@ Extremes run(FullLaw law, const FullModelSettings& settings, const Angles& angle
              double duration_s, double transient_s, const Angles& reference) {
   static const orbit::ForceModel forces(seed000_forces());
   const FullModel model(forces, settings, law);
-  Vector18 x = model.initial_state(seed000_orbit(forces.mu()), angles, omega, Vector3d::Zero());
+  Vector18 x = model.initial_state(testing::seed000_orbit(forces.mu()), angles, omega, Vector3d::Zero());
   const auto f = [&](double t, const Vector18& y) { return model.derivative(t, y); };
   Extremes e;
   for (double t = 0; t < duration_s;) {
@@ -128,7 +116,7 @@ TEST(S0FullModel, Law17Over140DaysKeepsMomentumBoundedAndAnglesSettled) {
   s.gains.k_omega = Vector3d(78.00, pitch.k_omega2, 26.16);
   const FullModel model(forces, s, FullLaw::kLaw17);
   const double e = 0.01 * kDegToRad;
-  Vector18 x = model.initial_state(seed000_orbit(forces.mu()), Angles{0, 0, 0},
+  Vector18 x = model.initial_state(testing::seed000_orbit(forces.mu()), Angles{0, 0, 0},
                                    Vector3d(e, s.orbit_rate_rad_s + e, e), Vector3d::Zero());
   const auto f = [&](double t, const Vector18& y) { return model.derivative(t, y); };
   constexpr double kStep = 10, kDay = 86400, kWindow = 10 * kDay, kTransient = 4 * 3600;
@@ -237,7 +225,7 @@ TEST(S0FullModel, AveragingThePassiveModeGivesThePrintedA0) {
   s.orbit_rate_rad_s = seed000_omega0();
   const FullModel model(forces, s, FullLaw::kPassive);
   const double d = kDegToRad;
-  Vector18 x = model.initial_state(seed000_orbit(forces.mu()), Angles{0.06 * d, 1.34 * d, -0.07 * d},
+  Vector18 x = model.initial_state(testing::seed000_orbit(forces.mu()), Angles{0.06 * d, 1.34 * d, -0.07 * d},
                                    Vector3d(-1.35e-5 * d, 0.0655 * d, 8.68e-6 * d), Vector3d::Zero());
   const auto f = [&](double t, const Vector18& y) { return model.derivative(t, y); };
   std::vector<Eigen::Matrix3d> samples;
@@ -276,7 +264,7 @@ TEST(S0FullModel, PassiveSearchFindsThePrintedInitialConditions) {
   static const orbit::ForceModel forces(seed000_forces());
   FullModelSettings s;
   s.orbit_rate_rad_s = seed000_omega0();
-  const PassiveSearchResult r = search_passive_mode(forces, s, seed000_orbit(forces.mu()), {});
+  const PassiveSearchResult r = search_passive_mode(forces, s, testing::seed000_orbit(forces.mu()), {});
   RecordProperty("gamma_deg", std::to_string(r.angles.gamma * kRadToDeg));
   RecordProperty("delta_deg", std::to_string(r.angles.delta * kRadToDeg));
   RecordProperty("beta_deg", std::to_string(r.angles.beta * kRadToDeg));
