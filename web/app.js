@@ -134,18 +134,24 @@ const DEFAULT_PLOTS = ['altitude', 'mean_semi_major_axis', 'eccentricity', 'raan
 // Attitude jobs: the figures panel shows the angles, rates and wheel momentum; the generic plots
 // start with what the figures do not.
 const ATTITUDE_PLOTS = ['h_norm', 'm1', 'm2', 'm3'];
-// Seed 000's figures: one row per figure, the transient window (left, 4 h as in figs 9-11) and
-// the whole run (right).
+// Seed 000's figures: a row per phase variable, as the paper draws them; for laws (17) and (19)
+// the left column is the transient (4 h in figs 9-11, 7 h in figs 12-14) and the right the whole
+// run, while figs 1-8 show the whole run only. The passive mode has no wheels: no momentum figure.
 const FIGURES = [
-  { title: 'γ, δ, β [deg]', names: ['gamma', 'delta', 'beta'] },
-  { title: 'ω1, ω2, ω3 [deg/s]', names: ['omega1', 'omega2', 'omega3'] },
-  { title: 'h1, h2, h3 [N m s]', names: ['h1', 'h2', 'h3'] },
+  { title: 'attitude angles', names: ['gamma', 'delta', 'beta'], symbols: ['γ', 'δ', 'β'], unit: 'deg' },
+  { title: 'angular velocity', names: ['omega1', 'omega2', 'omega3'], symbols: ['ω1', 'ω2', 'ω3'], unit: 'deg/s' },
+  { title: 'gyrostatic momentum', names: ['h1', 'h2', 'h3'], symbols: ['h1', 'h2', 'h3'], unit: 'N m s' },
 ];
-const TRANSIENT_H = 4;
-const FIGURE_COLOURS = ['#ff6b6b', '#3fb950', '#4ea1ff'];
+const PAPER_FIGURES = {  // law -> first figure number, transient window [h]
+  LAW_PASSIVE: { first: 1, transientH: 0 },
+  LAW_11: { first: 3, transientH: 0 },
+  LAW_15: { first: 6, transientH: 0 },
+  LAW_17: { first: 9, transientH: 4 },
+  LAW_19: { first: 12, transientH: 7 },
+};
 const view = {
   id: null, source: null, columns: [], t: [], series: [], charts: new Map(), selected: new Set(), redraw: 0,
-  figures: [], attitude: null, followLive: true,
+  figures: [], attitude: null, followLive: true, spec: null, transientH: 0,
 };
 
 function resetSeries() {
@@ -160,6 +166,7 @@ function closeStream() {
 
 function renderJobHeader(job) {
   const state = stateName(job.state);
+  view.spec = job.spec || view.spec;
   $('job-title').textContent = job.spec?.name || job.id;
   $('job-title').title = job.id;
   const badge = $('job-state');
@@ -270,7 +277,7 @@ function transientEnd() {
   let lo = 0, hi = view.t.length;
   while (lo < hi) {
     const mid = (lo + hi) >> 1;
-    if (view.t[mid] <= TRANSIENT_H) lo = mid + 1; else hi = mid;
+    if (view.t[mid] <= view.transientH) lo = mid + 1; else hi = mid;
   }
   return lo;
 }
@@ -280,30 +287,42 @@ function buildFigures() {
   const box = $('figures');
   box.replaceChildren();
   view.figures = [];
-  const present = FIGURES.filter((f) => f.names.every((n) => names.includes(n)));
+  const law = view.spec?.attitude?.law || 'LAW_PASSIVE';
+  const paper = PAPER_FIGURES[law] || PAPER_FIGURES.LAW_PASSIVE;
+  view.transientH = paper.transientH;
+  const present = FIGURES.filter((f) => f.names.every((n) => names.includes(n)) &&
+    !(law === 'LAW_PASSIVE' && f.names[0] === 'h1'));
   $('figures-panel').hidden = present.length === 0;
   if (!present.length) return;
-  const width = Math.max(320, Math.floor((box.clientWidth || 900) / 2) - 16);
-  for (const figure of present) {
-    const ks = figure.names.map((n) => names.indexOf(n));
-    for (const transient of [true, false]) {
-      const holder = document.createElement('div');
-      holder.className = 'plot';
-      holder.dataset.figure = figure.names[0];
-      holder.dataset.window = transient ? 'transient' : 'whole';
-      box.append(holder);
-      const chart = new uPlot({
-        title: `${figure.title} · ${transient ? `first ${TRANSIENT_H} h` : 'whole run'}`,
-        width, height: 200,
-        scales: { x: { time: false } },
-        axes: [{ label: 't [h]', stroke: '#8a99a8', grid: { stroke: '#2a3440' } },
-               { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70 }],
-        series: [{ label: 't [h]' }, ...figure.names.map((n, j) => ({ label: n, stroke: FIGURE_COLOURS[j], width: 1.2 }))],
-        legend: { show: true },
-      }, [[], ...ks.map(() => [])], holder);
-      view.figures.push({ chart, ks, transient, holder });
-    }
-  }
+  const windows = view.transientH > 0 ? [true, false] : [false];
+  box.style.gridTemplateColumns = `repeat(${windows.length}, minmax(320px, 1fr))`;
+  const width = Math.max(320, Math.floor((box.clientWidth || 900) / windows.length) - 16);
+  present.forEach((figure, f) => {
+    const heading = document.createElement('h4');
+    heading.className = 'figure-heading';
+    heading.textContent = `Fig. ${paper.first + f} of the paper: ${figure.title} [${figure.unit}]` +
+      (view.transientH > 0 ? ` — left the first ${view.transientH} h, right the whole run` : '');
+    box.append(heading);
+    figure.names.forEach((name, j) => {
+      const k = names.indexOf(name);
+      for (const transient of windows) {
+        const holder = document.createElement('div');
+        holder.className = 'plot';
+        holder.dataset.figure = name;
+        holder.dataset.window = transient ? 'transient' : 'whole';
+        box.append(holder);
+        const chart = new uPlot({
+          width, height: 150,
+          scales: { x: { time: false } },
+          axes: [{ stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 30 },
+                 { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70 }],
+          series: [{ label: 't [h]' }, { label: `${figure.symbols[j]} [${figure.unit}]`, stroke: '#4ea1ff', width: 1.2 }],
+          legend: { show: true },
+        }, [[], []], holder);
+        view.figures.push({ chart, k, transient, holder });
+      }
+    });
+  });
   startAttitudeView();
 }
 
@@ -313,7 +332,7 @@ function redrawFigures() {
     const n = f.transient ? end : view.t.length;
     if (f.transient && f.drawn === n) continue;  // the window is full: nothing changes
     f.drawn = n;
-    f.chart.setData([view.t.slice(0, n), ...f.ks.map((k) => view.series[k].slice(0, n))]);
+    f.chart.setData([view.t.slice(0, n), view.series[f.k].slice(0, n)]);
     f.holder.dataset.points = String(n);
   }
 }
@@ -374,7 +393,8 @@ function onSamples(batch) {
     view.columns = batch.columns;
     resetSeries();
     const names = view.columns.map((c) => c.name);
-    const defaults = names.includes('gamma') ? ATTITUDE_PLOTS : DEFAULT_PLOTS;
+    const passive = (view.spec?.attitude?.law || 'LAW_PASSIVE') === 'LAW_PASSIVE';
+    const defaults = names.includes('gamma') ? (passive ? ['altitude'] : ATTITUDE_PLOTS) : DEFAULT_PLOTS;
     const wanted = defaults.map((n) => names.indexOf(n)).filter((k) => k >= 0);
     view.selected = new Set(wanted.length ? wanted.slice(0, 4) : [0, 1, 2, 3].filter((k) => k < names.length));
     buildPlotControls();
@@ -414,7 +434,7 @@ async function showSummary(id) {
 
 function showJob(id) {
   closeStream();
-  Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true });
+  Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true, spec: null });
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
@@ -425,12 +445,20 @@ function showJob(id) {
   $('plot-controls').replaceChildren();
   $('job-points').textContent = '';
   $('stream-note').textContent = 'connecting to the event stream…';
-  api(`/v1/jobs/${id}`).then(renderJobHeader).catch((e) => {
+  // The spec first (the figures' layout depends on the control law), then the stream.
+  api(`/v1/jobs/${id}`).then((job) => {
+    if (view.id !== id) return;  // the user moved on meanwhile
+    renderJobHeader(job);
+    openStream(id);
+  }).catch((e) => {
     $('job-title').textContent = id;
     $('job-error').textContent = e.message;
     $('job-error').hidden = false;
+    $('stream-note').textContent = '';
   });
+}
 
+function openStream(id) {
   const source = new EventSource(`/v1/jobs/${id}/events`);
   view.source = source;
   // Every (re)connection replays the stream from the start, so the series start afresh.

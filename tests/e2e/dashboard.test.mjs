@@ -127,9 +127,11 @@ test('an attitude job shows the paper-style figures and a live 3D view of the bo
   await page.click('[data-testid=submit-button]');
   await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
   await page.waitForSelector('[data-testid=figures-panel]:not([hidden])');
-  // Three figures (angles, rates, momentum), each as a transient window and the whole run.
-  assert.equal(await page.locator('[data-testid=figures] .plot[data-window=transient] canvas').count(), 3);
-  assert.equal(await page.locator('[data-testid=figures] .plot[data-window=whole] canvas').count(), 3);
+  // Figs 9-11: nine phase variables (angles, rates, momentum), each as the first 4 h and the
+  // whole run.
+  assert.equal(await page.locator('[data-testid=figures] .plot[data-window=transient] canvas').count(), 9);
+  assert.equal(await page.locator('[data-testid=figures] .plot[data-window=whole] canvas').count(), 9);
+  assert.match(await page.textContent('[data-testid=figures]'), /Fig\. 11 of the paper: gyrostatic momentum/);
   await page.waitForSelector('[data-testid=attitude-canvas][data-ready=true]');
 
   // Live: while the job runs, the 3D view follows the newest sample.

@@ -42,6 +42,7 @@ orbit::ForceModelSettings seed000_forces() {
 
 struct Extremes {
   double max_abs_h = 0;        // max over the run of |H|
+  double steady_max_abs_h = 0; // the same after the transient
   Vector3d final_h;
   Angles final_angles{};
   double max_gamma_deg = 0, max_beta_deg = 0, max_delta_dev_deg = 0;  // after the transient
@@ -62,6 +63,7 @@ Extremes run(FullLaw law, const FullModelSettings& settings, const Angles& angle
     FullModel::orthonormalise(x);
     const Vector3d h = x.segment<3>(15);
     e.max_abs_h = std::max(e.max_abs_h, h.norm());
+    if (t >= transient_s) e.steady_max_abs_h = std::max(e.steady_max_abs_h, h.norm());
     if (t >= transient_s && std::fmod(t, 60.0) == 0) {
       const FullModelOutputs o = model.outputs(t, x);
       e.max_gamma_deg = std::max(e.max_gamma_deg, std::abs(std::remainder(o.angles.gamma - reference.gamma, 2 * constants::kPi)) * kRadToDeg);
@@ -166,10 +168,11 @@ TEST(S0FullModel, Law17Over140DaysKeepsMomentumBoundedAndAnglesSettled) {
   EXPECT_LT(last_mean_delta, 1.5);
 }
 
-// Section 6 / figs 12-14: law (19) holds the unstable equilibrium (20) with H near zero, from
-// omega1 = omega2 = omega3 + omega0 = 0.01 deg/s. Measured after the 7 h transient: gamma within
-// 0.64 deg, beta 0.10, delta 0.05 deg of (20); |H| = 0.05 N m s at the end (6.6 at most during
-// the transient).
+// Section 6 / figs 12-14: over the paper's 8 days law (19) holds the unstable equilibrium (20)
+// with H near zero, from omega1 = omega2 = omega3 + omega0 = 0.01 deg/s. Measured after the 7 h
+// transient of the figures' left halves: gamma within 0.64 deg, beta 0.10, delta 0.05 deg of
+// (20); |H| at most 0.134 N m s (6.63 during the transient) and 0.030 at the end. Bounds: a
+// factor of 3 to 10 ("H close to zero and practically not growing over the whole interval").
 TEST(S0FullModel, Law19HoldsTheUnstableEquilibriumWithMomentumNearZero) {
   FullModelSettings s;
   s.orbit_rate_rad_s = seed000_omega0();
@@ -179,8 +182,11 @@ TEST(S0FullModel, Law19HoldsTheUnstableEquilibriumWithMomentumNearZero) {
   s.gains.k_a = Vector3d(0.055, 0.1, yaw.k_a3);
   const double e = 0.01 * kDegToRad;
   const Angles eq20{constants::kPi / 2, -constants::kPi / 2, 0};
-  const Extremes r = run(FullLaw::kLaw19, s, eq20, Vector3d(e, e, -s.orbit_rate_rad_s + e), 2 * 86400, 7 * 3600, eq20);
+  const Extremes r = run(FullLaw::kLaw19, s, eq20, Vector3d(e, e, -s.orbit_rate_rad_s + e), 8 * 86400, 7 * 3600, eq20);
+  std::printf("law 19, 8 days: max |H| %.4f (after 7 h %.4f), final |H| %.4f N m s; gamma %.4f, beta %.4f, delta %.4f deg\n",
+              r.max_abs_h, r.steady_max_abs_h, r.final_h.norm(), r.max_gamma_deg, r.max_beta_deg, r.max_delta_dev_deg);
   RecordProperty("max_abs_h", std::to_string(r.max_abs_h));
+  RecordProperty("steady_max_abs_h", std::to_string(r.steady_max_abs_h));
   RecordProperty("final_h", std::to_string(r.final_h.norm()));
   RecordProperty("max_gamma_deg", std::to_string(r.max_gamma_deg));
   RecordProperty("max_beta_deg", std::to_string(r.max_beta_deg));
@@ -188,7 +194,8 @@ TEST(S0FullModel, Law19HoldsTheUnstableEquilibriumWithMomentumNearZero) {
   EXPECT_LT(r.max_gamma_deg, 2.0);
   EXPECT_LT(r.max_beta_deg, 0.5);
   EXPECT_LT(r.max_delta_dev_deg, 0.5);
-  EXPECT_LT(r.final_h.norm(), 0.5);
+  EXPECT_LT(r.steady_max_abs_h, 0.5);
+  EXPECT_LT(r.final_h.norm(), 0.3);
 }
 
 // Section 4: over 8 days law (15) (toward gamma = delta = beta = 0) accumulates about 23 times the
