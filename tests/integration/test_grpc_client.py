@@ -105,6 +105,35 @@ class GrpcClientTest(unittest.TestCase):
         self.assertEqual(caught.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
         self.assertIn("format aem applies to attitude jobs", str(caught.exception))
 
+    def test_every_seed000_preset_runs_through_the_client_with_the_papers_numbers(self):
+        # Issue 4's presets, all submitted at once (the server's two workers share them), each
+        # followed to its end; the checks are the headline number of each (tolerances as in
+        # tests/validation, which hold the reasons).
+        presets = {p.name: p for p in self.client.presets() if p.name.startswith("s0-")}
+        self.assertEqual(set(presets), {
+            "s0-passive-8day", "s0-law11-a0-8day", "s0-law15-8day", "s0-law17-140day",
+            "s0-law19-8day", "s0-law17-analysis", "s0-law19-analysis", "s0-passive-search",
+            "s0-a0-averaging"})
+        jobs = {name: self.client.submit(p.spec) for name, p in presets.items()}
+        summaries, samples = {}, {}
+        for name, job in jobs.items():
+            final = self.client.wait(job.id)
+            self.assertEqual(final.state, pb.JOB_STATE_SUCCEEDED, f"{name}: {final.error}")
+            result = self.client.result(job.id)
+            summaries[name] = {m.name: m.value for m in result.summary}
+            samples[name] = len(result.samples)
+        for name in ("s0-passive-8day", "s0-law11-a0-8day", "s0-law15-8day", "s0-law19-8day"):
+            self.assertEqual(samples[name], 8 * 1440 + 1, name)
+        self.assertEqual(samples["s0-law17-140day"], 140 * 144 + 1)
+        self.assertLess(summaries["s0-law17-140day"]["max_wheel_momentum"], 2.5)
+        self.assertAlmostEqual(summaries["s0-law17-analysis"]["k_omega2"], 28.80, places=2)
+        self.assertAlmostEqual(summaries["s0-law19-analysis"]["k_omega3"], 721.26, delta=0.2)
+        self.assertAlmostEqual(summaries["s0-passive-search"]["delta"], 1.34, delta=0.02)
+        self.assertAlmostEqual(summaries["s0-a0-averaging"]["delta"], 0.801, delta=0.01)
+        ratio = (summaries["s0-law15-8day"]["final_wheel_momentum"] /
+                 summaries["s0-law11-a0-8day"]["final_wheel_momentum"])
+        self.assertAlmostEqual(ratio, 23, delta=2)
+
     def test_late_subscriber_first_receives_what_was_already_produced(self):
         spec = example("orbit-leo-j2-1day")
         spec.update(name="late", duration_s=30 * 86400, sample_interval_s=600)
