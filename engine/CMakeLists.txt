@@ -46,6 +46,7 @@ add_library(orbitlab_engine STATIC
   integrate/adaptive.cpp
   orbit/force_model.cpp
   orbit/kepler.cpp
+  relative/inspection.cpp
   scenario/attitude_analysis.cpp
   scenario/attitude_scenario.cpp
   scenario/run.cpp
