@@ -1,0 +1,139 @@
+#include "engine/relative/passive_flight.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Geometry>
+
+#include "engine/core/constants.h"
+#include "engine/integrate/rk4.h"
+
+namespace orbitlab::relative {
+
+using Eigen::Vector3d;
+
+NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relative, double mu,
+                           double period_s, double step_s) {
+  CentralFieldState s = central_field_state(target, relative);
+  const auto f = [mu](double, const CentralFieldState& y) { return central_field_derivative(y, mu); };
+  NominalSizes sizes{relative.rho_m.norm(), relative.rho_m.norm()};
+  for (double t = 0; t < period_s;) {
+    const double h = std::min(step_s, period_s - t);
+    s = integrate::rk4_step(f, t, s, h);
+    t += h;
+    const double d = s.head<3>().norm();
+    sizes.rho_max_m = std::max(sizes.rho_max_m, d);
+    sizes.rho_min_m = std::min(sizes.rho_min_m, d);
+  }
+  return sizes;
+}
+
+namespace {
+
+using Pair = Eigen::Matrix<double, 12, 1>;  // target r, v; inspector r, v (ECI)
+
+frames::State target_of(const Pair& y) { return {y.segment<3>(0), y.segment<3>(3)}; }
+frames::State inspector_of(const Pair& y) { return {y.segment<3>(6), y.segment<3>(9)}; }
+
+// The centre of the HCW ellipse through the relative state (in-plane), n the target's rate.
+Eigen::Vector2d ellipse_centre(const RelativeState& rel, double n) {
+  const Vector3d& p = rel.rho_m;
+  const Vector3d& v = rel.rho_dot_m_s;
+  return {4 * p.x() + 2 * v.y() / n, p.y() - 2 * v.x() / n};
+}
+
+double orbit_rate(const frames::State& s) { return s.r.cross(s.v).norm() / s.r.squaredNorm(); }
+
+}  // namespace
+
+PassiveFlightResult run_passive_flight(const orbit::ForceModel& forces, const TargetOrbit& target,
+                                       const RelativeState& relative, const PassiveFlightSettings& settings,
+                                       double duration_s, double sample_interval_s, bool stop_at_t_star,
+                                       const std::function<bool(const PassiveSample&)>& on_sample) {
+  if (!(settings.step_s > 0) || !(sample_interval_s > 0) || !(duration_s > 0)) {
+    throw std::invalid_argument("passive flight needs positive step, sample interval and duration");
+  }
+  const double mu = forces.mu();
+  PassiveFlightResult result;
+  result.measure = settings.measure == DeformationMeasure::kAuto
+                       ? (target.eccentricity < 0.1 ? DeformationMeasure::kCentreDrift : DeformationMeasure::kRevolutionSize)
+                       : settings.measure;
+  const double a = (target.earth_radius_m + target.perigee_altitude_m) / (1 - target.eccentricity);
+  const double period = 2 * constants::kPi * std::sqrt(a * a * a / mu);
+  result.nominal = nominal_sizes(target_polar(target, mu), relative, mu, period, std::min(settings.step_s, 10.0));
+
+  const frames::State t0 = target_eci(target, mu);
+  const frames::State c0 = inspector_eci(t0, relative);
+  Pair y;
+  y << t0.r, t0.v, c0.r, c0.v;
+  const auto f = [&forces](double t, const Pair& x) {
+    Pair d;
+    d.segment<3>(0) = x.segment<3>(3);
+    d.segment<3>(3) = forces.acceleration(t, x.segment<3>(0), x.segment<3>(3));
+    d.segment<3>(6) = x.segment<3>(9);
+    d.segment<3>(9) = forces.acceleration(t, x.segment<3>(6), x.segment<3>(9));
+    return d;
+  };
+
+  const Eigen::Vector2d centre0 = ellipse_centre(relative, orbit_rate(t0));
+  const double rho_max = result.nominal.rho_max_m;
+  const double region_low = settings.region_min_factor * result.nominal.rho_min_m;
+  const double region_high = settings.region_max_factor * rho_max;
+  double deformation = 0, revolution_max = relative.rho_m.norm(), swept = 0;
+  int revolutions = 0;
+
+  const auto sample_at = [&](double t, const RelativeState& rel) {
+    return PassiveSample{t, rel, rel.rho_m.norm(), deformation};
+  };
+  if (!on_sample(sample_at(0, relative))) {
+    result.stopped = true;
+    return result;
+  }
+  double t = 0, next_sample = std::min(sample_interval_s, duration_s);
+  while (t < duration_s) {
+    const double h = std::min(settings.step_s, next_sample - t);
+    const Vector3d r_before = y.segment<3>(0);
+    y = integrate::rk4_step(f, t, y, h);
+    const double t_before = t;
+    t = (h == next_sample - t) ? next_sample : t + h;
+    if (!y.allFinite()) throw std::runtime_error("passive flight: the state became non-finite at t = " + std::to_string(t) + " s");
+
+    const RelativeState rel = relative_in_osk(target_of(y), inspector_of(y));
+    const double distance = rel.rho_m.norm();
+    const double previous = deformation;
+    if (result.measure == DeformationMeasure::kCentreDrift) {
+      deformation = (ellipse_centre(rel, orbit_rate(target_of(y))) - centre0).norm() / rho_max;
+      if (!result.t_star_s && deformation > settings.threshold) {
+        result.t_star_s = t_before + (settings.threshold - previous) / (deformation - previous) * (t - t_before);
+      }
+    } else {
+      revolution_max = std::max(revolution_max, distance);
+      const Vector3d r_after = y.segment<3>(0);
+      swept += std::atan2(r_before.cross(r_after).norm(), r_before.dot(r_after));
+      if (swept >= 2 * constants::kPi * (revolutions + 1)) {
+        ++revolutions;
+        deformation = std::abs(revolution_max - rho_max) / rho_max;
+        revolution_max = distance;
+        if (!result.t_star_s && deformation > settings.threshold) result.t_star_s = t;
+      }
+    }
+    result.max_deformation = std::max(result.max_deformation, deformation);
+    if (!result.region_exit_s && (distance < region_low || distance > region_high)) result.region_exit_s = t;
+
+    const bool done = stop_at_t_star && result.t_star_s.has_value();
+    if (t == next_sample || done || t >= duration_s) {
+      if (!on_sample(sample_at(t, rel))) {
+        result.stopped = true;
+        result.duration_s = t;
+        return result;
+      }
+      next_sample = std::min(next_sample + sample_interval_s, duration_s);
+    }
+    if (done) break;
+  }
+  result.duration_s = t;
+  return result;
+}
+
+}  // namespace orbitlab::relative
