@@ -50,6 +50,7 @@ add_library(orbitlab_engine STATIC
   relative/passive_flight.cpp
   scenario/attitude_analysis.cpp
   scenario/attitude_scenario.cpp
+  scenario/inspection_scenario.cpp
   scenario/run.cpp
   scenario/orbit_scenario.cpp)
 target_include_directories(orbitlab_engine PUBLIC ${PROJECT_SOURCE_DIR})

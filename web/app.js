@@ -152,7 +152,12 @@ const PAPER_FIGURES = {  // law -> first figure number, transient window [h]
 const view = {
   id: null, source: null, columns: [], t: [], series: [], charts: new Map(), selected: new Set(), redraw: 0,
   figures: [], attitude: null, followLive: true, spec: null, transientH: 0,
+  abscissa: null,  // what t holds when not time (a scan's theta0, a table's x0)
+  region: null,    // inspection jobs: the allowed region (1.6) once the summary is known
 };
+
+// The x axis of a job's plots: time in hours, or the result's abscissa.
+const xLabel = () => (view.abscissa ? `${view.abscissa.name} [${view.abscissa.unit}]` : 't [h]');
 
 function resetSeries() {
   view.t = [];
@@ -216,17 +221,38 @@ function buildCharts() {
     holder.className = 'plot';
     holder.dataset.column = column.name;
     plots.append(holder);
+    const extras = chartExtras(column.name);
     const options = {
       title: `${column.name} [${column.unit}]`,
       width, height: 240,
       scales: { x: { time: false } },
-      axes: [{ label: 't [h]', stroke: '#8a99a8', grid: { stroke: '#2a3440' } },
+      axes: [{ label: xLabel(), stroke: '#8a99a8', grid: { stroke: '#2a3440' } },
              { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70 }],
-      series: [{ label: 't [h]' }, { label: column.name, stroke: '#4ea1ff', width: 1.5 }],
+      series: [{ label: xLabel() }, { label: column.name, stroke: '#4ea1ff', width: 1.5 },
+               ...extras.map((e) => ({ label: e.label, stroke: e.stroke, width: 1.2, dash: e.dash }))],
       legend: { show: true },
     };
-    view.charts.set(k, new uPlot(options, [view.t, view.series[k]], holder));
+    view.charts.set(k, { chart: new uPlot(options, chartData(k, extras), holder), extras });
   }
+}
+
+// Series drawn with a column: the threshold of (1.5) with a deformation, the with-Moon t* with
+// the t* of a scan.
+function chartExtras(name) {
+  const names = view.columns.map((c) => c.name);
+  if (name === 'deformation') {
+    const threshold = Number(view.spec?.inspection?.threshold ?? 0.05) || 0.05;
+    return [{ label: `threshold ${threshold}`, stroke: '#f85149', dash: [6, 4], values: () => view.t.map(() => threshold) }];
+  }
+  if (name === 't_star' && names.includes('t_star_moon')) {
+    const k = names.indexOf('t_star_moon');
+    return [{ label: 't_star with the Moon', stroke: '#f0b429', values: () => view.series[k] }];
+  }
+  return [];
+}
+
+function chartData(k, extras) {
+  return [view.t, view.series[k], ...extras.map((e) => e.values())];
 }
 
 // Equirectangular map: longitude -180..180 to x, latitude 90..-90 to y, a 30 deg grid, and the
@@ -373,11 +399,64 @@ function showAttitudeSample() {
     (scale !== 1 ? ` (drawn ×${scale})` : '') + (view.followLive ? ' · live' : '');
 }
 
+// Seed 001: the inspector's trajectory in the target's orbital frame, y (along-track) to the
+// right, x (radial) up, equal scales; the target at the origin, the start and the current
+// position marked, and the allowed region (1.6) once the summary gives the nominal sizes.
+function drawOsk() {
+  const names = view.columns.map((c) => c.name);
+  const panel = $('osk-panel');
+  const xs = view.series[names.indexOf('x')], ys = view.series[names.indexOf('y')];
+  if (!view.spec?.inspection || view.abscissa || !xs || !ys) { panel.hidden = true; return; }
+  panel.hidden = false;
+  const canvas = $('osk-view');
+  const ctx = canvas.getContext('2d');
+  const w = canvas.width, h = canvas.height;
+  let extent = 1;
+  for (let k = 0; k < xs.length; k++) extent = Math.max(extent, Math.abs(xs[k] ?? 0), Math.abs(ys[k] ?? 0));
+  if (view.region) extent = Math.max(extent, view.region.max);
+  const scale = (0.45 * Math.min(w, h)) / extent;  // pixels per metre
+  const px = (y) => w / 2 + y * scale, py = (x) => h / 2 - x * scale;
+  ctx.clearRect(0, 0, w, h);
+  ctx.strokeStyle = '#2a3440';
+  ctx.lineWidth = 1;
+  ctx.beginPath(); ctx.moveTo(0, h / 2); ctx.lineTo(w, h / 2); ctx.moveTo(w / 2, 0); ctx.lineTo(w / 2, h); ctx.stroke();
+  ctx.fillStyle = '#8a99a8';
+  ctx.font = '12px sans-serif';
+  ctx.fillText('y, along-track →', w - 120, h / 2 - 6);
+  ctx.fillText('↑ x, radial', w / 2 + 6, 14);
+  ctx.fillText(`${(extent / 1000).toFixed(1)} km`, px(extent) - 40, h / 2 + 16);
+  if (view.region) {
+    ctx.setLineDash([6, 4]);
+    ctx.strokeStyle = '#d29922';
+    for (const radius of [view.region.min, view.region.max]) {
+      ctx.beginPath(); ctx.arc(w / 2, h / 2, radius * scale, 0, 2 * Math.PI); ctx.stroke();
+    }
+    ctx.setLineDash([]);
+  }
+  ctx.strokeStyle = '#4ea1ff';
+  ctx.lineWidth = 1.2;
+  ctx.beginPath();
+  for (let k = 0; k < xs.length; k++) {
+    if (k === 0) ctx.moveTo(px(ys[k]), py(xs[k])); else ctx.lineTo(px(ys[k]), py(xs[k]));
+  }
+  ctx.stroke();
+  const dot = (x, y, colour) => { ctx.fillStyle = colour; ctx.beginPath(); ctx.arc(px(y), py(x), 4, 0, 2 * Math.PI); ctx.fill(); };
+  ctx.strokeStyle = '#dce3ea';
+  ctx.beginPath(); ctx.moveTo(w / 2 - 6, h / 2); ctx.lineTo(w / 2 + 6, h / 2); ctx.moveTo(w / 2, h / 2 - 6); ctx.lineTo(w / 2, h / 2 + 6); ctx.stroke();
+  if (xs.length) {
+    dot(xs[0], ys[0], '#3fb950');
+    dot(xs[xs.length - 1], ys[ys.length - 1], '#f0b429');
+  }
+  canvas.dataset.points = String(xs.length);
+  canvas.dataset.region = view.region ? `${view.region.min.toFixed(0)},${view.region.max.toFixed(0)}` : '';
+}
+
 function scheduleRedraw() {
   if (view.redraw) return;
   view.redraw = requestAnimationFrame(() => {
     view.redraw = 0;
-    for (const [k, chart] of view.charts) chart.setData([view.t, view.series[k]]);
+    for (const [k, { chart, extras }] of view.charts) chart.setData(chartData(k, extras));
+    drawOsk();
     if (view.figures.length) {
       redrawFigures();
       showAttitudeSample();
@@ -391,10 +470,16 @@ function scheduleRedraw() {
 function onSamples(batch) {
   if (batch.columns?.length && view.columns.length === 0) {
     view.columns = batch.columns;
+    view.abscissa = batch.abscissa?.name ? batch.abscissa : null;
     resetSeries();
     const names = view.columns.map((c) => c.name);
     const passive = (view.spec?.attitude?.law || 'LAW_PASSIVE') === 'LAW_PASSIVE';
-    const defaults = names.includes('gamma') ? (passive ? ['altitude'] : ATTITUDE_PLOTS) : DEFAULT_PLOTS;
+    const defaults = names.includes('gamma') ? (passive ? ['altitude'] : ATTITUDE_PLOTS)
+      : names.includes('deformation') ? ['deformation', 'distance']
+      : names.includes('t_star') ? ['t_star']
+      : names.some((n) => n.startsWith('delta_y_dot0')) ? names.filter((n) => n.startsWith('delta_y_dot0'))
+      : view.spec?.inspection ? ['distance', 'x', 'y']
+      : DEFAULT_PLOTS;
     const wanted = defaults.map((n) => names.indexOf(n)).filter((k) => k >= 0);
     view.selected = new Set(wanted.length ? wanted.slice(0, 4) : [0, 1, 2, 3].filter((k) => k < names.length));
     buildPlotControls();
@@ -402,7 +487,7 @@ function onSamples(batch) {
     buildFigures();
   }
   for (const s of batch.samples || []) {
-    view.t.push(Number(s.t_s) / 3600);
+    view.t.push(view.abscissa ? Number(s.t_s) : Number(s.t_s) / 3600);
     // Undefined values (NaN, e.g. a moving mean before its first window) are gaps.
     (s.values || []).forEach((v, k) => {
       const n = Number(v);
@@ -429,16 +514,24 @@ async function showSummary(id) {
       return row;
     }));
     $('summary-panel').hidden = false;
+    const metric = (name) => (result.summary || []).find((m) => m.name === name)?.value;
+    if (view.spec?.inspection && metric('rho_max') !== undefined) {
+      // (1.6) with the factors of passive_flight.h: 0.8 rho*min .. 1.2 rho*max.
+      view.region = { min: 0.8 * Number(metric('rho_min')), max: 1.2 * Number(metric('rho_max')) };
+      drawOsk();
+    }
   } catch { /* no result: the state line says why */ }
 }
 
 function showJob(id) {
   closeStream();
-  Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true, spec: null });
+  Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true, spec: null,
+    abscissa: null, region: null });
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
   $('ground-panel').hidden = true;
+  $('osk-panel').hidden = true;
   $('figures-panel').hidden = true;
   $('figures').replaceChildren();
   $('plots').replaceChildren();

@@ -8,7 +8,9 @@
 
 #include <Eigen/Core>
 
+#include "engine/core/constants.h"
 #include "engine/core/time.h"
+#include "engine/orbit/kepler.h"
 
 namespace orbitlab::environment {
 
@@ -35,15 +37,22 @@ class TwoBodyMoon {
  public:
   TwoBodyMoon();
   Eigen::Vector3d position_eci(const time::JulianDate& tt) const;
+  // Position and velocity: the initial state when a caller integrates the Moon itself, as S1's
+  // model (1.2) does.
+  orbit::CartesianState state_eci(const time::JulianDate& tt) const;
   const time::JulianDate& reference_epoch_tt() const { return epoch_tt_; }
 
  private:
   time::JulianDate epoch_tt_;
-  Eigen::Vector3d r0_, v0_;
+  // The osculating orbit at the epoch, kept so that each position costs one Kepler solve.
+  orbit::KeplerElements elements_;
+  double mean_anomaly0_rad_ = 0, mean_motion_rad_s_ = 0;
 };
 
 inline constexpr double kSunMu_m3_s2 = 1.32712440018e20;  // DE430
 inline constexpr double kMoonMu_m3_s2 = 4.9028000661e12;  // DE430
+// The two-body Moon's orbit about the Earth: mu_E + mu_M.
+inline constexpr double kEarthMoonMu_m3_s2 = constants::kEarthMu_m3_s2 + kMoonMu_m3_s2;
 
 // Perturbing acceleration of a third body on a satellite at r (both geocentric), in the form of
 // S1: direct minus indirect term, a = mu_b [(r_b - r)/|r_b - r|^3 - r_b/|r_b|^3].

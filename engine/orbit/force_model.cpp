@@ -51,28 +51,46 @@ Vector3d ForceModel::gravity(double t, const Vector3d& r) const {
   return to_ecef.transpose() * earth_fixed_gravity_->acceleration(to_ecef * r);
 }
 
+ForceModel::ThirdBodies ForceModel::third_bodies(double t, bool with_moon) const {
+  ThirdBodies b;
+  if (!atmosphere_ && !settings_.sun && !settings_.moon) return b;
+  const time::JulianDate tt = settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_);
+  if (atmosphere_ || settings_.sun) b.sun_eci = environment::sun_position_eci(tt);
+  if (settings_.moon && with_moon) {
+    b.moon_eci = two_body_moon_ ? two_body_moon_->position_eci(tt) : environment::moon_position_eci(tt);
+  }
+  return b;
+}
+
 Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v,
                                   std::optional<double> known_density) const {
-  Vector3d a = gravity(t, r);
-  if (!atmosphere_ && !settings_.sun && !settings_.moon) return a;
+  if (!atmosphere_ && !settings_.sun && !settings_.moon) return gravity(t, r);
+  ThirdBodies b;
   const time::JulianDate tt = settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_);
-  Vector3d sun = Vector3d::Zero();
-  if ((atmosphere_ && !known_density) || settings_.sun) sun = environment::sun_position_eci(tt);
-  if (settings_.sun) a += environment::third_body_acceleration(environment::kSunMu_m3_s2, sun, r);
+  if ((atmosphere_ && !known_density) || settings_.sun) b.sun_eci = environment::sun_position_eci(tt);
   if (settings_.moon) {
-    const Vector3d moon = two_body_moon_ ? two_body_moon_->position_eci(tt)
-                                         : environment::moon_position_eci(tt);
-    a += environment::third_body_acceleration(environment::kMoonMu_m3_s2, moon, r);
+    b.moon_eci = two_body_moon_ ? two_body_moon_->position_eci(tt) : environment::moon_position_eci(tt);
   }
+  if (atmosphere_ && known_density) return with_perturbations(t, r, v, b, *known_density);
+  return acceleration(t, r, v, b);
+}
+
+Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v, const ThirdBodies& b) const {
+  double rho = 0;
   if (atmosphere_) {
-    double rho = 0;
-    if (known_density) {
-      rho = *known_density;
-    } else {
-      const Vector3d r_ecef = eci_to_ecef(t) * r;
-      rho = atmosphere_->density({r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
-                                  settings_.epoch_utc.plus_seconds(t), sun, rotation_angle(t)});
-    }
+    const Vector3d r_ecef = eci_to_ecef(t) * r;
+    rho = atmosphere_->density({r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
+                                settings_.epoch_utc.plus_seconds(t), b.sun_eci, rotation_angle(t)});
+  }
+  return with_perturbations(t, r, v, b, rho);
+}
+
+Vector3d ForceModel::with_perturbations(double t, const Vector3d& r, const Vector3d& v, const ThirdBodies& b,
+                                        double rho) const {
+  Vector3d a = gravity(t, r);
+  if (settings_.sun) a += environment::third_body_acceleration(environment::kSunMu_m3_s2, b.sun_eci, r);
+  if (settings_.moon) a += environment::third_body_acceleration(environment::kMoonMu_m3_s2, b.moon_eci, r);
+  if (atmosphere_) {
     // The atmosphere co-rotates with the Earth.
     const Vector3d v_rel = v - kEarthRate.cross(r);
     a -= 0.5 * rho * settings_.drag->cd_area_over_mass_m2_kg * v_rel.norm() * v_rel;

@@ -51,6 +51,19 @@ class ForceModel {
   // caller needs it too, e.g. for the aerodynamic torque).
   Eigen::Vector3d acceleration(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci,
                                std::optional<double> density = std::nullopt) const;
+  // The Sun's and Moon's positions at t (zero where the model does not need them): computed
+  // once for several spacecraft at the same instant (formation flying) and passed below.
+  struct ThirdBodies {
+    Eigen::Vector3d sun_eci = Eigen::Vector3d::Zero();
+    Eigen::Vector3d moon_eci = Eigen::Vector3d::Zero();
+  };
+  // with_moon = false leaves the Moon to a caller that integrates it (S1's two-body Moon).
+  ThirdBodies third_bodies(double t, bool with_moon = true) const;
+  // S1's two-body Moon when the model uses it (nullptr otherwise), and TT at t.
+  const environment::TwoBodyMoon* two_body_moon() const { return two_body_moon_ ? &*two_body_moon_ : nullptr; }
+  time::JulianDate tt_at(double t) const { return settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_); }
+  Eigen::Vector3d acceleration(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci,
+                               const ThirdBodies& bodies) const;
   // The energy integral the gravity field conserves: v^2/2 - U for the point-mass and J2 fields,
   // the Jacobi integral v^2/2 - U - w_E (r x v)_z for the Earth-fixed harmonic field.
   double energy_integral(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci) const;
@@ -64,6 +77,8 @@ class ForceModel {
 
  private:
   Eigen::Vector3d gravity(double t, const Eigen::Vector3d& r_eci) const;
+  Eigen::Vector3d with_perturbations(double t, const Eigen::Vector3d& r, const Eigen::Vector3d& v,
+                                     const ThirdBodies& bodies, double density) const;
 
   ForceModelSettings settings_;
   double theta0_;

@@ -31,7 +31,9 @@ NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relat
 
 namespace {
 
-using Pair = Eigen::Matrix<double, 12, 1>;  // target r, v; inspector r, v (ECI)
+// Target r, v; inspector r, v; the Moon r, v (ECI) when S1's two-body Moon is integrated along,
+// as in S1's (1.2) (it then costs no Kepler solve per evaluation).
+using Pair = Eigen::Matrix<double, 18, 1>;
 
 frames::State target_of(const Pair& y) { return {y.segment<3>(0), y.segment<3>(3)}; }
 frames::State inspector_of(const Pair& y) { return {y.segment<3>(6), y.segment<3>(9)}; }
@@ -65,14 +67,25 @@ PassiveFlightResult run_passive_flight(const orbit::ForceModel& forces, const Ta
 
   const frames::State t0 = target_eci(target, mu);
   const frames::State c0 = inspector_eci(t0, relative);
-  Pair y;
-  y << t0.r, t0.v, c0.r, c0.v;
-  const auto f = [&forces](double t, const Pair& x) {
-    Pair d;
+  const environment::TwoBodyMoon* moon = forces.two_body_moon();
+  Pair y = Pair::Zero();
+  y.head<12>() << t0.r, t0.v, c0.r, c0.v;
+  if (moon) {
+    const orbit::CartesianState m = moon->state_eci(forces.tt_at(0));
+    y.tail<6>() << m.r_m, m.v_m_s;
+  }
+  const auto f = [&forces, moon](double t, const Pair& x) {
+    Pair d = Pair::Zero();
+    orbit::ForceModel::ThirdBodies bodies = forces.third_bodies(t, !moon);  // once for both
+    if (moon) {
+      bodies.moon_eci = x.segment<3>(12);
+      d.segment<3>(12) = x.segment<3>(15);
+      d.segment<3>(15) = -environment::kEarthMoonMu_m3_s2 * x.segment<3>(12) / std::pow(x.segment<3>(12).norm(), 3);
+    }
     d.segment<3>(0) = x.segment<3>(3);
-    d.segment<3>(3) = forces.acceleration(t, x.segment<3>(0), x.segment<3>(3));
+    d.segment<3>(3) = forces.acceleration(t, x.segment<3>(0), x.segment<3>(3), bodies);
     d.segment<3>(6) = x.segment<3>(9);
-    d.segment<3>(9) = forces.acceleration(t, x.segment<3>(6), x.segment<3>(9));
+    d.segment<3>(9) = forces.acceleration(t, x.segment<3>(6), x.segment<3>(9), bodies);
     return d;
   };
 

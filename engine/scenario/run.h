@@ -43,6 +43,9 @@ struct SummaryMetric {
 class SampleSink {
  public:
   virtual ~SampleSink() = default;
+  // Called before on_columns when the samples' abscissa is not time: t_s then holds this
+  // quantity (e.g. theta0 in deg for a scan). Time jobs never call it.
+  virtual void on_abscissa(const ColumnInfo& abscissa) { (void)abscissa; }
   // Called once, before the first sample.
   virtual void on_columns(const std::vector<ColumnInfo>& columns) = 0;
   virtual void on_sample(double t_s, std::span<const double> values) = 0;

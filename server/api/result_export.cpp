@@ -62,7 +62,7 @@ std::string object_name(const v1::Job& job) { return job.spec().name().empty() ?
 }  // namespace
 
 std::string result_csv(const v1::Result& result) {
-  std::string out = "t_s";
+  std::string out = result.has_abscissa() ? result.abscissa().name() + unit_suffix(result.abscissa().unit()) : "t_s";
   for (const auto& c : result.columns()) out += ',' + c.name() + unit_suffix(c.unit());
   out += '\n';
   for (const auto& s : result.samples()) {

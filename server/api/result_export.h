@@ -1,7 +1,8 @@
 #pragma once
 // Text exports of a stored result, shared by the REST gateway and the gRPC ExportResult call so
 // that both give the same bytes:
-//  - CSV: header t_s,<name>_<unit>..., one row per sample, shortest round-trip numbers;
+//  - CSV: header t_s (or the abscissa, e.g. theta0_deg),<name>_<unit>..., one row per sample,
+//    shortest round-trip numbers;
 //  - CCSDS OEM 2.0 (CCSDS 502.0-B-2, KVN text) for orbit jobs: epochs in UTC from the job's
 //    epoch_utc, position/velocity in km and km/s in the engine's mean-of-date inertial frame;
 //  - CCSDS AEM 1.0 (CCSDS 504.0-B-1, KVN text) for full-model attitude jobs: the quaternion

@@ -9,6 +9,16 @@ void JobChannel::set_columns(std::vector<v1::Column> columns) {
   columns_ = std::move(columns);
 }
 
+void JobChannel::set_abscissa(v1::Column abscissa) {
+  std::lock_guard lock(mutex_);
+  abscissa_ = std::move(abscissa);
+}
+
+std::optional<v1::Column> JobChannel::abscissa() const {
+  std::lock_guard lock(mutex_);
+  return abscissa_;
+}
+
 void JobChannel::append_sample(v1::Sample sample) {
   {
     std::lock_guard lock(mutex_);
@@ -75,6 +85,7 @@ std::optional<v1::JobEvent> JobChannel::take_locked(Cursor& cursor, std::size_t 
     v1::SampleBatch* batch = event.mutable_samples();
     if (!cursor.columns_sent) {
       for (const auto& c : columns_) *batch->add_columns() = c;
+      if (abscissa_) *batch->mutable_abscissa() = *abscissa_;
       cursor.columns_sent = true;
     }
     const std::size_t end = std::min(appended, cursor.samples_sent + max_batch);

@@ -24,6 +24,9 @@ class JobChannel {
   explicit JobChannel(v1::Job initial_status);
 
   void set_columns(std::vector<v1::Column> columns);
+  // What the samples are indexed by when not time (sent with the columns).
+  void set_abscissa(v1::Column abscissa);
+  std::optional<v1::Column> abscissa() const;
   void append_sample(v1::Sample sample);
   // Drops the retained samples with index < `index` (they are durable in the store).
   void discard_before(std::size_t index);
@@ -56,6 +59,7 @@ class JobChannel {
   mutable std::mutex mutex_;
   mutable std::condition_variable changed_;
   std::vector<v1::Column> columns_;
+  std::optional<v1::Column> abscissa_;
   std::deque<v1::Sample> samples_;
   std::size_t first_index_ = 0;  // index of samples_.front()
   v1::Job status_;

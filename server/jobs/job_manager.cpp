@@ -30,6 +30,11 @@ class StreamingSink final : public scenario::SampleSink {
 
   StreamingSink(const std::string& id, v1::Result& result, JobChannel& channel, JobStore& store, Metrics& metrics)
       : id_(id), result_(result), channel_(channel), store_(store), metrics_(metrics) {}
+  void on_abscissa(const scenario::ColumnInfo& abscissa) override {
+    result_.mutable_abscissa()->set_name(abscissa.name);
+    result_.mutable_abscissa()->set_unit(abscissa.unit);
+    channel_.set_abscissa(result_.abscissa());
+  }
   void on_columns(const std::vector<scenario::ColumnInfo>& columns) override {
     std::vector<v1::Column> proto_columns;
     for (const auto& c : columns) {

@@ -25,7 +25,8 @@ JobWatch::JobWatch(JobManager& manager, const std::string& id) : manager_(manage
   stored_job_ = std::move(job);
 }
 
-std::optional<v1::JobEvent> JobWatch::stored_batch(const std::vector<v1::Column>& columns, std::size_t until) {
+std::optional<v1::JobEvent> JobWatch::stored_batch(const std::vector<v1::Column>& columns,
+                                                   const std::optional<v1::Column>& abscissa, std::size_t until) {
   std::vector<v1::Sample> samples =
       manager_.stored_samples(id_, cursor_.samples_sent, std::min(kBatch, until - cursor_.samples_sent));
   if (samples.empty()) return std::nullopt;
@@ -33,6 +34,7 @@ std::optional<v1::JobEvent> JobWatch::stored_batch(const std::vector<v1::Column>
   v1::SampleBatch* batch = event.mutable_samples();
   if (!cursor_.columns_sent) {
     for (const auto& c : columns) *batch->add_columns() = c;
+    if (abscissa) *batch->mutable_abscissa() = *abscissa;
     cursor_.columns_sent = true;
   }
   for (auto& s : samples) *batch->add_samples() = std::move(s);
@@ -44,8 +46,10 @@ std::optional<v1::JobEvent> JobWatch::next_stored() {
   const std::vector<v1::Column> columns =
       stored_header_ ? std::vector<v1::Column>(stored_header_->columns().begin(), stored_header_->columns().end())
                      : std::vector<v1::Column>();
+  const std::optional<v1::Column> abscissa =
+      stored_header_ && stored_header_->has_abscissa() ? std::optional<v1::Column>(stored_header_->abscissa()) : std::nullopt;
   if (stored_header_ && !stored_chunks_done_) {
-    if (auto event = stored_batch(columns, SIZE_MAX)) return event;
+    if (auto event = stored_batch(columns, abscissa, SIZE_MAX)) return event;
     stored_chunks_done_ = true;
   }
   if (stored_header_ && inline_sent_ < stored_header_->samples_size()) {
@@ -53,6 +57,7 @@ std::optional<v1::JobEvent> JobWatch::next_stored() {
     v1::SampleBatch* batch = event.mutable_samples();
     if (!cursor_.columns_sent) {
       for (const auto& c : columns) *batch->add_columns() = c;
+      if (abscissa) *batch->mutable_abscissa() = *abscissa;
       cursor_.columns_sent = true;
     }
     const int end = std::min(stored_header_->samples_size(), inline_sent_ + static_cast<int>(kBatch));
@@ -74,7 +79,7 @@ std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
       if (cursor_.samples_sent < retained) {
         // The channel has let these go: they are durable in the store. If the run was
         // discarded meanwhile (cancelled, failed), they are gone; skip to what is retained.
-        event = stored_batch(channel_->columns(), retained);
+        event = stored_batch(channel_->columns(), channel_->abscissa(), retained);
         if (event) break;
         cursor_.samples_sent = retained;
       }

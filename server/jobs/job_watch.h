@@ -25,7 +25,8 @@ class JobWatch {
  private:
   std::optional<v1::JobEvent> next_stored();
   // The next batch of stored samples from cursor_.samples_sent, with the columns if not yet sent.
-  std::optional<v1::JobEvent> stored_batch(const std::vector<v1::Column>& columns, std::size_t until);
+  std::optional<v1::JobEvent> stored_batch(const std::vector<v1::Column>& columns,
+                                           const std::optional<v1::Column>& abscissa, std::size_t until);
 
   JobManager& manager_;
   std::string id_;

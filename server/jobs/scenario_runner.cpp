@@ -5,6 +5,7 @@
 
 #include "engine/scenario/attitude_analysis.h"
 #include "engine/scenario/attitude_scenario.h"
+#include "engine/scenario/inspection_scenario.h"
 #include "engine/scenario/orbit_scenario.h"
 
 namespace orbitlab::server {
@@ -127,6 +128,48 @@ scenario::AttitudeScenarioInput attitude_input(const v1::AttitudeScenario& a) {
   return in;
 }
 
+scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario& a) {
+  using In = scenario::InspectionScenarioInput;
+  In in;
+  switch (a.mode()) {
+    case v1::InspectionScenario::MODE_DESIGN: in.mode = In::Mode::kDesign; break;
+    case v1::InspectionScenario::MODE_THETA_SCAN: in.mode = In::Mode::kThetaScan; break;
+    case v1::InspectionScenario::MODE_DESIGN_TABLE: in.mode = In::Mode::kDesignTable; break;
+    default: in.mode = In::Mode::kPassive;
+  }
+  const auto& t = a.target();
+  in.perigee_altitude_km = t.perigee_altitude_km();
+  in.eccentricity = t.eccentricity();
+  in.inclination_deg = t.inclination_deg();
+  in.raan_deg = t.raan_deg();
+  in.arg_perigee_deg = t.arg_perigee_deg();
+  in.arg_latitude_deg = t.arg_latitude_deg();
+  if (t.has_critical_argument()) in.critical_argument = static_cast<int>(std::min(t.critical_argument(), 1000u));
+  in.initial_position_m = list(a.initial_position_m());
+  in.velocity = a.velocity() == v1::InspectionScenario::VELOCITY_HILL    ? In::Velocity::kHill
+                : a.velocity() == v1::InspectionScenario::VELOCITY_GIVEN ? In::Velocity::kGiven
+                                                                         : In::Velocity::kEnergyMatched;
+  in.initial_velocity_m_s = list(a.initial_velocity_m_s());
+  in.z_velocity_m_s = a.z_velocity_m_s();
+  in.j2 = a.has_j2() ? a.j2() : true;
+  in.moon = a.moon();
+  in.epoch_utc = a.epoch_utc();
+  if (a.has_step_s()) in.step_s = a.step_s();
+  if (a.has_threshold()) in.threshold = a.threshold();
+  in.deformation = a.deformation() == v1::InspectionScenario::DEFORMATION_CENTRE_DRIFT ? In::Deformation::kCentreDrift
+                   : a.deformation() == v1::InspectionScenario::DEFORMATION_REVOLUTION_SIZE
+                       ? In::Deformation::kRevolutionSize
+                       : In::Deformation::kAuto;
+  in.scan_start_deg = a.scan_start_deg();
+  in.scan_step_deg = a.has_scan_step_deg() ? a.scan_step_deg() : 5.0;
+  in.scan_end_deg = a.has_scan_end_deg() ? a.scan_end_deg() : 360.0 - in.scan_step_deg;
+  in.scan_with_and_without_moon = a.scan_with_and_without_moon();
+  in.table_x0_m = list(a.table_x0_m());
+  in.table_perigee_altitudes_km = list(a.table_perigee_altitudes_km());
+  in.table_eccentricities = list(a.table_eccentricities());
+  return in;
+}
+
 scenario::JobTiming timing_of(const v1::JobSpec& spec) {
   return {spec.duration_s(), spec.sample_interval_s()};
 }
@@ -141,6 +184,8 @@ std::string scenario_kind(const v1::JobSpec& spec) {
       return "attitude_analysis";
     case v1::JobSpec::kAttitude:
       return "attitude";
+    case v1::JobSpec::kInspection:
+      return "inspection";
     case v1::JobSpec::SCENARIO_NOT_SET:
       return "";
   }
@@ -183,9 +228,14 @@ std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec,
       errors.insert(errors.end(), more.begin(), more.end());
       break;
     }
+    case v1::JobSpec::kInspection: {
+      auto more = scenario::validate_inspection_scenario(inspection_input(spec.inspection()), timing_of(spec), limits);
+      errors.insert(errors.end(), more.begin(), more.end());
+      break;
+    }
     case v1::JobSpec::SCENARIO_NOT_SET:
       scenario::validate_timing(timing_of(spec), limits, errors);
-      errors.push_back({"scenario", "required: set one scenario kind (orbit, attitude, attitude_analysis)"});
+      errors.push_back({"scenario", "required: set one scenario kind (orbit, attitude, attitude_analysis, inspection)"});
       break;
   }
   return errors;
@@ -203,6 +253,8 @@ scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sin
     case v1::JobSpec::kAttitude:
       return scenario::run_attitude_scenario(attitude_input(spec.attitude()), timing_of(spec), sink,
                                              control);
+    case v1::JobSpec::kInspection:
+      return scenario::run_inspection_scenario(inspection_input(spec.inspection()), timing_of(spec), sink, control);
     case v1::JobSpec::SCENARIO_NOT_SET:
       break;
   }

@@ -30,20 +30,38 @@ after(async () => {
   await server?.stop();
 });
 
-test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => {
-  const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
-  // Generous: CI machines share two cores with the parallel C++ and Python suites.
-  page.setDefaultTimeout(90000);
-  const pageErrors = [];
-  page.on('pageerror', (e) => pageErrors.push(e.message));
+// A page with generous timeouts (CI machines share two cores with the parallel C++ and Python
+// suites) that records uncaught page errors.
+async function newPage(viewport = { width: 1400, height: 1000 }, timeout = 90000) {
+  const page = await browser.newPage({ viewport });
+  page.setDefaultTimeout(timeout);
+  page.errors = [];
+  page.on('pageerror', (e) => page.errors.push(e.message));
+  return page;
+}
+
+// Opens the dashboard with its presets loaded.
+async function openDashboard(page) {
   await page.goto(server.url + '/');
   await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
-  await page.selectOption('[data-testid=preset-select]', 'orbit-leo-j2-1day');
-  const spec = JSON.parse(await page.inputValue('[data-testid=spec-editor]'));
-  assert.equal(spec.orbit.inclination_deg, 63);
+}
 
+// Opens the dashboard, picks a preset (optionally edits its spec) and submits it.
+async function submitPreset(page, name, edit) {
+  await openDashboard(page);
+  await page.selectOption('[data-testid=preset-select]', name);
+  if (edit) {
+    const spec = JSON.parse(await page.inputValue('[data-testid=spec-editor]'));
+    edit(spec);
+    await page.fill('[data-testid=spec-editor]', JSON.stringify(spec));
+  }
   await page.click('[data-testid=submit-button]');
   await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
+}
+
+test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => {
+  const page = await newPage();
+  await submitPreset(page, 'orbit-leo-j2-1day', (spec) => assert.equal(spec.orbit.inclination_deg, 63));
   await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
   // The preset samples every 60 s over a day: 1441 points, all of which reach the plot.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
@@ -66,17 +84,13 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
 
   await page.goto(server.url + '/#/');
   await page.waitForSelector('[data-testid=job-table] tbody tr .state.SUCCEEDED');
-  assert.deepEqual(pageErrors, []);
+  assert.deepEqual(page.errors, []);
   await page.close();
 });
 
 test('the seed-000 full-model preset plots its altitude decay and ground track', async () => {
-  const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
-  page.setDefaultTimeout(90000);
-  await page.goto(server.url + '/');
-  await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
-  await page.selectOption('[data-testid=preset-select]', 'orbit-s0-full-8day');
-  await page.click('[data-testid=submit-button]');
+  const page = await newPage();
+  await submitPreset(page, 'orbit-s0-full-8day');
   await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
   // 8 days every 60 s.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 11521);
@@ -112,20 +126,10 @@ async function litPixels(page) {
 }
 
 test('an attitude job shows the paper-style figures and a live 3D view of the body axes', async () => {
-  const page = await browser.newPage({ viewport: { width: 1500, height: 1100 } });
-  page.setDefaultTimeout(120000);
-  const pageErrors = [];
-  page.on('pageerror', (e) => pageErrors.push(e.message));
-  await page.goto(server.url + '/');
-  await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
+  const page = await newPage({ width: 1500, height: 1100 }, 120000);
   // Figs 9-11: law (17) over 140 days, a sample every 600 s; at half the preset's step the run
   // takes long enough (about 16 s alone) to be watched while it runs.
-  await page.selectOption('[data-testid=preset-select]', 's0-law17-140day');
-  const spec = JSON.parse(await page.inputValue('[data-testid=spec-editor]'));
-  spec.attitude.step_s = 5;
-  await page.fill('[data-testid=spec-editor]', JSON.stringify(spec));
-  await page.click('[data-testid=submit-button]');
-  await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
+  await submitPreset(page, 's0-law17-140day', (spec) => { spec.attitude.step_s = 5; });
   await page.waitForSelector('[data-testid=figures-panel]:not([hidden])');
   // Figs 9-11: nine phase variables (angles, rates, momentum), each as the first 4 h and the
   // whole run.
@@ -163,15 +167,39 @@ test('an attitude job shows the paper-style figures and a live 3D view of the bo
 
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-s0-law17-140day.png'), fullPage: true });
-  assert.deepEqual(pageErrors, []);
+  assert.deepEqual(page.errors, []);
+  await page.close();
+});
+
+test('inspection jobs show the trajectory in the target frame, the deformation and t*(theta0)', async () => {
+  const page = await newPage();
+  // Passive flight at theta0*_1 for 30 days, a sample every 10 min.
+  await submitPreset(page, 's1-passive-circular-theta-star');
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.points === '4321');
+  // The allowed region arrives with the summary: 0.8 x 5 km and 1.2 x 10 km.
+  await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.region === '4000,12000');
+  const deformation = page.locator('[data-testid=plots] .plot[data-column=deformation]');
+  assert.equal(await deformation.locator('canvas').count(), 1);
+  assert.match(await deformation.textContent(), /threshold 0\.05/);
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-s1-passive.png'), fullPage: true });
+
+  // A theta scan is plotted against theta0 (and, when asked, with the Moon on the same chart).
+  await submitPreset(page, 's1-fig-2-14');
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 144);
+  const scan = page.locator('[data-testid=plots] .plot[data-column=t_star]');
+  assert.match(await scan.textContent(), /theta0 \[deg\]/);
+  assert.ok(await page.locator('#osk-panel').isHidden());
+  await page.screenshot({ path: join(artifacts, 'dashboard-s1-fig-2-14.png'), fullPage: true });
+  assert.deepEqual(page.errors, []);
   await page.close();
 });
 
 test('an invalid spec shows the field errors inline and submits nothing', async () => {
-  const page = await browser.newPage();
-  page.setDefaultTimeout(90000);
-  await page.goto(server.url + '/');
-  await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
+  const page = await newPage();
+  await openDashboard(page);
   const before = (await (await fetch(server.url + '/v1/jobs')).json()).jobs.length;
   await page.fill('[data-testid=spec-editor]', JSON.stringify({
     duration_s: -5, sample_interval_s: 60,

@@ -134,6 +134,39 @@ class GrpcClientTest(unittest.TestCase):
                  summaries["s0-law11-a0-8day"]["final_wheel_momentum"])
         self.assertAlmostEqual(ratio, 23, delta=2)
 
+    def test_every_seed001_preset_runs_through_the_client_with_the_theses_numbers(self):
+        presets = {p.name: p for p in self.client.presets() if p.name.startswith("s1-")}
+        self.assertTrue({"s1-table-2-1", "s1-table-2-2", "s1-fig-2-14", "s1-molniya-scan",
+                         "s1-gto-scan"} <= set(presets), sorted(presets))
+        jobs = {name: self.client.submit(p.spec) for name, p in presets.items()}
+        results = {}
+        for name, job in jobs.items():
+            final = self.client.wait(job.id)
+            self.assertEqual(final.state, pb.JOB_STATE_SUCCEEDED, f"{name}: {final.error}")
+            results[name] = self.client.result(job.id)
+        summary = lambda name: {m.name: m.value for m in results[name].summary}
+        table = results["s1-table-2-2"]
+        self.assertEqual(table.abscissa.name, "x0")
+        # Table 2.2, e = 0.05, H = 500 km, x0 = 10 km: (2.8) -22.1685, Hill -22.7176 m/s.
+        column = [c.name for c in table.columns].index("y_dot0_h500km_e0.05")
+        self.assertAlmostEqual(table.samples[4].values[column], -22.1685, places=3)
+        self.assertAlmostEqual(table.samples[4].values[column + 1], -22.7176, places=3)
+        # Fig 2.14: t* reaches the 70-day cap exactly at the four theta0*.
+        capped = [s.t_s for s in results["s1-fig-2-14"].samples if s.values[1] == 0]
+        self.assertEqual(capped, [47.5, 132.5, 227.5, 312.5])
+        # Figs 2.15/2.16: near each theta0* of (2.12) t* is at least t* 20 deg to either side.
+        for name in ("s1-molniya-scan", "s1-gto-scan"):
+            s = summary(name)
+            t_star = {smp.t_s: smp.values[0] for smp in results[name].samples}  # 5 deg grid
+            at = lambda theta: t_star[(5 * round(theta / 5)) % 360]
+            for k in range(1, 5):
+                star = s[f"theta0_star_{k}"]
+                self.assertGreaterEqual(at(star), at(star - 20), f"{name} theta0* {star}")
+                self.assertGreaterEqual(at(star), at(star + 20), f"{name} theta0* {star}")
+            self.assertEqual(len(results[name].columns), 4)  # with and without the Moon
+        self.assertEqual(summary("s1-passive-circular-theta-star")["t_star_reached"], 0)
+        self.assertGreater(summary("s1-design-molniya")["rho_max"], 2 * 5000)
+
     def test_late_subscriber_first_receives_what_was_already_produced(self):
         spec = example("orbit-leo-j2-1day")
         spec.update(name="late", duration_s=30 * 86400, sample_interval_s=600)

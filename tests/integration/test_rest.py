@@ -88,9 +88,10 @@ class RestGatewayTest(unittest.TestCase):
             spec = json.loads(path.read_bytes())
             status, _, body = s.request("POST", "/v1/jobs", path.read_bytes())
             self.assertEqual(status, 201, (path.name, body))
-            # Attitude presets run for seconds to a minute (the paper's 8 and 140 days): accepted,
-            # started, then cancelled here; the validation suite checks their physics.
-            if "attitude" in spec:
+            # Attitude presets and theta scans run for seconds to a minute (the paper's 8 and 140
+            # days, hundreds of passive flights): accepted, started, then cancelled here; the
+            # validation suite and the client's preset tests check their physics.
+            if "attitude" in spec or spec.get("inspection", {}).get("mode") == "MODE_THETA_SCAN":
                 long_runs.append(body["id"])
                 continue
             self.assertEqual(s.wait(body["id"])["state"], "JOB_STATE_SUCCEEDED", path.name)
@@ -205,6 +206,38 @@ class RestGatewayTest(unittest.TestCase):
         replay_samples = [smp for k, d in replay if k == "samples" for smp in d["samples"]["samples"]]
         self.assertEqual(replay_samples, live_samples)
         self.assertEqual(replay[0][1]["samples"]["columns"][0]["name"], "x")
+
+    def test_inspection_tables_and_scans_are_indexed_by_their_abscissa(self):
+        # Seed 001's design table is indexed by x0 and a theta scan by theta0, not by time: the
+        # result, the CSV header and the event stream say so.
+        s = self.server
+        job = s.submit(example("s1-table-2-1"))
+        self.assertEqual(s.wait(job["id"])["state"], "JOB_STATE_SUCCEEDED")
+        _, _, result = s.request("GET", f"/v1/jobs/{job['id']}/result")
+        self.assertEqual(result["abscissa"], {"name": "x0", "unit": "m"})
+        self.assertEqual([float(smp["t_s"]) for smp in result["samples"]], [250, 500, 1000, 5000, 10000])
+        first_columns = [c["name"] for c in result["columns"][:3]]
+        self.assertEqual(first_columns, ["y_dot0_h500km_e0", "y_dot0_hill_h500km_e0", "delta_y_dot0_h500km_e0"])
+        # Table 2.1, 5 km at 500 km: (2.8) -11.0831 m/s, Hill -11.0851 (printed swapped).
+        five_km = result["samples"][3]["values"]
+        self.assertAlmostEqual(five_km[0], -11.0831, places=4)
+        self.assertAlmostEqual(five_km[1], -11.0851, places=3)
+        csv = s.request("GET", f"/v1/jobs/{job['id']}/result?format=csv", raw=True)[2].decode()
+        self.assertTrue(csv.startswith("x0_m,y_dot0_h500km_e0_m_per_s,"), csv[:80])
+        events = s.sse_events(job["id"])
+        self.assertEqual(events[0][1]["samples"]["abscissa"], {"name": "x0", "unit": "m"})
+
+        spec = example("s1-fig-2-14")
+        spec["inspection"].update(scan_start_deg=45, scan_end_deg=50, scan_step_deg=2.5)
+        spec["duration_s"] = 10 * 86400
+        scan = s.submit(spec)
+        self.assertEqual(s.wait(scan["id"])["state"], "JOB_STATE_SUCCEEDED")
+        _, _, result = s.request("GET", f"/v1/jobs/{scan['id']}/result")
+        self.assertEqual(result["abscissa"]["name"], "theta0")
+        by_theta = {float(smp["t_s"]): smp["values"] for smp in result["samples"]}
+        self.assertEqual(sorted(by_theta), [45, 47.5, 50])
+        self.assertEqual(by_theta[47.5][1], 0)  # (1.5) holds through the 10-day cap at theta0*
+        self.assertLess(by_theta[45][0], by_theta[47.5][0])
 
     def test_cancel_stops_a_running_job_within_a_second(self):
         s = self.server

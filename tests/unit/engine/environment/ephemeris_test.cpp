@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "engine/integrate/rk4.h"
+
 #include "engine/core/constants.h"
 
 namespace orbitlab::environment {
@@ -63,6 +65,27 @@ TEST(TwoBodyMoon, StartsOnTheSeriesAndKeepsALunarOrbit) {
   }
   const time::JulianDate t1 = t0.plus_seconds(86400);
   EXPECT_LT((moon.position_eci(t1) - moon_position_eci(t1)).norm(), 0.01 * moon_position_eci(t1).norm());
+}
+
+// The state the passive-flight model integrates the Moon from (S1's (1.2) carries it in the
+// state): its velocity is the derivative of the positions, and RK4 at 10 s for 70 days from it
+// stays on the Kepler solution to 1 m.
+TEST(TwoBodyMoon, StateIntegratedByRk4FollowsTheKeplerSolution) {
+  const TwoBodyMoon moon;
+  const time::JulianDate t0 = moon.reference_epoch_tt().plus_seconds(3 * 86400.0);
+  const orbit::CartesianState s0 = moon.state_eci(t0);
+  const Eigen::Vector3d fd = (moon.position_eci(t0.plus_seconds(1)) - moon.position_eci(t0.plus_seconds(-1))) / 2;
+  EXPECT_LT((s0.v_m_s - fd).norm(), 1e-6);
+  using State = Eigen::Matrix<double, 6, 1>;
+  State y;
+  y << s0.r_m, s0.v_m_s;
+  const auto f = [](double, const State& x) {
+    State d;
+    d << x.tail<3>(), -kEarthMoonMu_m3_s2 * x.head<3>() / std::pow(x.head<3>().norm(), 3);
+    return d;
+  };
+  y = integrate::rk4_advance(f, 0.0, y, 70 * 86400.0, 10.0);
+  EXPECT_LT((y.head<3>() - moon.position_eci(t0.plus_seconds(70 * 86400.0))).norm(), 1.0);
 }
 
 // Direct minus indirect: zero at the geocentre, and for |r| << |r_b| the tidal field

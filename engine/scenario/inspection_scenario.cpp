@@ -1,0 +1,372 @@
+#include "engine/scenario/inspection_scenario.h"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "engine/core/constants.h"
+#include "engine/core/time.h"
+#include "engine/integrate/rk4.h"
+#include "engine/relative/passive_flight.h"
+
+namespace orbitlab::scenario {
+
+namespace {
+
+using Eigen::Vector3d;
+using In = InspectionScenarioInput;
+using constants::kDegToRad;
+using constants::kRadToDeg;
+constexpr double kDay = 86400;
+
+bool finite3(const std::vector<double>& v) {
+  return v.size() == 3 && std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+
+std::string number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", v);
+  return buffer;
+}
+
+relative::TargetOrbit target_of(const In& in, double arg_latitude_deg) {
+  relative::TargetOrbit o;
+  o.perigee_altitude_m = in.perigee_altitude_km * 1e3;
+  o.eccentricity = in.eccentricity;
+  o.inclination_rad = in.inclination_deg * kDegToRad;
+  o.raan_rad = in.raan_deg * kDegToRad;
+  o.arg_perigee_rad = in.arg_perigee_deg * kDegToRad;
+  o.arg_latitude_rad = arg_latitude_deg * kDegToRad;
+  return o;
+}
+
+double initial_arg_latitude_deg(const In& in) {
+  if (!in.critical_argument) return in.arg_latitude_deg;
+  return relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad).at(*in.critical_argument - 1) * kRadToDeg;
+}
+
+Vector3d initial_position(const In& in) {
+  return in.initial_position_m.empty() ? Vector3d(5000, 0, 0)
+                                       : Vector3d(in.initial_position_m[0], in.initial_position_m[1], in.initial_position_m[2]);
+}
+
+relative::RelativeState initial_state(const In& in, const relative::TargetPolar& p, double mu) {
+  const Vector3d rho = initial_position(in);
+  switch (in.velocity) {
+    case In::Velocity::kHill: return {rho, relative::hill_velocity(p, rho)};
+    case In::Velocity::kGiven:
+      return {rho, Vector3d(in.initial_velocity_m_s[0], in.initial_velocity_m_s[1], in.initial_velocity_m_s[2])};
+    case In::Velocity::kEnergyMatched: break;
+  }
+  return {rho, relative::energy_matched_velocity(p, rho, in.z_velocity_m_s, mu)};
+}
+
+orbit::ForceModel forces_of(const In& in, bool moon) {
+  orbit::ForceModelSettings s;
+  s.gravity = in.j2 ? orbit::ForceModelSettings::Gravity::kJ2 : orbit::ForceModelSettings::Gravity::kPointMass;
+  s.epoch_utc = time::julian_date(time::parse_iso8601(in.epoch_utc.empty() ? kS1MoonEpochUtc : in.epoch_utc));
+  s.moon = moon;
+  s.moon_ephemeris = orbit::ForceModelSettings::MoonEphemeris::kTwoBodyS1;
+  return orbit::ForceModel(s);
+}
+
+relative::PassiveFlightSettings flight_settings(const In& in) {
+  relative::PassiveFlightSettings s;
+  s.step_s = in.step_s.value_or(kDefaultInspectionStep_s);
+  s.threshold = in.threshold.value_or(0.05);
+  s.measure = in.deformation == In::Deformation::kCentreDrift      ? relative::DeformationMeasure::kCentreDrift
+              : in.deformation == In::Deformation::kRevolutionSize ? relative::DeformationMeasure::kRevolutionSize
+                                                                   : relative::DeformationMeasure::kAuto;
+  return s;
+}
+
+const std::vector<ColumnInfo> kRelativeColumns = {
+    {"x", "m"}, {"y", "m"}, {"z", "m"}, {"x_dot", "m/s"}, {"y_dot", "m/s"}, {"z_dot", "m/s"}, {"distance", "m"}};
+
+std::vector<double> relative_row(const relative::RelativeState& rel) {
+  return {rel.rho_m.x(),       rel.rho_m.y(),       rel.rho_m.z(),      rel.rho_dot_m_s.x(),
+          rel.rho_dot_m_s.y(), rel.rho_dot_m_s.z(), rel.rho_m.norm()};
+}
+
+void add_initial_conditions(std::vector<SummaryMetric>& m, double theta0_deg, const relative::RelativeState& rel,
+                            const relative::TargetPolar& p) {
+  m.push_back({"theta0", theta0_deg, "deg"});
+  m.push_back({"x_dot0", rel.rho_dot_m_s.x(), "m/s"});
+  m.push_back({"y_dot0", rel.rho_dot_m_s.y(), "m/s"});
+  m.push_back({"z_dot0", rel.rho_dot_m_s.z(), "m/s"});
+  m.push_back({"y_dot0_hill", relative::hill_velocity(p, rel.rho_m).y(), "m/s"});
+}
+
+RunOutcome run_design(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const double mu = relative::kS1EarthMu_m3_s2;
+  const double theta0 = initial_arg_latitude_deg(in);
+  const relative::TargetOrbit o = target_of(in, theta0);
+  const relative::TargetPolar p = relative::target_polar(o, mu);
+  const relative::RelativeState rel = initial_state(in, p, mu);
+  const double a = (o.earth_radius_m + o.perigee_altitude_m) / (1 - o.eccentricity);
+  const double period = 2 * constants::kPi * std::sqrt(a * a * a / mu);
+  const double step = std::min(in.step_s.value_or(1.0), 10.0);
+  const relative::NominalSizes sizes = relative::nominal_sizes(p, rel, mu, period, step);
+
+  sink.on_columns(kRelativeColumns);
+  relative::CentralFieldState s = relative::central_field_state(p, rel);
+  const auto f = [mu](double, const relative::CentralFieldState& y) { return relative::central_field_derivative(y, mu); };
+  double t = 0;
+  for (double t_sample : sample_times(timing)) {
+    if (control.stop_requested()) return {RunStatus::kCancelled, {}};
+    s = integrate::rk4_advance(f, t, s, t_sample, step);
+    t = t_sample;
+    sink.on_sample(t, relative_row({s.head<3>(), s.segment<3>(3)}));
+    control.on_progress(t / timing.duration_s);
+  }
+  RunOutcome out;
+  add_initial_conditions(out.summary, theta0, rel, p);
+  out.summary.push_back({"delta_y_dot0", std::abs(rel.rho_dot_m_s.y() - relative::hill_velocity(p, rel.rho_m).y()), "m/s"});
+  out.summary.push_back({"rho_max", sizes.rho_max_m, "m"});
+  out.summary.push_back({"rho_min", sizes.rho_min_m, "m"});
+  out.summary.push_back({"target_energy", relative::target_energy(p, mu), "J/kg"});
+  out.summary.push_back({"inspector_energy", relative::inspector_energy(p, rel, mu), "J/kg"});
+  out.summary.push_back({"target_period", period, "s"});
+  // How far from its start the trajectory is after one period (about 0 for a closed one).
+  const relative::CentralFieldState one = integrate::rk4_advance(f, 0.0, relative::central_field_state(p, rel), period, step);
+  out.summary.push_back({"closure_after_one_period", (one.head<3>() - rel.rho_m).norm(), "m"});
+  return out;
+}
+
+RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const orbit::ForceModel forces = forces_of(in, in.moon);
+  const double theta0 = initial_arg_latitude_deg(in);
+  const relative::TargetOrbit o = target_of(in, theta0);
+  const relative::TargetPolar p = relative::target_polar(o, forces.mu());
+  const relative::RelativeState rel = initial_state(in, p, forces.mu());
+  std::vector<ColumnInfo> columns = kRelativeColumns;
+  columns.push_back({"deformation", "1"});
+  sink.on_columns(columns);
+  const relative::PassiveFlightResult r = relative::run_passive_flight(
+      forces, o, rel, flight_settings(in), timing.duration_s, timing.sample_interval_s, false,
+      [&](const relative::PassiveSample& s) {
+        if (control.stop_requested()) return false;
+        std::vector<double> row = relative_row(s.relative);
+        row.push_back(s.deformation);
+        sink.on_sample(s.t_s, row);
+        control.on_progress(s.t_s / timing.duration_s);
+        return true;
+      });
+  if (r.stopped) return {RunStatus::kCancelled, {}};
+  RunOutcome out;
+  add_initial_conditions(out.summary, theta0, rel, p);
+  out.summary.push_back({"t_star", (r.t_star_s ? *r.t_star_s : r.duration_s) / kDay, "days"});
+  out.summary.push_back({"t_star_reached", r.t_star_s ? 1.0 : 0.0, ""});
+  out.summary.push_back({"region_exit", (r.region_exit_s ? *r.region_exit_s : r.duration_s) / kDay, "days"});
+  out.summary.push_back({"region_exit_reached", r.region_exit_s ? 1.0 : 0.0, ""});
+  out.summary.push_back({"rho_max", r.nominal.rho_max_m, "m"});
+  out.summary.push_back({"rho_min", r.nominal.rho_min_m, "m"});
+  out.summary.push_back({"max_deformation", r.max_deformation, ""});
+  out.summary.push_back({"deformation_measure", r.measure == relative::DeformationMeasure::kCentreDrift ? 1.0 : 2.0, ""});
+  return out;
+}
+
+RunOutcome run_scan(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const bool both = in.scan_with_and_without_moon;
+  const orbit::ForceModel forces = forces_of(in, in.moon && !both);
+  const std::optional<orbit::ForceModel> with_moon = both ? std::optional<orbit::ForceModel>(forces_of(in, true)) : std::nullopt;
+  sink.on_abscissa({"theta0", "deg"});
+  std::vector<ColumnInfo> columns = {{"t_star", "days"}, {"t_star_reached", "1"}};
+  if (both) columns.insert(columns.end(), {{"t_star_moon", "days"}, {"t_star_moon_reached", "1"}});
+  sink.on_columns(columns);
+  const relative::PassiveFlightSettings settings = flight_settings(in);
+  bool cancelled = false;
+  const auto t_star = [&](const orbit::ForceModel& model, double theta0) -> std::pair<double, bool> {
+    const relative::TargetOrbit o = target_of(in, theta0);
+    const relative::TargetPolar p = relative::target_polar(o, model.mu());
+    const relative::PassiveFlightResult r = relative::run_passive_flight(
+        model, o, initial_state(in, p, model.mu()), settings, timing.duration_s, timing.duration_s, true,
+        [&](const relative::PassiveSample&) { return !(cancelled = control.stop_requested()); });
+    return {(r.t_star_s ? *r.t_star_s : r.duration_s) / kDay, r.t_star_s.has_value()};
+  };
+  const int count = static_cast<int>(std::floor((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg + 1e-9)) + 1;
+  double best_theta = in.scan_start_deg, best = -1;
+  for (int k = 0; k < count; ++k) {
+    const double theta0 = in.scan_start_deg + k * in.scan_step_deg;
+    const auto [days, reached] = t_star(forces, theta0);
+    std::vector<double> row = {days, reached ? 1.0 : 0.0};
+    if (both) {
+      const auto [moon_days, moon_reached] = t_star(*with_moon, theta0);
+      row.insert(row.end(), {moon_days, moon_reached ? 1.0 : 0.0});
+    }
+    if (cancelled) return {RunStatus::kCancelled, {}};
+    sink.on_sample(theta0, row);
+    if (days > best) {
+      best = days;
+      best_theta = theta0;
+    }
+    control.on_progress(static_cast<double>(k + 1) / count);
+  }
+  RunOutcome out;
+  out.summary.push_back({"best_theta0", best_theta, "deg"});
+  out.summary.push_back({"best_t_star", best, "days"});
+  const auto critical = relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad);
+  for (std::size_t k = 0; k < critical.size(); ++k) {
+    out.summary.push_back({"theta0_star_" + std::to_string(k + 1), critical[k] * kRadToDeg, "deg"});
+  }
+  return out;
+}
+
+RunOutcome run_table(const In& in, SampleSink& sink, RunControl& control) {
+  const double mu = relative::kS1EarthMu_m3_s2;
+  sink.on_abscissa({"x0", "m"});
+  std::vector<ColumnInfo> columns;
+  for (double e : in.table_eccentricities) {
+    for (double h : in.table_perigee_altitudes_km) {
+      const std::string block = "_h" + number(h) + "km_e" + number(e);
+      columns.push_back({"y_dot0" + block, "m/s"});
+      columns.push_back({"y_dot0_hill" + block, "m/s"});
+      columns.push_back({"delta_y_dot0" + block, "m/s"});
+    }
+  }
+  sink.on_columns(columns);
+  for (double x0 : in.table_x0_m) {
+    if (control.stop_requested()) return {RunStatus::kCancelled, {}};
+    std::vector<double> row;
+    for (double e : in.table_eccentricities) {
+      for (double h : in.table_perigee_altitudes_km) {
+        In at = in;
+        at.perigee_altitude_km = h;
+        at.eccentricity = e;
+        // S1's tables: the target at perigee (so r' = 0 on the eccentric rows).
+        const relative::TargetPolar p = relative::target_polar(target_of(at, at.arg_perigee_deg), mu);
+        const Vector3d rho(x0, 0, 0);
+        const double energy = relative::energy_matched_velocity(p, rho, 0, mu).y();
+        const double hill = relative::hill_velocity(p, rho).y();
+        row.insert(row.end(), {energy, hill, std::abs(energy - hill)});
+      }
+    }
+    sink.on_sample(x0, row);
+  }
+  control.on_progress(1.0);
+  return {};
+}
+
+}  // namespace
+
+std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTiming& timing, const JobLimits& limits) {
+  std::vector<FieldError> errors;
+  const auto finite = [](double v) { return std::isfinite(v); };
+  // A design table takes its altitudes and eccentricities from its lists.
+  const bool table = in.mode == In::Mode::kDesignTable;
+  if (!table && (!finite(in.perigee_altitude_km) || in.perigee_altitude_km < 100 || in.perigee_altitude_km > 100000)) {
+    errors.push_back({"inspection.target.perigee_altitude_km", "must be in [100, 100000] km"});
+  }
+  if (!table && (!finite(in.eccentricity) || in.eccentricity < 0 || in.eccentricity >= 0.95)) {
+    errors.push_back({"inspection.target.eccentricity", "must be in [0, 0.95)"});
+  }
+  if (!finite(in.inclination_deg) || in.inclination_deg < 0 || in.inclination_deg > 180) {
+    errors.push_back({"inspection.target.inclination_deg", "must be in [0, 180] deg"});
+  }
+  for (auto [value, path] : {std::pair{in.raan_deg, "inspection.target.raan_deg"},
+                             std::pair{in.arg_perigee_deg, "inspection.target.arg_perigee_deg"},
+                             std::pair{in.arg_latitude_deg, "inspection.target.arg_latitude_deg"}}) {
+    if (!finite(value) || std::abs(value) > 720) errors.push_back({path, "must be a finite angle within +-720 deg"});
+  }
+  if (in.critical_argument) {
+    if (*in.critical_argument < 1 || *in.critical_argument > 4) {
+      errors.push_back({"inspection.target.critical_argument", "must be 1, 2, 3 or 4 (theta_0*_1..4 of (2.12))"});
+    } else if (relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad).empty()) {
+      errors.push_back({"inspection.target.critical_argument",
+                        "(2.12) has no solution for this inclination (it needs 35.26 to 144.74 deg)"});
+    }
+  }
+  if (!in.initial_position_m.empty()) {
+    if (!finite3(in.initial_position_m)) {
+      errors.push_back({"inspection.initial_position_m", "must list 3 finite values (x, y, z in m)"});
+    } else if (Vector3d(in.initial_position_m[0], in.initial_position_m[1], in.initial_position_m[2]).norm() > 1e6) {
+      errors.push_back({"inspection.initial_position_m", "must be within 1000 km of the target"});
+    }
+  }
+  if (in.velocity == In::Velocity::kGiven && !finite3(in.initial_velocity_m_s)) {
+    errors.push_back({"inspection.initial_velocity_m_s", "VELOCITY_GIVEN needs 3 finite values (m/s)"});
+  }
+  if (in.velocity != In::Velocity::kGiven && !in.initial_velocity_m_s.empty()) {
+    errors.push_back({"inspection.initial_velocity_m_s", "applies to VELOCITY_GIVEN only"});
+  }
+  if (!finite(in.z_velocity_m_s) || std::abs(in.z_velocity_m_s) > 1000) {
+    errors.push_back({"inspection.z_velocity_m_s", "must be within +-1000 m/s"});
+  }
+  if (!in.epoch_utc.empty()) {
+    try {
+      const auto date = time::parse_iso8601(in.epoch_utc);
+      if (date.year < 1972 || date.year > 2199) errors.push_back({"inspection.epoch_utc", "must lie between 1972 and 2199"});
+    } catch (const std::invalid_argument& e) {
+      errors.push_back({"inspection.epoch_utc", e.what()});
+    }
+  }
+  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
+  if (in.step_s && !(*in.step_s > 0 && *in.step_s <= 600)) errors.push_back({"inspection.step_s", "must be in (0, 600] s"});
+  if (in.threshold && !(*in.threshold > 0 && *in.threshold < 1)) errors.push_back({"inspection.threshold", "must be in (0, 1)"});
+
+  switch (in.mode) {
+    case In::Mode::kDesign:
+    case In::Mode::kPassive:
+      validate_timing(timing, limits, errors);
+      break;
+    case In::Mode::kThetaScan: {
+      if (!finite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
+        errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: the longest passive flight of each theta_0"});
+      }
+      if (timing.sample_interval_s != 0) {
+        errors.push_back({"sample_interval_s", "a theta scan samples theta_0, not time; leave it unset"});
+      }
+      if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(in.scan_end_deg) ||
+          in.scan_end_deg < in.scan_start_deg) {
+        errors.push_back({"inspection.scan_step_deg", "needs scan_start_deg <= scan_end_deg and a positive step"});
+      } else if ((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg > 3600) {
+        errors.push_back({"inspection.scan_step_deg", "gives more than 3600 scan points"});
+      } else if (finite(timing.duration_s) && timing.duration_s > 0 &&
+                 ((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg + 1) * timing.duration_s / step *
+                         (in.scan_with_and_without_moon ? 2 : 1) > limits.max_integration_steps) {
+        errors.push_back({"inspection.scan_step_deg", "the scan needs more integration steps than the server allows"});
+      }
+      break;
+    }
+    case In::Mode::kDesignTable:
+      if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
+        errors.push_back({"duration_s", "a design table has no simulated time; leave duration_s and sample_interval_s unset"});
+      }
+      if (in.table_x0_m.empty() || in.table_perigee_altitudes_km.empty() || in.table_eccentricities.empty()) {
+        errors.push_back({"inspection.table_x0_m", "a design table needs table_x0_m, table_perigee_altitudes_km and table_eccentricities"});
+      }
+      for (double x : in.table_x0_m) {
+        if (!finite(x) || std::abs(x) > 1e6) errors.push_back({"inspection.table_x0_m", "values must be within +-1000 km"});
+      }
+      for (double h : in.table_perigee_altitudes_km) {
+        if (!finite(h) || h < 100 || h > 100000) errors.push_back({"inspection.table_perigee_altitudes_km", "values must be in [100, 100000] km"});
+      }
+      for (double e : in.table_eccentricities) {
+        if (!finite(e) || e < 0 || e >= 0.95) errors.push_back({"inspection.table_eccentricities", "values must be in [0, 0.95)"});
+      }
+      if (in.table_x0_m.size() * in.table_perigee_altitudes_km.size() * in.table_eccentricities.size() > 100000) {
+        errors.push_back({"inspection.table_x0_m", "the table has more than 100000 cells"});
+      }
+      break;
+  }
+  if ((in.mode == In::Mode::kPassive || in.mode == In::Mode::kDesign) && finite(timing.duration_s) &&
+      timing.duration_s > 0 && timing.duration_s / step > limits.max_integration_steps) {
+    errors.push_back({"inspection.step_s", "gives more integration steps than the server allows"});
+  }
+  return errors;
+}
+
+RunOutcome run_inspection_scenario(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  if (!validate_inspection_scenario(in, timing, JobLimits{}).empty()) {
+    throw std::invalid_argument("inspection scenario input is invalid");
+  }
+  switch (in.mode) {
+    case In::Mode::kDesign: return run_design(in, timing, sink, control);
+    case In::Mode::kPassive: return run_passive(in, timing, sink, control);
+    case In::Mode::kThetaScan: return run_scan(in, timing, sink, control);
+    case In::Mode::kDesignTable: return run_table(in, sink, control);
+  }
+  throw std::invalid_argument("unknown inspection mode");
+}
+
+}  // namespace orbitlab::scenario

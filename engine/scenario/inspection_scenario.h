@@ -1,0 +1,53 @@
+#pragma once
+// The `inspection` job kind: seed 001's inspector about a target (chapters 1-2). Modes:
+//  - design: the nominal trajectory by (1.1) from the designed start, its sizes and energies;
+//  - passive: passive flight by (1.2) under J2 (and the Moon), the deformation and t*;
+//  - theta scan: t* against the target's initial argument of latitude (figs 2.14-2.16);
+//  - design table: (2.8) against (2.9) over lists of x0, altitudes and eccentricities
+//    (Tables 2.1/2.2).
+// Inputs in km and degrees for the target, m and m/s for the relative state (the thesis's units).
+
+#include <optional>
+#include <vector>
+
+#include "engine/scenario/run.h"
+
+namespace orbitlab::scenario {
+
+struct InspectionScenarioInput {
+  enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable };
+  enum class Velocity { kEnergyMatched, kHill, kGiven };
+  enum class Deformation { kAuto, kCentreDrift, kRevolutionSize };
+  Mode mode = Mode::kPassive;
+  // Target (perigee altitude above S1's R_E = 6371 km).
+  double perigee_altitude_km = 500;
+  double eccentricity = 0;
+  double inclination_deg = 51.6;
+  double raan_deg = 0;
+  double arg_perigee_deg = 0;
+  double arg_latitude_deg = 0;
+  std::optional<int> critical_argument;  // 1..4: theta_0 = theta_0*_k of (2.12)
+  std::vector<double> initial_position_m;  // default (5000, 0, 0)
+  Velocity velocity = Velocity::kEnergyMatched;
+  std::vector<double> initial_velocity_m_s;  // kGiven
+  double z_velocity_m_s = 0;
+  bool j2 = true;
+  bool moon = false;
+  std::string epoch_utc;  // default kS1MoonEpochUtc
+  std::optional<double> step_s;
+  std::optional<double> threshold;
+  Deformation deformation = Deformation::kAuto;
+  double scan_start_deg = 0, scan_end_deg = 360, scan_step_deg = 5;
+  bool scan_with_and_without_moon = false;
+  std::vector<double> table_x0_m, table_perigee_altitudes_km, table_eccentricities;
+};
+
+inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";
+inline constexpr double kDefaultInspectionStep_s = 10.0;
+
+std::vector<FieldError> validate_inspection_scenario(const InspectionScenarioInput& input,
+                                                     const JobTiming& timing, const JobLimits& limits);
+RunOutcome run_inspection_scenario(const InspectionScenarioInput& input, const JobTiming& timing,
+                                   SampleSink& sink, RunControl& control);
+
+}  // namespace orbitlab::scenario

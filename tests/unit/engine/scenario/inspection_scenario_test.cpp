@@ -1,0 +1,155 @@
+#include "engine/scenario/inspection_scenario.h"
+
+#include <cmath>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "engine/core/constants.h"
+#include "engine/relative/inspection.h"
+
+namespace orbitlab::scenario {
+namespace {
+
+using ::testing::Contains;
+using ::testing::Field;
+using In = InspectionScenarioInput;
+
+struct Recorder : SampleSink {
+  std::optional<ColumnInfo> abscissa;
+  std::vector<ColumnInfo> columns;
+  std::vector<double> t;
+  std::vector<std::vector<double>> rows;
+  void on_abscissa(const ColumnInfo& a) override { abscissa = a; }
+  void on_columns(const std::vector<ColumnInfo>& c) override { columns = c; }
+  void on_sample(double time, std::span<const double> v) override {
+    t.push_back(time);
+    rows.emplace_back(v.begin(), v.end());
+  }
+};
+struct Control : RunControl {
+  long stop_after = -1;
+  mutable long polls = 0;
+  double progress = 0;
+  bool stop_requested() const override { return stop_after >= 0 && ++polls > stop_after; }
+  void on_progress(double f) override { progress = f; }
+};
+
+double summary(const RunOutcome& out, const std::string& name) {
+  for (const auto& m : out.summary) {
+    if (m.name == name) return m.value;
+  }
+  ADD_FAILURE() << "no summary metric " << name;
+  return NAN;
+}
+
+// The design table: one row per x0 (the abscissa), three columns per (altitude, e) block, the
+// same numbers as the engine's (2.8) and (2.9).
+TEST(InspectionScenario, DesignTableRowsAreTheEngineFormulas) {
+  In in;
+  in.mode = In::Mode::kDesignTable;
+  in.table_x0_m = {250, 5000};
+  in.table_perigee_altitudes_km = {500, 1000};
+  in.table_eccentricities = {0, 0.02};
+  ASSERT_TRUE(validate_inspection_scenario(in, {}, {}).empty());
+  Recorder rec;
+  Control control;
+  run_inspection_scenario(in, {}, rec, control);
+  ASSERT_TRUE(rec.abscissa.has_value());
+  EXPECT_EQ(rec.abscissa->name, "x0");
+  EXPECT_EQ(rec.t, (std::vector<double>{250, 5000}));
+  ASSERT_EQ(rec.columns.size(), 12u);
+  EXPECT_EQ(rec.columns[3].name, "y_dot0_h1000km_e0");
+  EXPECT_EQ(rec.columns[6].name, "y_dot0_h500km_e0.02");
+  relative::TargetOrbit o;
+  o.perigee_altitude_m = 1000e3;
+  const relative::TargetPolar p = relative::target_polar(o, relative::kS1EarthMu_m3_s2);
+  const Eigen::Vector3d rho(5000, 0, 0);
+  EXPECT_DOUBLE_EQ(rec.rows[1][3], relative::energy_matched_velocity(p, rho, 0, relative::kS1EarthMu_m3_s2).y());
+  EXPECT_DOUBLE_EQ(rec.rows[1][4], relative::hill_velocity(p, rho).y());
+  EXPECT_DOUBLE_EQ(rec.rows[1][5], std::abs(rec.rows[1][3] - rec.rows[1][4]));
+}
+
+// Design: a closed trajectory over one period, its sizes and equal energies in the summary.
+TEST(InspectionScenario, DesignGivesAClosedTrajectoryAndItsSizes) {
+  In in;
+  in.mode = In::Mode::kDesign;
+  in.perigee_altitude_km = 500;
+  in.step_s = 1;
+  Recorder rec;
+  Control control;
+  const double period = 2 * constants::kPi * std::sqrt(std::pow(6871e3, 3) / relative::kS1EarthMu_m3_s2);
+  const RunOutcome out = run_inspection_scenario(in, {period, 60}, rec, control);
+  EXPECT_FALSE(rec.abscissa.has_value());
+  EXPECT_EQ(rec.columns.front().name, "x");
+  EXPECT_LT(summary(out, "closure_after_one_period"), 0.05);
+  EXPECT_NEAR(summary(out, "rho_max"), 10000, 5);
+  EXPECT_NEAR(summary(out, "rho_min"), 5000, 1);
+  EXPECT_NEAR(summary(out, "inspector_energy"), summary(out, "target_energy"), 1e-6);
+  EXPECT_NEAR(summary(out, "y_dot0"), -11.0831, 1e-4);
+  EXPECT_NEAR(rec.rows.back()[0], 5000, 0.05);  // back at x0 after the period
+}
+
+// Passive flight at theta_0*_1 keeps (1.5) over 10 days; the samples carry the deformation.
+TEST(InspectionScenario, PassiveFlightAtTheCriticalArgumentHolds) {
+  In in;
+  in.mode = In::Mode::kPassive;
+  in.critical_argument = 1;
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_inspection_scenario(in, {10 * 86400.0, 3600}, rec, control);
+  ASSERT_EQ(out.status, RunStatus::kCompleted);
+  EXPECT_EQ(rec.rows.size(), 241u);
+  EXPECT_EQ(rec.columns.back().name, "deformation");
+  EXPECT_NEAR(summary(out, "theta0"), 47.5, 0.05);
+  EXPECT_EQ(summary(out, "t_star_reached"), 0.0);
+  EXPECT_LT(rec.rows.back().back(), 0.05);
+  EXPECT_DOUBLE_EQ(control.progress, 1.0);
+}
+
+// The scan: theta_0 is the abscissa, one row per theta_0, both Moon variants when asked; the
+// cancel stops it.
+TEST(InspectionScenario, ThetaScanSamplesByThetaAndCancels) {
+  In in;
+  in.mode = In::Mode::kThetaScan;
+  in.scan_start_deg = 40;
+  in.scan_end_deg = 50;
+  in.scan_step_deg = 7.5;
+  in.scan_with_and_without_moon = true;
+  const JobTiming timing{2 * 86400.0, 0};
+  ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_inspection_scenario(in, timing, rec, control);
+  ASSERT_EQ(rec.abscissa->name, "theta0");
+  EXPECT_EQ(rec.t, (std::vector<double>{40, 47.5}));
+  ASSERT_EQ(rec.columns.size(), 4u);
+  EXPECT_EQ(rec.rows[1][1], 0.0);    // at 47.5 deg (1.5) holds for the 2 days of the cap
+  EXPECT_EQ(rec.rows[1][0], 2.0);    // t* reported as the cap
+  EXPECT_EQ(summary(out, "best_theta0"), 47.5);
+
+  Control stop;
+  stop.stop_after = 3;
+  EXPECT_EQ(run_inspection_scenario(in, timing, rec, stop).status, RunStatus::kCancelled);
+}
+
+TEST(InspectionScenario, BadInputNamesTheField) {
+  In in;
+  in.mode = In::Mode::kThetaScan;
+  in.inclination_deg = 20;
+  in.critical_argument = 2;
+  in.velocity = In::Velocity::kGiven;
+  in.initial_position_m = {1, 2};
+  const auto errors = validate_inspection_scenario(in, {86400, 60}, {});
+  const auto has = [&](const std::string& path) { return Contains(Field(&FieldError::path, path)); };
+  EXPECT_THAT(errors, has("inspection.target.critical_argument"));  // no theta_0* at i = 20 deg
+  EXPECT_THAT(errors, has("inspection.initial_velocity_m_s"));
+  EXPECT_THAT(errors, has("inspection.initial_position_m"));
+  EXPECT_THAT(errors, has("sample_interval_s"));  // a scan samples theta_0
+  In table;
+  table.mode = In::Mode::kDesignTable;
+  EXPECT_THAT(validate_inspection_scenario(table, {}, {}), has("inspection.table_x0_m"));
+}
+
+}  // namespace
+}  // namespace orbitlab::scenario
