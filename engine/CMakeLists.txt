@@ -47,6 +47,7 @@ add_library(orbitlab_engine STATIC
   orbit/force_model.cpp
   orbit/kepler.cpp
   relative/inspection.cpp
+  relative/monte_carlo.cpp
   relative/passive_flight.cpp
   scenario/attitude_analysis.cpp
   scenario/attitude_scenario.cpp

@@ -433,13 +433,18 @@ function drawOsk() {
     }
     ctx.setLineDash([]);
   }
-  ctx.strokeStyle = '#4ea1ff';
-  ctx.lineWidth = 1.2;
-  ctx.beginPath();
-  for (let k = 0; k < xs.length; k++) {
-    if (k === 0) ctx.moveTo(px(ys[k]), py(xs[k])); else ctx.lineTo(px(ys[k]), py(xs[k]));
-  }
-  ctx.stroke();
+  const path = (a, b, colour, width) => {
+    ctx.strokeStyle = colour;
+    ctx.lineWidth = width;
+    ctx.beginPath();
+    for (let k = 0; k < a.length; k++) {
+      if (k === 0) ctx.moveTo(px(b[k]), py(a[k])); else ctx.lineTo(px(b[k]), py(a[k]));
+    }
+    ctx.stroke();
+  };
+  const xn = view.series[names.indexOf('x_nominal')], yn = view.series[names.indexOf('y_nominal')];
+  if (xn && yn) path(xn, yn, '#8a99a8', 1);  // the nominal (1.1) beside the perturbed flight
+  path(xs, ys, '#4ea1ff', 1.2);
   const dot = (x, y, colour) => { ctx.fillStyle = colour; ctx.beginPath(); ctx.arc(px(y), py(x), 4, 0, 2 * Math.PI); ctx.fill(); };
   ctx.strokeStyle = '#dce3ea';
   ctx.beginPath(); ctx.moveTo(w / 2 - 6, h / 2); ctx.lineTo(w / 2 + 6, h / 2); ctx.moveTo(w / 2, h / 2 - 6); ctx.lineTo(w / 2, h / 2 + 6); ctx.stroke();
@@ -451,12 +456,77 @@ function drawOsk() {
   canvas.dataset.region = view.region ? `${view.region.min.toFixed(0)},${view.region.max.toFixed(0)}` : '';
 }
 
+// Monte Carlo jobs: per cycle, the histogram of t* and its empirical distribution F(t*) (figs
+// 2.20-2.27), redrawn as trials arrive. Axes run to the largest t* seen (the cap when reached).
+function drawMonteCarlo() {
+  const panel = $('mc-panel');
+  if (view.abscissa?.name !== 'run') { panel.hidden = true; return; }
+  const cycles = view.columns.map((c, k) => [c.name, k]).filter(([n]) => /^t_star_(?!reached)/.test(n));
+  if (!cycles.length) { panel.hidden = true; return; }
+  panel.hidden = false;
+  const colours = ['#4ea1ff', '#f0b429', '#3fb950', '#ff6b6b'];
+  const sorted = cycles.map(([, k]) => view.series[k].filter((v) => v !== null).slice().sort((a, b) => a - b));
+  // As the thesis does for clarity, the axis ends at the 97.5 % quantile (the tail is long);
+  // trials beyond it fall into the last bin and the F(t*) curve leaves the frame.
+  const top = Math.max(1e-9, ...sorted.map((v) => (v.length ? v[Math.min(v.length - 1, Math.floor(0.975 * v.length))] : 0)));
+  const frame = (canvas, yLabel) => {
+    const ctx = canvas.getContext('2d');
+    const w = canvas.width, h = canvas.height, left = 50, bottom = h - 30;
+    ctx.clearRect(0, 0, w, h);
+    ctx.strokeStyle = '#2a3440';
+    ctx.fillStyle = '#8a99a8';
+    ctx.font = '12px sans-serif';
+    ctx.beginPath(); ctx.moveTo(left, 10); ctx.lineTo(left, bottom); ctx.lineTo(w - 10, bottom); ctx.stroke();
+    ctx.fillText('t* [days]', w - 70, h - 8);
+    ctx.fillText(`${top.toPrecision(3)}`, w - 50, bottom + 14);
+    ctx.fillText('0', left - 4, bottom + 14);
+    ctx.fillText(yLabel, 4, 20);
+    return { ctx, x: (t) => left + (t / top) * (w - 10 - left), y: (f) => bottom - f * (bottom - 10) };
+  };
+  const bins = 40;
+  const counts = sorted.map((v) => {
+    const c = new Array(bins).fill(0);
+    for (const t of v) c[Math.min(bins - 1, Math.floor((t / top) * bins))] += 1;
+    return c;
+  });
+  const most = Math.max(1, ...counts.flat());
+  const hist = frame($('mc-histogram'), `${most} trials`);
+  counts.forEach((c, j) => {
+    hist.ctx.fillStyle = colours[j % colours.length] + 'aa';
+    const width = (hist.x(top) - hist.x(0)) / bins / cycles.length;
+    c.forEach((n, b) => {
+      const x0 = hist.x((b / bins) * top) + j * width;
+      hist.ctx.fillRect(x0, hist.y(n / most), width, hist.y(0) - hist.y(n / most));
+    });
+  });
+  const cdf = frame($('mc-cdf'), 'F(t*)  1');
+  sorted.forEach((v, j) => {
+    cdf.ctx.strokeStyle = colours[j % colours.length];
+    cdf.ctx.lineWidth = 1.5;
+    cdf.ctx.beginPath();
+    cdf.ctx.moveTo(cdf.x(0), cdf.y(0));
+    for (let i = 0; i < v.length && v[i] <= top; i++) {
+      cdf.ctx.lineTo(cdf.x(v[i]), cdf.y(i / v.length));
+      cdf.ctx.lineTo(cdf.x(v[i]), cdf.y((i + 1) / v.length));
+    }
+    cdf.ctx.stroke();
+  });
+  $('mc-legend').replaceChildren(...cycles.map(([name], j) => {
+    const item = document.createElement('span');
+    item.style.color = colours[j % colours.length];
+    item.textContent = `■ ${name.replace(/^t_star_/, '')} (${sorted[j].length} trials)`;
+    return item;
+  }));
+  $('mc-histogram').dataset.trials = String(sorted[0].length);
+}
+
 function scheduleRedraw() {
   if (view.redraw) return;
   view.redraw = requestAnimationFrame(() => {
     view.redraw = 0;
     for (const [k, { chart, extras }] of view.charts) chart.setData(chartData(k, extras));
     drawOsk();
+    drawMonteCarlo();
     if (view.figures.length) {
       redrawFigures();
       showAttitudeSample();
@@ -478,6 +548,7 @@ function onSamples(batch) {
       : names.includes('deformation') ? ['deformation', 'distance']
       : names.includes('t_star') ? ['t_star']
       : names.some((n) => n.startsWith('delta_y_dot0')) ? names.filter((n) => n.startsWith('delta_y_dot0'))
+      : view.abscissa?.name === 'run' ? names.filter((n) => /^t_star_(?!reached)/.test(n))
       : view.spec?.inspection ? ['distance', 'x', 'y']
       : DEFAULT_PLOTS;
     const wanted = defaults.map((n) => names.indexOf(n)).filter((k) => k >= 0);
@@ -532,6 +603,7 @@ function showJob(id) {
   $('summary-panel').hidden = true;
   $('ground-panel').hidden = true;
   $('osk-panel').hidden = true;
+  $('mc-panel').hidden = true;
   $('figures-panel').hidden = true;
   $('figures').replaceChildren();
   $('plots').replaceChildren();

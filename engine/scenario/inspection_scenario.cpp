@@ -1,5 +1,6 @@
 #include "engine/scenario/inspection_scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -7,6 +8,7 @@
 #include "engine/core/constants.h"
 #include "engine/core/time.h"
 #include "engine/integrate/rk4.h"
+#include "engine/relative/monte_carlo.h"
 #include "engine/relative/passive_flight.h"
 
 namespace orbitlab::scenario {
@@ -141,13 +143,23 @@ RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, 
   const relative::RelativeState rel = initial_state(in, p, forces.mu());
   std::vector<ColumnInfo> columns = kRelativeColumns;
   columns.push_back({"deformation", "1"});
+  // The nominal trajectory beside the perturbed one: the same start in a central field (1.1).
+  for (const char* name : {"x_nominal", "y_nominal", "z_nominal"}) columns.push_back({name, "m"});
   sink.on_columns(columns);
+  relative::CentralFieldState nominal = relative::central_field_state(p, rel);
+  const double mu = forces.mu();
+  const auto central = [mu](double, const relative::CentralFieldState& y) { return relative::central_field_derivative(y, mu); };
+  double t_nominal = 0;
+  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
   const relative::PassiveFlightResult r = relative::run_passive_flight(
       forces, o, rel, flight_settings(in), timing.duration_s, timing.sample_interval_s, false,
       [&](const relative::PassiveSample& s) {
         if (control.stop_requested()) return false;
+        nominal = integrate::rk4_advance(central, t_nominal, nominal, s.t_s, step);
+        t_nominal = s.t_s;
         std::vector<double> row = relative_row(s.relative);
         row.push_back(s.deformation);
+        row.insert(row.end(), {nominal[0], nominal[1], nominal[2]});
         sink.on_sample(s.t_s, row);
         control.on_progress(s.t_s / timing.duration_s);
         return true;
@@ -247,6 +259,84 @@ RunOutcome run_table(const In& in, SampleSink& sink, RunControl& control) {
   return {};
 }
 
+Eigen::Vector3d three(const std::vector<double>& v) {
+  if (v.empty()) return Vector3d::Zero();
+  if (v.size() == 1) return Vector3d::Constant(v[0]);
+  return Vector3d(v[0], v[1], v[2]);
+}
+
+relative::Dispersion dispersion_of(const In::Cycle& c) {
+  relative::Dispersion d;
+  d.sigma << three(c.sigma_position_m), three(c.sigma_velocity_m_s);
+  d.correlation = relative::table_2_7_correlation(c.r_position_position, c.r_position_velocity);
+  d.sigma_theta0_rad = c.sigma_theta0_deg * kDegToRad;
+  return d;
+}
+
+std::string cycle_label(const In& in, std::size_t k) {
+  return in.cycles[k].label.empty() ? "cycle" + std::to_string(k + 1) : in.cycles[k].label;
+}
+
+// Section 2.4: per trial a row (the abscissa is the trial's index), per cycle its t*, whether
+// (1.5) broke before the cap, and the drawn errors; per cycle the statistics in the summary.
+RunOutcome run_monte_carlo(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const orbit::ForceModel forces = forces_of(in, in.moon);
+  const double theta0 = initial_arg_latitude_deg(in);
+  const relative::TargetOrbit target = target_of(in, theta0);
+  const relative::TargetPolar p = relative::target_polar(target, forces.mu());
+  const relative::RelativeState start = initial_state(in, p, forces.mu());
+  const relative::PassiveFlightSettings settings = flight_settings(in);
+  std::vector<relative::Dispersion> dispersions;
+  std::vector<Eigen::Matrix<double, 6, 6>> factors;
+  for (const auto& c : in.cycles) {
+    dispersions.push_back(dispersion_of(c));
+    factors.push_back(relative::dispersion_factor(dispersions.back()));
+  }
+  sink.on_abscissa({"run", "1"});
+  std::vector<ColumnInfo> columns;
+  for (std::size_t k = 0; k < in.cycles.size(); ++k) {
+    const std::string l = "_" + cycle_label(in, k);
+    for (ColumnInfo c : std::vector<ColumnInfo>{{"t_star", "days"}, {"t_star_reached", "1"}, {"dx0", "m"}, {"dy0", "m"},
+                                                {"dz0", "m"}, {"dx_dot0", "m/s"}, {"dy_dot0", "m/s"}, {"dz_dot0", "m/s"},
+                                                {"dtheta0", "deg"}}) {
+      columns.push_back({c.name + l, c.unit});
+    }
+  }
+  sink.on_columns(columns);
+  std::vector<std::vector<double>> t_star(in.cycles.size());
+  std::vector<std::vector<bool>> reached(in.cycles.size());
+  for (int j = 0; j < in.runs; ++j) {
+    std::vector<double> row;
+    for (std::size_t k = 0; k < in.cycles.size(); ++k) {
+      if (control.stop_requested()) return {RunStatus::kCancelled, {}};
+      const relative::TrialOffset offset =
+          relative::draw_offset(dispersions[k], factors[k], relative::run_seed(in.seed, static_cast<int>(k), j));
+      const relative::TrialResult r = relative::run_trial(forces, target, start, offset, settings, timing.duration_s);
+      t_star[k].push_back(r.t_star_s / kDay);
+      reached[k].push_back(r.reached);
+      row.insert(row.end(), {r.t_star_s / kDay, r.reached ? 1.0 : 0.0});
+      for (int i = 0; i < 6; ++i) row.push_back(offset.state[i]);
+      row.push_back(offset.theta0_rad * kRadToDeg);
+    }
+    sink.on_sample(j, row);
+    control.on_progress(static_cast<double>(j + 1) / in.runs);
+  }
+  RunOutcome out;
+  add_initial_conditions(out.summary, theta0, start, p);
+  for (std::size_t k = 0; k < in.cycles.size(); ++k) {
+    const relative::Statistics st = relative::statistics(t_star[k], reached[k]);
+    const std::string l = "_" + cycle_label(in, k);
+    for (const auto& [name, value] : std::vector<std::pair<std::string, double>>{
+             {"t_star_mean", st.mean}, {"t_star_sd", st.standard_deviation}, {"t_star_min", st.minimum},
+             {"t_star_p05", st.p05}, {"t_star_p25", st.p25}, {"t_star_median", st.p50}, {"t_star_p75", st.p75},
+             {"t_star_p95", st.p95}, {"t_star_max", st.maximum}}) {
+      out.summary.push_back({name + l, value, "days"});
+    }
+    out.summary.push_back({"t_star_reached_fraction" + l, st.reached_fraction, ""});
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTiming& timing, const JobLimits& limits) {
@@ -328,6 +418,48 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       }
       break;
     }
+    case In::Mode::kMonteCarlo: {
+      if (!finite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
+        errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: the longest passive flight of a trial"});
+      }
+      if (timing.sample_interval_s != 0) {
+        errors.push_back({"sample_interval_s", "a Monte Carlo job samples its trials, not time; leave it unset"});
+      }
+      if (in.cycles.empty()) errors.push_back({"inspection.cycles", "MODE_MONTE_CARLO needs at least one dispersion cycle"});
+      if (in.runs < 1 || in.runs > 100000) errors.push_back({"inspection.runs", "must be in [1, 100000]"});
+      if (static_cast<double>(in.runs) * static_cast<double>(in.cycles.size()) > static_cast<double>(limits.max_samples)) {
+        errors.push_back({"inspection.runs", "runs x cycles exceeds the server's sample limit"});
+      }
+      for (std::size_t k = 0; k < in.cycles.size(); ++k) {
+        const In::Cycle& c = in.cycles[k];
+        const std::string path = "inspection.cycles[" + std::to_string(k) + "]";
+        for (const auto* v : {&c.sigma_position_m, &c.sigma_velocity_m_s}) {
+          const bool shape = v->empty() || v->size() == 1 || v->size() == 3;
+          const bool values = std::all_of(v->begin(), v->end(), [](double x) { return std::isfinite(x) && x >= 0 && x < 1e6; });
+          if (!shape || !values) {
+            errors.push_back({path + (v == &c.sigma_position_m ? ".sigma_position_m" : ".sigma_velocity_m_s"),
+                              "1 or 3 non-negative standard deviations"});
+          }
+        }
+        if (!(std::abs(c.r_position_position) < 1) || !(std::abs(c.r_position_velocity) < 1)) {
+          errors.push_back({path, "correlation coefficients must lie in (-1, 1)"});
+        } else {
+          try {
+            relative::dispersion_factor(dispersion_of(c));
+          } catch (const std::invalid_argument& e) {
+            errors.push_back({path, e.what()});
+          }
+        }
+        if (!finite(c.sigma_theta0_deg) || c.sigma_theta0_deg < 0 || c.sigma_theta0_deg > 180) {
+          errors.push_back({path + ".sigma_theta0_deg", "must be in [0, 180] deg"});
+        }
+      }
+      // Each trial is bounded by the step limit; their number by the sample limit above.
+      if (finite(timing.duration_s) && timing.duration_s > 0 && timing.duration_s / step > limits.max_integration_steps) {
+        errors.push_back({"inspection.step_s", "a trial needs more integration steps than the server allows"});
+      }
+      break;
+    }
     case In::Mode::kDesignTable:
       if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
         errors.push_back({"duration_s", "a design table has no simulated time; leave duration_s and sample_interval_s unset"});
@@ -365,6 +497,7 @@ RunOutcome run_inspection_scenario(const In& in, const JobTiming& timing, Sample
     case In::Mode::kPassive: return run_passive(in, timing, sink, control);
     case In::Mode::kThetaScan: return run_scan(in, timing, sink, control);
     case In::Mode::kDesignTable: return run_table(in, sink, control);
+    case In::Mode::kMonteCarlo: return run_monte_carlo(in, timing, sink, control);
   }
   throw std::invalid_argument("unknown inspection mode");
 }

@@ -7,7 +7,9 @@
 //    (Tables 2.1/2.2).
 // Inputs in km and degrees for the target, m and m/s for the relative state (the thesis's units).
 
+#include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "engine/scenario/run.h"
@@ -15,7 +17,7 @@
 namespace orbitlab::scenario {
 
 struct InspectionScenarioInput {
-  enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable };
+  enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable, kMonteCarlo };
   enum class Velocity { kEnergyMatched, kHill, kGiven };
   enum class Deformation { kAuto, kCentreDrift, kRevolutionSize };
   Mode mode = Mode::kPassive;
@@ -40,6 +42,15 @@ struct InspectionScenarioInput {
   double scan_start_deg = 0, scan_end_deg = 360, scan_step_deg = 5;
   bool scan_with_and_without_moon = false;
   std::vector<double> table_x0_m, table_perigee_altitudes_km, table_eccentricities;
+  struct Cycle {
+    std::string label;
+    std::vector<double> sigma_position_m, sigma_velocity_m_s;  // 1 or 3 values (or none: 0)
+    double r_position_position = 0, r_position_velocity = 0;
+    double sigma_theta0_deg = 0;
+  };
+  std::vector<Cycle> cycles;
+  int runs = 1000;
+  std::uint64_t seed = 0;  // the job's
 };
 
 inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";

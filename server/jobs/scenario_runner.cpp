@@ -128,13 +128,15 @@ scenario::AttitudeScenarioInput attitude_input(const v1::AttitudeScenario& a) {
   return in;
 }
 
-scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario& a) {
+scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario& a, std::uint64_t seed) {
   using In = scenario::InspectionScenarioInput;
   In in;
+  in.seed = seed;
   switch (a.mode()) {
     case v1::InspectionScenario::MODE_DESIGN: in.mode = In::Mode::kDesign; break;
     case v1::InspectionScenario::MODE_THETA_SCAN: in.mode = In::Mode::kThetaScan; break;
     case v1::InspectionScenario::MODE_DESIGN_TABLE: in.mode = In::Mode::kDesignTable; break;
+    case v1::InspectionScenario::MODE_MONTE_CARLO: in.mode = In::Mode::kMonteCarlo; break;
     default: in.mode = In::Mode::kPassive;
   }
   const auto& t = a.target();
@@ -167,6 +169,17 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
   in.table_x0_m = list(a.table_x0_m());
   in.table_perigee_altitudes_km = list(a.table_perigee_altitudes_km());
   in.table_eccentricities = list(a.table_eccentricities());
+  for (const auto& c : a.cycles()) {
+    In::Cycle cycle;
+    cycle.label = c.label();
+    cycle.sigma_position_m = list(c.sigma_position_m());
+    cycle.sigma_velocity_m_s = list(c.sigma_velocity_m_s());
+    cycle.r_position_position = c.r_position_position();
+    cycle.r_position_velocity = c.r_position_velocity();
+    cycle.sigma_theta0_deg = c.sigma_theta0_deg();
+    in.cycles.push_back(cycle);
+  }
+  if (a.has_runs()) in.runs = static_cast<int>(std::min(a.runs(), 100000000u));
   return in;
 }
 
@@ -229,7 +242,7 @@ std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec,
       break;
     }
     case v1::JobSpec::kInspection: {
-      auto more = scenario::validate_inspection_scenario(inspection_input(spec.inspection()), timing_of(spec), limits);
+      auto more = scenario::validate_inspection_scenario(inspection_input(spec.inspection(), spec.seed()), timing_of(spec), limits);
       errors.insert(errors.end(), more.begin(), more.end());
       break;
     }
@@ -254,7 +267,7 @@ scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sin
       return scenario::run_attitude_scenario(attitude_input(spec.attitude()), timing_of(spec), sink,
                                              control);
     case v1::JobSpec::kInspection:
-      return scenario::run_inspection_scenario(inspection_input(spec.inspection()), timing_of(spec), sink, control);
+      return scenario::run_inspection_scenario(inspection_input(spec.inspection(), spec.seed()), timing_of(spec), sink, control);
     case v1::JobSpec::SCENARIO_NOT_SET:
       break;
   }

@@ -193,6 +193,13 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   assert.match(await scan.textContent(), /theta0 \[deg\]/);
   assert.ok(await page.locator('#osk-panel').isHidden());
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-fig-2-14.png'), fullPage: true });
+
+  // Monte Carlo: the histogram and F(t*) of both cycles, fed as trials finish (200 here).
+  await submitPreset(page, 's1-mc-circular-a10km', (spec) => { spec.inspection.runs = 200; });
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await page.waitForFunction(() => document.querySelector('[data-testid=mc-histogram]').dataset.trials === '200');
+  assert.match(await page.textContent('#mc-legend'), /position \(200 trials\).*velocity \(200 trials\)/);
+  await page.screenshot({ path: join(artifacts, 'dashboard-s1-mc.png'), fullPage: true });
   assert.deepEqual(page.errors, []);
   await page.close();
 });

@@ -137,8 +137,14 @@ class GrpcClientTest(unittest.TestCase):
     def test_every_seed001_preset_runs_through_the_client_with_the_theses_numbers(self):
         presets = {p.name: p for p in self.client.presets() if p.name.startswith("s1-")}
         self.assertTrue({"s1-table-2-1", "s1-table-2-2", "s1-fig-2-14", "s1-molniya-scan",
-                         "s1-gto-scan"} <= set(presets), sorted(presets))
+                         "s1-gto-scan", "s1-mc-circular-a10km", "s1-mc-circular-a0p2km",
+                         "s1-mc-molniya", "s1-mc-gto"} <= set(presets), sorted(presets))
+        # The Monte Carlo presets run 1000 trials per cycle (up to half a minute on HEO); here 60.
+        for name, p in presets.items():
+            if p.spec.inspection.mode == pb.InspectionScenario.MODE_MONTE_CARLO:
+                p.spec.inspection.runs = 60
         jobs = {name: self.client.submit(p.spec) for name, p in presets.items()}
+        again = self.client.submit(presets["s1-mc-gto"].spec)  # the same seed
         results = {}
         for name, job in jobs.items():
             final = self.client.wait(job.id)
@@ -166,6 +172,16 @@ class GrpcClientTest(unittest.TestCase):
             self.assertEqual(len(results[name].columns), 4)  # with and without the Moon
         self.assertEqual(summary("s1-passive-circular-theta-star")["t_star_reached"], 0)
         self.assertGreater(summary("s1-design-molniya")["rho_max"], 2 * 5000)
+        # Monte Carlo: one row per trial, both cycles in it, the statistics in the summary, and
+        # the same trials from the same seed.
+        for name in ("s1-mc-circular-a10km", "s1-mc-circular-a0p2km", "s1-mc-molniya", "s1-mc-gto"):
+            self.assertEqual(results[name].abscissa.name, "run", name)
+            self.assertEqual(len(results[name].samples), 60, name)
+            self.assertEqual(len(results[name].columns), 18, name)
+        self.assertLess(summary("s1-mc-circular-a0p2km")["t_star_median_position"],
+                        summary("s1-mc-circular-a10km")["t_star_median_position"])
+        self.assertEqual(self.client.wait(again.id).state, pb.JOB_STATE_SUCCEEDED)
+        self.assertEqual(list(self.client.result(again.id).samples), list(results["s1-mc-gto"].samples))
 
     def test_late_subscriber_first_receives_what_was_already_produced(self):
         spec = example("orbit-leo-j2-1day")

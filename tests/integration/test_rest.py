@@ -88,15 +88,16 @@ class RestGatewayTest(unittest.TestCase):
             spec = json.loads(path.read_bytes())
             status, _, body = s.request("POST", "/v1/jobs", path.read_bytes())
             self.assertEqual(status, 201, (path.name, body))
-            # Attitude presets and theta scans run for seconds to a minute (the paper's 8 and 140
-            # days, hundreds of passive flights): accepted, started, then cancelled here; the
-            # validation suite and the client's preset tests check their physics.
-            if "attitude" in spec or spec.get("inspection", {}).get("mode") == "MODE_THETA_SCAN":
+            # Attitude presets, theta scans and Monte Carlo run for seconds to a minute (the
+            # paper's 8 and 140 days, hundreds or thousands of passive flights): accepted, then
+            # cancelled at once so that they do not hold the workers; the validation suite and
+            # the client's preset tests check their physics.
+            if "attitude" in spec or spec.get("inspection", {}).get("mode") in ("MODE_THETA_SCAN", "MODE_MONTE_CARLO"):
+                s.request("POST", f"/v1/jobs/{body['id']}:cancel")
                 long_runs.append(body["id"])
                 continue
             self.assertEqual(s.wait(body["id"])["state"], "JOB_STATE_SUCCEEDED", path.name)
         for job_id in long_runs:
-            s.request("POST", f"/v1/jobs/{job_id}:cancel")
             self.assertIn(s.wait(job_id)["state"], ("JOB_STATE_CANCELLED", "JOB_STATE_SUCCEEDED"))
 
     def test_bad_input_is_refused_with_the_field_path_and_changes_nothing(self):

@@ -100,10 +100,17 @@ TEST(InspectionScenario, PassiveFlightAtTheCriticalArgumentHolds) {
   const RunOutcome out = run_inspection_scenario(in, {10 * 86400.0, 3600}, rec, control);
   ASSERT_EQ(out.status, RunStatus::kCompleted);
   EXPECT_EQ(rec.rows.size(), 241u);
-  EXPECT_EQ(rec.columns.back().name, "deformation");
+  ASSERT_EQ(rec.columns[7].name, "deformation");
+  ASSERT_EQ(rec.columns[8].name, "x_nominal");
   EXPECT_NEAR(summary(out, "theta0"), 47.5, 0.05);
   EXPECT_EQ(summary(out, "t_star_reached"), 0.0);
-  EXPECT_LT(rec.rows.back().back(), 0.05);
+  EXPECT_LT(rec.rows.back()[7], 0.05);
+  // The nominal (1.1) trajectory beside it stays on its 5 x 10 km ellipse.
+  for (const auto& row : rec.rows) {
+    const double d = std::hypot(row[8], row[9], row[10]);
+    EXPECT_GT(d, 4999);
+    EXPECT_LT(d, 10001);
+  }
   EXPECT_DOUBLE_EQ(control.progress, 1.0);
 }
 
