@@ -27,6 +27,7 @@ add_library(orbitlab_jobs STATIC
   jobs/job_channel.cpp
   jobs/job_manager.cpp
   jobs/job_watch.cpp
+  jobs/task_pool.cpp
   jobs/scenario_runner.cpp
   util/metrics.cpp
   api/json_mapping.cpp

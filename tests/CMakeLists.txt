@@ -28,6 +28,7 @@ add_executable(server_unit_tests
   unit/server/store/sqlite_job_store_test.cpp
   unit/server/jobs/job_channel_test.cpp
   unit/server/jobs/job_manager_test.cpp
+  unit/server/jobs/task_pool_test.cpp
   unit/server/api/json_mapping_test.cpp
   unit/server/api/result_export_test.cpp
   unit/server/util/metrics_test.cpp

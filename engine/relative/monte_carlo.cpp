@@ -83,17 +83,18 @@ TrialOffset draw_offset(const Dispersion& d, const Eigen::Matrix<double, 6, 6>& 
 
 TrialResult run_trial(const orbit::ForceModel& forces, const TargetOrbit& nominal_target,
                       const RelativeState& nominal_start, const TrialOffset& offset,
-                      const PassiveFlightSettings& settings, double cap_s) {
+                      const PassiveFlightSettings& settings, double cap_s, bool run_to_cap) {
   TargetOrbit target = nominal_target;
   target.arg_latitude_rad += offset.theta0_rad;
   const RelativeState start{nominal_start.rho_m + offset.state.head<3>(),
                             nominal_start.rho_dot_m_s + offset.state.tail<3>()};
-  const PassiveFlightResult r = run_passive_flight(forces, target, start, settings, cap_s, cap_s, true,
+  const PassiveFlightResult r = run_passive_flight(forces, target, start, settings, cap_s, cap_s, !run_to_cap,
                                                    [](const PassiveSample&) { return true; });
   TrialResult out;
   out.offset = offset;
   out.reached = r.t_star_s.has_value();
   out.t_star_s = r.t_star_s.value_or(r.duration_s);
+  out.flown_s = r.duration_s;
   return out;
 }
 

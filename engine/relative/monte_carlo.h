@@ -58,13 +58,15 @@ struct TrialResult {
   TrialOffset offset;
   double t_star_s = 0;  // the cap when (1.5) held to the end
   bool reached = false;
+  double flown_s = 0;   // how long the flight was propagated
 };
 
 // One trial: the nominal target at theta_0 + offset, the nominal relative start (designed for
 // the nominal theta_0) + offset, passive flight to t* or the cap.
+// run_to_cap: go on to the cap after (1.5) breaks (t* is the same; the cost is the full flight).
 TrialResult run_trial(const orbit::ForceModel& forces, const TargetOrbit& nominal_target,
                       const RelativeState& nominal_start, const TrialOffset& offset,
-                      const PassiveFlightSettings& settings, double cap_s);
+                      const PassiveFlightSettings& settings, double cap_s, bool run_to_cap = false);
 
 struct Statistics {
   double mean = 0, standard_deviation = 0, minimum = 0, maximum = 0;

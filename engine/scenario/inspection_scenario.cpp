@@ -1,6 +1,7 @@
 #include "engine/scenario/inspection_scenario.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -305,21 +306,41 @@ RunOutcome run_monte_carlo(const In& in, const JobTiming& timing, SampleSink& si
   sink.on_columns(columns);
   std::vector<std::vector<double>> t_star(in.cycles.size());
   std::vector<std::vector<bool>> reached(in.cycles.size());
-  for (int j = 0; j < in.runs; ++j) {
-    std::vector<double> row;
-    for (std::size_t k = 0; k < in.cycles.size(); ++k) {
-      if (control.stop_requested()) return {RunStatus::kCancelled, {}};
+  // Trials are independent: computed a batch at a time through the caller's parallel_for, then
+  // streamed in order. Trial j of a job equals trial 0 of the job with first_run = j.
+  const int cycles = static_cast<int>(in.cycles.size());
+  constexpr int kBatch = 64;
+  std::vector<relative::TrialResult> batch;
+  for (int begin = 0; begin < in.runs; begin += kBatch) {
+    if (control.stop_requested()) return {RunStatus::kCancelled, {}};
+    const int size = std::min(kBatch, in.runs - begin);
+    batch.assign(static_cast<std::size_t>(size * cycles), {});
+    std::atomic<bool> cancelled{false};
+    control.parallel_for(size * cycles, [&](int task) {
+      if (cancelled.load(std::memory_order_relaxed) || control.stop_requested()) {
+        cancelled = true;
+        return;
+      }
+      const int j = begin + task / cycles, k = task % cycles;
       const relative::TrialOffset offset =
-          relative::draw_offset(dispersions[k], factors[k], relative::run_seed(in.seed, static_cast<int>(k), j));
-      const relative::TrialResult r = relative::run_trial(forces, target, start, offset, settings, timing.duration_s);
-      t_star[k].push_back(r.t_star_s / kDay);
-      reached[k].push_back(r.reached);
-      row.insert(row.end(), {r.t_star_s / kDay, r.reached ? 1.0 : 0.0});
-      for (int i = 0; i < 6; ++i) row.push_back(offset.state[i]);
-      row.push_back(offset.theta0_rad * kRadToDeg);
+          relative::draw_offset(dispersions[k], factors[k], relative::run_seed(in.seed, k, in.first_run + j));
+      batch[static_cast<std::size_t>(task)] =
+          relative::run_trial(forces, target, start, offset, settings, timing.duration_s, in.run_to_cap);
+    });
+    if (cancelled) return {RunStatus::kCancelled, {}};
+    for (int i = 0; i < size; ++i) {
+      std::vector<double> row;
+      for (int k = 0; k < cycles; ++k) {
+        const relative::TrialResult& r = batch[static_cast<std::size_t>(i * cycles + k)];
+        t_star[k].push_back(r.t_star_s / kDay);
+        reached[k].push_back(r.reached);
+        row.insert(row.end(), {r.t_star_s / kDay, r.reached ? 1.0 : 0.0});
+        for (int c = 0; c < 6; ++c) row.push_back(r.offset.state[c]);
+        row.push_back(r.offset.theta0_rad * kRadToDeg);
+      }
+      sink.on_sample(in.first_run + begin + i, row);
     }
-    sink.on_sample(j, row);
-    control.on_progress(static_cast<double>(j + 1) / in.runs);
+    control.on_progress(static_cast<double>(begin + size) / in.runs);
   }
   RunOutcome out;
   add_initial_conditions(out.summary, theta0, start, p);
@@ -427,6 +448,7 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       }
       if (in.cycles.empty()) errors.push_back({"inspection.cycles", "MODE_MONTE_CARLO needs at least one dispersion cycle"});
       if (in.runs < 1 || in.runs > 100000) errors.push_back({"inspection.runs", "must be in [1, 100000]"});
+      if (in.first_run < 0 || in.first_run > 100000000) errors.push_back({"inspection.first_run", "must be in [0, 1e8]"});
       if (static_cast<double>(in.runs) * static_cast<double>(in.cycles.size()) > static_cast<double>(limits.max_samples)) {
         errors.push_back({"inspection.runs", "runs x cycles exceeds the server's sample limit"});
       }

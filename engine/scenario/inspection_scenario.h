@@ -50,7 +50,9 @@ struct InspectionScenarioInput {
   };
   std::vector<Cycle> cycles;
   int runs = 1000;
-  std::uint64_t seed = 0;  // the job's
+  int first_run = 0;        // trial indices first_run .. first_run + runs - 1
+  bool run_to_cap = false;  // propagate every trial to the cap even after t*
+  std::uint64_t seed = 0;   // the job's
 };
 
 inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";

@@ -4,6 +4,7 @@
 // The engine calls these synchronously from the caller's thread; it owns no threads or I/O.
 
 #include <cstddef>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -58,6 +59,12 @@ class RunControl {
   virtual bool stop_requested() const = 0;
   // Fraction of simulated time done, 0..1, reported after every sample.
   virtual void on_progress(double fraction) = 0;
+  // Calls task(0), ..., task(count - 1), in any order and possibly at once on the caller's
+  // threads (the engine has none): independent work such as Monte Carlo trials. Each task
+  // must touch only its own outputs. Default: one after another on the calling thread.
+  virtual void parallel_for(int count, const std::function<void(int)>& task) {
+    for (int k = 0; k < count; ++k) task(k);
+  }
 };
 
 enum class RunStatus { kCompleted, kCancelled };

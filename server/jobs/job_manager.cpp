@@ -80,8 +80,9 @@ class StreamingSink final : public scenario::SampleSink {
 class JobControl final : public scenario::RunControl {
  public:
   JobControl(const std::atomic<bool>& cancel, const std::atomic<bool>& abort, v1::Job& job,
-             JobChannel& channel, std::chrono::milliseconds interval)
-      : cancel_(cancel), abort_(abort), job_(job), channel_(channel), interval_(interval) {}
+             JobChannel& channel, std::chrono::milliseconds interval, TaskPool& pool)
+      : cancel_(cancel), abort_(abort), job_(job), channel_(channel), interval_(interval), pool_(pool) {}
+  void parallel_for(int count, const std::function<void(int)>& task) override { pool_.run(count, task); }
   bool stop_requested() const override {
     return cancel_.load(std::memory_order_relaxed) || abort_.load(std::memory_order_relaxed);
   }
@@ -100,6 +101,7 @@ class JobControl final : public scenario::RunControl {
   JobChannel& channel_;
   std::chrono::milliseconds interval_;
   std::chrono::steady_clock::time_point last_publish_{};
+  TaskPool& pool_;
 };
 
 }  // namespace
@@ -107,6 +109,9 @@ class JobControl final : public scenario::RunControl {
 JobManager::JobManager(JobStore& store, Metrics& metrics, JobManagerConfig config)
     : store_(store), metrics_(metrics), config_(std::move(config)), id_random_(std::random_device{}()) {
   if (config_.workers == 0) config_.workers = std::max(1u, std::thread::hardware_concurrency());
+  // Helpers for jobs that split into independent tasks: with the job's own worker, one thread
+  // per worker slot.
+  tasks_ = std::make_unique<TaskPool>(std::max(1u, config_.workers - 1));
   metrics_.describe("orbitlab_jobs_submitted_total", Metrics::Type::kCounter,
                     "Jobs accepted, by scenario kind.");
   metrics_.describe("orbitlab_jobs_rejected_total", Metrics::Type::kCounter,
@@ -350,7 +355,7 @@ void JobManager::run_job(const std::string& id) {
   result.set_job_id(id);
   StreamingSink sink(id, result, *channel, store_, metrics_);
   JobControl control(running->cancel_requested, aborting_, job, *channel,
-                     config_.progress_interval);
+                     config_.progress_interval, *tasks_);
   std::optional<scenario::RunOutcome> outcome;
   std::string failure;
   try {

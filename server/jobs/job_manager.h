@@ -25,6 +25,7 @@
 
 #include "engine/scenario/run.h"
 #include "server/jobs/job_channel.h"
+#include "server/jobs/task_pool.h"
 #include "server/store/job_store.h"
 #include "server/util/metrics.h"
 
@@ -102,6 +103,7 @@ class JobManager {
   std::map<std::string, std::shared_ptr<JobChannel>> channels_;
   std::map<std::string, std::shared_ptr<Running>> running_;
   std::vector<std::thread> workers_;
+  std::unique_ptr<TaskPool> tasks_;
   std::mt19937_64 id_random_;
   std::atomic<bool> accepting_{false};
   std::atomic<bool> stopping_{false};   // workers take no new jobs

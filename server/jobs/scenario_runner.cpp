@@ -180,6 +180,8 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
     in.cycles.push_back(cycle);
   }
   if (a.has_runs()) in.runs = static_cast<int>(std::min(a.runs(), 100000000u));
+  in.first_run = static_cast<int>(std::min(a.first_run(), 1000000000u));
+  in.run_to_cap = a.run_to_cap();
   return in;
 }
 
