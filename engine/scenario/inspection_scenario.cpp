@@ -354,6 +354,11 @@ RunOutcome run_monte_carlo(const In& in, const JobTiming& timing, SampleSink& si
       out.summary.push_back({name + l, value, "days"});
     }
     out.summary.push_back({"t_star_reached_fraction" + l, st.reached_fraction, ""});
+    // The empirical distribution F(t*) of figs 2.24-2.27 at a few durations.
+    for (double days : {0.25, 0.5, 1.0, 2.0, 5.0, 10.0}) {
+      const auto below = std::count_if(t_star[k].begin(), t_star[k].end(), [days](double t) { return t <= days; });
+      out.summary.push_back({"t_star_cdf_" + number(days) + "d" + l, static_cast<double>(below) / t_star[k].size(), ""});
+    }
   }
   return out;
 }

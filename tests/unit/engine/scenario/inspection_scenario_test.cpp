@@ -1,6 +1,8 @@
 #include "engine/scenario/inspection_scenario.h"
 
 #include <cmath>
+#include <functional>
+#include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -138,6 +140,55 @@ TEST(InspectionScenario, ThetaScanSamplesByThetaAndCancels) {
   Control stop;
   stop.stop_after = 3;
   EXPECT_EQ(run_inspection_scenario(in, timing, rec, stop).status, RunStatus::kCancelled);
+}
+
+// Monte Carlo: one row per trial with the errors drawn, the statistics and F(t*) in the summary,
+// trials computed through parallel_for (here on two threads) identical to serial ones, and a
+// cancel that stops between trials.
+struct TwoThreads : Control {
+  void parallel_for(int count, const std::function<void(int)>& task) override {
+    std::thread other([&] { for (int k = 1; k < count; k += 2) task(k); });
+    for (int k = 0; k < count; k += 2) task(k);
+    other.join();
+  }
+};
+
+TEST(InspectionScenario, MonteCarloTrialsAreTheSameOnAnyNumberOfThreadsAndCancel) {
+  In in;
+  in.mode = In::Mode::kMonteCarlo;
+  in.critical_argument = 1;
+  in.runs = 30;
+  in.seed = 9;
+  In::Cycle cycle;
+  cycle.label = "position";
+  cycle.sigma_position_m = {10, 10, 0};
+  in.cycles = {cycle};
+  const JobTiming timing{5 * 86400.0, 0};
+  ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
+  Recorder serial, parallel;
+  Control control;
+  TwoThreads threads;
+  const RunOutcome out = run_inspection_scenario(in, timing, serial, control);
+  run_inspection_scenario(in, timing, parallel, threads);
+  EXPECT_EQ(serial.rows, parallel.rows);
+  EXPECT_EQ(serial.abscissa->name, "run");
+  ASSERT_EQ(serial.rows.size(), 30u);
+  EXPECT_EQ(serial.columns[0].name, "t_star_position");
+  const double f1 = summary(out, "t_star_cdf_1d_position");
+  EXPECT_GE(summary(out, "t_star_cdf_2d_position"), f1);
+  EXPECT_LE(summary(out, "t_star_median_position"), summary(out, "t_star_p95_position"));
+  // Trial 17 alone (first_run) is the 18th row of the 30.
+  In one = in;
+  one.runs = 1;
+  one.first_run = 17;
+  Recorder single;
+  run_inspection_scenario(one, timing, single, control);
+  EXPECT_EQ(single.t, (std::vector<double>{17}));
+  EXPECT_EQ(single.rows[0], serial.rows[17]);
+
+  Control stop;
+  stop.stop_after = 5;
+  EXPECT_EQ(run_inspection_scenario(in, timing, serial, stop).status, RunStatus::kCancelled);
 }
 
 TEST(InspectionScenario, BadInputNamesTheField) {
