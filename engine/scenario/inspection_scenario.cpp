@@ -278,15 +278,34 @@ std::string cycle_label(const In& in, std::size_t k) {
   return in.cycles[k].label.empty() ? "cycle" + std::to_string(k + 1) : in.cycles[k].label;
 }
 
+// What every trial of a Monte Carlo or an error sweep shares: the force model, the nominal target
+// and the designed start.
+struct TrialSetup {
+  explicit TrialSetup(const In& in)
+      : forces(forces_of(in, in.moon)),
+        theta0_deg(initial_arg_latitude_deg(in)),
+        target(target_of(in, theta0_deg)),
+        polar(relative::target_polar(target, forces.mu())),
+        start(initial_state(in, polar, forces.mu())),
+        settings(flight_settings(in)) {}
+  orbit::ForceModel forces;
+  double theta0_deg;
+  relative::TargetOrbit target;
+  relative::TargetPolar polar;
+  relative::RelativeState start;
+  relative::PassiveFlightSettings settings;
+};
+
 // Section 2.4: per trial a row (the abscissa is the trial's index), per cycle its t*, whether
 // (1.5) broke before the cap, and the drawn errors; per cycle the statistics in the summary.
 RunOutcome run_monte_carlo(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
-  const orbit::ForceModel forces = forces_of(in, in.moon);
-  const double theta0 = initial_arg_latitude_deg(in);
-  const relative::TargetOrbit target = target_of(in, theta0);
-  const relative::TargetPolar p = relative::target_polar(target, forces.mu());
-  const relative::RelativeState start = initial_state(in, p, forces.mu());
-  const relative::PassiveFlightSettings settings = flight_settings(in);
+  const TrialSetup setup(in);
+  const orbit::ForceModel& forces = setup.forces;
+  const double theta0 = setup.theta0_deg;
+  const relative::TargetOrbit& target = setup.target;
+  const relative::TargetPolar& p = setup.polar;
+  const relative::RelativeState& start = setup.start;
+  const relative::PassiveFlightSettings& settings = setup.settings;
   std::vector<relative::Dispersion> dispersions;
   std::vector<Eigen::Matrix<double, 6, 6>> factors;
   for (const auto& c : in.cycles) {
@@ -360,6 +379,41 @@ RunOutcome run_monte_carlo(const In& in, const JobTiming& timing, SampleSink& si
       out.summary.push_back({"t_star_cdf_" + number(days) + "d" + l, static_cast<double>(below) / t_star[k].size(), ""});
     }
   }
+  return out;
+}
+
+// Figs 2.17-2.19: t* from the nominal start with one error added, one sample per error value,
+// the values through parallel_for.
+RunOutcome run_error_sweep(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const TrialSetup setup(in);
+  static const ColumnInfo kQuantities[] = {{"dx0", "m"}, {"dy_dot0", "m/s"}, {"dtheta0", "deg"}};
+  sink.on_abscissa(kQuantities[static_cast<int>(in.sweep_quantity)]);
+  sink.on_columns({{"t_star", "days"}, {"t_star_reached", "1"}});
+  const int count = static_cast<int>(in.sweep_errors.size());
+  std::vector<relative::TrialResult> results(static_cast<std::size_t>(count));
+  std::atomic<bool> cancelled{false};
+  control.parallel_for(count, [&](int k) {
+    if (cancelled || control.stop_requested()) {
+      cancelled = true;
+      return;
+    }
+    relative::TrialOffset offset;
+    const double e = in.sweep_errors[static_cast<std::size_t>(k)];
+    switch (in.sweep_quantity) {
+      case In::SweepQuantity::kX0: offset.state[0] = e; break;
+      case In::SweepQuantity::kYDot0: offset.state[4] = e; break;
+      case In::SweepQuantity::kTheta0: offset.theta0_rad = e * kDegToRad; break;
+    }
+    results[static_cast<std::size_t>(k)] = relative::run_trial(setup.forces, setup.target, setup.start, offset, setup.settings, timing.duration_s);
+  });
+  if (cancelled) return {RunStatus::kCancelled, {}};
+  for (int k = 0; k < count; ++k) {
+    const relative::TrialResult& r = results[static_cast<std::size_t>(k)];
+    sink.on_sample(in.sweep_errors[static_cast<std::size_t>(k)], std::vector<double>{r.t_star_s / kDay, r.reached ? 1.0 : 0.0});
+  }
+  control.on_progress(1.0);
+  RunOutcome out;
+  add_initial_conditions(out.summary, setup.theta0_deg, setup.start, setup.polar);
   return out;
 }
 
@@ -487,6 +541,28 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       }
       break;
     }
+    case In::Mode::kErrorSweep: {
+      if (!finite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
+        errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: the longest passive flight of each error"});
+      }
+      if (timing.sample_interval_s != 0) {
+        errors.push_back({"sample_interval_s", "an error sweep samples its errors, not time; leave it unset"});
+      }
+      if (in.sweep_errors.empty() || in.sweep_errors.size() > 10000) {
+        errors.push_back({"inspection.sweep_errors", "list 1 to 10000 error values"});
+      }
+      const double bound = in.sweep_quantity == In::SweepQuantity::kTheta0 ? 360 : in.sweep_quantity == In::SweepQuantity::kYDot0 ? 100 : 1e5;
+      for (double e : in.sweep_errors) {
+        if (!finite(e) || std::abs(e) > bound) {
+          errors.push_back({"inspection.sweep_errors", "values must be finite and within +-" + number(bound)});
+          break;
+        }
+      }
+      if (finite(timing.duration_s) && timing.duration_s > 0 && timing.duration_s / step > limits.max_integration_steps) {
+        errors.push_back({"inspection.step_s", "a flight needs more integration steps than the server allows"});
+      }
+      break;
+    }
     case In::Mode::kDesignTable:
       if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
         errors.push_back({"duration_s", "a design table has no simulated time; leave duration_s and sample_interval_s unset"});
@@ -525,6 +601,7 @@ RunOutcome run_inspection_scenario(const In& in, const JobTiming& timing, Sample
     case In::Mode::kThetaScan: return run_scan(in, timing, sink, control);
     case In::Mode::kDesignTable: return run_table(in, sink, control);
     case In::Mode::kMonteCarlo: return run_monte_carlo(in, timing, sink, control);
+    case In::Mode::kErrorSweep: return run_error_sweep(in, timing, sink, control);
   }
   throw std::invalid_argument("unknown inspection mode");
 }

@@ -17,7 +17,8 @@
 namespace orbitlab::scenario {
 
 struct InspectionScenarioInput {
-  enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable, kMonteCarlo };
+  enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable, kMonteCarlo, kErrorSweep };
+  enum class SweepQuantity { kX0, kYDot0, kTheta0 };
   enum class Velocity { kEnergyMatched, kHill, kGiven };
   enum class Deformation { kAuto, kCentreDrift, kRevolutionSize };
   Mode mode = Mode::kPassive;
@@ -53,6 +54,8 @@ struct InspectionScenarioInput {
   int first_run = 0;        // trial indices first_run .. first_run + runs - 1
   bool run_to_cap = false;  // propagate every trial to the cap even after t*
   std::uint64_t seed = 0;   // the job's
+  SweepQuantity sweep_quantity = SweepQuantity::kX0;
+  std::vector<double> sweep_errors;  // m, m/s or deg
 };
 
 inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";

@@ -137,6 +137,7 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
     case v1::InspectionScenario::MODE_THETA_SCAN: in.mode = In::Mode::kThetaScan; break;
     case v1::InspectionScenario::MODE_DESIGN_TABLE: in.mode = In::Mode::kDesignTable; break;
     case v1::InspectionScenario::MODE_MONTE_CARLO: in.mode = In::Mode::kMonteCarlo; break;
+    case v1::InspectionScenario::MODE_ERROR_SWEEP: in.mode = In::Mode::kErrorSweep; break;
     default: in.mode = In::Mode::kPassive;
   }
   const auto& t = a.target();
@@ -182,6 +183,10 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
   if (a.has_runs()) in.runs = static_cast<int>(std::min(a.runs(), 100000000u));
   in.first_run = static_cast<int>(std::min(a.first_run(), 1000000000u));
   in.run_to_cap = a.run_to_cap();
+  in.sweep_quantity = a.sweep_quantity() == v1::InspectionScenario::SWEEP_Y_DOT0   ? In::SweepQuantity::kYDot0
+                      : a.sweep_quantity() == v1::InspectionScenario::SWEEP_THETA0 ? In::SweepQuantity::kTheta0
+                                                                                   : In::SweepQuantity::kX0;
+  in.sweep_errors = list(a.sweep_errors());
   return in;
 }
 

@@ -171,6 +171,11 @@ class GrpcClientTest(unittest.TestCase):
                 self.assertGreaterEqual(at(star), at(star + 20), f"{name} theta0* {star}")
             self.assertEqual(len(results[name].columns), 4)  # with and without the Moon
         self.assertEqual(summary("s1-passive-circular-theta-star")["t_star_reached"], 0)
+        # Figs 2.17-2.19: 10 m in x0 or 0.01 m/s in y0' cost far more t* than 1 deg in theta0.
+        sweep = lambda name: {s.t_s: s.values[0] for s in results[name].samples}
+        self.assertEqual(results["s1-fig-2-19"].abscissa.name, "dtheta0")
+        self.assertGreater(sweep("s1-fig-2-19")[1.0], 10 * sweep("s1-fig-2-17")[10.0])
+        self.assertGreater(sweep("s1-fig-2-19")[1.0], 10 * sweep("s1-fig-2-18")[0.01])
         self.assertGreater(summary("s1-design-molniya")["rho_max"], 2 * 5000)
         # Monte Carlo: one row per trial, both cycles in it, the statistics in the summary, and
         # the same trials from the same seed.

@@ -191,6 +191,28 @@ TEST(InspectionScenario, MonteCarloTrialsAreTheSameOnAnyNumberOfThreadsAndCancel
   EXPECT_EQ(run_inspection_scenario(in, timing, serial, stop).status, RunStatus::kCancelled);
 }
 
+// Figs 2.17-2.19: one sample per error value; no error keeps (1.5) to the cap, a larger error
+// shortens t*.
+TEST(InspectionScenario, ErrorSweepGivesTStarPerError) {
+  In in;
+  in.mode = In::Mode::kErrorSweep;
+  in.critical_argument = 1;
+  in.sweep_quantity = In::SweepQuantity::kX0;
+  in.sweep_errors = {0, 10, 40};
+  const JobTiming timing{3 * 86400.0, 0};
+  ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
+  Recorder rec;
+  Control control;
+  run_inspection_scenario(in, timing, rec, control);
+  EXPECT_EQ(rec.abscissa->name, "dx0");
+  EXPECT_EQ(rec.t, (std::vector<double>{0, 10, 40}));
+  EXPECT_EQ(rec.rows[0], (std::vector<double>{3.0, 0.0}));  // held to the 3-day cap
+  EXPECT_EQ(rec.rows[1][1], 1.0);
+  EXPECT_GT(rec.rows[1][0], rec.rows[2][0]);
+  in.sweep_errors = {1e9};
+  EXPECT_FALSE(validate_inspection_scenario(in, timing, {}).empty());
+}
+
 TEST(InspectionScenario, BadInputNamesTheField) {
   In in;
   in.mode = In::Mode::kThetaScan;
