@@ -413,6 +413,19 @@ function drawOsk() {
   const w = canvas.width, h = canvas.height;
   let extent = 1;
   for (let k = 0; k < xs.length; k++) extent = Math.max(extent, Math.abs(xs[k] ?? 0), Math.abs(ys[k] ?? 0));
+  // While the job runs, the region (1.6) follows the nominal trajectory streamed beside the
+  // flight (its extremes are rho*min, rho*max after one revolution); the summary confirms it.
+  const xn0 = view.series[names.indexOf('x_nominal')], yn0 = view.series[names.indexOf('y_nominal')];
+  const zn0 = view.series[names.indexOf('z_nominal')];
+  if (!view.regionFromSummary && xn0?.length) {
+    let lo = Infinity, hi = 0;
+    for (let k = 0; k < xn0.length; k++) {
+      const d = Math.hypot(xn0[k] ?? 0, yn0[k] ?? 0, zn0?.[k] ?? 0);
+      lo = Math.min(lo, d);
+      hi = Math.max(hi, d);
+    }
+    view.region = { min: 0.8 * lo, max: 1.2 * hi };
+  }
   if (view.region) extent = Math.max(extent, view.region.max);
   const scale = (0.45 * Math.min(w, h)) / extent;  // pixels per metre
   const px = (y) => w / 2 + y * scale, py = (x) => h / 2 - x * scale;
@@ -589,6 +602,7 @@ async function showSummary(id) {
     if (view.spec?.inspection && metric('rho_max') !== undefined) {
       // (1.6) with the factors of passive_flight.h: 0.8 rho*min .. 1.2 rho*max.
       view.region = { min: 0.8 * Number(metric('rho_min')), max: 1.2 * Number(metric('rho_max')) };
+      view.regionFromSummary = true;
       drawOsk();
     }
   } catch { /* no result: the state line says why */ }
@@ -597,7 +611,7 @@ async function showSummary(id) {
 function showJob(id) {
   closeStream();
   Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true, spec: null,
-    abscissa: null, region: null });
+    abscissa: null, region: null, regionFromSummary: false });
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
