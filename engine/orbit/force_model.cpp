@@ -52,10 +52,15 @@ Vector3d ForceModel::gravity(double t, const Vector3d& r) const {
 }
 
 ForceModel::ThirdBodies ForceModel::third_bodies(double t, bool with_moon) const {
+  return bodies_at(t, with_moon, atmosphere_ != nullptr);
+}
+
+// The Sun is needed for its gravity and for the atmosphere's density (unless the caller knows it).
+ForceModel::ThirdBodies ForceModel::bodies_at(double t, bool with_moon, bool sun_for_density) const {
   ThirdBodies b;
-  if (!atmosphere_ && !settings_.sun && !settings_.moon) return b;
-  const time::JulianDate tt = settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_);
-  if (atmosphere_ || settings_.sun) b.sun_eci = environment::sun_position_eci(tt);
+  if (!sun_for_density && !settings_.sun && !settings_.moon) return b;
+  const time::JulianDate tt = tt_at(t);
+  if (sun_for_density || settings_.sun) b.sun_eci = environment::sun_position_eci(tt);
   if (settings_.moon && with_moon) {
     b.moon_eci = two_body_moon_ ? two_body_moon_->position_eci(tt) : environment::moon_position_eci(tt);
   }
@@ -65,12 +70,7 @@ ForceModel::ThirdBodies ForceModel::third_bodies(double t, bool with_moon) const
 Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v,
                                   std::optional<double> known_density) const {
   if (!atmosphere_ && !settings_.sun && !settings_.moon) return gravity(t, r);
-  ThirdBodies b;
-  const time::JulianDate tt = settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_);
-  if ((atmosphere_ && !known_density) || settings_.sun) b.sun_eci = environment::sun_position_eci(tt);
-  if (settings_.moon) {
-    b.moon_eci = two_body_moon_ ? two_body_moon_->position_eci(tt) : environment::moon_position_eci(tt);
-  }
+  const ThirdBodies b = bodies_at(t, true, atmosphere_ && !known_density);
   if (atmosphere_ && known_density) return with_perturbations(t, r, v, b, *known_density);
   return acceleration(t, r, v, b);
 }

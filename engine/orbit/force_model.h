@@ -77,6 +77,7 @@ class ForceModel {
 
  private:
   Eigen::Vector3d gravity(double t, const Eigen::Vector3d& r_eci) const;
+  ThirdBodies bodies_at(double t, bool with_moon, bool sun_for_density) const;
   Eigen::Vector3d with_perturbations(double t, const Eigen::Vector3d& r, const Eigen::Vector3d& v,
                                      const ThirdBodies& bodies, double density) const;
 

@@ -46,32 +46,16 @@ frames::State target_eci(const TargetOrbit& o, double mu) {
   return {s.r_m, s.v_m_s};
 }
 
-Matrix3d eci_to_osk(const frames::State& target) {
-  const Vector3d x = target.r.normalized();
-  const Vector3d z = target.r.cross(target.v).normalized();
-  Matrix3d m;
-  m.row(0) = x.transpose();
-  m.row(1) = z.cross(x).transpose();
-  m.row(2) = z.transpose();
-  return m;
-}
-
-namespace {
-Vector3d orbit_rate(const frames::State& target) {
-  return target.r.cross(target.v) / target.r.squaredNorm();
-}
-}  // namespace
+// OSK is frames::s1_orbital_frame: rho = M dr, rho' = M dv - w x rho (w about z).
+Matrix3d eci_to_osk(const frames::State& target) { return frames::s1_orbital_frame(target).rotation; }
 
 RelativeState relative_in_osk(const frames::State& target, const frames::State& inspector) {
-  const Matrix3d m = eci_to_osk(target);
-  const Vector3d dr = inspector.r - target.r;
-  return {m * dr, m * (inspector.v - target.v - orbit_rate(target).cross(dr))};
+  const frames::State s = frames::s1_orbital_frame(target).from_parent(inspector);
+  return {s.r, s.v};
 }
 
 frames::State inspector_eci(const frames::State& target, const RelativeState& rel) {
-  const Matrix3d mt = eci_to_osk(target).transpose();
-  const Vector3d dr = mt * rel.rho_m;
-  return {target.r + dr, target.v + mt * rel.rho_dot_m_s + orbit_rate(target).cross(dr)};
+  return frames::s1_orbital_frame(target).to_parent({rel.rho_m, rel.rho_dot_m_s});
 }
 
 double target_energy(const TargetPolar& t, double mu) {

@@ -43,8 +43,9 @@ struct RelativeState {
 };
 
 // --- Frames (S1 1.1, steps 3 and 6 of the two-spacecraft methodology) ---
-// M: ECI -> OSK of a target state (rows: the x, y, z axes in ECI). For a Keplerian target it is
-// S1's M0 (with its garbled (3,3) entry read as cos i).
+// OSK is frames::s1_orbital_frame of the target; these name it in S1's terms.
+// M: ECI -> OSK (rows: the x, y, z axes in ECI); for a Keplerian target S1's M0 (with its
+// garbled (3,3) entry read as cos i).
 Eigen::Matrix3d eci_to_osk(const frames::State& target);
 // Relative state in OSK from both ECI states: rho = M dr, rho' = M (dv - w x dr), w = r x v / r^2.
 RelativeState relative_in_osk(const frames::State& target, const frames::State& inspector);

@@ -17,7 +17,7 @@ NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relat
                            double period_s, double step_s) {
   CentralFieldState s = central_field_state(target, relative);
   const auto f = [mu](double, const CentralFieldState& y) { return central_field_derivative(y, mu); };
-  NominalSizes sizes{relative.rho_m.norm(), relative.rho_m.norm()};
+  NominalSizes sizes{relative.rho_m.norm(), relative.rho_m.norm(), 0};
   for (double t = 0; t < period_s;) {
     const double h = std::min(step_s, period_s - t);
     s = integrate::rk4_step(f, t, s, h);
@@ -26,6 +26,7 @@ NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relat
     sizes.rho_max_m = std::max(sizes.rho_max_m, d);
     sizes.rho_min_m = std::min(sizes.rho_min_m, d);
   }
+  sizes.closure_m = (s.head<3>() - relative.rho_m).norm();
   return sizes;
 }
 
@@ -44,8 +45,6 @@ Eigen::Vector2d ellipse_centre(const RelativeState& rel, double n) {
   const Vector3d& v = rel.rho_dot_m_s;
   return {4 * p.x() + 2 * v.y() / n, p.y() - 2 * v.x() / n};
 }
-
-double orbit_rate(const frames::State& s) { return s.r.cross(s.v).norm() / s.r.squaredNorm(); }
 
 }  // namespace
 
@@ -89,7 +88,7 @@ PassiveFlightResult run_passive_flight(const orbit::ForceModel& forces, const Ta
     return d;
   };
 
-  const Eigen::Vector2d centre0 = ellipse_centre(relative, orbit_rate(t0));
+  const Eigen::Vector2d centre0 = ellipse_centre(relative, frames::s1_orbital_frame(t0).omega.z());
   const double rho_max = result.nominal.rho_max_m;
   const double region_low = settings.region_min_factor * result.nominal.rho_min_m;
   const double region_high = settings.region_max_factor * rho_max;
@@ -112,11 +111,13 @@ PassiveFlightResult run_passive_flight(const orbit::ForceModel& forces, const Ta
     t = (h == next_sample - t) ? next_sample : t + h;
     if (!y.allFinite()) throw std::runtime_error("passive flight: the state became non-finite at t = " + std::to_string(t) + " s");
 
-    const RelativeState rel = relative_in_osk(target_of(y), inspector_of(y));
+    const frames::RotatingFrame osk = frames::s1_orbital_frame(target_of(y));  // once per step
+    const frames::State in_osk = osk.from_parent(inspector_of(y));
+    const RelativeState rel{in_osk.r, in_osk.v};
     const double distance = rel.rho_m.norm();
     const double previous = deformation;
     if (result.measure == DeformationMeasure::kCentreDrift) {
-      deformation = (ellipse_centre(rel, orbit_rate(target_of(y))) - centre0).norm() / rho_max;
+      deformation = (ellipse_centre(rel, osk.omega.z()) - centre0).norm() / rho_max;
       if (!result.t_star_s && deformation > settings.threshold) {
         result.t_star_s = t_before + (settings.threshold - previous) / (deformation - previous) * (t - t_before);
       }

@@ -25,6 +25,7 @@ namespace orbitlab::relative {
 struct NominalSizes {
   double rho_max_m = 0;
   double rho_min_m = 0;
+  double closure_m = 0;  // distance from the start after the period (about 0 when closed)
 };
 // Extreme distances over one target period of the trajectory from `relative` by (1.1).
 NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relative, double mu,

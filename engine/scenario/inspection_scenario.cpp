@@ -130,9 +130,7 @@ RunOutcome run_design(const In& in, const JobTiming& timing, SampleSink& sink, R
   out.summary.push_back({"target_energy", relative::target_energy(p, mu), "J/kg"});
   out.summary.push_back({"inspector_energy", relative::inspector_energy(p, rel, mu), "J/kg"});
   out.summary.push_back({"target_period", period, "s"});
-  // How far from its start the trajectory is after one period (about 0 for a closed one).
-  const relative::CentralFieldState one = integrate::rk4_advance(f, 0.0, relative::central_field_state(p, rel), period, step);
-  out.summary.push_back({"closure_after_one_period", (one.head<3>() - rel.rho_m).norm(), "m"});
+  out.summary.push_back({"closure_after_one_period", sizes.closure_m, "m"});
   return out;
 }
 

@@ -25,6 +25,17 @@ JobWatch::JobWatch(JobManager& manager, const std::string& id) : manager_(manage
   stored_job_ = std::move(job);
 }
 
+namespace {
+// The first batch a watcher gets carries the columns (and the abscissa, if any).
+void add_header_once(v1::SampleBatch& batch, const std::vector<v1::Column>& columns,
+                     const std::optional<v1::Column>& abscissa, JobChannel::Cursor& cursor) {
+  if (cursor.columns_sent) return;
+  for (const auto& c : columns) *batch.add_columns() = c;
+  if (abscissa) *batch.mutable_abscissa() = *abscissa;
+  cursor.columns_sent = true;
+}
+}  // namespace
+
 std::optional<v1::JobEvent> JobWatch::stored_batch(const std::vector<v1::Column>& columns,
                                                    const std::optional<v1::Column>& abscissa, std::size_t until) {
   std::vector<v1::Sample> samples =
@@ -32,11 +43,7 @@ std::optional<v1::JobEvent> JobWatch::stored_batch(const std::vector<v1::Column>
   if (samples.empty()) return std::nullopt;
   v1::JobEvent event;
   v1::SampleBatch* batch = event.mutable_samples();
-  if (!cursor_.columns_sent) {
-    for (const auto& c : columns) *batch->add_columns() = c;
-    if (abscissa) *batch->mutable_abscissa() = *abscissa;
-    cursor_.columns_sent = true;
-  }
+  add_header_once(*batch, columns, abscissa, cursor_);
   for (auto& s : samples) *batch->add_samples() = std::move(s);
   cursor_.samples_sent += samples.size();
   return event;
@@ -55,11 +62,7 @@ std::optional<v1::JobEvent> JobWatch::next_stored() {
   if (stored_header_ && inline_sent_ < stored_header_->samples_size()) {
     v1::JobEvent event;
     v1::SampleBatch* batch = event.mutable_samples();
-    if (!cursor_.columns_sent) {
-      for (const auto& c : columns) *batch->add_columns() = c;
-      if (abscissa) *batch->mutable_abscissa() = *abscissa;
-      cursor_.columns_sent = true;
-    }
+    add_header_once(*batch, columns, abscissa, cursor_);
     const int end = std::min(stored_header_->samples_size(), inline_sent_ + static_cast<int>(kBatch));
     for (; inline_sent_ < end; ++inline_sent_) *batch->add_samples() = stored_header_->samples(inline_sent_);
     return event;
