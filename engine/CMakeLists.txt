@@ -49,6 +49,7 @@ add_library(orbitlab_engine STATIC
   relative/inspection.cpp
   relative/monte_carlo.cpp
   relative/passive_flight.cpp
+  relative/perturbations.cpp
   scenario/attitude_analysis.cpp
   scenario/attitude_scenario.cpp
   scenario/inspection_scenario.cpp

@@ -222,12 +222,18 @@ function buildCharts() {
     holder.dataset.column = column.name;
     plots.append(holder);
     const extras = chartExtras(column.name);
+    const family = view.abscissa?.name === 'altitude' && (column.name.match(/^(accel|t_star)_/) || [])[1];
+    const title = family === 'accel' ? 'mean differential acceleration' : family === 't_star' ? 't* of each disturbance alone'
+      : view.abscissa?.name === 'theta0' && column.name.startsWith('rho_max_') ? 'rho*max (solid), rho*min (dashed)' : column.name;
     const options = {
-      title: `${column.name} [${column.unit}]`,
+      title: `${title} [${column.unit}]`,
       width, height: 240,
-      scales: { x: { time: false } },
+      // Accelerations and t* of a perturbation sweep span decades: log scale.
+      scales: { x: { time: false }, ...(view.abscissa?.name === 'altitude' ? { y: { distr: 3 } } : {}) },
       axes: [{ label: xLabel(), stroke: '#8a99a8', grid: { stroke: '#2a3440' } },
-             { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70 }],
+             { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70,
+               // Log axes of a perturbation sweep reach 1e-13: label them in exponent form.
+               ...(view.abscissa?.name === 'altitude' ? { values: (u, splits) => splits.map((v) => (v == null ? '' : v.toExponential(0))) } : {}) }],
       series: [{ label: xLabel() }, { label: column.name, stroke: '#4ea1ff', width: 1.5 },
                ...extras.map((e) => ({ label: e.label, stroke: e.stroke, width: 1.2, dash: e.dash }))],
       legend: { show: true },
@@ -240,6 +246,22 @@ function buildCharts() {
 // the t* of a scan.
 function chartExtras(name) {
   const names = view.columns.map((c) => c.name);
+  // A perturbation sweep (figs 2.12, 2.13) draws each family on one chart: the first column
+  // of the family carries the others.
+  const family = view.abscissa?.name === 'altitude' && (name.match(/^(accel|t_star)_/) || [])[1];
+  const palette = ['#4ea1ff', '#f0b429', '#3fb950', '#f85149', '#d2a8ff', '#56d4dd', '#ff9bce', '#a5d6ff', '#e3b341', '#7ee787'];
+  if (family) {
+    return names.map((n, k) => ({ n, k })).filter(({ n }) => n !== name && n.startsWith(`${family}_`))
+      .map(({ n, k }, j) => ({ label: n, stroke: palette[(j + 1) % palette.length], values: () => view.series[k] }));
+  }
+  // A size scan (figs 2.8-2.11): rho*max solid and rho*min dashed, one colour per start.
+  if (view.abscissa?.name === 'theta0' && name.startsWith('rho_max_')) {
+    const starts = names.filter((n) => n.startsWith('rho_max_')).map((n) => n.slice('rho_max'.length));
+    return starts.flatMap((l, j) => [
+      ...(j === 0 ? [] : [{ label: `rho_max${l}`, stroke: palette[j % palette.length], values: () => view.series[names.indexOf(`rho_max${l}`)] }]),
+      { label: `rho_min${l}`, stroke: palette[j % palette.length], dash: [6, 4], values: () => view.series[names.indexOf(`rho_min${l}`)] },
+    ]);
+  }
   if (name === 'deformation') {
     const threshold = Number(view.spec?.inspection?.threshold ?? 0.05) || 0.05;
     return [{ label: `threshold ${threshold}`, stroke: '#f85149', dash: [6, 4], values: () => view.t.map(() => threshold) }];
@@ -339,9 +361,12 @@ function buildFigures() {
         box.append(holder);
         const chart = new uPlot({
           width, height: 150,
-          scales: { x: { time: false } },
+          // Accelerations and t* of a perturbation sweep span decades: log scale.
+      scales: { x: { time: false }, ...(view.abscissa?.name === 'altitude' ? { y: { distr: 3 } } : {}) },
           axes: [{ stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 30 },
-                 { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70 }],
+                 { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70,
+               // Log axes of a perturbation sweep reach 1e-13: label them in exponent form.
+               ...(view.abscissa?.name === 'altitude' ? { values: (u, splits) => splits.map((v) => (v == null ? '' : v.toExponential(0))) } : {}) }],
           series: [{ label: 't [h]' }, { label: `${figure.symbols[j]} [${figure.unit}]`, stroke: '#4ea1ff', width: 1.2 }],
           legend: { show: true },
         }, [[], []], holder);
@@ -405,14 +430,19 @@ function showAttitudeSample() {
 function drawOsk() {
   const names = view.columns.map((c) => c.name);
   const panel = $('osk-panel');
-  const xs = view.series[names.indexOf('x')], ys = view.series[names.indexOf('y')];
+  // One trajectory (x, y) or a design family (x_<member>, y_<member> for each member).
+  const members = names.includes('x') ? [''] : names.filter((n) => n.startsWith('x_') && names.includes(`y${n.slice(1)}`)).map((n) => n.slice(1));
+  const xs = view.series[names.indexOf(`x${members[0] ?? ''}`)], ys = view.series[names.indexOf(`y${members[0] ?? ''}`)];
   if (!view.spec?.inspection || view.abscissa || !xs || !ys) { panel.hidden = true; return; }
   panel.hidden = false;
   const canvas = $('osk-view');
   const ctx = canvas.getContext('2d');
   const w = canvas.width, h = canvas.height;
   let extent = 1;
-  for (let k = 0; k < xs.length; k++) extent = Math.max(extent, Math.abs(xs[k] ?? 0), Math.abs(ys[k] ?? 0));
+  for (const m of members) {
+    const mx = view.series[names.indexOf(`x${m}`)], my = view.series[names.indexOf(`y${m}`)];
+    for (let k = 0; k < mx.length; k++) extent = Math.max(extent, Math.abs(mx[k] ?? 0), Math.abs(my[k] ?? 0));
+  }
   // While the job runs, the region (1.6) follows the nominal trajectory streamed beside the
   // flight (its extremes are rho*min, rho*max after one revolution); the summary confirms it.
   const xn0 = view.series[names.indexOf('x_nominal')], yn0 = view.series[names.indexOf('y_nominal')];
@@ -457,7 +487,17 @@ function drawOsk() {
   };
   const xn = view.series[names.indexOf('x_nominal')], yn = view.series[names.indexOf('y_nominal')];
   if (xn && yn) path(xn, yn, '#8a99a8', 1);  // the nominal (1.1) beside the perturbed flight
-  path(xs, ys, '#4ea1ff', 1.2);
+  const palette = ['#4ea1ff', '#f0b429', '#3fb950', '#f85149', '#d2a8ff', '#56d4dd', '#ff9bce', '#a5d6ff', '#e3b341', '#7ee787'];
+  const legend = [];
+  members.forEach((m, j) => {
+    const colour = palette[j % palette.length];
+    path(view.series[names.indexOf(`x${m}`)], view.series[names.indexOf(`y${m}`)], colour, 1.2);
+    if (m) legend.push([m.slice(1), colour]);
+  });
+  legend.forEach(([label, colour], j) => {
+    ctx.fillStyle = colour;
+    ctx.fillText(label, 8, 32 + 14 * j);
+  });
   const dot = (x, y, colour) => { ctx.fillStyle = colour; ctx.beginPath(); ctx.arc(px(y), py(x), 4, 0, 2 * Math.PI); ctx.fill(); };
   ctx.strokeStyle = '#dce3ea';
   ctx.beginPath(); ctx.moveTo(w / 2 - 6, h / 2); ctx.lineTo(w / 2 + 6, h / 2); ctx.moveTo(w / 2, h / 2 - 6); ctx.lineTo(w / 2, h / 2 + 6); ctx.stroke();
@@ -466,6 +506,7 @@ function drawOsk() {
     dot(xs[xs.length - 1], ys[ys.length - 1], '#f0b429');
   }
   canvas.dataset.points = String(xs.length);
+  canvas.dataset.members = String(members.length);
   canvas.dataset.region = view.region ? `${view.region.min.toFixed(0)},${view.region.max.toFixed(0)}` : '';
 }
 
@@ -561,6 +602,8 @@ function onSamples(batch) {
       : names.includes('deformation') ? ['deformation', 'distance']
       : names.includes('t_star') ? ['t_star']
       : names.some((n) => n.startsWith('delta_y_dot0')) ? names.filter((n) => n.startsWith('delta_y_dot0'))
+      : view.abscissa?.name === 'theta0' && names.some((n) => n.startsWith('rho_max_')) ? [names.find((n) => n.startsWith('rho_max_'))]
+      : view.abscissa?.name === 'altitude' ? [names.find((n) => n.startsWith('accel_')), names.find((n) => n.startsWith('t_star_'))]
       : view.abscissa?.name === 'run' ? names.filter((n) => /^t_star_(?!reached)/.test(n))
       : view.spec?.inspection ? ['distance', 'x', 'y']
       : DEFAULT_PLOTS;

@@ -39,14 +39,13 @@ using Pair = Eigen::Matrix<double, 18, 1>;
 frames::State target_of(const Pair& y) { return {y.segment<3>(0), y.segment<3>(3)}; }
 frames::State inspector_of(const Pair& y) { return {y.segment<3>(6), y.segment<3>(9)}; }
 
-// The centre of the HCW ellipse through the relative state (in-plane), n the target's rate.
+}  // namespace
+
 Eigen::Vector2d ellipse_centre(const RelativeState& rel, double n) {
   const Vector3d& p = rel.rho_m;
   const Vector3d& v = rel.rho_dot_m_s;
   return {4 * p.x() + 2 * v.y() / n, p.y() - 2 * v.x() / n};
 }
-
-}  // namespace
 
 PassiveFlightResult run_passive_flight(const orbit::ForceModel& forces, const TargetOrbit& target,
                                        const RelativeState& relative, const PassiveFlightSettings& settings,

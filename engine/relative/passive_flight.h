@@ -31,6 +31,10 @@ struct NominalSizes {
 NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relative, double mu,
                            double period_s, double step_s);
 
+// The centre of the HCW ellipse through the in-plane relative state, n the target's orbital rate:
+// what the centre-drift deformation measure follows.
+Eigen::Vector2d ellipse_centre(const RelativeState& relative, double n_rad_s);
+
 enum class DeformationMeasure { kAuto, kCentreDrift, kRevolutionSize };
 
 struct PassiveFlightSettings {

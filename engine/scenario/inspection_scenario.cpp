@@ -11,6 +11,8 @@
 #include "engine/integrate/rk4.h"
 #include "engine/relative/monte_carlo.h"
 #include "engine/relative/passive_flight.h"
+#include "engine/relative/perturbations.h"
+#include "engine/environment/atmosphere.h"
 
 namespace orbitlab::scenario {
 
@@ -371,6 +373,14 @@ RunOutcome run_monte_carlo(const In& in, const JobTiming& timing, SampleSink& si
       out.summary.push_back({name + l, value, "days"});
     }
     out.summary.push_back({"t_star_reached_fraction" + l, st.reached_fraction, ""});
+    // The histogram of figs 2.20-2.23: 20 equal bins from 0 to the largest t*.
+    const double width = st.maximum > 0 ? st.maximum / 20 : 1.0;
+    std::vector<int> counts(20, 0);
+    for (double t : t_star[k]) ++counts[std::min<std::size_t>(19, static_cast<std::size_t>(t / width))];
+    out.summary.push_back({"t_star_histogram_bin_width" + l, width, "days"});
+    for (std::size_t b = 0; b < counts.size(); ++b) {
+      out.summary.push_back({"t_star_histogram_" + std::to_string(b) + l, static_cast<double>(counts[b]), ""});
+    }
     // The empirical distribution F(t*) of figs 2.24-2.27 at a few durations.
     for (double days : {0.25, 0.5, 1.0, 2.0, 5.0, 10.0}) {
       const auto below = std::count_if(t_star[k].begin(), t_star[k].end(), [days](double t) { return t <= days; });
@@ -415,13 +425,244 @@ RunOutcome run_error_sweep(const In& in, const JobTiming& timing, SampleSink& si
   return out;
 }
 
+// Figs 2.12, 2.13: per altitude of a circular target, each disturbance alone — J2 for each
+// nominal size, the Moon and differential drag for the reference start — as the revolution mean
+// of the differential acceleration and as the t* it gives (capped at duration_s).
+RunOutcome run_perturbation_sweep(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  In j2_only = in, moon_only = in;
+  j2_only.j2 = true;
+  moon_only.j2 = false;
+  const orbit::ForceModel j2_field = forces_of(j2_only, false);
+  const orbit::ForceModel moon_field = forces_of(moon_only, true);
+  const double mu = j2_field.mu();
+  const double theta0 = initial_arg_latitude_deg(in);
+  const Vector3d reference = initial_position(in);
+  const relative::PassiveFlightSettings settings = flight_settings(in);
+  const environment::ExponentialAtmosphere atmosphere;
+  const std::size_t sizes = in.sweep_x0_m.size(), drags = in.ballistic_differences_m2_kg.size();
+  const auto ellipse = [](double x0) { return "_a" + number(2 * x0 / 1000) + "km"; };  // HCW: a = 2 x0
+  const auto dsigma = [](double d) { return "_dsigma" + number(d); };
+
+  sink.on_abscissa({"altitude", "km"});
+  std::vector<ColumnInfo> columns = {{"density", "kg/m^3"}};
+  for (double x0 : in.sweep_x0_m) columns.push_back({"accel_j2" + ellipse(x0), "m/s^2"});
+  columns.push_back({"accel_moon", "m/s^2"});
+  for (double d : in.ballistic_differences_m2_kg) columns.push_back({"accel_drag" + dsigma(d), "m/s^2"});
+  for (double x0 : in.sweep_x0_m) columns.push_back({"t_star_j2" + ellipse(x0), "days"});
+  columns.push_back({"t_star_moon", "days"});
+  for (double d : in.ballistic_differences_m2_kg) columns.push_back({"t_star_drag" + dsigma(d), "days"});
+  sink.on_columns(columns);
+
+  // The J2 size whose t* the drag's is compared with: the one nearest the reference start.
+  std::size_t nearest = 0;
+  for (std::size_t k = 1; k < sizes; ++k) {
+    if (std::abs(in.sweep_x0_m[k] - reference.norm()) < std::abs(in.sweep_x0_m[nearest] - reference.norm())) nearest = k;
+  }
+  std::vector<std::vector<double>> drag_minus_j2(drags);  // log10 t*_drag - log10 t*_J2
+  const double cap_days = timing.duration_s / kDay;
+  for (std::size_t a = 0; a < in.sweep_altitudes_km.size(); ++a) {
+    if (control.stop_requested()) return {RunStatus::kCancelled, {}};
+    const double h_km = in.sweep_altitudes_km[a];
+    In at = in;
+    at.perigee_altitude_km = h_km;
+    at.eccentricity = 0;
+    const relative::TargetOrbit target = target_of(at, theta0);
+    const relative::TargetPolar polar = relative::target_polar(target, mu);
+    const auto start_at = [&](const Vector3d& rho) {
+      return relative::RelativeState{rho, relative::energy_matched_velocity(polar, rho, in.z_velocity_m_s, mu)};
+    };
+    const double density = in.drag_density_kg_m3.empty() ? atmosphere.density_at(h_km) : in.drag_density_kg_m3[a];
+    std::vector<double> accel_j2(sizes), t_j2(sizes), t_drag(drags), accel_drag(drags);
+    double accel_moon = 0, t_moon = 0;
+    std::atomic<bool> cancelled{false};
+    const auto t_star_days = [&](const orbit::ForceModel& field, const relative::RelativeState& start) {
+      const relative::PassiveFlightResult r = relative::run_passive_flight(
+          field, target, start, settings, timing.duration_s, timing.duration_s, true,
+          [&](const relative::PassiveSample&) { return !(cancelled = cancelled || control.stop_requested()); });
+      return (r.t_star_s ? *r.t_star_s : r.duration_s) / kDay;
+    };
+    // Tasks: the J2 flights (one per size), the Moon's flight, then the cheap part.
+    control.parallel_for(static_cast<int>(sizes) + 2, [&](int task) {
+      const std::size_t k = static_cast<std::size_t>(task);
+      if (cancelled || control.stop_requested()) {
+        cancelled = true;
+      } else if (k < sizes) {
+        const relative::RelativeState start = start_at(Vector3d(in.sweep_x0_m[k], 0, 0));
+        accel_j2[k] = relative::mean_differential_accelerations(j2_field, moon_field, target, start, 10.0).j2_m_s2;
+        t_j2[k] = t_star_days(j2_field, start);
+      } else if (k == sizes) {
+        const relative::RelativeState start = start_at(reference);
+        accel_moon = relative::mean_differential_accelerations(j2_field, moon_field, target, start, 10.0).moon_m_s2;
+        t_moon = t_star_days(moon_field, start);
+      } else {
+        const relative::RelativeState start = start_at(Vector3d(reference.x(), reference.y(), 0));
+        const Eigen::Vector4d planar(start.rho_m.x(), start.rho_m.y(), start.rho_dot_m_s.x(), start.rho_dot_m_s.y());
+        for (std::size_t d = 0; d < drags; ++d) {
+          accel_drag[d] = relative::differential_drag_m_s2(density, in.ballistic_differences_m2_kg[d], polar.r_m, mu);
+          const relative::PlanarDragFlightResult r = relative::run_planar_drag_flight(
+              polar.r_m, mu, planar, accel_drag[d], settings.threshold, settings.step_s, timing.duration_s);
+          t_drag[d] = (r.t_star_s ? *r.t_star_s : r.duration_s) / kDay;
+          accel_drag[d] = std::abs(accel_drag[d]);
+        }
+      }
+    });
+    if (cancelled) return {RunStatus::kCancelled, {}};
+    std::vector<double> row = {density};
+    row.insert(row.end(), accel_j2.begin(), accel_j2.end());
+    row.push_back(accel_moon);
+    row.insert(row.end(), accel_drag.begin(), accel_drag.end());
+    row.insert(row.end(), t_j2.begin(), t_j2.end());
+    row.push_back(t_moon);
+    row.insert(row.end(), t_drag.begin(), t_drag.end());
+    sink.on_sample(h_km, row);
+    if (sizes > 0) {
+      for (std::size_t d = 0; d < drags; ++d) drag_minus_j2[d].push_back(std::log10(t_drag[d]) - std::log10(t_j2[nearest]));
+    }
+    control.on_progress(static_cast<double>(a + 1) / in.sweep_altitudes_km.size());
+  }
+  RunOutcome out;
+  out.summary.push_back({"theta0", theta0, "deg"});
+  out.summary.push_back({"reference_distance", reference.norm(), "m"});
+  out.summary.push_back({"t_star_cap", cap_days, "days"});
+  // Where the dominant disturbance changes: the altitude at which drag's t* meets J2's (for the
+  // J2 size nearest the reference start), interpolated in log t* between sweep points.
+  for (std::size_t d = 0; d < drags && sizes > 0; ++d) {
+    const auto& g = drag_minus_j2[d];
+    for (std::size_t a = 1; a < g.size(); ++a) {
+      if ((g[a - 1] < 0) != (g[a] < 0)) {
+        const double h0 = in.sweep_altitudes_km[a - 1], h1 = in.sweep_altitudes_km[a];
+        out.summary.push_back({"drag_j2_crossover" + dsigma(in.ballistic_differences_m2_kg[d]),
+                               h0 + (0 - g[a - 1]) / (g[a] - g[a - 1]) * (h1 - h0), "km"});
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<Vector3d> starts_of(const In& in) {
+  if (in.positions_m.empty()) return {initial_position(in)};
+  std::vector<Vector3d> starts;
+  for (std::size_t k = 0; k + 2 < in.positions_m.size(); k += 3) {
+    starts.emplace_back(in.positions_m[k], in.positions_m[k + 1], in.positions_m[k + 2]);
+  }
+  return starts;
+}
+
+// "_x5km", "_y2km", "_x1km_y4km": the non-zero coordinates of a start.
+std::string start_label(const Vector3d& rho) {
+  std::string label;
+  const char* axes[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    if (rho[k] != 0) label += std::string("_") + axes[k] + number(rho[k] / 1000) + "km";
+  }
+  return label;
+}
+
+// Figs 2.1, 2.5-2.7: every combination of the listed eccentricities, theta_0 and starts (a
+// dimension not listed takes the target's value and adds nothing to the names), each member's
+// nominal trajectory by (1.1) on the job's time axis.
+RunOutcome run_design_family(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const double mu = relative::kS1EarthMu_m3_s2;
+  struct Member {
+    std::string label;
+    relative::TargetPolar polar;
+    relative::RelativeState start;
+    double period_s;
+  };
+  const std::vector<double> es = in.family_eccentricities.empty() ? std::vector<double>{in.eccentricity} : in.family_eccentricities;
+  const std::vector<double> thetas =
+      in.family_arg_latitudes_deg.empty() ? std::vector<double>{initial_arg_latitude_deg(in)} : in.family_arg_latitudes_deg;
+  std::vector<Member> members;
+  for (double e : es) {
+    for (double theta0 : thetas) {
+      for (const Vector3d& rho : starts_of(in)) {
+        In at = in;
+        at.eccentricity = e;
+        at.initial_position_m = {rho.x(), rho.y(), rho.z()};
+        const relative::TargetOrbit o = target_of(at, theta0);
+        const relative::TargetPolar p = relative::target_polar(o, mu);
+        const double a = (o.earth_radius_m + o.perigee_altitude_m) / (1 - e);
+        std::string label = (in.family_eccentricities.empty() ? "" : "_e" + number(e)) +
+                            (in.family_arg_latitudes_deg.empty() ? "" : "_theta0_" + number(theta0)) +
+                            (in.positions_m.empty() ? "" : start_label(rho));
+        members.push_back({label.empty() ? "" : label, p, initial_state(at, p, mu), 2 * constants::kPi * std::sqrt(a * a * a / mu)});
+      }
+    }
+  }
+  std::vector<ColumnInfo> columns;
+  for (const Member& m : members) {
+    for (const char* axis : {"x", "y", "z"}) columns.push_back({axis + m.label, "m"});
+  }
+  sink.on_columns(columns);
+  std::vector<relative::CentralFieldState> states;
+  for (const Member& m : members) states.push_back(relative::central_field_state(m.polar, m.start));
+  const auto f = [mu](double, const relative::CentralFieldState& y) { return relative::central_field_derivative(y, mu); };
+  const double step = std::min(in.step_s.value_or(1.0), 10.0);
+  double t = 0;
+  std::vector<double> row(columns.size());
+  for (double t_sample : sample_times(timing)) {
+    if (control.stop_requested()) return {RunStatus::kCancelled, {}};
+    for (std::size_t k = 0; k < states.size(); ++k) {
+      states[k] = integrate::rk4_advance(f, t, states[k], t_sample, step);
+      for (int c = 0; c < 3; ++c) row[3 * k + c] = states[k][c];
+    }
+    t = t_sample;
+    sink.on_sample(t, row);
+    control.on_progress(t / timing.duration_s);
+  }
+  RunOutcome out;
+  for (const Member& m : members) {
+    const relative::NominalSizes sizes = relative::nominal_sizes(m.polar, m.start, mu, m.period_s, step);
+    out.summary.push_back({"y_dot0" + m.label, m.start.rho_dot_m_s.y(), "m/s"});
+    out.summary.push_back({"rho_max" + m.label, sizes.rho_max_m, "m"});
+    out.summary.push_back({"rho_min" + m.label, sizes.rho_min_m, "m"});
+    out.summary.push_back({"target_period" + m.label, m.period_s, "s"});
+  }
+  return out;
+}
+
+// Figs 2.8-2.11: rho*max, rho*min of the nominal trajectory (one revolution by (1.1)) against
+// theta_0, one pair of columns per start.
+RunOutcome run_size_scan(const In& in, SampleSink& sink, RunControl& control) {
+  const double mu = relative::kS1EarthMu_m3_s2;
+  const std::vector<Vector3d> starts = starts_of(in);
+  sink.on_abscissa({"theta0", "deg"});
+  std::vector<ColumnInfo> columns;
+  for (const char* name : {"rho_max", "rho_min"}) {
+    for (const Vector3d& rho : starts) columns.push_back({name + start_label(rho), "m"});
+  }
+  sink.on_columns(columns);
+  const int count = static_cast<int>(std::floor((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg + 1e-9)) + 1;
+  const double step = std::min(in.step_s.value_or(10.0), 10.0);
+  std::vector<double> row(columns.size());
+  for (int k = 0; k < count; ++k) {
+    if (control.stop_requested()) return {RunStatus::kCancelled, {}};
+    const double theta0 = in.scan_start_deg + k * in.scan_step_deg;
+    const relative::TargetOrbit o = target_of(in, theta0);
+    const relative::TargetPolar p = relative::target_polar(o, mu);
+    const double a = (o.earth_radius_m + o.perigee_altitude_m) / (1 - o.eccentricity);
+    const double period = 2 * constants::kPi * std::sqrt(a * a * a / mu);
+    for (std::size_t j = 0; j < starts.size(); ++j) {
+      In at = in;
+      at.initial_position_m = {starts[j].x(), starts[j].y(), starts[j].z()};
+      const relative::NominalSizes sizes = relative::nominal_sizes(p, initial_state(at, p, mu), mu, period, step);
+      row[j] = sizes.rho_max_m;
+      row[starts.size() + j] = sizes.rho_min_m;
+    }
+    sink.on_sample(theta0, row);
+    control.on_progress(static_cast<double>(k + 1) / count);
+  }
+  return {};
+}
+
 }  // namespace
 
 std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTiming& timing, const JobLimits& limits) {
   std::vector<FieldError> errors;
   const auto finite = [](double v) { return std::isfinite(v); };
-  // A design table takes its altitudes and eccentricities from its lists.
-  const bool table = in.mode == In::Mode::kDesignTable;
+  // A design table and a perturbation sweep take their altitudes (and eccentricities) from lists.
+  const bool table = in.mode == In::Mode::kDesignTable || in.mode == In::Mode::kPerturbationSweep;
   if (!table && (!finite(in.perigee_altitude_km) || in.perigee_altitude_km < 100 || in.perigee_altitude_km > 100000)) {
     errors.push_back({"inspection.target.perigee_altitude_km", "must be in [100, 100000] km"});
   }
@@ -561,6 +802,108 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       }
       break;
     }
+    case In::Mode::kPerturbationSweep: {
+      if (!finite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
+        errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: the cap on each t*"});
+      }
+      if (timing.sample_interval_s != 0) {
+        errors.push_back({"sample_interval_s", "a perturbation sweep samples altitudes, not time; leave it unset"});
+      }
+      const auto& h = in.sweep_altitudes_km;
+      if (h.empty() || h.size() > 1000) errors.push_back({"inspection.sweep_altitudes_km", "list 1 to 1000 altitudes"});
+      for (std::size_t k = 0; k < h.size(); ++k) {
+        if (!finite(h[k]) || h[k] < 150 || h[k] > 3000) {
+          errors.push_back({"inspection.sweep_altitudes_km", "altitudes must be in [150, 3000] km"});
+          break;
+        }
+        if (k > 0 && !(h[k] > h[k - 1])) {
+          errors.push_back({"inspection.sweep_altitudes_km", "altitudes must increase"});
+          break;
+        }
+      }
+      if (in.sweep_x0_m.size() > 100) errors.push_back({"inspection.sweep_x0_m", "at most 100 sizes"});
+      for (double x0 : in.sweep_x0_m) {
+        if (!finite(x0) || x0 <= 0 || x0 > 1e6) {
+          errors.push_back({"inspection.sweep_x0_m", "sizes must be in (0, 1000 km]"});
+          break;
+        }
+      }
+      if (in.ballistic_differences_m2_kg.size() > 100) errors.push_back({"inspection.ballistic_differences_m2_kg", "at most 100 values"});
+      for (double d : in.ballistic_differences_m2_kg) {
+        if (!finite(d) || d <= 0 || d > 1) {
+          errors.push_back({"inspection.ballistic_differences_m2_kg", "values must be in (0, 1] m^2/kg"});
+          break;
+        }
+      }
+      if (!in.drag_density_kg_m3.empty() && in.drag_density_kg_m3.size() != h.size()) {
+        errors.push_back({"inspection.drag_density_kg_m3", "give one density per altitude, or none for the exponential model"});
+      }
+      for (double rho : in.drag_density_kg_m3) {
+        if (!finite(rho) || rho < 0 || rho > 1e-6) {
+          errors.push_back({"inspection.drag_density_kg_m3", "densities must be in [0, 1e-6] kg/m^3"});
+          break;
+        }
+      }
+      if (finite(timing.duration_s) && timing.duration_s > 0 &&
+          static_cast<double>(h.size()) * static_cast<double>(in.sweep_x0_m.size() + 2) * timing.duration_s / step >
+              limits.max_integration_steps) {
+        errors.push_back({"inspection.step_s", "the sweep needs more integration steps than the server allows"});
+      }
+      break;
+    }
+    case In::Mode::kDesignFamily:
+    case In::Mode::kSizeScan: {
+      const bool family = in.mode == In::Mode::kDesignFamily;
+      if (family) {
+        validate_timing(timing, limits, errors);
+      } else if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
+        errors.push_back({"duration_s", "a size scan integrates one revolution per theta_0; leave duration_s and sample_interval_s unset"});
+      }
+      const auto& p = in.positions_m;
+      if (p.size() % 3 != 0 || p.size() > 300) {
+        errors.push_back({"inspection.positions_m", "list up to 100 starts as x, y, z triples (m)"});
+      } else {
+        for (std::size_t k = 0; k < p.size(); k += 3) {
+          const Vector3d rho(p[k], p[k + 1], p[k + 2]);
+          if (!rho.allFinite() || rho.norm() == 0 || rho.norm() > 1e6) {
+            errors.push_back({"inspection.positions_m", "each start must be finite, non-zero and within 1000 km"});
+            break;
+          }
+        }
+      }
+      if (in.velocity == In::Velocity::kGiven && !p.empty()) {
+        errors.push_back({"inspection.velocity", "several starts need designed velocities (energy-matched or Hill)"});
+      }
+      if (!family && !(in.family_eccentricities.empty() && in.family_arg_latitudes_deg.empty())) {
+        errors.push_back({"inspection.family_eccentricities", "a size scan takes theta_0 from its scan and e from the target"});
+      }
+      for (double e : in.family_eccentricities) {
+        if (!finite(e) || e < 0 || e >= 0.95) {
+          errors.push_back({"inspection.family_eccentricities", "values must be in [0, 0.95)"});
+          break;
+        }
+      }
+      for (double th : in.family_arg_latitudes_deg) {
+        if (!finite(th) || std::abs(th) > 720) {
+          errors.push_back({"inspection.family_arg_latitudes_deg", "values must be finite angles within +-720 deg"});
+          break;
+        }
+      }
+      const std::size_t members = std::max<std::size_t>(1, p.size() / 3) * std::max<std::size_t>(1, in.family_eccentricities.size()) *
+                                  std::max<std::size_t>(1, in.family_arg_latitudes_deg.size());
+      if (members > 100) errors.push_back({"inspection.positions_m", "at most 100 members (starts x eccentricities x theta_0)"});
+      if (family && finite(timing.duration_s) && timing.duration_s > 0 &&
+          static_cast<double>(members) * timing.duration_s / std::min(step, 10.0) > limits.max_integration_steps) {
+        errors.push_back({"inspection.step_s", "the family needs more integration steps than the server allows"});
+      }
+      if (!family) {
+        if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(in.scan_end_deg) ||
+            in.scan_end_deg < in.scan_start_deg || (in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg > 3600) {
+          errors.push_back({"inspection.scan_step_deg", "needs scan_start_deg <= scan_end_deg, a positive step and at most 3600 points"});
+        }
+      }
+      break;
+    }
     case In::Mode::kDesignTable:
       if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
         errors.push_back({"duration_s", "a design table has no simulated time; leave duration_s and sample_interval_s unset"});
@@ -600,6 +943,9 @@ RunOutcome run_inspection_scenario(const In& in, const JobTiming& timing, Sample
     case In::Mode::kDesignTable: return run_table(in, sink, control);
     case In::Mode::kMonteCarlo: return run_monte_carlo(in, timing, sink, control);
     case In::Mode::kErrorSweep: return run_error_sweep(in, timing, sink, control);
+    case In::Mode::kPerturbationSweep: return run_perturbation_sweep(in, timing, sink, control);
+    case In::Mode::kDesignFamily: return run_design_family(in, timing, sink, control);
+    case In::Mode::kSizeScan: return run_size_scan(in, sink, control);
   }
   throw std::invalid_argument("unknown inspection mode");
 }

@@ -4,7 +4,15 @@
 //  - passive: passive flight by (1.2) under J2 (and the Moon), the deformation and t*;
 //  - theta scan: t* against the target's initial argument of latitude (figs 2.14-2.16);
 //  - design table: (2.8) against (2.9) over lists of x0, altitudes and eccentricities
-//    (Tables 2.1/2.2).
+//    (Tables 2.1/2.2);
+//  - Monte Carlo and error sweep: t* from dispersed starts (section 2.4);
+//  - perturbation sweep: against the altitude of a circular target, each disturbance alone —
+//    differential drag by (1.3), J2 and the Moon by (1.2) — as a mean differential acceleration
+//    and the t* it gives (figs 2.12, 2.13);
+//  - design family: several nominal trajectories by (1.1) on one time axis, over lists of
+//    eccentricities, theta_0 and starts (figs 2.1, 2.5, 2.6, 2.7);
+//  - size scan: rho*max and rho*min of the nominal trajectory against theta_0 for each start
+//    (figs 2.8-2.11).
 // Inputs in km and degrees for the target, m and m/s for the relative state (the thesis's units).
 
 #include <cstdint>
@@ -17,7 +25,8 @@
 namespace orbitlab::scenario {
 
 struct InspectionScenarioInput {
-  enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable, kMonteCarlo, kErrorSweep };
+  enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable, kMonteCarlo, kErrorSweep, kPerturbationSweep,
+                    kDesignFamily, kSizeScan };
   enum class SweepQuantity { kX0, kYDot0, kTheta0 };
   enum class Velocity { kEnergyMatched, kHill, kGiven };
   enum class Deformation { kAuto, kCentreDrift, kRevolutionSize };
@@ -56,6 +65,14 @@ struct InspectionScenarioInput {
   std::uint64_t seed = 0;   // the job's
   SweepQuantity sweep_quantity = SweepQuantity::kX0;
   std::vector<double> sweep_errors;  // m, m/s or deg
+  // kPerturbationSweep: circular targets at these altitudes; J2 for nominal trajectories from
+  // (x0, 0, 0) for each sweep_x0_m; the Moon and drag from initial_position_m; drag for each
+  // ballistic-coefficient difference Δσ with the density given per altitude, or (empty) the
+  // engine's static exponential atmosphere at that altitude.
+  std::vector<double> sweep_altitudes_km, sweep_x0_m, ballistic_differences_m2_kg, drag_density_kg_m3;
+  // kDesignFamily, kSizeScan: starts as (x, y, z) triples in m (empty: initial_position_m);
+  // kDesignFamily also crosses them with these (empty: the target's own value).
+  std::vector<double> positions_m, family_eccentricities, family_arg_latitudes_deg;
 };
 
 inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";

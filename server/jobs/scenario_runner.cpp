@@ -138,6 +138,9 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
     case v1::InspectionScenario::MODE_DESIGN_TABLE: in.mode = In::Mode::kDesignTable; break;
     case v1::InspectionScenario::MODE_MONTE_CARLO: in.mode = In::Mode::kMonteCarlo; break;
     case v1::InspectionScenario::MODE_ERROR_SWEEP: in.mode = In::Mode::kErrorSweep; break;
+    case v1::InspectionScenario::MODE_PERTURBATION_SWEEP: in.mode = In::Mode::kPerturbationSweep; break;
+    case v1::InspectionScenario::MODE_DESIGN_FAMILY: in.mode = In::Mode::kDesignFamily; break;
+    case v1::InspectionScenario::MODE_SIZE_SCAN: in.mode = In::Mode::kSizeScan; break;
     default: in.mode = In::Mode::kPassive;
   }
   const auto& t = a.target();
@@ -187,6 +190,13 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
                       : a.sweep_quantity() == v1::InspectionScenario::SWEEP_THETA0 ? In::SweepQuantity::kTheta0
                                                                                    : In::SweepQuantity::kX0;
   in.sweep_errors = list(a.sweep_errors());
+  in.sweep_altitudes_km = list(a.sweep_altitudes_km());
+  in.sweep_x0_m = list(a.sweep_x0_m());
+  in.ballistic_differences_m2_kg = list(a.ballistic_differences_m2_kg());
+  in.drag_density_kg_m3 = list(a.drag_density_kg_m3());
+  in.positions_m = list(a.positions_m());
+  in.family_eccentricities = list(a.family_eccentricities());
+  in.family_arg_latitudes_deg = list(a.family_arg_latitudes_deg());
   return in;
 }
 

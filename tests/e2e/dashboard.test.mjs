@@ -200,6 +200,30 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   await page.waitForFunction(() => document.querySelector('[data-testid=mc-histogram]').dataset.trials === '200');
   assert.match(await page.textContent('#mc-legend'), /position \(200 trials\).*velocity \(200 trials\)/);
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-mc.png'), fullPage: true });
+
+  // Figs 2.12-2.13: every disturbance's acceleration on one log chart, every t* on another.
+  await submitPreset(page, 's1-fig-2-12-13');
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 15);
+  const accel = page.locator('[data-testid=plots] .plot[data-column="accel_j2_a0.5km"]');
+  assert.match(await accel.textContent(), /mean differential acceleration.*altitude \[km\]/s);
+  assert.match(await accel.textContent(), /accel_moon.*accel_drag_dsigma0\.003/s);
+  const tStar = page.locator('[data-testid=plots] .plot[data-column="t_star_j2_a0.5km"]');
+  assert.match(await tStar.textContent(), /t_star_moon.*t_star_drag_dsigma0\.00094/s);
+  await page.screenshot({ path: join(artifacts, 'dashboard-s1-fig-2-12-13.png'), fullPage: true });
+
+  // Figs 2.8-2.11: rho*max and rho*min of every start on one chart against theta0.
+  await submitPreset(page, 's1-fig-2-8');
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  const sizes = page.locator('[data-testid=plots] .plot[data-column=rho_max_x1km]');
+  await sizes.waitFor();
+  assert.match(await sizes.textContent(), /rho\*max \(solid\).*rho_min_x5km/s);
+
+  // Figs 2.1, 2.5-2.7: a family of nominal trajectories drawn together in the target frame.
+  await submitPreset(page, 's1-fig-2-6');
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.members === '8');
+  await page.screenshot({ path: join(artifacts, 'dashboard-s1-fig-2-6.png'), fullPage: true });
   assert.deepEqual(page.errors, []);
   await page.close();
 });

@@ -177,6 +177,15 @@ class GrpcClientTest(unittest.TestCase):
         self.assertGreater(sweep("s1-fig-2-19")[1.0], 10 * sweep("s1-fig-2-17")[10.0])
         self.assertGreater(sweep("s1-fig-2-19")[1.0], 10 * sweep("s1-fig-2-18")[0.01])
         self.assertGreater(summary("s1-design-molniya")["rho_max"], 2 * 5000)
+        # Figs 2.12-2.13: drag's t* meets J2's between 400 and 700 km (orbitlab: 532 km).
+        self.assertEqual(results["s1-fig-2-12-13"].abscissa.name, "altitude")
+        self.assertTrue(400 < summary("s1-fig-2-12-13")["drag_j2_crossover_dsigma0.003"] < 700)
+        # Figs 2.1, 2.5-2.11: families of trajectories and their sizes against theta0.
+        self.assertAlmostEqual(summary("s1-fig-2-1")["rho_max_e0"], 10000, delta=5)
+        self.assertEqual(len(results["s1-fig-2-6"].columns), 3 * 8)
+        for name in ("s1-fig-2-8", "s1-fig-2-10"):
+            rho_min = [c.name for c in results[name].columns].index("rho_min_x1km")
+            self.assertTrue(all(abs(s.values[rho_min] - 1000) < 1 for s in results[name].samples), name)
         # Monte Carlo: one row per trial, both cycles in it, the statistics in the summary, and
         # the same trials from the same seed.
         for name in ("s1-mc-circular-a10km", "s1-mc-circular-a0p2km", "s1-mc-molniya", "s1-mc-gto"):

@@ -92,7 +92,8 @@ class RestGatewayTest(unittest.TestCase):
             # paper's 8 and 140 days, hundreds or thousands of passive flights): accepted, then
             # cancelled at once so that they do not hold the workers; the validation suite and
             # the client's preset tests check their physics.
-            if "attitude" in spec or spec.get("inspection", {}).get("mode") in ("MODE_THETA_SCAN", "MODE_MONTE_CARLO"):
+            if "attitude" in spec or spec.get("inspection", {}).get("mode") in ("MODE_THETA_SCAN", "MODE_MONTE_CARLO",
+                                                                                      "MODE_PERTURBATION_SWEEP"):
                 s.request("POST", f"/v1/jobs/{body['id']}:cancel")
                 long_runs.append(body["id"])
                 continue

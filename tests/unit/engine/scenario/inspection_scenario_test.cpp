@@ -13,6 +13,7 @@
 namespace orbitlab::scenario {
 namespace {
 
+using ::testing::AllOf;
 using ::testing::Contains;
 using ::testing::Field;
 using In = InspectionScenarioInput;
@@ -177,6 +178,16 @@ TEST(InspectionScenario, MonteCarloTrialsAreTheSameOnAnyNumberOfThreadsAndCancel
   const double f1 = summary(out, "t_star_cdf_1d_position");
   EXPECT_GE(summary(out, "t_star_cdf_2d_position"), f1);
   EXPECT_LE(summary(out, "t_star_median_position"), summary(out, "t_star_p95_position"));
+  // The stored histogram: 20 bins of max/20 holding every trial, the largest in the last bin.
+  const double width = summary(out, "t_star_histogram_bin_width_position");
+  EXPECT_DOUBLE_EQ(20 * width, summary(out, "t_star_max_position"));
+  double trials = 0;
+  for (int b = 0; b < 20; ++b) trials += summary(out, "t_star_histogram_" + std::to_string(b) + "_position");
+  EXPECT_EQ(trials, 30);
+  EXPECT_GE(summary(out, "t_star_histogram_19_position"), 1);
+  int below = 0;
+  for (const auto& row : serial.rows) below += row[0] < width;
+  EXPECT_EQ(summary(out, "t_star_histogram_0_position"), below);
   // Trial 17 alone (first_run) is the 18th row of the 30.
   In one = in;
   one.runs = 1;
@@ -211,6 +222,94 @@ TEST(InspectionScenario, ErrorSweepGivesTStarPerError) {
   EXPECT_GT(rec.rows[1][0], rec.rows[2][0]);
   in.sweep_errors = {1e9};
   EXPECT_FALSE(validate_inspection_scenario(in, timing, {}).empty());
+}
+
+// Figs 2.12-2.13: one row per altitude; the columns name each disturbance and its size; a given
+// density is used as given (drag scales with it), and the inputs are checked.
+TEST(InspectionScenario, PerturbationSweepGivesAccelerationsAndTStarPerAltitude) {
+  In in;
+  in.mode = In::Mode::kPerturbationSweep;
+  in.initial_position_m = {500, 0, 0};
+  in.step_s = 20;
+  in.sweep_altitudes_km = {300, 900};
+  in.sweep_x0_m = {500};
+  in.ballistic_differences_m2_kg = {0.003};
+  const JobTiming timing{2 * 86400.0, 0};
+  ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_inspection_scenario(in, timing, rec, control);
+  EXPECT_EQ(rec.abscissa->name, "altitude");
+  std::vector<std::string> names;
+  for (const auto& c : rec.columns) names.push_back(c.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"density", "accel_j2_a1km", "accel_moon", "accel_drag_dsigma0.003",
+                                             "t_star_j2_a1km", "t_star_moon", "t_star_drag_dsigma0.003"}));
+  EXPECT_EQ(rec.t, (std::vector<double>{300, 900}));
+  EXPECT_DOUBLE_EQ(rec.rows[0][0], 2.418e-11);  // Vallado's 300 km base density
+  EXPECT_DOUBLE_EQ(rec.rows[1][5], 2.0);        // the Moon keeps (1.5) to the 2-day cap
+  EXPECT_GT(summary(out, "drag_j2_crossover_dsigma0.003"), 300);
+  EXPECT_LT(summary(out, "drag_j2_crossover_dsigma0.003"), 900);
+
+  in.drag_density_kg_m3 = {2 * 2.418e-11, 0};
+  Recorder given;
+  run_inspection_scenario(in, timing, given, control);
+  EXPECT_NEAR(given.rows[0][3] / rec.rows[0][3], 2.0, 1e-12);
+  EXPECT_EQ(given.rows[1][3], 0.0);
+  EXPECT_EQ(given.rows[1][6], 2.0);  // no drag: the cap
+
+  const auto has = [](const std::string& path) { return Contains(Field(&FieldError::path, path)); };
+  in.drag_density_kg_m3 = {1e-12};
+  in.sweep_altitudes_km = {900, 300};
+  in.ballistic_differences_m2_kg = {-1};
+  const auto errors = validate_inspection_scenario(in, {86400, 60}, {});
+  EXPECT_THAT(errors, has("inspection.drag_density_kg_m3"));
+  EXPECT_THAT(errors, has("inspection.sweep_altitudes_km"));
+  EXPECT_THAT(errors, has("inspection.ballistic_differences_m2_kg"));
+  EXPECT_THAT(errors, has("sample_interval_s"));
+}
+
+// Figs 2.1-2.11: a family names its members by what its lists vary; a size scan has one
+// rho_max/rho_min pair per start; several starts need designed velocities.
+TEST(InspectionScenario, DesignFamilyAndSizeScanNameTheirMembers) {
+  In family;
+  family.mode = In::Mode::kDesignFamily;
+  family.positions_m = {1000, 0, 0, 0, 2000, 0};
+  family.family_eccentricities = {0, 0.1};
+  const JobTiming timing{600, 60};
+  ASSERT_TRUE(validate_inspection_scenario(family, timing, {}).empty());
+  Recorder rec;
+  Control control;
+  const RunOutcome out = run_inspection_scenario(family, timing, rec, control);
+  ASSERT_EQ(rec.columns.size(), 12u);
+  EXPECT_EQ(rec.columns[0].name, "x_e0_x1km");
+  EXPECT_EQ(rec.columns[4].name, "y_e0_y2km");
+  EXPECT_EQ(rec.columns[9].name, "x_e0.1_y2km");
+  EXPECT_EQ(rec.rows.front()[0], 1000.0);  // t = 0: the start itself
+  EXPECT_NEAR(summary(out, "rho_min_e0_x1km"), 1000, 1);
+  EXPECT_EQ(rec.t.size(), 11u);
+
+  In scan;
+  scan.mode = In::Mode::kSizeScan;
+  scan.positions_m = {1000, 0, 0};
+  scan.scan_step_deg = 90;
+  scan.scan_end_deg = 270;
+  ASSERT_TRUE(validate_inspection_scenario(scan, {}, {}).empty());
+  Recorder sizes;
+  run_inspection_scenario(scan, {}, sizes, control);
+  EXPECT_EQ(sizes.abscissa->name, "theta0");
+  EXPECT_EQ(sizes.t, (std::vector<double>{0, 90, 180, 270}));
+  EXPECT_NEAR(sizes.rows[0][0], 2000, 2);  // rho_max_x1km, circular: the 2:1 ellipse
+  EXPECT_NEAR(sizes.rows[0][1], 1000, 1);
+
+  const auto has = [](const std::string& path) { return Contains(Field(&FieldError::path, path)); };
+  scan.positions_m = {1000, 0};
+  scan.family_eccentricities = {0.1};
+  EXPECT_THAT(validate_inspection_scenario(scan, timing, {}),
+              AllOf(has("inspection.positions_m"), has("inspection.family_eccentricities"), has("duration_s")));
+  family.velocity = In::Velocity::kGiven;
+  family.initial_velocity_m_s = {0, 1, 0};
+  family.positions_m = {0, 0, 0};
+  EXPECT_THAT(validate_inspection_scenario(family, timing, {}), AllOf(has("inspection.velocity"), has("inspection.positions_m")));
 }
 
 TEST(InspectionScenario, BadInputNamesTheField) {
