@@ -50,6 +50,7 @@ add_library(orbitlab_engine STATIC
   relative/monte_carlo.cpp
   relative/passive_flight.cpp
   relative/perturbations.cpp
+  relative/continuous_control.cpp
   scenario/attitude_analysis.cpp
   scenario/attitude_scenario.cpp
   scenario/inspection_scenario.cpp

@@ -222,9 +222,8 @@ function buildCharts() {
     holder.dataset.column = column.name;
     plots.append(holder);
     const extras = chartExtras(column.name);
-    const family = view.abscissa?.name === 'altitude' && (column.name.match(/^(accel|t_star)_/) || [])[1];
-    const title = family === 'accel' ? 'mean differential acceleration' : family === 't_star' ? 't* of each disturbance alone'
-      : view.abscissa?.name === 'theta0' && column.name.startsWith('rho_max_') ? 'rho*max (solid), rho*min (dashed)' : column.name;
+    const title = familyOf(column.name)?.title
+      ?? (view.abscissa?.name === 'theta0' && column.name.startsWith('rho_max_') ? 'rho*max (solid), rho*min (dashed)' : column.name);
     const options = {
       title: `${title} [${column.unit}]`,
       width, height: 240,
@@ -244,15 +243,37 @@ function buildCharts() {
 
 // Series drawn with a column: the threshold of (1.5) with a deformation, the with-Moon t* with
 // the t* of a scan.
+const PALETTE = ['#4ea1ff', '#f0b429', '#3fb950', '#f85149', '#d2a8ff', '#56d4dd', '#ff9bce', '#a5d6ff', '#e3b341', '#7ee787'];
+
+// Labels of a continuous-control job's cases (chapter 4): their columns end in _<label>.
+const controlLabels = () => (view.spec?.inspection?.control_cases || []).map((c) => c.label).filter(Boolean);
+
+// Columns drawn together on one chart, carried by the family's first column: a perturbation
+// sweep's accelerations and t* (figs 2.12, 2.13), or one quantity of every control case (LQR
+// against SDRE side by side). null: the column has its own chart.
+function familyOf(name) {
+  const names = view.columns.map((c) => c.name);
+  const sweep = view.abscissa?.name === 'altitude' && (name.match(/^(accel|t_star)_/) || [])[1];
+  if (sweep) {
+    return { title: sweep === 'accel' ? 'mean differential acceleration' : 't* of each disturbance alone',
+      members: names.filter((n) => n.startsWith(`${sweep}_`)) };
+  }
+  const labels = controlLabels();
+  const label = labels.length > 1 && labels.find((l) => name.endsWith(`_${l}`));
+  if (label) {
+    const base = name.slice(0, -(label.length + 1));
+    return { title: `${base}: ${labels.join(' / ')}`, members: labels.map((l) => `${base}_${l}`).filter((n) => names.includes(n)) };
+  }
+  return null;
+}
+
 function chartExtras(name) {
   const names = view.columns.map((c) => c.name);
-  // A perturbation sweep (figs 2.12, 2.13) draws each family on one chart: the first column
-  // of the family carries the others.
-  const family = view.abscissa?.name === 'altitude' && (name.match(/^(accel|t_star)_/) || [])[1];
-  const palette = ['#4ea1ff', '#f0b429', '#3fb950', '#f85149', '#d2a8ff', '#56d4dd', '#ff9bce', '#a5d6ff', '#e3b341', '#7ee787'];
+  const palette = PALETTE;
+  const family = familyOf(name);
   if (family) {
-    return names.map((n, k) => ({ n, k })).filter(({ n }) => n !== name && n.startsWith(`${family}_`))
-      .map(({ n, k }, j) => ({ label: n, stroke: palette[(j + 1) % palette.length], values: () => view.series[k] }));
+    return family.members.filter((n) => n !== name)
+      .map((n, j) => ({ label: n, stroke: palette[(j + 1) % palette.length], values: () => view.series[names.indexOf(n)] }));
   }
   // A size scan (figs 2.8-2.11): rho*max solid and rho*min dashed, one colour per start.
   if (view.abscissa?.name === 'theta0' && name.startsWith('rho_max_')) {
@@ -431,7 +452,8 @@ function drawOsk() {
   const names = view.columns.map((c) => c.name);
   const panel = $('osk-panel');
   // One trajectory (x, y) or a design family (x_<member>, y_<member> for each member).
-  const members = names.includes('x') ? [''] : names.filter((n) => n.startsWith('x_') && names.includes(`y${n.slice(1)}`)).map((n) => n.slice(1));
+  const members = names.includes('x') ? [''] : names.filter((n) => n.startsWith('x_') && names.includes(`y${n.slice(1)}`))
+    .map((n) => n.slice(1)).filter((m) => !/^_(dot|nominal)(_|$)/.test(m));
   const xs = view.series[names.indexOf(`x${members[0] ?? ''}`)], ys = view.series[names.indexOf(`y${members[0] ?? ''}`)];
   if (!view.spec?.inspection || view.abscissa || !xs || !ys) { panel.hidden = true; return; }
   panel.hidden = false;
@@ -491,6 +513,8 @@ function drawOsk() {
   const legend = [];
   members.forEach((m, j) => {
     const colour = palette[j % palette.length];
+    const xm = view.series[names.indexOf(`x_nominal${m}`)], ym = view.series[names.indexOf(`y_nominal${m}`)];
+    if (m && xm && ym) path(xm, ym, '#8a99a8', 1);  // each control case's own nominal
     path(view.series[names.indexOf(`x${m}`)], view.series[names.indexOf(`y${m}`)], colour, 1.2);
     if (m) legend.push([m.slice(1), colour]);
   });
@@ -599,6 +623,8 @@ function onSamples(batch) {
     const names = view.columns.map((c) => c.name);
     const passive = (view.spec?.attitude?.law || 'LAW_PASSIVE') === 'LAW_PASSIVE';
     const defaults = names.includes('gamma') ? (passive ? ['altitude'] : ATTITUDE_PLOTS)
+      : names.includes('u_x') ? ['dx', 'dy', 'u_x', 'u_y']
+      : controlLabels().length > 1 ? ['dx', 'dy', 'u_x', 'u_y'].map((n) => `${n}_${controlLabels()[0]}`)
       : names.includes('deformation') ? ['deformation', 'distance']
       : names.includes('t_star') ? ['t_star']
       : names.some((n) => n.startsWith('delta_y_dot0')) ? names.filter((n) => n.startsWith('delta_y_dot0'))
@@ -641,6 +667,7 @@ async function showSummary(id) {
       return row;
     }));
     $('summary-panel').hidden = false;
+    showCaseTable(result.summary || []);
     const metric = (name) => (result.summary || []).find((m) => m.name === name)?.value;
     if (view.spec?.inspection && metric('rho_max') !== undefined) {
       // (1.6) with the factors of passive_flight.h: 0.8 rho*min .. 1.2 rho*max.
@@ -649,6 +676,32 @@ async function showSummary(id) {
       drawOsk();
     }
   } catch { /* no result: the state line says why */ }
+}
+
+// Chapter 4's tables: one row per metric, one column per control case, as the thesis prints them.
+function showCaseTable(summary) {
+  const table = $('case-table');
+  const labels = controlLabels();
+  table.hidden = labels.length < 2;
+  $('summary-table').hidden = !table.hidden;  // the pivot says it all
+  if (table.hidden) return;
+  const rows = new Map();
+  for (const m of summary) {
+    const label = labels.find((l) => m.name.endsWith(`_${l}`));
+    if (!label) continue;
+    const base = m.name.slice(0, -(label.length + 1));
+    if (!rows.has(base)) rows.set(base, { unit: m.unit, values: {} });
+    rows.get(base).values[label] = Number(m.value);
+  }
+  const cell = (tag, text) => { const c = document.createElement(tag); c.textContent = text; return c; };
+  const head = document.createElement('tr');
+  head.append(cell('th', 'metric'), cell('th', 'unit'), ...labels.map((l) => cell('th', l)));
+  const format = (v) => (v === undefined ? '' : Math.abs(v) !== 0 && (Math.abs(v) < 1e-3 || Math.abs(v) >= 1e5) ? v.toExponential(3) : v.toPrecision(4));
+  table.replaceChildren(head, ...[...rows].map(([base, { unit, values }]) => {
+    const row = document.createElement('tr');
+    row.append(cell('td', base), cell('td', unit === '1' ? '' : unit), ...labels.map((l) => cell('td', format(values[l]))));
+    return row;
+  }));
 }
 
 function showJob(id) {

@@ -12,7 +12,7 @@ namespace orbitlab::relative {
 using Eigen::Vector3d;
 
 double differential_drag_m_s2(double density, double ballistic_difference, double r, double mu) {
-  return -density * (mu / r) * ballistic_difference;  // S1 (1.3): P_y = rho_a V^2 Δσ, V^2 = mu/r
+  return density * (mu / r) * ballistic_difference;  // S1 (1.3), (4.1): P_y = rho_a V^2 Δσ, V^2 = mu/r
 }
 
 MeanDifferentialAccelerations mean_differential_accelerations(const orbit::ForceModel& j2_field,

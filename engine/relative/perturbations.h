@@ -13,8 +13,11 @@
 
 namespace orbitlab::relative {
 
-// (1.3)'s P_y = -rho_a V^2 Δσ (the inspector lags when its ballistic coefficient is the larger),
-// V = sqrt(mu/r): the circular speed, as S1 uses.
+// (1.3), (4.1): P_y = rho_a V^2 Δσ along y, V = sqrt(mu/r) (the circular speed, as S1 uses),
+// Δσ = σ_target - σ_inspector as S1 defines it ("of the target and the inspector"): positive when
+// the target is braked harder and the inspector drifts ahead. The two-channel tables of chapter 4
+// cannot tell the sign (the deviations just change sign); nadir-only control (Table 4.14) works
+// only with this one.
 double differential_drag_m_s2(double density_kg_m3, double ballistic_difference_m2_kg, double r_m, double mu);
 
 struct MeanDifferentialAccelerations {

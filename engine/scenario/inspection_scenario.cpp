@@ -9,6 +9,7 @@
 #include "engine/core/constants.h"
 #include "engine/core/time.h"
 #include "engine/integrate/rk4.h"
+#include "engine/relative/continuous_control.h"
 #include "engine/relative/monte_carlo.h"
 #include "engine/relative/passive_flight.h"
 #include "engine/relative/perturbations.h"
@@ -656,6 +657,129 @@ RunOutcome run_size_scan(const In& in, SampleSink& sink, RunControl& control) {
   return {};
 }
 
+// Chapter 4: every case by relative::run_continuous_control on the job's time grid (NaN after a
+// shorter case's horizon), its columns and metrics suffixed with its label.
+struct ResolvedControlCase {
+  std::string suffix;
+  double r_m = 0, density_kg_m3 = 0;
+  Eigen::Vector4d start;
+  relative::ContinuousControlSettings settings;
+};
+
+ResolvedControlCase resolve_control_case(const In& in, const In::ControlCase& c) {
+  const double mu = relative::kS1EarthMu_m3_s2;
+  ResolvedControlCase out;
+  out.suffix = c.label.empty() ? "" : "_" + c.label;
+  out.r_m = relative::kS1EarthRadius_m + 1e3 * c.perigee_altitude_km.value_or(in.perigee_altitude_km);
+  const Vector3d rho = c.x0_m ? Vector3d(*c.x0_m, 0, 0) : Vector3d(initial_position(in).x(), initial_position(in).y(), 0);
+  const double n = std::sqrt(mu / std::pow(out.r_m, 3));
+  const Vector3d v = relative::energy_matched_velocity({out.r_m, 0, 0, n}, rho, 0, mu);  // (2.8), planar
+  out.start << rho.x(), rho.y(), v.x(), v.y();
+  const In::Control& k = c.control;
+  out.density_kg_m3 = k.density_kg_m3 ? *k.density_kg_m3
+                                      : environment::ExponentialAtmosphere().density_at((out.r_m - relative::kS1EarthRadius_m) / 1e3);
+  relative::ContinuousControlSettings& s = out.settings;
+  s.law = k.law;
+  s.channels = k.channels;
+  s.terminal_weight = k.terminal_weight;
+  s.velocity_weight = k.velocity_weight;
+  s.horizon_s = k.horizon_s;
+  s.resolve_interval_s = k.resolve_count ? k.horizon_s / *k.resolve_count : k.resolve_interval_s;
+  s.step_s = k.step_s;
+  s.drag_m_s2 = relative::differential_drag_m_s2(out.density_kg_m3, k.ballistic_difference_m2_kg, out.r_m, mu);
+  s.max_accel_m_s2 = k.max_accel_m_s2;
+  if (const relative::Thruster* t = k.thruster.empty() ? nullptr : relative::find_thruster(k.thruster)) s.max_accel_m_s2 = t->max_accel_m_s2;
+  s.nadir_only = k.nadir_only;
+  s.controlled = !k.uncontrolled;
+  s.hold_control = !k.continuous_feedback;
+  return out;
+}
+
+std::vector<In::ControlCase> control_cases_of(const In& in) {
+  return in.control_cases.empty() ? std::vector<In::ControlCase>{{}} : in.control_cases;
+}
+
+double longest_horizon(const In& in) {
+  double horizon = 0;
+  for (const In::ControlCase& c : control_cases_of(in)) horizon = std::max(horizon, c.control.horizon_s);
+  return horizon;
+}
+
+RunOutcome run_continuous_control(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const std::vector<In::ControlCase> cases = control_cases_of(in);
+  std::vector<ResolvedControlCase> resolved;
+  for (const auto& c : cases) resolved.push_back(resolve_control_case(in, c));
+  static const char* kColumns[][2] = {{"x", "m"},        {"y", "m"},           {"x_dot", "m/s"},  {"y_dot", "m/s"},
+                                      {"x_nominal", "m"}, {"y_nominal", "m"},  {"dx", "m"},       {"dy", "m"},
+                                      {"dx_dot", "m/s"},  {"dy_dot", "m/s"},   {"u_x", "m/s^2"},  {"u_y", "m/s^2"}};
+  constexpr std::size_t kPerCase = std::size(kColumns);
+  std::vector<ColumnInfo> columns;
+  for (const auto& c : resolved) {
+    for (const auto& [name, unit] : kColumns) columns.push_back({name + c.suffix, unit});
+  }
+  sink.on_columns(columns);
+
+  const double duration = timing.duration_s > 0 ? timing.duration_s : longest_horizon(in);
+  const std::size_t rows = static_cast<std::size_t>(std::floor(duration / timing.sample_interval_s + 1e-9)) + 1;
+  std::vector<std::vector<double>> table(rows, std::vector<double>(columns.size(), NAN));
+  std::vector<relative::ContinuousControlResult> results(cases.size());
+  std::atomic<bool> cancelled{false};
+  const auto run_case = [&](int k) {
+    const ResolvedControlCase& c = resolved[static_cast<std::size_t>(k)];
+    std::size_t next = 0;
+    long steps = 0;
+    results[static_cast<std::size_t>(k)] = relative::run_continuous_control(
+        c.r_m, relative::kS1EarthMu_m3_s2, c.start, c.settings, [&](const relative::ControlSample& s) {
+          if ((++steps % 64 == 0) && (cancelled || control.stop_requested())) {
+            cancelled = true;
+            return false;
+          }
+          while (next < rows && next * timing.sample_interval_s <= s.t_s + 1e-9) {
+            if (std::abs(next * timing.sample_interval_s - s.t_s) < 0.5 * c.settings.step_s) {
+              const Eigen::Vector4d d = s.flight - s.nominal;
+              const double values[kPerCase] = {s.flight[0], s.flight[1], s.flight[2], s.flight[3], s.nominal[0], s.nominal[1],
+                                               d[0],        d[1],        d[2],        d[3],        s.control[0], s.control[1]};
+              std::copy(std::begin(values), std::end(values), table[next].begin() + static_cast<long>(k * kPerCase));
+            }
+            ++next;
+          }
+          return true;
+        });
+  };
+  // Cases two at a time: both cores busy, progress between pairs.
+  for (int begin = 0; begin < static_cast<int>(cases.size()); begin += 2) {
+    const int count = std::min(2, static_cast<int>(cases.size()) - begin);
+    control.parallel_for(count, [&](int j) { run_case(begin + j); });
+    if (cancelled || control.stop_requested()) return {RunStatus::kCancelled, {}};
+    control.on_progress(static_cast<double>(begin + count) / cases.size() * 0.99);
+  }
+  for (std::size_t j = 0; j < rows; ++j) sink.on_sample(j * timing.sample_interval_s, table[j]);
+  control.on_progress(1.0);
+
+  RunOutcome out;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const relative::ContinuousControlResult& r = results[k];
+    const ResolvedControlCase& c = resolved[k];
+    const std::string& l = c.suffix;
+    const std::pair<const char*, double> deviations[] = {{"dx_dot", r.max_deviation[0]}, {"dy_dot", r.max_deviation[1]},
+                                                         {"dx", r.max_deviation[2]},     {"dy", r.max_deviation[3]}};
+    for (const auto& [name, value] : deviations) out.summary.push_back({std::string(name) + "_max" + l, value, name[2] == '_' ? "m/s" : "m"});
+    out.summary.push_back({"u_x_max" + l, r.max_control[0], "m/s^2"});
+    out.summary.push_back({"u_y_max" + l, r.max_control[1], "m/s^2"});
+    const std::pair<const char*, double> terminal[] = {{"dx_dot", r.terminal_deviation[0]}, {"dy_dot", r.terminal_deviation[1]},
+                                                       {"dx", r.terminal_deviation[2]},     {"dy", r.terminal_deviation[3]}};
+    for (const auto& [name, value] : terminal) out.summary.push_back({std::string(name) + "_final" + l, value, name[2] == '_' ? "m/s" : "m"});
+    out.summary.push_back({"delta_v" + l, r.delta_v_m_s, "m/s"});
+    out.summary.push_back({"energy_difference_proxy" + l, r.energy_difference_proxy, "J/kg"});
+    out.summary.push_back({"energy_difference" + l, r.energy_difference, "J/kg"});
+    out.summary.push_back({"drag_accel" + l, c.settings.drag_m_s2, "m/s^2"});
+    out.summary.push_back({"density" + l, c.density_kg_m3, "kg/m^3"});
+    out.summary.push_back({"resolve_interval" + l, c.settings.resolve_interval_s, "s"});
+    out.summary.push_back({"resolves" + l, static_cast<double>(r.resolves), ""});
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTiming& timing, const JobLimits& limits) {
@@ -904,6 +1028,69 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       }
       break;
     }
+    case In::Mode::kContinuousControl: {
+      if (!finite(timing.sample_interval_s) || timing.sample_interval_s <= 0) {
+        errors.push_back({"sample_interval_s", "must be a positive number of seconds"});
+      }
+      if (!finite(timing.duration_s) || timing.duration_s < 0 || timing.duration_s > limits.max_duration_s) {
+        errors.push_back({"duration_s", "0 (the longest horizon) or a positive number of seconds within the server limit"});
+      }
+      if (in.eccentricity != 0) errors.push_back({"inspection.target.eccentricity", "(1.3) needs a circular target"});
+      if (in.control_cases.size() > 50) errors.push_back({"inspection.control_cases", "at most 50 cases"});
+      const auto cases = control_cases_of(in);
+      double steps = 0;
+      for (std::size_t k = 0; k < cases.size(); ++k) {
+        const In::ControlCase& c = cases[k];
+        const bool single = cases.size() == 1 && c.label.empty();
+        const std::string path = single ? "inspection" : "inspection.control_cases[" + std::to_string(k) + "]";
+        const In::Control& ctl = c.control;
+        if (!single && (c.label.empty() || c.label.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_.-") != std::string::npos)) {
+          errors.push_back({path + ".label", "each case needs a label of lower-case letters, digits, '_', '-' and '.'"});
+        }
+        for (std::size_t j = 0; j < k; ++j) {
+          if (cases[j].label == c.label) errors.push_back({path + ".label", "labels must differ"});
+        }
+        if (c.perigee_altitude_km && !(*c.perigee_altitude_km >= 150 && *c.perigee_altitude_km <= 3000)) {
+          errors.push_back({path + ".perigee_altitude_km", "must be in [150, 3000] km"});
+        }
+        if (c.x0_m && !(std::abs(*c.x0_m) > 0 && std::abs(*c.x0_m) <= 1e5)) errors.push_back({path + ".x0_m", "must be non-zero and within 100 km"});
+        if (!(ctl.horizon_s > 0 && ctl.horizon_s <= 10 * 86400.0)) errors.push_back({path + ".control.horizon_s", "must be in (0, 10 days]"});
+        if (!(ctl.step_s > 0 && ctl.step_s <= 60)) errors.push_back({path + ".control.step_s", "must be in (0, 60] s"});
+        if (ctl.resolve_count && (*ctl.resolve_count < 1 || *ctl.resolve_count > 1000000)) {
+          errors.push_back({path + ".control.resolve_count", "must be in [1, 1e6]"});
+        }
+        if (!(ctl.resolve_interval_s > 0)) errors.push_back({path + ".control.resolve_interval_s", "must be positive"});
+        if (!(ctl.terminal_weight > 0 && ctl.terminal_weight < 1e12)) errors.push_back({path + ".control.terminal_weight", "must be in (0, 1e12)"});
+        if (!(ctl.velocity_weight > 0 && ctl.velocity_weight < 1e12)) errors.push_back({path + ".control.velocity_weight", "must be in (0, 1e12)"});
+        if (!(ctl.ballistic_difference_m2_kg >= 0 && ctl.ballistic_difference_m2_kg <= 1)) {
+          errors.push_back({path + ".control.ballistic_difference_m2_kg", "must be in [0, 1] m^2/kg"});
+        }
+        if (ctl.density_kg_m3 && !(*ctl.density_kg_m3 >= 0 && *ctl.density_kg_m3 <= 1e-6)) {
+          errors.push_back({path + ".control.density_kg_m3", "must be in [0, 1e-6] kg/m^3"});
+        }
+        if (!ctl.thruster.empty() && !relative::find_thruster(ctl.thruster)) {
+          std::string names;
+          for (const auto& t : relative::thruster_catalogue()) names += (names.empty() ? "" : ", ") + std::string(t.name);
+          errors.push_back({path + ".control.thruster", "unknown thruster; Table 4.13 lists " + names});
+        }
+        if (ctl.max_accel_m_s2 && !(*ctl.max_accel_m_s2 > 0 && *ctl.max_accel_m_s2 < 1)) {
+          errors.push_back({path + ".control.max_accel_m_s2", "must be in (0, 1) m/s^2"});
+        }
+        if (finite(ctl.horizon_s) && ctl.horizon_s > 0 && ctl.step_s > 0) {
+          const double n_steps = ctl.horizon_s / ctl.step_s;
+          const double interval = ctl.resolve_count ? ctl.horizon_s / *ctl.resolve_count : ctl.resolve_interval_s;
+          const double resolves = interval > 0 ? std::max(1.0, ctl.horizon_s / interval) : 1;
+          // SDRE integrates a prediction and the Riccati equation to t_k at every re-solve.
+          steps += ctl.law == relative::ControlLaw::kSdre && !ctl.uncontrolled ? n_steps + resolves * n_steps : 2 * n_steps;
+        }
+      }
+      if (steps > limits.max_integration_steps) errors.push_back({"inspection.control", "the cases need more integration steps than the server allows"});
+      if (finite(timing.sample_interval_s) && timing.sample_interval_s > 0 &&
+          (timing.duration_s > 0 ? timing.duration_s : longest_horizon(in)) / timing.sample_interval_s > limits.max_samples) {
+        errors.push_back({"sample_interval_s", "gives more samples than the server stores"});
+      }
+      break;
+    }
     case In::Mode::kDesignTable:
       if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
         errors.push_back({"duration_s", "a design table has no simulated time; leave duration_s and sample_interval_s unset"});
@@ -946,6 +1133,7 @@ RunOutcome run_inspection_scenario(const In& in, const JobTiming& timing, Sample
     case In::Mode::kPerturbationSweep: return run_perturbation_sweep(in, timing, sink, control);
     case In::Mode::kDesignFamily: return run_design_family(in, timing, sink, control);
     case In::Mode::kSizeScan: return run_size_scan(in, sink, control);
+    case In::Mode::kContinuousControl: return run_continuous_control(in, timing, sink, control);
   }
   throw std::invalid_argument("unknown inspection mode");
 }

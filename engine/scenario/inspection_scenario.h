@@ -12,7 +12,9 @@
 //  - design family: several nominal trajectories by (1.1) on one time axis, over lists of
 //    eccentricities, theta_0 and starts (figs 2.1, 2.5, 2.6, 2.7);
 //  - size scan: rho*max and rho*min of the nominal trajectory against theta_0 for each start
-//    (figs 2.8-2.11).
+//    (figs 2.8-2.11);
+//  - continuous control: chapter 4's LQR / SDRE against drag on (1.3), one case or several side
+//    by side (Tables 4.1-4.9, 4.12, 4.14).
 // Inputs in km and degrees for the target, m and m/s for the relative state (the thesis's units).
 
 #include <cstdint>
@@ -20,13 +22,14 @@
 #include <string>
 #include <vector>
 
+#include "engine/relative/continuous_control.h"
 #include "engine/scenario/run.h"
 
 namespace orbitlab::scenario {
 
 struct InspectionScenarioInput {
   enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable, kMonteCarlo, kErrorSweep, kPerturbationSweep,
-                    kDesignFamily, kSizeScan };
+                    kDesignFamily, kSizeScan, kContinuousControl };
   enum class SweepQuantity { kX0, kYDot0, kTheta0 };
   enum class Velocity { kEnergyMatched, kHill, kGiven };
   enum class Deformation { kAuto, kCentreDrift, kRevolutionSize };
@@ -73,6 +76,24 @@ struct InspectionScenarioInput {
   // kDesignFamily, kSizeScan: starts as (x, y, z) triples in m (empty: initial_position_m);
   // kDesignFamily also crosses them with these (empty: the target's own value).
   std::vector<double> positions_m, family_eccentricities, family_arg_latitudes_deg;
+  // kContinuousControl: each case resolved (the job's control with the case's fields over it).
+  struct Control {
+    relative::ControlLaw law = relative::ControlLaw::kLqr;
+    relative::ControlChannels channels = relative::ControlChannels::kBoth;
+    double terminal_weight = 1, velocity_weight = 1, horizon_s = 5440;
+    std::optional<int> resolve_count;
+    double resolve_interval_s = 1, step_s = 1, ballistic_difference_m2_kg = 0.0242;
+    std::optional<double> density_kg_m3;  // unset: the exponential atmosphere at the altitude
+    std::string thruster;                 // Table 4.13 name, or empty
+    std::optional<double> max_accel_m_s2;
+    bool nadir_only = false, uncontrolled = false, continuous_feedback = false;
+  };
+  struct ControlCase {
+    std::string label;  // empty for a single unnamed case
+    Control control;
+    std::optional<double> perigee_altitude_km, x0_m;
+  };
+  std::vector<ControlCase> control_cases;
 };
 
 inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";

@@ -128,6 +128,31 @@ scenario::AttitudeScenarioInput attitude_input(const v1::AttitudeScenario& a) {
   return in;
 }
 
+// The job's control with a case's set fields over it (proto3 `optional` presence: MergeFrom
+// copies exactly the fields a case sets).
+scenario::InspectionScenarioInput::Control control_input(const v1::InspectionScenario::ContinuousControl& c) {
+  using Pb = v1::InspectionScenario::ContinuousControl;
+  scenario::InspectionScenarioInput::Control k;
+  k.law = c.law() == Pb::LAW_SDRE ? relative::ControlLaw::kSdre : relative::ControlLaw::kLqr;
+  k.channels = c.channels() == Pb::CHANNELS_X_ONLY   ? relative::ControlChannels::kXOnly
+               : c.channels() == Pb::CHANNELS_Y_ONLY ? relative::ControlChannels::kYOnly
+                                                     : relative::ControlChannels::kBoth;
+  if (c.has_terminal_weight()) k.terminal_weight = c.terminal_weight();
+  if (c.has_velocity_weight()) k.velocity_weight = c.velocity_weight();
+  if (c.has_horizon_s()) k.horizon_s = c.horizon_s();
+  if (c.has_resolve_count()) k.resolve_count = static_cast<int>(std::min(c.resolve_count(), 100000000u));
+  if (c.has_resolve_interval_s()) k.resolve_interval_s = c.resolve_interval_s();
+  if (c.has_step_s()) k.step_s = c.step_s();
+  if (c.has_ballistic_difference_m2_kg()) k.ballistic_difference_m2_kg = c.ballistic_difference_m2_kg();
+  if (c.has_density_kg_m3()) k.density_kg_m3 = c.density_kg_m3();
+  k.thruster = c.thruster();
+  if (c.has_max_accel_m_s2()) k.max_accel_m_s2 = c.max_accel_m_s2();
+  k.nadir_only = c.nadir_only();
+  k.uncontrolled = c.uncontrolled();
+  k.continuous_feedback = c.continuous_feedback();
+  return k;
+}
+
 scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario& a, std::uint64_t seed) {
   using In = scenario::InspectionScenarioInput;
   In in;
@@ -141,6 +166,7 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
     case v1::InspectionScenario::MODE_PERTURBATION_SWEEP: in.mode = In::Mode::kPerturbationSweep; break;
     case v1::InspectionScenario::MODE_DESIGN_FAMILY: in.mode = In::Mode::kDesignFamily; break;
     case v1::InspectionScenario::MODE_SIZE_SCAN: in.mode = In::Mode::kSizeScan; break;
+    case v1::InspectionScenario::MODE_CONTINUOUS_CONTROL: in.mode = In::Mode::kContinuousControl; break;
     default: in.mode = In::Mode::kPassive;
   }
   const auto& t = a.target();
@@ -197,6 +223,17 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
   in.positions_m = list(a.positions_m());
   in.family_eccentricities = list(a.family_eccentricities());
   in.family_arg_latitudes_deg = list(a.family_arg_latitudes_deg());
+  for (const auto& c : a.control_cases()) {
+    v1::InspectionScenario::ContinuousControl merged = a.control();
+    merged.MergeFrom(c.control());
+    In::ControlCase resolved;
+    resolved.label = c.label();
+    resolved.control = control_input(merged);
+    if (c.has_perigee_altitude_km()) resolved.perigee_altitude_km = c.perigee_altitude_km();
+    if (c.has_x0_m()) resolved.x0_m = c.x0_m();
+    in.control_cases.push_back(resolved);
+  }
+  if (a.control_cases().empty() && in.mode == In::Mode::kContinuousControl) in.control_cases.push_back({"", control_input(a.control()), {}, {}});
   return in;
 }
 

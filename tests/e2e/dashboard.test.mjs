@@ -228,6 +228,28 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   await page.close();
 });
 
+test('a chapter-4 control job shows its cases side by side and the thesis-style table', async () => {
+  const page = await newPage();
+  await submitPreset(page, 's1-table-4-7');
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  // One chart per quantity with every case on it: LQR against SDRE for each N.
+  const dx = page.locator('[data-testid=plots] .plot[data-column=dx_lqr_n6]');
+  await dx.waitFor();
+  assert.match(await dx.textContent(), /dx: lqr_n6 \/ sdre_n6.*dx_sdre_n4/s);
+  assert.equal(await page.locator('[data-testid=plots] .plot[data-column=u_x_lqr_n6]').count(), 1);
+  await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.members === '6');
+  // The summary as the thesis prints its tables: metrics by row, cases by column.
+  const table = page.locator('[data-testid=case-table]');
+  await table.waitFor({ state: 'visible' });
+  assert.equal(await table.locator('tr').first().locator('th').count(), 2 + 6);
+  const deltaV = table.locator('tr', { hasText: 'delta_v' }).first();
+  assert.match(await deltaV.textContent(), /m\/s.*0\.06/s);
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-s1-table-4-7.png'), fullPage: true });
+  assert.deepEqual(page.errors, []);
+  await page.close();
+});
+
 test('an invalid spec shows the field errors inline and submits nothing', async () => {
   const page = await newPage();
   await openDashboard(page);

@@ -180,6 +180,12 @@ class GrpcClientTest(unittest.TestCase):
         # Figs 2.12-2.13: drag's t* meets J2's between 400 and 700 km (orbitlab: 532 km).
         self.assertEqual(results["s1-fig-2-12-13"].abscissa.name, "altitude")
         self.assertTrue(400 < summary("s1-fig-2-12-13")["drag_j2_crossover_dsigma0.003"] < 700)
+        # Chapter 4 (rho_a = 6e-12 kg/m^3 at 400 km): Table 4.7's LQR at N = 5 spends 0.41 m/s and
+        # leaves |dE| = 1890; Table 4.14's uncontrolled drift at 400 km gives 1440 m^2/s^2.
+        self.assertAlmostEqual(summary("s1-table-4-7")["delta_v_lqr_n5"], 0.41, delta=0.02)
+        self.assertAlmostEqual(summary("s1-table-4-7")["energy_difference_proxy_lqr_n5"], 1890, delta=0.05 * 1890)
+        self.assertAlmostEqual(summary("s1-table-4-14")["energy_difference_proxy_none_h400"], 1440, delta=0.05 * 1440)
+        self.assertEqual(len(results["s1-table-4-1"].columns), 3 * 12)
         # Figs 2.1, 2.5-2.11: families of trajectories and their sizes against theta0.
         self.assertAlmostEqual(summary("s1-fig-2-1")["rho_max_e0"], 10000, delta=5)
         self.assertEqual(len(results["s1-fig-2-6"].columns), 3 * 8)

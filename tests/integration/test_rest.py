@@ -93,7 +93,8 @@ class RestGatewayTest(unittest.TestCase):
             # cancelled at once so that they do not hold the workers; the validation suite and
             # the client's preset tests check their physics.
             if "attitude" in spec or spec.get("inspection", {}).get("mode") in ("MODE_THETA_SCAN", "MODE_MONTE_CARLO",
-                                                                                      "MODE_PERTURBATION_SWEEP"):
+                                                                                      "MODE_PERTURBATION_SWEEP",
+                                                                                      "MODE_CONTINUOUS_CONTROL"):
                 s.request("POST", f"/v1/jobs/{body['id']}:cancel")
                 long_runs.append(body["id"])
                 continue

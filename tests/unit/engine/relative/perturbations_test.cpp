@@ -30,7 +30,7 @@ TEST(Perturbations, DifferentialDragIsDensityTimesCircularSpeedSquaredTimesDelta
   const double p = differential_drag_m_s2(6.0e-12, 0.0242, r, kS1EarthMu_m3_s2);
   // 6e-12 * (398600.4418e9 / 6771e3) * 0.0242 = 8.548e-6: physics.md's "about 8.6e-6 m/s^2" for
   // the chapter-4 case.
-  EXPECT_NEAR(p, -8.548e-6, 0.001e-6);
+  EXPECT_NEAR(p, 8.548e-6, 0.001e-6);
   EXPECT_DOUBLE_EQ(differential_drag_m_s2(6.0e-12, 2 * 0.0242, r, kS1EarthMu_m3_s2), 2 * p);
 }
 
@@ -44,7 +44,7 @@ TEST(Perturbations, PlanarDragTStarMatchesTheHcwCentreDrift) {
   const Vector3d rho(500, 0, 0);
   const Vector3d v = energy_matched_velocity(target, rho, 0, mu);
   const Eigen::Vector4d start(rho.x(), rho.y(), v.x(), v.y());
-  for (const double f : {-1e-6, -1e-7}) {
+  for (const double f : {1e-6, -1e-7}) {
     const PlanarDragFlightResult res = run_planar_drag_flight(r, mu, start, f, 0.05, 1.0, 30 * 86400.0);
     ASSERT_TRUE(res.t_star_s.has_value());
     EXPECT_NEAR(res.rho_max_m, 1000, 1);

@@ -1,0 +1,184 @@
+#include "engine/relative/continuous_control.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "engine/integrate/rk4.h"
+#include "engine/relative/inspection.h"
+
+namespace orbitlab::relative {
+
+namespace {
+
+using Eigen::Matrix4d;
+using Eigen::Vector2d;
+using Eigen::Vector4d;
+using InputMatrix = Eigen::Matrix<double, 4, 2>;
+
+// B of (4.2) in ΔX order; a channel the spacecraft lacks is a zero column (its u is then 0).
+InputMatrix input_matrix(ControlChannels channels) {
+  InputMatrix b = InputMatrix::Zero();
+  if (channels != ControlChannels::kYOnly) b(0, 0) = 1;
+  if (channels != ControlChannels::kXOnly) b(1, 1) = 1;
+  return b;
+}
+
+// ΔX = (Δx', Δy', Δx, Δy) from two (x, y, x', y') states.
+Vector4d deviation(const Vector4d& flight, const Vector4d& nominal) {
+  const Vector4d d = flight - nominal;
+  return {d[2], d[3], d[0], d[1]};
+}
+
+// (4.6), (4.11) with R = I: dk/dt = -kA - A^T k + k B B^T k (k symmetric).
+Matrix4d riccati_rate(const Matrix4d& k, const Matrix4d& a, const InputMatrix& b) {
+  const Matrix4d ka = k * a;
+  const InputMatrix kb = k * b;
+  return -ka - ka.transpose() + kb * kb.transpose();
+}
+
+// One RK4 step of the Riccati equation backward, from k(t) to k(t - h); A at t and at t - h, at
+// the half step their mean.
+Matrix4d riccati_step_back(const Matrix4d& k, const Matrix4d& a_end, const Matrix4d& a_start, const InputMatrix& b,
+                           double h) {
+  const Matrix4d a_mid = 0.5 * (a_end + a_start);
+  const Matrix4d k1 = riccati_rate(k, a_end, b);
+  const Matrix4d k2 = riccati_rate(k - 0.5 * h * k1, a_mid, b);
+  const Matrix4d k3 = riccati_rate(k - 0.5 * h * k2, a_mid, b);
+  const Matrix4d k4 = riccati_rate(k - h * k3, a_start, b);
+  return k - (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
+}
+
+}  // namespace
+
+std::span<const Thruster> thruster_catalogue() {
+  static constexpr Thruster kTable413[] = {
+      {"HT", 10e-3, 2.2e-3},    {"RIT 10 EVO", 5e-3, 1.1e-3}, {"BIT-3", 1.15e-3, 0.25e-3},
+      {"CHT", 1e-3, 0.22e-3},   {"U-M1", 0.78e-3, 0.17e-3},  {"BET-1mN", 0.7e-3, 0.02e-3},
+  };
+  return kTable413;
+}
+
+const Thruster* find_thruster(std::string_view name) {
+  for (const Thruster& t : thruster_catalogue()) {
+    if (t.name == name) return &t;
+  }
+  return nullptr;
+}
+
+Matrix4d lqr_deviation_matrix(double w) {
+  Matrix4d a = Matrix4d::Zero();
+  a(0, 1) = 2 * w;
+  a(0, 2) = 3 * w * w;
+  a(1, 0) = -2 * w;
+  a(2, 0) = 1;
+  a(3, 1) = 1;
+  return a;
+}
+
+Matrix4d sdre_deviation_matrix(double r, double w, double x, double y) {
+  const double c = w * w - w * w * r * r * r / std::pow((r + x) * (r + x) + y * y, 1.5);  // S1 (4.7')
+  Matrix4d a = Matrix4d::Zero();
+  a(0, 1) = 2 * w;
+  a(0, 2) = c;
+  a(1, 0) = -2 * w;
+  a(1, 3) = c;
+  a(2, 0) = 1;
+  a(3, 1) = 1;
+  return a;
+}
+
+ContinuousControlResult run_continuous_control(double r, double mu, const Vector4d& start,
+                                               const ContinuousControlSettings& s,
+                                               const std::function<bool(const ControlSample&)>& on_step,
+                                               const std::function<Vector4d(int)>& estimate_error) {
+  if (!(r > 0) || !(s.horizon_s > 0) || !(s.step_s > 0) || !(s.resolve_interval_s > 0)) {
+    throw std::invalid_argument("continuous control needs a positive radius, horizon, step and re-solve interval");
+  }
+  const double n = std::sqrt(mu / (r * r * r));
+  std::vector<double> grid = {0};
+  while (grid.back() < s.horizon_s) grid.push_back(std::min(s.horizon_s, grid.back() + s.step_s));
+  if (s.horizon_s - grid[grid.size() - 2] < 1e-9 * s.step_s) grid.erase(grid.end() - 2);
+  const int last = static_cast<int>(grid.size()) - 1;
+
+  const InputMatrix b = input_matrix(s.channels);
+  Matrix4d terminal = Matrix4d::Zero();
+  terminal.diagonal() << s.velocity_weight, s.velocity_weight, 1, 1;
+  terminal *= s.terminal_weight;  // k(t_k) = K F
+  // LQR's k(t) is the same on every [t_i, t_k] (A is constant): one backward pass serves all.
+  std::vector<Matrix4d> lqr_gain;
+  if (s.controlled && s.law == ControlLaw::kLqr) {
+    const Matrix4d a = lqr_deviation_matrix(n);
+    lqr_gain.assign(grid.size(), terminal);
+    for (int j = last; j > 0; --j) lqr_gain[j - 1] = riccati_step_back(lqr_gain[j], a, a, b, grid[j] - grid[j - 1]);
+  }
+
+  const auto free_flight = [&](double drag) {
+    return [&, drag](double, const Vector4d& y) { return planar_drag_derivative(y, r, n, drag, Vector2d::Zero()); };
+  };
+  const auto nominal_rate = free_flight(0);
+  const auto uncontrolled_rate = free_flight(s.drag_m_s2);
+
+  ContinuousControlResult result;
+  Vector4d flight = start, nominal = start;
+  Vector2d u = Vector2d::Zero();
+  int next_resolve = 0;
+  Matrix4d gain = Matrix4d::Zero();
+  const auto law_output = [&](const Vector4d& dx) {
+    Vector2d out = -b.transpose() * gain * dx;  // (4.5), (4.10)
+    if (s.nadir_only) out[0] = std::min(out[0], 0.0);
+    if (s.max_accel_m_s2) out = out.cwiseMax(-*s.max_accel_m_s2).cwiseMin(*s.max_accel_m_s2);
+    return out;
+  };
+  const auto track = [&](const Vector4d& d) {
+    result.max_deviation = result.max_deviation.cwiseMax(d.cwiseAbs());
+  };
+  track(deviation(flight, nominal));
+  for (int j = 0; j < last; ++j) {
+    // Re-solve at the first step boundary at or after i Δt; hold u until the next one.
+    if (s.controlled && grid[j] >= next_resolve * s.resolve_interval_s - 1e-9 * s.step_s) {
+      Vector4d estimate = deviation(flight, nominal);
+      if (estimate_error) estimate += estimate_error(next_resolve);
+      Matrix4d k;
+      if (s.law == ControlLaw::kLqr) {
+        k = lqr_gain[j];
+      } else {
+        // SDRE: the flight predicted without control from now to t_k gives A(ΔX*) on the grid.
+        std::vector<Matrix4d> a(grid.size(), Matrix4d::Zero());
+        Vector4d predicted = flight;
+        a[j] = sdre_deviation_matrix(r, n, predicted[0], predicted[1]);
+        for (int m = j; m < last; ++m) {
+          predicted = integrate::rk4_step(uncontrolled_rate, grid[m], predicted, grid[m + 1] - grid[m]);
+          a[m + 1] = sdre_deviation_matrix(r, n, predicted[0], predicted[1]);
+        }
+        k = terminal;
+        for (int m = last; m > j; --m) k = riccati_step_back(k, a[m], a[m - 1], b, grid[m] - grid[m - 1]);
+      }
+      gain = k;
+      u = law_output(estimate);
+      ++result.resolves;
+      ++next_resolve;
+      while (next_resolve * s.resolve_interval_s <= grid[j] + 1e-9 * s.step_s) ++next_resolve;
+    }
+    if (s.controlled && !s.hold_control && result.resolves > 0) u = law_output(deviation(flight, nominal));
+    if (on_step && j == 0 && !on_step({grid[0], flight, nominal, u})) return result;
+    const double h = grid[j + 1] - grid[j];
+    const auto controlled_rate = [&](double, const Vector4d& y) { return planar_drag_derivative(y, r, n, s.drag_m_s2, u); };
+    flight = integrate::rk4_step(controlled_rate, grid[j], flight, h);
+    nominal = integrate::rk4_step(nominal_rate, grid[j], nominal, h);
+    if (!flight.allFinite()) throw std::runtime_error("continuous control: the state became non-finite");
+    result.delta_v_m_s += u.norm() * h;
+    result.max_control = result.max_control.cwiseMax(u.cwiseAbs());
+    track(deviation(flight, nominal));
+    if (on_step && !on_step({grid[j + 1], flight, nominal, u})) return result;
+  }
+  result.terminal_deviation = deviation(flight, nominal).cwiseAbs();
+  const TargetPolar target{r, 0, 0, n};
+  const RelativeState final_state{Eigen::Vector3d(flight[0], flight[1], 0), Eigen::Vector3d(flight[2], flight[3], 0)};
+  result.energy_difference = inspector_energy(target, final_state, mu) - target_energy(target, mu);
+  result.energy_difference_proxy = 2 * (mu / (r * r)) * result.terminal_deviation[2];
+  return result;
+}
+
+}  // namespace orbitlab::relative

@@ -1,0 +1,107 @@
+#include "engine/relative/continuous_control.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "engine/relative/inspection.h"
+
+namespace orbitlab::relative {
+namespace {
+
+constexpr double kMu = kS1EarthMu_m3_s2;
+const double kR = kS1EarthRadius_m + 400e3;
+const double kN = std::sqrt(kMu / (kR * kR * kR));
+
+Eigen::Vector4d matched_start(double x0) {
+  const Eigen::Vector3d v = energy_matched_velocity({kR, 0, 0, kN}, {x0, 0, 0}, 0, kMu);
+  return {x0, 0, v.x(), v.y()};
+}
+
+// Without drag the flight is the nominal: no deviation, no control, no energy difference.
+TEST(ContinuousControl, WithoutDragTheNominalNeedsNoControl) {
+  ContinuousControlSettings s;
+  s.law = ControlLaw::kSdre;
+  s.resolve_interval_s = 544;
+  const ContinuousControlResult r = run_continuous_control(kR, kMu, matched_start(5000), s);
+  EXPECT_LT(r.max_deviation.norm(), 1e-9);
+  EXPECT_LT(r.delta_v_m_s, 1e-12);
+  EXPECT_NEAR(r.energy_difference, 0, 1e-6);
+  EXPECT_EQ(r.resolves, 10);
+}
+
+// Uncontrolled, a constant along-track P_y moves the HCW ellipse's radial position by
+// x(t) = (2 P_y / n)(t - sin(n t)/n) from a closed start (4.1); (1.3) at 5 km agrees to 1 %,
+// and S1's |ΔE| proxy is 2 (mu/r^2) |Δx(t_k)|.
+TEST(ContinuousControl, UncontrolledDriftIsTheHcwResponseToConstantDrag) {
+  ContinuousControlSettings s;
+  s.controlled = false;
+  s.drag_m_s2 = 8.55e-6;
+  const ContinuousControlResult r = run_continuous_control(kR, kMu, matched_start(5000), s);
+  const double t = s.horizon_s;
+  const double expected = 2 * s.drag_m_s2 / kN * (t - std::sin(kN * t) / kN);
+  EXPECT_NEAR(r.terminal_deviation[2] / expected, 1.0, 0.01);
+  EXPECT_NEAR(r.energy_difference_proxy, 2 * kMu / (kR * kR) * r.terminal_deviation[2], 1e-9);
+  EXPECT_EQ(r.delta_v_m_s, 0);
+  EXPECT_EQ(r.resolves, 0);
+  // The true energy difference is the work of the drag: P_y V t.
+  EXPECT_NEAR(r.energy_difference / (s.drag_m_s2 * std::sqrt(kMu / kR) * t), 1.0, 0.02);
+}
+
+// The control law obeys the spacecraft: a missing channel stays zero, nadir-only never pushes
+// outward, a thrust limit caps every channel.
+TEST(ContinuousControl, ChannelsDirectionAndLimitsAreObeyed) {
+  ContinuousControlSettings s;
+  s.terminal_weight = 1e-4;
+  s.velocity_weight = 1e4;
+  s.drag_m_s2 = 8.55e-6;
+  s.resolve_interval_s = 60;
+  double max_ux = -1, max_uy = 0, min_ux = 1;
+  const auto watch = [&](const ControlSample& c) {
+    max_ux = std::max(max_ux, c.control[0]);
+    min_ux = std::min(min_ux, c.control[0]);
+    max_uy = std::max(max_uy, std::abs(c.control[1]));
+    return true;
+  };
+  s.channels = ControlChannels::kXOnly;
+  s.nadir_only = true;
+  s.max_accel_m_s2 = 0.17e-3;
+  const ContinuousControlResult r = run_continuous_control(kR, kMu, matched_start(5000), s, watch);
+  EXPECT_EQ(max_uy, 0.0);
+  EXPECT_LE(max_ux, 0.0);
+  EXPECT_GE(min_ux, -0.17e-3);
+  EXPECT_LT(min_ux, 0.0);  // it did fire
+  EXPECT_GT(r.delta_v_m_s, 0);
+}
+
+// Re-solving every step, holding u for a step or recomputing it from the current deviation are
+// the same law to within a few per cent; re-solving rarely (N = 5) costs more delta-V.
+TEST(ContinuousControl, HoldingTheControlMattersOnlyWhenReSolvingRarely) {
+  ContinuousControlSettings s;
+  s.drag_m_s2 = 8.55e-6;
+  const ContinuousControlResult held = run_continuous_control(kR, kMu, matched_start(5000), s);
+  s.hold_control = false;
+  const ContinuousControlResult fed = run_continuous_control(kR, kMu, matched_start(5000), s);
+  EXPECT_NEAR(fed.delta_v_m_s / held.delta_v_m_s, 1.0, 0.02);
+  s.hold_control = true;
+  s.resolve_interval_s = s.horizon_s / 5;
+  const ContinuousControlResult rare = run_continuous_control(kR, kMu, matched_start(5000), s);
+  EXPECT_GT(rare.delta_v_m_s, 3 * held.delta_v_m_s);
+  EXPECT_EQ(rare.resolves, 5);
+}
+
+TEST(ContinuousControl, DeviationMatricesAndThrusterCatalogue) {
+  const Eigen::Matrix4d lqr = lqr_deviation_matrix(kN);
+  EXPECT_DOUBLE_EQ(lqr(0, 2), 3 * kN * kN);  // HCW's gravity-gradient term
+  // SDRE as printed: θ'^2 - θ'^2 r^3/|r_pred|^3, zero on the target and about 3 θ'^2 x/r off it.
+  EXPECT_NEAR(sdre_deviation_matrix(kR, kN, 0, 0)(0, 2), 0, 1e-20);
+  EXPECT_NEAR(sdre_deviation_matrix(kR, kN, 1000, 0)(1, 3) / (3 * kN * kN * 1000 / kR), 1.0, 1e-3);
+  ASSERT_NE(find_thruster("CHT"), nullptr);
+  EXPECT_DOUBLE_EQ(find_thruster("CHT")->max_accel_m_s2, 0.22e-3);
+  EXPECT_NEAR(find_thruster("HT")->thrust_N / 4.5, find_thruster("HT")->max_accel_m_s2, 0.03e-3);  // printed to 2 digits
+  EXPECT_EQ(find_thruster("warp drive"), nullptr);
+  EXPECT_EQ(thruster_catalogue().size(), 6u);
+}
+
+}  // namespace
+}  // namespace orbitlab::relative

@@ -1,0 +1,200 @@
+// Seed 001 chapter 4: continuous control of the inspector against differential drag, a 3U
+// CubeSat about the ISS (Δσ = 0.0242 m^2/kg), rho0 = (5 km, 0) with (2.8), t_k = 5440 s, (1.3) by
+// RK4 with h = 1 s. The thesis does not print the density; with rho_a = 6.0e-12 kg/m^3 at 400 km,
+// 3.5e-11 at 300 km and 1.5e-12 at 500 km (one value per altitude, fitted to two digits) the
+// tables reproduce. Tolerances: 6 % where the fitted density (≈3 %) and the printed digits
+// (2-3) are all that differ; 10 % for Table 4.1's longer horizons; 35 % for SDRE at 500 km,
+// whose rows want a density nearer 1.3e-12 than the 1.5e-12 that fits LQR's.
+// Not compared (S1's own inconsistencies, see physics.md): Table 4.1's and the N = 6 terminal
+// rows, Table 4.9's SDRE columns for 2 and 10 km, Tables 4.12 and 4.14 beyond their rankings.
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "engine/relative/continuous_control.h"
+#include "engine/relative/inspection.h"
+#include "engine/relative/perturbations.h"
+
+namespace orbitlab::relative {
+namespace {
+
+constexpr double kMu = kS1EarthMu_m3_s2;
+
+double density_at(double h_km) { return h_km == 300 ? 3.5e-11 : h_km == 400 ? 6.0e-12 : 1.5e-12; }
+
+struct Case {
+  ControlLaw law = ControlLaw::kLqr;
+  double altitude_km = 400;
+  double x0_m = 5000;
+  double terminal_weight = 1e-4, velocity_weight = 1e4;
+  double resolve_interval_s = 5440.0 / 5;
+  double horizon_s = 5440;
+  ControlChannels channels = ControlChannels::kBoth;
+  bool nadir_only = false;
+  std::optional<double> max_accel;
+};
+
+ContinuousControlResult run(const Case& c) {
+  const double r = kS1EarthRadius_m + c.altitude_km * 1e3;
+  const double n = std::sqrt(kMu / (r * r * r));
+  const Eigen::Vector3d v = energy_matched_velocity({r, 0, 0, n}, {c.x0_m, 0, 0}, 0, kMu);
+  ContinuousControlSettings s;
+  s.law = c.law;
+  s.channels = c.channels;
+  s.terminal_weight = c.terminal_weight;
+  s.velocity_weight = c.velocity_weight;
+  s.resolve_interval_s = c.resolve_interval_s;
+  s.horizon_s = c.horizon_s;
+  s.drag_m_s2 = differential_drag_m_s2(density_at(c.altitude_km), 0.0242, r, kMu);
+  s.nadir_only = c.nadir_only;
+  s.max_accel_m_s2 = c.max_accel;
+  return run_continuous_control(r, kMu, {c.x0_m, 0, v.x(), v.y()}, s);
+}
+
+// |Δx|max, |Δy|max (m), V_x (m/s), |ΔE(t_k)| (S1's, the proxy 2 (mu/r^2)|Δx(t_k)|, m^2/s^2).
+struct Printed {
+  double dx_max, dy_max, delta_v, energy;
+};
+
+void expect_printed(const ContinuousControlResult& r, const Printed& p, double tolerance, const std::string& what) {
+  EXPECT_NEAR(r.max_deviation[2] / p.dx_max, 1, tolerance) << what << " |dx|max " << r.max_deviation[2];
+  EXPECT_NEAR(r.max_deviation[3] / p.dy_max, 1, tolerance) << what << " |dy|max " << r.max_deviation[3];
+  // V_x is printed to two digits: allow the rounding on top.
+  EXPECT_NEAR(r.delta_v_m_s, p.delta_v, tolerance * p.delta_v + 0.005) << what << " V_x";
+  if (p.energy > 0) EXPECT_NEAR(r.energy_difference_proxy / p.energy, 1, tolerance) << what << " |dE| " << r.energy_difference_proxy;
+}
+
+TEST(S1Table47, LqrAgainstSdreAtEachReSolveInterval) {
+  const struct {
+    int n;
+    Printed lqr, sdre;
+  } rows[] = {{6, {7.7, 16.2, 0.07, 0}, {36.2, 86.2, 0.37, 0}},
+              {5, {109, 33.7, 0.41, 1890}, {38.6, 108, 0.54, 340}},
+              {4, {556, 270, 1.39, 9660}, {38.3, 145, 0.62, 580}}};
+  double previous_lqr_cost = 0;
+  for (const auto& row : rows) {
+    Case c;
+    c.resolve_interval_s = 5440.0 / row.n;
+    const ContinuousControlResult lqr = run(c);
+    c.law = ControlLaw::kSdre;
+    const ContinuousControlResult sdre = run(c);
+    expect_printed(lqr, row.lqr, 0.06, "LQR N=" + std::to_string(row.n));
+    expect_printed(sdre, row.sdre, 0.06, "SDRE N=" + std::to_string(row.n));
+    // Re-solving more rarely costs LQR more (Table 4.2's finding).
+    EXPECT_GT(lqr.delta_v_m_s, previous_lqr_cost);
+    previous_lqr_cost = lqr.delta_v_m_s;
+    if (row.n < 6) EXPECT_LT(sdre.energy_difference_proxy, lqr.energy_difference_proxy / 5);
+  }
+}
+
+TEST(S1Table48, LowerOrbitsCostMoreAndSdreCutsTheEnergyDifference) {
+  const struct {
+    double h;
+    Printed lqr, sdre;
+    double sdre_tolerance;
+  } rows[] = {{300, {684, 225, 2.52, 12240}, {226, 668, 3.29, 2190}, 0.06},
+              {400, {109, 33.7, 0.41, 1890}, {38.5, 108, 0.54, 340}, 0.06},
+              {500, {24.2, 7, 0.09, 410}, {8.6, 22.9, 0.1, 70}, 0.35}};
+  double previous_lqr = 1e9, previous_sdre = 1e9;
+  for (const auto& row : rows) {
+    Case c;
+    c.altitude_km = row.h;
+    const ContinuousControlResult lqr = run(c);
+    c.law = ControlLaw::kSdre;
+    const ContinuousControlResult sdre = run(c);
+    expect_printed(lqr, row.lqr, 0.06, "LQR " + std::to_string(row.h));
+    expect_printed(sdre, row.sdre, row.sdre_tolerance, "SDRE " + std::to_string(row.h));
+    EXPECT_LT(lqr.delta_v_m_s, previous_lqr);
+    EXPECT_LT(sdre.delta_v_m_s, previous_sdre);
+    previous_lqr = lqr.delta_v_m_s;
+    previous_sdre = sdre.delta_v_m_s;
+    // "SDRE lowers the energy difference more than 5 times" (orbitlab: 5.5, 5.2, 4.8).
+    EXPECT_GT(lqr.energy_difference_proxy / sdre.energy_difference_proxy, 4.5) << row.h;
+  }
+}
+
+TEST(S1Table41, LqrCostScalesWithTheHorizon) {
+  const Printed rows[] = {{4.5, 6.6, 0.06, 0}, {31.2, 169.4, 0.12, 0}, {59.4, 360.2, 0.18, 0}};
+  double first = 0;
+  for (int j = 1; j <= 3; ++j) {
+    Case c;
+    c.terminal_weight = c.velocity_weight = 1;  // section 4.1.1's K = f = 1
+    c.resolve_interval_s = 1;
+    c.horizon_s = 5440.0 * j;
+    const ContinuousControlResult r = run(c);
+    expect_printed(r, rows[j - 1], 0.10, "t_k = " + std::to_string(j) + " periods");
+    if (j == 1) first = r.delta_v_m_s;
+    EXPECT_NEAR(r.delta_v_m_s / first, j, 0.05 * j);
+  }
+}
+
+// Tables 4.5, 4.6: a larger K lowers |ΔE(t_k)| and raises V_x, for both laws (SDRE re-solved every
+// second costs 5 s a case: two of its five columns).
+TEST(S1Tables45And46, LargerTerminalWeightLowersTheEnergyDifferenceAndCostsMore) {
+  double previous_energy = 0, previous_cost = 0;
+  for (double k : {1e-8, 1e-7, 1e-6, 1e-5, 1e-4}) {
+    Case c;
+    c.terminal_weight = k;
+    c.resolve_interval_s = 1;
+    const ContinuousControlResult r = run(c);
+    if (previous_energy > 0) EXPECT_LT(r.energy_difference_proxy, previous_energy) << k;
+    EXPECT_GT(r.delta_v_m_s, previous_cost * (1 - 1e-9)) << k;
+    previous_energy = r.energy_difference_proxy;
+    previous_cost = r.delta_v_m_s;
+  }
+  Case c;
+  c.law = ControlLaw::kSdre;
+  c.resolve_interval_s = 1;
+  c.terminal_weight = 1e-7;
+  const ContinuousControlResult loose = run(c);
+  c.terminal_weight = 1e-4;
+  const ContinuousControlResult tight = run(c);
+  expect_printed(tight, {28.9, 57.3, 0.28, 0}, 0.06, "Table 4.6 K = 1e-4");
+  EXPECT_LT(tight.energy_difference_proxy, 0.01 * loose.energy_difference_proxy);
+  EXPECT_GT(tight.delta_v_m_s, loose.delta_v_m_s);
+}
+
+// Table 4.12's finding: u_x alone keeps the trajectory better than u_y alone. (Its printed values
+// are not reproduced: orbitlab's u_x-only deviations are 10-100 times larger.)
+TEST(S1Table412, RadialControlAloneBeatsAlongTrackControlAlone) {
+  for (int n : {6, 5, 4}) {
+    Case c;
+    c.law = ControlLaw::kSdre;
+    c.resolve_interval_s = 5440.0 / n;
+    c.channels = ControlChannels::kXOnly;
+    const ContinuousControlResult ux = run(c);
+    c.channels = ControlChannels::kYOnly;
+    const ContinuousControlResult uy = run(c);
+    EXPECT_EQ(ux.max_control[1], 0.0);
+    EXPECT_EQ(uy.max_control[0], 0.0);
+    EXPECT_LT(ux.energy_difference_proxy, 0.5 * uy.energy_difference_proxy) << n;
+  }
+}
+
+// Table 4.14 at 300 km: one nadir-pointing thruster of Table 4.13; the delta-V follows the
+// thruster's acceleration limit as printed (1.7, 0.7, 0.6, 0.1 m/s; 15 %, the last printed to one
+// digit) and the strongest ones lower |ΔE| below the uncontrolled 8410.
+TEST(S1Table414, NadirOnlyThrustersAt300Km) {
+  const struct {
+    const char* name;
+    double delta_v;
+  } rows[] = {{"RIT 10 EVO", 1.7}, {"CHT", 0.7}, {"U-M1", 0.6}, {"BET-1mN", 0.1}};
+  Case c;
+  c.altitude_km = 300;
+  c.law = ControlLaw::kSdre;
+  c.channels = ControlChannels::kXOnly;
+  c.nadir_only = true;
+  double previous = 1e9;
+  for (const auto& row : rows) {
+    c.max_accel = find_thruster(row.name)->max_accel_m_s2;
+    const ContinuousControlResult r = run(c);
+    EXPECT_NEAR(r.delta_v_m_s / row.delta_v, 1, 0.15) << row.name;
+    EXPECT_LT(r.delta_v_m_s, previous);
+    EXPECT_LT(r.energy_difference_proxy, 8410) << row.name;
+    previous = r.delta_v_m_s;
+  }
+}
+
+}  // namespace
+}  // namespace orbitlab::relative
