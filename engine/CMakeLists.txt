@@ -51,6 +51,7 @@ add_library(orbitlab_engine STATIC
   relative/passive_flight.cpp
   relative/perturbations.cpp
   relative/continuous_control.cpp
+  relative/impulse_correction.cpp
   scenario/attitude_analysis.cpp
   scenario/attitude_scenario.cpp
   scenario/inspection_scenario.cpp

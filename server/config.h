@@ -15,7 +15,7 @@ struct ServerConfig {
   std::filesystem::path web_root;  // default: the dashboard built next to the binary
   unsigned workers = 0;            // 0: one per core
   std::size_t queue_capacity = 256;
-  double max_duration_s = 200.0 * 86400.0;
+  double max_duration_s = 400.0 * 86400.0;  // a year of maintenance and more
   std::size_t max_samples = 200000;
   std::uint32_t max_attempts = 3;
   std::size_t max_body_bytes = 1 << 20;

@@ -21,7 +21,8 @@ add_executable(engine_unit_tests
   unit/engine/relative/passive_flight_test.cpp
   unit/engine/relative/monte_carlo_test.cpp
   unit/engine/relative/perturbations_test.cpp
-  unit/engine/relative/continuous_control_test.cpp)
+  unit/engine/relative/continuous_control_test.cpp
+  unit/engine/relative/impulse_correction_test.cpp)
 target_link_libraries(engine_unit_tests PRIVATE orbitlab_engine GTest::gmock GTest::gtest_main)
 target_compile_definitions(engine_unit_tests PRIVATE ORBITLAB_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(engine_unit_tests PROPERTIES LABELS unit)
@@ -75,6 +76,7 @@ add_executable(validation_tests
   validation/s1_monte_carlo_test.cpp
   validation/s1_perturbations_test.cpp
   validation/s1_shapes_test.cpp
-  validation/s1_control_test.cpp)
+  validation/s1_control_test.cpp
+  validation/s1_corrections_test.cpp)
 target_link_libraries(validation_tests PRIVATE orbitlab_engine GTest::gtest_main)
 gtest_discover_tests(validation_tests PROPERTIES LABELS validation)

@@ -245,8 +245,10 @@ function buildCharts() {
 // the t* of a scan.
 const PALETTE = ['#4ea1ff', '#f0b429', '#3fb950', '#f85149', '#d2a8ff', '#56d4dd', '#ff9bce', '#a5d6ff', '#e3b341', '#7ee787'];
 
-// Labels of a continuous-control job's cases (chapter 4): their columns end in _<label>.
-const controlLabels = () => (view.spec?.inspection?.control_cases || []).map((c) => c.label).filter(Boolean);
+// Labels of a continuous-control (chapter 4) or impulse-maintenance (chapter 3) job's cases:
+// their columns and metrics end in _<label>.
+const controlLabels = () => [...(view.spec?.inspection?.control_cases || []), ...(view.spec?.inspection?.maintenance_cases || [])]
+  .map((c) => c.label).filter(Boolean);
 
 // Columns drawn together on one chart, carried by the family's first column: a perturbation
 // sweep's accelerations and t* (figs 2.12, 2.13), or one quantity of every control case (LQR
@@ -511,12 +513,31 @@ function drawOsk() {
   if (xn && yn) path(xn, yn, '#8a99a8', 1);  // the nominal (1.1) beside the perturbed flight
   const palette = ['#4ea1ff', '#f0b429', '#3fb950', '#f85149', '#d2a8ff', '#56d4dd', '#ff9bce', '#a5d6ff', '#e3b341', '#7ee787'];
   const legend = [];
+  // Chapter 3: a ring where the ΔV used grows (the first sample after an impulse), with its ΔV.
+  let impulses = 0;
+  const markImpulses = (m, colour) => {
+    const used = view.series[names.indexOf(`delta_v_used${m}`)];
+    const mx = view.series[names.indexOf(`x${m}`)], my = view.series[names.indexOf(`y${m}`)];
+    if (!used) return 0;
+    let count = 0;
+    for (let k = 1; k < used.length; k++) {
+      if (used[k] == null || used[k - 1] == null || !(used[k] > used[k - 1] + 1e-9)) continue;
+      ctx.strokeStyle = '#f85149';
+      ctx.lineWidth = 1.5;
+      ctx.beginPath(); ctx.arc(px(my[k]), py(mx[k]), 5, 0, 2 * Math.PI); ctx.stroke();
+      ctx.fillStyle = colour;
+      ctx.fillText(`${(used[k] - used[k - 1]).toFixed(2)} m/s`, px(my[k]) + 7, py(mx[k]) - 7);
+      count++;
+    }
+    return count;
+  };
   members.forEach((m, j) => {
     const colour = palette[j % palette.length];
     const xm = view.series[names.indexOf(`x_nominal${m}`)], ym = view.series[names.indexOf(`y_nominal${m}`)];
     if (m && xm && ym) path(xm, ym, '#8a99a8', 1);  // each control case's own nominal
     path(view.series[names.indexOf(`x${m}`)], view.series[names.indexOf(`y${m}`)], colour, 1.2);
     if (m) legend.push([m.slice(1), colour]);
+    impulses += markImpulses(m, colour);
   });
   legend.forEach(([label, colour], j) => {
     ctx.fillStyle = colour;
@@ -531,6 +552,7 @@ function drawOsk() {
   }
   canvas.dataset.points = String(xs.length);
   canvas.dataset.members = String(members.length);
+  canvas.dataset.impulses = String(impulses);
   canvas.dataset.region = view.region ? `${view.region.min.toFixed(0)},${view.region.max.toFixed(0)}` : '';
 }
 
@@ -624,7 +646,9 @@ function onSamples(batch) {
     const passive = (view.spec?.attitude?.law || 'LAW_PASSIVE') === 'LAW_PASSIVE';
     const defaults = names.includes('gamma') ? (passive ? ['altitude'] : ATTITUDE_PLOTS)
       : names.includes('u_x') ? ['dx', 'dy', 'u_x', 'u_y']
-      : controlLabels().length > 1 ? ['dx', 'dy', 'u_x', 'u_y'].map((n) => `${n}_${controlLabels()[0]}`)
+      : names.includes('delta_v_used') ? ['deformation', 'delta_v_used', 'distance']
+      : controlLabels().length > 1 && names.includes(`u_x_${controlLabels()[0]}`) ? ['dx', 'dy', 'u_x', 'u_y'].map((n) => `${n}_${controlLabels()[0]}`)
+      : controlLabels().length > 1 ? ['deformation', 'delta_v_used', 'distance'].map((n) => `${n}_${controlLabels()[0]}`)
       : names.includes('deformation') ? ['deformation', 'distance']
       : names.includes('t_star') ? ['t_star']
       : names.some((n) => n.startsWith('delta_y_dot0')) ? names.filter((n) => n.startsWith('delta_y_dot0'))

@@ -35,7 +35,51 @@ NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relat
 // what the centre-drift deformation measure follows.
 Eigen::Vector2d ellipse_centre(const RelativeState& relative, double n_rad_s);
 
+// The two spacecraft of (1.2) in ECI — target, inspector and, when the force model uses S1's
+// two-body Moon, the Moon integrated along (it then costs no Kepler solve per evaluation) —
+// stepped by RK4. A value type: a copy is a snapshot to return to.
+class TwoSpacecraftFlight {
+ public:
+  TwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative);
+  void step(double h_s);
+  double time() const { return t_; }
+  frames::State target() const;
+  frames::State inspector() const;
+  RelativeState relative() const;  // in the target's OSK now
+  // An impulse: adds Δρ' (as seen in OSK) to the inspector's velocity.
+  void apply_impulse(const Eigen::Vector3d& delta_rho_dot_m_s);
+  // The target's r, r', argument of latitude in [0, 2 pi) and its rate, from its ECI state.
+  TargetPolar target_polar() const;
+
+ private:
+  using State = Eigen::Matrix<double, 18, 1>;
+  const orbit::ForceModel* forces_;
+  State y_ = State::Zero();
+  double t_ = 0;
+};
+
 enum class DeformationMeasure { kAuto, kCentreDrift, kRevolutionSize };
+
+// Δ̄ of (1.5) along a flight against a reference trajectory (its start and ρ*max), by either
+// measure; update() after every step with the state and the target's orbital rate now and the
+// target's positions before and after the step (the size criterion counts revolutions by them).
+class DeformationTracker {
+ public:
+  DeformationTracker(DeformationMeasure measure, const RelativeState& reference_start, double rate_rad_s,
+                     double reference_rho_max_m);
+  double update(const RelativeState& now, double rate_rad_s, const Eigen::Vector3d& target_r_before,
+                const Eigen::Vector3d& target_r_after);
+  double value() const { return value_; }
+
+ private:
+  DeformationMeasure measure_;
+  Eigen::Vector2d centre0_;
+  double rho_max_;
+  double revolution_max_;
+  double swept_ = 0;
+  int revolutions_ = 0;
+  double value_ = 0;
+};
 
 struct PassiveFlightSettings {
   double step_s = 10;

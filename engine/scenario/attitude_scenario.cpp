@@ -185,7 +185,7 @@ std::vector<ColumnInfo> attitude_columns(Model model) {
 
 RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTiming& timing,
                                  SampleSink& sink, RunControl& control) {
-  if (!validate_attitude_scenario(in, timing, JobLimits{}).empty()) {
+  if (!validate_attitude_scenario(in, timing, JobLimits::unbounded()).empty()) {
     throw std::invalid_argument("attitude scenario input is invalid");
   }
   const double step = in.step_s.value_or(kDefaultAttitudeStep_s);

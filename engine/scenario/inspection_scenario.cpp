@@ -4,12 +4,14 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <stdexcept>
 
 #include "engine/core/constants.h"
 #include "engine/core/time.h"
 #include "engine/integrate/rk4.h"
 #include "engine/relative/continuous_control.h"
+#include "engine/relative/impulse_correction.h"
 #include "engine/relative/monte_carlo.h"
 #include "engine/relative/passive_flight.h"
 #include "engine/relative/perturbations.h"
@@ -657,6 +659,32 @@ RunOutcome run_size_scan(const In& in, SampleSink& sink, RunControl& control) {
   return {};
 }
 
+// Cases two at a time through parallel_for: both cores busy, progress between pairs (progress
+// is reported from the calling thread only). False when cancelled.
+bool run_in_pairs(int count, const std::function<void(int)>& run_case, const std::atomic<bool>& cancelled, RunControl& control) {
+  for (int begin = 0; begin < count; begin += 2) {
+    const int size = std::min(2, count - begin);
+    control.parallel_for(size, [&](int j) { run_case(begin + j); });
+    if (cancelled || control.stop_requested()) return false;
+    control.on_progress(static_cast<double>(begin + size) / count * 0.99);
+  }
+  return true;
+}
+
+// A case's label names its columns and metrics: required and distinct when there are several.
+template <class Case>
+void validate_case_label(const std::vector<Case>& cases, std::size_t k, const std::string& path, std::vector<FieldError>& errors) {
+  const std::string& label = cases[k].label;
+  if (cases.size() > 1 || !label.empty()) {
+    if (label.empty() || label.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_.-") != std::string::npos) {
+      errors.push_back({path + ".label", "each case needs a label of lower-case letters, digits, '_', '-' and '.'"});
+    }
+  }
+  for (std::size_t j = 0; j < k; ++j) {
+    if (cases[j].label == label) errors.push_back({path + ".label", "labels must differ"});
+  }
+}
+
 // Chapter 4: every case by relative::run_continuous_control on the job's time grid (NaN after a
 // shorter case's horizon), its columns and metrics suffixed with its label.
 struct ResolvedControlCase {
@@ -746,13 +774,7 @@ RunOutcome run_continuous_control(const In& in, const JobTiming& timing, SampleS
           return true;
         });
   };
-  // Cases two at a time: both cores busy, progress between pairs.
-  for (int begin = 0; begin < static_cast<int>(cases.size()); begin += 2) {
-    const int count = std::min(2, static_cast<int>(cases.size()) - begin);
-    control.parallel_for(count, [&](int j) { run_case(begin + j); });
-    if (cancelled || control.stop_requested()) return {RunStatus::kCancelled, {}};
-    control.on_progress(static_cast<double>(begin + count) / cases.size() * 0.99);
-  }
+  if (!run_in_pairs(static_cast<int>(cases.size()), run_case, cancelled, control)) return {RunStatus::kCancelled, {}};
   for (std::size_t j = 0; j < rows; ++j) sink.on_sample(j * timing.sample_interval_s, table[j]);
   control.on_progress(1.0);
 
@@ -776,6 +798,109 @@ RunOutcome run_continuous_control(const In& in, const JobTiming& timing, SampleS
     out.summary.push_back({"density" + l, c.density_kg_m3, "kg/m^3"});
     out.summary.push_back({"resolve_interval" + l, c.settings.resolve_interval_s, "s"});
     out.summary.push_back({"resolves" + l, static_cast<double>(r.resolves), ""});
+  }
+  return out;
+}
+
+// Chapter 3: every case by relative::run_impulse_maintenance on the job's time axis (NaN after a
+// case ends); per case the totals and the first impulses in the summary.
+std::vector<In::MaintenanceCase> maintenance_cases_of(const In& in) {
+  return in.maintenance_cases.empty() ? std::vector<In::MaintenanceCase>{{}} : in.maintenance_cases;
+}
+
+constexpr std::size_t kImpulsesInSummary = 20;
+
+RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const std::vector<In::MaintenanceCase> cases = maintenance_cases_of(in);
+  const orbit::ForceModel forces = forces_of(in, in.moon);
+  const double mu = forces.mu();
+  static const char* kColumns[][2] = {{"x", "m"}, {"y", "m"}, {"z", "m"}, {"distance", "m"}, {"deformation", "1"}, {"delta_v_used", "m/s"}};
+  constexpr std::size_t kPerCase = std::size(kColumns);
+  std::vector<ColumnInfo> columns;
+  for (const auto& c : cases) {
+    for (const auto& [name, unit] : kColumns) columns.push_back({name + (c.label.empty() ? "" : "_" + c.label), unit});
+  }
+  sink.on_columns(columns);
+  const std::size_t rows = static_cast<std::size_t>(std::floor(timing.duration_s / timing.sample_interval_s + 1e-9)) + 1;
+  std::vector<std::vector<double>> table(rows, std::vector<double>(columns.size(), NAN));
+  std::vector<relative::MaintenanceResult> results(cases.size());
+  std::vector<double> theta0(cases.size());
+  std::atomic<bool> cancelled{false};
+  const auto run_case = [&](int k) {
+    const In::MaintenanceCase& c = cases[static_cast<std::size_t>(k)];
+    In at = in;
+    if (c.critical_argument) at.critical_argument = c.critical_argument;
+    theta0[k] = initial_arg_latitude_deg(at) + c.arg_latitude_offset_deg;
+    const relative::TargetOrbit target = target_of(at, theta0[k]);
+    const relative::RelativeState start = initial_state(at, relative::target_polar(target, mu), mu);
+    relative::CorrectionSettings s;
+    s.flight = flight_settings(in);
+    s.fixed_point = c.maintenance.point;
+    s.max_impulses = c.maintenance.max_impulses;
+    s.budget_m_s = c.maintenance.budget_m_s;
+    s.fixed_magnitude_m_s = c.maintenance.fixed_magnitude_m_s;
+    s.keep_out_m = c.maintenance.keep_out_m;
+    s.max_passive_s = c.maintenance.max_passive_s;
+    s.duration_s = timing.duration_s;
+    long calls = 0;
+    results[static_cast<std::size_t>(k)] = relative::run_impulse_maintenance(
+        forces, target, start, s, timing.sample_interval_s, [&](const relative::PassiveSample& p) {
+          if ((++calls % 16 == 0) && (cancelled || control.stop_requested())) {
+            cancelled = true;
+            return false;
+          }
+          const std::size_t row = static_cast<std::size_t>(std::llround(p.t_s / timing.sample_interval_s));
+          if (row >= rows) return true;
+          const double values[kPerCase] = {p.relative.rho_m.x(), p.relative.rho_m.y(), p.relative.rho_m.z(), p.distance_m, p.deformation, 0};
+          std::copy(std::begin(values), std::end(values), table[row].begin() + static_cast<long>(k * kPerCase));
+          return true;
+        });
+    // The ΔV used by each sample's time (a sample reaches the callback before the revolution's
+    // impulse is chosen).
+    const auto& corrections = results[static_cast<std::size_t>(k)].corrections;
+    for (std::size_t row = 0; row < rows; ++row) {
+      double total = 0;
+      for (const auto& corr : corrections) {
+        if (corr.t_s <= row * timing.sample_interval_s + 1e-9) total += corr.delta_v_m_s.norm();
+      }
+      double& cell = table[row][k * kPerCase + kPerCase - 1];
+      if (!std::isnan(cell)) cell = total;
+    }
+  };
+  if (!run_in_pairs(static_cast<int>(cases.size()), run_case, cancelled, control)) return {RunStatus::kCancelled, {}};
+  // The time axis ends with the longest-running case (a mission may end long before duration_s).
+  std::size_t used_rows = 0;
+  for (std::size_t j = 0; j < rows; ++j) {
+    if (std::any_of(table[j].begin(), table[j].end(), [](double v) { return !std::isnan(v); })) used_rows = j + 1;
+  }
+  for (std::size_t j = 0; j < used_rows; ++j) sink.on_sample(j * timing.sample_interval_s, table[j]);
+  control.on_progress(1.0);
+
+  RunOutcome out;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const relative::MaintenanceResult& r = results[k];
+    const std::string l = cases[k].label.empty() ? "" : "_" + cases[k].label;
+    out.summary.push_back({"theta0" + l, theta0[k], "deg"});
+    out.summary.push_back({"impulses" + l, static_cast<double>(r.corrections.size()), ""});
+    out.summary.push_back({"delta_v_total" + l, r.total_delta_v_m_s, "m/s"});
+    out.summary.push_back({"t_star_initial" + l, r.initial_t_star_s / kDay, "days"});
+    out.summary.push_back({"t_star_total" + l, r.total_t_star_s / kDay, "days"});
+    out.summary.push_back({"mission_time" + l, r.duration_s / kDay, "days"});
+    // 0 mission time, 1 impulse count, 2 budget, 3 keep-out sphere, 4 no osculating trajectory.
+    out.summary.push_back({"ended_by" + l, static_cast<double>(r.end), ""});
+    out.summary.push_back({"rho_max_nominal" + l, r.nominal.rho_max_m, "m"});
+    out.summary.push_back({"rho_min_nominal" + l, r.nominal.rho_min_m, "m"});
+    for (std::size_t j = 0; j < std::min(kImpulsesInSummary, r.corrections.size()); ++j) {
+      const relative::Correction& c = r.corrections[j];
+      const std::string p = "impulse" + std::to_string(j + 1) + "_";
+      out.summary.push_back({p + "t" + l, c.t_s / kDay, "days"});
+      out.summary.push_back({p + "t_star" + l, c.t_star_s / kDay, "days"});
+      out.summary.push_back({p + "theta" + l, c.theta_rad * kRadToDeg, "deg"});
+      out.summary.push_back({p + "delta_v" + l, c.delta_v_m_s.norm(), "m/s"});
+      out.summary.push_back({p + "alpha" + l, c.alpha_rad * kRadToDeg, "deg"});
+      out.summary.push_back({p + "rho_max_after" + l, c.sizes_after.rho_max_m, "m"});
+      out.summary.push_back({p + "rho_min_after" + l, c.sizes_after.rho_min_m, "m"});
+    }
   }
   return out;
 }
@@ -1044,12 +1169,7 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
         const bool single = cases.size() == 1 && c.label.empty();
         const std::string path = single ? "inspection" : "inspection.control_cases[" + std::to_string(k) + "]";
         const In::Control& ctl = c.control;
-        if (!single && (c.label.empty() || c.label.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_.-") != std::string::npos)) {
-          errors.push_back({path + ".label", "each case needs a label of lower-case letters, digits, '_', '-' and '.'"});
-        }
-        for (std::size_t j = 0; j < k; ++j) {
-          if (cases[j].label == c.label) errors.push_back({path + ".label", "labels must differ"});
-        }
+        validate_case_label(cases, k, path, errors);
         if (c.perigee_altitude_km && !(*c.perigee_altitude_km >= 150 && *c.perigee_altitude_km <= 3000)) {
           errors.push_back({path + ".perigee_altitude_km", "must be in [150, 3000] km"});
         }
@@ -1091,6 +1211,40 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       }
       break;
     }
+    case In::Mode::kImpulseMaintenance: {
+      validate_timing(timing, limits, errors);
+      if (relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad).size() != 4) {
+        errors.push_back({"inspection.target.inclination_deg", "the corrections happen at the theta_0* of (2.12): i must be in [35.26, 144.74] deg"});
+      }
+      if (in.maintenance_cases.size() > 20) errors.push_back({"inspection.maintenance_cases", "at most 20 cases"});
+      const auto cases = maintenance_cases_of(in);
+      for (std::size_t k = 0; k < cases.size(); ++k) {
+        const In::MaintenanceCase& c = cases[k];
+        const bool single = cases.size() == 1 && c.label.empty();
+        const std::string path = single ? "inspection.maintenance" : "inspection.maintenance_cases[" + std::to_string(k) + "]";
+        validate_case_label(cases, k, path, errors);
+        const In::Maintenance& m = c.maintenance;
+        if (m.point && (*m.point < 1 || *m.point > 4)) errors.push_back({path + ".point", "must be 1, 2, 3 or 4 (theta_0*_k)"});
+        if (m.max_impulses < 1 || m.max_impulses > 100000) errors.push_back({path + ".max_impulses", "must be in [1, 100000]"});
+        if (!(m.budget_m_s > 0)) errors.push_back({path + ".budget_m_s", "must be positive"});
+        if (m.fixed_magnitude_m_s && !(*m.fixed_magnitude_m_s > 0 && *m.fixed_magnitude_m_s < 100)) {
+          errors.push_back({path + ".fixed_magnitude_m_s", "must be in (0, 100) m/s"});
+        }
+        if (!(m.keep_out_m >= 0 && m.keep_out_m < 1e6)) errors.push_back({path + ".keep_out_m", "must be in [0, 1000 km)"});
+        if (m.max_passive_s && !(*m.max_passive_s > 0)) errors.push_back({path + ".max_passive_s", "must be positive"});
+        if (c.critical_argument && (*c.critical_argument < 1 || *c.critical_argument > 4)) {
+          errors.push_back({path + ".critical_argument", "must be 1, 2, 3 or 4"});
+        }
+        if (!finite(c.arg_latitude_offset_deg) || std::abs(c.arg_latitude_offset_deg) > 360) {
+          errors.push_back({path + ".arg_latitude_offset_deg", "must be within +-360 deg"});
+        }
+      }
+      if (finite(timing.duration_s) && timing.duration_s > 0 &&
+          static_cast<double>(cases.size()) * 2 * timing.duration_s / step > limits.max_integration_steps) {
+        errors.push_back({"inspection.step_s", "the cases need more integration steps than the server allows"});
+      }
+      break;
+    }
     case In::Mode::kDesignTable:
       if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
         errors.push_back({"duration_s", "a design table has no simulated time; leave duration_s and sample_interval_s unset"});
@@ -1120,7 +1274,7 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
 }
 
 RunOutcome run_inspection_scenario(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
-  if (!validate_inspection_scenario(in, timing, JobLimits{}).empty()) {
+  if (!validate_inspection_scenario(in, timing, JobLimits::unbounded()).empty()) {
     throw std::invalid_argument("inspection scenario input is invalid");
   }
   switch (in.mode) {
@@ -1134,6 +1288,7 @@ RunOutcome run_inspection_scenario(const In& in, const JobTiming& timing, Sample
     case In::Mode::kDesignFamily: return run_design_family(in, timing, sink, control);
     case In::Mode::kSizeScan: return run_size_scan(in, sink, control);
     case In::Mode::kContinuousControl: return run_continuous_control(in, timing, sink, control);
+    case In::Mode::kImpulseMaintenance: return run_impulse_maintenance(in, timing, sink, control);
   }
   throw std::invalid_argument("unknown inspection mode");
 }

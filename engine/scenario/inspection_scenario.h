@@ -14,7 +14,9 @@
 //  - size scan: rho*max and rho*min of the nominal trajectory against theta_0 for each start
 //    (figs 2.8-2.11);
 //  - continuous control: chapter 4's LQR / SDRE against drag on (1.3), one case or several side
-//    by side (Tables 4.1-4.9, 4.12, 4.14).
+//    by side (Tables 4.1-4.9, 4.12, 4.14);
+//  - impulse maintenance: chapter 3's single-impulse corrections, cases side by side
+//    (Tables 3.1, 3.3, 3.4).
 // Inputs in km and degrees for the target, m and m/s for the relative state (the thesis's units).
 
 #include <cstdint>
@@ -29,7 +31,8 @@ namespace orbitlab::scenario {
 
 struct InspectionScenarioInput {
   enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable, kMonteCarlo, kErrorSweep, kPerturbationSweep,
-                    kDesignFamily, kSizeScan, kContinuousControl };
+                    kDesignFamily, kSizeScan, kContinuousControl,
+                    kImpulseMaintenance };
   enum class SweepQuantity { kX0, kYDot0, kTheta0 };
   enum class Velocity { kEnergyMatched, kHill, kGiven };
   enum class Deformation { kAuto, kCentreDrift, kRevolutionSize };
@@ -94,6 +97,22 @@ struct InspectionScenarioInput {
     std::optional<double> perigee_altitude_km, x0_m;
   };
   std::vector<ControlCase> control_cases;
+  // kImpulseMaintenance: each case resolved like the control cases.
+  struct Maintenance {
+    std::optional<int> point;  // 1..4
+    int max_impulses = 10;
+    double budget_m_s = 1e9;
+    std::optional<double> fixed_magnitude_m_s;
+    double keep_out_m = 0;
+    std::optional<double> max_passive_s;
+  };
+  struct MaintenanceCase {
+    std::string label;
+    Maintenance maintenance;
+    std::optional<int> critical_argument;
+    double arg_latitude_offset_deg = 0;
+  };
+  std::vector<MaintenanceCase> maintenance_cases;
 };
 
 inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";

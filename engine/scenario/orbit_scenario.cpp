@@ -293,7 +293,7 @@ std::vector<ColumnInfo> orbit_columns() {
 
 RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& timing,
                               SampleSink& sink, RunControl& control) {
-  if (!validate_orbit_scenario(in, timing, JobLimits{}).empty()) {
+  if (!validate_orbit_scenario(in, timing, JobLimits::unbounded()).empty()) {
     throw std::invalid_argument("orbit scenario input is invalid");
   }
   const orbit::ForceModel forces(force_model_settings(in));

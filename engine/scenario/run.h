@@ -4,6 +4,7 @@
 // The engine calls these synchronously from the caller's thread; it owns no threads or I/O.
 
 #include <cstddef>
+#include <limits>
 #include <functional>
 #include <span>
 #include <string>
@@ -19,9 +20,15 @@ struct FieldError {
 
 // Limits the caller (the server) imposes on a job; checked by validation.
 struct JobLimits {
-  double max_duration_s = 200.0 * 86400.0;
+  double max_duration_s = 400.0 * 86400.0;
   std::size_t max_samples = 200000;
   double max_integration_steps = 5e8;
+  // No limits: what a run checks its input against (the server's limits are the caller's
+  // policy, checked at submission, and may be raised by its configuration).
+  static JobLimits unbounded() {
+    return {std::numeric_limits<double>::infinity(), std::numeric_limits<std::size_t>::max(),
+            std::numeric_limits<double>::infinity()};
+  }
 };
 
 // Timing fields shared by every job kind.

@@ -153,6 +153,17 @@ scenario::InspectionScenarioInput::Control control_input(const v1::InspectionSce
   return k;
 }
 
+scenario::InspectionScenarioInput::Maintenance maintenance_input(const v1::InspectionScenario::Maintenance& m) {
+  scenario::InspectionScenarioInput::Maintenance out;
+  if (m.has_point()) out.point = static_cast<int>(std::min(m.point(), 1000u));
+  if (m.has_max_impulses()) out.max_impulses = static_cast<int>(std::min(m.max_impulses(), 100000000u));
+  if (m.has_budget_m_s()) out.budget_m_s = m.budget_m_s();
+  if (m.has_fixed_magnitude_m_s()) out.fixed_magnitude_m_s = m.fixed_magnitude_m_s();
+  out.keep_out_m = m.keep_out_m();
+  if (m.has_max_passive_s()) out.max_passive_s = m.max_passive_s();
+  return out;
+}
+
 scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario& a, std::uint64_t seed) {
   using In = scenario::InspectionScenarioInput;
   In in;
@@ -167,6 +178,7 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
     case v1::InspectionScenario::MODE_DESIGN_FAMILY: in.mode = In::Mode::kDesignFamily; break;
     case v1::InspectionScenario::MODE_SIZE_SCAN: in.mode = In::Mode::kSizeScan; break;
     case v1::InspectionScenario::MODE_CONTINUOUS_CONTROL: in.mode = In::Mode::kContinuousControl; break;
+    case v1::InspectionScenario::MODE_IMPULSE_MAINTENANCE: in.mode = In::Mode::kImpulseMaintenance; break;
     default: in.mode = In::Mode::kPassive;
   }
   const auto& t = a.target();
@@ -234,6 +246,19 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
     in.control_cases.push_back(resolved);
   }
   if (a.control_cases().empty() && in.mode == In::Mode::kContinuousControl) in.control_cases.push_back({"", control_input(a.control()), {}, {}});
+  for (const auto& c : a.maintenance_cases()) {
+    v1::InspectionScenario::Maintenance merged = a.maintenance();
+    merged.MergeFrom(c.maintenance());
+    In::MaintenanceCase resolved;
+    resolved.label = c.label();
+    resolved.maintenance = maintenance_input(merged);
+    if (c.has_critical_argument()) resolved.critical_argument = static_cast<int>(std::min(c.critical_argument(), 1000u));
+    resolved.arg_latitude_offset_deg = c.arg_latitude_offset_deg();
+    in.maintenance_cases.push_back(resolved);
+  }
+  if (a.maintenance_cases().empty() && in.mode == In::Mode::kImpulseMaintenance) {
+    in.maintenance_cases.push_back({"", maintenance_input(a.maintenance()), {}, 0});
+  }
   return in;
 }
 

@@ -228,7 +228,7 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   await page.close();
 });
 
-test('a chapter-4 control job shows its cases side by side and the thesis-style table', async () => {
+test('chapter-3 and chapter-4 jobs show their cases side by side and the thesis-style table', async () => {
   const page = await newPage();
   await submitPreset(page, 's1-table-4-7');
   await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
@@ -246,6 +246,16 @@ test('a chapter-4 control job shows its cases side by side and the thesis-style 
   assert.match(await deltaV.textContent(), /m\/s.*0\.06/s);
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-table-4-7.png'), fullPage: true });
+
+  // Chapter 3: four correction points side by side, every impulse ringed on its trajectory.
+  await submitPreset(page, 's1-table-3-1');
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.impulses === '40');
+  const used = page.locator('[data-testid=plots] .plot[data-column="delta_v_used_theta47.5"]');
+  assert.match(await used.textContent(), /delta_v_used: theta47\.5 \/ theta132\.5.*delta_v_used_theta312\.5/s);
+  const impulses = page.locator('[data-testid=case-table] tr', { hasText: 'impulses' }).first();
+  assert.match(await impulses.textContent(), /10.*10.*10.*10/s);
+  await page.screenshot({ path: join(artifacts, 'dashboard-s1-table-3-1.png'), fullPage: true });
   assert.deepEqual(page.errors, []);
   await page.close();
 });

@@ -186,6 +186,13 @@ class GrpcClientTest(unittest.TestCase):
         self.assertAlmostEqual(summary("s1-table-4-7")["energy_difference_proxy_lqr_n5"], 1890, delta=0.05 * 1890)
         self.assertAlmostEqual(summary("s1-table-4-14")["energy_difference_proxy_none_h400"], 1440, delta=0.05 * 1440)
         self.assertEqual(len(results["s1-table-4-1"].columns), 3 * 12)
+        # Chapter 3: ten corrections per point; 47.5 deg shrinks the trajectory, 132.5 deg grows it.
+        t31 = summary("s1-table-3-1")
+        self.assertEqual([t31[f"impulses_theta{p}"] for p in ("47.5", "132.5", "227.5", "312.5")], [10] * 4)
+        self.assertLess(t31["impulse10_rho_max_after_theta47.5"], 0.85 * t31["rho_max_nominal_theta47.5"])
+        self.assertGreater(t31["impulse10_rho_max_after_theta132.5"], 1.2 * t31["rho_max_nominal_theta132.5"])
+        self.assertEqual(summary("s1-table-3-3")["impulses_theta40.2"], 5)
+        self.assertLessEqual(summary("s1-table-3-4")["delta_v_total_dv0.4"], 50)
         # Figs 2.1, 2.5-2.11: families of trajectories and their sizes against theta0.
         self.assertAlmostEqual(summary("s1-fig-2-1")["rho_max_e0"], 10000, delta=5)
         self.assertEqual(len(results["s1-fig-2-6"].columns), 3 * 8)

@@ -94,7 +94,8 @@ class RestGatewayTest(unittest.TestCase):
             # the client's preset tests check their physics.
             if "attitude" in spec or spec.get("inspection", {}).get("mode") in ("MODE_THETA_SCAN", "MODE_MONTE_CARLO",
                                                                                       "MODE_PERTURBATION_SWEEP",
-                                                                                      "MODE_CONTINUOUS_CONTROL"):
+                                                                                      "MODE_CONTINUOUS_CONTROL",
+                                                                                      "MODE_IMPULSE_MAINTENANCE"):
                 s.request("POST", f"/v1/jobs/{body['id']}:cancel")
                 long_runs.append(body["id"])
                 continue

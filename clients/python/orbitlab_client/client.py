@@ -48,13 +48,18 @@ def to_dict(message) -> dict:
     )
 
 
+MAX_RESULT_BYTES = 512 * 1024 * 1024
+
+
 class OrbitlabClient:
     """A thin, typed wrapper of JobService. Every method raises OrbitlabError on refusal."""
 
     def __init__(self, target: str = "127.0.0.1:50051", timeout_s: float = 30.0):
         self.target = target
         self.timeout_s = timeout_s
-        self._channel = grpc.insecure_channel(target)
+        # A stored result can hold up to the server's sample limit (200 000 rows by default) of
+        # many columns: far past gRPC's default 4 MB for a received message.
+        self._channel = grpc.insecure_channel(target, options=[("grpc.max_receive_message_length", MAX_RESULT_BYTES)])
         self._stub = pb_grpc.JobServiceStub(self._channel)
 
     def close(self) -> None:

@@ -1,0 +1,114 @@
+#include "engine/relative/impulse_correction.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "engine/core/constants.h"
+#include "tests/support/seed001_orbits.h"
+
+namespace orbitlab::relative {
+namespace {
+
+using Eigen::Vector3d;
+
+orbit::ForceModel field(orbit::ForceModelSettings::Gravity gravity) {
+  orbit::ForceModelSettings s;
+  s.gravity = gravity;
+  return orbit::ForceModel(s);
+}
+
+RelativeState matched(const orbit::ForceModel& f, const TargetOrbit& o, const Vector3d& rho) {
+  return {rho, energy_matched_velocity(target_polar(o, f.mu()), rho, 0, f.mu())};
+}
+
+// The flight's pieces: an impulse changes rho' by itself; the target's polar state at t = 0 is
+// the Keplerian one it started from.
+TEST(TwoSpacecraftFlight, ImpulseAndPolarState) {
+  const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
+  const TargetOrbit o = testing::s1_circular_500km(47.5);
+  TwoSpacecraftFlight flight(j2, o, matched(j2, o, {5000, 0, 0}));
+  const TargetPolar p = flight.target_polar();
+  EXPECT_NEAR(p.theta_rad, 47.5 * constants::kDegToRad, 1e-12);
+  EXPECT_NEAR(p.r_m, target_polar(o, j2.mu()).r_m, 1e-6);
+  flight.step(10);
+  const RelativeState before = flight.relative();
+  flight.apply_impulse({0.3, -0.1, 0.05});
+  const RelativeState after = flight.relative();
+  EXPECT_NEAR((after.rho_dot_m_s - before.rho_dot_m_s - Vector3d(0.3, -0.1, 0.05)).norm(), 0, 1e-12);
+  EXPECT_NEAR((after.rho_m - before.rho_m).norm(), 0, 1e-9);
+}
+
+// In a central field the energy-matched trajectory never deforms: no impulse is needed.
+TEST(ImpulseMaintenance, CentralFieldNeedsNoImpulse) {
+  const orbit::ForceModel pm = field(orbit::ForceModelSettings::Gravity::kPointMass);
+  const TargetOrbit o = testing::s1_circular_500km(0);
+  CorrectionSettings s;
+  s.duration_s = 5 * 86400.0;
+  const MaintenanceResult r = run_impulse_maintenance(pm, o, matched(pm, o, {5000, 0, 0}), s);
+  EXPECT_TRUE(r.corrections.empty());
+  EXPECT_EQ(r.end, MaintenanceEnd::kDuration);
+  EXPECT_DOUBLE_EQ(r.duration_s, s.duration_s);
+  EXPECT_NEAR(r.nominal.rho_max_m, 10000, 5);
+}
+
+// Under J2 away from theta_0*, (1.5) breaks within a day; the correction lands on a theta_0*,
+// onto an energy-matched trajectory (its sizes close to the nominal's), with ΔV nearly along the
+// local vertical; the budget and the impulse count end the mission.
+TEST(ImpulseMaintenance, CorrectsAtACriticalArgumentOntoTheOsculatingTrajectory) {
+  const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
+  const TargetOrbit o = testing::s1_circular_500km(0);
+  CorrectionSettings s;
+  s.duration_s = 10 * 86400.0;
+  s.max_impulses = 3;
+  const MaintenanceResult r = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), s);
+  ASSERT_EQ(r.corrections.size(), 3u);
+  EXPECT_EQ(r.end, MaintenanceEnd::kImpulses);
+  const auto critical = critical_arguments_of_latitude(o.inclination_rad);
+  for (const Correction& c : r.corrections) {
+    EXPECT_NEAR(c.theta_rad, critical[c.point - 1], 1e-6);
+    EXPECT_GT(c.t_star_s, 0);
+    EXPECT_LT(c.t_star_s, 86400);
+    EXPECT_NEAR(c.sizes_after.rho_max_m / r.nominal.rho_max_m, 1, 0.1);
+    EXPECT_LT(c.alpha_rad, 10 * constants::kDegToRad);
+  }
+  EXPECT_NEAR(r.total_delta_v_m_s, r.corrections[0].delta_v_m_s.norm() + r.corrections[1].delta_v_m_s.norm() +
+                                       r.corrections[2].delta_v_m_s.norm(), 1e-12);
+
+  s.budget_m_s = 0.5 * r.total_delta_v_m_s;
+  const MaintenanceResult poor = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), s);
+  EXPECT_EQ(poor.end, MaintenanceEnd::kBudget);
+  EXPECT_LE(poor.total_delta_v_m_s, s.budget_m_s);
+
+  // SamSat-M-like: fixed 0.3 m/s to zenith.
+  s.budget_m_s = 1e9;
+  s.fixed_magnitude_m_s = 0.3;
+  const MaintenanceResult fixed = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), s);
+  ASSERT_FALSE(fixed.corrections.empty());
+  for (const Correction& c : fixed.corrections) {
+    EXPECT_NEAR((c.delta_v_m_s - Vector3d(0.3, 0, 0)).norm(), 0, 1e-12);
+    EXPECT_EQ(c.alpha_rad, 0);
+  }
+}
+
+// Samples are those of the flight actually flown: in time order, one per interval, none from the
+// revolutions explored and abandoned.
+TEST(ImpulseMaintenance, SamplesFollowTheFlightFlown) {
+  const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
+  const TargetOrbit o = testing::s1_circular_500km(0);
+  CorrectionSettings s;
+  s.duration_s = 3 * 86400.0;
+  s.max_impulses = 2;
+  std::vector<double> times;
+  const MaintenanceResult r = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), s, 600, [&](const PassiveSample& p) {
+    times.push_back(p.t_s);
+    return true;
+  });
+  ASSERT_FALSE(times.empty());
+  EXPECT_EQ(times.front(), 0);
+  for (std::size_t k = 1; k < times.size(); ++k) EXPECT_NEAR(times[k] - times[k - 1], 600, 10) << k;
+  EXPECT_LE(times.back(), r.duration_s + 1e-6);
+}
+
+}  // namespace
+}  // namespace orbitlab::relative

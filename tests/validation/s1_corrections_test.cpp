@@ -1,0 +1,92 @@
+// Seed 001 chapter 3: single-impulse corrections onto the osculating relative trajectory (3.1).
+// What is compared, and why not more:
+//  - Table 3.1 / figs 3.2-3.4 (500 km circular, J2, ten impulses at one theta_0* each, the target
+//    0.2 deg past it): corrections at 47.5 and 227.5 deg shrink the trajectory, at 132.5 and
+//    312.5 deg they grow it (S1's text; its own numbering of the four points varies between the
+//    text and the table); growing costs more ΔV than shrinking (Table 3.1: 5.1, 7.7 against 3.2,
+//    3.3 m/s; orbitlab 3.5 against 2.7 m/s); ΔV lies within a few degrees of the local vertical
+//    (figs 3.7, 3.8: 0-8 deg). orbitlab's t* between corrections (0.25-0.5 days) are shorter than
+//    S1's (about 2 days on average): the osculating trajectory through a point off the x axis
+//    keeps a J2 energy mismatch that the thesis's (unstated) details may avoid.
+//  - Table 3.3 (Molniya, J2 and the Moon, five impulses): some points keep ρ*max within a few per
+//    cent of the nominal's 20.5 km for well under 1 m/s, others let it grow several-fold for
+//    several m/s — the thesis's finding; which point does which differs from the printed table
+//    (orbitlab: 40.2 and 139.8 deg keep it, 319.8 deg grows it; S1: 40.2 and 319.8, 220.2).
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "engine/core/constants.h"
+#include "engine/core/time.h"
+#include "engine/relative/impulse_correction.h"
+#include "tests/support/seed001_orbits.h"
+
+namespace orbitlab::relative {
+namespace {
+
+using constants::kDegToRad;
+
+orbit::ForceModel s1_field(bool moon) {
+  orbit::ForceModelSettings s;
+  s.gravity = orbit::ForceModelSettings::Gravity::kJ2;
+  s.moon = moon;
+  s.moon_ephemeris = orbit::ForceModelSettings::MoonEphemeris::kTwoBodyS1;
+  s.epoch_utc = time::julian_date(time::parse_iso8601("2023-01-30T00:00:00Z"));
+  return orbit::ForceModel(s);
+}
+
+MaintenanceResult maintain(const orbit::ForceModel& forces, TargetOrbit target, int point, double offset_deg, int impulses,
+                           std::optional<double> max_passive_s = std::nullopt) {
+  const auto critical = critical_arguments_of_latitude(target.inclination_rad);
+  target.arg_latitude_rad = critical[point - 1] + offset_deg * kDegToRad;
+  const TargetPolar p = target_polar(target, forces.mu());
+  const RelativeState start{{5000, 0, 0}, energy_matched_velocity(p, {5000, 0, 0}, 0, forces.mu())};
+  CorrectionSettings s;
+  s.fixed_point = point;
+  s.max_impulses = impulses;
+  s.duration_s = 400 * 86400.0;
+  s.max_passive_s = max_passive_s;
+  return run_impulse_maintenance(forces, target, start, s);
+}
+
+TEST(S1Table31, PointsShrinkOrGrowTheTrajectory) {
+  const orbit::ForceModel j2 = s1_field(false);
+  double shrink_cost = 0, grow_cost = 1e9;
+  for (int point = 1; point <= 4; ++point) {
+    const MaintenanceResult r = maintain(j2, testing::s1_circular_500km(0), point, 0.2, 10);
+    ASSERT_EQ(r.corrections.size(), 10u) << point;
+    const double final_size = r.corrections.back().sizes_after.rho_max_m;
+    const bool shrinks = point == 1 || point == 3;  // 47.5 and 227.5 deg
+    if (shrinks) {
+      EXPECT_LT(final_size, 0.85 * r.nominal.rho_max_m) << point;  // orbitlab: 10 -> 7.9 km
+      shrink_cost = std::max(shrink_cost, r.total_delta_v_m_s);
+    } else {
+      EXPECT_GT(final_size, 1.2 * r.nominal.rho_max_m) << point;  // orbitlab: 10 -> 14.1 km
+      grow_cost = std::min(grow_cost, r.total_delta_v_m_s);
+    }
+    for (const Correction& c : r.corrections) EXPECT_LT(c.alpha_rad, 8 * kDegToRad) << point;
+    EXPECT_GT(r.total_delta_v_m_s, 1.0);  // the thesis's 3.2-7.7 m/s; orbitlab 2.7-3.5
+    EXPECT_LT(r.total_delta_v_m_s, 10.0);
+  }
+  EXPECT_GT(grow_cost, shrink_cost);
+}
+
+TEST(S1Table33, OnMolniyaSomePointsKeepTheSizeCheaplyAndOthersLetItGrow) {
+  const orbit::ForceModel forces = s1_field(true);
+  int kept = 0, grown = 0;
+  for (int point = 1; point <= 4; ++point) {
+    const MaintenanceResult r = maintain(forces, testing::s1_molniya(0), point, 0, 5, 70 * 86400.0);  // S1's 70-day stretches
+    ASSERT_EQ(r.corrections.size(), 5u) << point;
+    double worst = 0;
+    for (const Correction& c : r.corrections) worst = std::max(worst, std::abs(c.sizes_after.rho_max_m / r.nominal.rho_max_m - 1));
+    if (worst < 0.05 && r.total_delta_v_m_s < 1) ++kept;
+    if (r.corrections.back().sizes_after.rho_max_m > 2 * r.nominal.rho_max_m && r.total_delta_v_m_s > 3) ++grown;
+    EXPECT_GT(r.total_t_star_s, 60 * 86400.0) << point;  // five passive stretches of weeks (S1: 105-350 days)
+  }
+  EXPECT_GE(kept, 2);
+  EXPECT_GE(grown, 1);
+}
+
+}  // namespace
+}  // namespace orbitlab::relative
