@@ -775,6 +775,43 @@ RunOutcome run_continuous_control(const In& in, const JobTiming& timing, SampleS
         });
   };
   if (!run_in_pairs(static_cast<int>(cases.size()), run_case, cancelled, control)) return {RunStatus::kCancelled, {}};
+
+  // Tables 4.10/4.11: the flights with navigation errors, a batch at a time over the threads.
+  struct NavigationStatistics {
+    relative::Statistics delta_v, energy;
+  };
+  std::vector<std::optional<NavigationStatistics>> navigation(cases.size());
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const In::Control& ctl = cases[k].control;
+    if (ctl.navigation_runs <= 0) continue;
+    const ResolvedControlCase& c = resolved[k];
+    std::vector<double> delta_v(static_cast<std::size_t>(ctl.navigation_runs)), energy(delta_v.size());
+    constexpr int kBatch = 100;
+    for (int begin = 0; begin < ctl.navigation_runs; begin += kBatch) {
+      const int size = std::min(kBatch, ctl.navigation_runs - begin);
+      control.parallel_for(size, [&](int j) {
+        if (cancelled || control.stop_requested()) {
+          cancelled = true;
+          return;
+        }
+        relative::NormalSource noise(relative::run_seed(in.seed, static_cast<int>(k), begin + j));
+        const auto draw = [&] {  // in ΔX order: (Δx', Δy', Δx, Δy)
+          const double vx = ctl.sigma_velocity_m_s * noise.normal(), vy = ctl.sigma_velocity_m_s * noise.normal();
+          const double x = ctl.sigma_position_m * noise.normal(), y = ctl.sigma_position_m * noise.normal();
+          return Eigen::Vector4d(vx, vy, x, y);
+        };
+        const Eigen::Vector4d e0 = draw();
+        const Eigen::Vector4d start = c.start + Eigen::Vector4d(e0[2], e0[3], e0[0], e0[1]);
+        const relative::ContinuousControlResult r = relative::run_continuous_control(
+            c.r_m, relative::kS1EarthMu_m3_s2, start, c.settings, {}, [&](int) { return draw(); });
+        delta_v[static_cast<std::size_t>(begin + j)] = r.delta_v_m_s;
+        energy[static_cast<std::size_t>(begin + j)] = r.energy_difference_proxy;
+      });
+      if (cancelled || control.stop_requested()) return {RunStatus::kCancelled, {}};
+    }
+    const std::vector<bool> all(delta_v.size(), true);
+    navigation[k] = NavigationStatistics{relative::statistics(delta_v, all), relative::statistics(energy, all)};
+  }
   for (std::size_t j = 0; j < rows; ++j) sink.on_sample(j * timing.sample_interval_s, table[j]);
   control.on_progress(1.0);
 
@@ -798,6 +835,13 @@ RunOutcome run_continuous_control(const In& in, const JobTiming& timing, SampleS
     out.summary.push_back({"density" + l, c.density_kg_m3, "kg/m^3"});
     out.summary.push_back({"resolve_interval" + l, c.settings.resolve_interval_s, "s"});
     out.summary.push_back({"resolves" + l, static_cast<double>(r.resolves), ""});
+    if (navigation[k]) {
+      out.summary.push_back({"navigation_runs" + l, static_cast<double>(cases[k].control.navigation_runs), ""});
+      out.summary.push_back({"delta_v_mean" + l, navigation[k]->delta_v.mean, "m/s"});
+      out.summary.push_back({"delta_v_p95" + l, navigation[k]->delta_v.p95, "m/s"});
+      out.summary.push_back({"energy_difference_proxy_mean" + l, navigation[k]->energy.mean, "J/kg"});
+      out.summary.push_back({"energy_difference_proxy_p95" + l, navigation[k]->energy.p95, "J/kg"});
+    }
   }
   return out;
 }
@@ -1193,6 +1237,10 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
           for (const auto& t : relative::thruster_catalogue()) names += (names.empty() ? "" : ", ") + std::string(t.name);
           errors.push_back({path + ".control.thruster", "unknown thruster; Table 4.13 lists " + names});
         }
+        if (ctl.navigation_runs < 0 || ctl.navigation_runs > 100000) errors.push_back({path + ".control.navigation_runs", "must be in [0, 100000]"});
+        if (!(ctl.sigma_position_m >= 0 && ctl.sigma_position_m < 1e5) || !(ctl.sigma_velocity_m_s >= 0 && ctl.sigma_velocity_m_s < 100)) {
+          errors.push_back({path + ".control.sigma_position_m", "standard deviations must be in [0, 100 km) and [0, 100 m/s)"});
+        }
         if (ctl.max_accel_m_s2 && !(*ctl.max_accel_m_s2 > 0 && *ctl.max_accel_m_s2 < 1)) {
           errors.push_back({path + ".control.max_accel_m_s2", "must be in (0, 1) m/s^2"});
         }
@@ -1201,7 +1249,8 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
           const double interval = ctl.resolve_count ? ctl.horizon_s / *ctl.resolve_count : ctl.resolve_interval_s;
           const double resolves = interval > 0 ? std::max(1.0, ctl.horizon_s / interval) : 1;
           // SDRE integrates a prediction and the Riccati equation to t_k at every re-solve.
-          steps += ctl.law == relative::ControlLaw::kSdre && !ctl.uncontrolled ? n_steps + resolves * n_steps : 2 * n_steps;
+          steps += (1 + std::max(0, ctl.navigation_runs)) *
+                   (ctl.law == relative::ControlLaw::kSdre && !ctl.uncontrolled ? n_steps + resolves * n_steps : 2 * n_steps);
         }
       }
       if (steps > limits.max_integration_steps) errors.push_back({"inspection.control", "the cases need more integration steps than the server allows"});

@@ -90,6 +90,10 @@ struct InspectionScenarioInput {
     std::string thruster;                 // Table 4.13 name, or empty
     std::optional<double> max_accel_m_s2;
     bool nadir_only = false, uncontrolled = false, continuous_feedback = false;
+    // Tables 4.10/4.11: this many extra flights with normal navigation errors (σ per axis) in
+    // the start and in the estimate at every re-solve; seeded by the job's seed.
+    int navigation_runs = 0;
+    double sigma_position_m = 10, sigma_velocity_m_s = 0.033;
   };
   struct ControlCase {
     std::string label;  // empty for a single unnamed case

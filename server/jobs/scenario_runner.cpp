@@ -150,6 +150,9 @@ scenario::InspectionScenarioInput::Control control_input(const v1::InspectionSce
   k.nadir_only = c.nadir_only();
   k.uncontrolled = c.uncontrolled();
   k.continuous_feedback = c.continuous_feedback();
+  if (c.has_navigation_runs()) k.navigation_runs = static_cast<int>(std::min(c.navigation_runs(), 100000000u));
+  if (c.has_sigma_position_m()) k.sigma_position_m = c.sigma_position_m();
+  if (c.has_sigma_velocity_m_s()) k.sigma_velocity_m_s = c.sigma_velocity_m_s();
   return k;
 }
 

@@ -140,9 +140,12 @@ class GrpcClientTest(unittest.TestCase):
                          "s1-gto-scan", "s1-mc-circular-a10km", "s1-mc-circular-a0p2km",
                          "s1-mc-molniya", "s1-mc-gto"} <= set(presets), sorted(presets))
         # The Monte Carlo presets run 1000 trials per cycle (up to half a minute on HEO); here 60.
+        # So do Tables 4.10/4.11's flights with navigation errors; here 50.
         for name, p in presets.items():
             if p.spec.inspection.mode == pb.InspectionScenario.MODE_MONTE_CARLO:
                 p.spec.inspection.runs = 60
+            if p.spec.inspection.control.navigation_runs:
+                p.spec.inspection.control.navigation_runs = 50
         jobs = {name: self.client.submit(p.spec) for name, p in presets.items()}
         again = self.client.submit(presets["s1-mc-gto"].spec)  # the same seed
         results = {}
@@ -186,6 +189,10 @@ class GrpcClientTest(unittest.TestCase):
         self.assertAlmostEqual(summary("s1-table-4-7")["energy_difference_proxy_lqr_n5"], 1890, delta=0.05 * 1890)
         self.assertAlmostEqual(summary("s1-table-4-14")["energy_difference_proxy_none_h400"], 1440, delta=0.05 * 1440)
         self.assertEqual(len(results["s1-table-4-1"].columns), 3 * 12)
+        # Table 4.10: with navigation errors SDRE needs far less delta-V than LQR at N = 5.
+        t410 = summary("s1-table-4-10")
+        self.assertEqual(t410["navigation_runs_lqr_n5"], 50)
+        self.assertLess(t410["delta_v_mean_sdre_n5"], t410["delta_v_mean_lqr_n5"])
         # Chapter 3: ten corrections per point; 47.5 deg shrinks the trajectory, 132.5 deg grows it.
         t31 = summary("s1-table-3-1")
         self.assertEqual([t31[f"impulses_theta{p}"] for p in ("47.5", "132.5", "227.5", "312.5")], [10] * 4)

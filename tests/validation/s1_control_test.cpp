@@ -15,6 +15,8 @@
 #include "engine/relative/continuous_control.h"
 #include "engine/relative/inspection.h"
 #include "engine/relative/perturbations.h"
+#include "engine/scenario/inspection_scenario.h"
+#include "tests/support/scenario_table.h"
 
 namespace orbitlab::relative {
 namespace {
@@ -194,6 +196,46 @@ TEST(S1Table414, NadirOnlyThrustersAt300Km) {
     EXPECT_LT(r.energy_difference_proxy, 8410) << row.name;
     previous = r.delta_v_m_s;
   }
+}
+
+// Tables 4.10/4.11's finding with navigation errors (σ 10 m, 0.033 m/s per axis in the start and
+// at every re-solve): SDRE needs far less delta-V than LQR and leaves a smaller |ΔE|, and LQR's
+// cost grows as it re-solves more rarely. (The printed means are not matched: orbitlab's LQR
+// costs 2-3 times, its |ΔE| 8-12 times the printed; SDRE's |ΔE| is near the printed 830-1600.)
+TEST(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
+  using In = scenario::InspectionScenarioInput;
+  In in;
+  in.mode = In::Mode::kContinuousControl;
+  in.perigee_altitude_km = 400;
+  in.seed = 410;
+  for (int n : {5, 4}) {
+    for (auto law : {ControlLaw::kLqr, ControlLaw::kSdre}) {
+      In::ControlCase c;
+      c.label = std::string(law == ControlLaw::kLqr ? "lqr" : "sdre") + "_n" + std::to_string(n);
+      c.control.law = law;
+      c.control.terminal_weight = 1e-4;
+      c.control.velocity_weight = 1e4;
+      c.control.density_kg_m3 = 6e-12;
+      c.control.resolve_count = n;
+      c.control.navigation_runs = 100;
+      in.control_cases.push_back(c);
+    }
+  }
+  const scenario::JobTiming timing{0, 600};
+  ASSERT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
+  testing::ScenarioTable table;
+  testing::NeverStop control;
+  const scenario::RunOutcome out = scenario::run_inspection_scenario(in, timing, table, control);
+  const auto mean = [&](const std::string& what, const std::string& label) { return testing::summary_value(out, what + "_mean_" + label); };
+  for (const char* n : {"n5", "n4"}) {
+    EXPECT_LT(mean("delta_v", std::string("sdre_") + n), mean("delta_v", std::string("lqr_") + n) / 3) << n;
+    EXPECT_LT(mean("energy_difference_proxy", std::string("sdre_") + n), mean("energy_difference_proxy", std::string("lqr_") + n) / 5) << n;
+  }
+  EXPECT_GT(mean("delta_v", "lqr_n4"), mean("delta_v", "lqr_n5"));
+  // Reproducible from the seed: the same job gives the same means.
+  testing::ScenarioTable again;
+  EXPECT_EQ(testing::summary_value(scenario::run_inspection_scenario(in, timing, again, control), "delta_v_mean_sdre_n5"),
+            mean("delta_v", "sdre_n5"));
 }
 
 }  // namespace
