@@ -121,7 +121,12 @@ MaintenanceResult run_impulse_maintenance(const orbit::ForceModel& forces, const
     // last correction (or the initial one).
     double deformation = tracker.value();
     const double stretch_end = s.max_passive_s ? std::min(s.duration_s, t_reference + *s.max_passive_s) : s.duration_s;
-    while (flight.time() < stretch_end && deformation <= s.flight.threshold && !inside_keep_out) {
+    const auto outside_region = [&] {
+      if (!s.region_trigger) return false;
+      const double d = flight.relative().rho_m.norm();
+      return d < s.flight.region_min_factor * result.nominal.rho_min_m || d > s.flight.region_max_factor * result.nominal.rho_max_m;
+    };
+    while (flight.time() < stretch_end && deformation <= s.flight.threshold && !inside_keep_out && !outside_region()) {
       deformation = advance(flight, tracker, theta, std::numeric_limits<double>::infinity());
       maybe_sample(flight, deformation);
     }
@@ -198,18 +203,19 @@ MaintenanceResult run_impulse_maintenance(const orbit::ForceModel& forces, const
     }
     flight = chosen.flight;
     theta = chosen.theta_unwrapped;
-    flight.apply_impulse(chosen.delta_v);
+    const Vector3d flown = chosen.delta_v + (s.execution_error ? s.execution_error() : Vector3d::Zero());
+    flight.apply_impulse(flown);
     next_sample = sample_interval_s > 0 ? sample_interval_s * std::ceil(flight.time() / sample_interval_s - 1e-9) : 0;
     const RelativeState after = flight.relative();
     Correction c;
     c.t_s = flight.time();
     c.point = chosen.point;
     c.theta_rad = chosen.theta;
-    c.delta_v_m_s = chosen.delta_v;
-    c.alpha_rad = chosen.delta_v.norm() > 0 ? std::acos(std::min(1.0, std::abs(chosen.delta_v.x()) / chosen.delta_v.norm())) : 0;
+    c.delta_v_m_s = flown;
+    c.alpha_rad = flown.norm() > 0 ? std::acos(std::min(1.0, std::abs(flown.x()) / flown.norm())) : 0;
     c.sizes_after = chosen.sizes;
     result.corrections.push_back(c);
-    result.total_delta_v_m_s += chosen.delta_v.norm();
+    result.total_delta_v_m_s += flown.norm();
     tracker = DeformationTracker(measure, after, rate_now(flight), chosen.sizes.rho_max_m);
     t_reference = flight.time();
   }

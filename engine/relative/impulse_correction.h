@@ -40,6 +40,11 @@ struct CorrectionSettings {
   // A passive stretch this long ends in a correction as if (1.5) had broken (S1's Table 3.3 caps
   // each at 70 days); unset: only (1.5) ends it.
   std::optional<double> max_passive_s;
+  // Section 3.2's methodology: leaving the allowed region (1.6) of the original nominal
+  // (flight.region_*_factor of its ρ*min, ρ*max) also calls for a correction.
+  bool region_trigger = false;
+  // Added to every impulse as flown (execution errors, Table 3.5); unset: none.
+  std::function<Eigen::Vector3d()> execution_error;
 };
 
 struct Correction {

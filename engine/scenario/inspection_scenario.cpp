@@ -661,15 +661,17 @@ RunOutcome run_size_scan(const In& in, SampleSink& sink, RunControl& control) {
 
 // Cases two at a time through parallel_for: both cores busy, progress between pairs (progress
 // is reported from the calling thread only). False when cancelled.
-bool run_in_pairs(int count, const std::function<void(int)>& run_case, const std::atomic<bool>& cancelled, RunControl& control) {
+bool run_in_pairs(int count, const std::function<void(int)>& run_case, const std::atomic<bool>& cancelled, RunControl& control,
+                  double progress_share) {
   for (int begin = 0; begin < count; begin += 2) {
     const int size = std::min(2, count - begin);
     control.parallel_for(size, [&](int j) { run_case(begin + j); });
     if (cancelled || control.stop_requested()) return false;
-    control.on_progress(static_cast<double>(begin + size) / count * 0.99);
+    control.on_progress(static_cast<double>(begin + size) / count * progress_share);
   }
   return true;
 }
+
 
 // A case's label names its columns and metrics: required and distinct when there are several.
 template <class Case>
@@ -774,7 +776,12 @@ RunOutcome run_continuous_control(const In& in, const JobTiming& timing, SampleS
           return true;
         });
   };
-  if (!run_in_pairs(static_cast<int>(cases.size()), run_case, cancelled, control)) return {RunStatus::kCancelled, {}};
+  double total_runs = 0, runs_done = 0;
+  for (const auto& c : cases) total_runs += std::max(0, c.control.navigation_runs);
+  const double runs_share = total_runs > 0 ? 0.9 : 0.0;  // of the progress: the extra runs dominate
+  if (!run_in_pairs(static_cast<int>(cases.size()), run_case, cancelled, control, 0.99 * (1 - runs_share))) {
+    return {RunStatus::kCancelled, {}};
+  }
 
   // Tables 4.10/4.11: the flights with navigation errors, a batch at a time over the threads.
   struct NavigationStatistics {
@@ -808,6 +815,8 @@ RunOutcome run_continuous_control(const In& in, const JobTiming& timing, SampleS
         energy[static_cast<std::size_t>(begin + j)] = r.energy_difference_proxy;
       });
       if (cancelled || control.stop_requested()) return {RunStatus::kCancelled, {}};
+      runs_done += size;
+      control.on_progress(0.99 * ((1 - runs_share) + runs_share * runs_done / total_runs));
     }
     const std::vector<bool> all(delta_v.size(), true);
     navigation[k] = NavigationStatistics{relative::statistics(delta_v, all), relative::statistics(energy, all)};
@@ -870,14 +879,21 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
   std::vector<relative::MaintenanceResult> results(cases.size());
   std::vector<double> theta0(cases.size());
   std::atomic<bool> cancelled{false};
-  const auto run_case = [&](int k) {
-    const In::MaintenanceCase& c = cases[static_cast<std::size_t>(k)];
+  // A case's target, designed start and correction settings.
+  struct Setup {
+    double theta0_deg;
+    relative::TargetOrbit target;
+    relative::RelativeState start;
+    relative::CorrectionSettings settings;
+  };
+  const auto setup_of = [&](const In::MaintenanceCase& c) {
     In at = in;
     if (c.critical_argument) at.critical_argument = c.critical_argument;
-    theta0[k] = initial_arg_latitude_deg(at) + c.arg_latitude_offset_deg;
-    const relative::TargetOrbit target = target_of(at, theta0[k]);
-    const relative::RelativeState start = initial_state(at, relative::target_polar(target, mu), mu);
-    relative::CorrectionSettings s;
+    Setup u;
+    u.theta0_deg = initial_arg_latitude_deg(at) + c.arg_latitude_offset_deg;
+    u.target = target_of(at, u.theta0_deg);
+    u.start = initial_state(at, relative::target_polar(u.target, mu), mu);
+    relative::CorrectionSettings& s = u.settings;
     s.flight = flight_settings(in);
     s.fixed_point = c.maintenance.point;
     s.max_impulses = c.maintenance.max_impulses;
@@ -885,7 +901,16 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
     s.fixed_magnitude_m_s = c.maintenance.fixed_magnitude_m_s;
     s.keep_out_m = c.maintenance.keep_out_m;
     s.max_passive_s = c.maintenance.max_passive_s;
+    s.region_trigger = c.maintenance.region_trigger;
     s.duration_s = timing.duration_s;
+    return u;
+  };
+  const auto run_case = [&](int k) {
+    const Setup u = setup_of(cases[static_cast<std::size_t>(k)]);
+    theta0[k] = u.theta0_deg;
+    const relative::TargetOrbit& target = u.target;
+    const relative::RelativeState& start = u.start;
+    const relative::CorrectionSettings& s = u.settings;
     long calls = 0;
     results[static_cast<std::size_t>(k)] = relative::run_impulse_maintenance(
         forces, target, start, s, timing.sample_interval_s, [&](const relative::PassiveSample& p) {
@@ -911,7 +936,61 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
       if (!std::isnan(cell)) cell = total;
     }
   };
-  if (!run_in_pairs(static_cast<int>(cases.size()), run_case, cancelled, control)) return {RunStatus::kCancelled, {}};
+  double total_runs = 0, runs_done = 0;
+  for (const auto& c : cases) total_runs += std::max(0, c.maintenance.runs);
+  const double runs_share = total_runs > 0 ? 0.9 : 0.0;  // of the progress: the extra runs dominate
+  if (!run_in_pairs(static_cast<int>(cases.size()), run_case, cancelled, control, 0.99 * (1 - runs_share))) {
+    return {RunStatus::kCancelled, {}};
+  }
+
+  // Section 3.2 (figs 3.19-3.22): missions with errors in the start, theta_0 and every impulse.
+  struct MissionStatistics {
+    relative::Statistics mission_days, impulses, mean_delta_v, mean_t_star_hours;
+    std::vector<double> mission_days_values;
+  };
+  std::vector<std::optional<MissionStatistics>> missions(cases.size());
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const In::Maintenance& m = cases[k].maintenance;
+    if (m.runs <= 0) continue;
+    const Setup u = setup_of(cases[k]);
+    std::vector<double> days(static_cast<std::size_t>(m.runs)), count(days.size()), mean_dv(days.size()), mean_t(days.size());
+    constexpr int kBatch = 20;
+    for (int begin = 0; begin < m.runs; begin += kBatch) {
+      const int size = std::min(kBatch, m.runs - begin);
+      control.parallel_for(size, [&](int j) {
+        if (cancelled || control.stop_requested()) {
+          cancelled = true;
+          return;
+        }
+        relative::NormalSource noise(relative::run_seed(in.seed, static_cast<int>(k), begin + j));
+        relative::TargetOrbit target = u.target;
+        relative::RelativeState start = u.start;
+        start.rho_m.x() += m.sigma_position_m * noise.normal();
+        start.rho_m.y() += m.sigma_position_m * noise.normal();
+        start.rho_dot_m_s.x() += m.sigma_velocity_m_s * noise.normal();
+        start.rho_dot_m_s.y() += m.sigma_velocity_m_s * noise.normal();
+        target.arg_latitude_rad += m.sigma_theta0_deg * kDegToRad * noise.normal();
+        relative::CorrectionSettings s = u.settings;
+        s.execution_error = [&] {
+          const double ex = m.sigma_impulse_m_s * noise.normal();
+          return Vector3d(ex, m.sigma_impulse_m_s * noise.normal(), 0);
+        };
+        const relative::MaintenanceResult r = relative::run_impulse_maintenance(forces, target, start, s);
+        const std::size_t i = static_cast<std::size_t>(begin + j);
+        const double n = static_cast<double>(r.corrections.size());
+        days[i] = r.duration_s / kDay;
+        count[i] = n;
+        mean_dv[i] = n > 0 ? r.total_delta_v_m_s / n : 0;
+        mean_t[i] = n > 0 ? r.total_t_star_s / n / 3600 : 0;
+      });
+      if (cancelled || control.stop_requested()) return {RunStatus::kCancelled, {}};
+      runs_done += size;
+      control.on_progress(0.99 * ((1 - runs_share) + runs_share * runs_done / total_runs));
+    }
+    const std::vector<bool> all(days.size(), true);
+    missions[k] = MissionStatistics{relative::statistics(days, all), relative::statistics(count, all),
+                                    relative::statistics(mean_dv, all), relative::statistics(mean_t, all), days};
+  }
   // The time axis ends with the longest-running case (a mission may end long before duration_s).
   std::size_t used_rows = 0;
   for (std::size_t j = 0; j < rows; ++j) {
@@ -934,6 +1013,23 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
     out.summary.push_back({"ended_by" + l, static_cast<double>(r.end), ""});
     out.summary.push_back({"rho_max_nominal" + l, r.nominal.rho_max_m, "m"});
     out.summary.push_back({"rho_min_nominal" + l, r.nominal.rho_min_m, "m"});
+    if (missions[k]) {
+      const MissionStatistics& st = *missions[k];
+      out.summary.push_back({"runs" + l, static_cast<double>(cases[k].maintenance.runs), ""});
+      const std::tuple<const char*, const relative::Statistics*, const char*> rows[] = {
+          {"mission_days", &st.mission_days, "days"}, {"impulses", &st.impulses, ""},
+          {"mean_delta_v", &st.mean_delta_v, "m/s"}, {"mean_t_star", &st.mean_t_star_hours, "h"}};
+      for (const auto& [name, q, unit] : rows) {
+        for (const auto& [suffix, value] : {std::pair{"_p05", q->p05}, {"_median", q->p50}, {"_p95", q->p95}, {"_max", q->maximum}}) {
+          out.summary.push_back({std::string("runs_") + name + suffix + l, value, unit});
+        }
+      }
+      // F(Σt*) of fig 3.19 at a few durations.
+      for (double d : {20.0, 50.0, 95.0}) {
+        const auto below = std::count_if(st.mission_days_values.begin(), st.mission_days_values.end(), [d](double v) { return v <= d; });
+        out.summary.push_back({"runs_mission_cdf_" + number(d) + "d" + l, static_cast<double>(below) / st.mission_days_values.size(), ""});
+      }
+    }
     for (std::size_t j = 0; j < std::min(kImpulsesInSummary, r.corrections.size()); ++j) {
       const relative::Correction& c = r.corrections[j];
       const std::string p = "impulse" + std::to_string(j + 1) + "_";
@@ -1281,6 +1377,11 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
         }
         if (!(m.keep_out_m >= 0 && m.keep_out_m < 1e6)) errors.push_back({path + ".keep_out_m", "must be in [0, 1000 km)"});
         if (m.max_passive_s && !(*m.max_passive_s > 0)) errors.push_back({path + ".max_passive_s", "must be positive"});
+        if (m.runs < 0 || m.runs > 100000) errors.push_back({path + ".runs", "must be in [0, 100000]"});
+        for (const auto& [v, name] : {std::pair{m.sigma_position_m, ".sigma_position_m"}, {m.sigma_velocity_m_s, ".sigma_velocity_m_s"},
+                                      {m.sigma_theta0_deg, ".sigma_theta0_deg"}, {m.sigma_impulse_m_s, ".sigma_impulse_m_s"}}) {
+          if (!(v >= 0 && v < 1e5)) errors.push_back({path + name, "must be a non-negative standard deviation"});
+        }
         if (c.critical_argument && (*c.critical_argument < 1 || *c.critical_argument > 4)) {
           errors.push_back({path + ".critical_argument", "must be 1, 2, 3 or 4"});
         }
@@ -1289,7 +1390,7 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
         }
       }
       if (finite(timing.duration_s) && timing.duration_s > 0 &&
-          static_cast<double>(cases.size()) * 2 * timing.duration_s / step > limits.max_integration_steps) {
+          2 * timing.duration_s / step > limits.max_integration_steps) {  // per mission, as Monte Carlo trials
         errors.push_back({"inspection.step_s", "the cases need more integration steps than the server allows"});
       }
       break;

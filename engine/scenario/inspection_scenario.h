@@ -109,6 +109,11 @@ struct InspectionScenarioInput {
     std::optional<double> fixed_magnitude_m_s;
     double keep_out_m = 0;
     std::optional<double> max_passive_s;
+    bool region_trigger = false;
+    // Section 3.2's statistics: this many more missions with normal errors in the start (σ per
+    // in-plane axis), in theta_0 and in every impulse (σ per in-plane axis), seeded by the job.
+    int runs = 0;
+    double sigma_position_m = 10, sigma_velocity_m_s = 0.033, sigma_theta0_deg = 1.7e-3, sigma_impulse_m_s = 0.01;
   };
   struct MaintenanceCase {
     std::string label;

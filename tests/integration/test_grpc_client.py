@@ -146,6 +146,8 @@ class GrpcClientTest(unittest.TestCase):
                 p.spec.inspection.runs = 60
             if p.spec.inspection.control.navigation_runs:
                 p.spec.inspection.control.navigation_runs = 50
+            if p.spec.inspection.maintenance.runs:  # fig 3.19's 1000 missions: here 10
+                p.spec.inspection.maintenance.runs = 10
         jobs = {name: self.client.submit(p.spec) for name, p in presets.items()}
         again = self.client.submit(presets["s1-mc-gto"].spec)  # the same seed
         results = {}
@@ -200,6 +202,9 @@ class GrpcClientTest(unittest.TestCase):
         self.assertGreater(t31["impulse10_rho_max_after_theta132.5"], 1.2 * t31["rho_max_nominal_theta132.5"])
         self.assertEqual(summary("s1-table-3-3")["impulses_theta40.2"], 5)
         self.assertLessEqual(summary("s1-table-3-4")["delta_v_total_dv0.4"], 50)
+        # Fig 3.20: the mean impulse stays below 2 m/s in 95 % of the missions.
+        self.assertEqual(summary("s1-fig-3-19")["runs"], 10)
+        self.assertLess(summary("s1-fig-3-19")["runs_mean_delta_v_p95"], 2)
         # Figs 2.1, 2.5-2.11: families of trajectories and their sizes against theta0.
         self.assertAlmostEqual(summary("s1-fig-2-1")["rho_max_e0"], 10000, delta=5)
         self.assertEqual(len(results["s1-fig-2-6"].columns), 3 * 8)

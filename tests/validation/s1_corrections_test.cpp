@@ -20,6 +20,8 @@
 #include "engine/core/constants.h"
 #include "engine/core/time.h"
 #include "engine/relative/impulse_correction.h"
+#include "engine/scenario/inspection_scenario.h"
+#include "tests/support/scenario_table.h"
 #include "tests/support/seed001_orbits.h"
 
 namespace orbitlab::relative {
@@ -86,6 +88,36 @@ TEST(S1Table33, OnMolniyaSomePointsKeepTheSizeCheaplyAndOthersLetItGrow) {
   }
   EXPECT_GE(kept, 2);
   EXPECT_GE(grown, 1);
+}
+
+// Section 3.2, figs 3.19-3.22: missions kept going until 50 m/s are spent, with errors in the
+// start, theta_0 and every impulse. S1 (95 %): the mean impulse at most 2 m/s, a correction at
+// least every 30 h, up to 95 of them, 20-95 days in all. orbitlab (1000 missions): mean impulse
+// 0.31-0.34 m/s, a correction every 13-90 h (median 23 h), 50-162 of them, 90-200 days (the
+// 200-day cap): cheaper impulses, so the 50 m/s last longer.
+TEST(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
+  using In = scenario::InspectionScenarioInput;
+  In in;
+  in.mode = In::Mode::kImpulseMaintenance;
+  in.critical_argument = 3;  // 227.5 deg
+  in.seed = 319;
+  In::MaintenanceCase c;
+  c.maintenance.max_impulses = 100000;
+  c.maintenance.budget_m_s = 50;
+  c.maintenance.region_trigger = true;
+  c.maintenance.runs = 8;
+  in.maintenance_cases = {c};
+  const scenario::JobTiming timing{200 * 86400.0, 86400};
+  ASSERT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
+  testing::ScenarioTable table;
+  testing::NeverStop control;
+  const scenario::RunOutcome out = scenario::run_inspection_scenario(in, timing, table, control);
+  EXPECT_LT(testing::summary_value(out, "runs_mean_delta_v_p95"), 2.0);
+  EXPECT_LT(testing::summary_value(out, "runs_mean_t_star_median"), 30.0);  // hours
+  EXPECT_GT(testing::summary_value(out, "runs_impulses_median"), 20);
+  EXPECT_GT(testing::summary_value(out, "runs_mission_days_p05"), 20);
+  // The error-free mission formed at theta_0* needs no correction in 200 days.
+  EXPECT_EQ(testing::summary_value(out, "impulses"), 0);
 }
 
 }  // namespace
