@@ -54,7 +54,9 @@ MaintenanceResult run_impulse_maintenance(const orbit::ForceModel& forces, const
   const double h = s.flight.step_s;
   if (!(h > 0) || !(s.duration_s > 0)) throw std::invalid_argument("impulse maintenance needs a positive step and duration");
   const std::vector<double> critical = critical_arguments_of_latitude(target.inclination_rad);
-  if (critical.size() != 4) throw std::invalid_argument("impulse maintenance needs the four theta_0* of (2.12): i in [35.26, 144.74] deg");
+  if (s.points == CorrectionPoints::kCriticalArguments && critical.size() != 4) {
+    throw std::invalid_argument("impulse maintenance at theta_0* needs the four roots of (2.12): i in [35.26, 144.74] deg");
+  }
   const DeformationMeasure measure =
       s.flight.measure == DeformationMeasure::kAuto
           ? (target.eccentricity < 0.1 ? DeformationMeasure::kCentreDrift : DeformationMeasure::kRevolutionSize)
@@ -64,6 +66,15 @@ MaintenanceResult run_impulse_maintenance(const orbit::ForceModel& forces, const
   TwoSpacecraftFlight flight(forces, target, relative);
   result.nominal = sizes_from(flight.target_polar(), relative, mu, h);
   const auto rate_now = [](const TwoSpacecraftFlight& f) { return frames::s1_orbital_frame(f.target()).omega.z(); };
+  const Eigen::Vector2d nominal_centre = ellipse_centre(relative, rate_now(flight));
+  // The geometric events of points A-D: zero crossings of this function of the relative position.
+  const auto event_function = [&](const TwoSpacecraftFlight& f) {
+    const Vector3d r = f.relative().rho_m;
+    if (s.points == CorrectionPoints::kLocalVertical) return r.y();
+    const double u = (r.x() - nominal_centre.x()) / result.nominal.rho_min_m;
+    const double v = (r.y() - nominal_centre.y()) / result.nominal.rho_max_m;
+    return u * u + v * v - 1;  // < 0 inside the nominal
+  };
   DeformationTracker tracker(measure, relative, rate_now(flight), result.nominal.rho_max_m);
   double theta = flight.target_polar().theta_rad;  // unwrapped along the flight
   double t_reference = 0;                          // the last impulse (or the start)
@@ -143,28 +154,15 @@ MaintenanceResult run_impulse_maintenance(const orbit::ForceModel& forces, const
       break;
     }
 
-    // 2. The next revolution: the four crossings of θ0*1..4 after now, in the order they come.
-    std::vector<std::pair<double, int>> crossings;
-    for (int k = 0; k < 4; ++k) {
-      double at = critical[k] + kTwoPi * std::floor(theta / kTwoPi);
-      while (at <= theta + 1e-9) at += kTwoPi;
-      crossings.push_back({at, k + 1});
-    }
-    std::sort(crossings.begin(), crossings.end());
+    // 2. The candidates of the next revolution, in the order they come.
     std::vector<Candidate> candidates;
     TwoSpacecraftFlight explorer = flight;
     DeformationTracker explorer_tracker = tracker;
     double explorer_theta = theta;
-    for (const auto& [at, point] : crossings) {
-      while (explorer_theta < at - 1e-10 && explorer.time() < s.duration_s && !inside_keep_out) {
-        const double d = advance(explorer, explorer_tracker, explorer_theta, at);
-        maybe_sample(explorer, d);
-      }
-      if (explorer.time() >= s.duration_s || inside_keep_out) break;
-      if (s.fixed_point && *s.fixed_point != point) continue;
-      explorer_theta = at;  // landed on it (to within the last shortened step)
-      const TargetPolar p = explorer.target_polar();
-      const RelativeState b = explorer.relative();
+    // The correction a point would get: onto the osculating trajectory (2.8), or the fixed impulse.
+    const auto consider = [&](const TwoSpacecraftFlight& at, int point, double theta_unwrapped) {
+      const TargetPolar p = at.target_polar();
+      const RelativeState b = at.relative();
       RelativeState after = b;
       try {
         if (s.fixed_magnitude_m_s) {
@@ -173,10 +171,62 @@ MaintenanceResult run_impulse_maintenance(const orbit::ForceModel& forces, const
           after.rho_dot_m_s = energy_matched_velocity(p, b.rho_m, b.rho_dot_m_s.z(), mu);  // (2.8)
         }
       } catch (const std::domain_error&) {
-        continue;  // no energy-matched velocity through this point
+        return;  // no energy-matched velocity through this point
       }
-      candidates.push_back({explorer, point, p.theta_rad, at, after.rho_dot_m_s - b.rho_dot_m_s, sizes_from(p, after, mu, h)});
-      if (s.fixed_point) break;
+      candidates.push_back({at, point, p.theta_rad, theta_unwrapped, after.rho_dot_m_s - b.rho_dot_m_s, sizes_from(p, after, mu, h)});
+    };
+    if (s.points == CorrectionPoints::kCriticalArguments) {
+      std::vector<std::pair<double, int>> crossings;  // the four θ0* after now
+      for (int k = 0; k < 4; ++k) {
+        double at = critical[k] + kTwoPi * std::floor(theta / kTwoPi);
+        while (at <= theta + 1e-9) at += kTwoPi;
+        crossings.push_back({at, k + 1});
+      }
+      std::sort(crossings.begin(), crossings.end());
+      for (const auto& [at, point] : crossings) {
+        while (explorer_theta < at - 1e-10 && explorer.time() < s.duration_s && !inside_keep_out) {
+          const double d = advance(explorer, explorer_tracker, explorer_theta, at);
+          maybe_sample(explorer, d);
+        }
+        if (explorer.time() >= s.duration_s || inside_keep_out) break;
+        if (s.fixed_point && *s.fixed_point != point) continue;
+        explorer_theta = at;  // landed on it (to within the last shortened step)
+        consider(explorer, point, at);
+        if (s.fixed_point && !candidates.empty()) break;
+      }
+    } else {
+      // A, B or C, D: the zero crossings of the event function over one revolution, each located
+      // by bisection of the step that contains it (to 1 ms).
+      const double end_theta = theta + kTwoPi;
+      double g_previous = event_function(explorer);
+      while (explorer_theta < end_theta && explorer.time() < s.duration_s && !inside_keep_out) {
+        const TwoSpacecraftFlight before = explorer;
+        const double theta_before = explorer_theta;
+        const double d = advance(explorer, explorer_tracker, explorer_theta, end_theta);
+        const double g_now = event_function(explorer);
+        if ((g_previous < 0) != (g_now < 0)) {
+          double lo = 0, hi = explorer.time() - before.time();
+          TwoSpacecraftFlight at = explorer;
+          while (hi - lo > 1e-3) {
+            TwoSpacecraftFlight probe = before;
+            probe.step(0.5 * (lo + hi));
+            if ((event_function(probe) < 0) != (g_previous < 0)) {
+              hi = 0.5 * (lo + hi);
+              at = probe;
+            } else {
+              lo = 0.5 * (lo + hi);
+            }
+          }
+          const int point = s.points == CorrectionPoints::kLocalVertical ? (at.relative().rho_m.x() >= 0 ? 1 : 2)
+                                                                          : (g_previous > 0 ? 1 : 2);
+          if (!s.fixed_point || *s.fixed_point == point) {
+            consider(at, point, theta_before + wrap_pi(at.target_polar().theta_rad - before.target_polar().theta_rad));
+          }
+        }
+        g_previous = g_now;
+        maybe_sample(explorer, d);
+        if (s.fixed_point && !candidates.empty()) break;
+      }
     }
     if (candidates.empty()) {
       // The flight as explored is the flight: it ran into the keep-out sphere or the mission's end,
@@ -211,6 +261,7 @@ MaintenanceResult run_impulse_maintenance(const orbit::ForceModel& forces, const
     c.t_s = flight.time();
     c.point = chosen.point;
     c.theta_rad = chosen.theta;
+    c.position_m = chosen.flight.relative().rho_m;
     c.delta_v_m_s = flown;
     c.alpha_rad = flown.norm() > 0 ? std::acos(std::min(1.0, std::abs(flown.x()) / flown.norm())) : 0;
     c.sizes_after = chosen.sizes;

@@ -29,9 +29,19 @@
 
 namespace orbitlab::relative {
 
+// Where a correction may happen on the next revolution (S1 3.1.1, fig 3.5):
+//  - the four θ0* of (2.12) (point k = 1..4);
+//  - A, B: where the flight crosses the original nominal trajectory (taken as its HCW ellipse,
+//    centre and semi-axes ρ*min, ρ*max): A entering it (point 1), B leaving it (point 2);
+//  - C, D: where it crosses the local vertical (y = 0): C on the zenith side (1), D on the nadir
+//    side (2). (Fig 3.5 is not legible; these are orbitlab's labels.)
+// In every case the inspector is put on the osculating trajectory there.
+enum class CorrectionPoints { kCriticalArguments, kNominalCrossings, kLocalVertical };
+
 struct CorrectionSettings {
   PassiveFlightSettings flight;     // step, threshold (1.5), deformation measure
-  std::optional<int> fixed_point;   // 1..4: always at θ0*_k; unset: the closest of the four
+  CorrectionPoints points = CorrectionPoints::kCriticalArguments;
+  std::optional<int> fixed_point;   // always this one of them (1..4 or 1..2); unset: the closest
   int max_impulses = 10;
   double budget_m_s = 1e9;          // total ΔV allowed
   std::optional<double> fixed_magnitude_m_s;  // every impulse this size, to zenith (+x)
@@ -52,6 +62,7 @@ struct Correction {
   double t_star_s = 0;        // passive time after it until (1.5) breaks (or the mission or stretch ends)
   int point = 0;              // k of θ0*_k
   double theta_rad = 0;       // the target's argument of latitude there
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();   // the inspector's, in OSK
   Eigen::Vector3d delta_v_m_s = Eigen::Vector3d::Zero();  // in OSK
   double alpha_rad = 0;       // angle between ΔV and the local vertical (the x axis), 0..π/2
   NominalSizes sizes_after;   // of the trajectory the inspector is put on

@@ -895,6 +895,7 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
     u.start = initial_state(at, relative::target_polar(u.target, mu), mu);
     relative::CorrectionSettings& s = u.settings;
     s.flight = flight_settings(in);
+    s.points = c.maintenance.points;
     s.fixed_point = c.maintenance.point;
     s.max_impulses = c.maintenance.max_impulses;
     s.budget_m_s = c.maintenance.budget_m_s;
@@ -945,7 +946,7 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
 
   // Section 3.2 (figs 3.19-3.22): missions with errors in the start, theta_0 and every impulse.
   struct MissionStatistics {
-    relative::Statistics mission_days, impulses, mean_delta_v, mean_t_star_hours;
+    relative::Statistics mission_days, impulses, mean_delta_v, mean_t_star_hours, total_delta_v, final_rho_min;
     std::vector<double> mission_days_values;
   };
   std::vector<std::optional<MissionStatistics>> missions(cases.size());
@@ -953,7 +954,8 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
     const In::Maintenance& m = cases[k].maintenance;
     if (m.runs <= 0) continue;
     const Setup u = setup_of(cases[k]);
-    std::vector<double> days(static_cast<std::size_t>(m.runs)), count(days.size()), mean_dv(days.size()), mean_t(days.size());
+    std::vector<double> days(static_cast<std::size_t>(m.runs)), count(days.size()), mean_dv(days.size()), mean_t(days.size()),
+        total_dv(days.size()), final_rho_min(days.size());
     constexpr int kBatch = 20;
     for (int begin = 0; begin < m.runs; begin += kBatch) {
       const int size = std::min(kBatch, m.runs - begin);
@@ -982,6 +984,8 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
         count[i] = n;
         mean_dv[i] = n > 0 ? r.total_delta_v_m_s / n : 0;
         mean_t[i] = n > 0 ? r.total_t_star_s / n / 3600 : 0;
+        total_dv[i] = r.total_delta_v_m_s;
+        final_rho_min[i] = n > 0 ? r.corrections.back().sizes_after.rho_min_m : r.nominal.rho_min_m;
       });
       if (cancelled || control.stop_requested()) return {RunStatus::kCancelled, {}};
       runs_done += size;
@@ -989,7 +993,8 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
     }
     const std::vector<bool> all(days.size(), true);
     missions[k] = MissionStatistics{relative::statistics(days, all), relative::statistics(count, all),
-                                    relative::statistics(mean_dv, all), relative::statistics(mean_t, all), days};
+                                    relative::statistics(mean_dv, all), relative::statistics(mean_t, all),
+                                    relative::statistics(total_dv, all), relative::statistics(final_rho_min, all), days};
   }
   // The time axis ends with the longest-running case (a mission may end long before duration_s).
   std::size_t used_rows = 0;
@@ -1018,7 +1023,8 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
       out.summary.push_back({"runs" + l, static_cast<double>(cases[k].maintenance.runs), ""});
       const std::tuple<const char*, const relative::Statistics*, const char*> rows[] = {
           {"mission_days", &st.mission_days, "days"}, {"impulses", &st.impulses, ""},
-          {"mean_delta_v", &st.mean_delta_v, "m/s"}, {"mean_t_star", &st.mean_t_star_hours, "h"}};
+          {"mean_delta_v", &st.mean_delta_v, "m/s"}, {"mean_t_star", &st.mean_t_star_hours, "h"},
+          {"total_delta_v", &st.total_delta_v, "m/s"}, {"final_rho_min", &st.final_rho_min, "m"}};
       for (const auto& [name, q, unit] : rows) {
         for (const auto& [suffix, value] : {std::pair{"_p05", q->p05}, {"_median", q->p50}, {"_p95", q->p95}, {"_max", q->maximum}}) {
           out.summary.push_back({std::string("runs_") + name + suffix + l, value, unit});
@@ -1358,7 +1364,10 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
     }
     case In::Mode::kImpulseMaintenance: {
       validate_timing(timing, limits, errors);
-      if (relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad).size() != 4) {
+      const bool at_critical = std::any_of(in.maintenance_cases.begin(), in.maintenance_cases.end(), [](const In::MaintenanceCase& c) {
+        return c.maintenance.points == relative::CorrectionPoints::kCriticalArguments;
+      }) || in.maintenance_cases.empty();
+      if (at_critical && relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad).size() != 4) {
         errors.push_back({"inspection.target.inclination_deg", "the corrections happen at the theta_0* of (2.12): i must be in [35.26, 144.74] deg"});
       }
       if (in.maintenance_cases.size() > 20) errors.push_back({"inspection.maintenance_cases", "at most 20 cases"});
@@ -1369,7 +1378,11 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
         const std::string path = single ? "inspection.maintenance" : "inspection.maintenance_cases[" + std::to_string(k) + "]";
         validate_case_label(cases, k, path, errors);
         const In::Maintenance& m = c.maintenance;
-        if (m.point && (*m.point < 1 || *m.point > 4)) errors.push_back({path + ".point", "must be 1, 2, 3 or 4 (theta_0*_k)"});
+        if (m.points == relative::CorrectionPoints::kCriticalArguments) {
+          if (m.point && (*m.point < 1 || *m.point > 4)) errors.push_back({path + ".point", "must be 1, 2, 3 or 4 (theta_0*_k)"});
+        } else if (m.point && (*m.point < 1 || *m.point > 2)) {
+          errors.push_back({path + ".point", "must be 1 or 2 (A/B or C/D of fig 3.5)"});
+        }
         if (m.max_impulses < 1 || m.max_impulses > 100000) errors.push_back({path + ".max_impulses", "must be in [1, 100000]"});
         if (!(m.budget_m_s > 0)) errors.push_back({path + ".budget_m_s", "must be positive"});
         if (m.fixed_magnitude_m_s && !(*m.fixed_magnitude_m_s > 0 && *m.fixed_magnitude_m_s < 100)) {

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "engine/relative/continuous_control.h"
+#include "engine/relative/impulse_correction.h"
 #include "engine/scenario/run.h"
 
 namespace orbitlab::scenario {
@@ -103,7 +104,8 @@ struct InspectionScenarioInput {
   std::vector<ControlCase> control_cases;
   // kImpulseMaintenance: each case resolved like the control cases.
   struct Maintenance {
-    std::optional<int> point;  // 1..4
+    relative::CorrectionPoints points = relative::CorrectionPoints::kCriticalArguments;
+    std::optional<int> point;  // 1..4 (theta_0*) or 1..2 (A/B, C/D)
     int max_impulses = 10;
     double budget_m_s = 1e9;
     std::optional<double> fixed_magnitude_m_s;

@@ -158,6 +158,10 @@ scenario::InspectionScenarioInput::Control control_input(const v1::InspectionSce
 
 scenario::InspectionScenarioInput::Maintenance maintenance_input(const v1::InspectionScenario::Maintenance& m) {
   scenario::InspectionScenarioInput::Maintenance out;
+  using Pb = v1::InspectionScenario::Maintenance;
+  out.points = m.points() == Pb::POINTS_NOMINAL_CROSSINGS ? relative::CorrectionPoints::kNominalCrossings
+               : m.points() == Pb::POINTS_LOCAL_VERTICAL  ? relative::CorrectionPoints::kLocalVertical
+                                                          : relative::CorrectionPoints::kCriticalArguments;
   if (m.has_point()) out.point = static_cast<int>(std::min(m.point(), 1000u));
   if (m.has_max_impulses()) out.max_impulses = static_cast<int>(std::min(m.max_impulses(), 100000000u));
   if (m.has_budget_m_s()) out.budget_m_s = m.budget_m_s();

@@ -202,6 +202,9 @@ class GrpcClientTest(unittest.TestCase):
         self.assertGreater(t31["impulse10_rho_max_after_theta132.5"], 1.2 * t31["rho_max_nominal_theta132.5"])
         self.assertEqual(summary("s1-table-3-3")["impulses_theta40.2"], 5)
         self.assertLessEqual(summary("s1-table-3-4")["delta_v_total_dv0.4"], 50)
+        # Table 3.2: single impulses of about 0.3 m/s at every point A-D.
+        for point in "abcd":
+            self.assertTrue(0.2 < summary("s1-table-3-2")[f"runs_mean_delta_v_median_{point}"] < 0.5, point)
         # Fig 3.20: the mean impulse stays below 2 m/s in 95 % of the missions.
         self.assertEqual(summary("s1-fig-3-19")["runs"], 10)
         self.assertLess(summary("s1-fig-3-19")["runs_mean_delta_v_p95"], 2)

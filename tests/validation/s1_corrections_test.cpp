@@ -120,5 +120,41 @@ TEST(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
   EXPECT_EQ(testing::summary_value(out, "impulses"), 0);
 }
 
+// Table 3.2 (30 days, errors in the start and theta_0): correcting at A/B keeps the size, at C/D
+// the trajectory shrinks (S1: the semi-minor axis 5 -> 3.69 km at C, 4.26 km at D); single
+// impulses of about 0.3 m/s (S1: 0.28-0.46 m/s; orbitlab 0.27-0.33).
+TEST(S1Table32, PointsAToDOnTheNominalAndOnTheLocalVertical) {
+  using In = scenario::InspectionScenarioInput;
+  In in;
+  in.mode = In::Mode::kImpulseMaintenance;
+  in.critical_argument = 3;
+  in.seed = 32;
+  for (const auto& [label, points, point] : {std::tuple{"a", CorrectionPoints::kNominalCrossings, 1},
+                                             {"b", CorrectionPoints::kNominalCrossings, 2},
+                                             {"c", CorrectionPoints::kLocalVertical, 1},
+                                             {"d", CorrectionPoints::kLocalVertical, 2}}) {
+    In::MaintenanceCase c;
+    c.label = label;
+    c.maintenance.points = points;
+    c.maintenance.point = point;
+    c.maintenance.max_impulses = 100000;
+    c.maintenance.runs = 6;
+    c.maintenance.sigma_impulse_m_s = 0;
+    in.maintenance_cases.push_back(c);
+  }
+  const scenario::JobTiming timing{30 * 86400.0, 86400};
+  ASSERT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
+  testing::ScenarioTable table;
+  testing::NeverStop control;
+  const scenario::RunOutcome out = scenario::run_inspection_scenario(in, timing, table, control);
+  const auto value = [&](const std::string& name) { return testing::summary_value(out, name); };
+  for (const std::string l : {"a", "b", "c", "d"}) {
+    EXPECT_GT(value("runs_mean_delta_v_median_" + l), 0.2) << l;
+    EXPECT_LT(value("runs_mean_delta_v_median_" + l), 0.5) << l;
+  }
+  for (const std::string l : {"a", "b"}) EXPECT_NEAR(value("runs_final_rho_min_median_" + l) / 5000, 1, 0.05) << l;
+  for (const std::string l : {"c", "d"}) EXPECT_LT(value("runs_final_rho_min_median_" + l), 5000) << l;
+}
+
 }  // namespace
 }  // namespace orbitlab::relative

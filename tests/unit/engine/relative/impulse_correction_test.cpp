@@ -91,6 +91,36 @@ TEST(ImpulseMaintenance, CorrectsAtACriticalArgumentOntoTheOsculatingTrajectory)
   }
 }
 
+// Points A-D: the impulse lands where the flight crosses the nominal ellipse (A entering, B
+// leaving) or the local vertical (C zenith side, D nadir side).
+TEST(ImpulseMaintenance, PointsOnTheNominalAndOnTheLocalVertical) {
+  const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
+  const TargetOrbit o = testing::s1_circular_500km(0);
+  CorrectionSettings s;
+  s.duration_s = 5 * 86400.0;
+  s.max_impulses = 3;
+  for (const auto points : {CorrectionPoints::kNominalCrossings, CorrectionPoints::kLocalVertical}) {
+    s.points = points;
+    for (int point : {1, 2}) {
+      s.fixed_point = point;
+      const MaintenanceResult r = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), s);
+      ASSERT_EQ(r.corrections.size(), 3u) << point;
+      for (const Correction& c : r.corrections) {
+        const Vector3d& p = c.position_m;
+        if (points == CorrectionPoints::kLocalVertical) {
+          EXPECT_LT(std::abs(p.y()), 0.05) << point;  // 1 ms of relative motion
+          EXPECT_EQ(p.x() > 0, point == 1);
+        } else {
+          // On the nominal's ellipse (centre about the target, semi-axes rho*min, rho*max).
+          const double g = std::pow(p.x() / r.nominal.rho_min_m, 2) + std::pow(p.y() / r.nominal.rho_max_m, 2) - 1;
+          EXPECT_LT(std::abs(g), 2e-3) << point;
+        }
+        EXPECT_LT(c.alpha_rad, 10 * constants::kDegToRad);
+      }
+    }
+  }
+}
+
 // Samples are those of the flight actually flown: in time order, one per interval, none from the
 // revolutions explored and abandoned.
 TEST(ImpulseMaintenance, SamplesFollowTheFlightFlown) {
