@@ -946,7 +946,7 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
 
   // Section 3.2 (figs 3.19-3.22): missions with errors in the start, theta_0 and every impulse.
   struct MissionStatistics {
-    relative::Statistics mission_days, impulses, mean_delta_v, mean_t_star_hours, total_delta_v, final_rho_min;
+    relative::Statistics mission_days, impulses, mean_delta_v, mean_t_star_hours, total_delta_v, final_rho_min, alpha;
     std::vector<double> mission_days_values;
   };
   std::vector<std::optional<MissionStatistics>> missions(cases.size());
@@ -956,6 +956,7 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
     const Setup u = setup_of(cases[k]);
     std::vector<double> days(static_cast<std::size_t>(m.runs)), count(days.size()), mean_dv(days.size()), mean_t(days.size()),
         total_dv(days.size()), final_rho_min(days.size());
+    std::vector<std::vector<double>> alphas(days.size());  // every impulse's angle to the vertical
     constexpr int kBatch = 20;
     for (int begin = 0; begin < m.runs; begin += kBatch) {
       const int size = std::min(kBatch, m.runs - begin);
@@ -986,15 +987,20 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
         mean_t[i] = n > 0 ? r.total_t_star_s / n / 3600 : 0;
         total_dv[i] = r.total_delta_v_m_s;
         final_rho_min[i] = n > 0 ? r.corrections.back().sizes_after.rho_min_m : r.nominal.rho_min_m;
+        for (const relative::Correction& c : r.corrections) alphas[i].push_back(c.alpha_rad * kRadToDeg);
       });
       if (cancelled || control.stop_requested()) return {RunStatus::kCancelled, {}};
       runs_done += size;
       control.on_progress(0.99 * ((1 - runs_share) + runs_share * runs_done / total_runs));
     }
     const std::vector<bool> all(days.size(), true);
+    std::vector<double> every_alpha;  // F(α) of figs 3.7/3.8: over all impulses of all missions
+    for (const auto& a : alphas) every_alpha.insert(every_alpha.end(), a.begin(), a.end());
+    if (every_alpha.empty()) every_alpha.push_back(0);
     missions[k] = MissionStatistics{relative::statistics(days, all), relative::statistics(count, all),
                                     relative::statistics(mean_dv, all), relative::statistics(mean_t, all),
-                                    relative::statistics(total_dv, all), relative::statistics(final_rho_min, all), days};
+                                    relative::statistics(total_dv, all), relative::statistics(final_rho_min, all),
+                                    relative::statistics(every_alpha, std::vector<bool>(every_alpha.size(), true)), days};
   }
   // The time axis ends with the longest-running case (a mission may end long before duration_s).
   std::size_t used_rows = 0;
@@ -1024,7 +1030,8 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
       const std::tuple<const char*, const relative::Statistics*, const char*> rows[] = {
           {"mission_days", &st.mission_days, "days"}, {"impulses", &st.impulses, ""},
           {"mean_delta_v", &st.mean_delta_v, "m/s"}, {"mean_t_star", &st.mean_t_star_hours, "h"},
-          {"total_delta_v", &st.total_delta_v, "m/s"}, {"final_rho_min", &st.final_rho_min, "m"}};
+          {"total_delta_v", &st.total_delta_v, "m/s"}, {"final_rho_min", &st.final_rho_min, "m"},
+          {"alpha", &st.alpha, "deg"}};
       for (const auto& [name, q, unit] : rows) {
         for (const auto& [suffix, value] : {std::pair{"_p05", q->p05}, {"_median", q->p50}, {"_p95", q->p95}, {"_max", q->maximum}}) {
           out.summary.push_back({std::string("runs_") + name + suffix + l, value, unit});

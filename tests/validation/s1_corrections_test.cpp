@@ -154,6 +154,10 @@ TEST(S1Table32, PointsAToDOnTheNominalAndOnTheLocalVertical) {
   }
   for (const std::string l : {"a", "b"}) EXPECT_NEAR(value("runs_final_rho_min_median_" + l) / 5000, 1, 0.05) << l;
   for (const std::string l : {"c", "d"}) EXPECT_LT(value("runs_final_rho_min_median_" + l), 5000) << l;
+  // Figs 3.7/3.8: ΔV close to the local vertical at every point (S1: 0-4 deg at B, D; up to
+  // 8 deg at A, C): 95 % of the impulses within 8 deg (orbitlab, 6 missions: p95 2.7 / 2.3 / 1.6 /
+  // 0.6 deg, max 8.9 / 6.2 / 5.9 / 4.8 deg at A / B / C / D).
+  for (const std::string l : {"a", "b", "c", "d"}) EXPECT_LT(value("runs_alpha_p95_" + l), 8) << l;
 }
 
 }  // namespace
