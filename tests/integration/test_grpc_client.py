@@ -205,6 +205,9 @@ class GrpcClientTest(unittest.TestCase):
         # Table 3.2: single impulses of about 0.3 m/s at every point A-D.
         for point in "abcd":
             self.assertTrue(0.2 < summary("s1-table-3-2")[f"runs_mean_delta_v_median_{point}"] < 0.5, point)
+        # Figs 3.23/3.24: the methodology on HEO corrects at least once in 70 days.
+        self.assertGreaterEqual(summary("s1-fig-3-23")["impulses"], 1)
+        self.assertGreaterEqual(summary("s1-fig-3-24")["impulses"], 1)
         # Fig 3.20: the mean impulse stays below 2 m/s in 95 % of the missions.
         self.assertEqual(summary("s1-fig-3-19")["runs"], 10)
         self.assertLess(summary("s1-fig-3-19")["runs_mean_delta_v_p95"], 2)
