@@ -8,6 +8,7 @@
 
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
+#include "engine/orbit/kepler.h"
 
 namespace orbitlab::relative {
 
@@ -85,14 +86,9 @@ void TwoSpacecraftFlight::apply_impulse(const Vector3d& delta_rho_dot) {
 
 TargetPolar TwoSpacecraftFlight::target_polar() const {
   const frames::State t = target();
-  const Vector3d h = t.r.cross(t.v);
   const double r = t.r.norm();
-  // Argument of latitude from the ascending node (the x axis for an equatorial orbit).
-  Vector3d node = Vector3d::UnitZ().cross(h);
-  if (node.norm() < 1e-9 * h.norm()) node = Vector3d::UnitX();
-  node.normalize();
-  const double theta = std::atan2(h.normalized().cross(node).dot(t.r), node.dot(t.r));
-  return {r, t.r.dot(t.v) / r, theta < 0 ? theta + 2 * constants::kPi : theta, h.norm() / (r * r)};
+  const double theta = orbit::elements_from_state({t.r, t.v}, forces_->mu()).arg_latitude_rad;
+  return {r, t.r.dot(t.v) / r, theta, t.r.cross(t.v).norm() / (r * r)};
 }
 
 DeformationTracker::DeformationTracker(DeformationMeasure measure, const RelativeState& start, double rate,

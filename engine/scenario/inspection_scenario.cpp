@@ -1058,6 +1058,16 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
   return out;
 }
 
+// The modes whose samples are not indexed by time: duration_s caps each flight (`cap` says
+// which), sample_interval_s must stay unset (`samples` says what they sample instead).
+void validate_capped_sweep(const JobTiming& timing, const JobLimits& limits, const std::string& cap, const std::string& samples,
+                           std::vector<FieldError>& errors) {
+  if (!std::isfinite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
+    errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: " + cap});
+  }
+  if (timing.sample_interval_s != 0) errors.push_back({"sample_interval_s", samples + ", not time; leave it unset"});
+}
+
 }  // namespace
 
 std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTiming& timing, const JobLimits& limits) {
@@ -1121,12 +1131,7 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       validate_timing(timing, limits, errors);
       break;
     case In::Mode::kThetaScan: {
-      if (!finite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
-        errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: the longest passive flight of each theta_0"});
-      }
-      if (timing.sample_interval_s != 0) {
-        errors.push_back({"sample_interval_s", "a theta scan samples theta_0, not time; leave it unset"});
-      }
+      validate_capped_sweep(timing, limits, "the longest passive flight of each theta_0", "a theta scan samples theta_0", errors);
       if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(in.scan_end_deg) ||
           in.scan_end_deg < in.scan_start_deg) {
         errors.push_back({"inspection.scan_step_deg", "needs scan_start_deg <= scan_end_deg and a positive step"});
@@ -1140,12 +1145,7 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       break;
     }
     case In::Mode::kMonteCarlo: {
-      if (!finite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
-        errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: the longest passive flight of a trial"});
-      }
-      if (timing.sample_interval_s != 0) {
-        errors.push_back({"sample_interval_s", "a Monte Carlo job samples its trials, not time; leave it unset"});
-      }
+      validate_capped_sweep(timing, limits, "the longest passive flight of a trial", "a Monte Carlo job samples its trials", errors);
       if (in.cycles.empty()) errors.push_back({"inspection.cycles", "MODE_MONTE_CARLO needs at least one dispersion cycle"});
       if (in.runs < 1 || in.runs > 100000) errors.push_back({"inspection.runs", "must be in [1, 100000]"});
       if (in.first_run < 0 || in.first_run > 100000000) errors.push_back({"inspection.first_run", "must be in [0, 1e8]"});
@@ -1183,12 +1183,7 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       break;
     }
     case In::Mode::kErrorSweep: {
-      if (!finite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
-        errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: the longest passive flight of each error"});
-      }
-      if (timing.sample_interval_s != 0) {
-        errors.push_back({"sample_interval_s", "an error sweep samples its errors, not time; leave it unset"});
-      }
+      validate_capped_sweep(timing, limits, "the longest passive flight of each error", "an error sweep samples its errors", errors);
       if (in.sweep_errors.empty() || in.sweep_errors.size() > 10000) {
         errors.push_back({"inspection.sweep_errors", "list 1 to 10000 error values"});
       }
@@ -1205,12 +1200,7 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
       break;
     }
     case In::Mode::kPerturbationSweep: {
-      if (!finite(timing.duration_s) || timing.duration_s <= 0 || timing.duration_s > limits.max_duration_s) {
-        errors.push_back({"duration_s", "must be a positive number of seconds within the server limit: the cap on each t*"});
-      }
-      if (timing.sample_interval_s != 0) {
-        errors.push_back({"sample_interval_s", "a perturbation sweep samples altitudes, not time; leave it unset"});
-      }
+      validate_capped_sweep(timing, limits, "the cap on each t*", "a perturbation sweep samples altitudes", errors);
       const auto& h = in.sweep_altitudes_km;
       if (h.empty() || h.size() > 1000) errors.push_back({"inspection.sweep_altitudes_km", "list 1 to 1000 altitudes"});
       for (std::size_t k = 0; k < h.size(); ++k) {

@@ -123,7 +123,7 @@ TEST(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
 // Table 3.2 (30 days, errors in the start and theta_0): correcting at A/B keeps the size, at C/D
 // the trajectory shrinks (S1: the semi-minor axis 5 -> 3.69 km at C, 4.26 km at D); single
 // impulses of about 0.3 m/s (S1: 0.28-0.46 m/s; orbitlab 0.27-0.33).
-TEST(S1Table32, PointsAToDOnTheNominalAndOnTheLocalVertical) {
+TEST(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
   using In = scenario::InspectionScenarioInput;
   In in;
   in.mode = In::Mode::kImpulseMaintenance;

@@ -30,7 +30,7 @@ TargetOrbit leo(double e = 0, double theta_deg = 20) {
 }
 
 // S1 1.1: M0 from (Omega, i, theta), its row 3 read as (sin i sin Omega, -sin i cos Omega, cos i).
-TEST(Osk, FrameOfAKeplerianTargetIsS1sM0) {
+TEST(Osk, KeplerianTargetFrameMatchesS1M0) {
   const TargetOrbit o = leo(0.1, 75);
   const double W = o.raan_rad, i = o.inclination_rad, u = o.arg_latitude_rad;
   Matrix3d m0;
