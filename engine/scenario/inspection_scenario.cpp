@@ -893,6 +893,7 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
     u.theta0_deg = initial_arg_latitude_deg(at) + c.arg_latitude_offset_deg;
     u.target = target_of(at, u.theta0_deg);
     u.start = initial_state(at, relative::target_polar(u.target, mu), mu);
+    u.start.rho_dot_m_s.y() += c.along_track_velocity_offset_m_s;
     relative::CorrectionSettings& s = u.settings;
     s.flight = flight_settings(in);
     s.points = c.maintenance.points;
@@ -1397,6 +1398,9 @@ std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTimi
         }
         if (!finite(c.arg_latitude_offset_deg) || std::abs(c.arg_latitude_offset_deg) > 360) {
           errors.push_back({path + ".arg_latitude_offset_deg", "must be within +-360 deg"});
+        }
+        if (!finite(c.along_track_velocity_offset_m_s) || std::abs(c.along_track_velocity_offset_m_s) > 100) {
+          errors.push_back({path + ".along_track_velocity_offset_m_s", "must be within +-100 m/s"});
         }
       }
       if (finite(timing.duration_s) && timing.duration_s > 0 &&

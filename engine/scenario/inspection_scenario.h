@@ -122,6 +122,9 @@ struct InspectionScenarioInput {
     Maintenance maintenance;
     std::optional<int> critical_argument;
     double arg_latitude_offset_deg = 0;
+    // Added to the designed y_0' (m/s): the centre then drifts 6π|offset|/n a revolution, which
+    // zenith impulses of 3π|offset| hold (a stated drift for Table 3.4, see the preset).
+    double along_track_velocity_offset_m_s = 0;
   };
   std::vector<MaintenanceCase> maintenance_cases;
 };

@@ -267,10 +267,11 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
     resolved.maintenance = maintenance_input(merged);
     if (c.has_critical_argument()) resolved.critical_argument = static_cast<int>(std::min(c.critical_argument(), 1000u));
     resolved.arg_latitude_offset_deg = c.arg_latitude_offset_deg();
+    resolved.along_track_velocity_offset_m_s = c.along_track_velocity_offset_m_s();
     in.maintenance_cases.push_back(resolved);
   }
   if (a.maintenance_cases().empty() && in.mode == In::Mode::kImpulseMaintenance) {
-    in.maintenance_cases.push_back({"", maintenance_input(a.maintenance()), {}, 0});
+    in.maintenance_cases.push_back({"", maintenance_input(a.maintenance()), {}, 0, 0});
   }
   return in;
 }

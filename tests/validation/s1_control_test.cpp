@@ -64,7 +64,9 @@ void expect_printed(const ContinuousControlResult& r, const Printed& p, double t
   EXPECT_NEAR(r.max_deviation[3] / p.dy_max, 1, tolerance) << what << " |dy|max " << r.max_deviation[3];
   // V_x is printed to two digits: allow the rounding on top.
   EXPECT_NEAR(r.delta_v_m_s, p.delta_v, tolerance * p.delta_v + 0.005) << what << " V_x";
-  if (p.energy > 0) EXPECT_NEAR(r.energy_difference_proxy / p.energy, 1, tolerance) << what << " |dE| " << r.energy_difference_proxy;
+  if (p.energy > 0) {
+    EXPECT_NEAR(r.energy_difference_proxy / p.energy, 1, tolerance) << what << " |dE| " << r.energy_difference_proxy;
+  }
 }
 
 TEST(S1Table47, LqrAgainstSdreAtEachReSolveInterval) {
@@ -86,7 +88,9 @@ TEST(S1Table47, LqrAgainstSdreAtEachReSolveInterval) {
     // Re-solving more rarely costs LQR more (Table 4.2's finding).
     EXPECT_GT(lqr.delta_v_m_s, previous_lqr_cost);
     previous_lqr_cost = lqr.delta_v_m_s;
-    if (row.n < 6) EXPECT_LT(sdre.energy_difference_proxy, lqr.energy_difference_proxy / 5);
+    if (row.n < 6) {
+      EXPECT_LT(sdre.energy_difference_proxy, lqr.energy_difference_proxy / 5);
+    }
   }
 }
 
@@ -140,7 +144,9 @@ TEST(S1Tables45And46, LargerTerminalWeightLowersTheEnergyDifferenceAndCostsMore)
     c.terminal_weight = k;
     c.resolve_interval_s = 1;
     const ContinuousControlResult r = run(c);
-    if (previous_energy > 0) EXPECT_LT(r.energy_difference_proxy, previous_energy) << k;
+    if (previous_energy > 0) {
+      EXPECT_LT(r.energy_difference_proxy, previous_energy) << k;
+    }
     EXPECT_GT(r.delta_v_m_s, previous_cost * (1 - 1e-9)) << k;
     previous_energy = r.energy_difference_proxy;
     previous_cost = r.delta_v_m_s;

@@ -12,6 +12,13 @@
 //    cent of the nominal's 20.5 km for well under 1 m/s, others let it grow several-fold for
 //    several m/s — the thesis's finding; which point does which differs from the printed table
 //    (orbitlab: 40.2 and 139.8 deg keep it, 319.8 deg grows it; S1: 40.2 and 319.8, 220.2).
+//  - Table 3.4 (SamSat-M: fixed zenith impulses at point D): the printed start at theta_0* keeps
+//    (1.5) for about a month under J2, as the thesis's own fig 2.14 says, so the every-revolution
+//    corrections of the table need a drift the printed conditions do not give. With a stated
+//    drift (y_0' lowered so that holding the centre takes 0.3 m/s a revolution) the outcomes the
+//    thesis explains by fig 3.17 follow: 0.2 m/s slows the drift but does not stop it, 0.3 m/s
+//    holds the centre with one impulse a revolution while D's smaller osculating trajectories
+//    shrink it towards the keep-out sphere, 0.4 m/s overshoots onto a growing off-design one.
 #include <algorithm>
 #include <cmath>
 
@@ -158,6 +165,62 @@ TEST(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
   // 8 deg at A, C): 95 % of the impulses within 8 deg (orbitlab, 6 missions: p95 2.7 / 2.3 / 1.6 /
   // 0.6 deg, max 8.9 / 6.2 / 5.9 / 4.8 deg at A / B / C / D).
   for (const std::string l : {"a", "b", "c", "d"}) EXPECT_LT(value("runs_alpha_p95_" + l), 8) << l;
+}
+
+// Table 3.4 / figs 3.14-3.17, the preset s1-table-3-4's six cases.
+TEST(S1Table34, FixedZenithImpulsesAtPointDSlowHoldOrOvershootTheDrift) {
+  using In = scenario::InspectionScenarioInput;
+  In in;
+  in.mode = In::Mode::kImpulseMaintenance;
+  in.critical_argument = 3;  // 227.5 deg
+  const double holding_dv = 0.3;
+  for (const double drift_offset : {0.0, -holding_dv / (3 * constants::kPi)}) {
+    for (const double dv : {0.2, 0.3, 0.4}) {
+      In::MaintenanceCase c;
+      c.label = (drift_offset == 0 ? "dv" : "drift_dv") + std::to_string(static_cast<int>(dv * 10));
+      c.arg_latitude_offset_deg = 0.2;
+      c.along_track_velocity_offset_m_s = drift_offset;
+      c.maintenance.points = CorrectionPoints::kLocalVertical;
+      c.maintenance.point = 2;  // D
+      c.maintenance.fixed_magnitude_m_s = dv;
+      c.maintenance.max_impulses = 100000;
+      c.maintenance.budget_m_s = 50;
+      c.maintenance.keep_out_m = 1000;
+      in.maintenance_cases.push_back(c);
+    }
+  }
+  const scenario::JobTiming timing{70 * 86400.0, 3600};
+  ASSERT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
+  testing::ScenarioTable table;
+  testing::NeverStop control;
+  const scenario::RunOutcome out = scenario::run_inspection_scenario(in, timing, table, control);
+  const auto value = [&](const std::string& name) { return testing::summary_value(out, name); };
+  const double period_days = 2 * constants::kPi / std::sqrt(constants::kEarthMu_m3_s2 / std::pow(kS1EarthRadius_m + 500e3, 3)) / 86400;
+  const auto impulses = [&](const std::string& l) { return static_cast<int>(value("impulses_" + l)); };
+  const auto rho_min_after = [&](const std::string& l, int k) { return value("impulse" + std::to_string(k) + "_rho_min_after_" + l); };
+
+  // The printed start: no correction for four weeks (orbitlab: 36.5 days).
+  for (const std::string l : {"dv2", "dv3", "dv4"}) EXPECT_GT(value("t_star_initial_" + l), 28) << l;
+
+  // The drifting start: from the first revolution on, one impulse a revolution.
+  for (const std::string l : {"drift_dv2", "drift_dv3", "drift_dv4"}) {
+    EXPECT_LT(value("t_star_initial_" + l), 1.5 * period_days) << l;
+    ASSERT_GE(impulses(l), 10) << l;
+    for (int k = 1; k < 10; ++k) EXPECT_LT(value("impulse" + std::to_string(k) + "_t_star_" + l), 1.5 * period_days) << l << k;
+  }
+  // 0.2 m/s: the centre keeps drifting; the crossing of the vertical moves away from the
+  // trajectory's extreme and the mission ends at the keep-out sphere within days (S1: 2.8 days;
+  // orbitlab 1.4), its trajectory halved within ten impulses.
+  EXPECT_EQ(value("ended_by_drift_dv2"), static_cast<double>(MaintenanceEnd::kKeepOut));
+  EXPECT_LT(value("mission_time_drift_dv2"), 3);
+  EXPECT_LT(rho_min_after("drift_dv2", 10), 0.5 * 5000);
+  // 0.3 m/s: the centre is held — ρ*min loses under 5 % over the first ten impulses (orbitlab 3 %,
+  // 15 m an impulse: D's osculating trajectories are smaller, S1's own remark) — and the mission
+  // lasts three times as long as with 0.2 m/s (S1: 13.7 against 2.8 days; orbitlab 4.3 against 1.4).
+  EXPECT_GT(rho_min_after("drift_dv3", 10), 0.95 * 5000);
+  EXPECT_GT(value("mission_time_drift_dv3"), 2.5 * value("mission_time_drift_dv2"));
+  // 0.4 m/s: more than the drift needs — the trajectory grows off the nominal (fig 3.16's black one).
+  EXPECT_GT(rho_min_after("drift_dv4", 20), 1.05 * 5000);
 }
 
 }  // namespace
