@@ -38,13 +38,18 @@ target_include_directories(orbitlab_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(orbitlab_jobs PUBLIC orbitlab_engine orbitlab_proto SQLite::SQLite3
   spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads)
 
+# Access tokens, rate limits: what both transports admit (no HTTP, no gRPC here).
+add_library(orbitlab_auth STATIC auth/access_tokens.cpp)
+target_include_directories(orbitlab_auth PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(orbitlab_auth PUBLIC orbitlab_proto OpenSSL::Crypto nlohmann_json::nlohmann_json)
+
 # Transports: gRPC service, REST gateway, static files, configuration.
 add_library(orbitlab_api STATIC
   api/grpc_service.cpp
   api/rest_gateway.cpp
   config.cpp
   server.cpp)
-target_link_libraries(orbitlab_api PUBLIC orbitlab_jobs PkgConfig::HTTPLIB gRPC::grpc++
+target_link_libraries(orbitlab_api PUBLIC orbitlab_jobs orbitlab_auth PkgConfig::HTTPLIB gRPC::grpc++
   CLI11::CLI11)
 target_compile_definitions(orbitlab_api PRIVATE
   ORBITLAB_DEFAULT_WEB_ROOT="${CMAKE_BINARY_DIR}/dashboard")

@@ -64,8 +64,26 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
       ->capture_default_str();
+  app.add_option("--tokens", c.tokens_file,
+                 "access tokens: JSON list of {tenant, token_sha256, admin} (only hashes)");
+  app.add_option("--allow-anonymous", c.allow_anonymous,
+                 "accept requests without a token (default: only when there is no --tokens)");
+  app.add_option("--rate-limit-rps", c.rate_limit_rps, "requests a second per token (0: no limit)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--rate-limit-burst", c.rate_limit_burst, "requests a token may make at once")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--tls-cert", c.tls_cert_file, "PEM certificate chain: serve both listeners over TLS");
+  app.add_option("--tls-key", c.tls_key_file, "PEM private key of --tls-cert");
   try {
     app.parse(argc, argv);
+    if (c.tls_cert_file.empty() != c.tls_key_file.empty()) {
+      throw std::invalid_argument("--tls-cert and --tls-key go together");
+    }
+    if (c.allow_anonymous == false && c.tokens_file.empty()) {
+      throw std::invalid_argument("--allow-anonymous=false needs --tokens (or no one could call the server)");
+    }
     split_listen_address("--http-listen", c.http_listen);
     split_listen_address("--grpc-listen", c.grpc_listen);
   } catch (const CLI::ParseError& e) {

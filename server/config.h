@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace orbitlab::server {
@@ -21,6 +22,15 @@ struct ServerConfig {
   std::size_t max_body_bytes = 1 << 20;
   double drain_timeout_s = 10.0;
   std::string log_level = "info";
+  // Access control (README "Operating orbitlab"): without a tokens file every request is
+  // anonymous and an operator's; with one, anonymous requests only if allow_anonymous.
+  std::filesystem::path tokens_file;
+  std::optional<bool> allow_anonymous;
+  double rate_limit_rps = 100;   // per token (anonymous: one bucket); 0: no limit
+  double rate_limit_burst = 200;
+  // TLS for both listeners when both paths are given (PEM).
+  std::filesystem::path tls_cert_file;
+  std::filesystem::path tls_key_file;
 };
 
 // Splits "host:port"; throws std::invalid_argument with the flag name in the message.

@@ -5,10 +5,12 @@
 #include <spdlog/spdlog.h>
 
 #include <fstream>
+#include <sstream>
 #include <system_error>
 
 #include "server/api/grpc_service.h"
 #include "server/api/rest_gateway.h"
+#include "server/auth/access_tokens.h"
 #include "server/jobs/job_manager.h"
 #include "server/presets.h"
 #include "server/store/sqlite_job_store.h"
@@ -30,6 +32,16 @@ void write_ports_file(const std::filesystem::path& dir, int http, int grpc_port)
   std::filesystem::rename(temp_path, final_path);
 }
 
+std::string read_pem(const std::filesystem::path& file, const char* flag) {
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  if (!in || text.str().find("-----BEGIN") == std::string::npos) {
+    throw std::runtime_error(std::string(flag) + " " + file.string() + " is not a readable PEM file");
+  }
+  return text.str();
+}
+
 }  // namespace
 
 Server::Server(ServerConfig config) : config_(std::move(config)) {
@@ -42,6 +54,15 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   }
   metrics_ = std::make_unique<Metrics>();
   presets_ = std::make_unique<PresetCatalog>(PresetCatalog::built_in());
+  std::optional<AccessTokens> tokens;
+  if (!config_.tokens_file.empty()) tokens = AccessTokens::load(config_.tokens_file);
+  const bool anonymous = config_.allow_anonymous.value_or(!tokens);
+  auth_ = std::make_unique<Authenticator>(std::move(tokens), anonymous, config_.rate_limit_rps,
+                                          config_.rate_limit_burst);
+  if (!config_.tls_cert_file.empty()) {
+    read_pem(config_.tls_cert_file, "--tls-cert");
+    read_pem(config_.tls_key_file, "--tls-key");
+  }
   store_ = std::make_unique<SqliteJobStore>(config_.data_dir / "orbitlab.db");
 
   JobManagerConfig jm;
@@ -51,8 +72,8 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   jm.limits.max_samples = config_.max_samples;
   jm.max_attempts = config_.max_attempts;
   manager_ = std::make_unique<JobManager>(*store_, *metrics_, jm);
-  grpc_service_ = std::make_unique<GrpcJobService>(*manager_, *presets_, *metrics_);
-  rest_ = std::make_unique<RestGateway>(*manager_, *presets_, *metrics_, config_);
+  grpc_service_ = std::make_unique<GrpcJobService>(*manager_, *presets_, *metrics_, *auth_);
+  rest_ = std::make_unique<RestGateway>(*manager_, *presets_, *metrics_, *auth_, config_);
 
   metrics_->describe("orbitlab_jobs", Metrics::Type::kGauge, "Jobs in the store, by state.");
   metrics_->describe("orbitlab_queue_depth", Metrics::Type::kGauge, "Jobs waiting for a worker.");
@@ -83,7 +104,14 @@ void Server::start() {
   const std::string grpc_address =
       (grpc_host.find(':') != std::string::npos ? "[" + grpc_host + "]" : grpc_host) + ":" +
       std::to_string(grpc_port);
-  builder.AddListeningPort(grpc_address, grpc::InsecureServerCredentials(), &grpc_port_);
+  std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
+  if (!config_.tls_cert_file.empty()) {
+    grpc::SslServerCredentialsOptions tls;
+    tls.pem_key_cert_pairs.push_back({read_pem(config_.tls_key_file, "--tls-key"),
+                                      read_pem(config_.tls_cert_file, "--tls-cert")});
+    credentials = grpc::SslServerCredentials(tls);
+  }
+  builder.AddListeningPort(grpc_address, credentials, &grpc_port_);
   builder.RegisterService(grpc_service_.get());
   builder.SetMaxReceiveMessageSize(static_cast<int>(config_.max_body_bytes));
   grpc_server_ = builder.BuildAndStart();
@@ -96,9 +124,12 @@ void Server::start() {
   http_thread_ = std::thread([this] { rest_->serve(); });
 
   write_ports_file(config_.data_dir, http_port_, grpc_port_);
-  spdlog::info("listening http={}:{} grpc={}:{} data_dir={} workers={}", http_host, http_port_,
-               grpc_host, grpc_port_, config_.data_dir.string(), manager_->worker_count());
-  spdlog::info("dashboard at http://{}:{}/", http_host, http_port_);
+  const bool tls = !config_.tls_cert_file.empty();
+  spdlog::info("listening http={}:{} grpc={}:{} tls={} tokens={} data_dir={} workers={}", http_host,
+               http_port_, grpc_host, grpc_port_, tls ? "on" : "off",
+               auth_->tokens_enabled() ? config_.tokens_file.string() : "none (anonymous)",
+               config_.data_dir.string(), manager_->worker_count());
+  spdlog::info("dashboard at {}://{}:{}/", tls ? "https" : "http", http_host, http_port_);
 }
 
 void Server::stop() {

@@ -21,6 +21,7 @@ class GrpcJobService;
 class RestGateway;
 class Metrics;
 class PresetCatalog;
+class Authenticator;
 
 class Server {
  public:
@@ -36,6 +37,7 @@ class Server {
   ServerConfig config_;
   std::unique_ptr<Metrics> metrics_;
   std::unique_ptr<PresetCatalog> presets_;
+  std::unique_ptr<Authenticator> auth_;
   std::unique_ptr<SqliteJobStore> store_;
   std::unique_ptr<JobManager> manager_;
   std::unique_ptr<GrpcJobService> grpc_service_;

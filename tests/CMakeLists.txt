@@ -35,8 +35,9 @@ add_executable(server_unit_tests
   unit/server/api/json_mapping_test.cpp
   unit/server/api/result_export_test.cpp
   unit/server/util/metrics_test.cpp
-  unit/server/presets_test.cpp)
-target_link_libraries(server_unit_tests PRIVATE orbitlab_jobs GTest::gmock GTest::gtest_main)
+  unit/server/presets_test.cpp
+  unit/server/auth/access_tokens_test.cpp)
+target_link_libraries(server_unit_tests PRIVATE orbitlab_jobs orbitlab_auth GTest::gmock GTest::gtest_main)
 gtest_discover_tests(server_unit_tests PROPERTIES LABELS unit)
 
 # Integration: a real orbitlab-server on 127.0.0.1 with ephemeral ports, driven over REST and
@@ -45,7 +46,7 @@ set(ORBITLAB_TEST_ENV
   "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>"
   "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
   "ORBITLAB_BUILD_DIR=${CMAKE_BINARY_DIR}")
-foreach(suite rest grpc_client restart)
+foreach(suite rest grpc_client restart access)
   add_test(NAME integration.${suite}
     COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_${suite}.py -v)
   set_tests_properties(integration.${suite} PROPERTIES

@@ -5,14 +5,29 @@ const TERMINAL = new Set(['SUCCEEDED', 'FAILED', 'CANCELLED']);
 const $ = (id) => document.getElementById(id);
 const stateName = (s) => String(s || '').replace(/^JOB_STATE_/, '');
 
+// The access token of a server started with --tokens, kept in this browser.
+const TOKEN_KEY = 'orbitlab.token';
+const accessToken = () => localStorage.getItem(TOKEN_KEY) || '';
+// EventSource and download links cannot send headers: they carry the token in the query.
+function withToken(url) {
+  const token = accessToken();
+  return token ? `${url}${url.includes('?') ? '&' : '?'}access_token=${encodeURIComponent(token)}` : url;
+}
+
 async function api(path, options = {}) {
+  const token = accessToken();
   const response = await fetch(path, {
     ...options,
-    headers: { 'Content-Type': 'application/json', ...(options.headers || {}) },
+    headers: {
+      'Content-Type': 'application/json',
+      ...(token ? { Authorization: `Bearer ${token}` } : {}),
+      ...(options.headers || {}),
+    },
   });
   const text = await response.text();
   let body = null;
   try { body = text ? JSON.parse(text) : null; } catch { body = { raw: text }; }
+  if (response.status === 401) showTokenNeeded(body?.error?.message);
   if (!response.ok) {
     const error = new Error(body?.error?.message || `HTTP ${response.status}`);
     error.status = response.status;
@@ -33,6 +48,36 @@ function stateBadge(state) {
   span.className = `state ${name}`;
   span.textContent = name;
   return span;
+}
+
+// ---------- access ----------
+function showTokenNeeded(message) {
+  $('token-panel').open = true;
+  $('token-error').textContent = message || 'this server needs an access token';
+  $('token-error').hidden = false;
+  $('token-who').textContent = 'no access';
+}
+
+async function refreshWhoami() {
+  try {
+    const me = await api('/v1/whoami');
+    $('token-error').hidden = true;
+    $('token-who').textContent = !me.tokens_required ? 'open server'
+      : `${me.tenant || 'anonymous'}${me.admin ? ' (operator)' : ''}`;
+    return true;
+  } catch {
+    return false;
+  }
+}
+
+async function useToken(token) {
+  if (token) localStorage.setItem(TOKEN_KEY, token); else localStorage.removeItem(TOKEN_KEY);
+  $('token-input').value = '';
+  if (await refreshWhoami()) {
+    $('token-panel').open = false;
+    loadPresets();
+    route();
+  }
 }
 
 // ---------- server status ----------
@@ -188,7 +233,7 @@ function renderJobHeader(job) {
   for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem'], ['download-aem', 'aem']]) {
     const link = $(id);
     link.hidden = !done || (format === 'oem' && job.kind !== 'orbit') || (format === 'aem' && !inertialAttitude);
-    link.href = `/v1/jobs/${job.id}/result?format=${format}`;
+    link.href = withToken(`/v1/jobs/${job.id}/result?format=${format}`);
     link.download = `${job.id}.${format}`;
   }
 }
@@ -758,7 +803,7 @@ function showJob(id) {
 }
 
 function openStream(id) {
-  const source = new EventSource(`/v1/jobs/${id}/events`);
+  const source = new EventSource(withToken(`/v1/jobs/${id}/events`));
   view.source = source;
   // Every (re)connection replays the stream from the start, so the series start afresh.
   source.addEventListener('open', () => {
@@ -794,6 +839,9 @@ function route() {
 }
 
 // ---------- start ----------
+$('token-use').addEventListener('click', () => useToken($('token-input').value.trim()));
+$('token-input').addEventListener('keydown', (e) => { if (e.key === 'Enter') useToken($('token-input').value.trim()); });
+$('token-forget').addEventListener('click', () => useToken(''));
 $('preset-select').addEventListener('change', (e) => showPreset(e.target.value));
 $('submit-button').addEventListener('click', submitJob);
 $('state-filter').addEventListener('change', () => refreshJobs());
@@ -812,5 +860,6 @@ window.addEventListener('hashchange', route);
 setInterval(() => { if (!view.id) refreshJobs(); }, 2000);
 setInterval(pollReady, 3000);
 pollReady();
+refreshWhoami();
 loadPresets();
 route();

@@ -34,6 +34,7 @@ const char* code_name(grpc::StatusCode code) {
     case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
     case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
     case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
     default: return "INTERNAL";
   }
 }
@@ -41,8 +42,8 @@ const char* code_name(grpc::StatusCode code) {
 }  // namespace
 
 GrpcJobService::GrpcJobService(JobManager& manager, const PresetCatalog& presets,
-                               Metrics& metrics)
-    : manager_(manager), presets_(presets), metrics_(metrics) {
+                               Metrics& metrics, Authenticator& auth)
+    : manager_(manager), presets_(presets), metrics_(metrics), auth_(auth) {
   metrics_.describe("orbitlab_grpc_requests_total", Metrics::Type::kCounter,
                     "gRPC calls, by method and status code.");
   metrics_.describe_histogram("orbitlab_grpc_request_seconds",
@@ -51,11 +52,28 @@ GrpcJobService::GrpcJobService(JobManager& manager, const PresetCatalog& presets
 }
 
 template <class F>
-grpc::Status GrpcJobService::handle(const char* method, F&& body) {
+grpc::Status GrpcJobService::handle(const char* method, grpc::ServerContext* context, F&& body) {
   const auto t0 = std::chrono::steady_clock::now();
   grpc::Status status;
   try {
-    status = body();
+    std::optional<std::string> token;
+    bool malformed = false;
+    const auto& metadata = context->client_metadata();
+    if (const auto it = metadata.find("authorization"); it != metadata.end()) {
+      token = bearer_token(std::string_view(it->second.data(), it->second.size()));
+      malformed = !token;
+    }
+    const Authenticator::Admission a = malformed ? Authenticator::Admission{} : auth_.admit(token);
+    if (malformed) {
+      status = grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "authorization must be \"Bearer <token>\"");
+    } else if (a.outcome == Authenticator::Outcome::kUnauthenticated) {
+      status = grpc::Status(grpc::StatusCode::UNAUTHENTICATED, a.message);
+    } else if (a.outcome == Authenticator::Outcome::kRateLimited) {
+      metrics_.increment("orbitlab_rate_limited_total", {{"transport", "grpc"}});
+      status = grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, a.message);
+    } else {
+      status = body(a.caller);
+    }
   } catch (const JobError& e) {
     status = grpc::Status(grpc_code(e.code()), e.what());
   } catch (const std::exception& e) {
@@ -69,36 +87,36 @@ grpc::Status GrpcJobService::handle(const char* method, F&& body) {
   return status;
 }
 
-grpc::Status GrpcJobService::SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest* request,
+grpc::Status GrpcJobService::SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
                                        v1::Job* response) {
-  return handle("SubmitJob", [&] {
-    *response = manager_.submit(request->spec());
+  return handle("SubmitJob", context, [&](const Caller& caller) {
+    *response = manager_.submit(request->spec(), caller);
     return grpc::Status::OK;
   });
 }
 
-grpc::Status GrpcJobService::GetJob(grpc::ServerContext*, const v1::GetJobRequest* request,
+grpc::Status GrpcJobService::GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request,
                                     v1::Job* response) {
-  return handle("GetJob", [&] {
-    *response = manager_.get(request->id());
+  return handle("GetJob", context, [&](const Caller& caller) {
+    *response = manager_.get(request->id(), caller);
     return grpc::Status::OK;
   });
 }
 
-grpc::Status GrpcJobService::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest* request,
+grpc::Status GrpcJobService::ListJobs(grpc::ServerContext* context, const v1::ListJobsRequest* request,
                                       v1::ListJobsResponse* response) {
-  return handle("ListJobs", [&] {
-    JobPage page = manager_.list(request->state(), request->page_size(), request->page_token());
+  return handle("ListJobs", context, [&](const Caller& caller) {
+    JobPage page = manager_.list(request->state(), request->page_size(), request->page_token(), caller);
     for (auto& job : page.jobs) *response->add_jobs() = std::move(job);
     response->set_next_page_token(page.next_page_token);
     return grpc::Status::OK;
   });
 }
 
-grpc::Status GrpcJobService::CancelJob(grpc::ServerContext*, const v1::CancelJobRequest* request,
+grpc::Status GrpcJobService::CancelJob(grpc::ServerContext* context, const v1::CancelJobRequest* request,
                                        v1::Job* response) {
-  return handle("CancelJob", [&] {
-    *response = manager_.cancel(request->id());
+  return handle("CancelJob", context, [&](const Caller& caller) {
+    *response = manager_.cancel(request->id(), caller);
     return grpc::Status::OK;
   });
 }
@@ -106,8 +124,8 @@ grpc::Status GrpcJobService::CancelJob(grpc::ServerContext*, const v1::CancelJob
 grpc::Status GrpcJobService::WatchJob(grpc::ServerContext* context,
                                       const v1::WatchJobRequest* request,
                                       grpc::ServerWriter<v1::JobEvent>* writer) {
-  return handle("WatchJob", [&] {
-    JobWatch watch(manager_, request->id());
+  return handle("WatchJob", context, [&](const Caller& caller) {
+    JobWatch watch(manager_, request->id(), caller);
     while (!watch.finished()) {
       if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "client left");
       if (auto event = watch.next(std::chrono::milliseconds(500))) {
@@ -120,31 +138,31 @@ grpc::Status GrpcJobService::WatchJob(grpc::ServerContext* context,
   });
 }
 
-grpc::Status GrpcJobService::GetResult(grpc::ServerContext*, const v1::GetResultRequest* request,
+grpc::Status GrpcJobService::GetResult(grpc::ServerContext* context, const v1::GetResultRequest* request,
                                        v1::Result* response) {
-  return handle("GetResult", [&] {
-    *response = manager_.result(request->id());
+  return handle("GetResult", context, [&](const Caller& caller) {
+    *response = manager_.result(request->id(), caller);
     return grpc::Status::OK;
   });
 }
 
-grpc::Status GrpcJobService::ListPresets(grpc::ServerContext*, const v1::ListPresetsRequest*,
+grpc::Status GrpcJobService::ListPresets(grpc::ServerContext* context, const v1::ListPresetsRequest*,
                                          v1::ListPresetsResponse* response) {
-  return handle("ListPresets", [&] {
+  return handle("ListPresets", context, [&](const Caller&) {
     for (const auto& preset : presets_.all()) *response->add_presets() = preset;
     return grpc::Status::OK;
   });
 }
 
-grpc::Status GrpcJobService::ExportResult(grpc::ServerContext*,
+grpc::Status GrpcJobService::ExportResult(grpc::ServerContext* context,
                                           const v1::ExportResultRequest* request,
                                           v1::ExportedResult* response) {
-  return handle("ExportResult", [&] {
-    const v1::Result result = manager_.result(request->id());
+  return handle("ExportResult", context, [&](const Caller& caller) {
+    const v1::Result result = manager_.result(request->id(), caller);
     const char* format = request->format() == v1::EXPORT_FORMAT_OEM   ? "oem"
                          : request->format() == v1::EXPORT_FORMAT_AEM ? "aem"
                                                                       : "csv";
-    TextExport text = export_result(format, manager_.get(request->id()), result);
+    TextExport text = export_result(format, manager_.get(request->id(), caller), result);
     response->set_content(std::move(text.content));
     response->set_content_type(std::move(text.content_type));
     response->set_filename(std::move(text.filename));

@@ -4,6 +4,7 @@
 // same messages the REST gateway returns.
 
 #include "orbitlab/v1/orbitlab.grpc.pb.h"
+#include "server/auth/access_tokens.h"
 #include "server/jobs/job_manager.h"
 #include "server/presets.h"
 #include "server/util/metrics.h"
@@ -12,7 +13,7 @@ namespace orbitlab::server {
 
 class GrpcJobService final : public v1::JobService::Service {
  public:
-  GrpcJobService(JobManager& manager, const PresetCatalog& presets, Metrics& metrics);
+  GrpcJobService(JobManager& manager, const PresetCatalog& presets, Metrics& metrics, Authenticator& auth);
 
   grpc::Status SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest*, v1::Job*) override;
   grpc::Status GetJob(grpc::ServerContext*, const v1::GetJobRequest*, v1::Job*) override;
@@ -28,12 +29,15 @@ class GrpcJobService final : public v1::JobService::Service {
                             v1::ExportedResult*) override;
 
  private:
+  // Admits the call's caller (`authorization: Bearer <token>` metadata: UNAUTHENTICATED,
+  // RESOURCE_EXHAUSTED) and runs body(caller), mapping JobError to status codes.
   template <class F>
-  grpc::Status handle(const char* method, F&& body);
+  grpc::Status handle(const char* method, grpc::ServerContext* context, F&& body);
 
   JobManager& manager_;
   const PresetCatalog& presets_;
   Metrics& metrics_;
+  Authenticator& auth_;
 };
 
 }  // namespace orbitlab::server

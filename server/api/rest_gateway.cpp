@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <charconv>
+#include <cmath>
 #include <chrono>
 #include <regex>
 #include <stdexcept>
@@ -95,12 +96,19 @@ thread_local std::chrono::steady_clock::time_point request_start;
 }  // namespace
 
 RestGateway::RestGateway(JobManager& manager, const PresetCatalog& presets, Metrics& metrics,
-                         const ServerConfig& config)
+                         Authenticator& auth, const ServerConfig& config)
     : manager_(manager),
       presets_(presets),
       metrics_(metrics),
+      auth_(auth),
       config_(config),
-      http_(std::make_unique<httplib::Server>()) {
+      http_(config.tls_cert_file.empty()
+                ? std::make_unique<httplib::Server>()
+                : std::make_unique<httplib::SSLServer>(config.tls_cert_file.c_str(), config.tls_key_file.c_str())) {
+  if (!http_->is_valid()) {
+    throw std::runtime_error("cannot serve HTTPS with " + config.tls_cert_file.string() + " and " +
+                             config.tls_key_file.string() + " (not a matching PEM certificate and key)");
+  }
   metrics_.describe("orbitlab_http_requests_total", Metrics::Type::kCounter,
                     "HTTP requests, by method, route and status code.");
   metrics_.describe_histogram("orbitlab_http_request_seconds",
@@ -129,6 +137,35 @@ void RestGateway::stop() {
   http_->stop();
 }
 
+std::optional<Caller> RestGateway::admit(const httplib::Request& req, httplib::Response& res, bool query_token) {
+  std::optional<std::string> token;
+  if (req.has_header("Authorization")) {
+    token = bearer_token(req.get_header_value("Authorization"));
+    if (!token) {
+      res.set_header("WWW-Authenticate", "Bearer realm=\"orbitlab\"");
+      send_error(res, 401, "UNAUTHENTICATED", "Authorization must be \"Bearer <token>\"");
+      return std::nullopt;
+    }
+  } else if (query_token && req.has_param("access_token")) {
+    token = req.get_param_value("access_token");
+  }
+  const Authenticator::Admission a = auth_.admit(token);
+  switch (a.outcome) {
+    case Authenticator::Outcome::kAdmitted:
+      return a.caller;
+    case Authenticator::Outcome::kRateLimited:
+      metrics_.increment("orbitlab_rate_limited_total", {{"transport", "http"}});
+      res.set_header("Retry-After", std::to_string(static_cast<int>(std::ceil(a.retry_after_s))));
+      send_error(res, 429, "RESOURCE_EXHAUSTED", a.message);
+      return std::nullopt;
+    case Authenticator::Outcome::kUnauthenticated:
+      break;
+  }
+  res.set_header("WWW-Authenticate", "Bearer realm=\"orbitlab\"");
+  send_error(res, 401, "UNAUTHENTICATED", a.message);
+  return std::nullopt;
+}
+
 void RestGateway::install_routes() {
   httplib::Server& s = *http_;
 
@@ -140,7 +177,9 @@ void RestGateway::install_routes() {
     std::smatch match;
     if (req.method == "POST" && !req.has_header("Content-Length") &&
         !req.has_header("Transfer-Encoding") && std::regex_match(req.path, match, cancel_path)) {
-      guarded(res, [&] { send_message(res, 200, manager_.cancel(match[1])); });
+      if (const auto caller = admit(req, res)) {
+        guarded(res, [&] { send_message(res, 200, manager_.cancel(match[1], *caller)); });
+      }
       return httplib::Server::HandlerResponse::Handled;
     }
     return httplib::Server::HandlerResponse::Unhandled;
@@ -174,6 +213,8 @@ void RestGateway::install_routes() {
   });
 
   s.Post("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res) {
+    const auto caller = admit(req, res);
+    if (!caller) return;
     guarded(res, [&] {
       v1::JobSpec spec;
       JsonError error;
@@ -183,13 +224,15 @@ void RestGateway::install_routes() {
         send_error(res, 400, "INVALID_ARGUMENT", error.text(), fields);
         return;
       }
-      const v1::Job job = manager_.submit(spec);
+      const v1::Job job = manager_.submit(spec, *caller);
       res.set_header("Location", "/v1/jobs/" + job.id());
       send_message(res, 201, job);
     });
   });
 
   s.Get("/v1/jobs", [this](const httplib::Request& req, httplib::Response& res) {
+    const auto caller = admit(req, res);
+    if (!caller) return;
     guarded(res, [&] {
       v1::JobState state = v1::JOB_STATE_UNSPECIFIED;
       if (req.has_param("state") && !req.get_param_value("state").empty()) {
@@ -210,7 +253,7 @@ void RestGateway::install_routes() {
           return;
         }
       }
-      JobPage page = manager_.list(state, page_size, req.get_param_value("page_token"));
+      JobPage page = manager_.list(state, page_size, req.get_param_value("page_token"), *caller);
       v1::ListJobsResponse response;
       for (auto& job : page.jobs) *response.add_jobs() = std::move(job);
       response.set_next_page_token(page.next_page_token);
@@ -219,14 +262,20 @@ void RestGateway::install_routes() {
   });
 
   s.Get(R"(/v1/jobs/([^/:]+))", [this](const httplib::Request& req, httplib::Response& res) {
-    guarded(res, [&] { send_message(res, 200, manager_.get(req.matches[1])); });
+    if (const auto caller = admit(req, res)) {
+      guarded(res, [&] { send_message(res, 200, manager_.get(req.matches[1], *caller)); });
+    }
   });
 
   s.Post(R"(/v1/jobs/([^/:]+):cancel)", [this](const httplib::Request& req, httplib::Response& res) {
-    guarded(res, [&] { send_message(res, 200, manager_.cancel(req.matches[1])); });
+    if (const auto caller = admit(req, res)) {
+      guarded(res, [&] { send_message(res, 200, manager_.cancel(req.matches[1], *caller)); });
+    }
   });
 
   s.Get(R"(/v1/jobs/([^/:]+)/result)", [this](const httplib::Request& req, httplib::Response& res) {
+    const auto caller = admit(req, res, true);
+    if (!caller) return;
     guarded(res, [&] {
       const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
       const bool wants_protobuf = req.get_header_value("Accept").find(kProtobufType) != std::string::npos;
@@ -235,9 +284,9 @@ void RestGateway::install_routes() {
         send_error(res, 400, "INVALID_ARGUMENT", "format: expected json, csv, oem, aem or protobuf");
         return;
       }
-      const v1::Result result = manager_.result(req.matches[1]);
+      const v1::Result result = manager_.result(req.matches[1], *caller);
       if (format == "csv" || format == "oem" || format == "aem") {
-        const TextExport text = export_result(format, manager_.get(req.matches[1]), result);
+        const TextExport text = export_result(format, manager_.get(req.matches[1], *caller), result);
         res.set_header("Content-Disposition", "attachment; filename=\"" + text.filename + "\"");
         res.set_content(text.content, text.content_type);
       } else if (format == "protobuf" || (format.empty() && wants_protobuf)) {
@@ -251,8 +300,10 @@ void RestGateway::install_routes() {
   });
 
   s.Get(R"(/v1/jobs/([^/:]+)/events)", [this](const httplib::Request& req, httplib::Response& res) {
+    const auto caller = admit(req, res, true);
+    if (!caller) return;
     guarded(res, [&] {
-      auto watch = std::make_shared<JobWatch>(manager_, req.matches[1]);
+      auto watch = std::make_shared<JobWatch>(manager_, req.matches[1], *caller);
       res.set_header("Cache-Control", "no-cache");
       res.set_header("X-Accel-Buffering", "no");
       res.set_chunked_content_provider(
@@ -278,10 +329,22 @@ void RestGateway::install_routes() {
     });
   });
 
-  s.Get("/v1/presets", [this](const httplib::Request&, httplib::Response& res) {
+  s.Get("/v1/presets", [this](const httplib::Request& req, httplib::Response& res) {
+    if (!admit(req, res)) return;
     v1::ListPresetsResponse response;
     for (const auto& p : presets_.all()) *response.add_presets() = p;
     send_message(res, 200, response);
+  });
+
+  // Who the presented token (or none) stands for: the dashboard shows it beside the token box.
+  s.Get("/v1/whoami", [this](const httplib::Request& req, httplib::Response& res) {
+    const auto caller = admit(req, res);
+    if (!caller) return;
+    res.set_content(json{{"tenant", caller->tenant},
+                         {"admin", caller->admin},
+                         {"tokens_required", auth_.tokens_enabled()}}
+                        .dump(),
+                    kJsonType);
   });
 
   s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
@@ -297,7 +360,13 @@ void RestGateway::install_routes() {
                         .dump(),
                     kJsonType);
   });
-  s.Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
+  s.Get("/metrics", [this](const httplib::Request& req, httplib::Response& res) {
+    const auto caller = admit(req, res);
+    if (!caller) return;
+    if (!caller->admin) {
+      send_error(res, 403, "PERMISSION_DENIED", "/metrics is for operators (an admin token)");
+      return;
+    }
     res.set_content(metrics_.render(), "text/plain; version=0.0.4");
   });
 

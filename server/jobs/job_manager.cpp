@@ -180,7 +180,7 @@ void JobManager::shutdown(std::chrono::milliseconds drain) {
   workers_.clear();
 }
 
-v1::Job JobManager::submit(const v1::JobSpec& spec) {
+v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
   if (!accepting_) throw JobError(JobError::Code::kUnavailable, "server is shutting down");
   const auto errors = validate_spec(spec, config_.limits);
   if (!errors.empty()) {
@@ -191,6 +191,7 @@ v1::Job JobManager::submit(const v1::JobSpec& spec) {
   *job.mutable_spec() = spec;
   job.set_state(v1::JOB_STATE_QUEUED);
   job.set_kind(scenario_kind(spec));
+  job.set_tenant(caller.tenant);
   job.set_created_unix_ms(now_unix_ms());
 
   std::lock_guard lock(mutex_);
@@ -212,23 +213,34 @@ v1::Job JobManager::submit(const v1::JobSpec& spec) {
   queue_.push_back(job.id());
   queue_changed_.notify_one();
   metrics_.increment("orbitlab_jobs_submitted_total", {{"kind", job.kind()}});
-  spdlog::info("job={} submitted kind={} name=\"{}\" duration_s={}", job.id(), job.kind(),
-               spec.name(), spec.duration_s());
+  spdlog::info("job={} tenant={} submitted kind={} name=\"{}\" duration_s={}", job.id(),
+               job.tenant().empty() ? "-" : job.tenant(), job.kind(), spec.name(), spec.duration_s());
   return job;
 }
 
-v1::Job JobManager::get(const std::string& id) {
-  if (auto live = channel(id)) return live->latest_status();
-  if (auto job = store_.get_job(id)) return *job;
+std::optional<v1::Job> JobManager::find(const std::string& id, const Caller& caller) {
+  std::optional<v1::Job> job;
+  if (auto live = channel(id)) {
+    job = live->latest_status();
+  } else {
+    job = store_.get_job(id);
+  }
+  if (job && !caller.may_see(*job)) return std::nullopt;
+  return job;
+}
+
+v1::Job JobManager::get(const std::string& id, const Caller& caller) {
+  if (auto job = find(id, caller)) return *job;
   throw JobError(JobError::Code::kNotFound, "no job " + id);
 }
 
-JobPage JobManager::list(v1::JobState state, int page_size, const std::string& page_token) {
+JobPage JobManager::list(v1::JobState state, int page_size, const std::string& page_token, const Caller& caller) {
   if (page_size <= 0) page_size = 50;
   page_size = std::min(page_size, 500);
   JobPage page;
   try {
-    page = store_.list_jobs(state, page_size, page_token);
+    page = store_.list_jobs(state, page_size, page_token,
+                            caller.admin ? std::nullopt : std::optional<std::string>(caller.tenant));
   } catch (const std::invalid_argument& e) {
     throw JobError(JobError::Code::kInvalidArgument, e.what());
   }
@@ -239,7 +251,8 @@ JobPage JobManager::list(v1::JobState state, int page_size, const std::string& p
   return page;
 }
 
-v1::Job JobManager::cancel(const std::string& id) {
+v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
+  if (!find(id, caller)) throw JobError(JobError::Code::kNotFound, "no job " + id);
   std::unique_lock lock(mutex_);
   if (auto it = running_.find(id); it != running_.end()) {
     it->second->cancel_requested = true;
@@ -265,14 +278,15 @@ v1::Job JobManager::cancel(const std::string& id) {
   return *job;
 }
 
-v1::Result JobManager::result(const std::string& id) {
+v1::Result JobManager::result(const std::string& id, const Caller& caller) {
+  get(id, caller);  // kNotFound for another tenant's job
   if (auto result = store_.get_result(id)) return *result;
-  throw_no_result(id);
+  throw_no_result(id, caller);
 }
 
 v1::Result JobManager::result_header(const std::string& id) {
   if (auto result = store_.get_result_header(id)) return *result;
-  throw_no_result(id);
+  throw_no_result(id, Caller::operator_of(""));
 }
 
 std::vector<v1::Sample> JobManager::stored_samples(const std::string& id, std::size_t from,
@@ -280,8 +294,8 @@ std::vector<v1::Sample> JobManager::stored_samples(const std::string& id, std::s
   return store_.read_samples(id, static_cast<std::int64_t>(from), static_cast<std::int64_t>(max_count));
 }
 
-void JobManager::throw_no_result(const std::string& id) {
-  const v1::Job job = get(id);
+void JobManager::throw_no_result(const std::string& id, const Caller& caller) {
+  const v1::Job job = get(id, caller);
   throw JobError(JobError::Code::kFailedPrecondition,
                  "job " + id + " has no result: it is " + v1::JobState_Name(job.state()) +
                      (job.error().empty() ? "" : " (" + job.error() + ")"));

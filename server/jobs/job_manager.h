@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "engine/scenario/run.h"
+#include "server/jobs/caller.h"
 #include "server/jobs/job_channel.h"
 #include "server/jobs/task_pool.h"
 #include "server/store/job_store.h"
@@ -64,13 +65,15 @@ class JobManager {
   void start();
   void shutdown(std::chrono::milliseconds drain);
 
-  v1::Job submit(const v1::JobSpec& spec);
-  v1::Job get(const std::string& id);
-  JobPage list(v1::JobState state, int page_size, const std::string& page_token);
-  v1::Job cancel(const std::string& id);
-  v1::Result result(const std::string& id);
+  // Every request names its caller (caller.h): the job is the caller's tenant's, and another
+  // tenant's job is kNotFound.
+  v1::Job submit(const v1::JobSpec& spec, const Caller& caller);
+  v1::Job get(const std::string& id, const Caller& caller);
+  JobPage list(v1::JobState state, int page_size, const std::string& page_token, const Caller& caller);
+  v1::Job cancel(const std::string& id, const Caller& caller);
+  v1::Result result(const std::string& id, const Caller& caller);
   // The result without its streamed samples, and those samples read in pieces: how a watcher
-  // replays a long run without holding it whole.
+  // replays a long run without holding it whole (after get() has admitted its caller).
   v1::Result result_header(const std::string& id);
   std::vector<v1::Sample> stored_samples(const std::string& id, std::size_t from, std::size_t max_count);
   // The live channel of a queued or running job; nullptr once the job is finished.
@@ -90,7 +93,9 @@ class JobManager {
   void run_job(const std::string& id);
   std::string new_job_id();
   void finish_channel(const std::string& id, const v1::Job& final_status);
-  [[noreturn]] void throw_no_result(const std::string& id);
+  [[noreturn]] void throw_no_result(const std::string& id, const Caller& caller);
+  // The job as it is now (live or stored), if the caller may see it.
+  std::optional<v1::Job> find(const std::string& id, const Caller& caller);
 
   JobStore& store_;
   Metrics& metrics_;

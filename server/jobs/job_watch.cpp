@@ -11,15 +11,16 @@ bool is_terminal(v1::JobState s) {
 }
 }  // namespace
 
-JobWatch::JobWatch(JobManager& manager, const std::string& id) : manager_(manager), id_(id) {
+JobWatch::JobWatch(JobManager& manager, const std::string& id, const Caller& caller)
+    : manager_(manager), id_(id) {
+  v1::Job job = manager.get(id, caller);  // throws kNotFound, for another tenant's job too
   channel_ = manager.channel(id);
   if (channel_) return;
-  v1::Job job = manager.get(id);  // throws kNotFound
   if (!is_terminal(job.state())) {
     // The job finished or started between the two looks; its channel is authoritative if any.
     channel_ = manager.channel(id);
     if (channel_) return;
-    job = manager.get(id);
+    job = manager.get(id, caller);
   }
   if (job.state() == v1::JOB_STATE_SUCCEEDED) stored_header_ = manager.result_header(id);
   stored_job_ = std::move(job);

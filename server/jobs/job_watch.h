@@ -16,8 +16,8 @@ namespace orbitlab::server {
 
 class JobWatch {
  public:
-  // Throws JobError(kNotFound) for an unknown id.
-  JobWatch(JobManager& manager, const std::string& id);
+  // Throws JobError(kNotFound) for an unknown id or a job the caller may not see.
+  JobWatch(JobManager& manager, const std::string& id, const Caller& caller);
   // The next event, or nullopt if none arrived within `timeout` (or the stream is finished).
   std::optional<v1::JobEvent> next(std::chrono::milliseconds timeout);
   bool finished() const { return finished_; }

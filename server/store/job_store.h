@@ -50,8 +50,10 @@ class JobStore {
   virtual std::optional<v1::Result> get_result(const std::string& id) = 0;
   // The same without the appended samples (those are read with read_samples).
   virtual std::optional<v1::Result> get_result_header(const std::string& id) = 0;
-  // Newest first; state UNSPECIFIED means all. page_token comes from a previous page.
-  virtual JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token) = 0;
+  // Newest first; state UNSPECIFIED means all, no tenant every tenant's. page_token comes from a
+  // previous page.
+  virtual JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token,
+                            const std::optional<std::string>& tenant) = 0;
   // Oldest first: the order in which recovered jobs are re-queued.
   virtual std::vector<v1::Job> jobs_in_state(v1::JobState state) = 0;
   virtual std::map<v1::JobState, std::int64_t> count_by_state() = 0;

@@ -10,7 +10,7 @@ namespace {
 
 // 1: jobs and whole results; 2: + result_chunks (samples streamed while a job runs). A version-1
 // store opens unchanged: its results hold their samples inline.
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
 
 // RAII prepared statement with typed binds; every failure becomes a StoreError.
 class Statement {
@@ -122,7 +122,8 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
     exec(
         "CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);"
         "CREATE TABLE IF NOT EXISTS jobs(seq INTEGER PRIMARY KEY AUTOINCREMENT,"
-        " id TEXT UNIQUE NOT NULL, state INTEGER NOT NULL, job BLOB NOT NULL);"
+        " id TEXT UNIQUE NOT NULL, state INTEGER NOT NULL, job BLOB NOT NULL,"
+        " tenant TEXT NOT NULL DEFAULT '');"
         "CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state, seq);"
         "CREATE TABLE IF NOT EXISTS results(job_id TEXT PRIMARY KEY REFERENCES jobs(id),"
         " result BLOB NOT NULL);"
@@ -132,20 +133,25 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
     Statement version(db_, "SELECT value FROM meta WHERE key = 'schema_version'");
     if (version.step()) {
       const std::string stored = version.column_blob(0);
-      if (stored == "1") {
-        // The only change from 1 is the table created above.
+      if (stored == "1" || stored == "2") {
+        // 1 -> 2 added result_chunks (created above); 2 -> 3 the jobs' tenant, which jobs
+        // stored before tokens existed do not have: they are the anonymous tenant's.
+        Transaction tx(db_);
+        exec("ALTER TABLE jobs ADD COLUMN tenant TEXT NOT NULL DEFAULT ''");
         Statement(db_, "UPDATE meta SET value = ? WHERE key = 'schema_version'")
             .bind(1, std::to_string(kSchemaVersion))
             .run();
+        tx.commit();
       } else if (stored != std::to_string(kSchemaVersion)) {
         throw StoreError("job store " + file.string() + " has schema version " + stored +
-                         ", this server understands 1 and " + std::to_string(kSchemaVersion));
+                         ", this server understands 1 to " + std::to_string(kSchemaVersion));
       }
     } else {
       Statement(db_, "INSERT INTO meta(key, value) VALUES('schema_version', ?)")
           .bind(1, std::to_string(kSchemaVersion))
           .run();
     }
+    exec("CREATE INDEX IF NOT EXISTS jobs_by_tenant ON jobs(tenant, seq)");
   } catch (const StoreError& e) {
     sqlite3_close(db_);
     db_ = nullptr;
@@ -168,10 +174,11 @@ void SqliteJobStore::exec(const char* sql) {
 
 void SqliteJobStore::insert_job(const v1::Job& job) {
   std::lock_guard lock(mutex_);
-  Statement(db_, "INSERT INTO jobs(id, state, job) VALUES(?, ?, ?)")
+  Statement(db_, "INSERT INTO jobs(id, state, job, tenant) VALUES(?, ?, ?, ?)")
       .bind(1, job.id())
       .bind(2, static_cast<std::int64_t>(job.state()))
       .bind_blob(3, serialize(job))
+      .bind(4, job.tenant())
       .run();
 }
 
@@ -287,8 +294,8 @@ std::optional<v1::Result> SqliteJobStore::get_result(const std::string& id) {
   return result;
 }
 
-JobPage SqliteJobStore::list_jobs(v1::JobState state, int page_size,
-                                  const std::string& page_token) {
+JobPage SqliteJobStore::list_jobs(v1::JobState state, int page_size, const std::string& page_token,
+                                  const std::optional<std::string>& tenant) {
   std::int64_t before = INT64_MAX;
   if (!page_token.empty()) {
     try {
@@ -301,11 +308,14 @@ JobPage SqliteJobStore::list_jobs(v1::JobState state, int page_size,
   }
   std::lock_guard lock(mutex_);
   const bool all = state == v1::JOB_STATE_UNSPECIFIED;
-  Statement stmt(db_, all ? "SELECT seq, job FROM jobs WHERE seq < ?1 ORDER BY seq DESC LIMIT ?2"
-                          : "SELECT seq, job FROM jobs WHERE seq < ?1 AND state = ?3 "
-                            "ORDER BY seq DESC LIMIT ?2");
+  std::string sql = "SELECT seq, job FROM jobs WHERE seq < ?1";
+  if (!all) sql += " AND state = ?3";
+  if (tenant) sql += " AND tenant = ?4";
+  sql += " ORDER BY seq DESC LIMIT ?2";
+  Statement stmt(db_, sql.c_str());
   stmt.bind(1, before).bind(2, static_cast<std::int64_t>(page_size) + 1);
   if (!all) stmt.bind(3, static_cast<std::int64_t>(state));
+  if (tenant) stmt.bind(4, *tenant);
   JobPage page;
   std::int64_t last_seq = 0;
   while (stmt.step()) {

@@ -35,7 +35,8 @@ class SqliteJobStore final : public JobStore {
   std::optional<v1::Job> get_job(const std::string& id) override;
   std::optional<v1::Result> get_result(const std::string& id) override;
   std::optional<v1::Result> get_result_header(const std::string& id) override;
-  JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token) override;
+  JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token,
+                            const std::optional<std::string>& tenant) override;
   std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
   std::map<v1::JobState, std::int64_t> count_by_state() override;
 

@@ -1,11 +1,14 @@
 // Dashboard end to end, in Debian's headless Chromium driven by playwright-core: open the page,
 // submit a preset, watch the plot receive points, see SUCCEEDED, see the summary and the CSV
-// link; an attitude job shows the paper-style figures and the live 3D body-axes view; then an
+// link; with --tokens, the page asks for a token, shows whose it is and only that tenant's jobs;
+// an attitude job shows the paper-style figures and the live 3D body-axes view; then an
 // invalid spec shows its field errors inline. A screenshot is kept as an artifact
 // in tests/e2e/artifacts/ (or $ORBITLAB_ARTIFACTS).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { mkdirSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, writeFileSync } from 'node:fs';
+import { createHash } from 'node:crypto';
+import { tmpdir } from 'node:os';
 import { join, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -280,4 +283,52 @@ test('an invalid spec shows the field errors inline and submits nothing', async 
   const afterCount = (await (await fetch(server.url + '/v1/jobs')).json()).jobs.length;
   assert.equal(afterCount, before);
   await page.close();
+});
+
+test('on a server with tokens the page asks for one, then shows only that tenant\'s jobs', async () => {
+  const dir = mkdtempSync(join(tmpdir(), 'orbitlab-e2e-tokens-'));
+  const sha = (t) => createHash('sha256').update(t).digest('hex');
+  writeFileSync(join(dir, 'tokens.json'), JSON.stringify([
+    { tenant: 'red', token_sha256: sha('red-e2e-token') },
+    { tenant: 'blue', token_sha256: sha('blue-e2e-token') },
+  ]));
+  const guarded = await startServer({ args: ['--workers', '1', '--tokens', join(dir, 'tokens.json')] });
+  try {
+    // A job of another tenant, submitted over REST.
+    const blue = await (await fetch(guarded.url + '/v1/jobs', {
+      method: 'POST',
+      headers: { Authorization: 'Bearer blue-e2e-token', 'Content-Type': 'application/json' },
+      body: JSON.stringify({ name: 'blue-only', duration_s: 600, sample_interval_s: 60,
+        orbit: { perigee_altitude_km: 400, apogee_altitude_km: 400, inclination_deg: 51.6 } }),
+    })).json();
+    assert.match(blue.id, /^j[0-9a-f]+$/);
+
+    const page = await newPage();
+    await page.goto(guarded.url + '/');
+    await page.waitForFunction(() => document.querySelector('[data-testid=token-panel]').open);
+    assert.match(await page.textContent('[data-testid=token-error]'), /access token is required/);
+    await page.fill('[data-testid=token-input]', 'red-e2e-token');
+    await page.click('[data-testid=token-use]');
+    await page.waitForFunction(() => document.querySelector('[data-testid=token-who]').textContent === 'red');
+    await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
+    await page.selectOption('[data-testid=preset-select]', 'orbit-leo-j2-1day');
+    await page.click('[data-testid=submit-button]');
+    await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
+    // The live stream (EventSource, token in the query) delivers every sample.
+    await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+    await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
+    const csvHref = await page.getAttribute('[data-testid=download-csv]', 'href');
+    assert.equal((await fetch(guarded.url + csvHref)).status, 200);
+    const redJob = page.url().split('/').pop();
+    await page.goto(guarded.url + '/#/');
+    await page.waitForSelector(`[data-testid=job-table] tr[data-job-id="${redJob}"]`);
+    assert.equal(await page.locator(`[data-testid=job-table] tr[data-job-id="${blue.id}"]`).count(), 0);
+    // Forgetting the token leaves no access.
+    await page.click('[data-testid=token-who]');
+    await page.click('[data-testid=token-forget]');
+    await page.waitForFunction(() => document.querySelector('[data-testid=token-who]').textContent === 'no access');
+    assert.deepEqual(page.errors, []);
+  } finally {
+    await guarded.stop();
+  }
 });

@@ -30,6 +30,8 @@ class OrbitlabServer:
         self._log_file = None
         self.log_path = self.data_dir / "server.log"
         self.http_port = self.grpc_port = 0
+        self.token: str | None = None     # sent as "Authorization: Bearer" unless a request sets one
+        self.tls_ca: Path | None = None   # the server's certificate when it serves TLS
 
     def start(self, timeout_s: float = 15.0) -> "OrbitlabServer":
         ports = self.data_dir / "ports.json"
@@ -62,7 +64,11 @@ class OrbitlabServer:
 
     @property
     def url(self) -> str:
-        return f"http://127.0.0.1:{self.http_port}"
+        return f"{'https' if self.tls_ca else 'http'}://127.0.0.1:{self.http_port}"
+
+    def _ssl_context(self):
+        import ssl
+        return ssl.create_default_context(cafile=str(self.tls_ca)) if self.tls_ca else None
 
     @property
     def grpc_target(self) -> str:
@@ -92,10 +98,12 @@ class OrbitlabServer:
     def request(self, method: str, path: str, body=None, headers=None, raw: bool = False):
         """Returns (status, headers, parsed JSON or bytes)."""
         data = body if isinstance(body, (bytes, type(None))) else json.dumps(body).encode()
-        req = urllib.request.Request(self.url + path, data=data, method=method,
-                                     headers=headers or {})
+        headers = dict(headers or {})
+        if self.token and "Authorization" not in headers:
+            headers["Authorization"] = f"Bearer {self.token}"
+        req = urllib.request.Request(self.url + path, data=data, method=method, headers=headers)
         try:
-            with urllib.request.urlopen(req, timeout=30) as response:
+            with urllib.request.urlopen(req, timeout=30, context=self._ssl_context()) as response:
                 payload = response.read()
                 status, hdrs = response.status, response.headers
         except urllib.error.HTTPError as error:
@@ -117,12 +125,17 @@ class OrbitlabServer:
             _, _, job = self.request("GET", f"/v1/jobs/{job_id}")
             if job["state"].removeprefix("JOB_STATE_") in states or time.monotonic() > deadline:
                 return job
-            time.sleep(0.02)
+            time.sleep(0.05)
 
-    def sse_events(self, job_id: str, timeout_s: float = 30.0):
+    def sse_events(self, job_id: str, timeout_s: float = 30.0, query: str = ""):
         """Reads /v1/jobs/{id}/events to its end; returns [(event type, parsed data)]."""
-        conn = http.client.HTTPConnection("127.0.0.1", self.http_port, timeout=timeout_s)
-        conn.request("GET", f"/v1/jobs/{job_id}/events")
+        if self.tls_ca:
+            conn = http.client.HTTPSConnection("127.0.0.1", self.http_port, timeout=timeout_s,
+                                               context=self._ssl_context())
+        else:
+            conn = http.client.HTTPConnection("127.0.0.1", self.http_port, timeout=timeout_s)
+        headers = {"Authorization": f"Bearer {self.token}"} if self.token and not query else {}
+        conn.request("GET", f"/v1/jobs/{job_id}/events{query}", headers=headers)
         response = conn.getresponse()
         assert response.status == 200, response.status
         assert response.getheader("Content-Type").startswith("text/event-stream")

@@ -75,6 +75,8 @@ def main(argv=None) -> int:
     parser.add_argument("--server", help="gRPC address HOST:PORT (default $ORBITLAB_GRPC or "
                         "127.0.0.1:50051)")
     parser.add_argument("--ports-file", help="read the gRPC port from a server's ports.json")
+    parser.add_argument("--token-file", help="file holding the access token (default $ORBITLAB_TOKEN)")
+    parser.add_argument("--tls-ca", help="PEM root certificate of a TLS server")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("submit", help="submit a job spec (file, '-' for stdin, or preset name)")
@@ -100,7 +102,15 @@ def main(argv=None) -> int:
     sub.add_parser("health", help="standard gRPC health check")
     args = parser.parse_args(argv)
 
-    with OrbitlabClient(_target(args)) as client:
+    token = os.environ.get("ORBITLAB_TOKEN")
+    if args.token_file:
+        with open(args.token_file, encoding="utf-8") as f:
+            token = f.read().strip()
+    tls_ca = None
+    if args.tls_ca:
+        with open(args.tls_ca, "rb") as f:
+            tls_ca = f.read()
+    with OrbitlabClient(_target(args), token=token, tls_ca=tls_ca) as client:
         try:
             if args.command == "submit":
                 job = client.submit(_load_spec(client, args.spec))

@@ -54,12 +54,21 @@ MAX_RESULT_BYTES = 512 * 1024 * 1024
 class OrbitlabClient:
     """A thin, typed wrapper of JobService. Every method raises OrbitlabError on refusal."""
 
-    def __init__(self, target: str = "127.0.0.1:50051", timeout_s: float = 30.0):
+    def __init__(self, target: str = "127.0.0.1:50051", timeout_s: float = 30.0,
+                 token: Optional[str] = None, tls_ca: Optional[bytes] = None):
+        """token: the bearer token of a server started with --tokens (sent as `authorization`
+        metadata). tls_ca: PEM root certificate(s) of a server started with --tls-cert."""
         self.target = target
         self.timeout_s = timeout_s
+        self._metadata = (("authorization", f"Bearer {token}"),) if token else ()
         # A stored result can hold up to the server's sample limit (200 000 rows by default) of
         # many columns: far past gRPC's default 4 MB for a received message.
-        self._channel = grpc.insecure_channel(target, options=[("grpc.max_receive_message_length", MAX_RESULT_BYTES)])
+        options = [("grpc.max_receive_message_length", MAX_RESULT_BYTES)]
+        if tls_ca is not None:
+            credentials = grpc.ssl_channel_credentials(root_certificates=tls_ca)
+            self._channel = grpc.secure_channel(target, credentials, options=options)
+        else:
+            self._channel = grpc.insecure_channel(target, options=options)
         self._stub = pb_grpc.JobServiceStub(self._channel)
 
     def close(self) -> None:
@@ -73,7 +82,7 @@ class OrbitlabClient:
 
     def _call(self, method, request):
         try:
-            return method(request, timeout=self.timeout_s)
+            return method(request, timeout=self.timeout_s, metadata=self._metadata)
         except grpc.RpcError as error:
             raise OrbitlabError(error.code(), error.details()) from None
 
@@ -112,7 +121,7 @@ class OrbitlabClient:
     def watch(self, job_id: str) -> Iterator[pb.JobEvent]:
         """Events of a job: what was already produced first, then live, until it finishes."""
         try:
-            for event in self._stub.WatchJob(pb.WatchJobRequest(id=job_id)):
+            for event in self._stub.WatchJob(pb.WatchJobRequest(id=job_id), metadata=self._metadata):
                 yield event
         except grpc.RpcError as error:
             raise OrbitlabError(error.code(), error.details()) from None

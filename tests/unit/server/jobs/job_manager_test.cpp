@@ -14,6 +14,8 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
+const Caller kOperator = Caller::operator_of("ops");
+
 v1::JobSpec orbit_spec(double duration_s, double interval_s, double step_s = 10) {
   v1::JobSpec spec;
   spec.set_name("test");
@@ -59,7 +61,7 @@ class JobManagerTest : public ::testing::Test {
                    std::chrono::milliseconds timeout = 20s) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     for (;;) {
-      v1::Job job = manager_->get(id);
+      v1::Job job = manager_->get(id, kOperator);
       if (done(job) || std::chrono::steady_clock::now() > deadline) return job;
       std::this_thread::sleep_for(5ms);
     }
@@ -79,7 +81,7 @@ TEST_F(JobManagerTest, InvalidSpecIsRejectedWithFieldsAndNothingIsStored) {
   v1::JobSpec spec = orbit_spec(-1, 60);
   spec.mutable_orbit()->clear_apogee_altitude_km();
   try {
-    m.submit(spec);
+    m.submit(spec, kOperator);
     FAIL() << "accepted an invalid spec";
   } catch (const JobError& e) {
     EXPECT_EQ(e.code(), JobError::Code::kInvalidArgument);
@@ -87,19 +89,49 @@ TEST_F(JobManagerTest, InvalidSpecIsRejectedWithFieldsAndNothingIsStored) {
     EXPECT_EQ(e.fields()[0].path, "duration_s");
     EXPECT_EQ(e.fields()[1].path, "orbit.apogee_altitude_km");
   }
-  EXPECT_TRUE(store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "").jobs.empty());
+  EXPECT_TRUE(store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::nullopt).jobs.empty());
+}
+
+// A tenant sees only its own jobs, and another tenant's job is answered as a missing one.
+TEST_F(JobManagerTest, ATenantSeesOnlyItsOwnJobsAndAnOperatorSeesAll) {
+  JobManager& m = start();
+  const Caller red{"red", false}, blue{"blue", false};
+  const v1::Job mine = m.submit(orbit_spec(600, 60), red);
+  EXPECT_EQ(mine.tenant(), "red");
+  const v1::Job theirs = m.submit(long_spec(), blue);
+  EXPECT_EQ(m.get(mine.id(), red).id(), mine.id());
+  const auto expect_not_found = [&](auto&& call) {
+    try {
+      call();
+      ADD_FAILURE() << "another tenant's job was visible";
+    } catch (const JobError& e) {
+      EXPECT_EQ(e.code(), JobError::Code::kNotFound);
+      EXPECT_EQ(std::string(e.what()), "no job " + theirs.id());  // as for an unknown id
+    }
+  };
+  expect_not_found([&] { m.get(theirs.id(), red); });
+  expect_not_found([&] { m.cancel(theirs.id(), red); });
+  expect_not_found([&] { m.result(theirs.id(), red); });
+  expect_not_found([&] { JobWatch(m, theirs.id(), red); });
+  const JobPage reds = m.list(v1::JOB_STATE_UNSPECIFIED, 10, "", red);
+  ASSERT_EQ(reds.jobs.size(), 1u);
+  EXPECT_EQ(reds.jobs[0].id(), mine.id());
+  EXPECT_EQ(m.list(v1::JOB_STATE_UNSPECIFIED, 10, "", kOperator).jobs.size(), 2u);
+  wait_for(theirs.id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; });
+  EXPECT_EQ(m.cancel(theirs.id(), kOperator).id(), theirs.id());  // the operator may
+  EXPECT_EQ(wait_for(theirs.id(), terminal).state(), v1::JOB_STATE_CANCELLED);
 }
 
 TEST_F(JobManagerTest, AcceptedJobIsDurableAndRunsToSuccessWithItsResult) {
   JobManager& m = start();
-  const v1::Job accepted = m.submit(orbit_spec(3600, 60));
+  const v1::Job accepted = m.submit(orbit_spec(3600, 60), kOperator);
   EXPECT_EQ(accepted.state(), v1::JOB_STATE_QUEUED);
   ASSERT_TRUE(store_->get_job(accepted.id()).has_value());  // durable at acknowledgement
   const v1::Job done = wait_for(accepted.id(), terminal);
   ASSERT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error();
   EXPECT_EQ(done.attempt(), 1u);
   EXPECT_DOUBLE_EQ(done.progress(), 1.0);
-  const v1::Result result = m.result(accepted.id());
+  const v1::Result result = m.result(accepted.id(), kOperator);
   EXPECT_EQ(result.samples_size(), 61);
   EXPECT_EQ(result.columns_size(), result.samples(0).values_size());
   EXPECT_GT(result.summary_size(), 0);
@@ -107,18 +139,18 @@ TEST_F(JobManagerTest, AcceptedJobIsDurableAndRunsToSuccessWithItsResult) {
 
 TEST_F(JobManagerTest, CancelStopsARunningJobWithinASecond) {
   JobManager& m = start();
-  const v1::Job job = m.submit(long_spec());
+  const v1::Job job = m.submit(long_spec(), kOperator);
   ASSERT_EQ(wait_for(job.id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; })
                 .state(),
             v1::JOB_STATE_RUNNING);
   const auto t0 = std::chrono::steady_clock::now();
-  m.cancel(job.id());
+  m.cancel(job.id(), kOperator);
   const v1::Job cancelled = wait_for(job.id(), terminal, 5s);
   EXPECT_EQ(cancelled.state(), v1::JOB_STATE_CANCELLED);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
   EXPECT_EQ(store_->get_job(job.id())->state(), v1::JOB_STATE_CANCELLED);
   try {
-    m.result(job.id());
+    m.result(job.id(), kOperator);
     FAIL() << "a cancelled job has a result";
   } catch (const JobError& e) {
     EXPECT_EQ(e.code(), JobError::Code::kFailedPrecondition);
@@ -127,26 +159,26 @@ TEST_F(JobManagerTest, CancelStopsARunningJobWithinASecond) {
 
 TEST_F(JobManagerTest, FullQueueRefusesAndQueuedJobCanBeCancelled) {
   JobManager& m = start(/*workers=*/1, /*capacity=*/1);
-  const v1::Job running = m.submit(long_spec());
+  const v1::Job running = m.submit(long_spec(), kOperator);
   wait_for(running.id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; });
-  const v1::Job queued = m.submit(long_spec());
+  const v1::Job queued = m.submit(long_spec(), kOperator);
   try {
-    m.submit(long_spec());
+    m.submit(long_spec(), kOperator);
     FAIL() << "a full queue accepted a job";
   } catch (const JobError& e) {
     EXPECT_EQ(e.code(), JobError::Code::kQueueFull);
   }
-  EXPECT_EQ(m.cancel(queued.id()).state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(m.cancel(queued.id(), kOperator).state(), v1::JOB_STATE_CANCELLED);
   EXPECT_EQ(m.queue_depth(), 0u);
-  m.cancel(running.id());
+  m.cancel(running.id(), kOperator);
   EXPECT_EQ(wait_for(running.id(), terminal).state(), v1::JOB_STATE_CANCELLED);
   try {
-    m.cancel(running.id());
+    m.cancel(running.id(), kOperator);
     FAIL() << "cancelled a finished job twice";
   } catch (const JobError& e) {
     EXPECT_EQ(e.code(), JobError::Code::kFailedPrecondition);
   }
-  EXPECT_THROW(m.get("no-such-job"), JobError);
+  EXPECT_THROW(m.get("no-such-job", kOperator), JobError);
 }
 
 TEST_F(JobManagerTest, RecoveryRerunsInterruptedJobsAndGivesUpAfterMaxAttempts) {
@@ -166,21 +198,21 @@ TEST_F(JobManagerTest, RecoveryRerunsInterruptedJobsAndGivesUpAfterMaxAttempts) 
   const v1::Job rerun = wait_for("interrupted", terminal);
   EXPECT_EQ(rerun.state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(rerun.attempt(), 2u);
-  const v1::Job failed = manager_->get("hopeless");
+  const v1::Job failed = manager_->get("hopeless", kOperator);
   EXPECT_EQ(failed.state(), v1::JOB_STATE_FAILED);
   EXPECT_NE(failed.error().find("interrupted"), std::string::npos) << failed.error();
 }
 
 TEST_F(JobManagerTest, ShutdownPutsARunningJobBackInTheQueue) {
   JobManager& m = start();
-  const v1::Job job = m.submit(long_spec());
+  const v1::Job job = m.submit(long_spec(), kOperator);
   wait_for(job.id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; });
   const auto t0 = std::chrono::steady_clock::now();
   m.shutdown(0ms);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
   EXPECT_EQ(store_->get_job(job.id())->state(), v1::JOB_STATE_QUEUED);
   try {
-    m.submit(orbit_spec(60, 60));
+    m.submit(orbit_spec(60, 60), kOperator);
     FAIL() << "accepted a job while shut down";
   } catch (const JobError& e) {
     EXPECT_EQ(e.code(), JobError::Code::kUnavailable);
@@ -193,14 +225,14 @@ TEST_F(JobManagerTest, ShutdownPutsARunningJobBackInTheQueue) {
 TEST_F(JobManagerTest, LongRunStreamsToTheStoreAndWatchersStillSeeEverySampleInOrder) {
   JobManager& m = start();
   // 60 days sampled every 60 s: 86401 samples, about 85 chunks.
-  const v1::Job job = m.submit(orbit_spec(60 * 86400.0, 60, 10));
+  const v1::Job job = m.submit(orbit_spec(60 * 86400.0, 60, 10), kOperator);
   wait_for(job.id(), [&](const v1::Job&) {
     auto channel = m.channel(job.id());
     return channel && channel->retained_from() > 4096;  // several chunks already in the store
   });
   std::size_t max_retained = 0;
   std::vector<double> watched;
-  JobWatch watch(m, job.id());
+  JobWatch watch(m, job.id(), kOperator);
   while (!watch.finished()) {
     if (auto channel = m.channel(job.id())) max_retained = std::max(max_retained, channel->retained_count());
     auto event = watch.next(1000ms);
@@ -217,10 +249,10 @@ TEST_F(JobManagerTest, LongRunStreamsToTheStoreAndWatchersStillSeeEverySampleInO
   EXPECT_LE(max_retained, 2048u);
   ASSERT_EQ(wait_for(job.id(), terminal).state(), v1::JOB_STATE_SUCCEEDED);
 
-  const v1::Result result = m.result(job.id());
+  const v1::Result result = m.result(job.id(), kOperator);
   ASSERT_EQ(result.samples_size(), 86401);
   std::vector<double> replayed;
-  JobWatch replay(m, job.id());
+  JobWatch replay(m, job.id(), kOperator);
   while (!replay.finished()) {
     auto event = replay.next(1000ms);
     if (event && event->has_samples()) {

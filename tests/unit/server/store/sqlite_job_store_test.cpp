@@ -78,20 +78,20 @@ TEST_F(SqliteJobStoreTest, ListsNewestFirstWithFilterAndPages) {
     store.insert_job(job("j" + std::to_string(k),
                          k % 2 ? v1::JOB_STATE_SUCCEEDED : v1::JOB_STATE_QUEUED));
   }
-  JobPage first = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "");
+  JobPage first = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "", std::nullopt);
   ASSERT_EQ(first.jobs.size(), 3u);
   EXPECT_EQ(first.jobs[0].id(), "j6");
   EXPECT_FALSE(first.next_page_token.empty());
-  JobPage second = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, first.next_page_token);
+  JobPage second = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, first.next_page_token, std::nullopt);
   EXPECT_EQ(second.jobs[0].id(), "j3");
-  JobPage third = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, second.next_page_token);
+  JobPage third = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, second.next_page_token, std::nullopt);
   ASSERT_EQ(third.jobs.size(), 1u);
   EXPECT_TRUE(third.next_page_token.empty());
 
-  JobPage succeeded = store.list_jobs(v1::JOB_STATE_SUCCEEDED, 10, "");
+  JobPage succeeded = store.list_jobs(v1::JOB_STATE_SUCCEEDED, 10, "", std::nullopt);
   ASSERT_EQ(succeeded.jobs.size(), 3u);
   for (const auto& j : succeeded.jobs) EXPECT_EQ(j.state(), v1::JOB_STATE_SUCCEEDED);
-  EXPECT_THROW(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "garbage"), std::invalid_argument);
+  EXPECT_THROW(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "garbage", std::nullopt), std::invalid_argument);
 
   EXPECT_EQ(store.count_by_state()[v1::JOB_STATE_QUEUED], 4);
   const auto queued = store.jobs_in_state(v1::JOB_STATE_QUEUED);
@@ -180,10 +180,11 @@ TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead)
     store.complete_job(job("old", v1::JOB_STATE_SUCCEEDED), inline_result);
   }
   {
-    // Make it look like schema 1: no chunk table, version 1.
+    // Make it look like schema 1: no chunk table, no tenant column, version 1.
     sqlite3* raw = nullptr;
     ASSERT_EQ(sqlite3_open(db().c_str(), &raw), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(raw, "DROP TABLE result_chunks; UPDATE meta SET value = '1' WHERE key = 'schema_version';",
+    ASSERT_EQ(sqlite3_exec(raw, "DROP TABLE result_chunks; DROP INDEX jobs_by_tenant; ALTER TABLE jobs DROP COLUMN tenant;"
+                           " UPDATE meta SET value = '1' WHERE key = 'schema_version';",
                            nullptr, nullptr, nullptr), SQLITE_OK);
     sqlite3_close(raw);
   }
@@ -194,6 +195,29 @@ TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead)
   reopened.insert_job(job("new", v1::JOB_STATE_RUNNING));
   reopened.append_samples("new", 0, samples(0, 2));  // the chunk table exists now
   EXPECT_EQ(reopened.read_samples("new", 0, 5).size(), 2u);
+  // Jobs from before tenants are the anonymous tenant's.
+  EXPECT_EQ(reopened.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::string()).jobs.size(), 2u);
+}
+
+TEST_F(SqliteJobStoreTest, ListsOneTenantsJobsOrEveryones) {
+  SqliteJobStore store(db());
+  for (int k = 0; k < 5; ++k) {
+    v1::Job j = job("t" + std::to_string(k), k == 4 ? v1::JOB_STATE_SUCCEEDED : v1::JOB_STATE_QUEUED);
+    j.set_tenant(k % 2 ? "blue" : "red");
+    store.insert_job(j);
+  }
+  const auto ids = [](const JobPage& p) {
+    std::vector<std::string> v;
+    for (const auto& j : p.jobs) v.push_back(j.id());
+    return v;
+  };
+  EXPECT_EQ(ids(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", "red")), (std::vector<std::string>{"t4", "t2", "t0"}));
+  EXPECT_EQ(ids(store.list_jobs(v1::JOB_STATE_QUEUED, 10, "", "red")), (std::vector<std::string>{"t2", "t0"}));
+  EXPECT_EQ(ids(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", "green")), std::vector<std::string>{});
+  EXPECT_EQ(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::nullopt).jobs.size(), 5u);
+  const JobPage first = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 1, "", "blue");
+  EXPECT_EQ(ids(first), std::vector<std::string>{"t3"});
+  EXPECT_EQ(ids(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 5, first.next_page_token, "blue")), std::vector<std::string>{"t1"});
 }
 
 }  // namespace
