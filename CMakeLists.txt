@@ -27,9 +27,15 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+option(ORBITLAB_FUZZ "Build only the libFuzzer targets (tests/fuzz; needs clang)" OFF)
+
 add_subdirectory(proto)
 add_subdirectory(engine)
 add_subdirectory(server)
+if(ORBITLAB_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(web)
 add_subdirectory(clients)
 

@@ -20,7 +20,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-grpcio python3-protobuf python3-grpc-tools python3-numpy
 )
-(( with_tests )) && packages+=(chromium sqlite3 openssl)
+(( with_tests )) && packages+=(chromium sqlite3 openssl clang libclang-rt-14-dev)
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()
@@ -55,3 +55,15 @@ if [[ ! -f $build/CMakeCache.txt ]]; then
 fi
 log "building (-j2)"
 cmake --build "$build" -j2
+
+# The libFuzzer targets need clang: a build tree of their own, only those two targets.
+if (( with_tests )); then
+  fuzz_build=${ORBITLAB_FUZZ_BUILD_DIR:-$root/build-fuzz}
+  if [[ ! -f $fuzz_build/CMakeCache.txt ]]; then
+    log "configuring $fuzz_build (clang, libFuzzer)"
+    cmake -S "$root" -B "$fuzz_build" -DORBITLAB_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ \
+      -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  fi
+  log "building the fuzz targets (-j2)"
+  cmake --build "$fuzz_build" -j2 --target json_spec_fuzzer rest_request_fuzzer
+fi

@@ -61,6 +61,16 @@ set_tests_properties(e2e.dashboard PROPERTIES
   ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
   LABELS e2e TIMEOUT 300)
 
+# Fuzzing: the libFuzzer targets of tests/fuzz, built by clang in a tree of their own
+# (deploy/bootstrap.sh --tests), each run for a bounded time over its seed corpus.
+set(ORBITLAB_FUZZ_BUILD_DIR ${PROJECT_SOURCE_DIR}/build-fuzz CACHE PATH "build tree of the fuzz targets")
+foreach(fuzzer json_spec rest_request)
+  add_test(NAME fuzz.${fuzzer}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzzer.sh
+            ${ORBITLAB_FUZZ_BUILD_DIR}/tests/fuzz/${fuzzer}_fuzzer ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${fuzzer} 30)
+  set_tests_properties(fuzz.${fuzzer} PROPERTIES LABELS fuzz TIMEOUT 180)
+endforeach()
+
 # Benchmarks: built with the tests, never run by CTest (timings are not assertions).
 find_package(benchmark REQUIRED)
 add_executable(orbit_bench bench/orbit_bench.cpp)

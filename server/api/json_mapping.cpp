@@ -98,7 +98,8 @@ bool from_json(const std::string& json, google::protobuf::Message& message, Json
   nlohmann::json document;
   try {
     document = nlohmann::json::parse(json, limit_depth);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, and out_of_range for numbers past a double (1e400): found by the fuzzer.
     error = {"", std::string("malformed JSON: ") + e.what()};
     return false;
   }

@@ -45,7 +45,9 @@ void send_error(httplib::Response& res, int status, const std::string& code,
   json body = {{"error", {{"code", status}, {"status", code}, {"message", message}}}};
   if (!fields.empty()) body["error"]["fields"] = fields;
   res.status = status;
-  res.set_content(body.dump(), kJsonType);
+  // Messages quote request paths, which may be any bytes: invalid UTF-8 is replaced, not thrown
+  // (a throw here escaped httplib's error handler and ended the process; found by the fuzzer).
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), kJsonType);
 }
 
 void send_job_error(httplib::Response& res, const JobError& e) {
@@ -343,7 +345,7 @@ void RestGateway::install_routes() {
     res.set_content(json{{"tenant", caller->tenant},
                          {"admin", caller->admin},
                          {"tokens_required", auth_.tokens_enabled()}}
-                        .dump(),
+                        .dump(-1, ' ', false, json::error_handler_t::replace),
                     kJsonType);
   });
 
@@ -357,7 +359,7 @@ void RestGateway::install_routes() {
                          {"queue_depth", manager_.queue_depth()},
                          {"workers", manager_.worker_count()},
                          {"busy_workers", manager_.busy_workers()}}
-                        .dump(),
+                        .dump(-1, ' ', false, json::error_handler_t::replace),
                     kJsonType);
   });
   s.Get("/metrics", [this](const httplib::Request& req, httplib::Response& res) {

@@ -285,6 +285,16 @@ class RestGatewayTest(unittest.TestCase):
                 reply += chunk
         self.assertNotIn(b"root:", reply)
         self.assertRegex(reply.split(b"\r\n")[0], rb" (400|404) ")
+        # A path that is not UTF-8 gets a JSON 404 (it used to end the process: found by
+        # tests/fuzz/rest_request_fuzzer).
+        with socket.create_connection(("127.0.0.1", s.http_port), timeout=5) as sock:
+            sock.sendall(b"GET /\xff\xfe/v1 HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+            reply = b""
+            while chunk := sock.recv(65536):
+                reply += chunk
+        self.assertRegex(reply.split(b"\r\n")[0], rb" 404 ")
+        self.assertIn(b'"status":"NOT_FOUND"', reply)
+        self.assertEqual(s.request("GET", "/healthz")[0], 200)
 
 
 class BackpressureAndLimitsTest(unittest.TestCase):

@@ -42,6 +42,8 @@ TEST(JsonMapping, RejectsMalformedAndTooDeepDocuments) {
   EXPECT_NE(parse_error("[1, 2]").message.find("expected a JSON object"), std::string::npos);
   const std::string deep = std::string(100, '[') + std::string(100, ']');
   EXPECT_NE(parse_error(R"({"name": )" + deep + "}").message.find("deeper"), std::string::npos);
+  // Found by tests/fuzz/json_spec_fuzzer: a number past a double threw out of the parser (500).
+  EXPECT_NE(parse_error(R"({"duration_s": 2e308})").message.find("number overflow"), std::string::npos);
 }
 
 TEST(JsonMapping, OutputUsesProtoNamesAndPrintsDefaults) {
