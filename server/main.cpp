@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
   sigaddset(&stop_signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
+  // A file-size limit (RLIMIT_FSIZE) reached by the store must fail a write, not end the process:
+  // the job store reports it as a full disk.
+  std::signal(SIGXFSZ, SIG_IGN);
 
   try {
     orbitlab::server::Server server(config);

@@ -220,7 +220,12 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
 
 std::optional<v1::Job> JobManager::find(const std::string& id, const Caller& caller) {
   std::optional<v1::Job> job;
-  if (auto live = channel(id)) {
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = unsaved_.find(id); it != unsaved_.end()) job = it->second;
+  }
+  if (job) {
+  } else if (auto live = channel(id)) {
     job = live->latest_status();
   } else {
     job = store_.get_job(id);
@@ -244,9 +249,11 @@ JobPage JobManager::list(v1::JobState state, int page_size, const std::string& p
   } catch (const std::invalid_argument& e) {
     throw JobError(JobError::Code::kInvalidArgument, e.what());
   }
-  // Running jobs carry live progress in their channel.
+  // Running jobs carry live progress in their channel; unsaved final states win over the disk.
   for (v1::Job& job : page.jobs) {
     if (auto live = channel(job.id())) job = live->latest_status();
+    std::lock_guard lock(mutex_);
+    if (auto it = unsaved_.find(job.id()); it != unsaved_.end()) job = it->second;
   }
   return page;
 }
@@ -261,6 +268,7 @@ v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
   }
   std::optional<v1::Job> job = store_.get_job(id);
   if (!job) throw JobError(JobError::Code::kNotFound, "no job " + id);
+  if (auto it = unsaved_.find(id); it != unsaved_.end()) job = it->second;
   if (is_terminal(job->state())) {
     throw JobError(JobError::Code::kFailedPrecondition,
                    "job " + id + " already finished as " + v1::JobState_Name(job->state()));
@@ -323,6 +331,7 @@ void JobManager::worker_loop() {
       queue_.pop_front();
     }
     ++busy_;
+    store_unsaved();
     try {
       run_job(id);
     } catch (const std::exception& e) {
@@ -330,6 +339,27 @@ void JobManager::worker_loop() {
       spdlog::error("job={} worker caught: {}", id, e.what());
     }
     --busy_;
+  }
+}
+
+void JobManager::store_unsaved() {
+  std::map<std::string, v1::Job> pending;
+  {
+    std::lock_guard lock(mutex_);
+    if (unsaved_.empty()) return;
+    pending = unsaved_;
+  }
+  store_.release_space();
+  for (const auto& [id, job] : pending) {
+    try {
+      store_.discard_samples(id);
+      store_.update_job(job);
+      std::lock_guard lock(mutex_);
+      unsaved_.erase(id);
+      spdlog::info("job={} final state {} stored at last", id, v1::JobState_Name(job.state()));
+    } catch (const StoreError&) {
+      metrics_.increment("orbitlab_store_errors_total");
+    }
   }
 }
 
@@ -374,7 +404,7 @@ void JobManager::run_job(const std::string& id) {
   std::string failure;
   try {
     store_.discard_samples(id);  // an interrupted earlier attempt's
-    outcome = run_spec(job.spec(), sink, control);
+    outcome = config_.run ? config_.run(job.spec(), sink, control) : run_spec(job.spec(), sink, control);
     if (outcome->status == scenario::RunStatus::kCompleted) sink.flush();
   } catch (const std::exception& e) {
     outcome.reset();
@@ -417,10 +447,15 @@ void JobManager::run_job(const std::string& id) {
     spdlog::error("job={} store failed while finishing: {}", id, e.what());
     job.set_state(v1::JOB_STATE_FAILED);
     job.set_error(std::string("result could not be stored: ") + e.what());
+    store_.release_space();
     try {
+      store_.discard_samples(id);
       store_.update_job(job);
-    } catch (const StoreError&) {
-      // The job stays RUNNING on disk and is recovered at the next start.
+    } catch (const StoreError& again) {
+      metrics_.increment("orbitlab_store_errors_total");
+      spdlog::error("job={} store failed again: {}; FAILED is kept in memory", id, again.what());
+      std::lock_guard lock(mutex_);
+      unsaved_[id] = job;
     }
   }
   finish_channel(id, job);

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -46,7 +47,11 @@ class JobError : public std::runtime_error {
   std::vector<scenario::FieldError> fields_;
 };
 
+// Runs one job's scenario: run_spec (scenario_runner.h) unless a test puts a faulty one here.
+using ScenarioRunner = std::function<scenario::RunOutcome(const v1::JobSpec&, scenario::SampleSink&, scenario::RunControl&)>;
+
 struct JobManagerConfig {
+  ScenarioRunner run;    // empty: run_spec
   unsigned workers = 0;  // 0: one per core
   std::size_t queue_capacity = 256;
   scenario::JobLimits limits;
@@ -107,6 +112,10 @@ class JobManager {
   std::deque<std::string> queue_;
   std::map<std::string, std::shared_ptr<JobChannel>> channels_;
   std::map<std::string, std::shared_ptr<Running>> running_;
+  // Final states the store refused (a full disk): what get/list report until a retry stores
+  // them (before each next run); on disk the job stays RUNNING and a restart re-runs it.
+  std::map<std::string, v1::Job> unsaved_;
+  void store_unsaved();
   std::vector<std::thread> workers_;
   std::unique_ptr<TaskPool> tasks_;
   std::mt19937_64 id_random_;

@@ -57,6 +57,9 @@ class JobStore {
   // Oldest first: the order in which recovered jobs are re-queued.
   virtual std::vector<v1::Job> jobs_in_state(v1::JobState state) = 0;
   virtual std::map<v1::JobState, std::int64_t> count_by_state() = 0;
+  // After a failed write (a full disk): gives back what space it can (e.g. a write-ahead log)
+  // so that the next small write may succeed. Best effort, never throws.
+  virtual void release_space() {}
 };
 
 }  // namespace orbitlab::server

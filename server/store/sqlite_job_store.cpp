@@ -229,6 +229,13 @@ void SqliteJobStore::append_samples(const std::string& id, std::int64_t first_in
       .run();
 }
 
+void SqliteJobStore::release_space() {
+  std::lock_guard lock(mutex_);
+  // Copies the log into the database file and truncates it: the log is what grows on every
+  // write, and a full disk leaves it at its largest.
+  sqlite3_exec(db_, "PRAGMA wal_checkpoint(TRUNCATE)", nullptr, nullptr, nullptr);
+}
+
 void SqliteJobStore::discard_samples(const std::string& id) {
   std::lock_guard lock(mutex_);
   Statement(db_, "DELETE FROM result_chunks WHERE job_id = ?").bind(1, id).run();

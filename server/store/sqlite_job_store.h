@@ -39,6 +39,7 @@ class SqliteJobStore final : public JobStore {
                             const std::optional<std::string>& tenant) override;
   std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
   std::map<v1::JobState, std::int64_t> count_by_state() override;
+  void release_space() override;
 
  private:
   void exec(const char* sql);

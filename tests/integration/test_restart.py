@@ -3,6 +3,8 @@ real server. Every acknowledged job survives; finished results are intact; inter
 are re-run (attempt counter) and give bit-identical results."""
 
 import random
+import resource
+import subprocess
 import sys
 import time
 import unittest
@@ -10,6 +12,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
 from orbitlab_server import OrbitlabServer, example, long_orbit_spec  # noqa: E402
+
+from orbitlab.v1 import orbitlab_pb2 as pb  # noqa: E402  (generated into build/python)
 
 
 def medium_spec(name):
@@ -75,12 +79,25 @@ class RestartTest(unittest.TestCase):
             time.sleep(rng.uniform(0.0, 0.4))
             s.kill()
         s.start()
+        # Each kind of job once more on the restarted server, uninterrupted: the reference.
+        reference = {}
+        for kind, spec in (("loop", medium_spec("reference")), ("orbit", example("orbit-leo-two-body-1orbit"))):
+            job_id = s.submit(spec)["id"]
+            self.assertEqual(s.wait(job_id, timeout_s=60)["state"], "JOB_STATE_SUCCEEDED")
+            reference[kind] = self.result_bytes(s, job_id)
         for job_id in acknowledged:
             job = s.wait(job_id, timeout_s=60)
             self.assertEqual(job["state"], "JOB_STATE_SUCCEEDED", job)
-            _, _, result = s.request("GET", f"/v1/jobs/{job_id}/result")
-            expected = 577 if job["spec"]["name"].startswith("loop-") else 187
-            self.assertEqual(len(result["samples"]), expected)
+            kind = "loop" if job["spec"]["name"].startswith("loop-") else "orbit"
+            # Complete and bit for bit the uninterrupted run's, however often it was interrupted.
+            self.assertEqual(self.result_bytes(s, job_id), reference[kind], job)
+
+    @staticmethod
+    def result_bytes(server, job_id):
+        _, _, blob = server.request("GET", f"/v1/jobs/{job_id}/result?format=protobuf", raw=True)
+        result = pb.Result.FromString(blob)
+        result.job_id = ""
+        return result.SerializeToString()
 
     def test_sigterm_drains_and_requeues_a_long_running_job(self):
         s = OrbitlabServer("--workers", "1", "--drain-timeout-s", "0.5",
@@ -102,6 +119,38 @@ class RestartTest(unittest.TestCase):
         s.request("POST", f"/v1/jobs/{job['id']}:cancel")
         self.assertEqual(s.wait(job["id"])["state"], "JOB_STATE_CANCELLED")
         s.kill()
+
+    def test_a_data_directory_that_is_a_file_is_a_clear_start_up_error(self):
+        blocker = self.server.data_dir / "not-a-directory"
+        blocker.write_text("a file")
+        run = subprocess.run([self.server.binary, "--http-listen", "127.0.0.1:0", "--grpc-listen", "127.0.0.1:0",
+                              "--data-dir", str(blocker)], capture_output=True, text=True, timeout=20)
+        self.assertNotEqual(run.returncode, 0)
+        caught = run.stdout + run.stderr
+        self.assertIn("cannot be created", caught)
+
+    def test_a_full_disk_fails_the_job_with_the_reason_and_the_server_stays_up(self):
+        # Every file of the server may grow to 3 MiB (RLIMIT_FSIZE, SIGXFSZ ignored): the store
+        # of a 20-day orbit sampled every minute (28801 samples, ~5 MB) runs out of room.
+        limit = 3 << 20
+        s = OrbitlabServer("--workers", "1", data_dir=self.server.data_dir,
+                           preexec=lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit)))
+        self.addCleanup(s.kill)
+        s.start()
+        small = s.submit(example("orbit-leo-two-body-1orbit"))["id"]
+        self.assertEqual(s.wait(small)["state"], "JOB_STATE_SUCCEEDED")
+        big = example("orbit-leo-j2-1day")
+        big.update(name="too-big", duration_s=20 * 86400, sample_interval_s=60)
+        job = s.wait(s.submit(big)["id"], timeout_s=120)
+        self.assertEqual(job["state"], "JOB_STATE_FAILED", job)
+        self.assertRegex(job["error"], r"(?i)stored|full|disk")
+        self.assertEqual(s.request("GET", "/healthz")[0], 200)
+        self.assertEqual(s.request("GET", f"/v1/jobs/{small}/result")[0], 200)  # earlier results intact
+        _, _, metrics = s.request("GET", "/metrics", raw=True)
+        self.assertRegex(metrics.decode(), r"orbitlab_store_errors_total [1-9]")
+        # Room again after the failed run's samples are gone: a small job still succeeds.
+        again = s.submit(example("orbit-leo-two-body-1orbit"))["id"]
+        self.assertEqual(s.wait(again)["state"], "JOB_STATE_SUCCEEDED")
 
     def test_corrupt_store_is_a_clear_start_up_error(self):
         (self.server.data_dir / "orbitlab.db").write_bytes(b"this is not a database" * 500)

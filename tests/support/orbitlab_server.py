@@ -21,9 +21,10 @@ EXAMPLES = REPO / "clients" / "examples"
 
 
 class OrbitlabServer:
-    def __init__(self, *extra_args: str, data_dir: Path | None = None):
+    def __init__(self, *extra_args: str, data_dir: Path | None = None, preexec=None):
         self.binary = os.environ.get("ORBITLAB_SERVER", str(REPO / "build" / "orbitlab-server"))
         self.extra_args = list(extra_args)
+        self.preexec = preexec  # run in the child before exec (e.g. resource limits)
         self.own_dir = data_dir is None
         self.data_dir = Path(data_dir or tempfile.mkdtemp(prefix="orbitlab-it-"))
         self.process: subprocess.Popen | None = None
@@ -42,7 +43,7 @@ class OrbitlabServer:
         self.process = subprocess.Popen(
             [self.binary, "--http-listen", "127.0.0.1:0", "--grpc-listen", "127.0.0.1:0",
              "--data-dir", str(self.data_dir), *self.extra_args],
-            stdout=log, stderr=subprocess.STDOUT)
+            stdout=log, stderr=subprocess.STDOUT, preexec_fn=self.preexec)
         deadline = time.monotonic() + timeout_s
         while not ports.exists():
             if self.process.poll() is not None:

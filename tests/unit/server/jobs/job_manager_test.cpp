@@ -1,11 +1,13 @@
 #include "server/jobs/job_manager.h"
 
 #include <filesystem>
+#include <limits>
 #include <thread>
 
 #include <gtest/gtest.h>
 
 #include "server/jobs/job_watch.h"
+#include "server/jobs/scenario_runner.h"
 #include "server/store/sqlite_job_store.h"
 
 namespace orbitlab::server {
@@ -49,8 +51,9 @@ class JobManagerTest : public ::testing::Test {
     store_.reset();
     fs::remove_all(dir_);
   }
-  JobManager& start(unsigned workers = 1, std::size_t capacity = 16) {
+  JobManager& start(unsigned workers = 1, std::size_t capacity = 16, ScenarioRunner run = {}) {
     JobManagerConfig config;
+    config.run = std::move(run);
     config.workers = workers;
     config.queue_capacity = capacity;
     manager_ = std::make_unique<JobManager>(*store_, metrics_, config);
@@ -179,6 +182,32 @@ TEST_F(JobManagerTest, FullQueueRefusesAndQueuedJobCanBeCancelled) {
     EXPECT_EQ(e.code(), JobError::Code::kFailedPrecondition);
   }
   EXPECT_THROW(m.get("no-such-job", kOperator), JobError);
+}
+
+// A run that throws, or whose state turns to NaN (the engine throws then, as orbit and attitude
+// scenarios do), is FAILED with the reason, and the same worker goes on with the next job.
+TEST_F(JobManagerTest, AFailingRunIsFailedWithItsReasonAndTheWorkerGoesOn) {
+  JobManager& m = start(1, 16, [](const v1::JobSpec& spec, scenario::SampleSink& sink, scenario::RunControl& control) {
+    if (spec.name() == "throws") throw std::logic_error("engine bug");
+    if (spec.name() == "nan") {
+      sink.on_columns({{"x", "m"}});
+      const double values[] = {std::numeric_limits<double>::quiet_NaN()};
+      sink.on_sample(0, values);
+      throw std::runtime_error("state became non-finite at t = 0 s");
+    }
+    return run_spec(spec, sink, control);
+  });
+  v1::JobSpec throws = orbit_spec(600, 60), nan = orbit_spec(600, 60), good = orbit_spec(600, 60);
+  throws.set_name("throws");
+  nan.set_name("nan");
+  const v1::Job a = m.submit(throws, kOperator), b = m.submit(nan, kOperator), c = m.submit(good, kOperator);
+  const v1::Job failed_a = wait_for(a.id(), terminal), failed_b = wait_for(b.id(), terminal);
+  EXPECT_EQ(failed_a.state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(failed_a.error(), "run failed: engine bug");
+  EXPECT_EQ(failed_b.state(), v1::JOB_STATE_FAILED);
+  EXPECT_NE(failed_b.error().find("non-finite"), std::string::npos);
+  EXPECT_EQ(store_->read_samples(b.id(), 0, 10).size(), 0u);  // nothing of the failed run kept
+  EXPECT_EQ(wait_for(c.id(), terminal).state(), v1::JOB_STATE_SUCCEEDED);
 }
 
 TEST_F(JobManagerTest, RecoveryRerunsInterruptedJobsAndGivesUpAfterMaxAttempts) {
