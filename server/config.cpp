@@ -64,6 +64,9 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
       ->capture_default_str();
+  app.add_option("--watch-max-lag-samples", c.watch_max_lag_samples,
+                 "a live watcher this far behind skips to the latest samples (0: never)")
+      ->capture_default_str();
   app.add_option("--tokens", c.tokens_file,
                  "access tokens: JSON list of {tenant, token_sha256, admin} (only hashes)");
   app.add_option("--allow-anonymous", c.allow_anonymous,

@@ -21,6 +21,8 @@ struct ServerConfig {
   std::uint32_t max_attempts = 3;
   std::size_t max_body_bytes = 1 << 20;
   double drain_timeout_s = 10.0;
+  // A live watcher (SSE, WatchJob) further behind than this skips to the latest samples.
+  std::size_t watch_max_lag_samples = 100000;
   std::string log_level = "info";
   // Access control (README "Operating orbitlab"): without a tokens file every request is
   // anonymous and an operator's; with one, anonymous requests only if allow_anonymous.

@@ -72,7 +72,8 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   jm.limits.max_samples = config_.max_samples;
   jm.max_attempts = config_.max_attempts;
   manager_ = std::make_unique<JobManager>(*store_, *metrics_, jm);
-  grpc_service_ = std::make_unique<GrpcJobService>(*manager_, *presets_, *metrics_, *auth_);
+  grpc_service_ = std::make_unique<GrpcJobService>(*manager_, *presets_, *metrics_, *auth_,
+                                                   config_.watch_max_lag_samples);
   rest_ = std::make_unique<RestGateway>(*manager_, *presets_, *metrics_, *auth_, config_);
 
   metrics_->describe("orbitlab_jobs", Metrics::Type::kGauge, "Jobs in the store, by state.");

@@ -53,6 +53,10 @@ foreach(suite rest grpc_client restart access)
     ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS integration TIMEOUT 300)
 endforeach()
 
+# Load: many clients at once on loopback, bounded to some seconds; prints the latency figures.
+add_test(NAME load.many_clients COMMAND ${ORBITLAB_PYTHON} -W ignore::ResourceWarning ${CMAKE_CURRENT_SOURCE_DIR}/load/test_load.py -v)
+set_tests_properties(load.many_clients PROPERTIES ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS load TIMEOUT 300)
+
 # End to end: the dashboard in Debian's headless Chromium (playwright-core from tests/e2e).
 find_program(NODE_EXECUTABLE node REQUIRED)
 add_test(NAME e2e.dashboard

@@ -683,6 +683,11 @@ function scheduleRedraw() {
 }
 
 function onSamples(batch) {
+  // The connection fell behind the live run and the server skipped ahead (say so, keep going).
+  if (Number(batch.dropped) > 0) {
+    view.dropped = (view.dropped || 0) + Number(batch.dropped);
+    $('stream-note').textContent = `live · ${view.dropped} samples skipped (slow connection); the stored result has them all`;
+  }
   if (batch.columns?.length && view.columns.length === 0) {
     view.columns = batch.columns;
     view.abscissa = batch.abscissa?.name ? batch.abscissa : null;

@@ -42,8 +42,9 @@ const char* code_name(grpc::StatusCode code) {
 }  // namespace
 
 GrpcJobService::GrpcJobService(JobManager& manager, const PresetCatalog& presets,
-                               Metrics& metrics, Authenticator& auth)
-    : manager_(manager), presets_(presets), metrics_(metrics), auth_(auth) {
+                               Metrics& metrics, Authenticator& auth, std::size_t watch_max_lag_samples)
+    : manager_(manager), presets_(presets), metrics_(metrics), auth_(auth),
+      watch_max_lag_samples_(watch_max_lag_samples) {
   metrics_.describe("orbitlab_grpc_requests_total", Metrics::Type::kCounter,
                     "gRPC calls, by method and status code.");
   metrics_.describe_histogram("orbitlab_grpc_request_seconds",
@@ -126,6 +127,7 @@ grpc::Status GrpcJobService::WatchJob(grpc::ServerContext* context,
                                       grpc::ServerWriter<v1::JobEvent>* writer) {
   return handle("WatchJob", context, [&](const Caller& caller) {
     JobWatch watch(manager_, request->id(), caller);
+    watch.set_max_lag(watch_max_lag_samples_);
     while (!watch.finished()) {
       if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "client left");
       if (auto event = watch.next(std::chrono::milliseconds(500))) {

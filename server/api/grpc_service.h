@@ -13,7 +13,8 @@ namespace orbitlab::server {
 
 class GrpcJobService final : public v1::JobService::Service {
  public:
-  GrpcJobService(JobManager& manager, const PresetCatalog& presets, Metrics& metrics, Authenticator& auth);
+  GrpcJobService(JobManager& manager, const PresetCatalog& presets, Metrics& metrics, Authenticator& auth,
+                 std::size_t watch_max_lag_samples);
 
   grpc::Status SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest*, v1::Job*) override;
   grpc::Status GetJob(grpc::ServerContext*, const v1::GetJobRequest*, v1::Job*) override;
@@ -38,6 +39,7 @@ class GrpcJobService final : public v1::JobService::Service {
   const PresetCatalog& presets_;
   Metrics& metrics_;
   Authenticator& auth_;
+  std::size_t watch_max_lag_samples_;
 };
 
 }  // namespace orbitlab::server

@@ -1,7 +1,9 @@
 #include "server/api/rest_gateway.h"
 
 #include <httplib.h>
+#include <netinet/in.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 
 #include <charconv>
 #include <cmath>
@@ -124,11 +126,35 @@ RestGateway::RestGateway(JobManager& manager, const PresetCatalog& presets, Metr
 
 RestGateway::~RestGateway() = default;
 
+namespace {
+
+// Debian's cpp-httplib 0.11 is compiled with an accept backlog of 5: a burst of connections
+// (dozens of watchers and scripts at once) overflows it and the extra clients wait a second
+// for a SYN retry. listen() again on the bound socket raises the backlog; the socket is found
+// among the process's descriptors by its port.
+void widen_accept_backlog(int port) {
+  for (int fd = 3; fd < 4096; ++fd) {
+    int listening = 0;
+    socklen_t length = sizeof listening;
+    if (::getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &listening, &length) != 0 || !listening) continue;
+    sockaddr_storage address{};
+    socklen_t size = sizeof address;
+    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &size) != 0) continue;
+    const int bound = address.ss_family == AF_INET    ? ntohs(reinterpret_cast<sockaddr_in*>(&address)->sin_port)
+                      : address.ss_family == AF_INET6 ? ntohs(reinterpret_cast<sockaddr_in6*>(&address)->sin6_port)
+                                                      : -1;
+    if (bound == port) ::listen(fd, 1024);
+  }
+}
+
+}  // namespace
+
 int RestGateway::bind(const std::string& host, int port) {
   const int bound = port == 0 ? http_->bind_to_any_port(host) : (http_->bind_to_port(host, port) ? port : -1);
   if (bound <= 0) {
     throw std::runtime_error("cannot listen for HTTP on " + host + ":" + std::to_string(port));
   }
+  widen_accept_backlog(bound);
   return bound;
 }
 
@@ -306,6 +332,7 @@ void RestGateway::install_routes() {
     if (!caller) return;
     guarded(res, [&] {
       auto watch = std::make_shared<JobWatch>(manager_, req.matches[1], *caller);
+      watch->set_max_lag(config_.watch_max_lag_samples);
       res.set_header("Cache-Control", "no-cache");
       res.set_header("X-Accel-Buffering", "no");
       res.set_chunked_content_provider(

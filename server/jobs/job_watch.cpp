@@ -79,6 +79,14 @@ std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
   std::optional<v1::JobEvent> event;
   if (channel_) {
     for (;;) {
+      if (max_lag_ > 0) {
+        const std::size_t head = channel_->retained_from() + channel_->retained_count();
+        if (head > cursor_.samples_sent + max_lag_) {
+          const std::size_t resume = head - max_lag_ / 2;  // half the allowance left to catch up
+          dropped_ += resume - cursor_.samples_sent;
+          cursor_.samples_sent = resume;
+        }
+      }
       const std::size_t retained = channel_->retained_from();
       if (cursor_.samples_sent < retained) {
         // The channel has let these go: they are durable in the store. If the run was
@@ -93,6 +101,10 @@ std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
     finished_ = cursor_.finished;
   } else {
     event = next_stored();
+  }
+  if (event && event->has_samples() && dropped_ > 0) {
+    event->mutable_samples()->set_dropped(dropped_);
+    dropped_ = 0;
   }
   if (event) event->set_sequence(++sequence_);
   return event;

@@ -21,6 +21,9 @@ class JobWatch {
   // The next event, or nullopt if none arrived within `timeout` (or the stream is finished).
   std::optional<v1::JobEvent> next(std::chrono::milliseconds timeout);
   bool finished() const { return finished_; }
+  // A live watcher more than `samples` behind the run skips to the latest samples and is told
+  // how many it missed (SampleBatch.dropped); 0: never skip (a stored replay never skips).
+  void set_max_lag(std::size_t samples) { max_lag_ = samples; }
 
  private:
   std::optional<v1::JobEvent> next_stored();
@@ -38,6 +41,8 @@ class JobWatch {
   bool stored_chunks_done_ = false;
   int inline_sent_ = 0;
   std::uint64_t sequence_ = 0;
+  std::size_t max_lag_ = 0;
+  std::uint64_t dropped_ = 0;  // skipped, not yet reported
   bool finished_ = false;
 };
 

@@ -291,5 +291,29 @@ TEST_F(JobManagerTest, LongRunStreamsToTheStoreAndWatchersStillSeeEverySampleInO
   EXPECT_EQ(replayed, watched);
 }
 
+// A live watcher that falls too far behind skips to the latest samples and is told how many it
+// missed; the run, its stored result and other watchers are unaffected.
+TEST_F(JobManagerTest, ASlowLiveWatcherSkipsToTheLatestSamplesAndIsToldHowMany) {
+  JobManager& m = start();
+  const v1::Job job = m.submit(orbit_spec(60 * 86400.0, 60, 10), kOperator);
+  JobWatch watch(m, job.id(), kOperator);
+  watch.set_max_lag(3000);
+  std::vector<double> seen;
+  std::uint64_t dropped = 0;
+  int batches = 0;
+  while (!watch.finished()) {
+    auto event = watch.next(1000ms);
+    if (!event || !event->has_samples()) continue;
+    dropped += event->samples().dropped();
+    for (const auto& s : event->samples().samples()) seen.push_back(s.t_s());
+    if (++batches < 20) std::this_thread::sleep_for(50ms);  // a slow reader while the run goes on
+  }
+  EXPECT_GT(dropped, 0u);
+  EXPECT_EQ(seen.size() + dropped, 86401u);
+  for (std::size_t k = 1; k < seen.size(); ++k) ASSERT_GT(seen[k], seen[k - 1]) << k;  // in order, no repeats
+  ASSERT_EQ(wait_for(job.id(), terminal).state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(m.result(job.id(), kOperator).samples_size(), 86401);
+}
+
 }  // namespace
 }  // namespace orbitlab::server
