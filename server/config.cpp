@@ -50,6 +50,10 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
   app.add_option("--max-samples", c.max_samples, "most samples a job may store")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--max-integration-steps", c.max_integration_steps,
+                 "most integration steps a job may ask (all its runs and trials together)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--max-attempts", c.max_attempts,
                  "runs of a job interrupted by crashes before it is marked FAILED")
       ->check(CLI::PositiveNumber)

@@ -18,6 +18,7 @@ struct ServerConfig {
   std::size_t queue_capacity = 256;
   double max_duration_s = 400.0 * 86400.0;  // a year of maintenance and more
   std::size_t max_samples = 200000;
+  double max_integration_steps = 5e8;  // of all a job's integrations together (a few minutes' work)
   std::uint32_t max_attempts = 3;
   std::size_t max_body_bytes = 1 << 20;
   double drain_timeout_s = 10.0;

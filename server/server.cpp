@@ -70,6 +70,7 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   jm.queue_capacity = config_.queue_capacity;
   jm.limits.max_duration_s = config_.max_duration_s;
   jm.limits.max_samples = config_.max_samples;
+  jm.limits.max_integration_steps = config_.max_integration_steps;
   jm.max_attempts = config_.max_attempts;
   manager_ = std::make_unique<JobManager>(*store_, *metrics_, jm);
   grpc_service_ = std::make_unique<GrpcJobService>(*manager_, *presets_, *metrics_, *auth_,
@@ -80,6 +81,8 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   metrics_->describe("orbitlab_queue_depth", Metrics::Type::kGauge, "Jobs waiting for a worker.");
   metrics_->describe("orbitlab_workers_busy", Metrics::Type::kGauge, "Workers running a job.");
   metrics_->describe("orbitlab_workers", Metrics::Type::kGauge, "Worker threads.");
+  metrics_->describe("orbitlab_worker_busy_seconds_total", Metrics::Type::kCounter,
+                     "Seconds workers spent running jobs (utilisation: its rate / orbitlab_workers).");
   metrics_->on_render([this](Metrics& m) {
     const auto counts = store_->count_by_state();
     for (int s = v1::JOB_STATE_QUEUED; s <= v1::JOB_STATE_CANCELLED; ++s) {
@@ -91,6 +94,7 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
     m.set("orbitlab_queue_depth", {}, static_cast<double>(manager_->queue_depth()));
     m.set("orbitlab_workers_busy", {}, manager_->busy_workers());
     m.set("orbitlab_workers", {}, manager_->worker_count());
+    m.set("orbitlab_worker_busy_seconds_total", {}, manager_->busy_seconds());
   });
 }
 

@@ -86,13 +86,23 @@ std::optional<v1::JobState> parse_state(const std::string& text) {
   return std::nullopt;
 }
 
-// Route label for metrics: job ids collapsed so the series stay few.
+// Route label for metrics: one per route, whatever the ids and names in the path, and one for
+// every path no route serves, so that no client can make the series grow.
 std::string route_of(const std::string& path) {
-  static const std::regex job_path("^/v1/jobs/[^/:]+");
-  if (path.rfind("/v1/", 0) == 0 || path == "/healthz" || path == "/readyz" || path == "/metrics") {
-    return std::regex_replace(path, job_path, "/v1/jobs/{id}");
+  static const std::vector<std::pair<std::regex, std::string>> routes = {
+      {std::regex("^/v1/jobs$"), "/v1/jobs"},
+      {std::regex("^/v1/jobs/[^/:]+$"), "/v1/jobs/{id}"},
+      {std::regex("^/v1/jobs/[^/:]+:cancel$"), "/v1/jobs/{id}:cancel"},
+      {std::regex("^/v1/jobs/[^/:]+/result$"), "/v1/jobs/{id}/result"},
+      {std::regex("^/v1/jobs/[^/:]+/events$"), "/v1/jobs/{id}/events"},
+      {std::regex("^/v1/presets$"), "/v1/presets"},
+      {std::regex("^/v1/presets/[^/]+$"), "/v1/presets/{name}"},
+      {std::regex("^/(v1/whoami|healthz|readyz|metrics)$"), ""},
+  };
+  for (const auto& [pattern, label] : routes) {
+    if (std::regex_match(path, pattern)) return label.empty() ? path : label;
   }
-  return "static";
+  return path.rfind("/v1/", 0) == 0 ? "unmatched" : "static";
 }
 
 thread_local std::chrono::steady_clock::time_point request_start;
@@ -363,6 +373,18 @@ void RestGateway::install_routes() {
     v1::ListPresetsResponse response;
     for (const auto& p : presets_.all()) *response.add_presets() = p;
     send_message(res, 200, response);
+  });
+
+  s.Get(R"(/v1/presets/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    if (!admit(req, res)) return;
+    const std::string name = req.matches[1];
+    for (const auto& p : presets_.all()) {
+      if (p.name() == name) {
+        send_message(res, 200, p);
+        return;
+      }
+    }
+    send_error(res, 404, "NOT_FOUND", "no preset \"" + name + "\" (GET /v1/presets lists them)");
   });
 
   // Who the presented token (or none) stands for: the dashboard shows it beside the token box.

@@ -315,6 +315,14 @@ std::shared_ptr<const JobChannel> JobManager::channel(const std::string& id) con
   return it == channels_.end() ? nullptr : it->second;
 }
 
+double JobManager::busy_seconds() const {
+  std::lock_guard lock(mutex_);
+  double total = finished_busy_seconds_;
+  const auto now = std::chrono::steady_clock::now();
+  for (const auto& [id, running] : running_) total += std::chrono::duration<double>(now - running->started).count();
+  return total;
+}
+
 std::size_t JobManager::queue_depth() const {
   std::lock_guard lock(mutex_);
   return queue_.size();
@@ -369,7 +377,10 @@ void JobManager::finish_channel(const std::string& id, const v1::Job& final_stat
     it->second->close(final_status);
     channels_.erase(it);
   }
-  running_.erase(id);
+  if (auto it = running_.find(id); it != running_.end()) {
+    finished_busy_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second->started).count();
+    running_.erase(it);
+  }
   running_changed_.notify_all();
 }
 
@@ -392,7 +403,8 @@ void JobManager::run_job(const std::string& id) {
     running_[id] = running;
   }
   channel->publish_status(job);
-  spdlog::info("job={} running attempt={}", id, job.attempt());
+  const std::string tenant = job.tenant().empty() ? "-" : job.tenant();
+  spdlog::info("job={} tenant={} running attempt={}", id, tenant, job.attempt());
 
   const auto t0 = std::chrono::steady_clock::now();
   v1::Result result;
@@ -444,7 +456,7 @@ void JobManager::run_job(const std::string& id) {
     }
   } catch (const StoreError& e) {
     metrics_.increment("orbitlab_store_errors_total");
-    spdlog::error("job={} store failed while finishing: {}", id, e.what());
+    spdlog::error("job={} tenant={} store failed while finishing: {}", id, tenant, e.what());
     job.set_state(v1::JOB_STATE_FAILED);
     job.set_error(std::string("result could not be stored: ") + e.what());
     store_.release_space();
@@ -462,7 +474,7 @@ void JobManager::run_job(const std::string& id) {
   metrics_.observe("orbitlab_job_run_seconds", {{"kind", job.kind()}}, seconds);
   metrics_.increment("orbitlab_jobs_finished_total",
                      {{"kind", job.kind()}, {"state", v1::JobState_Name(job.state())}});
-  spdlog::info("job={} {} in {:.3f} s{}{}", id, v1::JobState_Name(job.state()), seconds,
+  spdlog::info("job={} tenant={} {} in {:.3f} s{}{}", id, tenant, v1::JobState_Name(job.state()), seconds,
                job.error().empty() ? "" : ": ", job.error());
 }
 

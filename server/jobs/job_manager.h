@@ -86,6 +86,8 @@ class JobManager {
 
   std::size_t queue_depth() const;
   unsigned busy_workers() const { return busy_.load(); }
+  // Seconds of job runs so far, the running ones included: the workers' utilisation over time.
+  double busy_seconds() const;
   unsigned worker_count() const { return static_cast<unsigned>(workers_.size()); }
   bool accepting() const { return accepting_.load(); }
   const JobManagerConfig& config() const { return config_; }
@@ -93,7 +95,9 @@ class JobManager {
  private:
   struct Running {
     std::atomic<bool> cancel_requested{false};
+    std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   };
+  double finished_busy_seconds_ = 0;  // under mutex_
   void worker_loop();
   void run_job(const std::string& id);
   std::string new_job_id();

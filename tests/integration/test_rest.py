@@ -2,6 +2,7 @@
 cancel, backpressure, bad input, limits, health/metrics and static files."""
 
 import json
+import re
 import socket
 import sys
 import time
@@ -169,6 +170,31 @@ class RestGatewayTest(unittest.TestCase):
         self.assertEqual(s.request("GET", "/v1/jobs?page_token=xyz")[0], 400)
         self.assertEqual(s.request("GET", "/v1/jobs?page_size=-3")[0], 400)
 
+    def test_presets_by_name_and_unknown_names(self):
+        s = self.server
+        status, _, preset = s.request("GET", "/v1/presets/s1-table-3-4")
+        self.assertEqual(status, 200)
+        self.assertEqual(preset["name"], "s1-table-3-4")
+        self.assertEqual(preset["spec"]["inspection"]["mode"], "MODE_IMPULSE_MAINTENANCE")
+        for name in ("no-such-preset", "..%2F..%2Fetc%2Fpasswd", "%C3%A9t%C3%A9", "x" * 300):
+            with self.subTest(name=name[:20]):
+                status, _, error = s.request("GET", f"/v1/presets/{name}")
+                self.assertEqual(status, 404)
+                self.assertEqual(error["error"]["status"], "NOT_FOUND")
+                if "%2F" not in name:  # a decoded "/" leaves the route: "no route"
+                    self.assertIn("no preset", error["error"]["message"])
+
+    def test_metrics_series_stay_few_whatever_the_paths(self):
+        s = self.server
+        for k in range(30):
+            s.request("GET", f"/v1/nonsense-{k}")
+            s.request("GET", f"/v1/presets/made-up-{k}")
+        text = s.request("GET", "/metrics", raw=True)[2].decode()
+        self.assertNotIn("nonsense-", text)
+        self.assertNotIn("made-up-", text)
+        self.assertIn('route="unmatched"', text)
+        self.assertIn('route="/v1/presets/{name}"', text)
+
     def test_list_filters_by_state_and_pages_without_overlap(self):
         s = self.server
         ids = {s.submit(example("orbit-leo-two-body-1orbit"))["id"] for _ in range(5)}
@@ -270,8 +296,11 @@ class RestGatewayTest(unittest.TestCase):
                        'orbitlab_job_run_seconds_bucket{kind="orbit",le="+Inf"}',
                        'orbitlab_http_requests_total{method="POST",route="/v1/jobs",code="201"}',
                        'orbitlab_http_request_seconds_count{route="/v1/jobs/{id}"}',
-                       "orbitlab_workers 2"]:
+                       "orbitlab_workers 2", "orbitlab_store_errors_total",
+                       "# TYPE orbitlab_worker_busy_seconds_total counter"]:
             self.assertIn(series, text)
+        busy = float(re.search(r"^orbitlab_worker_busy_seconds_total (\S+)$", text, re.M).group(1))
+        self.assertGreater(busy, 0)  # the job just run
 
         status, headers, page = s.request("GET", "/", raw=True)
         self.assertEqual(status, 200)
@@ -300,7 +329,7 @@ class RestGatewayTest(unittest.TestCase):
 class BackpressureAndLimitsTest(unittest.TestCase):
     def setUp(self):
         self.server = OrbitlabServer("--workers", "1", "--queue-capacity", "1",
-                                     "--max-duration-s", "2e7").start()
+                                     "--max-duration-s", "2e7", "--max-integration-steps", "1e8").start()
 
     def tearDown(self):
         self.server.cleanup()
@@ -318,6 +347,18 @@ class BackpressureAndLimitsTest(unittest.TestCase):
             s.request("POST", f"/v1/jobs/{job['id']}:cancel")
         self.assertEqual(s.wait(running["id"])["state"], "JOB_STATE_CANCELLED")
         self.assertEqual(s.request("POST", "/v1/jobs", example("orbit-leo-two-body-1orbit"))[0], 201)
+
+    def test_work_above_the_server_limits_is_refused(self):
+        tiny_steps = example("orbit-leo-j2-1day")
+        tiny_steps["orbit"]["step_s"] = 0.0001  # 8.6e8 steps: over this server's 1e8
+        status, _, error = self.server.request("POST", "/v1/jobs", tiny_steps)
+        self.assertEqual(status, 400)
+        self.assertIn("integration steps", error["error"]["message"])
+        monte_carlo = example("s1-mc-circular-a10km")
+        monte_carlo["inspection"]["runs"] = 100001
+        status, _, error = self.server.request("POST", "/v1/jobs", monte_carlo)
+        self.assertEqual(status, 400)
+        self.assertIn("inspection.runs", [f["path"] for f in error["error"]["fields"]])
 
     def test_duration_above_the_server_limit_is_refused(self):
         spec = example("orbit-leo-j2-1day")
