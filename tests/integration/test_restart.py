@@ -4,8 +4,10 @@ are re-run (attempt counter) and give bit-identical results."""
 
 import random
 import resource
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 import unittest
 from pathlib import Path
@@ -151,6 +153,31 @@ class RestartTest(unittest.TestCase):
         # Room again after the failed run's samples are gone: a small job still succeeds.
         again = s.submit(example("orbit-leo-two-body-1orbit"))["id"]
         self.assertEqual(s.wait(again)["state"], "JOB_STATE_SUCCEEDED")
+
+    def test_the_readme_backup_of_a_running_server_restores_every_job(self):
+        s = self.server
+        s.start()
+        done = s.submit(example("orbit-leo-two-body-1orbit"))["id"]
+        self.assertEqual(s.wait(done)["state"], "JOB_STATE_SUCCEEDED")
+        running = s.submit(long_orbit_spec("running-during-backup"))["id"]
+        s.wait(running, states=("RUNNING",))
+        original = self.result_bytes(s, done)
+        backup = Path(tempfile.mkdtemp(prefix="orbitlab-backup-"))
+        self.addCleanup(shutil.rmtree, backup, True)
+        # The README's command, while the server runs and writes.
+        subprocess.run(["sqlite3", str(s.data_dir / "orbitlab.db"), f".backup {backup / 'orbitlab.db'}"],
+                       check=True, capture_output=True, timeout=60)
+        s.kill()
+        restored = OrbitlabServer("--workers", "1", data_dir=backup)
+        self.addCleanup(restored.kill)
+        restored.start()
+        _, _, copy = restored.request("GET", f"/v1/jobs/{done}/result")
+        self.assertEqual(len(copy["samples"]), 187)
+        self.assertEqual(self.result_bytes(restored, done), original)
+        # The job running at the backup is there and runs again.
+        again = restored.wait(running, states=("RUNNING", "SUCCEEDED"))
+        self.assertIn(again["state"], ("JOB_STATE_RUNNING", "JOB_STATE_SUCCEEDED"))
+        restored.request("POST", f"/v1/jobs/{running}:cancel")
 
     def test_corrupt_store_is_a_clear_start_up_error(self):
         (self.server.data_dir / "orbitlab.db").write_bytes(b"this is not a database" * 500)
