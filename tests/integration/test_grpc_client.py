@@ -259,6 +259,12 @@ class GrpcClientTest(unittest.TestCase):
         with self.assertRaises(OrbitlabError) as caught:
             list(self.client.watch("jmissing"))
         self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
+        # A message over the server's size limit (--max-body-bytes, 1 MiB) is refused whole.
+        huge = dict(bad, name="x" * (2 << 20))
+        with self.assertRaises(OrbitlabError) as caught:
+            self.client.submit(huge)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.RESOURCE_EXHAUSTED)
+        self.assertEqual(self.client.health(), "SERVING")
 
     def test_cancel_list_presets_and_health(self):
         job = self.client.submit(long_orbit_spec("grpc-cancel"))
