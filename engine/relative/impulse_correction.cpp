@@ -168,7 +168,14 @@ MaintenanceResult run_impulse_maintenance(const orbit::ForceModel& forces, const
         if (s.fixed_magnitude_m_s) {
           after.rho_dot_m_s.x() += *s.fixed_magnitude_m_s;  // along the local vertical (zenith)
         } else {
-          after.rho_dot_m_s = energy_matched_velocity(p, b.rho_m, b.rho_dot_m_s.z(), mu);  // (2.8)
+          double perturbing = 0;
+          if (s.match_field_energy) {
+            // U - mu/r at each spacecraft: energy_integral(t, r, 0) = -U.
+            const Vector3d r_i = at.inspector().r, r_t = at.target().r;
+            perturbing = (-forces.energy_integral(at.time(), r_i, Vector3d::Zero()) - mu / r_i.norm()) -
+                         (-forces.energy_integral(at.time(), r_t, Vector3d::Zero()) - mu / r_t.norm());
+          }
+          after.rho_dot_m_s = energy_matched_velocity(p, b.rho_m, b.rho_dot_m_s.z(), mu, perturbing);  // (2.8)
         }
       } catch (const std::domain_error&) {
         return;  // no energy-matched velocity through this point

@@ -53,6 +53,10 @@ struct CorrectionSettings {
   // Section 3.2's methodology: leaving the allowed region (1.6) of the original nominal
   // (flight.region_*_factor of its ρ*min, ρ*max) also calls for a correction.
   bool region_trigger = false;
+  // The osculating trajectory matches the energies in the whole gravity field (J2 included), not
+  // only in S1's central field (2.8): a correction off the x axis then leaves no J2 energy
+  // mismatch to drift on.
+  bool match_field_energy = false;
   // Added to every impulse as flown (execution errors, Table 3.5); unset: none.
   std::function<Eigen::Vector3d()> execution_error;
 };

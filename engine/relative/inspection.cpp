@@ -75,14 +75,15 @@ Vector3d hill_velocity(const TargetPolar& t, const Vector3d& rho) {
   return {rho.y() * t.theta_dot_rad_s / 2, -2 * rho.x() * t.theta_dot_rad_s, 0};
 }
 
-Vector3d energy_matched_velocity(const TargetPolar& t, const Vector3d& rho, double z_dot, double mu) {
+Vector3d energy_matched_velocity(const TargetPolar& t, const Vector3d& rho, double z_dot, double mu,
+                                 double perturbing_potential_difference) {
   const double w = t.theta_dot_rad_s, r = t.r_m;
   const double x_dot = rho.y() * w / 2;
   const double radial = x_dot - w * rho.y();  // (x' - theta' y)
   const double distance = Vector3d(r + rho.x(), rho.y(), rho.z()).norm();
   // (2.8): the energy balance solved for y'.
   const double discriminant = w * w * r * r - radial * (radial + 2 * t.r_dot_m_s) -
-                              2 * (mu / r - mu / distance) - z_dot * z_dot;
+                              2 * (mu / r - mu / distance) + 2 * perturbing_potential_difference - z_dot * z_dot;
   if (discriminant < 0) {
     throw std::domain_error("no energy-matched relative velocity from this position (the inspector "
                             "would need more energy than a tangential velocity can give)");

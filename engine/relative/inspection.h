@@ -60,8 +60,10 @@ double inspector_energy(const TargetPolar& target, const RelativeState& relative
 Eigen::Vector3d hill_velocity(const TargetPolar& target, const Eigen::Vector3d& rho);
 // (2.8): x0' = y0 theta'/2 and the y0' that equalises the two energies (the "+" root, the other
 // has no physical meaning), z0' free. Throws std::domain_error when no such y0' exists.
+// `perturbing_potential_difference`: U_p(inspector) - U_p(target) of a perturbing potential
+// (m^2/s^2, U > 0 convention) to be matched as well; 0 is S1's central field.
 Eigen::Vector3d energy_matched_velocity(const TargetPolar& target, const Eigen::Vector3d& rho,
-                                        double z_dot_m_s, double mu);
+                                        double z_dot_m_s, double mu, double perturbing_potential_difference = 0);
 // (2.12): the arguments of latitude where the J2 radial acceleration difference vanishes,
 // sin^2(theta) sin^2(i) = 1/3, in [0, 2 pi) ascending; empty for i outside [35.26, 144.74] deg.
 std::vector<double> critical_arguments_of_latitude(double inclination_rad);

@@ -904,6 +904,7 @@ RunOutcome run_impulse_maintenance(const In& in, const JobTiming& timing, Sample
     s.keep_out_m = c.maintenance.keep_out_m;
     s.max_passive_s = c.maintenance.max_passive_s;
     s.region_trigger = c.maintenance.region_trigger;
+    s.match_field_energy = c.maintenance.match_field_energy;
     s.duration_s = timing.duration_s;
     return u;
   };

@@ -112,6 +112,7 @@ struct InspectionScenarioInput {
     double keep_out_m = 0;
     std::optional<double> max_passive_s;
     bool region_trigger = false;
+    bool match_field_energy = false;  // osculating trajectories matched in the whole field (J2)
     // Section 3.2's statistics: this many more missions with normal errors in the start (σ per
     // in-plane axis), in theta_0 and in every impulse (σ per in-plane axis), seeded by the job.
     int runs = 0;

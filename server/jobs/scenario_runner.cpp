@@ -169,6 +169,7 @@ scenario::InspectionScenarioInput::Maintenance maintenance_input(const v1::Inspe
   out.keep_out_m = m.keep_out_m();
   if (m.has_max_passive_s()) out.max_passive_s = m.max_passive_s();
   out.region_trigger = m.region_trigger();
+  out.match_field_energy = m.match_field_energy();
   if (m.has_runs()) out.runs = static_cast<int>(std::min(m.runs(), 100000000u));
   if (m.has_sigma_position_m()) out.sigma_position_m = m.sigma_position_m();
   if (m.has_sigma_velocity_m_s()) out.sigma_velocity_m_s = m.sigma_velocity_m_s();

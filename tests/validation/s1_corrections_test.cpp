@@ -46,7 +46,7 @@ orbit::ForceModel s1_field(bool moon) {
 }
 
 MaintenanceResult maintain(const orbit::ForceModel& forces, TargetOrbit target, int point, double offset_deg, int impulses,
-                           std::optional<double> max_passive_s = std::nullopt) {
+                           std::optional<double> max_passive_s = std::nullopt, bool match_field_energy = false) {
   const auto critical = critical_arguments_of_latitude(target.inclination_rad);
   target.arg_latitude_rad = critical[point - 1] + offset_deg * kDegToRad;
   const TargetPolar p = target_polar(target, forces.mu());
@@ -56,7 +56,26 @@ MaintenanceResult maintain(const orbit::ForceModel& forces, TargetOrbit target, 
   s.max_impulses = impulses;
   s.duration_s = 400 * 86400.0;
   s.max_passive_s = max_passive_s;
+  s.match_field_energy = match_field_energy;
   return run_impulse_maintenance(forces, target, start, s);
+}
+
+// Why orbitlab's t* between corrections is short (Table 3.1; 0.25-0.4 days against S1's ~2): the
+// central-field osculating trajectory (2.8) through a point off the x axis leaves a J2 energy
+// mismatch that drifts the centre. Matching the energies in the whole field removes it: one
+// correction of about 0.27 m/s then keeps (1.5) for months (orbitlab: 163 days), so S1's ~2 days
+// lie between the two and stay unexplained.
+TEST(S1Table31, MatchingTheFieldEnergyRemovesTheDriftAfterACorrection) {
+  const orbit::ForceModel j2 = s1_field(false);
+  for (int point : {1, 2}) {
+    const MaintenanceResult central = maintain(j2, testing::s1_circular_500km(0), point, 0.2, 2);
+    const MaintenanceResult field = maintain(j2, testing::s1_circular_500km(0), point, 0.2, 1, std::nullopt, true);
+    ASSERT_EQ(central.corrections.size(), 2u);
+    ASSERT_EQ(field.corrections.size(), 1u);
+    EXPECT_LT(central.corrections[0].t_star_s, 86400.0) << point;
+    EXPECT_GT(field.corrections[0].t_star_s, 60 * 86400.0) << point;
+    EXPECT_NEAR(field.corrections[0].delta_v_m_s.norm(), central.corrections[0].delta_v_m_s.norm(), 0.05) << point;
+  }
 }
 
 TEST(S1Table31, PointsShrinkOrGrowTheTrajectory) {
