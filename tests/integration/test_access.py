@@ -4,6 +4,7 @@ both listeners, and start-up refusals of bad configuration."""
 
 import hashlib
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -143,6 +144,25 @@ class TokensAndTenantsTest(unittest.TestCase):
             self.assertNotIn(job.id, [j.id for j in blue.list(page_size=500).jobs])
             self.assertEqual(ops.get(job.id).id, job.id)
             self.assertGreater(len(red.result(job.id).samples), 0)
+
+    def test_the_command_line_takes_a_token_file_or_the_environment(self):
+        repo = Path(__file__).resolve().parents[2]
+        cli = [str(repo / "clients" / "orbitlab"), "--server", self.server.grpc_target]
+        token_file = self.config_dir / "red.token"
+        token_file.write_text(TOKENS["red"] + "\n")
+        run = subprocess.run(cli + ["--token-file", str(token_file), "submit", "orbit-leo-two-body-1orbit", "--watch"],
+                             capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        job = json.loads(run.stdout)
+        self.assertEqual((job["state"], job["tenant"]), ("JOB_STATE_SUCCEEDED", "red"))
+        env = dict(os.environ, ORBITLAB_TOKEN=TOKENS["blue"])
+        run = subprocess.run(cli + ["get", job["id"]], capture_output=True, text=True, timeout=60, env=env)
+        self.assertEqual(run.returncode, 2)
+        self.assertIn("NOT_FOUND", run.stderr)
+        env.pop("ORBITLAB_TOKEN")
+        run = subprocess.run(cli + ["list"], capture_output=True, text=True, timeout=60, env=env)
+        self.assertNotEqual(run.returncode, 0)
+        self.assertIn("UNAUTHENTICATED", run.stderr)
 
 
 class AnonymousBesideTokensTest(unittest.TestCase):
