@@ -57,17 +57,13 @@ grpc::Status GrpcJobService::handle(const char* method, grpc::ServerContext* con
   const auto t0 = std::chrono::steady_clock::now();
   grpc::Status status;
   try {
-    std::optional<std::string> token;
-    bool malformed = false;
+    std::optional<std::string_view> authorization;
     const auto& metadata = context->client_metadata();
     if (const auto it = metadata.find("authorization"); it != metadata.end()) {
-      token = bearer_token(std::string_view(it->second.data(), it->second.size()));
-      malformed = !token;
+      authorization = std::string_view(it->second.data(), it->second.size());
     }
-    const Authenticator::Admission a = malformed ? Authenticator::Admission{} : auth_.admit(token);
-    if (malformed) {
-      status = grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "authorization must be \"Bearer <token>\"");
-    } else if (a.outcome == Authenticator::Outcome::kUnauthenticated) {
+    const Authenticator::Admission a = auth_.admit_authorization(authorization);
+    if (a.outcome == Authenticator::Outcome::kUnauthenticated) {
       status = grpc::Status(grpc::StatusCode::UNAUTHENTICATED, a.message);
     } else if (a.outcome == Authenticator::Outcome::kRateLimited) {
       metrics_.increment("orbitlab_rate_limited_total", {{"transport", "grpc"}});

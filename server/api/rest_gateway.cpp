@@ -176,18 +176,14 @@ void RestGateway::stop() {
 }
 
 std::optional<Caller> RestGateway::admit(const httplib::Request& req, httplib::Response& res, bool query_token) {
-  std::optional<std::string> token;
+  Authenticator::Admission a;
   if (req.has_header("Authorization")) {
-    token = bearer_token(req.get_header_value("Authorization"));
-    if (!token) {
-      res.set_header("WWW-Authenticate", "Bearer realm=\"orbitlab\"");
-      send_error(res, 401, "UNAUTHENTICATED", "Authorization must be \"Bearer <token>\"");
-      return std::nullopt;
-    }
+    a = auth_.admit_authorization(req.get_header_value("Authorization"));
   } else if (query_token && req.has_param("access_token")) {
-    token = req.get_param_value("access_token");
+    a = auth_.admit(req.get_param_value("access_token"));
+  } else {
+    a = auth_.admit(std::nullopt);
   }
-  const Authenticator::Admission a = auth_.admit(token);
   switch (a.outcome) {
     case Authenticator::Outcome::kAdmitted:
       return a.caller;

@@ -125,6 +125,17 @@ bool RateLimiter::allow(const std::string& key, Clock::time_point now, double& r
 Authenticator::Authenticator(std::optional<AccessTokens> tokens, bool allow_anonymous, double rate_per_s, double burst)
     : tokens_(std::move(tokens)), allow_anonymous_(allow_anonymous || !tokens_), limiter_(rate_per_s, std::max(1.0, burst)) {}
 
+Authenticator::Admission Authenticator::admit_authorization(std::optional<std::string_view> authorization) {
+  if (!authorization) return admit(std::nullopt);
+  const auto token = bearer_token(*authorization);
+  if (!token) {
+    Admission refused;
+    refused.message = "Authorization must be \"Bearer <token>\"";
+    return refused;
+  }
+  return admit(token);
+}
+
 Authenticator::Admission Authenticator::admit(const std::optional<std::string>& token) {
   Admission a;
   std::string key;

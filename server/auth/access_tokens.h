@@ -72,6 +72,9 @@ class Authenticator {
   };
   // `token`: the presented bearer token, if any.
   Admission admit(const std::optional<std::string>& token);
+  // The same from an Authorization header / `authorization` metadata value, if any: anything
+  // but "Bearer <token>" is refused.
+  Admission admit_authorization(std::optional<std::string_view> authorization);
   bool tokens_enabled() const { return tokens_.has_value(); }
 
  private:

@@ -218,19 +218,23 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
   return job;
 }
 
+void JobManager::overlay_unsaved_locked(v1::Job& job) const {
+  if (auto it = unsaved_.find(job.id()); it != unsaved_.end()) job = it->second;
+}
+
 std::optional<v1::Job> JobManager::find(const std::string& id, const Caller& caller) {
   std::optional<v1::Job> job;
-  {
-    std::lock_guard lock(mutex_);
-    if (auto it = unsaved_.find(id); it != unsaved_.end()) job = it->second;
-  }
-  if (job) {
-  } else if (auto live = channel(id)) {
+  if (auto live = channel(id)) {
     job = live->latest_status();
   } else {
     job = store_.get_job(id);
   }
-  if (job && !caller.may_see(*job)) return std::nullopt;
+  if (!job) return std::nullopt;
+  {
+    std::lock_guard lock(mutex_);
+    overlay_unsaved_locked(*job);
+  }
+  if (!caller.may_see(*job)) return std::nullopt;
   return job;
 }
 
@@ -252,9 +256,9 @@ JobPage JobManager::list(v1::JobState state, int page_size, const std::string& p
   // Running jobs carry live progress in their channel; unsaved final states win over the disk.
   for (v1::Job& job : page.jobs) {
     if (auto live = channel(job.id())) job = live->latest_status();
-    std::lock_guard lock(mutex_);
-    if (auto it = unsaved_.find(job.id()); it != unsaved_.end()) job = it->second;
   }
+  std::lock_guard lock(mutex_);
+  for (v1::Job& job : page.jobs) overlay_unsaved_locked(job);
   return page;
 }
 
@@ -268,7 +272,7 @@ v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
   }
   std::optional<v1::Job> job = store_.get_job(id);
   if (!job) throw JobError(JobError::Code::kNotFound, "no job " + id);
-  if (auto it = unsaved_.find(id); it != unsaved_.end()) job = it->second;
+  overlay_unsaved_locked(*job);
   if (is_terminal(job->state())) {
     throw JobError(JobError::Code::kFailedPrecondition,
                    "job " + id + " already finished as " + v1::JobState_Name(job->state()));

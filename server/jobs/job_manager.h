@@ -120,6 +120,7 @@ class JobManager {
   // them (before each next run); on disk the job stays RUNNING and a restart re-runs it.
   std::map<std::string, v1::Job> unsaved_;
   void store_unsaved();
+  void overlay_unsaved_locked(v1::Job& job) const;
   std::vector<std::thread> workers_;
   std::unique_ptr<TaskPool> tasks_;
   std::mt19937_64 id_random_;

@@ -8,8 +8,8 @@ namespace orbitlab::server {
 
 namespace {
 
-// 1: jobs and whole results; 2: + result_chunks (samples streamed while a job runs). A version-1
-// store opens unchanged: its results hold their samples inline.
+// 1: jobs and whole results; 2: + result_chunks (samples streamed while a job runs); 3: + the
+// jobs' tenant. Older stores are upgraded in place: version-1 results hold their samples inline.
 constexpr int kSchemaVersion = 3;
 
 // RAII prepared statement with typed binds; every failure becomes a StoreError.

@@ -99,6 +99,15 @@ TEST(Authenticator, WithTokensAnonymousOnlyWhenAllowed) {
   EXPECT_EQ(open.admit(std::string("wrong")).outcome, Authenticator::Outcome::kUnauthenticated);
 }
 
+TEST(Authenticator, AnAuthorizationValueOtherThanBearerIsRefused) {
+  Authenticator auth(AccessTokens::parse(tokens_json(), "t"), true, 0, 1);
+  EXPECT_EQ(auth.admit_authorization("Bearer red-secret").caller.tenant, "red");
+  EXPECT_EQ(auth.admit_authorization(std::nullopt).outcome, Authenticator::Outcome::kAdmitted);  // anonymous
+  const auto basic = auth.admit_authorization("Basic cmVkOnB3");
+  EXPECT_EQ(basic.outcome, Authenticator::Outcome::kUnauthenticated);  // not silently anonymous
+  EXPECT_NE(basic.message.find("Bearer <token>"), std::string::npos);
+}
+
 TEST(Authenticator, EachTokenHasItsOwnRate) {
   Authenticator auth(AccessTokens::parse(tokens_json(), "t"), false, 1, 2);
   EXPECT_EQ(auth.admit(std::string("red-secret")).outcome, Authenticator::Outcome::kAdmitted);
