@@ -59,9 +59,9 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   const bool anonymous = config_.allow_anonymous.value_or(!tokens);
   auth_ = std::make_unique<Authenticator>(std::move(tokens), anonymous, config_.rate_limit_rps,
                                           config_.rate_limit_burst);
-  if (!config_.tls_cert_file.empty()) {
-    read_pem(config_.tls_cert_file, "--tls-cert");
-    read_pem(config_.tls_key_file, "--tls-key");
+  if (!config_.tls_cert_file.empty()) {  // read (and checked) once, before anything listens
+    tls_cert_pem_ = read_pem(config_.tls_cert_file, "--tls-cert");
+    tls_key_pem_ = read_pem(config_.tls_key_file, "--tls-key");
   }
   store_ = std::make_unique<SqliteJobStore>(config_.data_dir / "orbitlab.db");
 
@@ -112,8 +112,7 @@ void Server::start() {
   std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
   if (!config_.tls_cert_file.empty()) {
     grpc::SslServerCredentialsOptions tls;
-    tls.pem_key_cert_pairs.push_back({read_pem(config_.tls_key_file, "--tls-key"),
-                                      read_pem(config_.tls_cert_file, "--tls-cert")});
+    tls.pem_key_cert_pairs.push_back({tls_key_pem_, tls_cert_pem_});
     credentials = grpc::SslServerCredentials(tls);
   }
   builder.AddListeningPort(grpc_address, credentials, &grpc_port_);

@@ -5,6 +5,7 @@
 // drains, then the store closes.
 
 #include <memory>
+#include <string>
 #include <thread>
 
 #include "server/config.h"
@@ -35,6 +36,7 @@ class Server {
 
  private:
   ServerConfig config_;
+  std::string tls_cert_pem_, tls_key_pem_;  // of --tls-cert/--tls-key, for the gRPC listener
   std::unique_ptr<Metrics> metrics_;
   std::unique_ptr<PresetCatalog> presets_;
   std::unique_ptr<Authenticator> auth_;
