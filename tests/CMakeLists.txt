@@ -67,7 +67,13 @@ set_tests_properties(e2e.dashboard PROPERTIES
 
 # Fuzzing: the libFuzzer targets of tests/fuzz, built by clang in a tree of their own
 # (deploy/bootstrap.sh --tests), each run for a bounded time over its seed corpus.
-set(ORBITLAB_FUZZ_BUILD_DIR ${PROJECT_SOURCE_DIR}/build-fuzz CACHE PATH "build tree of the fuzz targets")
+# The same default as deploy/bootstrap.sh, which builds it ($ORBITLAB_FUZZ_BUILD_DIR or build-fuzz).
+if(DEFINED ENV{ORBITLAB_FUZZ_BUILD_DIR})
+  set(ORBITLAB_FUZZ_BUILD_DIR_DEFAULT $ENV{ORBITLAB_FUZZ_BUILD_DIR})
+else()
+  set(ORBITLAB_FUZZ_BUILD_DIR_DEFAULT ${PROJECT_SOURCE_DIR}/build-fuzz)
+endif()
+set(ORBITLAB_FUZZ_BUILD_DIR ${ORBITLAB_FUZZ_BUILD_DIR_DEFAULT} CACHE PATH "build tree of the fuzz targets")
 foreach(fuzzer json_spec rest_request)
   add_test(NAME fuzz.${fuzzer}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzzer.sh
