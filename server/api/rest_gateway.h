@@ -1,13 +1,11 @@
 #pragma once
-// RestGateway: the REST routes of the README on cpp-httplib, mapping JSON bodies to the same
-// protobuf messages as gRPC, plus the SSE event stream, health, metrics and the dashboard's
-// static files. Errors are JSON bodies {"error": {code, status, message, fields}}. Every /v1
-// route and /metrics admit their caller first (Authorization: Bearer; 401 UNAUTHENTICATED,
-// 429 RESOURCE_EXHAUSTED with Retry-After); health probes and the dashboard's files are open.
+// RestGateway: serves RestHandler (rest_handler.h: the routes, admission, errors, SSE, static
+// files) over HTTP/1.1 with cpp-httplib. What lives here is the transport only: listening
+// (port 0, TLS, the accept backlog), turning httplib's requests into HttpRequest and answers
+// (whole or streamed) back, request metrics, and the errors httplib decides itself (413, 400).
 // SSE streams each hold one HTTP thread and read through a JobWatch cursor, so a slow reader
 // never holds up a worker.
 
-#include <atomic>
 #include <memory>
 #include <string>
 
@@ -19,11 +17,11 @@
 
 namespace httplib {
 class Server;
-struct Request;
-struct Response;
 }
 
 namespace orbitlab::server {
+
+class RestHandler;
 
 class RestGateway {
  public:
@@ -37,17 +35,10 @@ class RestGateway {
   void stop();
 
  private:
-  void install_routes();
-  // The request's caller, or nullopt with a 401/429 answer already in `res`. `query_token`:
-  // also take ?access_token= (EventSource and download links cannot set headers).
-  std::optional<Caller> admit(const httplib::Request& req, httplib::Response& res, bool query_token = false);
-  JobManager& manager_;
-  const PresetCatalog& presets_;
+  void install_adapter();
   Metrics& metrics_;
-  Authenticator& auth_;
-  const ServerConfig& config_;
+  std::unique_ptr<RestHandler> handler_;
   std::unique_ptr<httplib::Server> http_;
-  std::atomic<bool> stopping_{false};
 };
 
 }  // namespace orbitlab::server

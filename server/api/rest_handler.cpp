@@ -1,0 +1,420 @@
+#include "server/api/rest_handler.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "server/api/json_mapping.h"
+#include "server/api/result_export.h"
+#include "server/jobs/job_watch.h"
+
+namespace orbitlab::server {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kJsonType = "application/json";
+constexpr const char* kProtobufType = "application/x-protobuf";
+
+// Bodies quote request paths, which may be any bytes: invalid UTF-8 is replaced, not thrown
+// (a throw here once escaped to the transport and ended the process; found by the fuzzer).
+std::string dump(const json& value) { return value.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+HttpResponse json_response(int status, std::string body) {
+  HttpResponse res;
+  res.status = status;
+  res.content_type = kJsonType;
+  res.body = std::move(body);
+  return res;
+}
+
+HttpResponse message_response(int status, const google::protobuf::Message& message) {
+  return json_response(status, to_json(message));
+}
+
+HttpResponse job_error_response(const JobError& e) {
+  struct Mapped {
+    int status;
+    const char* code;
+  };
+  Mapped m{500, "INTERNAL"};
+  switch (e.code()) {
+    case JobError::Code::kInvalidArgument: m = {400, "INVALID_ARGUMENT"}; break;
+    case JobError::Code::kNotFound: m = {404, "NOT_FOUND"}; break;
+    case JobError::Code::kQueueFull: m = {429, "RESOURCE_EXHAUSTED"}; break;
+    case JobError::Code::kFailedPrecondition: m = {409, "FAILED_PRECONDITION"}; break;
+    case JobError::Code::kUnavailable: m = {503, "UNAVAILABLE"}; break;
+  }
+  std::vector<std::pair<std::string, std::string>> fields;
+  for (const auto& f : e.fields()) fields.emplace_back(f.path, f.message);
+  HttpResponse res = error_response(m.status, m.code, e.what(), fields);
+  if (e.code() == JobError::Code::kQueueFull) res.headers.emplace("Retry-After", "1");
+  return res;
+}
+
+// Accepts "QUEUED" or "JOB_STATE_QUEUED".
+std::optional<v1::JobState> parse_state(const std::string& text) {
+  v1::JobState state;
+  if (v1::JobState_Parse(text, &state)) return state;
+  if (v1::JobState_Parse("JOB_STATE_" + text, &state)) return state;
+  return std::nullopt;
+}
+
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+// Percent-decoding; `plus_is_space` for query components (application/x-www-form-urlencoded).
+std::string decode(std::string_view text, bool plus_is_space) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t k = 0; k < text.size(); ++k) {
+    const char c = text[k];
+    if (c == '%' && k + 2 < text.size() && hex_digit(text[k + 1]) >= 0 && hex_digit(text[k + 2]) >= 0) {
+      out.push_back(static_cast<char>(hex_digit(text[k + 1]) * 16 + hex_digit(text[k + 2])));
+      k += 2;
+    } else if (c == '+' && plus_is_space) {
+      out.push_back(' ');
+    } else {
+      out.push_back(c);
+    }
+  }
+  return out;
+}
+
+const char* content_type_of(const std::filesystem::path& file) {
+  static const std::map<std::string, const char*> types = {
+      {".html", "text/html"},        {".js", "text/javascript"},  {".mjs", "text/javascript"},
+      {".css", "text/css"},          {".json", kJsonType},         {".svg", "image/svg+xml"},
+      {".png", "image/png"},         {".ico", "image/x-icon"},     {".txt", "text/plain"},
+      {".map", kJsonType},           {".woff2", "font/woff2"},     {".wasm", "application/wasm"},
+  };
+  const auto it = types.find(file.extension().string());
+  return it == types.end() ? "application/octet-stream" : it->second;
+}
+
+}  // namespace
+
+bool CaseInsensitiveLess::operator()(std::string_view a, std::string_view b) const {
+  return std::lexicographical_compare(a.begin(), a.end(), b.begin(), b.end(), [](unsigned char x, unsigned char y) {
+    return std::tolower(x) < std::tolower(y);
+  });
+}
+
+HttpRequest HttpRequest::from_target(std::string method, std::string_view target) {
+  HttpRequest request;
+  request.method = std::move(method);
+  const std::size_t question = target.find('?');
+  request.path = decode(target.substr(0, question), false);
+  if (question == std::string_view::npos) return request;
+  std::string_view query = target.substr(question + 1);
+  while (!query.empty()) {
+    const std::size_t amp = query.find('&');
+    const std::string_view pair = query.substr(0, amp);
+    if (!pair.empty()) {
+      const std::size_t eq = pair.find('=');
+      request.query.emplace(decode(pair.substr(0, eq), true),
+                            eq == std::string_view::npos ? "" : decode(pair.substr(eq + 1), true));
+    }
+    if (amp == std::string_view::npos) break;
+    query.remove_prefix(amp + 1);
+  }
+  return request;
+}
+
+std::string HttpRequest::header(std::string_view name) const {
+  const auto it = headers.find(name);
+  return it == headers.end() ? std::string() : it->second;
+}
+
+std::optional<std::string> HttpRequest::param(std::string_view name) const {
+  const auto it = query.find(std::string(name));
+  if (it == query.end()) return std::nullopt;
+  return it->second;
+}
+
+std::string HttpResponse::header(std::string_view name) const {
+  const auto it = headers.find(name);
+  return it == headers.end() ? std::string() : it->second;
+}
+
+std::string route_label(const std::string& path) {
+  static const std::vector<std::pair<std::regex, std::string>> routes = {
+      {std::regex("^/v1/jobs$"), "/v1/jobs"},
+      {std::regex("^/v1/jobs/[^/:]+$"), "/v1/jobs/{id}"},
+      {std::regex("^/v1/jobs/[^/:]+:cancel$"), "/v1/jobs/{id}:cancel"},
+      {std::regex("^/v1/jobs/[^/:]+/result$"), "/v1/jobs/{id}/result"},
+      {std::regex("^/v1/jobs/[^/:]+/events$"), "/v1/jobs/{id}/events"},
+      {std::regex("^/v1/presets$"), "/v1/presets"},
+      {std::regex("^/v1/presets/[^/]+$"), "/v1/presets/{name}"},
+      {std::regex("^/(v1/whoami|healthz|readyz|metrics)$"), ""},
+  };
+  for (const auto& [pattern, label] : routes) {
+    if (std::regex_match(path, pattern)) return label.empty() ? path : label;
+  }
+  return path.rfind("/v1/", 0) == 0 ? "unmatched" : "static";
+}
+
+HttpResponse error_response(int status, const std::string& code, const std::string& message,
+                            const std::vector<std::pair<std::string, std::string>>& fields) {
+  json body = {{"error", {{"code", status}, {"status", code}, {"message", message}}}};
+  if (!fields.empty()) {
+    json list = json::array();
+    for (const auto& [path, text] : fields) list.push_back({{"path", path}, {"message", text}});
+    body["error"]["fields"] = list;
+  }
+  return json_response(status, dump(body));
+}
+
+RestHandler::RestHandler(JobManager& manager, const PresetCatalog& presets, Metrics& metrics, Authenticator& auth,
+                         const ServerConfig& config)
+    : manager_(manager), presets_(presets), metrics_(metrics), auth_(auth), config_(config) {}
+
+HttpResponse RestHandler::handle(const HttpRequest& request) const {
+  try {
+    return dispatch(request);
+  } catch (const JobError& e) {
+    return job_error_response(e);
+  } catch (const std::exception& e) {
+    spdlog::error("http handler: {}", e.what());
+    return error_response(500, "INTERNAL", e.what());
+  }
+}
+
+std::optional<Caller> RestHandler::admit(const HttpRequest& request, HttpResponse& refusal, bool query_token) const {
+  Authenticator::Admission a;
+  if (request.has_header("Authorization")) {
+    a = auth_.admit_authorization(request.header("Authorization"));
+  } else if (const auto token = query_token ? request.param("access_token") : std::nullopt) {
+    a = auth_.admit(*token);
+  } else {
+    a = auth_.admit(std::nullopt);
+  }
+  switch (a.outcome) {
+    case Authenticator::Outcome::kAdmitted:
+      return a.caller;
+    case Authenticator::Outcome::kRateLimited:
+      metrics_.increment("orbitlab_rate_limited_total", {{"transport", "http"}});
+      refusal = error_response(429, "RESOURCE_EXHAUSTED", a.message);
+      refusal.headers.emplace("Retry-After", std::to_string(static_cast<int>(std::ceil(a.retry_after_s))));
+      return std::nullopt;
+    case Authenticator::Outcome::kUnauthenticated:
+      break;
+  }
+  refusal = error_response(401, "UNAUTHENTICATED", a.message);
+  refusal.headers.emplace("WWW-Authenticate", "Bearer realm=\"orbitlab\"");
+  return std::nullopt;
+}
+
+// One route: a method, a pattern over the decoded path, and what it needs of the caller.
+struct RestHandler::Route {
+  enum class Access { kOpen, kCaller, kCallerOrQueryToken };
+  const char* method;
+  std::regex pattern;
+  Access access;
+  std::function<HttpResponse(const RestHandler&, const HttpRequest&, const std::smatch&, const Caller&)> serve;
+};
+
+HttpResponse RestHandler::dispatch(const HttpRequest& request) const {
+  using Access = Route::Access;
+  using M = const std::smatch&;
+  static const std::vector<Route> routes = {
+      {"POST", std::regex("^/v1/jobs$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest& r, M, const Caller& c) { return h.submit_job(r, c); }},
+      {"GET", std::regex("^/v1/jobs$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest& r, M, const Caller& c) { return h.list_jobs(r, c); }},
+      {"GET", std::regex("^/v1/jobs/([^/:]+)$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) {
+         return message_response(200, h.manager_.get(m[1], c));
+       }},
+      {"POST", std::regex("^/v1/jobs/([^/:]+):cancel$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) {
+         return message_response(200, h.manager_.cancel(m[1], c));
+       }},
+      {"GET", std::regex("^/v1/jobs/([^/:]+)/result$"), Access::kCallerOrQueryToken,
+       [](const RestHandler& h, const HttpRequest& r, M m, const Caller& c) { return h.job_result(r, m[1], c); }},
+      {"GET", std::regex("^/v1/jobs/([^/:]+)/events$"), Access::kCallerOrQueryToken,
+       [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) { return h.job_events(m[1], c); }},
+      {"GET", std::regex("^/v1/presets$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest&, M, const Caller&) {
+         v1::ListPresetsResponse response;
+         for (const auto& p : h.presets_.all()) *response.add_presets() = p;
+         return message_response(200, response);
+       }},
+      {"GET", std::regex("^/v1/presets/([^/]+)$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest&, M m, const Caller&) { return h.preset(m[1]); }},
+      // Who the presented token (or none) stands for: the dashboard shows it beside the token box.
+      {"GET", std::regex("^/v1/whoami$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest&, M, const Caller& c) { return h.whoami(c); }},
+      {"GET", std::regex("^/healthz$"), Access::kOpen,
+       [](const RestHandler&, const HttpRequest&, M, const Caller&) { return json_response(200, R"({"status":"ok"})"); }},
+      {"GET", std::regex("^/readyz$"), Access::kOpen,
+       [](const RestHandler& h, const HttpRequest&, M, const Caller&) { return h.readiness(); }},
+      {"GET", std::regex("^/metrics$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest&, M, const Caller& c) {
+         if (!c.admin) return error_response(403, "PERMISSION_DENIED", "/metrics is for operators (an admin token)");
+         HttpResponse res;
+         res.content_type = "text/plain; version=0.0.4";
+         res.body = h.metrics_.render();
+         return res;
+       }},
+  };
+  // HEAD is GET without the body (the transport drops it).
+  const std::string method = request.method == "HEAD" ? "GET" : request.method;
+  bool path_known = false;
+  for (const auto& route : routes) {
+    std::smatch match;
+    if (!std::regex_match(request.path, match, route.pattern)) continue;
+    path_known = true;
+    if (method != route.method) continue;
+    if (route.access == Access::kOpen) return route.serve(*this, request, match, Caller{});
+    HttpResponse refusal;
+    const auto caller = admit(request, refusal, route.access == Access::kCallerOrQueryToken);
+    if (!caller) return refusal;
+    return route.serve(*this, request, match, *caller);
+  }
+  if (!path_known && method == "GET" && request.path.rfind("/v1/", 0) != 0) return static_file(request);
+  return error_response(404, "NOT_FOUND", "no route " + request.method + " " + request.path);
+}
+
+HttpResponse RestHandler::submit_job(const HttpRequest& request, const Caller& caller) const {
+  v1::JobSpec spec;
+  JsonError error;
+  if (!from_json(request.body, spec, error)) {
+    std::vector<std::pair<std::string, std::string>> fields;
+    if (!error.path.empty()) fields.emplace_back(error.path, error.message);
+    return error_response(400, "INVALID_ARGUMENT", error.text(), fields);
+  }
+  const v1::Job job = manager_.submit(spec, caller);
+  HttpResponse res = message_response(201, job);
+  res.headers.emplace("Location", "/v1/jobs/" + job.id());
+  return res;
+}
+
+HttpResponse RestHandler::list_jobs(const HttpRequest& request, const Caller& caller) const {
+  v1::JobState state = v1::JOB_STATE_UNSPECIFIED;
+  if (const auto text = request.param("state"); text && !text->empty()) {
+    const auto parsed = parse_state(*text);
+    if (!parsed) return error_response(400, "INVALID_ARGUMENT", "state: unknown job state \"" + *text + "\"");
+    state = *parsed;
+  }
+  int page_size = 0;
+  if (const auto text = request.param("page_size")) {
+    const auto [end, ec] = std::from_chars(text->data(), text->data() + text->size(), page_size);
+    if (ec != std::errc() || end != text->data() + text->size() || page_size < 0) {
+      return error_response(400, "INVALID_ARGUMENT", "page_size: expected a non-negative integer");
+    }
+  }
+  JobPage page = manager_.list(state, page_size, request.param("page_token").value_or(""), caller);
+  v1::ListJobsResponse response;
+  for (auto& job : page.jobs) *response.add_jobs() = std::move(job);
+  response.set_next_page_token(page.next_page_token);
+  return message_response(200, response);
+}
+
+HttpResponse RestHandler::job_result(const HttpRequest& request, const std::string& id, const Caller& caller) const {
+  const std::string format = request.param("format").value_or("");
+  const bool wants_protobuf = request.header("Accept").find(kProtobufType) != std::string::npos;
+  if (!format.empty() && format != "json" && format != "csv" && format != "protobuf" && format != "oem" &&
+      format != "aem") {
+    return error_response(400, "INVALID_ARGUMENT", "format: expected json, csv, oem, aem or protobuf");
+  }
+  const v1::Result result = manager_.result(id, caller);
+  HttpResponse res;
+  if (format == "csv" || format == "oem" || format == "aem") {
+    TextExport text = export_result(format, manager_.get(id, caller), result);
+    res.headers.emplace("Content-Disposition", "attachment; filename=\"" + text.filename + "\"");
+    res.content_type = text.content_type;
+    res.body = std::move(text.content);
+  } else if (format == "protobuf" || (format.empty() && wants_protobuf)) {
+    res.content_type = kProtobufType;
+    result.SerializeToString(&res.body);
+  } else {
+    res = message_response(200, result);
+  }
+  return res;
+}
+
+HttpResponse RestHandler::job_events(const std::string& id, const Caller& caller) const {
+  auto watch = std::make_shared<JobWatch>(manager_, id, caller);
+  watch->set_max_lag(config_.watch_max_lag_samples);
+  HttpResponse res;
+  res.content_type = "text/event-stream";
+  res.headers.emplace("Cache-Control", "no-cache");
+  res.headers.emplace("X-Accel-Buffering", "no");
+  res.producer = [this, watch](std::string& out) {
+    if (stopping_ || watch->finished()) return false;
+    // Waits at most a second, then sends a keep-alive comment: a client that left is noticed
+    // at the transport's next write.
+    if (auto event = watch->next(std::chrono::milliseconds(1000))) {
+      const char* type = event->has_status() ? "status" : "samples";
+      out += "id: " + std::to_string(event->sequence()) + "\nevent: " + type + "\ndata: " + to_json(*event) + "\n\n";
+    } else {
+      out += ": keep-alive\n\n";
+    }
+    return !watch->finished();
+  };
+  return res;
+}
+
+HttpResponse RestHandler::preset(const std::string& name) const {
+  if (const auto p = presets_.find(name)) return message_response(200, *p);
+  return error_response(404, "NOT_FOUND", "no preset \"" + name + "\" (GET /v1/presets lists them)");
+}
+
+HttpResponse RestHandler::whoami(const Caller& caller) const {
+  return json_response(
+      200, dump(json{{"tenant", caller.tenant}, {"admin", caller.admin}, {"tokens_required", auth_.tokens_enabled()}}));
+}
+
+HttpResponse RestHandler::readiness() const {
+  const bool ready = manager_.accepting() && !stopping_;
+  return json_response(ready ? 200 : 503, dump(json{{"status", ready ? "ready" : "not ready"},
+                                                    {"queue_depth", manager_.queue_depth()},
+                                                    {"workers", manager_.worker_count()},
+                                                    {"busy_workers", manager_.busy_workers()}}));
+}
+
+// The dashboard's files: only regular files inside the web root, reached by segments that are
+// neither "." nor ".." (the path is already decoded, so "%2e%2e" arrives as ".." here).
+HttpResponse RestHandler::static_file(const HttpRequest& request) const {
+  const auto not_found = [&] { return error_response(404, "NOT_FOUND", "no route GET " + request.path); };
+  if (config_.web_root.empty() || request.path.empty() || request.path[0] != '/') return not_found();
+  std::filesystem::path file = config_.web_root;
+  std::string_view rest = std::string_view(request.path).substr(1);
+  while (!rest.empty()) {
+    const std::size_t slash = rest.find('/');
+    const std::string_view segment = rest.substr(0, slash);
+    if (segment == "." || segment == ".." || segment.find('\0') != std::string_view::npos ||
+        segment.find('\\') != std::string_view::npos) {
+      return not_found();
+    }
+    if (!segment.empty()) file /= std::string(segment);
+    if (slash == std::string_view::npos) break;
+    rest.remove_prefix(slash + 1);
+  }
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) file /= "index.html";
+  if (!std::filesystem::is_regular_file(file, ec)) return not_found();
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return not_found();
+  HttpResponse res;
+  res.content_type = content_type_of(file);
+  res.body.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return res;
+}
+
+}  // namespace orbitlab::server

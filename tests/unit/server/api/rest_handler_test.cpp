@@ -1,0 +1,281 @@
+#include "server/api/rest_handler.h"
+
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "server/store/sqlite_job_store.h"
+
+namespace orbitlab::server {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+constexpr const char* kSmallOrbitJob = R"({"name": "t", "duration_s": 600, "sample_interval_s": 60,
+  "orbit": {"perigee_altitude_km": 400, "apogee_altitude_km": 420, "inclination_deg": 51.6}})";
+
+// A real job manager and store in a temporary directory; requests go straight to the handler.
+class RestHandlerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("orbitlab-rest-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "web" / "sub");
+    std::ofstream(dir_ / "web" / "index.html") << "<html>orbitlab</html>";
+    std::ofstream(dir_ / "web" / "sub" / "app.js") << "export {};";
+    std::ofstream(dir_ / "secret.txt") << "SECRET";
+    config_.web_root = dir_ / "web";
+    store_ = std::make_unique<SqliteJobStore>(dir_ / "orbitlab.db");
+    JobManagerConfig jm;
+    jm.workers = 1;
+    manager_ = std::make_unique<JobManager>(*store_, metrics_, jm);
+    manager_->start();
+  }
+  void TearDown() override {
+    handler_.reset();
+    manager_.reset();
+    store_.reset();
+    fs::remove_all(dir_);
+  }
+  // Tokens: "alpha-token" (tenant alpha), "beta-token" (tenant beta), "ops-token" (admin).
+  RestHandler& start(bool tokens = false, double rate_per_s = 0, double burst = 1) {
+    std::optional<AccessTokens> list;
+    if (tokens) {
+      list = AccessTokens::parse(json::array({{{"tenant", "alpha"}, {"token_sha256", sha256_hex("alpha-token")}},
+                                              {{"tenant", "beta"}, {"token_sha256", sha256_hex("beta-token")}},
+                                              {{"tenant", "ops"}, {"token_sha256", sha256_hex("ops-token")}, {"admin", true}}})
+                                     .dump(),
+                                 "test");
+    }
+    auth_ = std::make_unique<Authenticator>(std::move(list), false, rate_per_s, burst);
+    handler_ = std::make_unique<RestHandler>(*manager_, presets_, metrics_, *auth_, config_);
+    return *handler_;
+  }
+  HttpResponse call(const std::string& method, const std::string& target, const std::string& body = "",
+                    const std::string& token = "") {
+    HttpRequest request = HttpRequest::from_target(method, target);
+    request.body = body;
+    if (!token.empty()) request.headers.emplace("authorization", "Bearer " + token);
+    return handler_->handle(request);
+  }
+  std::string submit(const std::string& token = "") {
+    const HttpResponse res = call("POST", "/v1/jobs", kSmallOrbitJob, token);
+    EXPECT_EQ(res.status, 201) << res.body;
+    return json::parse(res.body)["id"].get<std::string>();
+  }
+  json wait_finished(const std::string& id, const std::string& token = "") {
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    for (;;) {
+      json job = json::parse(call("GET", "/v1/jobs/" + id, "", token).body);
+      const std::string state = job["state"];
+      if (state != "JOB_STATE_QUEUED" && state != "JOB_STATE_RUNNING") return job;
+      if (std::chrono::steady_clock::now() > deadline) return job;
+      std::this_thread::sleep_for(10ms);
+    }
+  }
+  static json error_of(const HttpResponse& res) { return json::parse(res.body)["error"]; }
+
+  fs::path dir_;
+  ServerConfig config_;
+  Metrics metrics_;
+  PresetCatalog presets_ = PresetCatalog::built_in();
+  std::unique_ptr<SqliteJobStore> store_;
+  std::unique_ptr<JobManager> manager_;
+  std::unique_ptr<Authenticator> auth_;
+  std::unique_ptr<RestHandler> handler_;
+};
+
+TEST(HttpRequestTest, SplitsAndDecodesTheTarget) {
+  const HttpRequest r = HttpRequest::from_target("GET", "/v1/jobs%2Fx?state=QUEUED&page_token=a%20b+c&flag");
+  EXPECT_EQ(r.path, "/v1/jobs/x");
+  EXPECT_EQ(r.param("state"), "QUEUED");
+  EXPECT_EQ(r.param("page_token"), "a b c");
+  EXPECT_EQ(r.param("flag"), "");
+  EXPECT_FALSE(r.param("missing").has_value());
+  // A truncated escape stays as it is.
+  EXPECT_EQ(HttpRequest::from_target("GET", "/a%2").path, "/a%2");
+}
+
+TEST(HttpRequestTest, HeadersAreCaseInsensitive) {
+  HttpRequest r;
+  r.headers.emplace("Content-Type", "application/json");
+  EXPECT_TRUE(r.has_header("content-type"));
+  EXPECT_EQ(r.header("CONTENT-TYPE"), "application/json");
+  EXPECT_EQ(r.header("Accept"), "");
+}
+
+TEST(RouteLabelTest, OneLabelPerRouteWhateverTheIds) {
+  EXPECT_EQ(route_label("/v1/jobs/abc"), "/v1/jobs/{id}");
+  EXPECT_EQ(route_label("/v1/jobs/abc:cancel"), "/v1/jobs/{id}:cancel");
+  EXPECT_EQ(route_label("/v1/jobs/abc/events"), "/v1/jobs/{id}/events");
+  EXPECT_EQ(route_label("/v1/nothing/here"), "unmatched");
+  EXPECT_EQ(route_label("/app.js"), "static");
+  EXPECT_EQ(route_label("/healthz"), "/healthz");
+}
+
+TEST_F(RestHandlerTest, SubmitsRunsAndServesTheResultInEveryFormat) {
+  start();
+  const HttpResponse created = call("POST", "/v1/jobs", kSmallOrbitJob);
+  ASSERT_EQ(created.status, 201) << created.body;
+  const std::string id = json::parse(created.body)["id"];
+  EXPECT_EQ(created.header("Location"), "/v1/jobs/" + id);
+  EXPECT_EQ(wait_finished(id)["state"], "JOB_STATE_SUCCEEDED");
+
+  const HttpResponse as_json = call("GET", "/v1/jobs/" + id + "/result");
+  ASSERT_EQ(as_json.status, 200);
+  EXPECT_EQ(as_json.content_type, "application/json");
+  EXPECT_EQ(json::parse(as_json.body)["samples"].size(), 11u);  // 0, 60, ..., 600 s
+
+  const HttpResponse csv = call("GET", "/v1/jobs/" + id + "/result?format=csv");
+  ASSERT_EQ(csv.status, 200);
+  EXPECT_NE(csv.header("Content-Disposition").find("attachment"), std::string::npos);
+  EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), 12);  // header + 11 rows
+
+  HttpRequest binary = HttpRequest::from_target("GET", "/v1/jobs/" + id + "/result");
+  binary.headers.emplace("Accept", "application/x-protobuf");
+  const HttpResponse protobuf = handler_->handle(binary);
+  v1::Result result;
+  ASSERT_TRUE(result.ParseFromString(protobuf.body));
+  EXPECT_EQ(result.samples_size(), 11);
+
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=oem").status, 200);
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=aem").status, 409);
+  const HttpResponse bad_format = call("GET", "/v1/jobs/" + id + "/result?format=xml");
+  EXPECT_EQ(bad_format.status, 400);
+  EXPECT_EQ(error_of(bad_format)["status"], "INVALID_ARGUMENT");
+}
+
+TEST_F(RestHandlerTest, BadInputIsAnErrorBodyWithTheFieldPath) {
+  start();
+  const HttpResponse unknown_field = call("POST", "/v1/jobs", R"({"orbit": {"perigee_km": 1}})");
+  EXPECT_EQ(unknown_field.status, 400);
+  EXPECT_EQ(error_of(unknown_field)["fields"][0]["path"], "orbit.perigee_km");
+
+  const HttpResponse invalid = call("POST", "/v1/jobs", R"({"duration_s": 60, "sample_interval_s": 10,
+      "orbit": {"perigee_altitude_km": 400, "apogee_altitude_km": 420, "inclination_deg": 51.6, "eccentricity": 2}})");
+  EXPECT_EQ(invalid.status, 400);
+  EXPECT_FALSE(error_of(invalid)["fields"].empty());
+
+  EXPECT_EQ(call("POST", "/v1/jobs", "").status, 400);
+  EXPECT_EQ(call("GET", "/v1/jobs?state=SOMETIMES").status, 400);
+  EXPECT_EQ(call("GET", "/v1/jobs?page_size=-1").status, 400);
+  EXPECT_EQ(call("GET", "/v1/jobs?page_size=2x").status, 400);
+
+  const HttpResponse missing = call("GET", "/v1/jobs/no-such-job");
+  EXPECT_EQ(missing.status, 404);
+  EXPECT_EQ(error_of(missing)["status"], "NOT_FOUND");
+  EXPECT_EQ(call("POST", "/v1/jobs/no-such-job:cancel").status, 404);
+  EXPECT_EQ(call("DELETE", "/v1/jobs/x").status, 404);
+  EXPECT_EQ(call("GET", "/v1/unknown").status, 404);
+}
+
+TEST_F(RestHandlerTest, ListsCancelsAndFiltersByState) {
+  start();
+  const std::string id = submit();
+  wait_finished(id);
+  const json listed = json::parse(call("GET", "/v1/jobs?state=SUCCEEDED").body);
+  ASSERT_EQ(listed["jobs"].size(), 1u);
+  EXPECT_EQ(listed["jobs"][0]["id"], id);
+  EXPECT_TRUE(json::parse(call("GET", "/v1/jobs?state=JOB_STATE_FAILED").body)["jobs"].empty());
+  const HttpResponse late_cancel = call("POST", "/v1/jobs/" + id + ":cancel");
+  EXPECT_EQ(late_cancel.status, 409);
+  EXPECT_EQ(error_of(late_cancel)["status"], "FAILED_PRECONDITION");
+}
+
+TEST_F(RestHandlerTest, TokensBindJobsToTenants) {
+  start(/*tokens=*/true);
+  const HttpResponse anonymous = call("GET", "/v1/jobs");
+  EXPECT_EQ(anonymous.status, 401);
+  EXPECT_NE(anonymous.header("WWW-Authenticate").find("Bearer"), std::string::npos);
+  EXPECT_EQ(call("GET", "/v1/jobs", "", "wrong-token").status, 401);
+  EXPECT_EQ(call("GET", "/healthz").status, 200);  // probes are open
+
+  const std::string id = submit("alpha-token");
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id, "", "alpha-token").status, 200);
+  const HttpResponse other = call("GET", "/v1/jobs/" + id, "", "beta-token");
+  EXPECT_EQ(other.status, 404);
+  EXPECT_EQ(error_of(other)["message"], "no job " + id);  // the same words as a missing id
+
+  // ?access_token= only where a browser cannot set headers (downloads, EventSource).
+  wait_finished(id, "alpha-token");
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=csv&access_token=alpha-token").status, 200);
+  EXPECT_EQ(call("GET", "/v1/jobs?access_token=alpha-token").status, 401);
+
+  EXPECT_EQ(json::parse(call("GET", "/v1/whoami", "", "alpha-token").body)["tenant"], "alpha");
+  EXPECT_EQ(call("GET", "/metrics", "", "alpha-token").status, 403);
+  const HttpResponse metrics = call("GET", "/metrics", "", "ops-token");
+  EXPECT_EQ(metrics.status, 200);
+  EXPECT_NE(metrics.body.find("orbitlab_"), std::string::npos);
+}
+
+TEST_F(RestHandlerTest, RateLimitAnswers429WithRetryAfter) {
+  start(/*tokens=*/true, /*rate_per_s=*/0.001, /*burst=*/2);
+  EXPECT_EQ(call("GET", "/v1/presets", "", "alpha-token").status, 200);
+  EXPECT_EQ(call("GET", "/v1/presets", "", "alpha-token").status, 200);
+  const HttpResponse limited = call("GET", "/v1/presets", "", "alpha-token");
+  EXPECT_EQ(limited.status, 429);
+  EXPECT_FALSE(limited.header("Retry-After").empty());
+  EXPECT_EQ(call("GET", "/v1/presets", "", "beta-token").status, 200);  // buckets are per token
+}
+
+TEST_F(RestHandlerTest, PresetsByName) {
+  start();
+  EXPECT_EQ(json::parse(call("GET", "/v1/presets").body)["presets"].size(), presets_.all().size());
+  const HttpResponse one = call("GET", "/v1/presets/orbit-leo-j2-1day");
+  ASSERT_EQ(one.status, 200);
+  EXPECT_EQ(json::parse(one.body)["name"], "orbit-leo-j2-1day");
+  EXPECT_EQ(call("GET", "/v1/presets/none-such").status, 404);
+}
+
+TEST_F(RestHandlerTest, EventStreamIsPulledUntilTheFinalStatus) {
+  start();
+  const std::string id = submit();
+  const HttpResponse res = call("GET", "/v1/jobs/" + id + "/events");
+  ASSERT_EQ(res.status, 200);
+  EXPECT_EQ(res.content_type, "text/event-stream");
+  ASSERT_TRUE(static_cast<bool>(res.producer));
+  std::string stream;
+  for (int pulls = 0; pulls < 200 && res.producer(stream); ++pulls) {
+  }
+  EXPECT_NE(stream.find("event: samples"), std::string::npos);
+  const std::size_t last = stream.rfind("event: status");
+  ASSERT_NE(last, std::string::npos);
+  EXPECT_NE(stream.find("JOB_STATE_SUCCEEDED", last), std::string::npos);
+  std::string after;
+  EXPECT_FALSE(res.producer(after));  // a finished stream stays finished
+  EXPECT_TRUE(after.empty());
+}
+
+TEST_F(RestHandlerTest, StopEndsStreamsAndReadiness) {
+  start();
+  EXPECT_EQ(call("GET", "/readyz").status, 200);
+  handler_->stop();
+  EXPECT_EQ(call("GET", "/readyz").status, 503);
+}
+
+TEST_F(RestHandlerTest, StaticFilesOnlyFromInsideTheWebRoot) {
+  start();
+  const HttpResponse index = call("GET", "/");
+  ASSERT_EQ(index.status, 200);
+  EXPECT_EQ(index.body, "<html>orbitlab</html>");
+  EXPECT_EQ(index.content_type, "text/html");
+  const HttpResponse script = call("GET", "/sub/app.js");
+  EXPECT_EQ(script.status, 200);
+  EXPECT_EQ(script.content_type, "text/javascript");
+  for (const char* escape : {"/../secret.txt", "/sub/../../secret.txt", "/%2e%2e/secret.txt", "/sub/..%2f..%2fsecret.txt",
+                             "/..\\secret.txt", "/nothing.js"}) {
+    const HttpResponse res = call("GET", escape);
+    EXPECT_EQ(res.status, 404) << escape;
+    EXPECT_EQ(res.body.find("SECRET"), std::string::npos) << escape;
+  }
+  EXPECT_EQ(call("POST", "/index.html", "{}").status, 404);
+}
+
+}  // namespace
+}  // namespace orbitlab::server
