@@ -45,7 +45,7 @@ add_library(orbitlab_engine STATIC
   environment/atmosphere.cpp
   integrate/adaptive.cpp
   orbit/force_model.cpp
-  orbit/kepler.cpp
+  core/kepler.cpp
   relative/inspection.cpp
   relative/monte_carlo.cpp
   relative/passive_flight.cpp

@@ -1,4 +1,4 @@
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 #include <cmath>
 
@@ -6,7 +6,7 @@
 
 #include "engine/core/constants.h"
 
-namespace orbitlab::orbit {
+namespace orbitlab::kepler {
 
 using Eigen::Vector3d;
 using constants::kPi;
@@ -17,7 +17,7 @@ double wrap_two_pi(double angle_rad) {
   return wrapped;
 }
 
-CartesianState state_from_elements(const KeplerElements& el, double mu) {
+CartesianState state_from_elements(const Elements& el, double mu) {
   const double a = el.semi_major_axis_m;
   const double e = el.eccentricity;
   const double nu = el.arg_latitude_rad - el.arg_perigee_rad;
@@ -39,7 +39,7 @@ CartesianState state_from_elements(const KeplerElements& el, double mu) {
   return s;
 }
 
-KeplerElements elements_from_state(const CartesianState& s, double mu) {
+Elements elements_from_state(const CartesianState& s, double mu) {
   const Vector3d& rv = s.r_m;
   const Vector3d& vv = s.v_m_s;
   const double r = rv.norm();
@@ -49,7 +49,7 @@ KeplerElements elements_from_state(const CartesianState& s, double mu) {
   const double node_n = node.norm();
   const Vector3d e_vec = vv.cross(h) / mu - rv / r;
 
-  KeplerElements el;
+  Elements el;
   const double energy = 0.5 * vv.squaredNorm() - mu / r;
   el.semi_major_axis_m = -mu / (2.0 * energy);
   el.eccentricity = e_vec.norm();
@@ -88,7 +88,7 @@ double true_from_mean_anomaly(double M, double e) {
 }
 
 CartesianState propagate_kepler(const CartesianState& state, double mu, double dt) {
-  KeplerElements el = elements_from_state(state, mu);
+  Elements el = elements_from_state(state, mu);
   const double n = std::sqrt(mu / std::pow(el.semi_major_axis_m, 3));
   const double M = mean_from_true_anomaly(el.true_anomaly_rad, el.eccentricity) + n * dt;
   el.true_anomaly_rad = wrap_two_pi(true_from_mean_anomaly(M, el.eccentricity));
@@ -96,4 +96,4 @@ CartesianState propagate_kepler(const CartesianState& state, double mu, double d
   return state_from_elements(el, mu);
 }
 
-}  // namespace orbitlab::orbit
+}  // namespace orbitlab::kepler

@@ -1,14 +1,15 @@
 #pragma once
-// Osculating Keplerian elements <-> Cartesian state in an inertial frame.
+// Two-body (Keplerian) motion: osculating elements <-> Cartesian state in an inertial frame.
+// In core because both the environment (the two-body Moon) and orbit/ use it.
 // Angles in rad, lengths in m. The argument of latitude u = omega + nu is carried
 // explicitly so that near-circular orbits (where omega and nu are ill-defined) keep a
 // well-defined position angle.
 
 #include <Eigen/Core>
 
-namespace orbitlab::orbit {
+namespace orbitlab::kepler {
 
-struct KeplerElements {
+struct Elements {
   double semi_major_axis_m = 0;
   double eccentricity = 0;
   double inclination_rad = 0;
@@ -25,11 +26,11 @@ struct CartesianState {
 
 // State from elements; uses raan, inclination, arg_latitude (u) and arg_perigee (omega);
 // the true anomaly is taken as u - omega. Requires 0 <= e < 1 and a > 0.
-CartesianState state_from_elements(const KeplerElements& elements, double mu_m3_s2);
+CartesianState state_from_elements(const Elements& elements, double mu_m3_s2);
 
 // Elements from a bound state (specific energy < 0). For e below ~1e-10 the argument of
 // perigee is set to 0 and nu = u; for equatorial orbits the node is set to the x axis.
-KeplerElements elements_from_state(const CartesianState& state, double mu_m3_s2);
+Elements elements_from_state(const CartesianState& state, double mu_m3_s2);
 
 // Anomaly conversions for 0 <= e < 1. true_from_mean solves Kepler's equation M = E - e sin E by
 // Newton iteration to machine precision.
@@ -42,4 +43,4 @@ CartesianState propagate_kepler(const CartesianState& state, double mu_m3_s2, do
 // Wraps an angle into [0, 2 pi).
 double wrap_two_pi(double angle_rad);
 
-}  // namespace orbitlab::orbit
+}  // namespace orbitlab::kepler

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "engine/core/constants.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 namespace orbitlab::environment {
 
@@ -73,18 +73,18 @@ Eigen::Vector3d moon_position_eci(const time::JulianDate& tt) {
 TwoBodyMoon::TwoBodyMoon() : epoch_tt_(time::julian_date({2023, 1, 30, 0, 0, 0})) {
   const Eigen::Vector3d r0 = moon_position_eci(epoch_tt_);
   const Eigen::Vector3d v0 = (moon_position_eci(epoch_tt_.plus_seconds(60)) - moon_position_eci(epoch_tt_.plus_seconds(-60))) / 120.0;
-  elements_ = orbit::elements_from_state({r0, v0}, kEarthMoonMu_m3_s2);
-  mean_anomaly0_rad_ = orbit::mean_from_true_anomaly(elements_.true_anomaly_rad, elements_.eccentricity);
+  elements_ = kepler::elements_from_state({r0, v0}, kEarthMoonMu_m3_s2);
+  mean_anomaly0_rad_ = kepler::mean_from_true_anomaly(elements_.true_anomaly_rad, elements_.eccentricity);
   mean_motion_rad_s_ = std::sqrt(kEarthMoonMu_m3_s2 / std::pow(elements_.semi_major_axis_m, 3));
 }
 
-orbit::CartesianState TwoBodyMoon::state_eci(const time::JulianDate& tt) const {
+kepler::CartesianState TwoBodyMoon::state_eci(const time::JulianDate& tt) const {
   const double dt = ((tt.day - epoch_tt_.day) + (tt.fraction - epoch_tt_.fraction)) * time::kSecondsPerDay;
-  orbit::KeplerElements el = elements_;
-  el.true_anomaly_rad = orbit::wrap_two_pi(
-      orbit::true_from_mean_anomaly(mean_anomaly0_rad_ + mean_motion_rad_s_ * dt, el.eccentricity));
-  el.arg_latitude_rad = orbit::wrap_two_pi(el.arg_perigee_rad + el.true_anomaly_rad);
-  return orbit::state_from_elements(el, kEarthMoonMu_m3_s2);
+  kepler::Elements el = elements_;
+  el.true_anomaly_rad = kepler::wrap_two_pi(
+      kepler::true_from_mean_anomaly(mean_anomaly0_rad_ + mean_motion_rad_s_ * dt, el.eccentricity));
+  el.arg_latitude_rad = kepler::wrap_two_pi(el.arg_perigee_rad + el.true_anomaly_rad);
+  return kepler::state_from_elements(el, kEarthMoonMu_m3_s2);
 }
 
 Eigen::Vector3d TwoBodyMoon::position_eci(const time::JulianDate& tt) const { return state_eci(tt).r_m; }

@@ -10,7 +10,7 @@
 
 #include "engine/core/constants.h"
 #include "engine/core/time.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 namespace orbitlab::environment {
 
@@ -39,13 +39,13 @@ class TwoBodyMoon {
   Eigen::Vector3d position_eci(const time::JulianDate& tt) const;
   // Position and velocity: the initial state when a caller integrates the Moon itself, as S1's
   // model (1.2) does.
-  orbit::CartesianState state_eci(const time::JulianDate& tt) const;
+  kepler::CartesianState state_eci(const time::JulianDate& tt) const;
   const time::JulianDate& reference_epoch_tt() const { return epoch_tt_; }
 
  private:
   time::JulianDate epoch_tt_;
   // The osculating orbit at the epoch, kept so that each position costs one Kepler solve.
-  orbit::KeplerElements elements_;
+  kepler::Elements elements_;
   double mean_anomaly0_rad_ = 0, mean_motion_rad_s_ = 0;
 };
 

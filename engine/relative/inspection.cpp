@@ -6,7 +6,7 @@
 #include <Eigen/Geometry>
 
 #include "engine/core/constants.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 namespace orbitlab::relative {
 
@@ -35,14 +35,14 @@ TargetPolar target_polar(const TargetOrbit& o, double mu) {
 }
 
 frames::State target_eci(const TargetOrbit& o, double mu) {
-  orbit::KeplerElements el;
+  kepler::Elements el;
   el.semi_major_axis_m = semi_major_axis(o);
   el.eccentricity = o.eccentricity;
   el.inclination_rad = o.inclination_rad;
   el.raan_rad = o.raan_rad;
   el.arg_perigee_rad = o.arg_perigee_rad;
   el.arg_latitude_rad = o.arg_latitude_rad;
-  const auto s = orbit::state_from_elements(el, mu);
+  const auto s = kepler::state_from_elements(el, mu);
   return {s.r_m, s.v_m_s};
 }
 

@@ -8,7 +8,7 @@
 
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 namespace orbitlab::relative {
 
@@ -44,7 +44,7 @@ TwoSpacecraftFlight::TwoSpacecraftFlight(const orbit::ForceModel& forces, const 
   const frames::State c0 = inspector_eci(t0, relative);
   y_.head<12>() << t0.r, t0.v, c0.r, c0.v;
   if (const environment::TwoBodyMoon* moon = forces.two_body_moon()) {
-    const orbit::CartesianState m = moon->state_eci(forces.tt_at(0));
+    const kepler::CartesianState m = moon->state_eci(forces.tt_at(0));
     y_.tail<6>() << m.r_m, m.v_m_s;
   }
 }
@@ -87,7 +87,7 @@ void TwoSpacecraftFlight::apply_impulse(const Vector3d& delta_rho_dot) {
 TargetPolar TwoSpacecraftFlight::target_polar() const {
   const frames::State t = target();
   const double r = t.r.norm();
-  const double theta = orbit::elements_from_state({t.r, t.v}, forces_->mu()).arg_latitude_rad;
+  const double theta = kepler::elements_from_state({t.r, t.v}, forces_->mu()).arg_latitude_rad;
   return {r, t.r.dot(t.v) / r, theta, t.r.cross(t.v).norm() / (r * r)};
 }
 

@@ -127,7 +127,7 @@ RunOutcome run_search_or_averaging(const AttitudeAnalysisInput& in, RunControl& 
   using constants::kRadToDeg;
   const orbit::ForceModel forces(force_model_settings(*in.orbit));
   const auto el = initial_elements(*in.orbit);
-  const auto s0 = orbit::state_from_elements(el, forces.mu());
+  const auto s0 = kepler::state_from_elements(el, forces.mu());
   attitude::FullModelSettings model;
   if (!in.inertia_kg_m2.empty()) model.inertia_kg_m2 = as_vector(in.inertia_kg_m2);
   model.orbit_rate_rad_s = in.orbit_rate_rad_s.value_or(std::sqrt(forces.mu() / std::pow(el.semi_major_axis_m, 3)));

@@ -198,7 +198,7 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
   if (in.orbit) {
     forces.emplace(force_model_settings(*in.orbit));
     const auto el = initial_elements(*in.orbit);
-    const auto s = orbit::state_from_elements(el, forces->mu());
+    const auto s = kepler::state_from_elements(el, forces->mu());
     orbit0 = {s.r_m, s.v_m_s};
     // S0: omega_0 is the mean motion at the initial moment.
     if (!in.orbit_rate_rad_s) omega0 = std::sqrt(forces->mu() / std::pow(el.semi_major_axis_m, 3));

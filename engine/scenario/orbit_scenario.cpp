@@ -258,16 +258,16 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& in,
   return errors;
 }
 
-orbit::KeplerElements initial_elements(const OrbitScenarioInput& in) {
+kepler::Elements initial_elements(const OrbitScenarioInput& in) {
   const SizeSI size = orbit_size(in);
-  orbit::KeplerElements el;
+  kepler::Elements el;
   el.semi_major_axis_m = size.a_m;
   el.eccentricity = size.e;
   el.inclination_rad = in.inclination_deg * kDegToRad;
-  el.raan_rad = orbit::wrap_two_pi(in.raan_deg * kDegToRad);
-  el.arg_perigee_rad = orbit::wrap_two_pi(in.arg_perigee_deg * kDegToRad);
-  el.arg_latitude_rad = orbit::wrap_two_pi(in.initial_arg_latitude_deg * kDegToRad);
-  el.true_anomaly_rad = orbit::wrap_two_pi(el.arg_latitude_rad - el.arg_perigee_rad);
+  el.raan_rad = kepler::wrap_two_pi(in.raan_deg * kDegToRad);
+  el.arg_perigee_rad = kepler::wrap_two_pi(in.arg_perigee_deg * kDegToRad);
+  el.arg_latitude_rad = kepler::wrap_two_pi(in.initial_arg_latitude_deg * kDegToRad);
+  el.true_anomaly_rad = kepler::wrap_two_pi(el.arg_latitude_rad - el.arg_perigee_rad);
   return el;
 }
 
@@ -299,7 +299,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   const orbit::ForceModel forces(force_model_settings(in));
   const double mu = forces.mu();
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
-  const orbit::CartesianState s0 = orbit::state_from_elements(initial_elements(in), mu);
+  const kepler::CartesianState s0 = kepler::state_from_elements(initial_elements(in), mu);
   orbit::IntegratorSettings integrator;
   integrator.kind = in.adaptive ? orbit::IntegratorSettings::Kind::kRkf78 : orbit::IntegratorSettings::Kind::kRk4;
   integrator.step_s = step;
@@ -325,7 +325,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   double t = 0;
   double max_abs_drift = 0;
   double raan_unwrapped = 0, previous_raan = 0;
-  orbit::KeplerElements el{};
+  kepler::Elements el{};
   for (double t_sample : sample_times(timing)) {
     while (t < t_sample) {
       if (control.stop_requested()) {
@@ -349,7 +349,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       }
     }
     if (t != t_sample) x = propagator.state_at(t_sample);
-    el = orbit::elements_from_state({x.r, x.v}, mu);
+    el = kepler::elements_from_state({x.r, x.v}, mu);
     if (t_sample == 0) {
       previous_raan = el.raan_rad;
       raan_unwrapped = el.raan_rad;

@@ -11,7 +11,7 @@
 #include "engine/environment/atmosphere.h"
 #include "engine/environment/gravity.h"
 #include "engine/orbit/force_model.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 #include "engine/scenario/run.h"
 
 namespace orbitlab::scenario {
@@ -68,7 +68,7 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& input,
 // physical energy change when drag or third bodies act.
 
 // Initial osculating elements in SI; input must be valid.
-orbit::KeplerElements initial_elements(const OrbitScenarioInput& input);
+kepler::Elements initial_elements(const OrbitScenarioInput& input);
 
 // The force model an orbit input describes (input must be valid).
 orbit::ForceModelSettings force_model_settings(const OrbitScenarioInput& input);

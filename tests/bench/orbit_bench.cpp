@@ -132,7 +132,7 @@ void BM_Seed000Law17AttitudeOneDay(benchmark::State& state) {
   settings.gains.k_omega = Eigen::Vector3d(78, pitch.k_omega2, 26.16);
   const attitude::FullModel model(forces, settings, attitude::FullLaw::kLaw17);
   scenario::OrbitScenarioInput orbit_in = seed000_full(10);
-  const auto s0 = orbit::state_from_elements(scenario::initial_elements(orbit_in), forces.mu());
+  const auto s0 = kepler::state_from_elements(scenario::initial_elements(orbit_in), forces.mu());
   const double e = 0.01 * constants::kDegToRad;
   for (auto _ : state) {
     attitude::Vector18 x = model.initial_state({s0.r_m, s0.v_m_s}, attitude::Angles{0, 0, 0},

@@ -17,7 +17,7 @@
 #include "engine/attitude/passive_search.h"
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 #include "tests/support/seed000_orbit.h"
 
 namespace orbitlab::attitude {

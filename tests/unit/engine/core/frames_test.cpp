@@ -8,7 +8,7 @@
 #include "engine/core/constants.h"
 #include "engine/environment/gravity.h"
 #include "engine/integrate/rk4.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 namespace orbitlab::frames {
 namespace {
@@ -16,14 +16,14 @@ namespace {
 using Eigen::Vector3d;
 
 State leo_state() {
-  orbit::KeplerElements el;
+  kepler::Elements el;
   el.semi_major_axis_m = 6803137;
   el.eccentricity = 0.0037;
   el.inclination_rad = 63 * constants::kDegToRad;
   el.raan_rad = 164 * constants::kDegToRad;
   el.arg_perigee_rad = 53.5 * constants::kDegToRad;
   el.arg_latitude_rad = 0.3;
-  const auto s = orbit::state_from_elements(el, constants::kEarthMu_m3_s2);
+  const auto s = kepler::state_from_elements(el, constants::kEarthMu_m3_s2);
   return {s.r_m, s.v_m_s};
 }
 

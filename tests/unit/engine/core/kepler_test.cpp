@@ -1,4 +1,4 @@
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 #include <cmath>
 
@@ -6,7 +6,7 @@
 
 #include "engine/core/constants.h"
 
-namespace orbitlab::orbit {
+namespace orbitlab::kepler {
 namespace {
 
 using constants::kDegToRad;
@@ -24,14 +24,14 @@ class KeplerRoundTrip : public ::testing::TestWithParam<Case> {};
 // the angles (double precision leaves ~1e-15; the slack covers the atan2 conditioning).
 TEST_P(KeplerRoundTrip, ElementsSurviveStateConversion) {
   const Case c = GetParam();
-  KeplerElements in;
+  Elements in;
   in.semi_major_axis_m = c.a_km * 1e3;
   in.eccentricity = c.e;
   in.inclination_rad = c.i_deg * kDegToRad;
   in.raan_rad = c.raan_deg * kDegToRad;
   in.arg_perigee_rad = c.argp_deg * kDegToRad;
   in.arg_latitude_rad = c.u_deg * kDegToRad;
-  const KeplerElements out = elements_from_state(state_from_elements(in, kMu), kMu);
+  const Elements out = elements_from_state(state_from_elements(in, kMu), kMu);
   EXPECT_NEAR(out.semi_major_axis_m / in.semi_major_axis_m, 1.0, 1e-9);
   EXPECT_NEAR(out.eccentricity, in.eccentricity, 1e-10);
   EXPECT_NEAR(out.inclination_rad, in.inclination_rad, 1e-10);
@@ -55,7 +55,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 // The state at perigee of an orbit with given a, e lies at a(1-e) with the vis-viva speed.
 TEST(KeplerState, PerigeeRadiusAndVisViva) {
-  KeplerElements el;
+  Elements el;
   el.semi_major_axis_m = 7.0e6;
   el.eccentricity = 0.1;
   el.inclination_rad = 0.5;
@@ -68,7 +68,7 @@ TEST(KeplerState, PerigeeRadiusAndVisViva) {
 }
 
 TEST(KeplerState, AscendingNodeIsOnTheNodeLine) {
-  KeplerElements el;
+  Elements el;
   el.semi_major_axis_m = 6.8e6;
   el.eccentricity = 0.003;
   el.inclination_rad = 63 * kDegToRad;
@@ -87,7 +87,7 @@ TEST(KeplerPropagation, AnomaliesRoundTripAndOnePeriodReturnsToTheStart) {
       EXPECT_NEAR(std::remainder(true_from_mean_anomaly(mean_from_true_anomaly(nu, e), e) - nu, 2 * constants::kPi), 0.0, 1e-12);
     }
   }
-  KeplerElements el;
+  Elements el;
   el.semi_major_axis_m = 26553e3;
   el.eccentricity = 0.74;
   el.inclination_rad = 1.1;
@@ -102,4 +102,4 @@ TEST(KeplerPropagation, AnomaliesRoundTripAndOnePeriodReturnsToTheStart) {
 }
 
 }  // namespace
-}  // namespace orbitlab::orbit
+}  // namespace orbitlab::kepler

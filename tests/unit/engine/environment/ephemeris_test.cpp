@@ -73,7 +73,7 @@ TEST(TwoBodyMoon, StartsOnTheSeriesAndKeepsALunarOrbit) {
 TEST(TwoBodyMoon, StateIntegratedByRk4FollowsTheKeplerSolution) {
   const TwoBodyMoon moon;
   const time::JulianDate t0 = moon.reference_epoch_tt().plus_seconds(3 * 86400.0);
-  const orbit::CartesianState s0 = moon.state_eci(t0);
+  const kepler::CartesianState s0 = moon.state_eci(t0);
   const Eigen::Vector3d fd = (moon.position_eci(t0.plus_seconds(1)) - moon.position_eci(t0.plus_seconds(-1))) / 2;
   EXPECT_LT((s0.v_m_s - fd).norm(), 1e-6);
   using State = Eigen::Matrix<double, 6, 1>;

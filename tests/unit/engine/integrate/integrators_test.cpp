@@ -7,7 +7,7 @@
 #include "engine/core/constants.h"
 #include "engine/integrate/adaptive.h"
 #include "engine/integrate/rk4.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 namespace orbitlab::integrate {
 namespace {
@@ -27,14 +27,14 @@ struct Orbit {
 
 // e = 0.1 LEO-ish orbit: after exactly one period the exact solution is the start again.
 Orbit eccentric_orbit() {
-  orbit::KeplerElements el;
+  kepler::Elements el;
   el.semi_major_axis_m = 7.5e6;
   el.eccentricity = 0.1;
   el.inclination_rad = 0.9;
   el.raan_rad = 0.3;
   el.arg_perigee_rad = 0.5;
   el.arg_latitude_rad = 0.5;
-  const auto s = orbit::state_from_elements(el, kMu);
+  const auto s = kepler::state_from_elements(el, kMu);
   return {{s.r_m.x(), s.r_m.y(), s.r_m.z(), s.v_m_s.x(), s.v_m_s.y(), s.v_m_s.z()},
           2 * constants::kPi * std::sqrt(std::pow(7.5e6, 3) / kMu)};
 }
@@ -118,10 +118,10 @@ TEST(Integrators, DenseOutputAndEventTimesAreAccurate) {
 // An orbital event: a circular inclined orbit starting at the ascending node crosses the
 // equator (descending node) at exactly half a period.
 TEST(Integrators, LocatesTheDescendingNode) {
-  orbit::KeplerElements el;
+  kepler::Elements el;
   el.semi_major_axis_m = 6.9e6;
   el.inclination_rad = 1.1;
-  const auto s = orbit::state_from_elements(el, kMu);
+  const auto s = kepler::state_from_elements(el, kMu);
   const State start{s.r_m.x(), s.r_m.y(), s.r_m.z(), s.v_m_s.x(), s.v_m_s.y(), s.v_m_s.z()};
   const double period = 2 * constants::kPi * std::sqrt(std::pow(6.9e6, 3) / kMu);
   AdaptiveIntegrator integrator(two_body, 0, start, {1e-9, 1e-13, 10, 0});

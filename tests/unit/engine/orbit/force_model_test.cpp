@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "engine/core/constants.h"
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 
 namespace orbitlab::orbit {
 namespace {
@@ -22,14 +22,14 @@ ForceModelSettings seed000_forces() {
 }
 
 frames::State seed000_state(double mu) {
-  KeplerElements el;
+  kepler::Elements el;
   el.semi_major_axis_m = constants::kEarthEquatorialRadius_m + 425e3;
   el.eccentricity = 25e3 / el.semi_major_axis_m;
   el.inclination_rad = 63 * constants::kDegToRad;
   el.raan_rad = 164 * constants::kDegToRad;
   el.arg_perigee_rad = 53.5 * constants::kDegToRad;
   el.arg_latitude_rad = 0;
-  const CartesianState s = state_from_elements(el, mu);
+  const kepler::CartesianState s = kepler::state_from_elements(el, mu);
   return {s.r_m, s.v_m_s};
 }
 
