@@ -29,6 +29,11 @@ add_library(orbitlab_jobs STATIC
   jobs/job_watch.cpp
   jobs/task_pool.cpp
   jobs/scenario_runner.cpp
+  jobs/job_kinds.cpp
+  jobs/kinds/orbit_kind.cpp
+  jobs/kinds/attitude_kind.cpp
+  jobs/kinds/attitude_analysis_kind.cpp
+  jobs/kinds/inspection_kind.cpp
   util/metrics.cpp
   api/json_mapping.cpp
   api/result_export.cpp
@@ -43,13 +48,17 @@ add_library(orbitlab_auth STATIC auth/access_tokens.cpp)
 target_include_directories(orbitlab_auth PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(orbitlab_auth PUBLIC orbitlab_proto OpenSSL::Crypto nlohmann_json::nlohmann_json)
 
+# The REST API as a function of the request (no sockets, no HTTP library): unit-tested directly.
+add_library(orbitlab_rest STATIC api/rest_handler.cpp)
+target_link_libraries(orbitlab_rest PUBLIC orbitlab_jobs orbitlab_auth)
+
 # Transports: gRPC service, REST gateway, static files, configuration.
 add_library(orbitlab_api STATIC
   api/grpc_service.cpp
   api/rest_gateway.cpp
   config.cpp
   server.cpp)
-target_link_libraries(orbitlab_api PUBLIC orbitlab_jobs orbitlab_auth PkgConfig::HTTPLIB gRPC::grpc++
+target_link_libraries(orbitlab_api PUBLIC orbitlab_rest PkgConfig::HTTPLIB gRPC::grpc++
   CLI11::CLI11)
 target_compile_definitions(orbitlab_api PRIVATE
   ORBITLAB_DEFAULT_WEB_ROOT="${CMAKE_BINARY_DIR}/dashboard")

@@ -6,7 +6,7 @@ add_executable(engine_unit_tests
   unit/engine/core/time_test.cpp
   unit/engine/core/frames_test.cpp
   unit/engine/integrate/integrators_test.cpp
-  unit/engine/orbit/kepler_test.cpp
+  unit/engine/core/kepler_test.cpp
   unit/engine/orbit/force_model_test.cpp
   unit/engine/environment/atmosphere_test.cpp
   unit/engine/environment/ephemeris_test.cpp
@@ -32,12 +32,14 @@ add_executable(server_unit_tests
   unit/server/jobs/job_channel_test.cpp
   unit/server/jobs/job_manager_test.cpp
   unit/server/jobs/task_pool_test.cpp
+  unit/server/jobs/job_kinds_test.cpp
   unit/server/api/json_mapping_test.cpp
   unit/server/api/result_export_test.cpp
+  unit/server/api/rest_handler_test.cpp
   unit/server/util/metrics_test.cpp
   unit/server/presets_test.cpp
   unit/server/auth/access_tokens_test.cpp)
-target_link_libraries(server_unit_tests PRIVATE orbitlab_jobs orbitlab_auth GTest::gmock GTest::gtest_main)
+target_link_libraries(server_unit_tests PRIVATE orbitlab_rest GTest::gmock GTest::gtest_main)
 gtest_discover_tests(server_unit_tests PROPERTIES LABELS unit)
 
 # Integration: a real orbitlab-server on 127.0.0.1 with ephemeral ports, driven over REST and
@@ -101,3 +103,11 @@ add_executable(validation_tests
   validation/s1_corrections_test.cpp)
 target_link_libraries(validation_tests PRIVATE orbitlab_engine GTest::gtest_main)
 gtest_discover_tests(validation_tests PROPERTIES LABELS validation)
+
+# Golden outputs: every preset (shortened) through the server's validate/run path, hashed bit for
+# bit and compared with tests/golden/presets.sha256 (refactorings keep behaviour unchanged).
+add_executable(preset_golden golden/preset_golden.cpp)
+target_link_libraries(preset_golden PRIVATE orbitlab_jobs orbitlab_auth)
+add_test(NAME golden.presets
+  COMMAND preset_golden --check ${CMAKE_CURRENT_SOURCE_DIR}/golden/presets.sha256)
+set_tests_properties(golden.presets PROPERTIES LABELS golden TIMEOUT 600)

@@ -229,10 +229,11 @@ function renderJobHeader(job) {
   err.hidden = !job.error;
   $('job-spec').textContent = JSON.stringify(job.spec, null, 2);
   const done = state === 'SUCCEEDED';
-  const inertialAttitude = job.kind === 'attitude' && job.spec?.attitude?.model !== 'MODEL_SIMPLIFIED';
+  // The server says which formats the result offers (Job.result_formats); nothing is guessed here.
+  const offered = new Set(job.result_formats || []);
   for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem'], ['download-aem', 'aem']]) {
     const link = $(id);
-    link.hidden = !done || (format === 'oem' && job.kind !== 'orbit') || (format === 'aem' && !inertialAttitude);
+    link.hidden = !done || !offered.has(format);
     link.href = withToken(`/v1/jobs/${job.id}/result?format=${format}`);
     link.download = `${job.id}.${format}`;
   }

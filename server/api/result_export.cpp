@@ -9,6 +9,7 @@
 
 #include "engine/core/time.h"
 #include "engine/scenario/orbit_scenario.h"
+#include "server/jobs/job_kinds.h"
 #include "server/jobs/job_manager.h"
 
 namespace orbitlab::server {
@@ -85,7 +86,7 @@ std::string utc_now_iso8601() {
 
 std::string result_oem(const v1::Job& job, const v1::Result& result,
                        const std::string& creation_date_utc) {
-  if (job.kind() != "orbit") {
+  if (!offers_format(job.spec(), "oem")) {
     throw JobError(JobError::Code::kFailedPrecondition,
                    "format oem applies to orbit jobs; job " + job.id() + " is " + job.kind());
   }
@@ -125,7 +126,7 @@ std::string result_oem(const v1::Job& job, const v1::Result& result,
 
 std::string result_aem(const v1::Job& job, const v1::Result& result,
                        const std::string& creation_date_utc) {
-  if (job.kind() != "attitude" || job.spec().attitude().model() != v1::AttitudeScenario::MODEL_FULL) {
+  if (!offers_format(job.spec(), "aem")) {
     throw JobError(JobError::Code::kFailedPrecondition,
                    "format aem applies to attitude jobs of the full model (the simplified model has "
                    "no inertial orbit); job " + job.id() + " is " + job.kind());

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "server/jobs/job_kinds.h"
 #include "server/jobs/scenario_runner.h"
 
 namespace orbitlab::server {
@@ -191,6 +192,7 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
   *job.mutable_spec() = spec;
   job.set_state(v1::JOB_STATE_QUEUED);
   job.set_kind(scenario_kind(spec));
+  for (auto& format : result_formats(spec)) job.add_result_formats(std::move(format));
   job.set_tenant(caller.tenant);
   job.set_created_unix_ms(now_unix_ms());
 
@@ -218,8 +220,12 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
   return job;
 }
 
-void JobManager::overlay_unsaved_locked(v1::Job& job) const {
+void JobManager::present_locked(v1::Job& job) const {
   if (auto it = unsaved_.find(job.id()); it != unsaved_.end()) job = it->second;
+  // Jobs stored before the field existed learn their formats from their spec.
+  if (job.result_formats().empty()) {
+    for (auto& format : result_formats(job.spec())) job.add_result_formats(std::move(format));
+  }
 }
 
 std::optional<v1::Job> JobManager::find(const std::string& id, const Caller& caller) {
@@ -232,7 +238,7 @@ std::optional<v1::Job> JobManager::find(const std::string& id, const Caller& cal
   if (!job) return std::nullopt;
   {
     std::lock_guard lock(mutex_);
-    overlay_unsaved_locked(*job);
+    present_locked(*job);
   }
   if (!caller.may_see(*job)) return std::nullopt;
   return job;
@@ -258,7 +264,7 @@ JobPage JobManager::list(v1::JobState state, int page_size, const std::string& p
     if (auto live = channel(job.id())) job = live->latest_status();
   }
   std::lock_guard lock(mutex_);
-  for (v1::Job& job : page.jobs) overlay_unsaved_locked(job);
+  for (v1::Job& job : page.jobs) present_locked(job);
   return page;
 }
 
@@ -272,7 +278,7 @@ v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
   }
   std::optional<v1::Job> job = store_.get_job(id);
   if (!job) throw JobError(JobError::Code::kNotFound, "no job " + id);
-  overlay_unsaved_locked(*job);
+  present_locked(*job);
   if (is_terminal(job->state())) {
     throw JobError(JobError::Code::kFailedPrecondition,
                    "job " + id + " already finished as " + v1::JobState_Name(job->state()));

@@ -120,7 +120,8 @@ class JobManager {
   // them (before each next run); on disk the job stays RUNNING and a restart re-runs it.
   std::map<std::string, v1::Job> unsaved_;
   void store_unsaved();
-  void overlay_unsaved_locked(v1::Job& job) const;
+  // The job as callers see it: an unsaved final state over the stored one, its result formats.
+  void present_locked(v1::Job& job) const;
   std::vector<std::thread> workers_;
   std::unique_ptr<TaskPool> tasks_;
   std::mt19937_64 id_random_;

@@ -1,7 +1,7 @@
 #pragma once
 // The seam between the API's job spec (protobuf) and the engine's typed scenario inputs:
 // maps fields one to one, validates with the API's field paths, and runs the chosen kind.
-// Adding a scenario kind means one case in each function here.
+// Each is a look-up in the registry of job kinds (job_kinds.h).
 
 #include <string>
 #include <vector>

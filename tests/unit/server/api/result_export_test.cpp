@@ -6,8 +6,9 @@
 
 #include <Eigen/Geometry>
 
-#include "engine/orbit/kepler.h"
+#include "engine/core/kepler.h"
 #include "engine/scenario/orbit_scenario.h"
+#include "server/jobs/job_kinds.h"
 #include "server/jobs/job_manager.h"
 #include "server/jobs/scenario_runner.h"
 #include "server/presets.h"
@@ -50,7 +51,7 @@ v1::Job attitude_job(v1::Result& result, v1::AttitudeScenario::Model model = v1:
   job.mutable_spec()->set_duration_s(7200);
   job.mutable_spec()->set_sample_interval_s(60);
   job.mutable_spec()->mutable_attitude()->set_model(model);
-  if (model != v1::AttitudeScenario::MODEL_FULL) {
+  if (model == v1::AttitudeScenario::MODEL_SIMPLIFIED) {
     job.mutable_spec()->mutable_attitude()->clear_orbit();
     job.mutable_spec()->mutable_attitude()->set_orbit_rate_rad_s(1.125e-3);
   }
@@ -123,7 +124,7 @@ TEST(AemExport, InitialQuaternionPutsTheBodyAxesOnTheOrbitalFrame) {
   in.raan_deg = orbit.raan_deg();
   in.arg_perigee_deg = orbit.arg_perigee_deg();
   in.initial_arg_latitude_deg = orbit.initial_arg_latitude_deg();
-  const auto s = orbit::state_from_elements(scenario::initial_elements(in), 3.986004418e14);
+  const auto s = kepler::state_from_elements(scenario::initial_elements(in), 3.986004418e14);
   const Eigen::Matrix3d r = q.toRotationMatrix();
   EXPECT_NEAR((r * Eigen::Vector3d::UnitX()).dot(-s.r_m.normalized()), 1.0, 1e-12);
   EXPECT_NEAR((r * Eigen::Vector3d::UnitY()).dot(s.r_m.cross(s.v_m_s).normalized()), 1.0, 1e-12);
@@ -139,6 +140,16 @@ TEST(AemExport, RefusesJobsWithoutAnInertialAttitude) {
     EXPECT_EQ(e.code(), JobError::Code::kFailedPrecondition);
     EXPECT_NE(std::string(e.what()).find("full model"), std::string::npos) << e.what();
   }
+}
+
+// An attitude spec that leaves `model` unset runs the full model, so its AEM is served (it was
+// refused with 409 while the dashboard offered it: the two decisions now share one function).
+TEST(AemExport, ServedForTheDefaultModel) {
+  v1::Result result;
+  const v1::Job unset = attitude_job(result, v1::AttitudeScenario::MODEL_UNSPECIFIED);
+  EXPECT_TRUE(offers_format(unset.spec(), "aem"));
+  const std::vector<std::string> lines = lines_of(result_aem(unset, result, "2026-12-13T00:00:00"));
+  EXPECT_EQ(lines.front(), "CCSDS_AEM_VERS = 1.0");
 }
 
 TEST(TextExport, ChoosesContentTypeAndFileName) {

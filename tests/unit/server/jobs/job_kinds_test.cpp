@@ -1,0 +1,57 @@
+#include "server/jobs/job_kinds.h"
+
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "server/jobs/scenario_runner.h"
+
+namespace orbitlab::server {
+namespace {
+
+// Every member of JobSpec's `scenario` oneof has exactly one entry, and no entry is left over.
+TEST(JobKinds, OneEntryPerScenarioOfTheProto) {
+  const auto* oneof = v1::JobSpec::descriptor()->FindOneofByName("scenario");
+  ASSERT_NE(oneof, nullptr);
+  std::set<std::string> names;
+  for (int k = 0; k < oneof->field_count(); ++k) {
+    const auto scenario_case = static_cast<v1::JobSpec::ScenarioCase>(oneof->field(k)->number());
+    const JobKind* kind = find_job_kind(scenario_case);
+    ASSERT_NE(kind, nullptr) << oneof->field(k)->name();
+    EXPECT_EQ(kind->name, oneof->field(k)->name());
+    names.insert(kind->name);
+  }
+  EXPECT_EQ(names.size(), job_kinds().size());
+  EXPECT_EQ(find_job_kind(v1::JobSpec::SCENARIO_NOT_SET), nullptr);
+}
+
+TEST(JobKinds, ResultFormatsComeFromTheKind) {
+  v1::JobSpec orbit;
+  orbit.mutable_orbit();
+  EXPECT_EQ(result_formats(orbit), (std::vector<std::string>{"json", "csv", "protobuf", "oem"}));
+
+  v1::JobSpec attitude;
+  attitude.mutable_attitude();  // `model` unset: the full model runs, so the AEM applies
+  EXPECT_TRUE(offers_format(attitude, "aem"));
+  attitude.mutable_attitude()->set_model(v1::AttitudeScenario::MODEL_SIMPLIFIED);
+  EXPECT_FALSE(offers_format(attitude, "aem"));
+
+  v1::JobSpec inspection;
+  inspection.mutable_inspection();
+  EXPECT_EQ(result_formats(inspection), (std::vector<std::string>{"json", "csv", "protobuf"}));
+  EXPECT_TRUE(result_formats(v1::JobSpec()).empty());
+}
+
+TEST(JobKinds, ASpecWithoutScenarioNamesEveryKind) {
+  v1::JobSpec spec;
+  spec.set_duration_s(60);
+  spec.set_sample_interval_s(10);
+  const auto errors = validate_spec(spec, {});
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0].path, "scenario");
+  EXPECT_EQ(errors[0].message, "required: set one scenario kind (orbit, attitude, attitude_analysis, inspection)");
+  EXPECT_EQ(scenario_kind(spec), "");
+}
+
+}  // namespace
+}  // namespace orbitlab::server
