@@ -55,6 +55,14 @@ add_library(orbitlab_engine STATIC
   scenario/attitude_analysis.cpp
   scenario/attitude_scenario.cpp
   scenario/inspection_scenario.cpp
+  scenario/inspection/common.cpp
+  scenario/inspection/design.cpp
+  scenario/inspection/passive.cpp
+  scenario/inspection/monte_carlo.cpp
+  scenario/inspection/perturbation_sweep.cpp
+  scenario/inspection/continuous_control.cpp
+  scenario/inspection/impulse_maintenance.cpp
+  scenario/units.cpp
   scenario/run.cpp
   scenario/orbit_scenario.cpp)
 target_include_directories(orbitlab_engine PUBLIC ${PROJECT_SOURCE_DIR})

@@ -18,8 +18,10 @@
 //  - impulse maintenance: chapter 3's single-impulse corrections, cases side by side
 //    (Tables 3.1, 3.3, 3.4).
 // Inputs in km and degrees for the target, m and m/s for the relative state (the thesis's units).
+// Each mode is a module of engine/scenario/inspection/ (modes.h).
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +29,7 @@
 #include "engine/relative/continuous_control.h"
 #include "engine/relative/impulse_correction.h"
 #include "engine/scenario/run.h"
+#include "engine/scenario/units.h"
 
 namespace orbitlab::scenario {
 
@@ -137,5 +140,10 @@ std::vector<FieldError> validate_inspection_scenario(const InspectionScenarioInp
                                                      const JobTiming& timing, const JobLimits& limits);
 RunOutcome run_inspection_scenario(const InspectionScenarioInput& input, const JobTiming& timing,
                                    SampleSink& sink, RunControl& control);
+// The independent units of a campaign mode (Monte Carlo, sweeps, scans, tables, control and
+// maintenance cases with their error runs); nullptr for the modes that run as one stream
+// (design, passive, design family). run_inspection_scenario runs exactly these units in process.
+// Throws std::invalid_argument for an invalid input.
+std::unique_ptr<UnitPlan> plan_inspection_units(const InspectionScenarioInput& input, const JobTiming& timing);
 
 }  // namespace orbitlab::scenario

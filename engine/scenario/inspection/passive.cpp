@@ -1,0 +1,155 @@
+// Passive flight by (1.2) under J2 (and the Moon): the deformation and t* of one start
+// (passive), and t* against the target's initial argument of latitude (theta scan: figs
+// 2.14-2.16).
+#include <cmath>
+
+#include "engine/core/constants.h"
+#include "engine/integrate/rk4.h"
+#include "engine/scenario/inspection/modes.h"
+
+namespace orbitlab::scenario::inspection {
+
+using constants::kDegToRad;
+using constants::kRadToDeg;
+
+void validate_passive(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
+  validate_timing(timing, limits, errors);
+  validate_flight_steps(in, timing, limits, "gives more integration steps than the server allows", errors);
+}
+
+RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
+  const orbit::ForceModel forces = forces_of(in, in.moon);
+  const double theta0 = initial_arg_latitude_deg(in);
+  const relative::TargetOrbit o = target_of(in, theta0);
+  const relative::TargetPolar p = relative::target_polar(o, forces.mu());
+  const relative::RelativeState rel = initial_state(in, p, forces.mu());
+  std::vector<ColumnInfo> columns = kRelativeColumns;
+  columns.push_back({"deformation", "1"});
+  // The nominal trajectory beside the perturbed one: the same start in a central field (1.1).
+  for (const char* name : {"x_nominal", "y_nominal", "z_nominal"}) columns.push_back({name, "m"});
+  sink.on_columns(columns);
+  relative::CentralFieldState nominal = relative::central_field_state(p, rel);
+  const double mu = forces.mu();
+  const auto central = [mu](double, const relative::CentralFieldState& y) { return relative::central_field_derivative(y, mu); };
+  double t_nominal = 0;
+  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
+  const relative::PassiveFlightResult r = relative::run_passive_flight(
+      forces, o, rel, flight_settings(in), timing.duration_s, timing.sample_interval_s, false,
+      [&](const relative::PassiveSample& s) {
+        if (control.stop_requested()) return false;
+        nominal = integrate::rk4_advance(central, t_nominal, nominal, s.t_s, step);
+        t_nominal = s.t_s;
+        std::vector<double> row = relative_row(s.relative);
+        row.push_back(s.deformation);
+        row.insert(row.end(), {nominal[0], nominal[1], nominal[2]});
+        sink.on_sample(s.t_s, row);
+        control.on_progress(s.t_s / timing.duration_s);
+        return true;
+      });
+  if (r.stopped) return {RunStatus::kCancelled, {}};
+  RunOutcome out;
+  add_initial_conditions(out.summary, theta0, rel, p);
+  out.summary.push_back({"t_star", (r.t_star_s ? *r.t_star_s : r.duration_s) / kDay_s, "days"});
+  out.summary.push_back({"t_star_reached", r.t_star_s ? 1.0 : 0.0, ""});
+  out.summary.push_back({"region_exit", (r.region_exit_s ? *r.region_exit_s : r.duration_s) / kDay_s, "days"});
+  out.summary.push_back({"region_exit_reached", r.region_exit_s ? 1.0 : 0.0, ""});
+  out.summary.push_back({"rho_max", r.nominal.rho_max_m, "m"});
+  out.summary.push_back({"rho_min", r.nominal.rho_min_m, "m"});
+  out.summary.push_back({"max_deformation", r.max_deformation, ""});
+  out.summary.push_back({"deformation_measure", r.measure == relative::DeformationMeasure::kCentreDrift ? 1.0 : 2.0, ""});
+  return out;
+}
+
+void validate_theta_scan(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
+  const auto finite = [](double v) { return std::isfinite(v); };
+  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
+  validate_capped_sweep(timing, limits, "the longest passive flight of each theta_0", "a theta scan samples theta_0", errors);
+  if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(in.scan_end_deg) ||
+      in.scan_end_deg < in.scan_start_deg) {
+    errors.push_back({"inspection.scan_step_deg", "needs scan_start_deg <= scan_end_deg and a positive step"});
+  } else if ((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg > 3600) {
+    errors.push_back({"inspection.scan_step_deg", "gives more than 3600 scan points"});
+  } else if (finite(timing.duration_s) && timing.duration_s > 0 &&
+             ((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg + 1) * timing.duration_s / step *
+                     (in.scan_with_and_without_moon ? 2 : 1) > limits.max_integration_steps) {
+    errors.push_back({"inspection.scan_step_deg", "the scan needs more integration steps than the server allows"});
+  }
+}
+
+namespace {
+
+// A unit is one theta_0 (one or two flights of up to duration_s): row (t*, reached[, with the
+// Moon: t*, reached]).
+class ThetaScanPlan final : public UnitPlan {
+ public:
+  ThetaScanPlan(const In& in, const JobTiming& timing)
+      : in_(in),
+        cap_s_(timing.duration_s),
+        both_(in.scan_with_and_without_moon),
+        forces_(forces_of(in, in.moon && !both_)),
+        with_moon_(both_ ? std::optional<orbit::ForceModel>(forces_of(in, true)) : std::nullopt),
+        settings_(flight_settings(in)),
+        points_(scan_points(in)) {}
+  int unit_count() const override { return points_; }
+  void begin(SampleSink& sink) const override {
+    sink.on_abscissa({"theta0", "deg"});
+    std::vector<ColumnInfo> columns = {{"t_star", "days"}, {"t_star_reached", "1"}};
+    if (both_) columns.insert(columns.end(), {{"t_star_moon", "days"}, {"t_star_moon_reached", "1"}});
+    sink.on_columns(columns);
+  }
+  UnitOutput run_unit(int unit, const std::function<bool()>& stop) const override {
+    const double theta0 = in_.scan_start_deg + unit * in_.scan_step_deg;
+    const auto t_star = [&](const orbit::ForceModel& model) -> std::pair<double, bool> {
+      const relative::TargetOrbit o = target_of(in_, theta0);
+      const relative::TargetPolar p = relative::target_polar(o, model.mu());
+      const relative::PassiveFlightResult r = relative::run_passive_flight(
+          model, o, initial_state(in_, p, model.mu()), settings_, cap_s_, cap_s_, true,
+          [&](const relative::PassiveSample&) { return !stop(); });
+      return {(r.t_star_s ? *r.t_star_s : r.duration_s) / kDay_s, r.t_star_s.has_value()};
+    };
+    const auto [days, reached] = t_star(forces_);
+    std::vector<double> row = {days, reached ? 1.0 : 0.0};
+    if (both_) {
+      const auto [moon_days, moon_reached] = t_star(*with_moon_);
+      row.insert(row.end(), {moon_days, moon_reached ? 1.0 : 0.0});
+    }
+    UnitOutput out;
+    out.rows.push_back({theta0, std::move(row)});
+    return out;
+  }
+  RunOutcome merge(const std::vector<UnitOutput>& outputs, SampleSink&) const override {
+    double best_theta = in_.scan_start_deg, best = -1;
+    for (const UnitOutput& o : outputs) {
+      const UnitRow& row = o.rows.front();
+      if (row.values[0] > best) {
+        best = row.values[0];
+        best_theta = row.abscissa;
+      }
+    }
+    RunOutcome out;
+    out.summary.push_back({"best_theta0", best_theta, "deg"});
+    out.summary.push_back({"best_t_star", best, "days"});
+    const auto critical = relative::critical_arguments_of_latitude(in_.inclination_deg * kDegToRad);
+    for (std::size_t k = 0; k < critical.size(); ++k) {
+      out.summary.push_back({"theta0_star_" + std::to_string(k + 1), critical[k] * kRadToDeg, "deg"});
+    }
+    return out;
+  }
+
+ private:
+  In in_;
+  double cap_s_;
+  bool both_;
+  orbit::ForceModel forces_;
+  std::optional<orbit::ForceModel> with_moon_;
+  relative::PassiveFlightSettings settings_;
+  int points_;
+};
+
+}  // namespace
+
+std::unique_ptr<UnitPlan> plan_theta_scan(const In& in, const JobTiming& timing) {
+  return std::make_unique<ThetaScanPlan>(in, timing);
+}
+
+}  // namespace orbitlab::scenario::inspection
