@@ -45,6 +45,7 @@ add_library(orbitlab_engine STATIC
   environment/atmosphere.cpp
   integrate/adaptive.cpp
   orbit/force_model.cpp
+  orbit/acceleration_model.cpp
   core/kepler.cpp
   relative/inspection.cpp
   relative/monte_carlo.cpp

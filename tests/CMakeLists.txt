@@ -8,6 +8,7 @@ add_executable(engine_unit_tests
   unit/engine/integrate/integrators_test.cpp
   unit/engine/core/kepler_test.cpp
   unit/engine/orbit/force_model_test.cpp
+  unit/engine/orbit/acceleration_model_test.cpp
   unit/engine/environment/atmosphere_test.cpp
   unit/engine/environment/ephemeris_test.cpp
   unit/engine/environment/gravity_test.cpp

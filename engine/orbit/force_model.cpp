@@ -28,8 +28,15 @@ ForceModel::ForceModel(const ForceModelSettings& s)
         s.gravity == ForceModelSettings::Gravity::kPointMass ? environment::GravityKind::kPointMass
                                                              : environment::GravityKind::kJ2));
   }
-  if (s.drag) atmosphere_ = environment::make_atmosphere(s.drag->atmosphere);
-  if (s.moon && s.moon_ephemeris == ForceModelSettings::MoonEphemeris::kTwoBodyS1) {
+  perturbations_ = make_perturbations(s);
+  for (const auto& m : perturbations_) {
+    const AccelerationModel::Needs n = m->needs();
+    needs_.sun = needs_.sun || n.sun;
+    needs_.moon = needs_.moon || n.moon;
+    needs_.density = needs_.density || n.density;
+  }
+  if (needs_.density) atmosphere_ = environment::make_atmosphere(s.drag->atmosphere);
+  if (needs_.moon && s.moon_ephemeris == ForceModelSettings::MoonEphemeris::kTwoBodyS1) {
     two_body_moon_.emplace();
   }
 }
@@ -58,10 +65,10 @@ ForceModel::ThirdBodies ForceModel::third_bodies(double t, bool with_moon) const
 // The Sun is needed for its gravity and for the atmosphere's density (unless the caller knows it).
 ForceModel::ThirdBodies ForceModel::bodies_at(double t, bool with_moon, bool sun_for_density) const {
   ThirdBodies b;
-  if (!sun_for_density && !settings_.sun && !settings_.moon) return b;
+  if (!sun_for_density && !needs_.sun && !needs_.moon) return b;
   const time::JulianDate tt = tt_at(t);
-  if (sun_for_density || settings_.sun) b.sun_eci = environment::sun_position_eci(tt);
-  if (settings_.moon && with_moon) {
+  if (sun_for_density || needs_.sun) b.sun_eci = environment::sun_position_eci(tt);
+  if (needs_.moon && with_moon) {
     b.moon_eci = two_body_moon_ ? two_body_moon_->position_eci(tt) : environment::moon_position_eci(tt);
   }
   return b;
@@ -69,7 +76,7 @@ ForceModel::ThirdBodies ForceModel::bodies_at(double t, bool with_moon, bool sun
 
 Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v,
                                   std::optional<double> known_density) const {
-  if (!atmosphere_ && !settings_.sun && !settings_.moon) return gravity(t, r);
+  if (perturbations_.empty()) return gravity(t, r);
   const ThirdBodies b = bodies_at(t, true, atmosphere_ && !known_density);
   if (atmosphere_ && known_density) return with_perturbations(t, r, v, b, *known_density);
   return acceleration(t, r, v, b);
@@ -88,13 +95,8 @@ Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v
 Vector3d ForceModel::with_perturbations(double t, const Vector3d& r, const Vector3d& v, const ThirdBodies& b,
                                         double rho) const {
   Vector3d a = gravity(t, r);
-  if (settings_.sun) a += environment::third_body_acceleration(environment::kSunMu_m3_s2, b.sun_eci, r);
-  if (settings_.moon) a += environment::third_body_acceleration(environment::kMoonMu_m3_s2, b.moon_eci, r);
-  if (atmosphere_) {
-    // The atmosphere co-rotates with the Earth.
-    const Vector3d v_rel = v - kEarthRate.cross(r);
-    a -= 0.5 * rho * settings_.drag->cd_area_over_mass_m2_kg * v_rel.norm() * v_rel;
-  }
+  const AccelerationContext context{t, r, v, b.sun_eci, b.moon_eci, rho};
+  for (const auto& m : perturbations_) a += m->acceleration(context);
   return a;
 }
 

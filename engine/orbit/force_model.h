@@ -1,5 +1,6 @@
 #pragma once
-// Forces on a spacecraft's centre of mass, and the propagator of its motion in either of the two
+// Forces on a spacecraft's centre of mass — the central body's gravity plus a list of perturbing
+// AccelerationModels made from the settings (acceleration_model.h) — and the propagator of its motion in either of the two
 // formulations the seeds use: the inertial frame (S1) or the rotating Greenwich frame (S0, with
 // the Coriolis and centrifugal terms). Settings struct + model, as elsewhere in the engine.
 // Frames: ECI = mean equator and equinox of date; the Earth-fixed frame turns from it by
@@ -17,6 +18,7 @@
 #include "engine/environment/gravity.h"
 #include "engine/environment/spherical_harmonics.h"
 #include "engine/integrate/adaptive.h"
+#include "engine/orbit/acceleration_model.h"
 
 namespace orbitlab::orbit {
 
@@ -88,6 +90,8 @@ class ForceModel {
   std::optional<environment::SphericalHarmonicGravity> earth_fixed_gravity_;
   std::unique_ptr<environment::AtmosphereModel> atmosphere_;
   std::optional<environment::TwoBodyMoon> two_body_moon_;
+  std::vector<std::unique_ptr<AccelerationModel>> perturbations_;
+  AccelerationModel::Needs needs_;  // of the whole list
 };
 
 enum class Formulation {
