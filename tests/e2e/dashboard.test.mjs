@@ -161,9 +161,11 @@ test('an attitude job shows the paper-style figures and a live 3D view of the bo
   await page.dispatchEvent('[data-testid=attitude-time]', 'input');
   assert.equal(await page.getAttribute('[data-testid=attitude-canvas]', 'data-angles'), '0.0000,0.0000,0.0000');
   assert.match(await page.textContent('[data-testid=attitude-readout]'), /t = 0\.000 h/);
-  // The AEM link serves the CCSDS attitude ephemeris of the run.
+  // The AEM link serves the CCSDS attitude ephemeris of the run; the links are the formats the
+  // server says the job offers (Job.result_formats), so no OEM for an attitude job.
   const aemHref = await page.getAttribute('[data-testid=download-aem]', 'href');
   assert.ok(await page.isVisible('[data-testid=download-aem]'));
+  assert.ok(!(await page.isVisible('[data-testid=download-oem]')));
   const aem = await (await fetch(server.url + aemHref)).text();
   assert.match(aem, /^CCSDS_AEM_VERS = 1\.0/);
   assert.match(aem, /STOP_TIME = 2008-02-08T09:10:34\.000/);
