@@ -29,6 +29,7 @@ orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/density_exponential_vallado.csv
 add_library(orbitlab_engine STATIC
   attitude/averaging.cpp
   attitude/full_model.cpp
+  attitude/control_law.cpp
   attitude/gyrostat.cpp
   attitude/linear_analysis.cpp
   attitude/passive_search.cpp

@@ -19,6 +19,7 @@ add_executable(engine_unit_tests
   unit/engine/scenario/inspection_scenario_test.cpp
   unit/engine/scenario/units_test.cpp
   unit/engine/attitude/passive_search_test.cpp
+  unit/engine/attitude/control_law_test.cpp
   unit/engine/relative/inspection_test.cpp
   unit/engine/relative/passive_flight_test.cpp
   unit/engine/relative/monte_carlo_test.cpp

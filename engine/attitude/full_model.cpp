@@ -23,17 +23,12 @@ Matrix3d b_of(const Vector18& x) {
   return b;
 }
 
-// Skew part of S0 (12): theta with [theta]x = (A0^T A - A^T A0) / 2.
-Vector3d small_rotation(const Matrix3d& a0, const Matrix3d& a) {
-  const Matrix3d s = 0.5 * (a0.transpose() * a - a.transpose() * a0);
-  return Vector3d(s(2, 1), s(0, 2), s(1, 0));
-}
-
 }  // namespace
 
-FullModel::FullModel(const orbit::ForceModel& forces, FullModelSettings settings, FullLaw law)
-    : forces_(forces), settings_(std::move(settings)), law_(law) {
+FullModel::FullModel(const orbit::ForceModel& forces, FullModelSettings settings, ControlLaw law)
+    : forces_(forces), settings_(std::move(settings)) {
   a0_ = orbital_from_body(settings_.reference_a0.value_or(Angles{0, 0, 0}));
+  law_ = make_control_law(law, settings_.gains, a0_);
 }
 
 Matrix3d FullModel::orbital_to_greenwich(const Vector3d& r, const Vector3d& v) {
@@ -77,27 +72,7 @@ Vector18 FullModel::initial_state(const frames::State& eci, const Angles& angles
 }
 
 Vector3d FullModel::control(const Matrix3d& a, const Vector3d& omega, const Vector3d& h) const {
-  const Vector3d I = settings_.inertia_kg_m2;
-  const double w0 = settings_.orbit_rate_rad_s;
-  const ControlGains& k = settings_.gains;
-  const Vector3d E2 = a.row(1).transpose(), E3 = a.row(2).transpose();
-  const Vector3d e1 = Vector3d::UnitX(), e2 = Vector3d::UnitY(), e3 = Vector3d::UnitZ();
-  switch (law_) {
-    case FullLaw::kPassive:
-      return Vector3d::Zero();
-    case FullLaw::kLaw11:  // S0 (11)
-      return -k.xi * k.xi * I.cwiseProduct(small_rotation(a0_, a)) -
-             2 * k.xi * I.cwiseProduct(omega - w0 * E2);
-    case FullLaw::kLaw15:  // S0 (15)
-      return k.xi * k.xi * I.cwiseProduct(e2.cross(E2) + E3.cross(e1)) -
-             2 * k.xi * I.cwiseProduct(omega - w0 * E2);
-    case FullLaw::kLaw17:  // S0 (17)
-      return k.k_h.cwiseProduct(h) - k.k_omega.cwiseProduct(omega - w0 * e2);
-    case FullLaw::kLaw19:  // S0 (19)
-      return k.k_a.cwiseProduct(e2.cross(E3) + E2.cross(e3)) -
-             k.k_omega.cwiseProduct(omega - w0 * E2) + k.k_h.cwiseProduct(h);
-  }
-  return Vector3d::Zero();
+  return law_->torque({a, omega, h, settings_.inertia_kg_m2, settings_.orbit_rate_rad_s});
 }
 
 FullModelOutputs FullModel::outputs(double t, const Vector18& x) const {

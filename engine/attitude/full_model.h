@@ -6,6 +6,7 @@
 // their cross product), and the wheel momentum (9) with optional wheel limits.
 // State (18): r, v (Greenwich, m, m/s), omega (body, rad/s), rows b1, b2 of B, H (N m s).
 
+#include <memory>
 #include <optional>
 
 #include <Eigen/Core>
@@ -42,8 +43,6 @@ struct FullModelSettings {
   bool aerodynamic_torque = true;      // off: the torque-free-of-aero variant (S0 section 3 partials)
 };
 
-// The laws available on the full model: the simplified model's plus (11)-(12) toward A0.
-enum class FullLaw { kPassive, kLaw11, kLaw15, kLaw17, kLaw19 };
 
 struct FullModelOutputs {
   Angles angles;
@@ -56,7 +55,7 @@ struct FullModelOutputs {
 
 class FullModel {
  public:
-  FullModel(const orbit::ForceModel& forces, FullModelSettings settings, FullLaw law);
+  FullModel(const orbit::ForceModel& forces, FullModelSettings settings, ControlLaw law);
 
   // Initial state from the orbit (ECI at t = 0), the attitude relative to the orbital frame
   // (angles) and the body rates and wheel momentum.
@@ -89,7 +88,7 @@ class FullModel {
 
   const orbit::ForceModel& forces_;
   FullModelSettings settings_;
-  FullLaw law_;
+  std::shared_ptr<const AttitudeControlLaw> law_;  // shared: a FullModel is copyable
   Eigen::Matrix3d a0_;
 };
 

@@ -39,33 +39,14 @@ Angles angles_of(const Vector9& x) { return {x[3], x[4], x[5]}; }
 
 }  // namespace
 
-Vector3d control_torque(ControlLaw law, const ControlGains& k, const GyrostatParameters& p,
-                        const Vector9& x) {
+Vector3d control_torque(const AttitudeControlLaw& law, const GyrostatParameters& p, const Vector9& x) {
   const Vector3d omega = x.head<3>();
   const Vector3d h = x.tail<3>();
-  const Vector3d I = p.inertia_kg_m2;
-  const double w0 = p.orbit_rate_rad_s;
   const Matrix3d a = orbital_from_body(angles_of(x));
-  // E_i in body axes is row i of A (a_ij = E_i . e_j).
-  const Vector3d E2 = a.row(1).transpose(), E3 = a.row(2).transpose();
-  const Vector3d e1 = Vector3d::UnitX(), e2 = Vector3d::UnitY(), e3 = Vector3d::UnitZ();
-  switch (law) {
-    case ControlLaw::kPassive:
-      return Vector3d::Zero();
-    case ControlLaw::kLaw15:
-      return k.xi * k.xi * I.cwiseProduct(e2.cross(E2) + E3.cross(e1)) -
-             2 * k.xi * I.cwiseProduct(omega - w0 * E2);
-    case ControlLaw::kLaw17:
-      return k.k_h.cwiseProduct(h) - k.k_omega.cwiseProduct(omega - w0 * e2);
-    case ControlLaw::kLaw19:
-      return k.k_a.cwiseProduct(e2.cross(E3) + E2.cross(e3)) -
-             k.k_omega.cwiseProduct(omega - w0 * E2) + k.k_h.cwiseProduct(h);
-  }
-  return Vector3d::Zero();
+  return law.torque({a, omega, h, p.inertia_kg_m2, p.orbit_rate_rad_s});
 }
 
-Vector9 simplified_derivative(const GyrostatParameters& p, ControlLaw law, const ControlGains& k,
-                              const Vector9& x) {
+Vector9 simplified_derivative(const GyrostatParameters& p, const AttitudeControlLaw& law, const Vector9& x) {
   const Vector3d omega = x.head<3>();
   const Vector3d h = x.tail<3>();
   const Vector3d I = p.inertia_kg_m2;
@@ -74,7 +55,7 @@ Vector9 simplified_derivative(const GyrostatParameters& p, ControlLaw law, const
   const Matrix3d a = orbital_from_body(angles_of(x));
   const Vector3d E3 = a.row(2).transpose();
   const Vector3d m_grav = 3 * w0 * w0 * E3.cross(I.cwiseProduct(E3));
-  const Vector3d m_c = law == ControlLaw::kPassive ? Vector3d::Zero() : control_torque(law, k, p, x);
+  const Vector3d m_c = law.drives_wheels() ? law.torque({a, omega, h, I, w0}) : Vector3d::Zero();
 
   Vector9 dx;
   dx.head<3>() = (m_grav + m_c - omega.cross(I.cwiseProduct(omega))).cwiseQuotient(I);  // (10)/(16)
@@ -82,7 +63,7 @@ Vector9 simplified_derivative(const GyrostatParameters& p, ControlLaw law, const
   dx[3] = omega[0] - std::tan(beta) * transverse;                                       // (4)
   dx[4] = transverse / std::cos(beta) - w0;
   dx[5] = omega[1] * std::sin(gamma) + omega[2] * std::cos(gamma);
-  dx.tail<3>() = law == ControlLaw::kPassive ? Vector3d::Zero() : Vector3d(h.cross(omega) - m_c);  // (9)
+  dx.tail<3>() = law.drives_wheels() ? Vector3d(h.cross(omega) - m_c) : Vector3d::Zero();  // (9)
   return dx;
 }
 

@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include "engine/attitude/control_law.h"
+
 namespace orbitlab::attitude {
 
 using Vector9 = Eigen::Matrix<double, 9, 1>;
@@ -30,29 +32,11 @@ struct Angles {
 // a33 = -sin(delta) cos(gamma) - cos(delta) sin(beta) sin(gamma), see spec/physics.md).
 Eigen::Matrix3d orbital_from_body(const Angles& angles);
 
-// Control laws of S0 with their gains (diagonal matrices as vectors).
-enum class ControlLaw {
-  kPassive,  // h = 0 and no torque
-  kLaw15,    // S0 (15): xi^2 I (e2 x E2 + E3 x e1) - 2 xi I (omega - omega_0 E2)
-  kLaw17,    // S0 (17): K_h H - K_omega (omega - omega_0 e2), no attitude information
-  kLaw19,    // S0 (19): K_a (e2 x E3 + E2 x e3) - K_omega (omega - omega_0 E2) + K_h H
-};
-
-struct ControlGains {
-  Eigen::Vector3d k_omega = Eigen::Vector3d::Zero();  // N m s
-  Eigen::Vector3d k_h = Eigen::Vector3d::Zero();      // s^-1
-  Eigen::Vector3d k_a = Eigen::Vector3d::Zero();      // N m
-  double xi = 0;                                      // s^-1, law (15)
-};
-
-// Control torque M_c applied to the body by the gyro system (S0 (9): H' = H x omega - M_c).
-Eigen::Vector3d control_torque(ControlLaw law, const ControlGains& gains,
-                               const GyrostatParameters& p, const Vector9& x);
-
 // Right-hand side of S0 (4), (9), (16) with the chosen law: I omega' + omega x I omega =
 // M_grav + M_c, M_grav = 3 omega_0^2 (E3 x I E3) in body axes; angle kinematics (4).
-Vector9 simplified_derivative(const GyrostatParameters& p, ControlLaw law,
-                              const ControlGains& gains, const Vector9& x);
+Vector9 simplified_derivative(const GyrostatParameters& p, const AttitudeControlLaw& law, const Vector9& x);
+// The law's torque M_c at state x of the simplified model.
+Eigen::Vector3d control_torque(const AttitudeControlLaw& law, const GyrostatParameters& p, const Vector9& x);
 
 // Equilibria used by S0: (7) gamma = delta = beta = 0, omega = (0, omega_0, 0), H = 0 (stable
 // for I1 < I3 < I2), and (20) gamma = -delta = pi/2, beta = 0, omega = (0, 0, -omega_0), H = 0.

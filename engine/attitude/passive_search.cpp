@@ -140,10 +140,10 @@ PassiveResiduals passive_residuals(const FullModel& model, const orbit::ForceMod
 
 PassiveSearchResult search_passive_mode(const orbit::ForceModel& forces, const FullModelSettings& settings,
                                         const frames::State& orbit, const PassiveSearchSettings& s) {
-  const FullModel model(forces, settings, FullLaw::kPassive);
+  const FullModel model(forces, settings, ControlLaw::kPassive);
   FullModelSettings no_aero = settings;
   no_aero.aerodynamic_torque = false;
-  const FullModel partial_model(forces, s.partials_without_aero ? no_aero : settings, FullLaw::kPassive);
+  const FullModel partial_model(forces, s.partials_without_aero ? no_aero : settings, ControlLaw::kPassive);
   const double omega0 = settings.orbit_rate_rad_s;
   const double horizon = s.horizon_s > 0 ? s.horizon_s : 4 * constants::kPi / omega0;
   const double tau = horizon / s.intervals;

@@ -146,7 +146,7 @@ RunOutcome run_search_or_averaging(const AttitudeAnalysisInput& in, RunControl& 
          {"iterations", static_cast<double>(r.iterations), ""}, {"converged", r.converged ? 1.0 : 0.0, ""}};
     history(r.phi_history, "phi");
   } else {
-    const attitude::FullModel passive(forces, model, attitude::FullLaw::kPassive);
+    const attitude::FullModel passive(forces, model, attitude::ControlLaw::kPassive);
     const std::vector<double> a = in.initial_angles_deg.empty() ? std::vector<double>{0.06, 1.34, -0.07} : in.initial_angles_deg;
     const std::vector<double> w = in.initial_rates_deg_s.empty() ? std::vector<double>{-1.35e-5, 0.0655, 8.68e-6} : in.initial_rates_deg_s;
     attitude::Vector18 x = passive.initial_state({s0.r_m, s0.v_m_s}, attitude::Angles{a[0] * kDegToRad, a[1] * kDegToRad, a[2] * kDegToRad},
@@ -225,12 +225,12 @@ RunOutcome run_attitude_analysis(const AttitudeAnalysisInput& in, SampleSink& si
   }
   m.push_back({"orbit_rate", p.orbit_rate_rad_s, "rad/s"});
 
-  const ControlLaw law = law17 ? ControlLaw::kLaw17 : ControlLaw::kLaw19;
+  const auto law = attitude::make_control_law(law17 ? ControlLaw::kLaw17 : ControlLaw::kLaw19, k);
   const attitude::Vector9 x0 = law17 ? attitude::equilibrium_7(p) : attitude::equilibrium_20(p);
   attitude::Vector9 steps;
   steps << Vector3d::Constant(1e-6 * p.orbit_rate_rad_s), Vector3d::Constant(1e-6), Vector3d::Constant(1e-3);
   const attitude::Matrix9 j = attitude::numerical_jacobian(
-      [&](const attitude::Vector9& x) { return attitude::simplified_derivative(p, law, k, x); }, x0, steps);
+      [&](const attitude::Vector9& x) { return attitude::simplified_derivative(p, *law, x); }, x0, steps);
   const auto& z1 = law17 ? attitude::kLaw17Z1 : attitude::kLaw19Z1;
   const auto& z2 = law17 ? attitude::kLaw17Z2 : attitude::kLaw19Z2;
   const attitude::Subsystems numeric = attitude::extract_subsystems(j, z1, z2);

@@ -59,26 +59,6 @@ ControlGains gains_for(const AttitudeScenarioInput& in, const attitude::Gyrostat
   return k;
 }
 
-attitude::FullLaw full_law(Law law) {
-  switch (law) {
-    case Law::kPassive: return attitude::FullLaw::kPassive;
-    case Law::kLaw11: return attitude::FullLaw::kLaw11;
-    case Law::kLaw15: return attitude::FullLaw::kLaw15;
-    case Law::kLaw17: return attitude::FullLaw::kLaw17;
-    case Law::kLaw19: return attitude::FullLaw::kLaw19;
-  }
-  return attitude::FullLaw::kPassive;
-}
-
-attitude::ControlLaw simplified_law(Law law) {
-  switch (law) {
-    case Law::kLaw15: return attitude::ControlLaw::kLaw15;
-    case Law::kLaw17: return attitude::ControlLaw::kLaw17;
-    case Law::kLaw19: return attitude::ControlLaw::kLaw19;
-    default: return attitude::ControlLaw::kPassive;
-  }
-}
-
 // RK4 from t to t_sample in steps of at most `step` (the last one shortened to land on the
 // sample), polling for cancellation every step; `after_step` may project the state (B rows).
 // Returns false when cancelled.
@@ -248,7 +228,7 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
     }
     settings.limits.max_momentum_n_m_s = in.max_wheel_momentum_n_m_s;
     settings.limits.max_torque_n_m = in.max_wheel_torque_n_m;
-    const attitude::FullModel model(*forces, settings, full_law(in.law));
+    const attitude::FullModel model(*forces, settings, in.law);
     attitude::Vector18 x = model.initial_state(orbit0, angles0, rates0, h0);
     Eigen::Quaterniond last_q(model.body_to_inertial(0, x));
     if (last_q.w() < 0) last_q.coeffs() = -last_q.coeffs();
@@ -270,18 +250,18 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
              (x.head<3>().norm() - constants::kEarthEquatorialRadius_m) / 1e3, q.normalized());
     }
   } else {
-    const attitude::ControlLaw law = simplified_law(in.law);
+    // Law 11 needs the full model (validation says so): the simplified model runs the others.
+    const auto law = attitude::make_control_law(in.law, gains);
     attitude::Vector9 x;
     x << rates0, angles0.gamma, angles0.delta, angles0.beta, h0;
-    const auto f = [&](double, const attitude::Vector9& y) { return attitude::simplified_derivative(p, law, gains, y); };
+    const auto f = [&](double, const attitude::Vector9& y) { return attitude::simplified_derivative(p, *law, y); };
     double t = 0;
     for (double t_sample : times) {
       if (!advance_to_sample(t, t_sample, step, x, f, control, [](attitude::Vector9&) {})) {
         outcome.status = RunStatus::kCancelled;
         return outcome;
       }
-      const Vector3d m = law == attitude::ControlLaw::kPassive ? Vector3d::Zero()
-                                                                : attitude::control_torque(law, gains, p, x);
+      const Vector3d m = law->drives_wheels() ? attitude::control_torque(*law, p, x) : Vector3d::Zero();
       record(t_sample, {x[3], x[4], x[5]}, x.head<3>(), x.tail<3>(), m, 0, Eigen::Quaterniond::Identity());
     }
   }

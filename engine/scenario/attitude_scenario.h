@@ -6,13 +6,14 @@
 #include <vector>
 
 #include "engine/scenario/orbit_scenario.h"
+#include "engine/attitude/control_law.h"
 #include "engine/scenario/run.h"
 
 namespace orbitlab::scenario {
 
 struct AttitudeScenarioInput {
   enum class Model { kFull, kSimplified };
-  enum class Law { kPassive, kLaw11, kLaw15, kLaw17, kLaw19 };
+  using Law = attitude::ControlLaw;  // the engine's one enum of S0's laws
   Model model = Model::kFull;
   std::optional<OrbitScenarioInput> orbit;  // required for the full model
   Law law = Law::kPassive;

@@ -130,7 +130,7 @@ void BM_Seed000Law17AttitudeOneDay(benchmark::State& state) {
   const auto pitch = attitude::law17_triple_root_gains(attitude::seed000_gyrostat());
   settings.gains.k_h = Eigen::Vector3d(3e-4, pitch.k_h2, 3e-4);
   settings.gains.k_omega = Eigen::Vector3d(78, pitch.k_omega2, 26.16);
-  const attitude::FullModel model(forces, settings, attitude::FullLaw::kLaw17);
+  const attitude::FullModel model(forces, settings, attitude::ControlLaw::kLaw17);
   scenario::OrbitScenarioInput orbit_in = seed000_full(10);
   const auto s0 = kepler::state_from_elements(scenario::initial_elements(orbit_in), forces.mu());
   const double e = 0.01 * constants::kDegToRad;

@@ -50,7 +50,7 @@ struct Extremes {
 
 // RK4 with 2 s steps (the fastest closed-loop root, -0.077 1/s for law 19, times 2 s is far
 // inside RK4's stability region), B re-orthonormalised after every step.
-Extremes run(FullLaw law, const FullModelSettings& settings, const Angles& angles, const Vector3d& omega,
+Extremes run(ControlLaw law, const FullModelSettings& settings, const Angles& angles, const Vector3d& omega,
              double duration_s, double transient_s, const Angles& reference) {
   static const orbit::ForceModel forces(seed000_forces());
   const FullModel model(forces, settings, law);
@@ -90,7 +90,7 @@ TEST(S0FullModel, Law17HoldsOrbitalOrientationWithBoundedMomentum) {
   s.gains.k_h = Vector3d(3.00e-4, pitch.k_h2, 3.00e-4);
   s.gains.k_omega = Vector3d(78.00, pitch.k_omega2, 26.16);
   const double e = 0.01 * kDegToRad;
-  const Extremes r = run(FullLaw::kLaw17, s, {0, 0, 0}, Vector3d(e, s.orbit_rate_rad_s + e, e), 2 * 86400, 6 * 3600, {0, 0, 0});
+  const Extremes r = run(ControlLaw::kLaw17, s, {0, 0, 0}, Vector3d(e, s.orbit_rate_rad_s + e, e), 2 * 86400, 6 * 3600, {0, 0, 0});
   RecordProperty("max_abs_h", std::to_string(r.max_abs_h));
   RecordProperty("max_gamma_deg", std::to_string(r.max_gamma_deg));
   RecordProperty("max_beta_deg", std::to_string(r.max_beta_deg));
@@ -116,7 +116,7 @@ TEST(S0FullModel, Law17Over140DaysKeepsMomentumBoundedAndAnglesSettled) {
   const auto pitch = law17_triple_root_gains(seed000_gyrostat());
   s.gains.k_h = Vector3d(3.00e-4, pitch.k_h2, 3.00e-4);
   s.gains.k_omega = Vector3d(78.00, pitch.k_omega2, 26.16);
-  const FullModel model(forces, s, FullLaw::kLaw17);
+  const FullModel model(forces, s, ControlLaw::kLaw17);
   const double e = 0.01 * kDegToRad;
   Vector18 x = model.initial_state(testing::seed000_orbit(forces.mu()), Angles{0, 0, 0},
                                    Vector3d(e, s.orbit_rate_rad_s + e, e), Vector3d::Zero());
@@ -182,7 +182,7 @@ TEST(S0FullModel, Law19HoldsTheUnstableEquilibriumWithMomentumNearZero) {
   s.gains.k_a = Vector3d(0.055, 0.1, yaw.k_a3);
   const double e = 0.01 * kDegToRad;
   const Angles eq20{constants::kPi / 2, -constants::kPi / 2, 0};
-  const Extremes r = run(FullLaw::kLaw19, s, eq20, Vector3d(e, e, -s.orbit_rate_rad_s + e), 8 * 86400, 7 * 3600, eq20);
+  const Extremes r = run(ControlLaw::kLaw19, s, eq20, Vector3d(e, e, -s.orbit_rate_rad_s + e), 8 * 86400, 7 * 3600, eq20);
   std::printf("law 19, 8 days: max |H| %.4f (after 7 h %.4f), final |H| %.4f N m s; gamma %.4f, beta %.4f, delta %.4f deg\n",
               r.max_abs_h, r.steady_max_abs_h, r.final_h.norm(), r.max_gamma_deg, r.max_beta_deg, r.max_delta_dev_deg);
   RecordProperty("max_abs_h", std::to_string(r.max_abs_h));
@@ -209,10 +209,10 @@ TEST(S0FullModel, Law11WithAveragedA0AccumulatesFarLessMomentumThanLaw15) {
   s.gains.xi = 0.01;
   const double e = 0.01 * kDegToRad;
   const Vector3d omega14(e, s.orbit_rate_rad_s + e, e);
-  const Extremes law15 = run(FullLaw::kLaw15, s, {0, 0, 0}, omega14, 8 * 86400, 0, {0, 0, 0});
+  const Extremes law15 = run(ControlLaw::kLaw15, s, {0, 0, 0}, omega14, 8 * 86400, 0, {0, 0, 0});
   const Angles a0{-0.002 * kDegToRad, 0.801 * kDegToRad, -0.005 * kDegToRad};
   s.reference_a0 = a0;
-  const Extremes law11 = run(FullLaw::kLaw11, s, a0, omega14, 8 * 86400, 0, a0);
+  const Extremes law11 = run(ControlLaw::kLaw11, s, a0, omega14, 8 * 86400, 0, a0);
   const double ratio = law15.final_h.norm() / law11.final_h.norm();
   RecordProperty("h15", std::to_string(law15.final_h.norm()));
   RecordProperty("h11", std::to_string(law11.final_h.norm()));
@@ -230,7 +230,7 @@ TEST(S0FullModel, AveragingThePassiveModeGivesThePrintedA0) {
   static const orbit::ForceModel forces(seed000_forces());
   FullModelSettings s;
   s.orbit_rate_rad_s = seed000_omega0();
-  const FullModel model(forces, s, FullLaw::kPassive);
+  const FullModel model(forces, s, ControlLaw::kPassive);
   const double d = kDegToRad;
   Vector18 x = model.initial_state(testing::seed000_orbit(forces.mu()), Angles{0.06 * d, 1.34 * d, -0.07 * d},
                                    Vector3d(-1.35e-5 * d, 0.0655 * d, 8.68e-6 * d), Vector3d::Zero());

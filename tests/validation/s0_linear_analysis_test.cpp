@@ -34,8 +34,8 @@ Vector9 steps_for(const GyrostatParameters& p) {
 }
 
 Matrix9 jacobian(const GyrostatParameters& p, ControlLaw law, const ControlGains& k, const Vector9& x0) {
-  return numerical_jacobian([&](const Vector9& x) { return simplified_derivative(p, law, k, x); }, x0,
-                            steps_for(p));
+  const auto control = make_control_law(law, k);
+  return numerical_jacobian([&](const Vector9& x) { return simplified_derivative(p, *control, x); }, x0, steps_for(p));
 }
 
 ControlGains section5_gains(const GyrostatParameters& p) {
@@ -81,8 +81,8 @@ TEST(S0Section2, AttitudeMatrixIsTheRotationProduct) {
 
 TEST(S0Section5, EquilibriumSevenIsARestPointOfLaw17) {
   const GyrostatParameters p = seed000_gyrostat();
-  EXPECT_LT(simplified_derivative(p, ControlLaw::kLaw17, section5_gains(p), equilibrium_7(p)).norm(), 1e-18);
-  EXPECT_LT(simplified_derivative(p, ControlLaw::kPassive, {}, equilibrium_7(p)).norm(), 1e-18);
+  EXPECT_LT(simplified_derivative(p, *make_control_law(ControlLaw::kLaw17, section5_gains(p)), equilibrium_7(p)).norm(), 1e-18);
+  EXPECT_LT(simplified_derivative(p, *make_control_law(ControlLaw::kPassive, {}), equilibrium_7(p)).norm(), 1e-18);
 }
 
 // alpha = 9.73e-4, k_h2 = 3.24e-4 s^-1 as printed. k_omega2: the printed formula (8/3) I2 alpha
@@ -134,9 +134,9 @@ TEST(S0Section5, ClosedLoopRootsOfLaw17) {
 TEST(S0Section6, EquilibriumTwentyIsARestPointOfLaw19) {
   const GyrostatParameters p = seed000_gyrostat();
   // cos(pi/2) is 6.1e-17 in double precision, hence 1e-15 rather than zero.
-  EXPECT_LT(simplified_derivative(p, ControlLaw::kLaw19, section6_gains(p), equilibrium_20(p)).norm(), 1e-15);
+  EXPECT_LT(simplified_derivative(p, *make_control_law(ControlLaw::kLaw19, section6_gains(p)), equilibrium_20(p)).norm(), 1e-15);
   // Without control it is an (unstable) equilibrium of the passive motion too.
-  EXPECT_LT(simplified_derivative(p, ControlLaw::kPassive, {}, equilibrium_20(p)).norm(), 1e-15);
+  EXPECT_LT(simplified_derivative(p, *make_control_law(ControlLaw::kPassive, {}), equilibrium_20(p)).norm(), 1e-15);
 }
 
 // alpha = 5.30e-3: k_h3 = -0.05, k_omega3 = 721.26, k_a3 = 0.95 as printed. k_omega3 is
@@ -193,7 +193,8 @@ TEST(S0Section6, ClosedLoopRootsOfLaw19) {
 
 Vector9 simulate(const GyrostatParameters& p, ControlLaw law, const ControlGains& k, Vector9 x,
                  double duration_s) {
-  const auto f = [&](double, const Vector9& y) { return simplified_derivative(p, law, k, y); };
+  const auto control = make_control_law(law, k);
+  const auto f = [&](double, const Vector9& y) { return simplified_derivative(p, *control, y); };
   return integrate::rk4_advance(f, 0.0, x, duration_s, 1.0);
 }
 

@@ -32,7 +32,7 @@ TEST_P(PassiveJacobian, VariationalEquationsMatchCentralDifferences) {
   FullModelSettings settings;
   settings.orbit_rate_rad_s = 1.1251361e-3;
   settings.aerodynamic_torque = GetParam();
-  const FullModel model(forces, settings, FullLaw::kPassive);
+  const FullModel model(forces, settings, ControlLaw::kPassive);
   const frames::State orbit = testing::seed000_orbit(forces.mu());
   const double w0 = settings.orbit_rate_rad_s;
   Params p;
