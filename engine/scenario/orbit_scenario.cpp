@@ -128,17 +128,7 @@ time::JulianDate epoch_of(const OrbitScenarioInput& in) {
 
 orbit::ForceModelSettings force_model_settings(const OrbitScenarioInput& in) {
   orbit::ForceModelSettings s;
-  switch (in.gravity) {
-    case OrbitGravity::kPointMass:
-      s.gravity = orbit::ForceModelSettings::Gravity::kPointMass;
-      break;
-    case OrbitGravity::kJ2:
-      s.gravity = orbit::ForceModelSettings::Gravity::kJ2;
-      break;
-    case OrbitGravity::kSphericalHarmonics:
-      s.gravity = orbit::ForceModelSettings::Gravity::kSphericalHarmonics;
-      break;
-  }
+  s.gravity = in.gravity;
   s.degree = in.gravity_degree.value_or(kDefaultGravityDegree);
   s.order = in.gravity_order.value_or(s.degree);
   s.epoch_utc = epoch_of(in);

@@ -16,7 +16,8 @@
 
 namespace orbitlab::scenario {
 
-enum class OrbitGravity { kPointMass, kJ2, kSphericalHarmonics };
+// The force model's own choice of field (the proto's `gravity` maps to it once, in the server).
+using OrbitGravity = orbit::ForceModelSettings::Gravity;
 
 struct DragInput {
   environment::AtmosphereKind atmosphere = environment::AtmosphereKind::kGost2004;
