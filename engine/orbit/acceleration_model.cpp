@@ -10,6 +10,10 @@ namespace orbitlab::orbit {
 
 using Eigen::Vector3d;
 
+namespace {
+const Vector3d kEarthRate(0, 0, frames::kEarthRotationRate_rad_s);
+}  // namespace
+
 ThirdBodyAttraction::ThirdBodyAttraction(Body body)
     : body_(body), mu_m3_s2_(body == Body::kSun ? environment::kSunMu_m3_s2 : environment::kMoonMu_m3_s2) {}
 
@@ -20,7 +24,6 @@ Vector3d ThirdBodyAttraction::acceleration(const AccelerationContext& c) const {
 }
 
 Vector3d AtmosphericDrag::acceleration(const AccelerationContext& c) const {
-  static const Vector3d kEarthRate(0, 0, frames::kEarthRotationRate_rad_s);
   const Vector3d v_rel = c.v_eci_m_s - kEarthRate.cross(c.r_eci_m);
   return -(0.5 * c.density_kg_m3 * cd_area_over_mass_m2_kg_ * v_rel.norm() * v_rel);
 }
