@@ -18,6 +18,7 @@ add_executable(engine_unit_tests
   unit/engine/scenario/attitude_scenario_test.cpp
   unit/engine/scenario/inspection_scenario_test.cpp
   unit/engine/scenario/units_test.cpp
+  unit/engine/scenario/validation_test.cpp
   unit/engine/attitude/passive_search_test.cpp
   unit/engine/attitude/control_law_test.cpp
   unit/engine/relative/inspection_test.cpp

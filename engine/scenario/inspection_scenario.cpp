@@ -6,6 +6,7 @@
 #include "engine/core/constants.h"
 #include "engine/core/time.h"
 #include "engine/scenario/inspection/modes.h"
+#include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario {
 
@@ -31,15 +32,11 @@ void validate_target_and_start(const In& in, Errors& errors) {
   const auto finite = [](double v) { return std::isfinite(v); };
   // A design table and a perturbation sweep take their altitudes (and eccentricities) from lists.
   const bool table = in.mode == In::Mode::kDesignTable || in.mode == In::Mode::kPerturbationSweep;
-  if (!table && (!finite(in.perigee_altitude_km) || in.perigee_altitude_km < 100 || in.perigee_altitude_km > 100000)) {
-    errors.push_back({"inspection.target.perigee_altitude_km", "must be in [100, 100000] km"});
+  if (!table) {
+    require_in(errors, "inspection.target.perigee_altitude_km", in.perigee_altitude_km, ranges::kPerigeeAltitude_km, "km");
+    require_in(errors, "inspection.target.eccentricity", in.eccentricity, ranges::kEccentricity);
   }
-  if (!table && (!finite(in.eccentricity) || in.eccentricity < 0 || in.eccentricity >= 0.95)) {
-    errors.push_back({"inspection.target.eccentricity", "must be in [0, 0.95)"});
-  }
-  if (!finite(in.inclination_deg) || in.inclination_deg < 0 || in.inclination_deg > 180) {
-    errors.push_back({"inspection.target.inclination_deg", "must be in [0, 180] deg"});
-  }
+  require_in(errors, "inspection.target.inclination_deg", in.inclination_deg, ranges::kInclination_deg, "deg");
   for (auto [value, path] : {std::pair{in.raan_deg, "inspection.target.raan_deg"},
                              std::pair{in.arg_perigee_deg, "inspection.target.arg_perigee_deg"},
                              std::pair{in.arg_latitude_deg, "inspection.target.arg_latitude_deg"}}) {

@@ -59,7 +59,8 @@ struct InspectionScenarioInput {
   std::optional<double> step_s;
   std::optional<double> threshold;
   Deformation deformation = Deformation::kAuto;
-  double scan_start_deg = 0, scan_end_deg = 360, scan_step_deg = 5;
+  double scan_start_deg = 0, scan_step_deg = 5;
+  std::optional<double> scan_end_deg;  // default 360 - step: the full circle without repeating 0
   bool scan_with_and_without_moon = false;
   std::vector<double> table_x0_m, table_perigee_altitudes_km, table_eccentricities;
   struct Cycle {

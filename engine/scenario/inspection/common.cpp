@@ -67,7 +67,7 @@ orbit::ForceModel forces_of(const In& in, bool moon) {
 relative::PassiveFlightSettings flight_settings(const In& in) {
   relative::PassiveFlightSettings s;
   s.step_s = in.step_s.value_or(kDefaultInspectionStep_s);
-  s.threshold = in.threshold.value_or(0.05);
+  if (in.threshold) s.threshold = *in.threshold;  // the default is PassiveFlightSettings's (1.5)
   s.measure = in.deformation == In::Deformation::kCentreDrift      ? relative::DeformationMeasure::kCentreDrift
               : in.deformation == In::Deformation::kRevolutionSize ? relative::DeformationMeasure::kRevolutionSize
                                                                    : relative::DeformationMeasure::kAuto;
@@ -142,8 +142,10 @@ void case_table_row(const std::vector<UnitOutput>& outputs, std::size_t cases, s
   }
 }
 
+double scan_end_deg(const In& in) { return in.scan_end_deg.value_or(360.0 - in.scan_step_deg); }
+
 int scan_points(const In& in) {
-  return static_cast<int>(std::floor((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg + 1e-9)) + 1;
+  return static_cast<int>(std::floor((scan_end_deg(in) - in.scan_start_deg) / in.scan_step_deg + 1e-9)) + 1;
 }
 
 void validate_capped_sweep(const JobTiming& timing, const JobLimits& limits, const std::string& cap, const std::string& samples,

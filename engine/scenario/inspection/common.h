@@ -81,7 +81,9 @@ class CaseUnits {
 void case_table_row(const std::vector<UnitOutput>& outputs, std::size_t cases, std::size_t per_case, std::size_t j,
                     std::vector<double>& row);
 
-// Number of theta_0 points from scan_start_deg to scan_end_deg by scan_step_deg.
+// The scan's last theta_0 (its default is here only), and the number of points from
+// scan_start_deg to it by scan_step_deg.
+double scan_end_deg(const In& in);
 int scan_points(const In& in);
 
 // The modes whose samples are not indexed by time: duration_s caps each flight (`cap` says

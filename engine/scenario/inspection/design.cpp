@@ -7,6 +7,7 @@
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
 #include "engine/scenario/inspection/modes.h"
+#include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario::inspection {
 
@@ -86,12 +87,7 @@ void validate_family_or_size_scan(const In& in, const JobTiming& timing, const J
   if (!family && !(in.family_eccentricities.empty() && in.family_arg_latitudes_deg.empty())) {
     errors.push_back({"inspection.family_eccentricities", "a size scan takes theta_0 from its scan and e from the target"});
   }
-  for (double e : in.family_eccentricities) {
-    if (!finite(e) || e < 0 || e >= 0.95) {
-      errors.push_back({"inspection.family_eccentricities", "values must be in [0, 0.95)"});
-      break;
-    }
-  }
+  require_each_in(errors, "inspection.family_eccentricities", in.family_eccentricities, ranges::kEccentricity);
   for (double th : in.family_arg_latitudes_deg) {
     if (!finite(th) || std::abs(th) > 720) {
       errors.push_back({"inspection.family_arg_latitudes_deg", "values must be finite angles within +-720 deg"});
@@ -106,8 +102,8 @@ void validate_family_or_size_scan(const In& in, const JobTiming& timing, const J
     errors.push_back({"inspection.step_s", "the family needs more integration steps than the server allows"});
   }
   if (!family) {
-    if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(in.scan_end_deg) ||
-        in.scan_end_deg < in.scan_start_deg || (in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg > 3600) {
+    if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(scan_end_deg(in)) ||
+        scan_end_deg(in) < in.scan_start_deg || (scan_end_deg(in) - in.scan_start_deg) / in.scan_step_deg > 3600) {
       errors.push_back({"inspection.scan_step_deg", "needs scan_start_deg <= scan_end_deg, a positive step and at most 3600 points"});
     }
   }
@@ -283,12 +279,8 @@ void validate_design_table(const In& in, const JobTiming& timing, const JobLimit
   for (double x : in.table_x0_m) {
     if (!finite(x) || std::abs(x) > 1e6) errors.push_back({"inspection.table_x0_m", "values must be within +-1000 km"});
   }
-  for (double h : in.table_perigee_altitudes_km) {
-    if (!finite(h) || h < 100 || h > 100000) errors.push_back({"inspection.table_perigee_altitudes_km", "values must be in [100, 100000] km"});
-  }
-  for (double e : in.table_eccentricities) {
-    if (!finite(e) || e < 0 || e >= 0.95) errors.push_back({"inspection.table_eccentricities", "values must be in [0, 0.95)"});
-  }
+  require_each_in(errors, "inspection.table_perigee_altitudes_km", in.table_perigee_altitudes_km, ranges::kPerigeeAltitude_km, "km");
+  require_each_in(errors, "inspection.table_eccentricities", in.table_eccentricities, ranges::kEccentricity);
   if (in.table_x0_m.size() * in.table_perigee_altitudes_km.size() * in.table_eccentricities.size() > 100000) {
     errors.push_back({"inspection.table_x0_m", "the table has more than 100000 cells"});
   }

@@ -64,13 +64,13 @@ void validate_theta_scan(const In& in, const JobTiming& timing, const JobLimits&
   const auto finite = [](double v) { return std::isfinite(v); };
   const double step = in.step_s.value_or(kDefaultInspectionStep_s);
   validate_capped_sweep(timing, limits, "the longest passive flight of each theta_0", "a theta scan samples theta_0", errors);
-  if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(in.scan_end_deg) ||
-      in.scan_end_deg < in.scan_start_deg) {
+  if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(scan_end_deg(in)) ||
+      scan_end_deg(in) < in.scan_start_deg) {
     errors.push_back({"inspection.scan_step_deg", "needs scan_start_deg <= scan_end_deg and a positive step"});
-  } else if ((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg > 3600) {
+  } else if ((scan_end_deg(in) - in.scan_start_deg) / in.scan_step_deg > 3600) {
     errors.push_back({"inspection.scan_step_deg", "gives more than 3600 scan points"});
   } else if (finite(timing.duration_s) && timing.duration_s > 0 &&
-             ((in.scan_end_deg - in.scan_start_deg) / in.scan_step_deg + 1) * timing.duration_s / step *
+             ((scan_end_deg(in) - in.scan_start_deg) / in.scan_step_deg + 1) * timing.duration_s / step *
                      (in.scan_with_and_without_moon ? 2 : 1) > limits.max_integration_steps) {
     errors.push_back({"inspection.scan_step_deg", "the scan needs more integration steps than the server allows"});
   }

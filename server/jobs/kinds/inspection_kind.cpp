@@ -99,8 +99,8 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
                        ? In::Deformation::kRevolutionSize
                        : In::Deformation::kAuto;
   in.scan_start_deg = a.scan_start_deg();
-  in.scan_step_deg = a.has_scan_step_deg() ? a.scan_step_deg() : 5.0;
-  in.scan_end_deg = a.has_scan_end_deg() ? a.scan_end_deg() : 360.0 - in.scan_step_deg;
+  if (a.has_scan_step_deg()) in.scan_step_deg = a.scan_step_deg();
+  if (a.has_scan_end_deg()) in.scan_end_deg = a.scan_end_deg();
   in.scan_with_and_without_moon = a.scan_with_and_without_moon();
   in.table_x0_m = list(a.table_x0_m());
   in.table_perigee_altitudes_km = list(a.table_perigee_altitudes_km());

@@ -158,6 +158,17 @@ TEST(Units, ThetaScanWithAndWithoutTheMoon) {
   expect_units_independent_of_order_and_process(in, {86400.0, 0});
 }
 
+// The scan's end defaults to 360 - step in the engine (the server no longer restates it).
+TEST(Units, ThetaScanEndsOneStepShortOfTheFullCircleByDefault) {
+  In in;
+  in.mode = In::Mode::kThetaScan;
+  in.scan_step_deg = 90;
+  Recorder rec;
+  Sequential control;
+  run_inspection_scenario(in, {3600.0, 0}, rec, control);
+  EXPECT_EQ(rec.t, (std::vector<double>{0, 90, 180, 270}));
+}
+
 TEST(Units, ErrorSweep) {
   In in;
   in.mode = In::Mode::kErrorSweep;
