@@ -291,10 +291,23 @@ function buildCharts() {
 // the t* of a scan.
 const PALETTE = ['#4ea1ff', '#f0b429', '#3fb950', '#f85149', '#d2a8ff', '#56d4dd', '#ff9bce', '#a5d6ff', '#e3b341', '#7ee787'];
 
-// Labels of a continuous-control (chapter 4) or impulse-maintenance (chapter 3) job's cases:
-// their columns and metrics end in _<label>.
-const controlLabels = () => [...(view.spec?.inspection?.control_cases || []), ...(view.spec?.inspection?.maintenance_cases || [])]
-  .map((c) => c.label).filter(Boolean);
+// The cases of a continuous-control (chapter 4) or impulse-maintenance (chapter 3) job: the
+// result says them (Column.group / quantity). Results stored before it did fall back to the
+// spec's case labels, their columns and metrics ending in _<label>.
+const caseKinds = () => !!(view.spec?.inspection?.control_cases || view.spec?.inspection?.maintenance_cases);
+const controlLabels = () => {
+  if (!caseKinds()) return [];
+  const grouped = [...new Set(view.columns.map((c) => c.group).filter(Boolean))];
+  if (grouped.length) return grouped;
+  return [...(view.spec?.inspection?.control_cases || []), ...(view.spec?.inspection?.maintenance_cases || [])]
+    .map((c) => c.label).filter(Boolean);
+};
+// A column's or metric's case and quantity: as the result says, else decoded from its name.
+const caseOf = (item, labels) => {
+  if (item.group) return labels.includes(item.group) ? { label: item.group, base: item.quantity } : null;
+  const label = labels.find((l) => item.name.endsWith(`_${l}`));
+  return label ? { label, base: item.name.slice(0, -(label.length + 1)) } : null;
+};
 
 // Columns drawn together on one chart, carried by the family's first column: a perturbation
 // sweep's accelerations and t* (figs 2.12, 2.13), or one quantity of every control case (LQR
@@ -307,10 +320,10 @@ function familyOf(name) {
       members: names.filter((n) => n.startsWith(`${sweep}_`)) };
   }
   const labels = controlLabels();
-  const label = labels.length > 1 && labels.find((l) => name.endsWith(`_${l}`));
-  if (label) {
-    const base = name.slice(0, -(label.length + 1));
-    return { title: `${base}: ${labels.join(' / ')}`, members: labels.map((l) => `${base}_${l}`).filter((n) => names.includes(n)) };
+  const own = labels.length > 1 && caseOf(view.columns.find((c) => c.name === name) || { name }, labels);
+  if (own) {
+    const members = view.columns.filter((c) => caseOf(c, labels)?.base === own.base).map((c) => c.name);
+    return { title: `${own.base}: ${labels.join(' / ')}`, members };
   }
   return null;
 }
@@ -734,7 +747,7 @@ async function showSummary(id) {
       const value = Number(m.value);
       const text = Math.abs(value) !== 0 && (Math.abs(value) < 1e-3 || Math.abs(value) >= 1e7)
         ? value.toExponential(4) : value.toPrecision(8);
-      for (const t of [m.name, text, m.unit === '1' ? '' : m.unit]) {
+      for (const t of [m.name, m.value_name ? `${text} (${m.value_name})` : text, m.unit === '1' ? '' : m.unit]) {
         const td = document.createElement('td');
         td.textContent = t;
         row.append(td);
@@ -762,16 +775,15 @@ function showCaseTable(summary) {
   if (table.hidden) return;
   const rows = new Map();
   for (const m of summary) {
-    const label = labels.find((l) => m.name.endsWith(`_${l}`));
-    if (!label) continue;
-    const base = m.name.slice(0, -(label.length + 1));
-    if (!rows.has(base)) rows.set(base, { unit: m.unit, values: {} });
-    rows.get(base).values[label] = Number(m.value);
+    const own = caseOf(m, labels);
+    if (!own) continue;
+    if (!rows.has(own.base)) rows.set(own.base, { unit: m.unit, values: {} });
+    rows.get(own.base).values[own.label] = m.value_name || Number(m.value);
   }
   const cell = (tag, text) => { const c = document.createElement(tag); c.textContent = text; return c; };
   const head = document.createElement('tr');
   head.append(cell('th', 'metric'), cell('th', 'unit'), ...labels.map((l) => cell('th', l)));
-  const format = (v) => (v === undefined ? '' : Math.abs(v) !== 0 && (Math.abs(v) < 1e-3 || Math.abs(v) >= 1e5) ? v.toExponential(3) : v.toPrecision(4));
+  const format = (v) => (v === undefined ? '' : typeof v === 'string' ? v : Math.abs(v) !== 0 && (Math.abs(v) < 1e-3 || Math.abs(v) >= 1e5) ? v.toExponential(3) : v.toPrecision(4));
   table.replaceChildren(head, ...[...rows].map(([base, { unit, values }]) => {
     const row = document.createElement('tr');
     row.append(cell('td', base), cell('td', unit === '1' ? '' : unit), ...labels.map((l) => cell('td', format(values[l]))));

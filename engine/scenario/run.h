@@ -37,16 +37,37 @@ struct JobTiming {
   double sample_interval_s = 0;
 };
 
+// A result says its structure (the dashboard never decodes names): a column or metric that
+// belongs to one case or cycle of a job names it in `group` and its quantity without the
+// group's suffix in `quantity` (name = quantity + "_" + group).
 struct ColumnInfo {
   std::string name;
   std::string unit;
+  std::string group = {};
+  std::string quantity = {};
 };
 
 struct SummaryMetric {
   std::string name;
   double value;
   std::string unit;
+  std::string group = {};
+  std::string quantity = {};
+  std::string value_name = {};  // an enumeration's value by name (e.g. how a mission ended)
 };
+
+// Marks columns or metrics [first, end) as the group's: name = quantity + "_" + group.
+template <class Item>
+void assign_group(std::vector<Item>& items, std::size_t first, const std::string& group) {
+  if (group.empty()) return;
+  const std::string suffix = "_" + group;
+  for (std::size_t k = first; k < items.size(); ++k) {
+    Item& item = items[k];
+    item.group = group;
+    const bool suffixed = item.name.size() > suffix.size() && item.name.compare(item.name.size() - suffix.size(), suffix.size(), suffix) == 0;
+    item.quantity = suffixed ? item.name.substr(0, item.name.size() - suffix.size()) : item.name;
+  }
+}
 
 class SampleSink {
  public:

@@ -42,6 +42,8 @@ class StreamingSink final : public scenario::SampleSink {
       v1::Column* column = result_.add_columns();
       column->set_name(c.name);
       column->set_unit(c.unit);
+      column->set_group(c.group);
+      column->set_quantity(c.quantity);
       proto_columns.push_back(*column);
     }
     channel_.set_columns(std::move(proto_columns));
@@ -445,6 +447,9 @@ void JobManager::run_job(const std::string& id) {
       metric->set_name(m.name);
       metric->set_value(m.value);
       metric->set_unit(m.unit);
+      metric->set_group(m.group);
+      metric->set_quantity(m.quantity);
+      metric->set_value_name(m.value_name);
     }
   } else if (running->cancel_requested) {
     job.set_state(v1::JOB_STATE_CANCELLED);

@@ -71,7 +71,7 @@ class RecordingSink final : public scenario::SampleSink {
  public:
   void on_abscissa(const scenario::ColumnInfo& a) override { out_ << "abscissa " << a.name << " [" << a.unit << "]\n"; }
   void on_columns(const std::vector<scenario::ColumnInfo>& columns) override {
-    for (const auto& c : columns) out_ << "column " << c.name << " [" << c.unit << "]\n";
+    for (const auto& c : columns) out_ << "column " << c.name << " [" << c.unit << "]" << structure(c.group, c.quantity) << "\n";
   }
   void on_sample(double t_s, std::span<const double> values) override {
     ++samples_;
@@ -81,12 +81,19 @@ class RecordingSink final : public scenario::SampleSink {
   }
   void on_outcome(const scenario::RunOutcome& outcome) {
     out_ << "status " << (outcome.status == scenario::RunStatus::kCompleted ? "completed" : "cancelled") << '\n';
-    for (const auto& m : outcome.summary) out_ << "metric " << m.name << " [" << m.unit << "] " << bits(m.value) << '\n';
+    for (const auto& m : outcome.summary) {
+      out_ << "metric " << m.name << " [" << m.unit << "] " << bits(m.value) << structure(m.group, m.quantity)
+           << (m.value_name.empty() ? "" : " = " + m.value_name) << '\n';
+    }
   }
   std::string text() const { return out_.str(); }
   std::size_t samples() const { return samples_; }
 
  private:
+  // Written only when present, so results without structure hash as they always did.
+  static std::string structure(const std::string& group, const std::string& quantity) {
+    return group.empty() ? "" : " group " + group + " quantity " + quantity;
+  }
   static std::string bits(double v) {
     char buffer[17];
     std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(std::bit_cast<std::uint64_t>(v)));

@@ -244,7 +244,7 @@ class RestGatewayTest(unittest.TestCase):
         job = s.submit(example("s1-table-2-1"))
         self.assertEqual(s.wait(job["id"])["state"], "JOB_STATE_SUCCEEDED")
         _, _, result = s.request("GET", f"/v1/jobs/{job['id']}/result")
-        self.assertEqual(result["abscissa"], {"name": "x0", "unit": "m"})
+        self.assertEqual({k: result["abscissa"][k] for k in ("name", "unit")}, {"name": "x0", "unit": "m"})
         self.assertEqual([float(smp["t_s"]) for smp in result["samples"]], [250, 500, 1000, 5000, 10000])
         first_columns = [c["name"] for c in result["columns"][:3]]
         self.assertEqual(first_columns, ["y_dot0_h500km_e0", "y_dot0_hill_h500km_e0", "delta_y_dot0_h500km_e0"])
@@ -255,7 +255,7 @@ class RestGatewayTest(unittest.TestCase):
         csv = s.request("GET", f"/v1/jobs/{job['id']}/result?format=csv", raw=True)[2].decode()
         self.assertTrue(csv.startswith("x0_m,y_dot0_h500km_e0_m_per_s,"), csv[:80])
         events = s.sse_events(job["id"])
-        self.assertEqual(events[0][1]["samples"]["abscissa"], {"name": "x0", "unit": "m"})
+        self.assertEqual({k: events[0][1]["samples"]["abscissa"][k] for k in ("name", "unit")}, {"name": "x0", "unit": "m"})
 
         spec = example("s1-fig-2-14")
         spec["inspection"].update(scan_start_deg=45, scan_end_deg=50, scan_step_deg=2.5)

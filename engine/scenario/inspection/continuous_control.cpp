@@ -83,8 +83,10 @@ class ContinuousControlPlan final : public UnitPlan {
   double unit_weight(int unit) const override { return units_.weight(unit); }
   void begin(SampleSink& sink) const override {
     std::vector<ColumnInfo> columns;
-    for (const auto& c : resolved_) {
-      for (const auto& [name, unit] : kColumns) columns.push_back({name + c.suffix, unit});
+    for (std::size_t k = 0; k < cases_.size(); ++k) {
+      const std::size_t first = columns.size();
+      for (const auto& [name, unit] : kColumns) columns.push_back({name + resolved_[k].suffix, unit});
+      assign_group(columns, first, cases_[k].label);
     }
     sink.on_columns(columns);
   }
@@ -101,6 +103,8 @@ class ContinuousControlPlan final : public UnitPlan {
   }
   UnitOutput run_case(std::size_t k, const std::function<bool()>& stop) const;
   UnitOutput run_navigation(const CaseUnits::Batch& batch, const std::function<bool()>& stop) const;
+  void summarise_navigation(std::size_t k, const std::string& l, const std::vector<UnitOutput>& outputs,
+                            std::vector<SummaryMetric>& summary) const;
 
   In in_;
   std::vector<In::ControlCase> cases_;
@@ -169,6 +173,7 @@ RunOutcome ContinuousControlPlan::merge(const std::vector<UnitOutput>& outputs, 
   }
   RunOutcome out;
   for (std::size_t k = 0; k < cases_.size(); ++k) {
+    const std::size_t first = out.summary.size();
     const std::vector<double>& m = outputs[k].series[1];
     const ResolvedControlCase& c = resolved_[k];
     const std::string& l = c.suffix;
@@ -185,22 +190,27 @@ RunOutcome ContinuousControlPlan::merge(const std::vector<UnitOutput>& outputs, 
     out.summary.push_back({"density" + l, c.density_kg_m3, "kg/m^3"});
     out.summary.push_back({"resolve_interval" + l, c.settings.resolve_interval_s, "s"});
     out.summary.push_back({"resolves" + l, m[13], ""});
-    if (cases_[k].control.navigation_runs <= 0) continue;
-    std::vector<double> delta_v, energy;
-    for (const std::size_t unit : units_.batches_of(k)) {
-      const UnitOutput& o = outputs[unit];
-      delta_v.insert(delta_v.end(), o.series[0].begin(), o.series[0].end());
-      energy.insert(energy.end(), o.series[1].begin(), o.series[1].end());
-    }
-    const std::vector<bool> all(delta_v.size(), true);
-    const relative::Statistics dv = relative::statistics(delta_v, all), e = relative::statistics(energy, all);
-    out.summary.push_back({"navigation_runs" + l, static_cast<double>(cases_[k].control.navigation_runs), ""});
-    out.summary.push_back({"delta_v_mean" + l, dv.mean, "m/s"});
-    out.summary.push_back({"delta_v_p95" + l, dv.p95, "m/s"});
-    out.summary.push_back({"energy_difference_proxy_mean" + l, e.mean, "J/kg"});
-    out.summary.push_back({"energy_difference_proxy_p95" + l, e.p95, "J/kg"});
+    if (cases_[k].control.navigation_runs > 0) summarise_navigation(k, l, outputs, out.summary);
+    assign_group(out.summary, first, cases_[k].label);
   }
   return out;
+}
+
+void ContinuousControlPlan::summarise_navigation(std::size_t k, const std::string& l, const std::vector<UnitOutput>& outputs,
+                                                 std::vector<SummaryMetric>& summary) const {
+  std::vector<double> delta_v, energy;
+  for (const std::size_t unit : units_.batches_of(k)) {
+    const UnitOutput& o = outputs[unit];
+    delta_v.insert(delta_v.end(), o.series[0].begin(), o.series[0].end());
+    energy.insert(energy.end(), o.series[1].begin(), o.series[1].end());
+  }
+  const std::vector<bool> all(delta_v.size(), true);
+  const relative::Statistics dv = relative::statistics(delta_v, all), e = relative::statistics(energy, all);
+  summary.push_back({"navigation_runs" + l, static_cast<double>(cases_[k].control.navigation_runs), ""});
+  summary.push_back({"delta_v_mean" + l, dv.mean, "m/s"});
+  summary.push_back({"delta_v_p95" + l, dv.p95, "m/s"});
+  summary.push_back({"energy_difference_proxy_mean" + l, e.mean, "J/kg"});
+  summary.push_back({"energy_difference_proxy_p95" + l, e.p95, "J/kg"});
 }
 
 }  // namespace

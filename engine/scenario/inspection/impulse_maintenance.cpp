@@ -53,7 +53,9 @@ class ImpulseMaintenancePlan final : public UnitPlan {
   void begin(SampleSink& sink) const override {
     std::vector<ColumnInfo> columns;
     for (const auto& c : cases_) {
+      const std::size_t first = columns.size();
       for (const auto& [name, unit] : kColumns) columns.push_back({name + (c.label.empty() ? "" : "_" + c.label), unit});
+      assign_group(columns, first, c.label);
     }
     sink.on_columns(columns);
   }
@@ -233,6 +235,7 @@ RunOutcome ImpulseMaintenancePlan::merge(const std::vector<UnitOutput>& outputs,
 
   RunOutcome out;
   for (std::size_t k = 0; k < cases_.size(); ++k) {
+    const std::size_t first = out.summary.size();
     const std::vector<double>& t = outputs[k].series[1];
     const std::string l = cases_[k].label.empty() ? "" : "_" + cases_[k].label;
     out.summary.push_back({"theta0" + l, t[0], "deg"});
@@ -242,7 +245,7 @@ RunOutcome ImpulseMaintenancePlan::merge(const std::vector<UnitOutput>& outputs,
     out.summary.push_back({"t_star_total" + l, t[4], "days"});
     out.summary.push_back({"mission_time" + l, t[5], "days"});
     // 0 mission time, 1 impulse count, 2 budget, 3 keep-out sphere, 4 no osculating trajectory.
-    out.summary.push_back({"ended_by" + l, t[6], ""});
+    out.summary.push_back({"ended_by" + l, t[6], "", {}, {}, relative::to_string(static_cast<relative::MaintenanceEnd>(t[6]))});
     out.summary.push_back({"rho_max_nominal" + l, t[7], "m"});
     out.summary.push_back({"rho_min_nominal" + l, t[8], "m"});
     if (cases_[k].maintenance.runs > 0) summarise_missions(k, l, outputs, out.summary);
@@ -255,6 +258,7 @@ RunOutcome ImpulseMaintenancePlan::merge(const std::vector<UnitOutput>& outputs,
         out.summary.push_back({p + kImpulseNames[v][0] + l, impulses[j * kValuesPerImpulse + v], kImpulseNames[v][1]});
       }
     }
+    assign_group(out.summary, first, cases_[k].label);
   }
   return out;
 }

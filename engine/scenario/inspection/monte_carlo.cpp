@@ -56,11 +56,13 @@ class MonteCarloPlan final : public UnitPlan {
     std::vector<ColumnInfo> columns;
     for (std::size_t k = 0; k < in_.cycles.size(); ++k) {
       const std::string l = "_" + cycle_label(in_, k);
+      const std::size_t first = columns.size();
       for (ColumnInfo c : std::vector<ColumnInfo>{{"t_star", "days"}, {"t_star_reached", "1"}, {"dx0", "m"}, {"dy0", "m"},
                                                   {"dz0", "m"}, {"dx_dot0", "m/s"}, {"dy_dot0", "m/s"}, {"dz_dot0", "m/s"},
                                                   {"dtheta0", "deg"}}) {
         columns.push_back({c.name + l, c.unit});
       }
+      assign_group(columns, first, cycle_label(in_, k));
     }
     sink.on_columns(columns);
   }
@@ -93,7 +95,9 @@ class MonteCarloPlan final : public UnitPlan {
           reached.push_back(row.values[k * kColumnsPerCycle + 1] != 0);
         }
       }
+      const std::size_t first = out.summary.size();
       summarise_cycle(cycle_label(in_, k), t_star, reached, out.summary);
+      assign_group(out.summary, first, cycle_label(in_, k));
     }
     return out;
   }

@@ -236,6 +236,41 @@ TEST(Units, ImpulseMaintenanceCasesAndMissions) {
   expect_units_independent_of_order_and_process(in, {2 * 86400.0, 600});
 }
 
+// Columns and metrics of a case or cycle name it and their quantity; enumerations say their value.
+TEST(Units, ResultsSayTheirStructure) {
+  struct Structure : SampleSink {
+    std::vector<ColumnInfo> columns;
+    void on_columns(const std::vector<ColumnInfo>& c) override { columns = c; }
+    void on_sample(double, std::span<const double>) override {}
+  };
+  In in;
+  in.mode = In::Mode::kImpulseMaintenance;
+  In::MaintenanceCase best;
+  best.label = "best";
+  best.maintenance.max_impulses = 1;
+  In::MaintenanceCase other = best;
+  other.label = "other";
+  in.maintenance_cases = {best, other};
+  Structure sink;
+  Sequential control;
+  const RunOutcome out = run_inspection_scenario(in, {86400.0, 600}, sink, control);
+  ASSERT_EQ(sink.columns.size(), 12u);
+  EXPECT_EQ(sink.columns[6].name, "x_other");
+  EXPECT_EQ(sink.columns[6].group, "other");
+  EXPECT_EQ(sink.columns[6].quantity, "x");
+  const auto ended = std::find_if(out.summary.begin(), out.summary.end(), [](const SummaryMetric& m) { return m.name == "ended_by_best"; });
+  ASSERT_NE(ended, out.summary.end());
+  EXPECT_EQ(ended->group, "best");
+  EXPECT_EQ(ended->quantity, "ended_by");
+  EXPECT_FALSE(ended->value_name.empty());
+  for (const SummaryMetric& m : out.summary) EXPECT_FALSE(m.group.empty()) << m.name;
+
+  Structure mc;
+  run_inspection_scenario(monte_carlo(), {86400.0, 0}, mc, control);
+  EXPECT_EQ(mc.columns[9].group, "velocity");
+  EXPECT_EQ(mc.columns[9].quantity, "t_star");
+}
+
 TEST(Units, StreamingModesHaveNoUnits) {
   In in;
   in.mode = In::Mode::kPassive;
