@@ -3,7 +3,7 @@
 # tree (tests/fuzz/run_fuzzer.sh). Our server code is built with ASan/UBSan and coverage; the
 # engine below it is not instrumented, which keeps this build a few minutes.
 set(ORBITLAB_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
-foreach(lib orbitlab_jobs orbitlab_auth orbitlab_api)
+foreach(lib orbitlab_jobs orbitlab_auth orbitlab_rest orbitlab_api)
   target_compile_options(${lib} PRIVATE ${ORBITLAB_FUZZ_FLAGS})
 endforeach()
 foreach(fuzzer json_spec rest_request)
