@@ -17,6 +17,12 @@ add_executable(engine_unit_tests
   unit/engine/scenario/attitude_analysis_test.cpp
   unit/engine/scenario/attitude_scenario_test.cpp
   unit/engine/scenario/inspection_scenario_test.cpp
+  unit/engine/scenario/inspection/design_test.cpp
+  unit/engine/scenario/inspection/passive_test.cpp
+  unit/engine/scenario/inspection/monte_carlo_test.cpp
+  unit/engine/scenario/inspection/perturbation_sweep_test.cpp
+  unit/engine/scenario/inspection/continuous_control_test.cpp
+  unit/engine/scenario/inspection/impulse_maintenance_test.cpp
   unit/engine/scenario/units_test.cpp
   unit/engine/scenario/validation_test.cpp
   unit/engine/attitude/passive_search_test.cpp
