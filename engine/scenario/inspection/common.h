@@ -63,6 +63,10 @@ class CaseUnits {
     int first, size;  // the case's runs first .. first + size - 1
   };
   CaseUnits(const std::vector<int>& runs_per_case, int runs_per_unit);
+  // `runs_of(case)`: how many error runs the case asks for.
+  template <class Case, class RunsOf>
+  CaseUnits(const std::vector<Case>& cases, RunsOf runs_of, int runs_per_unit)
+      : CaseUnits(runs_per_case(cases, runs_of), runs_per_unit) {}
   int count() const { return static_cast<int>(cases_ + batches_.size()); }
   bool is_case(int unit) const { return unit < static_cast<int>(cases_); }
   const Batch& batch(int unit) const { return batches_[static_cast<std::size_t>(unit) - cases_]; }
@@ -72,6 +76,12 @@ class CaseUnits {
   std::vector<std::size_t> batches_of(std::size_t k) const;
 
  private:
+  template <class Case, class RunsOf>
+  static std::vector<int> runs_per_case(const std::vector<Case>& cases, RunsOf runs_of) {
+    std::vector<int> runs;
+    for (const Case& c : cases) runs.push_back(runs_of(c));
+    return runs;
+  }
   std::size_t cases_;
   std::vector<Batch> batches_;
 };

@@ -73,7 +73,9 @@ ResolvedControlCase resolve_control_case(const In& in, const In::ControlCase& c)
 class ContinuousControlPlan final : public UnitPlan {
  public:
   ContinuousControlPlan(const In& in, const JobTiming& timing)
-      : in_(in), cases_(control_cases_of(in)), units_(navigation_runs_of(cases_), kNavigationRunsPerUnit) {
+      : in_(in),
+        cases_(control_cases_of(in)),
+        units_(cases_, [](const In::ControlCase& c) { return c.control.navigation_runs; }, kNavigationRunsPerUnit) {
     for (const auto& c : cases_) resolved_.push_back(resolve_control_case(in, c));
     interval_s_ = timing.sample_interval_s;
     const double duration = timing.duration_s > 0 ? timing.duration_s : longest_horizon(in);
@@ -96,11 +98,6 @@ class ContinuousControlPlan final : public UnitPlan {
   RunOutcome merge(const std::vector<UnitOutput>& outputs, SampleSink& sink) const override;
 
  private:
-  static std::vector<int> navigation_runs_of(const std::vector<In::ControlCase>& cases) {
-    std::vector<int> runs;
-    for (const auto& c : cases) runs.push_back(c.control.navigation_runs);
-    return runs;
-  }
   UnitOutput run_case(std::size_t k, const std::function<bool()>& stop) const;
   UnitOutput run_navigation(const CaseUnits::Batch& batch, const std::function<bool()>& stop) const;
   void summarise_navigation(std::size_t k, const std::string& l, const std::vector<UnitOutput>& outputs,

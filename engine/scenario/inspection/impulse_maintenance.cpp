@@ -46,7 +46,7 @@ class ImpulseMaintenancePlan final : public UnitPlan {
         timing_(timing),
         cases_(maintenance_cases_of(in)),
         forces_(forces_of(in, in.moon)),
-        units_(mission_runs_of(cases_), kMissionsPerUnit),
+        units_(cases_, [](const In::MaintenanceCase& c) { return c.maintenance.runs; }, kMissionsPerUnit),
         rows_(static_cast<std::size_t>(std::floor(timing.duration_s / timing.sample_interval_s + 1e-9)) + 1) {}
   int unit_count() const override { return units_.count(); }
   double unit_weight(int unit) const override { return units_.weight(unit); }
@@ -65,11 +65,6 @@ class ImpulseMaintenancePlan final : public UnitPlan {
   RunOutcome merge(const std::vector<UnitOutput>& outputs, SampleSink& sink) const override;
 
  private:
-  static std::vector<int> mission_runs_of(const std::vector<In::MaintenanceCase>& cases) {
-    std::vector<int> runs;
-    for (const auto& c : cases) runs.push_back(c.maintenance.runs);
-    return runs;
-  }
   CaseSetup setup_of(const In::MaintenanceCase& c) const;
   UnitOutput run_case(std::size_t k, const std::function<bool()>& stop) const;
   UnitOutput run_missions(const CaseUnits::Batch& batch, const std::function<bool()>& stop) const;
