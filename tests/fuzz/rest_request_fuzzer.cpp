@@ -9,6 +9,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -85,10 +87,31 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   timeval timeout{2, 0};
   ::setsockopt(sock, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
   ::setsockopt(sock, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
-  if (::connect(sock, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) __builtin_trap();
+  // Each input from another loopback address (127.1.x.y): the tens of thousands of connections
+  // of a run leave as many in TIME_WAIT, which from one address would use up its ephemeral
+  // ports within seconds and make connect() fail (EADDRNOTAVAIL).
+  static std::uint32_t next_source = 0;
+  const std::uint32_t n = next_source++ % (250 * 250);
+  sockaddr_in source{};
+  source.sin_family = AF_INET;
+  source.sin_addr.s_addr = htonl((127u << 24) | (1u << 16) | ((n / 250) << 8) | (n % 250 + 1));
+  if (::bind(sock, reinterpret_cast<sockaddr*>(&source), sizeof source) != 0) {
+    ::close(sock);
+    return 0;
+  }
+  // libFuzzer's timers interrupt system calls (EINTR): such an input is skipped or the call
+  // repeated, never taken for the gateway's failure.
+  if (::connect(sock, reinterpret_cast<sockaddr*>(&address), sizeof address) != 0) {
+    const int error = errno;
+    ::close(sock);
+    if (error == EINTR) return 0;
+    std::fprintf(stderr, "connect to the gateway failed: %s\n", std::strerror(error));
+    __builtin_trap();
+  }
   std::size_t sent = 0;
   while (sent < size) {
     const ssize_t n = ::send(sock, data + sent, size - sent, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
     sent += static_cast<std::size_t>(n);
   }
@@ -97,6 +120,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   char buffer[8192];
   for (;;) {
     const ssize_t n = ::recv(sock, buffer, sizeof buffer, 0);
+    if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
     reply.append(buffer, static_cast<std::size_t>(n));
     if (reply.size() > (8u << 20)) break;
