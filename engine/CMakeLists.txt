@@ -66,6 +66,7 @@ add_library(orbitlab_engine STATIC
   scenario/inspection/impulse_maintenance.cpp
   scenario/units.cpp
   scenario/run.cpp
+  scenario/validation.cpp
   scenario/orbit_scenario.cpp)
 target_include_directories(orbitlab_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(orbitlab_engine PUBLIC Eigen3::Eigen PRIVATE Boost::headers)

@@ -18,5 +18,14 @@ target_link_libraries(orbitlab_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 # Generated code is not ours to lint.
 target_compile_options(orbitlab_proto PRIVATE -w)
 
+# The store's own messages (old encodings its migrations read): C++ only, not part of the API.
+add_library(orbitlab_store_proto STATIC)
+target_sources(orbitlab_store_proto PRIVATE orbitlab/store/schema3.proto orbitlab/store/units.proto)
+protobuf_generate(TARGET orbitlab_store_proto LANGUAGE cpp
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+  PROTOC_OUT_DIR ${ORBITLAB_PROTO_GEN})
+target_link_libraries(orbitlab_store_proto PUBLIC orbitlab_proto)
+target_compile_options(orbitlab_store_proto PRIVATE -w)
+
 set(ORBITLAB_PROTO_DIR ${CMAKE_CURRENT_SOURCE_DIR} PARENT_SCOPE)
 set(ORBITLAB_PROTO_FILES ${ORBITLAB_PROTOS} PARENT_SCOPE)

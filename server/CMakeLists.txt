@@ -2,6 +2,8 @@
 # directory at run time. Re-configures when an example changes.
 file(GLOB ORBITLAB_PRESET_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/clients/examples/*.json)
 list(SORT ORBITLAB_PRESET_FILES)
+# CONFIGURE_DEPENDS notices added or removed files only; an edited one must re-configure too.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${ORBITLAB_PRESET_FILES})
 set(ORBITLAB_PRESET_ENTRIES "")
 foreach(preset_file IN LISTS ORBITLAB_PRESET_FILES)
   get_filename_component(preset_name ${preset_file} NAME_WE)
@@ -24,12 +26,14 @@ const std::vector<std::pair<std::string, std::string>> kBuiltInPresetSources = {
 # Jobs, store and streaming: no HTTP here (httplib's <resolv.h> and Eigen do not mix).
 add_library(orbitlab_jobs STATIC
   store/sqlite_job_store.cpp
+  store/schema_migration.cpp
   jobs/job_channel.cpp
   jobs/job_manager.cpp
   jobs/job_watch.cpp
   jobs/task_pool.cpp
   jobs/scenario_runner.cpp
   jobs/job_kinds.cpp
+  jobs/unit_codec.cpp
   jobs/kinds/orbit_kind.cpp
   jobs/kinds/attitude_kind.cpp
   jobs/kinds/attitude_analysis_kind.cpp
@@ -40,7 +44,7 @@ add_library(orbitlab_jobs STATIC
   presets.cpp
   ${ORBITLAB_PRESETS_CPP})
 target_include_directories(orbitlab_jobs PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(orbitlab_jobs PUBLIC orbitlab_engine orbitlab_proto SQLite::SQLite3
+target_link_libraries(orbitlab_jobs PUBLIC orbitlab_engine orbitlab_proto orbitlab_store_proto SQLite::SQLite3
   spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads)
 
 # Access tokens, rate limits: what both transports admit (no HTTP, no gRPC here).

@@ -39,10 +39,12 @@ gtest_discover_tests(engine_unit_tests PROPERTIES LABELS unit)
 
 add_executable(server_unit_tests
   unit/server/store/sqlite_job_store_test.cpp
+  unit/server/store/schema_migration_test.cpp
   unit/server/jobs/job_channel_test.cpp
   unit/server/jobs/job_manager_test.cpp
   unit/server/jobs/task_pool_test.cpp
   unit/server/jobs/job_kinds_test.cpp
+  unit/server/jobs/unit_codec_test.cpp
   unit/server/api/json_mapping_test.cpp
   unit/server/api/result_export_test.cpp
   unit/server/api/rest_handler_test.cpp
@@ -58,23 +60,29 @@ set(ORBITLAB_TEST_ENV
   "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>"
   "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
   "ORBITLAB_BUILD_DIR=${CMAKE_BINARY_DIR}")
-foreach(suite rest grpc_client restart access)
+foreach(suite rest grpc_client restart access store_upgrade)
   add_test(NAME integration.${suite}
     COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_${suite}.py -v)
   set_tests_properties(integration.${suite} PROPERTIES
     ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS integration TIMEOUT 300)
 endforeach()
 
+# The Python client's offline parts (no server).
+add_test(NAME clients.spec_upgrade COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/unit/clients/test_spec_upgrade.py -v)
+set_tests_properties(clients.spec_upgrade PROPERTIES ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS unit TIMEOUT 120)
+
 # Load: many clients at once on loopback, bounded to some seconds; prints the latency figures.
 add_test(NAME load.many_clients COMMAND ${ORBITLAB_PYTHON} -W ignore::ResourceWarning ${CMAKE_CURRENT_SOURCE_DIR}/load/test_load.py -v)
-set_tests_properties(load.many_clients PROPERTIES ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS load TIMEOUT 300)
+# Alone (RUN_SERIAL): its latency bounds compare the server loaded by its own clients with the
+# server idle, which the browser and gRPC suites running beside it on two cores would distort.
+set_tests_properties(load.many_clients PROPERTIES ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS load TIMEOUT 300 RUN_SERIAL TRUE)
 
 # End to end: the dashboard in Debian's headless Chromium (playwright-core from tests/e2e).
 find_program(NODE_EXECUTABLE node REQUIRED)
 add_test(NAME e2e.dashboard
   COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.test.mjs)
 set_tests_properties(e2e.dashboard PROPERTIES
-  ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
+  ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts;PYTHONPATH=${CMAKE_BINARY_DIR}/python"
   LABELS e2e TIMEOUT 300)
 
 # Fuzzing: the libFuzzer targets of tests/fuzz, built by clang in a tree of their own

@@ -294,13 +294,13 @@ const PALETTE = ['#4ea1ff', '#f0b429', '#3fb950', '#f85149', '#d2a8ff', '#56d4dd
 // The cases of a continuous-control (chapter 4) or impulse-maintenance (chapter 3) job: the
 // result says them (Column.group / quantity). Results stored before it did fall back to the
 // spec's case labels, their columns and metrics ending in _<label>.
-const caseKinds = () => !!(view.spec?.inspection?.control_cases || view.spec?.inspection?.maintenance_cases);
+const campaignOf = () => view.spec?.inspection?.continuous_control || view.spec?.inspection?.impulse_maintenance;
+const caseKinds = () => !!campaignOf();
 const controlLabels = () => {
   if (!caseKinds()) return [];
   const grouped = [...new Set(view.columns.map((c) => c.group).filter(Boolean))];
   if (grouped.length) return grouped;
-  return [...(view.spec?.inspection?.control_cases || []), ...(view.spec?.inspection?.maintenance_cases || [])]
-    .map((c) => c.label).filter(Boolean);
+  return (campaignOf()?.cases || []).map((c) => c.label).filter(Boolean);
 };
 // A column's or metric's case and quantity: as the result says, else decoded from its name.
 const caseOf = (item, labels) => {
@@ -345,7 +345,7 @@ function chartExtras(name) {
     ]);
   }
   if (name === 'deformation') {
-    const threshold = Number(view.spec?.inspection?.threshold ?? 0.05) || 0.05;
+    const threshold = Number(view.spec?.inspection?.flight?.threshold ?? 0.05) || 0.05;
     return [{ label: `threshold ${threshold}`, stroke: '#f85149', dash: [6, 4], values: () => view.t.map(() => threshold) }];
   }
   if (name === 't_star' && names.includes('t_star_moon')) {

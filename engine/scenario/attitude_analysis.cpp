@@ -9,6 +9,7 @@
 #include "engine/attitude/passive_search.h"
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
+#include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario {
 
@@ -39,9 +40,9 @@ GyrostatParameters parameters(const AttitudeAnalysisInput& in) {
 
 // S0's gains: section 5 for law (17), section 6 for law (19); the triple-root axis is filled in
 // by the synthesis.
-ControlGains default_gains(AttitudeAnalysisInput::Law law) {
+ControlGains default_gains(ControlLaw law) {
   ControlGains k;
-  if (law == AttitudeAnalysisInput::Law::kLaw17) {
+  if (law == ControlLaw::kLaw17) {
     k.k_omega = Vector3d(78.00, 0, 26.16);
     k.k_h = Vector3d(3.00e-4, 0, 3.00e-4);
   } else {
@@ -51,6 +52,9 @@ ControlGains default_gains(AttitudeAnalysisInput::Law law) {
   }
   return k;
 }
+
+constexpr Interval kAveragingSpan_s{3600, 30 * 86400.0};
+constexpr Interval kAlpha_1_s{0, 1, true, true};  // law 19's α
 
 }  // namespace
 
@@ -66,54 +70,40 @@ std::vector<FieldError> validate_attitude_analysis(const AttitudeAnalysisInput& 
         errors.push_back(e);
       }
     }
-    for (const auto* v : {&in.initial_angles_deg, &in.initial_rates_deg_s}) {
-      if (!v->empty() && (v->size() != 3 || !all_finite(*v))) {
-        errors.push_back({v == &in.initial_angles_deg ? "attitude_analysis.initial_angles_deg"
-                                                      : "attitude_analysis.initial_rates_deg_s",
-                          "must list 3 finite values"});
-      }
-    }
-    if (in.averaging_span_s && !(*in.averaging_span_s >= 3600 && *in.averaging_span_s <= 30 * 86400)) {
-      errors.push_back({"attitude_analysis.averaging_span_s", "must be in [3600, 2592000] s"});
-    }
+    require_vector3(errors, "attitude_analysis.initial_angles_deg", in.initial_angles_deg);
+    require_vector3(errors, "attitude_analysis.initial_rates_deg_s", in.initial_rates_deg_s);
+    require_in(errors, "attitude_analysis.averaging_span_s", in.averaging_span_s, kAveragingSpan_s, "s");
     return errors;
   }
-  if (in.law == AttitudeAnalysisInput::Law::kUnspecified) {
+  if (!in.law) {
     errors.push_back({"attitude_analysis.law", "required: LAW_17 or LAW_19"});
+  } else if (*in.law != ControlLaw::kLaw17 && *in.law != ControlLaw::kLaw19) {
+    errors.push_back({"attitude_analysis.law", "sections 5 and 6 analyse LAW_17 and LAW_19 only"});
   }
-  const auto check3 = [&](const std::vector<double>& v, const char* path) {
-    if (!v.empty() && (v.size() != 3 || !all_finite(v))) {
-      errors.push_back({path, "must list 3 finite values (axes 1, 2, 3)"});
-    }
-  };
-  check3(in.inertia_kg_m2, "attitude_analysis.inertia_kg_m2");
-  check3(in.k_omega, "attitude_analysis.k_omega");
-  check3(in.k_h, "attitude_analysis.k_h");
-  check3(in.k_a, "attitude_analysis.k_a");
-  if (in.inertia_kg_m2.size() == 3 && all_finite(in.inertia_kg_m2)) {
+  require_vector3(errors, "attitude_analysis.inertia_kg_m2", in.inertia_kg_m2);
+  require_vector3(errors, "attitude_analysis.k_omega", in.k_omega);
+  require_vector3(errors, "attitude_analysis.k_h", in.k_h);
+  require_vector3(errors, "attitude_analysis.k_a", in.k_a);
+  if (in.inertia_kg_m2.size() == 3 && all_finite(in.inertia_kg_m2) &&
+      require_rigid_body_inertia(errors, "attitude_analysis.inertia_kg_m2", in.inertia_kg_m2)) {
     const double i1 = in.inertia_kg_m2[0], i2 = in.inertia_kg_m2[1], i3 = in.inertia_kg_m2[2];
-    if (i1 <= 0 || i2 <= 0 || i3 <= 0 || i1 + i2 < i3 || i2 + i3 < i1 || i1 + i3 < i2) {
-      errors.push_back({"attitude_analysis.inertia_kg_m2",
-                        "must be positive and satisfy the triangle inequalities of a rigid body"});
-    } else if (in.law == AttitudeAnalysisInput::Law::kLaw17 && !(i1 < i3 && i3 < i2)) {
+    if (in.law == ControlLaw::kLaw17 && !(i1 < i3 && i3 < i2)) {
       errors.push_back({"attitude_analysis.inertia_kg_m2",
                         "law 17 is designed about the equilibrium (7), stable only for I1 < I3 < I2"});
-    } else if (in.law == AttitudeAnalysisInput::Law::kLaw19 && !(i1 < i2)) {
+    } else if (in.law == ControlLaw::kLaw19 && !(i1 < i2)) {
       errors.push_back({"attitude_analysis.inertia_kg_m2", "the law-19 synthesis needs I1 < I2"});
     }
   }
-  if (in.orbit_rate_rad_s && !(*in.orbit_rate_rad_s > 0 && *in.orbit_rate_rad_s < 0.01)) {
-    errors.push_back({"attitude_analysis.orbit_rate_rad_s", "must be in (0, 0.01) rad/s"});
-  }
+  require_in(errors, "attitude_analysis.orbit_rate_rad_s", in.orbit_rate_rad_s, ranges::kOrbitRate_rad_s, "rad/s");
   if (in.alpha) {
-    if (in.law != AttitudeAnalysisInput::Law::kLaw19) {
+    if (in.law != ControlLaw::kLaw19) {
       errors.push_back({"attitude_analysis.alpha", "applies to LAW_19 (law 17's alpha is fixed by the inertia)"});
-    } else if (!(*in.alpha > 0 && *in.alpha < 1)) {
-      errors.push_back({"attitude_analysis.alpha", "must be in (0, 1) 1/s"});
+    } else {
+      require_in(errors, "attitude_analysis.alpha", *in.alpha, kAlpha_1_s, "1/s");
     }
   }
   if (in.keep_given_gains && (in.k_omega.empty() || in.k_h.empty() ||
-                              (in.law == AttitudeAnalysisInput::Law::kLaw19 && in.k_a.empty()))) {
+                              (in.law == ControlLaw::kLaw19 && in.k_a.empty()))) {
     errors.push_back({"attitude_analysis.keep_given_gains", "needs all gains of the law given"});
   }
   return errors;
@@ -192,14 +182,14 @@ RunOutcome run_attitude_analysis(const AttitudeAnalysisInput& in, SampleSink& si
     return run_search_or_averaging(in, control);
   }
   const GyrostatParameters p = parameters(in);
-  ControlGains k = default_gains(in.law);
+  ControlGains k = default_gains(*in.law);
   if (!in.k_omega.empty()) k.k_omega = as_vector(in.k_omega);
   if (!in.k_h.empty()) k.k_h = as_vector(in.k_h);
   if (!in.k_a.empty()) k.k_a = as_vector(in.k_a);
 
   RunOutcome out;
   auto& m = out.summary;
-  const bool law17 = in.law == AttitudeAnalysisInput::Law::kLaw17;
+  const bool law17 = in.law == ControlLaw::kLaw17;
   if (law17) {
     const auto g = attitude::law17_triple_root_gains(p);
     if (!in.keep_given_gains) {

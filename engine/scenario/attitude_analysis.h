@@ -5,6 +5,7 @@
 #include <optional>
 #include <vector>
 
+#include "engine/attitude/control_law.h"
 #include "engine/attitude/gyrostat.h"
 #include "engine/scenario/orbit_scenario.h"
 #include "engine/scenario/run.h"
@@ -12,8 +13,7 @@
 namespace orbitlab::scenario {
 
 struct AttitudeAnalysisInput {
-  enum class Law { kUnspecified, kLaw17, kLaw19 };
-  Law law = Law::kUnspecified;
+  std::optional<attitude::ControlLaw> law;  // required: kLaw17 or kLaw19 (sections 5 and 6)
   std::vector<double> inertia_kg_m2;  // empty = S0's
   std::optional<double> orbit_rate_rad_s;
   std::vector<double> k_omega, k_h, k_a;  // empty = S0's

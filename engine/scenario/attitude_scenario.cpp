@@ -9,6 +9,7 @@
 #include "engine/attitude/linear_analysis.h"
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
+#include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario {
 
@@ -80,6 +81,9 @@ bool advance_to_sample(double& t, double t_sample, double step, State& x, const 
   return true;
 }
 
+constexpr Interval kXi_1_s{0, 10, true, true};    // the laws' ξ of (15)-(19)
+constexpr Interval kStep_s{0, 30, true, false};
+
 Angles angles_deg(const std::vector<double>& v) {
   return v.empty() ? Angles{0, 0, 0} : Angles{v[0] * kDegToRad, v[1] * kDegToRad, v[2] * kDegToRad};
 }
@@ -108,39 +112,25 @@ std::vector<FieldError> validate_attitude_scenario(const AttitudeScenarioInput& 
       errors.push_back({"attitude.orbit_rate_rad_s", "the simplified model needs omega_0 (or an orbit)"});
     }
   }
-  const auto check3 = [&](const std::vector<double>& v, const char* path) {
-    if (!v.empty() && !valid3(v)) errors.push_back({path, "must list 3 finite values"});
-  };
-  check3(in.k_omega, "attitude.k_omega");
-  check3(in.k_h, "attitude.k_h");
-  check3(in.k_a, "attitude.k_a");
-  check3(in.a0_angles_deg, "attitude.a0_angles_deg");
-  check3(in.initial_angles_deg, "attitude.initial_angles_deg");
-  check3(in.initial_rates_deg_s, "attitude.initial_rates_deg_s");
-  check3(in.initial_wheel_momentum_n_m_s, "attitude.initial_wheel_momentum_n_m_s");
-  check3(in.inertia_kg_m2, "attitude.inertia_kg_m2");
-  if (valid3(in.inertia_kg_m2)) {
-    const Vector3d i = vec(in.inertia_kg_m2);
-    if (i.minCoeff() <= 0 || i[0] + i[1] < i[2] || i[1] + i[2] < i[0] || i[0] + i[2] < i[1]) {
-      errors.push_back({"attitude.inertia_kg_m2", "must be positive and satisfy the triangle inequalities"});
-    }
+  for (const auto& [v, path] : {std::pair{&in.k_omega, "attitude.k_omega"}, {&in.k_h, "attitude.k_h"}, {&in.k_a, "attitude.k_a"},
+                                 {&in.a0_angles_deg, "attitude.a0_angles_deg"}, {&in.initial_angles_deg, "attitude.initial_angles_deg"},
+                                 {&in.initial_rates_deg_s, "attitude.initial_rates_deg_s"},
+                                 {&in.initial_wheel_momentum_n_m_s, "attitude.initial_wheel_momentum_n_m_s"},
+                                 {&in.inertia_kg_m2, "attitude.inertia_kg_m2"}}) {
+    require_vector3(errors, path, *v);
   }
-  if (valid3(in.initial_angles_deg) && std::abs(in.initial_angles_deg[2]) >= 89) {
-    errors.push_back({"attitude.initial_angles_deg", "beta must stay within (-89, 89) deg (the angles are singular at 90)"});
+  if (valid3(in.inertia_kg_m2)) require_rigid_body_inertia(errors, "attitude.inertia_kg_m2", in.inertia_kg_m2);
+  if (valid3(in.initial_angles_deg)) {
+    require(errors, "attitude.initial_angles_deg", std::abs(in.initial_angles_deg[2]) < 89,
+            "beta must stay within (-89, 89) deg (the angles are singular at 90)");
   }
-  if (in.xi && !(*in.xi > 0 && *in.xi < 10)) errors.push_back({"attitude.xi", "must be in (0, 10) 1/s"});
-  if (in.max_wheel_momentum_n_m_s && !(*in.max_wheel_momentum_n_m_s > 0)) {
-    errors.push_back({"attitude.max_wheel_momentum_n_m_s", "must be positive"});
+  require_in(errors, "attitude.xi", in.xi, kXi_1_s, "1/s");
+  require(errors, "attitude.max_wheel_momentum_n_m_s", !in.max_wheel_momentum_n_m_s || *in.max_wheel_momentum_n_m_s > 0, "must be positive");
+  require(errors, "attitude.max_wheel_torque_n_m", !in.max_wheel_torque_n_m || *in.max_wheel_torque_n_m > 0, "must be positive");
+  if (in.step_s && !kStep_s.contains(*in.step_s)) {
+    errors.push_back({"attitude.step_s", "must be in " + kStep_s.text() + " s (the fastest closed-loop roots need it)"});
   }
-  if (in.max_wheel_torque_n_m && !(*in.max_wheel_torque_n_m > 0)) {
-    errors.push_back({"attitude.max_wheel_torque_n_m", "must be positive"});
-  }
-  if (in.step_s && !(*in.step_s > 0 && *in.step_s <= 30)) {
-    errors.push_back({"attitude.step_s", "must be in (0, 30] s (the fastest closed-loop roots need it)"});
-  }
-  if (in.orbit_rate_rad_s && !(*in.orbit_rate_rad_s > 0 && *in.orbit_rate_rad_s < 0.01)) {
-    errors.push_back({"attitude.orbit_rate_rad_s", "must be in (0, 0.01) rad/s"});
-  }
+  require_in(errors, "attitude.orbit_rate_rad_s", in.orbit_rate_rad_s, ranges::kOrbitRate_rad_s, "rad/s");
   const double step = in.step_s.value_or(kDefaultAttitudeStep_s);
   if (std::isfinite(timing.duration_s) && step > 0 && timing.duration_s / step > limits.max_integration_steps) {
     errors.push_back({"attitude.step_s", "gives too many integration steps for the server limit"});

@@ -1,10 +1,10 @@
 #include "engine/scenario/inspection_scenario.h"
 
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 
 #include "engine/core/constants.h"
-#include "engine/core/time.h"
 #include "engine/scenario/inspection/modes.h"
 #include "engine/scenario/validation.h"
 
@@ -13,9 +13,9 @@ namespace orbitlab::scenario {
 namespace inspection {
 
 void validate_flight_steps(const In& in, const JobTiming& timing, const JobLimits& limits, const char* what, Errors& errors) {
-  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
+  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
   if (std::isfinite(timing.duration_s) && timing.duration_s > 0 && timing.duration_s / step > limits.max_integration_steps) {
-    errors.push_back({"inspection.step_s", what});
+    errors.push_back({"inspection.flight.step_s", what});
   }
 }
 
@@ -27,85 +27,73 @@ using namespace inspection;
 using constants::kDegToRad;
 using Eigen::Vector3d;
 
-// What every mode reads: the target, the start, the integration settings.
-void validate_target_and_start(const In& in, Errors& errors) {
-  const auto finite = [](double v) { return std::isfinite(v); };
+constexpr Interval kFlightStep_s{0, 600, true, false};
+constexpr Interval kThreshold{0, 1, true, true};  // (1.5)'s relative deformation
+constexpr Interval kZVelocity_m_s{-1000, 1000};
+
+// What every mode reads: the target, the start, the flight settings.
+void validate_shared(const In& in, Errors& errors) {
   // A design table and a perturbation sweep take their altitudes (and eccentricities) from lists.
-  const bool table = in.mode == In::Mode::kDesignTable || in.mode == In::Mode::kPerturbationSweep;
+  const bool table = std::holds_alternative<In::DesignTable>(in.mode) || std::holds_alternative<In::PerturbationSweep>(in.mode);
   if (!table) {
-    require_in(errors, "inspection.target.perigee_altitude_km", in.perigee_altitude_km, ranges::kPerigeeAltitude_km, "km");
-    require_in(errors, "inspection.target.eccentricity", in.eccentricity, ranges::kEccentricity);
+    require_in(errors, "inspection.target.perigee_altitude_km", in.target.perigee_altitude_km, ranges::kPerigeeAltitude_km, "km");
+    require_in(errors, "inspection.target.eccentricity", in.target.eccentricity, ranges::kEccentricity);
   }
-  require_in(errors, "inspection.target.inclination_deg", in.inclination_deg, ranges::kInclination_deg, "deg");
-  for (auto [value, path] : {std::pair{in.raan_deg, "inspection.target.raan_deg"},
-                             std::pair{in.arg_perigee_deg, "inspection.target.arg_perigee_deg"},
-                             std::pair{in.arg_latitude_deg, "inspection.target.arg_latitude_deg"}}) {
-    if (!finite(value) || std::abs(value) > 720) errors.push_back({path, "must be a finite angle within +-720 deg"});
-  }
-  if (in.critical_argument) {
-    if (*in.critical_argument < 1 || *in.critical_argument > 4) {
+  require_in(errors, "inspection.target.inclination_deg", in.target.inclination_deg, ranges::kInclination_deg, "deg");
+  require_angle(errors, "inspection.target.raan_deg", in.target.raan_deg, 720);
+  require_angle(errors, "inspection.target.arg_perigee_deg", in.target.arg_perigee_deg, 720);
+  require_angle(errors, "inspection.target.arg_latitude_deg", in.target.arg_latitude_deg, 720);
+  if (in.target.critical_argument) {
+    if (*in.target.critical_argument < 1 || *in.target.critical_argument > 4) {
       errors.push_back({"inspection.target.critical_argument", "must be 1, 2, 3 or 4 (theta_0*_1..4 of (2.12))"});
-    } else if (relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad).empty()) {
+    } else if (relative::critical_arguments_of_latitude(in.target.inclination_deg * kDegToRad).empty()) {
       errors.push_back({"inspection.target.critical_argument",
                         "(2.12) has no solution for this inclination (it needs 35.26 to 144.74 deg)"});
     }
   }
-  if (!in.initial_position_m.empty()) {
-    if (!finite3(in.initial_position_m)) {
-      errors.push_back({"inspection.initial_position_m", "must list 3 finite values (x, y, z in m)"});
-    } else if (Vector3d(in.initial_position_m[0], in.initial_position_m[1], in.initial_position_m[2]).norm() > 1e6) {
-      errors.push_back({"inspection.initial_position_m", "must be within 1000 km of the target"});
+  if (!in.start.position_m.empty()) {
+    if (!finite3(in.start.position_m)) {
+      errors.push_back({"inspection.start.position_m", "must list 3 finite values (x, y, z in m)"});
+    } else if (Vector3d(in.start.position_m[0], in.start.position_m[1], in.start.position_m[2]).norm() > 1e6) {
+      errors.push_back({"inspection.start.position_m", "must be within 1000 km of the target"});
     }
   }
-  if (in.velocity == In::Velocity::kGiven && !finite3(in.initial_velocity_m_s)) {
-    errors.push_back({"inspection.initial_velocity_m_s", "VELOCITY_GIVEN needs 3 finite values (m/s)"});
+  if (in.start.velocity == In::Start::Velocity::kGiven && !finite3(in.start.velocity_m_s)) {
+    errors.push_back({"inspection.start.velocity_m_s", "VELOCITY_GIVEN needs 3 finite values (m/s)"});
   }
-  if (in.velocity != In::Velocity::kGiven && !in.initial_velocity_m_s.empty()) {
-    errors.push_back({"inspection.initial_velocity_m_s", "applies to VELOCITY_GIVEN only"});
+  if (in.start.velocity != In::Start::Velocity::kGiven && !in.start.velocity_m_s.empty()) {
+    errors.push_back({"inspection.start.velocity_m_s", "applies to VELOCITY_GIVEN only"});
   }
-  if (!finite(in.z_velocity_m_s) || std::abs(in.z_velocity_m_s) > 1000) {
-    errors.push_back({"inspection.z_velocity_m_s", "must be within +-1000 m/s"});
-  }
-  if (!in.epoch_utc.empty()) {
-    try {
-      const auto date = time::parse_iso8601(in.epoch_utc);
-      if (date.year < 1972 || date.year > 2199) errors.push_back({"inspection.epoch_utc", "must lie between 1972 and 2199"});
-    } catch (const std::invalid_argument& e) {
-      errors.push_back({"inspection.epoch_utc", e.what()});
-    }
-  }
-  if (in.step_s && !(*in.step_s > 0 && *in.step_s <= 600)) errors.push_back({"inspection.step_s", "must be in (0, 600] s"});
-  if (in.threshold && !(*in.threshold > 0 && *in.threshold < 1)) errors.push_back({"inspection.threshold", "must be in (0, 1)"});
+  require_in(errors, "inspection.start.z_velocity_m_s", in.start.z_velocity_m_s, kZVelocity_m_s, "m/s");
+  require_epoch_utc(errors, "inspection.flight.epoch_utc", in.flight.epoch_utc);
+  require_in(errors, "inspection.flight.step_s", in.flight.step_s, kFlightStep_s, "s");
+  require_in(errors, "inspection.flight.threshold", in.flight.threshold, kThreshold);
 }
 
-// The one table from a mode to its module: a mode either runs as one stream of samples or plans
-// independent units (units.h).
+// The one table from a mode to its module, in the order of In::Mode's alternatives: a mode
+// either runs as one stream of samples or plans independent units (units.h).
 struct ModeEntry {
-  In::Mode mode;
   void (*validate)(const In&, const JobTiming&, const JobLimits&, Errors&);
   RunOutcome (*run)(const In&, const JobTiming&, SampleSink&, RunControl&);
   std::unique_ptr<UnitPlan> (*plan)(const In&, const JobTiming&);
 };
 
-const ModeEntry& entry_of(In::Mode mode) {
-  static const ModeEntry kModes[] = {
-      {In::Mode::kDesign, validate_design, run_design, nullptr},
-      {In::Mode::kPassive, validate_passive, run_passive, nullptr},
-      {In::Mode::kThetaScan, validate_theta_scan, nullptr, plan_theta_scan},
-      {In::Mode::kDesignTable, validate_design_table, nullptr, plan_design_table},
-      {In::Mode::kMonteCarlo, validate_monte_carlo, nullptr, plan_monte_carlo},
-      {In::Mode::kErrorSweep, validate_error_sweep, nullptr, plan_error_sweep},
-      {In::Mode::kPerturbationSweep, validate_perturbation_sweep, nullptr, plan_perturbation_sweep},
-      {In::Mode::kDesignFamily, validate_family_or_size_scan, run_design_family, nullptr},
-      {In::Mode::kSizeScan, validate_family_or_size_scan, nullptr, plan_size_scan},
-      {In::Mode::kContinuousControl, validate_continuous_control, nullptr, plan_continuous_control},
-      {In::Mode::kImpulseMaintenance, validate_impulse_maintenance, nullptr, plan_impulse_maintenance},
-  };
-  for (const ModeEntry& e : kModes) {
-    if (e.mode == mode) return e;
-  }
-  throw std::invalid_argument("unknown inspection mode");
-}
+constexpr ModeEntry kModes[] = {
+    {validate_passive, run_passive, nullptr},
+    {validate_design, run_design, nullptr},
+    {validate_theta_scan, nullptr, plan_theta_scan},
+    {validate_design_table, nullptr, plan_design_table},
+    {validate_monte_carlo, nullptr, plan_monte_carlo},
+    {validate_error_sweep, nullptr, plan_error_sweep},
+    {validate_perturbation_sweep, nullptr, plan_perturbation_sweep},
+    {validate_design_family, run_design_family, nullptr},
+    {validate_size_scan, nullptr, plan_size_scan},
+    {validate_continuous_control, nullptr, plan_continuous_control},
+    {validate_impulse_maintenance, nullptr, plan_impulse_maintenance},
+};
+static_assert(std::size(kModes) == std::variant_size_v<In::Mode>, "one entry per mode");
+
+const ModeEntry& entry_of(const In::Mode& mode) { return kModes[mode.index()]; }
 
 void require_valid(const In& in, const JobTiming& timing) {
   if (!validate_inspection_scenario(in, timing, JobLimits::unbounded()).empty()) {
@@ -117,7 +105,7 @@ void require_valid(const In& in, const JobTiming& timing) {
 
 std::vector<FieldError> validate_inspection_scenario(const In& in, const JobTiming& timing, const JobLimits& limits) {
   std::vector<FieldError> errors;
-  validate_target_and_start(in, errors);
+  validate_shared(in, errors);
   entry_of(in.mode).validate(in, timing, limits, errors);
   return errors;
 }

@@ -20,10 +20,12 @@
 // Inputs in km and degrees for the target, m and m/s for the relative state (the thesis's units).
 // Each mode is a module of engine/scenario/inspection/ (modes.h).
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "engine/relative/continuous_control.h"
@@ -33,58 +35,86 @@
 
 namespace orbitlab::scenario {
 
+// The shared parts (target, start, flight) and one struct per mode, as in the proto's
+// InspectionScenario: a mode's fields live in its own struct, validated by its module.
 struct InspectionScenarioInput {
-  enum class Mode { kDesign, kPassive, kThetaScan, kDesignTable, kMonteCarlo, kErrorSweep, kPerturbationSweep,
-                    kDesignFamily, kSizeScan, kContinuousControl,
-                    kImpulseMaintenance };
-  enum class SweepQuantity { kX0, kYDot0, kTheta0 };
-  enum class Velocity { kEnergyMatched, kHill, kGiven };
-  enum class Deformation { kAuto, kCentreDrift, kRevolutionSize };
-  Mode mode = Mode::kPassive;
-  // Target (perigee altitude above S1's R_E = 6371 km).
-  double perigee_altitude_km = 500;
-  double eccentricity = 0;
-  double inclination_deg = 51.6;
-  double raan_deg = 0;
-  double arg_perigee_deg = 0;
-  double arg_latitude_deg = 0;
-  std::optional<int> critical_argument;  // 1..4: theta_0 = theta_0*_k of (2.12)
-  std::vector<double> initial_position_m;  // default (5000, 0, 0)
-  Velocity velocity = Velocity::kEnergyMatched;
-  std::vector<double> initial_velocity_m_s;  // kGiven
-  double z_velocity_m_s = 0;
-  bool j2 = true;
-  bool moon = false;
-  std::string epoch_utc;  // default kS1MoonEpochUtc
-  std::optional<double> step_s;
-  std::optional<double> threshold;
-  Deformation deformation = Deformation::kAuto;
-  double scan_start_deg = 0, scan_step_deg = 5;
-  std::optional<double> scan_end_deg;  // default 360 - step: the full circle without repeating 0
-  bool scan_with_and_without_moon = false;
-  std::vector<double> table_x0_m, table_perigee_altitudes_km, table_eccentricities;
-  struct Cycle {
-    std::string label;
-    std::vector<double> sigma_position_m, sigma_velocity_m_s;  // 1 or 3 values (or none: 0)
-    double r_position_position = 0, r_position_velocity = 0;
-    double sigma_theta0_deg = 0;
+  // The target's orbit (perigee altitude above S1's R_E = 6371 km).
+  struct Target {
+    double perigee_altitude_km = 500;
+    double eccentricity = 0;
+    double inclination_deg = 51.6;
+    double raan_deg = 0;
+    double arg_perigee_deg = 0;
+    double arg_latitude_deg = 0;
+    std::optional<int> critical_argument;  // 1..4: theta_0 = theta_0*_k of (2.12)
   };
-  std::vector<Cycle> cycles;
-  int runs = 1000;
-  int first_run = 0;        // trial indices first_run .. first_run + runs - 1
-  bool run_to_cap = false;  // propagate every trial to the cap even after t*
-  std::uint64_t seed = 0;   // the job's
-  SweepQuantity sweep_quantity = SweepQuantity::kX0;
-  std::vector<double> sweep_errors;  // m, m/s or deg
-  // kPerturbationSweep: circular targets at these altitudes; J2 for nominal trajectories from
-  // (x0, 0, 0) for each sweep_x0_m; the Moon and drag from initial_position_m; drag for each
-  // ballistic-coefficient difference Δσ with the density given per altitude, or (empty) the
-  // engine's static exponential atmosphere at that altitude.
-  std::vector<double> sweep_altitudes_km, sweep_x0_m, ballistic_differences_m2_kg, drag_density_kg_m3;
-  // kDesignFamily, kSizeScan: starts as (x, y, z) triples in m (empty: initial_position_m);
-  // kDesignFamily also crosses them with these (empty: the target's own value).
-  std::vector<double> positions_m, family_eccentricities, family_arg_latitudes_deg;
-  // kContinuousControl: each case resolved (the job's control with the case's fields over it).
+  // The inspector's start in the target's orbital frame.
+  struct Start {
+    enum class Velocity { kEnergyMatched, kHill, kGiven };
+    std::vector<double> position_m;  // rho_0, default (5000, 0, 0)
+    Velocity velocity = Velocity::kEnergyMatched;
+    std::vector<double> velocity_m_s;  // kGiven
+    double z_velocity_m_s = 0;         // z_0' of the designed velocities
+  };
+  // How flights are propagated and when (1.5) breaks.
+  struct Flight {
+    enum class Deformation { kAuto, kCentreDrift, kRevolutionSize };
+    bool j2 = true;
+    bool moon = false;
+    std::string epoch_utc;  // default kS1MoonEpochUtc
+    std::optional<double> step_s;
+    std::optional<double> threshold;
+    Deformation deformation = Deformation::kAuto;
+  };
+  // theta_0 from start_deg to last_deg() (inclusive) by step_deg.
+  struct ScanRange {
+    double start_deg = 0, step_deg = 5;
+    std::optional<double> end_deg;  // default 360 - step: the full circle without repeating 0
+    double last_deg() const { return end_deg.value_or(360.0 - step_deg); }
+    int points() const { return static_cast<int>(std::floor((last_deg() - start_deg) / step_deg + 1e-9)) + 1; }
+  };
+
+  struct Design {};
+  struct Passive {};
+  struct ThetaScan : ScanRange {
+    bool with_and_without_moon = false;
+  };
+  // The target at perigee, rho_0 = (x0, 0, 0), every combination of the lists.
+  struct DesignTable {
+    std::vector<double> x0_m, perigee_altitudes_km, eccentricities;
+  };
+  struct MonteCarlo {
+    struct Cycle {
+      std::string label;
+      std::vector<double> sigma_position_m, sigma_velocity_m_s;  // 1 or 3 values (or none: 0)
+      double r_position_position = 0, r_position_velocity = 0;
+      double sigma_theta0_deg = 0;
+    };
+    std::vector<Cycle> cycles;
+    int runs = 1000;
+    int first_run = 0;        // trial indices first_run .. first_run + runs - 1
+    bool run_to_cap = false;  // propagate every trial to the cap even after t*
+  };
+  struct ErrorSweep {
+    enum class Quantity { kX0, kYDot0, kTheta0 };
+    Quantity quantity = Quantity::kX0;
+    std::vector<double> errors;  // m, m/s or deg
+  };
+  // Circular targets at these altitudes; J2 for nominal trajectories from (x0, 0, 0) for each
+  // x0_m; the Moon and drag from the start; drag for each ballistic-coefficient difference Δσ
+  // with the density given per altitude, or (empty) the engine's static exponential atmosphere.
+  struct PerturbationSweep {
+    std::vector<double> altitudes_km, x0_m, ballistic_differences_m2_kg, drag_density_kg_m3;
+  };
+  // Starts as (x, y, z) triples in m (empty: the start's position), crossed with these lists
+  // (empty: the target's own value).
+  struct DesignFamily {
+    std::vector<double> positions_m, eccentricities, arg_latitudes_deg;
+  };
+  struct SizeScan : ScanRange {
+    std::vector<double> positions_m;  // starts as triples (empty: the start's position)
+  };
+  // Continuous control: each case resolved (the job's control with the case's fields over it).
   struct Control {
     relative::ControlLaw law = relative::ControlLaw::kLqr;
     relative::ControlChannels channels = relative::ControlChannels::kBoth;
@@ -105,8 +135,10 @@ struct InspectionScenarioInput {
     Control control;
     std::optional<double> perigee_altitude_km, x0_m;
   };
-  std::vector<ControlCase> control_cases;
-  // kImpulseMaintenance: each case resolved like the control cases.
+  struct ContinuousControl {
+    std::vector<ControlCase> cases;
+  };
+  // Impulse maintenance: each case resolved like the control cases.
   struct Maintenance {
     relative::CorrectionPoints points = relative::CorrectionPoints::kCriticalArguments;
     std::optional<int> point;  // 1..4 (theta_0*) or 1..2 (A/B, C/D)
@@ -131,7 +163,17 @@ struct InspectionScenarioInput {
     // zenith impulses of 3π|offset| hold (a stated drift for Table 3.4, see the preset).
     double along_track_velocity_offset_m_s = 0;
   };
-  std::vector<MaintenanceCase> maintenance_cases;
+  struct ImpulseMaintenance {
+    std::vector<MaintenanceCase> cases;
+  };
+
+  using Mode = std::variant<Passive, Design, ThetaScan, DesignTable, MonteCarlo, ErrorSweep, PerturbationSweep, DesignFamily,
+                            SizeScan, ContinuousControl, ImpulseMaintenance>;
+  Target target;
+  Start start;
+  Flight flight;
+  Mode mode;                // default: passive flight
+  std::uint64_t seed = 0;   // the job's (Monte Carlo, navigation and mission errors)
 };
 
 inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";

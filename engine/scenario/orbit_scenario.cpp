@@ -1,6 +1,5 @@
 #include "engine/scenario/orbit_scenario.h"
 
-#include <array>
 #include <limits>
 #include <cmath>
 #include <sstream>
@@ -14,6 +13,7 @@
 #include "engine/core/time.h"
 #include "engine/environment/spherical_harmonics.h"
 #include "engine/orbit/force_model.h"
+#include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario {
 
@@ -120,6 +120,26 @@ void validate_size(const OrbitScenarioInput& in, std::vector<FieldError>& errors
   size_ok = true;
 }
 
+// Each setting's range, written once.
+constexpr Interval kStep_s{0, kMaxStep_s, true, false};
+constexpr Interval kRelTolerance{1e-14, 1e-6};
+constexpr Interval kCdAreaOverMass_m2_kg{0, 1, true, false};
+constexpr Interval kSolarFlux_sfu{50, 400};  // F10.7 and its 81-day mean, as GOST 25645.166 tabulates
+constexpr Interval kAp_nT{0, 400};
+
+void validate_drag(const OrbitScenarioInput& in, const DragInput& d, bool size_ok, std::vector<FieldError>& errors) {
+  require_in(errors, "orbit.drag.cd_area_over_mass_m2_kg", d.cd_area_over_mass_m2_kg, kCdAreaOverMass_m2_kg, "m^2/kg");
+  require_in(errors, "orbit.drag.f10_7_sfu", d.f10_7_sfu, kSolarFlux_sfu, "sfu");
+  require_in(errors, "orbit.drag.f81_sfu", d.f81_sfu, kSolarFlux_sfu, "sfu");
+  require_in(errors, "orbit.drag.ap", d.ap, kAp_nT, "nT");
+  if (size_ok && d.atmosphere == environment::AtmosphereKind::kGost2004) {
+    const SizeSI size = orbit_size(in);
+    const double perigee_km = (size.a_m * (1 - size.e) - constants::kEarthEquatorialRadius_m) / kKm;
+    require(errors, "orbit.drag", perigee_km >= environment::GostAtmosphere::kMinHeight_km,
+            "the GOST atmosphere starts at 120 km; this perigee is at " + describe(perigee_km) + " km");
+  }
+}
+
 time::JulianDate epoch_of(const OrbitScenarioInput& in) {
   return time::julian_date(time::parse_iso8601(in.epoch_utc.empty() ? kDefaultEpochUtc : in.epoch_utc));
 }
@@ -147,10 +167,6 @@ orbit::ForceModelSettings force_model_settings(const OrbitScenarioInput& in) {
   return s;
 }
 
-namespace {
-
-}  // namespace
-
 std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& in,
                                                 const JobTiming& timing,
                                                 const JobLimits& limits) {
@@ -158,26 +174,17 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& in,
   validate_timing(timing, limits, errors);
   bool size_ok = false;
   validate_size(in, errors, size_ok);
-  if (!finite(in.inclination_deg) || in.inclination_deg < 0 || in.inclination_deg > 180) {
-    errors.push_back({"orbit.inclination_deg", "must be in [0, 180] deg"});
-  }
-  const std::array<std::pair<const char*, double>, 3> angles = {
-      {{"orbit.raan_deg", in.raan_deg},
-       {"orbit.arg_perigee_deg", in.arg_perigee_deg},
-       {"orbit.initial_arg_latitude_deg", in.initial_arg_latitude_deg}}};
-  for (const auto& [path, value] : angles) {
-    if (!finite(value)) errors.push_back({path, "must be a finite angle in degrees"});
-  }
+  require_in(errors, "orbit.inclination_deg", in.inclination_deg, ranges::kInclination_deg, "deg");
+  require_angle(errors, "orbit.raan_deg", in.raan_deg);
+  require_angle(errors, "orbit.arg_perigee_deg", in.arg_perigee_deg);
+  require_angle(errors, "orbit.initial_arg_latitude_deg", in.initial_arg_latitude_deg);
   if (in.step_s) {
-    if (!finite(*in.step_s) || *in.step_s <= 0 || *in.step_s > kMaxStep_s) {
-      errors.push_back({"orbit.step_s", "must be in (0, " + describe(kMaxStep_s) + "] s"});
-    } else if (size_ok) {
+    require_in(errors, "orbit.step_s", *in.step_s, kStep_s, "s");
+    if (size_ok && kStep_s.contains(*in.step_s)) {
       const SizeSI size = orbit_size(in);
       const double period = 2 * kPi * std::sqrt(std::pow(size.a_m, 3) / constants::kEarthMu_m3_s2);
-      if (*in.step_s > period / kMinStepsPerRevolution) {
-        errors.push_back({"orbit.step_s", "too large: RK4 needs at least 20 steps per "
-                                          "revolution (period " + describe(period) + " s)"});
-      }
+      require(errors, "orbit.step_s", *in.step_s <= period / kMinStepsPerRevolution,
+              "too large: RK4 needs at least 20 steps per revolution (period " + describe(period) + " s)");
     }
   }
   if (in.gravity == OrbitGravity::kSphericalHarmonics) {
@@ -200,44 +207,12 @@ std::vector<FieldError> validate_orbit_scenario(const OrbitScenarioInput& in,
   if (in.rel_tolerance) {
     if (!in.adaptive) {
       errors.push_back({"orbit.rel_tolerance", "applies only with integrator INTEGRATOR_RKF78"});
-    } else if (!finite(*in.rel_tolerance) || *in.rel_tolerance < 1e-14 || *in.rel_tolerance > 1e-6) {
-      errors.push_back({"orbit.rel_tolerance", "must be in [1e-14, 1e-6]"});
+    } else {
+      require_in(errors, "orbit.rel_tolerance", *in.rel_tolerance, kRelTolerance);
     }
   }
-  if (in.drag) {
-    const DragInput& d = *in.drag;
-    if (!finite(d.cd_area_over_mass_m2_kg) || d.cd_area_over_mass_m2_kg <= 0 ||
-        d.cd_area_over_mass_m2_kg > 1) {
-      errors.push_back({"orbit.drag.cd_area_over_mass_m2_kg", "must be in (0, 1] m^2/kg"});
-    }
-    if (!finite(d.f10_7_sfu) || d.f10_7_sfu < 50 || d.f10_7_sfu > 400) {
-      errors.push_back({"orbit.drag.f10_7_sfu", "must be in [50, 400] sfu"});
-    }
-    if (!finite(d.f81_sfu) || d.f81_sfu < 50 || d.f81_sfu > 400) {
-      errors.push_back({"orbit.drag.f81_sfu", "must be in [50, 400] sfu"});
-    }
-    if (!finite(d.ap) || d.ap < 0 || d.ap > 400) {
-      errors.push_back({"orbit.drag.ap", "must be in [0, 400] nT"});
-    }
-    if (size_ok && d.atmosphere == environment::AtmosphereKind::kGost2004) {
-      const SizeSI size = orbit_size(in);
-      const double perigee_km = (size.a_m * (1 - size.e) - constants::kEarthEquatorialRadius_m) / kKm;
-      if (perigee_km < environment::GostAtmosphere::kMinHeight_km) {
-        errors.push_back({"orbit.drag", "the GOST atmosphere starts at 120 km; this perigee is at " +
-                                            describe(perigee_km) + " km"});
-      }
-    }
-  }
-  if (!in.epoch_utc.empty()) {
-    try {
-      const auto date = time::parse_iso8601(in.epoch_utc);
-      if (date.year < 1972 || date.year > 2199) {
-        errors.push_back({"orbit.epoch_utc", "must lie between 1972 (UTC leap seconds) and 2199"});
-      }
-    } catch (const std::invalid_argument& e) {
-      errors.push_back({"orbit.epoch_utc", e.what()});
-    }
-  }
+  if (in.drag) validate_drag(in, *in.drag, size_ok, errors);
+  require_epoch_utc(errors, "orbit.epoch_utc", in.epoch_utc);
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
   if (finite(timing.duration_s) && timing.duration_s > 0 && step > 0 &&
       timing.duration_s / step > limits.max_integration_steps) {

@@ -7,6 +7,7 @@
 #include <limits>
 #include <functional>
 #include <span>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,9 @@ struct SummaryMetric {
   std::string group = {};
   std::string quantity = {};
   std::string value_name = {};  // an enumeration's value by name (e.g. how a mission ended)
+  // An element of a list of like metrics: the list's name and the element's position.
+  std::string series = {};
+  std::optional<int> index = {};
 };
 
 // Marks columns or metrics [first, end) as the group's: name = quantity + "_" + group.

@@ -34,6 +34,9 @@ JsonError first_schema_error(const nlohmann::json& value, const Descriptor* d,
   for (const auto& [key, item] : value.items()) {
     const FieldDescriptor* f = find_field(d, key);
     const std::string here = join(path, key);
+    if (!f && d->IsReservedName(key)) {
+      return {here, "no longer a field here: the API moved it (README, API changelog; `orbitlab upgrade-spec` rewrites a spec)"};
+    }
     if (!f) return {here, "unknown field"};
     if (item.is_null()) continue;
     if (f->is_repeated() && !f->is_map()) {

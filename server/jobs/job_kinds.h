@@ -5,10 +5,12 @@
 // Adding a kind = the proto's oneof member, the engine scenario, kinds/<kind>_kind.cpp, and
 // one line in job_kinds.cpp.
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "engine/scenario/run.h"
+#include "engine/scenario/units.h"
 #include "orbitlab/v1/orbitlab.pb.h"
 
 namespace orbitlab::server {
@@ -22,6 +24,9 @@ struct JobKind {
   scenario::RunOutcome (*run)(const v1::JobSpec& spec, scenario::SampleSink& sink, scenario::RunControl& control);
   // The text exports beyond json/csv/protobuf that this spec's result offers ("oem", "aem").
   std::vector<std::string> (*exports)(const v1::JobSpec& spec);
+  // A validated spec's independent units (units.h), which `run` runs in process; nullptr (or a
+  // null function) when the job runs as one stream. The seam a distributed run uses.
+  std::unique_ptr<scenario::UnitPlan> (*plan)(const v1::JobSpec& spec) = nullptr;
 };
 
 const std::vector<JobKind>& job_kinds();

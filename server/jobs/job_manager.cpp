@@ -450,6 +450,8 @@ void JobManager::run_job(const std::string& id) {
       metric->set_group(m.group);
       metric->set_quantity(m.quantity);
       metric->set_value_name(m.value_name);
+      metric->set_series(m.series);
+      if (m.index) metric->set_index(static_cast<std::uint32_t>(*m.index));
     }
   } else if (running->cancel_requested) {
     job.set_state(v1::JOB_STATE_CANCELLED);

@@ -1,6 +1,10 @@
 #include "server/jobs/scenario_runner.h"
 
+#include <optional>
 #include <stdexcept>
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/unknown_field_set.h>
 
 #include "server/jobs/job_kinds.h"
 
@@ -9,6 +13,43 @@ namespace orbitlab::server {
 namespace {
 constexpr std::size_t kMaxNameLength = 200;
 constexpr std::size_t kMaxDescriptionLength = 4000;
+
+using google::protobuf::FieldDescriptor;
+using google::protobuf::Message;
+
+// A field number this server's proto does not have: over gRPC it would otherwise be dropped
+// silently (a client built from another version of orbitlab.proto), and a spec would run as
+// something else than was meant. JSON requests never get here with one (json_mapping refuses).
+std::optional<scenario::FieldError> first_unknown_field(const Message& m, const std::string& path) {
+  const auto& unknown = m.GetReflection()->GetUnknownFields(m);
+  if (!unknown.empty()) {
+    const int number = unknown.field(0).number();
+    const std::string where = path.empty() ? "spec" : path;
+    if (m.GetDescriptor()->IsReservedNumber(number)) {
+      return scenario::FieldError{where, "field " + std::to_string(number) +
+                                             " is no longer part of the API (README, API changelog): "
+                                             "regenerate the client from today's orbitlab.proto"};
+    }
+    return scenario::FieldError{where, "field " + std::to_string(number) +
+                                           " is not known to this server: was the client built from another orbitlab.proto?"};
+  }
+  std::vector<const FieldDescriptor*> fields;
+  m.GetReflection()->ListFields(m, &fields);
+  for (const FieldDescriptor* f : fields) {
+    if (f->cpp_type() != FieldDescriptor::CPPTYPE_MESSAGE) continue;
+    const std::string here = path.empty() ? f->name() : path + "." + f->name();
+    if (f->is_repeated()) {
+      for (int k = 0; k < m.GetReflection()->FieldSize(m, f); ++k) {
+        auto found = first_unknown_field(m.GetReflection()->GetRepeatedMessage(m, f, k), here + "[" + std::to_string(k) + "]");
+        if (found) return found;
+      }
+    } else if (auto found = first_unknown_field(m.GetReflection()->GetMessage(m, f), here)) {
+      return found;
+    }
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::string scenario_kind(const v1::JobSpec& spec) {
@@ -18,6 +59,7 @@ std::string scenario_kind(const v1::JobSpec& spec) {
 
 std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec, const scenario::JobLimits& limits) {
   std::vector<scenario::FieldError> errors;
+  if (auto unknown = first_unknown_field(spec, "")) return {*unknown};
   if (spec.name().size() > kMaxNameLength) {
     errors.push_back({"name", "longer than " + std::to_string(kMaxNameLength) + " characters"});
   }

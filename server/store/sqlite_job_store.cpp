@@ -3,14 +3,19 @@
 #include <sqlite3.h>
 
 #include <string>
+#include <utility>
+#include <vector>
+
+#include "server/store/schema_migration.h"
 
 namespace orbitlab::server {
 
 namespace {
 
 // 1: jobs and whole results; 2: + result_chunks (samples streamed while a job runs); 3: + the
-// jobs' tenant. Older stores are upgraded in place: version-1 results hold their samples inline.
-constexpr int kSchemaVersion = 3;
+// jobs' tenant; 4: inspection specs in the per-mode layout (schema_migration.h). Older stores
+// are upgraded in place, in one transaction: version-1 results hold their samples inline.
+constexpr int kSchemaVersion = 4;
 
 // RAII prepared statement with typed binds; every failure becomes a StoreError.
 class Statement {
@@ -133,11 +138,12 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
     Statement version(db_, "SELECT value FROM meta WHERE key = 'schema_version'");
     if (version.step()) {
       const std::string stored = version.column_blob(0);
-      if (stored == "1" || stored == "2") {
+      if (stored == "1" || stored == "2" || stored == "3") {
+        Transaction tx(db_);
         // 1 -> 2 added result_chunks (created above); 2 -> 3 the jobs' tenant, which jobs
         // stored before tokens existed do not have: they are the anonymous tenant's.
-        Transaction tx(db_);
-        exec("ALTER TABLE jobs ADD COLUMN tenant TEXT NOT NULL DEFAULT ''");
+        if (stored != "3") exec("ALTER TABLE jobs ADD COLUMN tenant TEXT NOT NULL DEFAULT ''");
+        upgrade_jobs_to_schema4();
         Statement(db_, "UPDATE meta SET value = ? WHERE key = 'schema_version'")
             .bind(1, std::to_string(kSchemaVersion))
             .run();
@@ -156,6 +162,23 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
     sqlite3_close(db_);
     db_ = nullptr;
     throw StoreError("job store " + file.string() + " is not usable: " + e.what());
+  }
+}
+
+// 3 -> 4: every job re-encoded (results did not change shape). Runs inside the caller's
+// transaction, so a crash midway leaves the store at schema 3, to be migrated again.
+void SqliteJobStore::upgrade_jobs_to_schema4() {
+  std::vector<std::pair<std::string, std::string>> changed;
+  {
+    Statement jobs(db_, "SELECT id, job FROM jobs");
+    while (jobs.step()) {
+      const std::string bytes = jobs.column_blob(1);
+      std::string upgraded = upgrade_job_to_schema4(bytes);
+      if (upgraded != bytes) changed.emplace_back(jobs.column_blob(0), std::move(upgraded));
+    }
+  }
+  for (const auto& [id, bytes] : changed) {
+    Statement(db_, "UPDATE jobs SET job = ? WHERE id = ?").bind_blob(1, bytes).bind(2, id).run();
   }
 }
 

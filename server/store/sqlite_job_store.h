@@ -43,6 +43,7 @@ class SqliteJobStore final : public JobStore {
 
  private:
   void exec(const char* sql);
+  void upgrade_jobs_to_schema4();
   void update_job_locked(const v1::Job& job);
   std::optional<v1::Result> get_result_header_locked(const std::string& id);
   std::vector<v1::Sample> read_samples_locked(const std::string& id, std::int64_t from,

@@ -26,9 +26,10 @@ def main() -> int:
 
     spec = example("s1-mc-circular-a10km")
     spec.update(name="bench", duration_s=30 * 86400)
-    spec["inspection"].update(runs=args.runs, run_to_cap=True, cycles=[spec["inspection"]["cycles"][0]])
+    trials = spec["inspection"]["monte_carlo"]
+    trials.update(runs=args.runs, run_to_cap=True, cycles=[trials["cycles"][0]])
     if args.step:
-        spec["inspection"]["step_s"] = args.step
+        spec["inspection"].setdefault("flight", {})["step_s"] = args.step
     server = OrbitlabServer("--workers", str(args.workers)).start()
     try:
         start = time.monotonic()
@@ -47,7 +48,7 @@ def main() -> int:
         checked = 0
         for j in sorted({0, args.runs // 3, args.runs - 1}):
             single = json.loads(json.dumps(spec))
-            single["inspection"].update(runs=1, first_run=j)
+            single["inspection"]["monte_carlo"].update(runs=1, first_run=j)
             one = server.submit(single)
             assert server.wait(one["id"], timeout_s=600)["state"] == "JOB_STATE_SUCCEEDED"
             _, _, r = server.request("GET", f"/v1/jobs/{one['id']}/result")

@@ -6,7 +6,8 @@
 // in tests/e2e/artifacts/ (or $ORBITLAB_ARTIFACTS).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { mkdirSync, mkdtempSync, writeFileSync } from 'node:fs';
+import { copyFileSync, mkdirSync, mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
+import { execFileSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
 import { tmpdir } from 'node:os';
 import { join, dirname } from 'node:path';
@@ -200,7 +201,7 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-fig-2-14.png'), fullPage: true });
 
   // Monte Carlo: the histogram and F(t*) of both cycles, fed as trials finish (200 here).
-  await submitPreset(page, 's1-mc-circular-a10km', (spec) => { spec.inspection.runs = 200; });
+  await submitPreset(page, 's1-mc-circular-a10km', (spec) => { spec.inspection.monte_carlo.runs = 200; });
   await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
   await page.waitForFunction(() => document.querySelector('[data-testid=mc-histogram]').dataset.trials === '200');
   assert.match(await page.textContent('#mc-legend'), /position \(200 trials\).*velocity \(200 trials\)/);
@@ -263,6 +264,33 @@ test('chapter-3 and chapter-4 jobs show their cases side by side and the thesis-
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-table-3-1.png'), fullPage: true });
   assert.deepEqual(page.errors, []);
   await page.close();
+});
+
+// A store written before results said their structure (tests/data/store-schema3, with the
+// structure fields cleared from its results as they were then): the case jobs still pivot by
+// case, decoded from the spec's labels and the names.
+test('case results stored before they carried groups still show their cases side by side', async () => {
+  const fixture = join(here, '..', 'data', 'store-schema3');
+  const jobs = JSON.parse(readFileSync(join(fixture, 'jobs.json'), 'utf8'));
+  const dataDir = mkdtempSync(join(tmpdir(), 'orbitlab-e2e-old-'));
+  copyFileSync(join(fixture, 'orbitlab.db'), join(dataDir, 'orbitlab.db'));
+  execFileSync('/usr/bin/python3', [join(here, '..', 'support', 'strip_result_structure.py'), join(dataDir, 'orbitlab.db')]);
+  const old = await startServer({ dataDir });
+  const page = await newPage();
+  try {
+    const result = await (await fetch(`${old.url}/v1/jobs/${jobs.continuous_control.id}/result`)).json();
+    assert.ok(result.columns.every((c) => !c.group), 'the result is stored without groups');
+    await page.goto(`${old.url}/#/jobs/${jobs.continuous_control.id}`);
+    const table = page.locator('[data-testid=case-table]');
+    await table.waitFor({ state: 'visible' });
+    assert.match(await table.locator('tr').first().textContent(), /tk1.*tk2.*tk3/s);
+    assert.match(await table.locator('tr', { hasText: 'delta_v' }).first().textContent(), /m\/s/);
+    assert.equal(await page.locator('[data-testid=plots] .plot[data-column=dx_tk1]').count(), 1);
+    assert.deepEqual(page.errors, []);
+  } finally {
+    await page.close();
+    await old.stop();
+  }
 });
 
 test('an invalid spec shows the field errors inline and submits nothing', async () => {

@@ -47,8 +47,10 @@ void shorten(v1::JobSpec& spec) {
   }
   if (!spec.has_inspection()) return;
   auto& in = *spec.mutable_inspection();
-  const bool trials = in.mode() == v1::InspectionScenario::MODE_MONTE_CARLO;
-  if (trials || in.has_runs()) in.set_runs(std::min(in.has_runs() ? in.runs() : 1000u, kMaxTrials));
+  if (in.has_monte_carlo()) {
+    auto& mc = *in.mutable_monte_carlo();
+    mc.set_runs(std::min(mc.has_runs() ? mc.runs() : 1000u, kMaxTrials));
+  }
   auto cap_control = [](v1::InspectionScenario::ContinuousControl& c) {
     if (c.has_navigation_runs()) c.set_navigation_runs(std::min(c.navigation_runs(), kMaxNavigationRuns));
     if (c.has_resolve_interval_s()) c.set_resolve_interval_s(std::max(c.resolve_interval_s(), kMinResolveInterval_s));
@@ -56,13 +58,19 @@ void shorten(v1::JobSpec& spec) {
   auto cap_missions = [](v1::InspectionScenario::Maintenance& m) {
     if (m.has_runs()) m.set_runs(std::min(m.runs(), kMaxMaintenanceRuns));
   };
-  if (in.has_control()) cap_control(*in.mutable_control());
-  for (auto& c : *in.mutable_control_cases()) {
-    if (c.has_control()) cap_control(*c.mutable_control());
+  if (in.has_continuous_control()) {
+    auto& campaign = *in.mutable_continuous_control();
+    if (campaign.has_control()) cap_control(*campaign.mutable_control());
+    for (auto& c : *campaign.mutable_cases()) {
+      if (c.has_control()) cap_control(*c.mutable_control());
+    }
   }
-  if (in.has_maintenance()) cap_missions(*in.mutable_maintenance());
-  for (auto& c : *in.mutable_maintenance_cases()) {
-    if (c.has_maintenance()) cap_missions(*c.mutable_maintenance());
+  if (in.has_impulse_maintenance()) {
+    auto& campaign = *in.mutable_impulse_maintenance();
+    if (campaign.has_maintenance()) cap_missions(*campaign.mutable_maintenance());
+    for (auto& c : *campaign.mutable_cases()) {
+      if (c.has_maintenance()) cap_missions(*c.mutable_maintenance());
+    }
   }
 }
 
@@ -83,7 +91,8 @@ class RecordingSink final : public scenario::SampleSink {
     out_ << "status " << (outcome.status == scenario::RunStatus::kCompleted ? "completed" : "cancelled") << '\n';
     for (const auto& m : outcome.summary) {
       out_ << "metric " << m.name << " [" << m.unit << "] " << bits(m.value) << structure(m.group, m.quantity)
-           << (m.value_name.empty() ? "" : " = " + m.value_name) << '\n';
+           << (m.value_name.empty() ? "" : " = " + m.value_name)
+           << (m.index ? " series " + m.series + " index " + std::to_string(*m.index) : "") << '\n';
     }
   }
   std::string text() const { return out_.str(); }

@@ -142,12 +142,13 @@ class GrpcClientTest(unittest.TestCase):
         # The Monte Carlo presets run 1000 trials per cycle (up to half a minute on HEO); here 60.
         # So do Tables 4.10/4.11's flights with navigation errors; here 50.
         for name, p in presets.items():
-            if p.spec.inspection.mode == pb.InspectionScenario.MODE_MONTE_CARLO:
-                p.spec.inspection.runs = 60
-            if p.spec.inspection.control.navigation_runs:
-                p.spec.inspection.control.navigation_runs = 50
-            if p.spec.inspection.maintenance.runs:  # fig 3.19's 1000 missions: here 10
-                p.spec.inspection.maintenance.runs = 10
+            inspection = p.spec.inspection
+            if inspection.HasField("monte_carlo"):
+                inspection.monte_carlo.runs = 60
+            if inspection.continuous_control.control.navigation_runs:
+                inspection.continuous_control.control.navigation_runs = 50
+            if inspection.impulse_maintenance.maintenance.runs:  # fig 3.19's 1000 missions: here 10
+                inspection.impulse_maintenance.maintenance.runs = 10
         jobs = {name: self.client.submit(p.spec) for name, p in presets.items()}
         again = self.client.submit(presets["s1-mc-gto"].spec)  # the same seed
         results = {}

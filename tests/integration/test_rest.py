@@ -93,10 +93,8 @@ class RestGatewayTest(unittest.TestCase):
             # paper's 8 and 140 days, hundreds or thousands of passive flights): accepted, then
             # cancelled at once so that they do not hold the workers; the validation suite and
             # the client's preset tests check their physics.
-            if "attitude" in spec or spec.get("inspection", {}).get("mode") in ("MODE_THETA_SCAN", "MODE_MONTE_CARLO",
-                                                                                      "MODE_PERTURBATION_SWEEP",
-                                                                                      "MODE_CONTINUOUS_CONTROL",
-                                                                                      "MODE_IMPULSE_MAINTENANCE"):
+            long_modes = {"theta_scan", "monte_carlo", "perturbation_sweep", "continuous_control", "impulse_maintenance"}
+            if "attitude" in spec or long_modes & set(spec.get("inspection", {})):
                 s.request("POST", f"/v1/jobs/{body['id']}:cancel")
                 long_runs.append(body["id"])
                 continue
@@ -175,7 +173,7 @@ class RestGatewayTest(unittest.TestCase):
         status, _, preset = s.request("GET", "/v1/presets/s1-table-3-4")
         self.assertEqual(status, 200)
         self.assertEqual(preset["name"], "s1-table-3-4")
-        self.assertEqual(preset["spec"]["inspection"]["mode"], "MODE_IMPULSE_MAINTENANCE")
+        self.assertIn("impulse_maintenance", preset["spec"]["inspection"])
         for name in ("no-such-preset", "..%2F..%2Fetc%2Fpasswd", "%C3%A9t%C3%A9", "x" * 300):
             with self.subTest(name=name[:20]):
                 status, _, error = s.request("GET", f"/v1/presets/{name}")
@@ -258,7 +256,7 @@ class RestGatewayTest(unittest.TestCase):
         self.assertEqual({k: events[0][1]["samples"]["abscissa"][k] for k in ("name", "unit")}, {"name": "x0", "unit": "m"})
 
         spec = example("s1-fig-2-14")
-        spec["inspection"].update(scan_start_deg=45, scan_end_deg=50, scan_step_deg=2.5)
+        spec["inspection"]["theta_scan"].update(start_deg=45, end_deg=50, step_deg=2.5)
         spec["duration_s"] = 10 * 86400
         scan = s.submit(spec)
         self.assertEqual(s.wait(scan["id"])["state"], "JOB_STATE_SUCCEEDED")
@@ -355,10 +353,10 @@ class BackpressureAndLimitsTest(unittest.TestCase):
         self.assertEqual(status, 400)
         self.assertIn("integration steps", error["error"]["message"])
         monte_carlo = example("s1-mc-circular-a10km")
-        monte_carlo["inspection"]["runs"] = 100001
+        monte_carlo["inspection"]["monte_carlo"]["runs"] = 100001
         status, _, error = self.server.request("POST", "/v1/jobs", monte_carlo)
         self.assertEqual(status, 400)
-        self.assertIn("inspection.runs", [f["path"] for f in error["error"]["fields"]])
+        self.assertIn("inspection.monte_carlo.runs", [f["path"] for f in error["error"]["fields"]])
 
     def test_duration_above_the_server_limit_is_refused(self):
         spec = example("orbit-leo-j2-1day")

@@ -5,9 +5,11 @@ import { mkdtempSync, readFileSync, existsSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 
-export async function startServer({ binary = process.env.ORBITLAB_SERVER, args = [] } = {}) {
+// `dataDir`: start on a prepared directory (a store to open) instead of a fresh one; it is
+// removed on stop all the same.
+export async function startServer({ binary = process.env.ORBITLAB_SERVER, args = [], dataDir } = {}) {
   if (!binary) throw new Error('ORBITLAB_SERVER must name the orbitlab-server binary');
-  const dataDir = mkdtempSync(join(tmpdir(), 'orbitlab-e2e-'));
+  dataDir ??= mkdtempSync(join(tmpdir(), 'orbitlab-e2e-'));
   const child = spawn(binary, ['--http-listen', '127.0.0.1:0', '--grpc-listen', '127.0.0.1:0',
     '--data-dir', dataDir, ...args], { stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';

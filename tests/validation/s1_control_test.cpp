@@ -211,8 +211,8 @@ TEST(S1Table414, NadirOnlyThrustersAt300Km) {
 TEST(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
   using In = scenario::InspectionScenarioInput;
   In in;
-  in.mode = In::Mode::kContinuousControl;
-  in.perigee_altitude_km = 400;
+  auto& campaign = in.mode.emplace<In::ContinuousControl>();
+  in.target.perigee_altitude_km = 400;
   in.seed = 410;
   for (int n : {5, 4}) {
     for (auto law : {ControlLaw::kLqr, ControlLaw::kSdre}) {
@@ -224,7 +224,7 @@ TEST(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
       c.control.density_kg_m3 = 6e-12;
       c.control.resolve_count = n;
       c.control.navigation_runs = 100;
-      in.control_cases.push_back(c);
+      campaign.cases.push_back(c);
     }
   }
   const scenario::JobTiming timing{0, 600};

@@ -124,15 +124,15 @@ TEST(S1Table33, OnMolniyaSomePointsKeepTheSizeCheaplyAndOthersLetItGrow) {
 TEST(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
   using In = scenario::InspectionScenarioInput;
   In in;
-  in.mode = In::Mode::kImpulseMaintenance;
-  in.critical_argument = 3;  // 227.5 deg
+  auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
+  in.target.critical_argument = 3;  // 227.5 deg
   in.seed = 319;
   In::MaintenanceCase c;
   c.maintenance.max_impulses = 100000;
   c.maintenance.budget_m_s = 50;
   c.maintenance.region_trigger = true;
   c.maintenance.runs = 8;
-  in.maintenance_cases = {c};
+  campaign.cases = {c};
   const scenario::JobTiming timing{200 * 86400.0, 86400};
   ASSERT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
   testing::ScenarioTable table;
@@ -152,8 +152,8 @@ TEST(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
 TEST(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
   using In = scenario::InspectionScenarioInput;
   In in;
-  in.mode = In::Mode::kImpulseMaintenance;
-  in.critical_argument = 3;
+  auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
+  in.target.critical_argument = 3;
   in.seed = 32;
   for (const auto& [label, points, point] : {std::tuple{"a", CorrectionPoints::kNominalCrossings, 1},
                                              {"b", CorrectionPoints::kNominalCrossings, 2},
@@ -166,7 +166,7 @@ TEST(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
     c.maintenance.max_impulses = 100000;
     c.maintenance.runs = 6;
     c.maintenance.sigma_impulse_m_s = 0;
-    in.maintenance_cases.push_back(c);
+    campaign.cases.push_back(c);
   }
   const scenario::JobTiming timing{30 * 86400.0, 86400};
   ASSERT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
@@ -190,8 +190,8 @@ TEST(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
 TEST(S1Table34, FixedZenithImpulsesAtPointDSlowHoldOrOvershootTheDrift) {
   using In = scenario::InspectionScenarioInput;
   In in;
-  in.mode = In::Mode::kImpulseMaintenance;
-  in.critical_argument = 3;  // 227.5 deg
+  auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
+  in.target.critical_argument = 3;  // 227.5 deg
   const double holding_dv = 0.3;
   for (const double drift_offset : {0.0, -holding_dv / (3 * constants::kPi)}) {
     for (const double dv : {0.2, 0.3, 0.4}) {
@@ -205,7 +205,7 @@ TEST(S1Table34, FixedZenithImpulsesAtPointDSlowHoldOrOvershootTheDrift) {
       c.maintenance.max_impulses = 100000;
       c.maintenance.budget_m_s = 50;
       c.maintenance.keep_out_m = 1000;
-      in.maintenance_cases.push_back(c);
+      campaign.cases.push_back(c);
     }
   }
   const scenario::JobTiming timing{70 * 86400.0, 3600};

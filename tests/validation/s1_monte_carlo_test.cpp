@@ -62,15 +62,16 @@ struct NoStop : scenario::RunControl {
 };
 
 scenario::InspectionScenarioInput mc(double x0_m, int runs, std::uint64_t seed) {
-  scenario::InspectionScenarioInput in;
-  in.mode = scenario::InspectionScenarioInput::Mode::kMonteCarlo;
-  in.critical_argument = 1;
-  in.initial_position_m = {x0_m, 0, 0};
-  in.runs = runs;
+  using In = scenario::InspectionScenarioInput;
+  In in;
+  in.target.critical_argument = 1;
+  in.start.position_m = {x0_m, 0, 0};
   in.seed = seed;
-  scenario::InspectionScenarioInput::Cycle position;
+  In::MonteCarlo::Cycle position;
   position.sigma_position_m = {10, 10, 0};
-  in.cycles = {position};
+  auto& monte_carlo = in.mode.emplace<In::MonteCarlo>();
+  monte_carlo.cycles = {position};
+  monte_carlo.runs = runs;
   return in;
 }
 

@@ -23,12 +23,12 @@ using testing::ScenarioTable;
 
 TEST(S1Figs212And213, DragDominatesLowJ2HighAndTheMoonHardlyMatters) {
   In in;
-  in.mode = In::Mode::kPerturbationSweep;
-  in.initial_position_m = {500, 0, 0};  // the thesis's a = 1 km ellipse
-  in.step_s = 20;                       // t* moves by < 3e-5 (relative) against 10 s
-  in.sweep_altitudes_km = {300, 500, 700, 1000};
-  in.sweep_x0_m = {500, 5000};
-  in.ballistic_differences_m2_kg = {0.003};
+  auto& perturbation_sweep = in.mode.emplace<In::PerturbationSweep>();
+  in.start.position_m = {500, 0, 0};  // the thesis's a = 1 km ellipse
+  in.flight.step_s = 20;                       // t* moves by < 3e-5 (relative) against 10 s
+  perturbation_sweep.altitudes_km = {300, 500, 700, 1000};
+  perturbation_sweep.x0_m = {500, 5000};
+  perturbation_sweep.ballistic_differences_m2_kg = {0.003};
   const JobTiming timing{70 * 86400.0, 0};
   ScenarioTable table;
   NeverStop control;

@@ -26,26 +26,26 @@ using testing::summary_value;
 
 In molniya() {
   In in;
-  in.perigee_altitude_km = 497;
-  in.eccentricity = 0.74;
-  in.inclination_deg = 63.4;
-  in.arg_perigee_deg = 270;
+  in.target.perigee_altitude_km = 497;
+  in.target.eccentricity = 0.74;
+  in.target.inclination_deg = 63.4;
+  in.target.arg_perigee_deg = 270;
   return in;
 }
 
 In gto() {
   In in;
-  in.perigee_altitude_km = 200;
-  in.eccentricity = 0.73;
-  in.inclination_deg = 51.6;
+  in.target.perigee_altitude_km = 200;
+  in.target.eccentricity = 0.73;
+  in.target.inclination_deg = 51.6;
   return in;
 }
 
 ScenarioTable size_scan(In in, bool on_x) {
-  in.mode = In::Mode::kSizeScan;
-  in.scan_step_deg = 5;
-  in.scan_end_deg = 355;
-  for (int k = 1; k <= 5; ++k) in.positions_m.insert(in.positions_m.end(), {on_x ? k * 1e3 : 0, on_x ? 0 : k * 1e3, 0});
+  auto& size_scan_mode = in.mode.emplace<In::SizeScan>();
+  size_scan_mode.step_deg = 5;
+  size_scan_mode.end_deg = 355;
+  for (int k = 1; k <= 5; ++k) size_scan_mode.positions_m.insert(size_scan_mode.positions_m.end(), {on_x ? k * 1e3 : 0, on_x ? 0 : k * 1e3, 0});
   EXPECT_TRUE(validate_inspection_scenario(in, {}, {}).empty());
   ScenarioTable table;
   NeverStop control;
@@ -98,12 +98,12 @@ TEST(S1Figs28To211, CharacteristicSizesAgainstTheta0OnMolniyaAndGto) {
 
 TEST(S1Figs21And25, CircularOrbitsGiveTheTwoToOneEllipseAndEccentricityStretchesIt) {
   In in;
-  in.mode = In::Mode::kDesignFamily;
-  in.perigee_altitude_km = 500;
-  in.inclination_deg = 45;
-  in.arg_perigee_deg = 10;
-  in.arg_latitude_deg = 20;
-  in.family_eccentricities = {0, 0.2, 0.4, 0.6};
+  auto& design_family = in.mode.emplace<In::DesignFamily>();
+  in.target.perigee_altitude_km = 500;
+  in.target.inclination_deg = 45;
+  in.target.arg_perigee_deg = 10;
+  in.target.arg_latitude_deg = 20;
+  design_family.eccentricities = {0, 0.2, 0.4, 0.6};
   const JobTiming timing{22500, 30};
   ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
   ScenarioTable table;
@@ -119,8 +119,7 @@ TEST(S1Figs21And25, CircularOrbitsGiveTheTwoToOneEllipseAndEccentricityStretches
   // Fig 2.5: (x0, y0) in-plane starts on the circular orbit: the ellipse's semi-minor axis b
   // (radial) and semi-major 2b through the start: x^2/b^2 + y^2/(4b^2) = 1.
   In fig25;
-  fig25.mode = In::Mode::kDesignFamily;
-  fig25.positions_m = {1000, 0, 0, 3000, 2000, 0, 5000, 4000, 0};
+  fig25.mode.emplace<In::DesignFamily>().positions_m = {1000, 0, 0, 3000, 2000, 0, 5000, 4000, 0};
   const JobTiming period{5680, 20};
   ScenarioTable shapes;
   const RunOutcome out = run_inspection_scenario(fig25, period, shapes, control);

@@ -1,9 +1,11 @@
-"""orbitlab command line: submit, watch, get, list, cancel, result, presets (over gRPC).
+"""orbitlab command line: submit, watch, get, list, cancel, result, presets (over gRPC), and
+upgrade-spec (offline).
 
     orbitlab submit clients/examples/orbit-leo-j2-1day.json --watch
     orbitlab submit orbit-leo-j2-1day          # a preset name works too
     orbitlab watch JOB_ID
     orbitlab result JOB_ID --format csv -o out.csv
+    orbitlab upgrade-spec old.json > new.json  # an inspection spec of the old flat layout
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import sys
 from google.protobuf import json_format
 
 from orbitlab_client.client import OrbitlabClient, OrbitlabError, state_name, to_dict
+from orbitlab_client.spec_upgrade import SpecUpgradeError, upgrade_spec
 
 
 def _target(args) -> str:
@@ -69,6 +72,20 @@ def _watch(client: OrbitlabClient, job_id: str, quiet: bool = False):
     return final
 
 
+def _upgrade_spec(source: str) -> int:
+    try:
+        if source == "-":
+            spec = json.load(sys.stdin)
+        else:
+            with open(source, encoding="utf-8") as f:
+                spec = json.load(f)
+        print(json.dumps(upgrade_spec(spec), indent=2, ensure_ascii=False))
+    except (OSError, json.JSONDecodeError, SpecUpgradeError) as error:
+        print(f"orbitlab: {source}: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="orbitlab", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -100,7 +117,13 @@ def main(argv=None) -> int:
     p.add_argument("-o", "--output", help="write to a file instead of stdout")
     sub.add_parser("presets", help="list the server's presets")
     sub.add_parser("health", help="standard gRPC health check")
+    p = sub.add_parser("upgrade-spec", help="rewrite a spec file of the old inspection layout "
+                       "(README, API changelog); no server needed")
+    p.add_argument("spec", help="file, or '-' for stdin")
     args = parser.parse_args(argv)
+
+    if args.command == "upgrade-spec":
+        return _upgrade_spec(args.spec)
 
     token = os.environ.get("ORBITLAB_TOKEN")
     if args.token_file:

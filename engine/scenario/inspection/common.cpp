@@ -25,40 +25,40 @@ bool finite3(const std::vector<double>& v) {
 
 relative::TargetOrbit target_of(const In& in, double arg_latitude_deg) {
   relative::TargetOrbit o;
-  o.perigee_altitude_m = in.perigee_altitude_km * 1e3;
-  o.eccentricity = in.eccentricity;
-  o.inclination_rad = in.inclination_deg * kDegToRad;
-  o.raan_rad = in.raan_deg * kDegToRad;
-  o.arg_perigee_rad = in.arg_perigee_deg * kDegToRad;
+  o.perigee_altitude_m = in.target.perigee_altitude_km * 1e3;
+  o.eccentricity = in.target.eccentricity;
+  o.inclination_rad = in.target.inclination_deg * kDegToRad;
+  o.raan_rad = in.target.raan_deg * kDegToRad;
+  o.arg_perigee_rad = in.target.arg_perigee_deg * kDegToRad;
   o.arg_latitude_rad = arg_latitude_deg * kDegToRad;
   return o;
 }
 
 double initial_arg_latitude_deg(const In& in) {
-  if (!in.critical_argument) return in.arg_latitude_deg;
-  return relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad).at(*in.critical_argument - 1) * kRadToDeg;
+  if (!in.target.critical_argument) return in.target.arg_latitude_deg;
+  return relative::critical_arguments_of_latitude(in.target.inclination_deg * kDegToRad).at(*in.target.critical_argument - 1) * kRadToDeg;
 }
 
 Vector3d initial_position(const In& in) {
-  return in.initial_position_m.empty() ? Vector3d(5000, 0, 0)
-                                       : Vector3d(in.initial_position_m[0], in.initial_position_m[1], in.initial_position_m[2]);
+  return in.start.position_m.empty() ? Vector3d(5000, 0, 0)
+                                       : Vector3d(in.start.position_m[0], in.start.position_m[1], in.start.position_m[2]);
 }
 
 relative::RelativeState initial_state(const In& in, const relative::TargetPolar& p, double mu) {
   const Vector3d rho = initial_position(in);
-  switch (in.velocity) {
-    case In::Velocity::kHill: return {rho, relative::hill_velocity(p, rho)};
-    case In::Velocity::kGiven:
-      return {rho, Vector3d(in.initial_velocity_m_s[0], in.initial_velocity_m_s[1], in.initial_velocity_m_s[2])};
-    case In::Velocity::kEnergyMatched: break;
+  switch (in.start.velocity) {
+    case In::Start::Velocity::kHill: return {rho, relative::hill_velocity(p, rho)};
+    case In::Start::Velocity::kGiven:
+      return {rho, Vector3d(in.start.velocity_m_s[0], in.start.velocity_m_s[1], in.start.velocity_m_s[2])};
+    case In::Start::Velocity::kEnergyMatched: break;
   }
-  return {rho, relative::energy_matched_velocity(p, rho, in.z_velocity_m_s, mu)};
+  return {rho, relative::energy_matched_velocity(p, rho, in.start.z_velocity_m_s, mu)};
 }
 
 orbit::ForceModel forces_of(const In& in, bool moon) {
   orbit::ForceModelSettings s;
-  s.gravity = in.j2 ? orbit::ForceModelSettings::Gravity::kJ2 : orbit::ForceModelSettings::Gravity::kPointMass;
-  s.epoch_utc = time::julian_date(time::parse_iso8601(in.epoch_utc.empty() ? kS1MoonEpochUtc : in.epoch_utc));
+  s.gravity = in.flight.j2 ? orbit::ForceModelSettings::Gravity::kJ2 : orbit::ForceModelSettings::Gravity::kPointMass;
+  s.epoch_utc = time::julian_date(time::parse_iso8601(in.flight.epoch_utc.empty() ? kS1MoonEpochUtc : in.flight.epoch_utc));
   s.moon = moon;
   s.moon_ephemeris = orbit::ForceModelSettings::MoonEphemeris::kTwoBodyS1;
   return orbit::ForceModel(s);
@@ -66,10 +66,10 @@ orbit::ForceModel forces_of(const In& in, bool moon) {
 
 relative::PassiveFlightSettings flight_settings(const In& in) {
   relative::PassiveFlightSettings s;
-  s.step_s = in.step_s.value_or(kDefaultInspectionStep_s);
-  if (in.threshold) s.threshold = *in.threshold;  // the default is PassiveFlightSettings's (1.5)
-  s.measure = in.deformation == In::Deformation::kCentreDrift      ? relative::DeformationMeasure::kCentreDrift
-              : in.deformation == In::Deformation::kRevolutionSize ? relative::DeformationMeasure::kRevolutionSize
+  s.step_s = in.flight.step_s.value_or(kDefaultInspectionStep_s);
+  if (in.flight.threshold) s.threshold = *in.flight.threshold;  // the default is PassiveFlightSettings's (1.5)
+  s.measure = in.flight.deformation == In::Flight::Deformation::kCentreDrift      ? relative::DeformationMeasure::kCentreDrift
+              : in.flight.deformation == In::Flight::Deformation::kRevolutionSize ? relative::DeformationMeasure::kRevolutionSize
                                                                    : relative::DeformationMeasure::kAuto;
   return s;
 }
@@ -91,11 +91,11 @@ void add_initial_conditions(std::vector<SummaryMetric>& m, double theta0_deg, co
   m.push_back({"y_dot0_hill", relative::hill_velocity(p, rel.rho_m).y(), "m/s"});
 }
 
-std::vector<Vector3d> starts_of(const In& in) {
-  if (in.positions_m.empty()) return {initial_position(in)};
+std::vector<Vector3d> starts_of(const In& in, const std::vector<double>& positions_m) {
+  if (positions_m.empty()) return {initial_position(in)};
   std::vector<Vector3d> starts;
-  for (std::size_t k = 0; k + 2 < in.positions_m.size(); k += 3) {
-    starts.emplace_back(in.positions_m[k], in.positions_m[k + 1], in.positions_m[k + 2]);
+  for (std::size_t k = 0; k + 2 < positions_m.size(); k += 3) {
+    starts.emplace_back(positions_m[k], positions_m[k + 1], positions_m[k + 2]);
   }
   return starts;
 }
@@ -110,7 +110,7 @@ std::string start_label(const Vector3d& rho) {
 }
 
 TrialSetup::TrialSetup(const In& in)
-    : forces(forces_of(in, in.moon)),
+    : forces(forces_of(in, in.flight.moon)),
       theta0_deg(initial_arg_latitude_deg(in)),
       target(target_of(in, theta0_deg)),
       polar(relative::target_polar(target, forces.mu())),
@@ -142,10 +142,12 @@ void case_table_row(const std::vector<UnitOutput>& outputs, std::size_t cases, s
   }
 }
 
-double scan_end_deg(const In& in) { return in.scan_end_deg.value_or(360.0 - in.scan_step_deg); }
-
-int scan_points(const In& in) {
-  return static_cast<int>(std::floor((scan_end_deg(in) - in.scan_start_deg) / in.scan_step_deg + 1e-9)) + 1;
+bool validate_scan_range(const In::ScanRange& scan, const std::string& path, std::vector<FieldError>& errors) {
+  const bool valid = std::isfinite(scan.step_deg) && scan.step_deg > 0 && std::isfinite(scan.start_deg) &&
+                     std::isfinite(scan.last_deg()) && scan.last_deg() >= scan.start_deg &&
+                     (scan.last_deg() - scan.start_deg) / scan.step_deg <= 3600;
+  if (!valid) errors.push_back({path + ".step_deg", "needs start_deg <= end_deg, a positive step and at most 3600 points"});
+  return valid;
 }
 
 void validate_capped_sweep(const JobTiming& timing, const JobLimits& limits, const std::string& cap, const std::string& samples,

@@ -14,11 +14,14 @@
 #include "engine/relative/passive_flight.h"
 #include "engine/scenario/inspection_scenario.h"
 #include "engine/scenario/units.h"
+#include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario::inspection {
 
 using In = InspectionScenarioInput;
 inline constexpr double kDay_s = 86400;
+// Circular targets of the drag studies (1.3): where the exponential atmosphere is meant.
+inline constexpr Interval kCircularTargetAltitude_km{150, 3000};
 
 // "%g": the short numbers in column and metric names.
 std::string number(double v);
@@ -37,8 +40,8 @@ std::vector<double> relative_row(const relative::RelativeState& rel);
 void add_initial_conditions(std::vector<SummaryMetric>& m, double theta0_deg, const relative::RelativeState& rel,
                             const relative::TargetPolar& p);
 
-// The starts of a family or size scan: positions_m as triples, or the one initial position.
-std::vector<Eigen::Vector3d> starts_of(const In& in);
+// The starts of a family or size scan: positions_m as triples, or the start's one position.
+std::vector<Eigen::Vector3d> starts_of(const In& in, const std::vector<double>& positions_m);
 // "_x5km", "_y2km", "_x1km_y4km": the non-zero coordinates of a start.
 std::string start_label(const Eigen::Vector3d& rho);
 
@@ -91,10 +94,8 @@ class CaseUnits {
 void case_table_row(const std::vector<UnitOutput>& outputs, std::size_t cases, std::size_t per_case, std::size_t j,
                     std::vector<double>& row);
 
-// The scan's last theta_0 (its default is here only), and the number of points from
-// scan_start_deg to it by scan_step_deg.
-double scan_end_deg(const In& in);
-int scan_points(const In& in);
+// A theta_0 scan (`path`: its message): start <= end, a positive step, at most 3600 points.
+bool validate_scan_range(const In::ScanRange& scan, const std::string& path, std::vector<FieldError>& errors);
 
 // The modes whose samples are not indexed by time: duration_s caps each flight (`cap` says
 // which), sample_interval_s must stay unset (`samples` says what they sample instead).

@@ -8,6 +8,7 @@
 #include "engine/relative/monte_carlo.h"
 #include "engine/relative/perturbations.h"
 #include "engine/scenario/inspection/modes.h"
+#include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario::inspection {
 
@@ -21,8 +22,21 @@ constexpr const char* kColumns[][2] = {{"x", "m"},        {"y", "m"},          {
                                        {"dx_dot", "m/s"},  {"dy_dot", "m/s"},  {"u_x", "m/s^2"}, {"u_y", "m/s^2"}};
 constexpr std::size_t kPerCase = std::size(kColumns);
 
+// Each setting's range, written once.
+constexpr Interval kHorizon_s{0, 10 * 86400.0, true, false};
+constexpr Interval kStep_s{0, 60, true, false};
+constexpr Interval kResolveCount{1, 1e6};
+constexpr Interval kWeight{0, 1e12, true, true};
+constexpr Interval kBallisticDifference_m2_kg{0, 1};
+constexpr Interval kDensity_kg_m3{0, 1e-6};
+constexpr Interval kRuns{0, 100000};
+constexpr Interval kSigmaPosition_m{0, 1e5, false, true};
+constexpr Interval kSigmaVelocity_m_s{0, 100, false, true};
+constexpr Interval kMaxAccel_m_s2{0, 1, true, true};
+
 std::vector<In::ControlCase> control_cases_of(const In& in) {
-  return in.control_cases.empty() ? std::vector<In::ControlCase>{{}} : in.control_cases;
+  const auto& cases = std::get<In::ContinuousControl>(in.mode).cases;
+  return cases.empty() ? std::vector<In::ControlCase>{{}} : cases;
 }
 
 double longest_horizon(const In& in) {
@@ -42,7 +56,7 @@ ResolvedControlCase resolve_control_case(const In& in, const In::ControlCase& c)
   const double mu = relative::kS1EarthMu_m3_s2;
   ResolvedControlCase out;
   out.suffix = c.label.empty() ? "" : "_" + c.label;
-  out.r_m = relative::kS1EarthRadius_m + 1e3 * c.perigee_altitude_km.value_or(in.perigee_altitude_km);
+  out.r_m = relative::kS1EarthRadius_m + 1e3 * c.perigee_altitude_km.value_or(in.target.perigee_altitude_km);
   const Vector3d rho = c.x0_m ? Vector3d(*c.x0_m, 0, 0) : Vector3d(initial_position(in).x(), initial_position(in).y(), 0);
   const double n = std::sqrt(mu / std::pow(out.r_m, 3));
   const Vector3d v = relative::energy_matched_velocity({out.r_m, 0, 0, n}, rho, 0, mu);  // (2.8), planar
@@ -220,46 +234,38 @@ void validate_continuous_control(const In& in, const JobTiming& timing, const Jo
   if (!finite(timing.duration_s) || timing.duration_s < 0 || timing.duration_s > limits.max_duration_s) {
     errors.push_back({"duration_s", "0 (the longest horizon) or a positive number of seconds within the server limit"});
   }
-  if (in.eccentricity != 0) errors.push_back({"inspection.target.eccentricity", "(1.3) needs a circular target"});
-  if (in.control_cases.size() > 50) errors.push_back({"inspection.control_cases", "at most 50 cases"});
+  if (in.target.eccentricity != 0) errors.push_back({"inspection.target.eccentricity", "(1.3) needs a circular target"});
+  if (std::get<In::ContinuousControl>(in.mode).cases.size() > 50) {
+    errors.push_back({"inspection.continuous_control.cases", "at most 50 cases"});
+  }
   const auto cases = control_cases_of(in);
   double steps = 0;
   for (std::size_t k = 0; k < cases.size(); ++k) {
     const In::ControlCase& c = cases[k];
     const bool single = cases.size() == 1 && c.label.empty();
-    const std::string path = single ? "inspection" : "inspection.control_cases[" + std::to_string(k) + "]";
+    const std::string path = single ? "inspection.continuous_control" : "inspection.continuous_control.cases[" + std::to_string(k) + "]";
     const In::Control& ctl = c.control;
     validate_case_label(cases, k, path, errors);
-    if (c.perigee_altitude_km && !(*c.perigee_altitude_km >= 150 && *c.perigee_altitude_km <= 3000)) {
-      errors.push_back({path + ".perigee_altitude_km", "must be in [150, 3000] km"});
-    }
-    if (c.x0_m && !(std::abs(*c.x0_m) > 0 && std::abs(*c.x0_m) <= 1e5)) errors.push_back({path + ".x0_m", "must be non-zero and within 100 km"});
-    if (!(ctl.horizon_s > 0 && ctl.horizon_s <= 10 * 86400.0)) errors.push_back({path + ".control.horizon_s", "must be in (0, 10 days]"});
-    if (!(ctl.step_s > 0 && ctl.step_s <= 60)) errors.push_back({path + ".control.step_s", "must be in (0, 60] s"});
-    if (ctl.resolve_count && (*ctl.resolve_count < 1 || *ctl.resolve_count > 1000000)) {
-      errors.push_back({path + ".control.resolve_count", "must be in [1, 1e6]"});
-    }
-    if (!(ctl.resolve_interval_s > 0)) errors.push_back({path + ".control.resolve_interval_s", "must be positive"});
-    if (!(ctl.terminal_weight > 0 && ctl.terminal_weight < 1e12)) errors.push_back({path + ".control.terminal_weight", "must be in (0, 1e12)"});
-    if (!(ctl.velocity_weight > 0 && ctl.velocity_weight < 1e12)) errors.push_back({path + ".control.velocity_weight", "must be in (0, 1e12)"});
-    if (!(ctl.ballistic_difference_m2_kg >= 0 && ctl.ballistic_difference_m2_kg <= 1)) {
-      errors.push_back({path + ".control.ballistic_difference_m2_kg", "must be in [0, 1] m^2/kg"});
-    }
-    if (ctl.density_kg_m3 && !(*ctl.density_kg_m3 >= 0 && *ctl.density_kg_m3 <= 1e-6)) {
-      errors.push_back({path + ".control.density_kg_m3", "must be in [0, 1e-6] kg/m^3"});
-    }
+    require_in(errors, path + ".perigee_altitude_km", c.perigee_altitude_km, kCircularTargetAltitude_km, "km");
+    if (c.x0_m) require(errors, path + ".x0_m", *c.x0_m != 0 && std::abs(*c.x0_m) <= 1e5, "must be non-zero and within 100 km");
+    const std::string settings = path + ".control";
+    require_in(errors, settings + ".horizon_s", ctl.horizon_s, kHorizon_s, "s");
+    require_in(errors, settings + ".step_s", ctl.step_s, kStep_s, "s");
+    if (ctl.resolve_count) require_in(errors, settings + ".resolve_count", *ctl.resolve_count, kResolveCount);
+    require(errors, settings + ".resolve_interval_s", ctl.resolve_interval_s > 0, "must be positive");
+    require_in(errors, settings + ".terminal_weight", ctl.terminal_weight, kWeight);
+    require_in(errors, settings + ".velocity_weight", ctl.velocity_weight, kWeight);
+    require_in(errors, settings + ".ballistic_difference_m2_kg", ctl.ballistic_difference_m2_kg, kBallisticDifference_m2_kg, "m^2/kg");
+    require_in(errors, settings + ".density_kg_m3", ctl.density_kg_m3, kDensity_kg_m3, "kg/m^3");
     if (!ctl.thruster.empty() && !relative::find_thruster(ctl.thruster)) {
       std::string names;
       for (const auto& t : relative::thruster_catalogue()) names += (names.empty() ? "" : ", ") + std::string(t.name);
-      errors.push_back({path + ".control.thruster", "unknown thruster; Table 4.13 lists " + names});
+      errors.push_back({settings + ".thruster", "unknown thruster; Table 4.13 lists " + names});
     }
-    if (ctl.navigation_runs < 0 || ctl.navigation_runs > 100000) errors.push_back({path + ".control.navigation_runs", "must be in [0, 100000]"});
-    if (!(ctl.sigma_position_m >= 0 && ctl.sigma_position_m < 1e5) || !(ctl.sigma_velocity_m_s >= 0 && ctl.sigma_velocity_m_s < 100)) {
-      errors.push_back({path + ".control.sigma_position_m", "standard deviations must be in [0, 100 km) and [0, 100 m/s)"});
-    }
-    if (ctl.max_accel_m_s2 && !(*ctl.max_accel_m_s2 > 0 && *ctl.max_accel_m_s2 < 1)) {
-      errors.push_back({path + ".control.max_accel_m_s2", "must be in (0, 1) m/s^2"});
-    }
+    require_in(errors, settings + ".navigation_runs", ctl.navigation_runs, kRuns);
+    require_in(errors, settings + ".sigma_position_m", ctl.sigma_position_m, kSigmaPosition_m, "m");
+    require_in(errors, settings + ".sigma_velocity_m_s", ctl.sigma_velocity_m_s, kSigmaVelocity_m_s, "m/s");
+    require_in(errors, settings + ".max_accel_m_s2", ctl.max_accel_m_s2, kMaxAccel_m_s2, "m/s^2");
     if (finite(ctl.horizon_s) && ctl.horizon_s > 0 && ctl.step_s > 0) {
       const double n_steps = ctl.horizon_s / ctl.step_s;
       const double interval = ctl.resolve_count ? ctl.horizon_s / *ctl.resolve_count : ctl.resolve_interval_s;
@@ -269,7 +275,7 @@ void validate_continuous_control(const In& in, const JobTiming& timing, const Jo
                (ctl.law == relative::ControlLaw::kSdre && !ctl.uncontrolled ? n_steps + resolves * n_steps : 2 * n_steps);
     }
   }
-  if (steps > limits.max_integration_steps) errors.push_back({"inspection.control", "the cases need more integration steps than the server allows"});
+  if (steps > limits.max_integration_steps) errors.push_back({"inspection.continuous_control.control", "the cases need more integration steps than the server allows"});
   if (finite(timing.sample_interval_s) && timing.sample_interval_s > 0 &&
       (timing.duration_s > 0 ? timing.duration_s : longest_horizon(in)) / timing.sample_interval_s > limits.max_samples) {
     errors.push_back({"sample_interval_s", "gives more samples than the server stores"});

@@ -34,7 +34,7 @@ RunOutcome run_design(const In& in, const JobTiming& timing, SampleSink& sink, R
   const relative::TargetPolar p = relative::target_polar(o, mu);
   const relative::RelativeState rel = initial_state(in, p, mu);
   const double period = period_of(o, mu);
-  const double step = std::min(in.step_s.value_or(1.0), 10.0);
+  const double step = std::min(in.flight.step_s.value_or(1.0), 10.0);
   const relative::NominalSizes sizes = relative::nominal_sizes(p, rel, mu, period, step);
 
   sink.on_columns(kRelativeColumns);
@@ -60,53 +60,59 @@ RunOutcome run_design(const In& in, const JobTiming& timing, SampleSink& sink, R
   return out;
 }
 
-void validate_family_or_size_scan(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
-  const auto finite = [](double v) { return std::isfinite(v); };
-  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
-  const bool family = in.mode == In::Mode::kDesignFamily;
-  if (family) {
-    validate_timing(timing, limits, errors);
-  } else if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
-    errors.push_back({"duration_s", "a size scan integrates one revolution per theta_0; leave duration_s and sample_interval_s unset"});
-  }
-  const auto& p = in.positions_m;
+namespace {
+
+// The starts of a family or a size scan (`path` names their list).
+void validate_starts(const In& in, const std::vector<double>& p, const std::string& path, Errors& errors) {
   if (p.size() % 3 != 0 || p.size() > 300) {
-    errors.push_back({"inspection.positions_m", "list up to 100 starts as x, y, z triples (m)"});
+    errors.push_back({path, "list up to 100 starts as x, y, z triples (m)"});
   } else {
     for (std::size_t k = 0; k < p.size(); k += 3) {
       const Vector3d rho(p[k], p[k + 1], p[k + 2]);
       if (!rho.allFinite() || rho.norm() == 0 || rho.norm() > 1e6) {
-        errors.push_back({"inspection.positions_m", "each start must be finite, non-zero and within 1000 km"});
+        errors.push_back({path, "each start must be finite, non-zero and within 1000 km"});
         break;
       }
     }
   }
-  if (in.velocity == In::Velocity::kGiven && !p.empty()) {
-    errors.push_back({"inspection.velocity", "several starts need designed velocities (energy-matched or Hill)"});
+  if (in.start.velocity == In::Start::Velocity::kGiven && !p.empty()) {
+    errors.push_back({"inspection.start.velocity", "several starts need designed velocities (energy-matched or Hill)"});
   }
-  if (!family && !(in.family_eccentricities.empty() && in.family_arg_latitudes_deg.empty())) {
-    errors.push_back({"inspection.family_eccentricities", "a size scan takes theta_0 from its scan and e from the target"});
-  }
-  require_each_in(errors, "inspection.family_eccentricities", in.family_eccentricities, ranges::kEccentricity);
-  for (double th : in.family_arg_latitudes_deg) {
-    if (!finite(th) || std::abs(th) > 720) {
-      errors.push_back({"inspection.family_arg_latitudes_deg", "values must be finite angles within +-720 deg"});
+}
+
+}  // namespace
+
+void validate_design_family(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
+  const auto& family = std::get<In::DesignFamily>(in.mode);
+  validate_timing(timing, limits, errors);
+  validate_starts(in, family.positions_m, "inspection.design_family.positions_m", errors);
+  require_each_in(errors, "inspection.design_family.eccentricities", family.eccentricities, ranges::kEccentricity);
+  for (double th : family.arg_latitudes_deg) {
+    if (!std::isfinite(th) || std::abs(th) > 720) {
+      errors.push_back({"inspection.design_family.arg_latitudes_deg", "values must be finite angles within +-720 deg"});
       break;
     }
   }
-  const std::size_t members = std::max<std::size_t>(1, p.size() / 3) * std::max<std::size_t>(1, in.family_eccentricities.size()) *
-                              std::max<std::size_t>(1, in.family_arg_latitudes_deg.size());
-  if (members > 100) errors.push_back({"inspection.positions_m", "at most 100 members (starts x eccentricities x theta_0)"});
-  if (family && finite(timing.duration_s) && timing.duration_s > 0 &&
+  const std::size_t members = std::max<std::size_t>(1, family.positions_m.size() / 3) *
+                              std::max<std::size_t>(1, family.eccentricities.size()) *
+                              std::max<std::size_t>(1, family.arg_latitudes_deg.size());
+  if (members > 100) {
+    errors.push_back({"inspection.design_family.positions_m", "at most 100 members (starts x eccentricities x theta_0)"});
+  }
+  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
+  if (std::isfinite(timing.duration_s) && timing.duration_s > 0 &&
       static_cast<double>(members) * timing.duration_s / std::min(step, 10.0) > limits.max_integration_steps) {
-    errors.push_back({"inspection.step_s", "the family needs more integration steps than the server allows"});
+    errors.push_back({"inspection.flight.step_s", "the family needs more integration steps than the server allows"});
   }
-  if (!family) {
-    if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(scan_end_deg(in)) ||
-        scan_end_deg(in) < in.scan_start_deg || (scan_end_deg(in) - in.scan_start_deg) / in.scan_step_deg > 3600) {
-      errors.push_back({"inspection.scan_step_deg", "needs scan_start_deg <= scan_end_deg, a positive step and at most 3600 points"});
-    }
+}
+
+void validate_size_scan(const In& in, const JobTiming& timing, const JobLimits&, Errors& errors) {
+  const auto& scan = std::get<In::SizeScan>(in.mode);
+  if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
+    errors.push_back({"duration_s", "a size scan integrates one revolution per theta_0; leave duration_s and sample_interval_s unset"});
   }
+  validate_starts(in, scan.positions_m, "inspection.size_scan.positions_m", errors);
+  validate_scan_range(scan, "inspection.size_scan", errors);
 }
 
 // Every combination of the listed eccentricities, theta_0 and starts (a dimension not listed
@@ -120,21 +126,22 @@ RunOutcome run_design_family(const In& in, const JobTiming& timing, SampleSink& 
     relative::RelativeState start;
     double period_s;
   };
-  const std::vector<double> es = in.family_eccentricities.empty() ? std::vector<double>{in.eccentricity} : in.family_eccentricities;
+  const auto& family = std::get<In::DesignFamily>(in.mode);
+  const std::vector<double> es = family.eccentricities.empty() ? std::vector<double>{in.target.eccentricity} : family.eccentricities;
   const std::vector<double> thetas =
-      in.family_arg_latitudes_deg.empty() ? std::vector<double>{initial_arg_latitude_deg(in)} : in.family_arg_latitudes_deg;
+      family.arg_latitudes_deg.empty() ? std::vector<double>{initial_arg_latitude_deg(in)} : family.arg_latitudes_deg;
   std::vector<Member> members;
   for (double e : es) {
     for (double theta0 : thetas) {
-      for (const Vector3d& rho : starts_of(in)) {
+      for (const Vector3d& rho : starts_of(in, family.positions_m)) {
         In at = in;
-        at.eccentricity = e;
-        at.initial_position_m = {rho.x(), rho.y(), rho.z()};
+        at.target.eccentricity = e;
+        at.start.position_m = {rho.x(), rho.y(), rho.z()};
         const relative::TargetOrbit o = target_of(at, theta0);
         const relative::TargetPolar p = relative::target_polar(o, mu);
-        std::string label = (in.family_eccentricities.empty() ? "" : "_e" + number(e)) +
-                            (in.family_arg_latitudes_deg.empty() ? "" : "_theta0_" + number(theta0)) +
-                            (in.positions_m.empty() ? "" : start_label(rho));
+        std::string label = (family.eccentricities.empty() ? "" : "_e" + number(e)) +
+                            (family.arg_latitudes_deg.empty() ? "" : "_theta0_" + number(theta0)) +
+                            (family.positions_m.empty() ? "" : start_label(rho));
         members.push_back({label, p, initial_state(at, p, mu), period_of(o, mu)});
       }
     }
@@ -147,7 +154,7 @@ RunOutcome run_design_family(const In& in, const JobTiming& timing, SampleSink& 
   std::vector<relative::CentralFieldState> states;
   for (const Member& m : members) states.push_back(relative::central_field_state(m.polar, m.start));
   const auto f = [mu](double, const relative::CentralFieldState& y) { return relative::central_field_derivative(y, mu); };
-  const double step = std::min(in.step_s.value_or(1.0), 10.0);
+  const double step = std::min(in.flight.step_s.value_or(1.0), 10.0);
   double t = 0;
   std::vector<double> row(columns.size());
   for (double t_sample : sample_times(timing)) {
@@ -177,7 +184,8 @@ namespace {
 // of columns per start; a unit is a run of theta_0 points.
 class SizeScanPlan final : public UnitPlan {
  public:
-  explicit SizeScanPlan(const In& in) : in_(in), starts_(starts_of(in)), points_{scan_points(in), 8} {}
+  explicit SizeScanPlan(const In& in)
+      : in_(in), scan_(std::get<In::SizeScan>(in.mode)), starts_(starts_of(in, scan_.positions_m)), points_{scan_.points(), 8} {}
   int unit_count() const override { return points_.units(); }
   void begin(SampleSink& sink) const override {
     sink.on_abscissa({"theta0", "deg"});
@@ -189,17 +197,17 @@ class SizeScanPlan final : public UnitPlan {
   }
   UnitOutput run_unit(int unit, const std::function<bool()>& stop) const override {
     const double mu = relative::kS1EarthMu_m3_s2;
-    const double step = std::min(in_.step_s.value_or(10.0), 10.0);
+    const double step = std::min(in_.flight.step_s.value_or(10.0), 10.0);
     UnitOutput out;
     for (int k = points_.first(unit); k < points_.first(unit) + points_.size(unit) && !stop(); ++k) {
-      const double theta0 = in_.scan_start_deg + k * in_.scan_step_deg;
+      const double theta0 = scan_.start_deg + k * scan_.step_deg;
       const relative::TargetOrbit o = target_of(in_, theta0);
       const relative::TargetPolar p = relative::target_polar(o, mu);
       const double period = period_of(o, mu);
       std::vector<double> row(2 * starts_.size());
       for (std::size_t j = 0; j < starts_.size(); ++j) {
         In at = in_;
-        at.initial_position_m = {starts_[j].x(), starts_[j].y(), starts_[j].z()};
+        at.start.position_m = {starts_[j].x(), starts_[j].y(), starts_[j].z()};
         const relative::NominalSizes sizes = relative::nominal_sizes(p, initial_state(at, p, mu), mu, period, step);
         row[j] = sizes.rho_max_m;
         row[starts_.size() + j] = sizes.rho_min_m;
@@ -212,6 +220,7 @@ class SizeScanPlan final : public UnitPlan {
 
  private:
   In in_;
+  In::SizeScan scan_;
   std::vector<Vector3d> starts_;
   UnitRanges points_;
 };
@@ -220,13 +229,14 @@ class SizeScanPlan final : public UnitPlan {
 // (e, altitude); the target at perigee (so r' = 0 on the eccentric rows). A unit is a run of x0.
 class DesignTablePlan final : public UnitPlan {
  public:
-  explicit DesignTablePlan(const In& in) : in_(in), rows_{static_cast<int>(in.table_x0_m.size()), 16} {}
+  explicit DesignTablePlan(const In& in)
+      : in_(in), table_(std::get<In::DesignTable>(in.mode)), rows_{static_cast<int>(table_.x0_m.size()), 16} {}
   int unit_count() const override { return rows_.units(); }
   void begin(SampleSink& sink) const override {
     sink.on_abscissa({"x0", "m"});
     std::vector<ColumnInfo> columns;
-    for (double e : in_.table_eccentricities) {
-      for (double h : in_.table_perigee_altitudes_km) {
+    for (double e : table_.eccentricities) {
+      for (double h : table_.perigee_altitudes_km) {
         const std::string block = "_h" + number(h) + "km_e" + number(e);
         columns.push_back({"y_dot0" + block, "m/s"});
         columns.push_back({"y_dot0_hill" + block, "m/s"});
@@ -239,14 +249,14 @@ class DesignTablePlan final : public UnitPlan {
     const double mu = relative::kS1EarthMu_m3_s2;
     UnitOutput out;
     for (int k = rows_.first(unit); k < rows_.first(unit) + rows_.size(unit) && !stop(); ++k) {
-      const double x0 = in_.table_x0_m[static_cast<std::size_t>(k)];
+      const double x0 = table_.x0_m[static_cast<std::size_t>(k)];
       std::vector<double> row;
-      for (double e : in_.table_eccentricities) {
-        for (double h : in_.table_perigee_altitudes_km) {
+      for (double e : table_.eccentricities) {
+        for (double h : table_.perigee_altitudes_km) {
           In at = in_;
-          at.perigee_altitude_km = h;
-          at.eccentricity = e;
-          const relative::TargetPolar p = relative::target_polar(target_of(at, at.arg_perigee_deg), mu);
+          at.target.perigee_altitude_km = h;
+          at.target.eccentricity = e;
+          const relative::TargetPolar p = relative::target_polar(target_of(at, at.target.arg_perigee_deg), mu);
           const Vector3d rho(x0, 0, 0);
           const double energy = relative::energy_matched_velocity(p, rho, 0, mu).y();
           const double hill = relative::hill_velocity(p, rho).y();
@@ -261,6 +271,7 @@ class DesignTablePlan final : public UnitPlan {
 
  private:
   In in_;
+  In::DesignTable table_;
   UnitRanges rows_;
 };
 
@@ -270,19 +281,20 @@ std::unique_ptr<UnitPlan> plan_size_scan(const In& in, const JobTiming&) { retur
 
 void validate_design_table(const In& in, const JobTiming& timing, const JobLimits&, Errors& errors) {
   const auto finite = [](double v) { return std::isfinite(v); };
+  const auto& table = std::get<In::DesignTable>(in.mode);
   if (timing.duration_s != 0 || timing.sample_interval_s != 0) {
     errors.push_back({"duration_s", "a design table has no simulated time; leave duration_s and sample_interval_s unset"});
   }
-  if (in.table_x0_m.empty() || in.table_perigee_altitudes_km.empty() || in.table_eccentricities.empty()) {
-    errors.push_back({"inspection.table_x0_m", "a design table needs table_x0_m, table_perigee_altitudes_km and table_eccentricities"});
+  if (table.x0_m.empty() || table.perigee_altitudes_km.empty() || table.eccentricities.empty()) {
+    errors.push_back({"inspection.design_table.x0_m", "a design table needs x0_m, perigee_altitudes_km and eccentricities"});
   }
-  for (double x : in.table_x0_m) {
-    if (!finite(x) || std::abs(x) > 1e6) errors.push_back({"inspection.table_x0_m", "values must be within +-1000 km"});
+  for (double x : table.x0_m) {
+    if (!finite(x) || std::abs(x) > 1e6) errors.push_back({"inspection.design_table.x0_m", "values must be within +-1000 km"});
   }
-  require_each_in(errors, "inspection.table_perigee_altitudes_km", in.table_perigee_altitudes_km, ranges::kPerigeeAltitude_km, "km");
-  require_each_in(errors, "inspection.table_eccentricities", in.table_eccentricities, ranges::kEccentricity);
-  if (in.table_x0_m.size() * in.table_perigee_altitudes_km.size() * in.table_eccentricities.size() > 100000) {
-    errors.push_back({"inspection.table_x0_m", "the table has more than 100000 cells"});
+  require_each_in(errors, "inspection.design_table.perigee_altitudes_km", table.perigee_altitudes_km, ranges::kPerigeeAltitude_km, "km");
+  require_each_in(errors, "inspection.design_table.eccentricities", table.eccentricities, ranges::kEccentricity);
+  if (table.x0_m.size() * table.perigee_altitudes_km.size() * table.eccentricities.size() > 100000) {
+    errors.push_back({"inspection.design_table.x0_m", "the table has more than 100000 cells"});
   }
 }
 

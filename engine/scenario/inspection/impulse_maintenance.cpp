@@ -7,6 +7,7 @@
 #include "engine/core/constants.h"
 #include "engine/relative/impulse_correction.h"
 #include "engine/scenario/inspection/modes.h"
+#include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario::inspection {
 
@@ -25,8 +26,17 @@ constexpr std::size_t kPerCase = std::size(kColumns);
 // Series of a mission batch: one value per mission each, then each mission's impulse angles.
 enum MissionSeries { kDays, kImpulses, kMeanDeltaV, kMeanTStarHours, kTotalDeltaV, kFinalRhoMin, kAlphasFrom };
 
+// Each setting's range, written once.
+constexpr Interval kMaxImpulses{1, 100000};
+constexpr Interval kMissions{0, 100000};
+constexpr Interval kFixedMagnitude_m_s{0, 100, true, true};
+constexpr Interval kKeepOut_m{0, 1e6, false, true};
+constexpr Interval kSigma{0, 1e5, false, true};  // any of a mission's standard deviations
+constexpr Interval kVelocityOffset_m_s{-100, 100};
+
 std::vector<In::MaintenanceCase> maintenance_cases_of(const In& in) {
-  return in.maintenance_cases.empty() ? std::vector<In::MaintenanceCase>{{}} : in.maintenance_cases;
+  const auto& cases = std::get<In::ImpulseMaintenance>(in.mode).cases;
+  return cases.empty() ? std::vector<In::MaintenanceCase>{{}} : cases;
 }
 
 // A case's target, designed start and correction settings.
@@ -45,7 +55,7 @@ class ImpulseMaintenancePlan final : public UnitPlan {
       : in_(in),
         timing_(timing),
         cases_(maintenance_cases_of(in)),
-        forces_(forces_of(in, in.moon)),
+        forces_(forces_of(in, in.flight.moon)),
         units_(cases_, [](const In::MaintenanceCase& c) { return c.maintenance.runs; }, kMissionsPerUnit),
         rows_(static_cast<std::size_t>(std::floor(timing.duration_s / timing.sample_interval_s + 1e-9)) + 1) {}
   int unit_count() const override { return units_.count(); }
@@ -82,7 +92,7 @@ class ImpulseMaintenancePlan final : public UnitPlan {
 CaseSetup ImpulseMaintenancePlan::setup_of(const In::MaintenanceCase& c) const {
   const double mu = forces_.mu();
   In at = in_;
-  if (c.critical_argument) at.critical_argument = c.critical_argument;
+  if (c.critical_argument) at.target.critical_argument = c.critical_argument;
   CaseSetup u;
   u.theta0_deg = initial_arg_latitude_deg(at) + c.arg_latitude_offset_deg;
   u.target = target_of(at, u.theta0_deg);
@@ -250,7 +260,8 @@ RunOutcome ImpulseMaintenancePlan::merge(const std::vector<UnitOutput>& outputs,
     for (std::size_t j = 0; j * kValuesPerImpulse < impulses.size(); ++j) {
       const std::string p = "impulse" + std::to_string(j + 1) + "_";
       for (std::size_t v = 0; v < kValuesPerImpulse; ++v) {
-        out.summary.push_back({p + kImpulseNames[v][0] + l, impulses[j * kValuesPerImpulse + v], kImpulseNames[v][1]});
+        out.summary.push_back({p + kImpulseNames[v][0] + l, impulses[j * kValuesPerImpulse + v], kImpulseNames[v][1], {}, {}, {},
+                               std::string("impulse_") + kImpulseNames[v][0], static_cast<int>(j + 1)});
       }
     }
     assign_group(out.summary, first, cases_[k].label);
@@ -261,52 +272,48 @@ RunOutcome ImpulseMaintenancePlan::merge(const std::vector<UnitOutput>& outputs,
 }  // namespace
 
 void validate_impulse_maintenance(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
-  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
+  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
   validate_timing(timing, limits, errors);
-  const bool at_critical = std::any_of(in.maintenance_cases.begin(), in.maintenance_cases.end(), [](const In::MaintenanceCase& c) {
+  const auto& given = std::get<In::ImpulseMaintenance>(in.mode).cases;
+  const bool at_critical = std::any_of(given.begin(), given.end(), [](const In::MaintenanceCase& c) {
     return c.maintenance.points == relative::CorrectionPoints::kCriticalArguments;
-  }) || in.maintenance_cases.empty();
-  if (at_critical && relative::critical_arguments_of_latitude(in.inclination_deg * kDegToRad).size() != 4) {
+  }) || given.empty();
+  if (at_critical && relative::critical_arguments_of_latitude(in.target.inclination_deg * kDegToRad).size() != 4) {
     errors.push_back({"inspection.target.inclination_deg", "the corrections happen at the theta_0* of (2.12): i must be in [35.26, 144.74] deg"});
   }
-  if (in.maintenance_cases.size() > 20) errors.push_back({"inspection.maintenance_cases", "at most 20 cases"});
+  if (given.size() > 20) errors.push_back({"inspection.impulse_maintenance.cases", "at most 20 cases"});
   const auto cases = maintenance_cases_of(in);
   for (std::size_t k = 0; k < cases.size(); ++k) {
     const In::MaintenanceCase& c = cases[k];
     const bool single = cases.size() == 1 && c.label.empty();
-    const std::string path = single ? "inspection.maintenance" : "inspection.maintenance_cases[" + std::to_string(k) + "]";
+    const std::string path = single ? "inspection.impulse_maintenance" : "inspection.impulse_maintenance.cases[" + std::to_string(k) + "]";
+    const std::string settings = path + ".maintenance";
     validate_case_label(cases, k, path, errors);
     const In::Maintenance& m = c.maintenance;
     if (m.points == relative::CorrectionPoints::kCriticalArguments) {
-      if (m.point && (*m.point < 1 || *m.point > 4)) errors.push_back({path + ".point", "must be 1, 2, 3 or 4 (theta_0*_k)"});
+      if (m.point && (*m.point < 1 || *m.point > 4)) errors.push_back({settings + ".point", "must be 1, 2, 3 or 4 (theta_0*_k)"});
     } else if (m.point && (*m.point < 1 || *m.point > 2)) {
-      errors.push_back({path + ".point", "must be 1 or 2 (A/B or C/D of fig 3.5)"});
+      errors.push_back({settings + ".point", "must be 1 or 2 (A/B or C/D of fig 3.5)"});
     }
-    if (m.max_impulses < 1 || m.max_impulses > 100000) errors.push_back({path + ".max_impulses", "must be in [1, 100000]"});
-    if (!(m.budget_m_s > 0)) errors.push_back({path + ".budget_m_s", "must be positive"});
-    if (m.fixed_magnitude_m_s && !(*m.fixed_magnitude_m_s > 0 && *m.fixed_magnitude_m_s < 100)) {
-      errors.push_back({path + ".fixed_magnitude_m_s", "must be in (0, 100) m/s"});
-    }
-    if (!(m.keep_out_m >= 0 && m.keep_out_m < 1e6)) errors.push_back({path + ".keep_out_m", "must be in [0, 1000 km)"});
-    if (m.max_passive_s && !(*m.max_passive_s > 0)) errors.push_back({path + ".max_passive_s", "must be positive"});
-    if (m.runs < 0 || m.runs > 100000) errors.push_back({path + ".runs", "must be in [0, 100000]"});
+    require_in(errors, settings + ".max_impulses", m.max_impulses, kMaxImpulses);
+    require(errors, settings + ".budget_m_s", m.budget_m_s > 0, "must be positive");
+    require_in(errors, settings + ".fixed_magnitude_m_s", m.fixed_magnitude_m_s, kFixedMagnitude_m_s, "m/s");
+    require_in(errors, settings + ".keep_out_m", m.keep_out_m, kKeepOut_m, "m");
+    require(errors, settings + ".max_passive_s", !m.max_passive_s || *m.max_passive_s > 0, "must be positive");
+    require_in(errors, settings + ".runs", m.runs, kMissions);
     for (const auto& [v, name] : {std::pair{m.sigma_position_m, ".sigma_position_m"}, {m.sigma_velocity_m_s, ".sigma_velocity_m_s"},
                                   {m.sigma_theta0_deg, ".sigma_theta0_deg"}, {m.sigma_impulse_m_s, ".sigma_impulse_m_s"}}) {
-      if (!(v >= 0 && v < 1e5)) errors.push_back({path + name, "must be a non-negative standard deviation"});
+      require_in(errors, settings + name, v, kSigma);
     }
     if (c.critical_argument && (*c.critical_argument < 1 || *c.critical_argument > 4)) {
       errors.push_back({path + ".critical_argument", "must be 1, 2, 3 or 4"});
     }
-    if (!std::isfinite(c.arg_latitude_offset_deg) || std::abs(c.arg_latitude_offset_deg) > 360) {
-      errors.push_back({path + ".arg_latitude_offset_deg", "must be within +-360 deg"});
-    }
-    if (!std::isfinite(c.along_track_velocity_offset_m_s) || std::abs(c.along_track_velocity_offset_m_s) > 100) {
-      errors.push_back({path + ".along_track_velocity_offset_m_s", "must be within +-100 m/s"});
-    }
+    require_angle(errors, path + ".arg_latitude_offset_deg", c.arg_latitude_offset_deg, 360);
+    require_in(errors, path + ".along_track_velocity_offset_m_s", c.along_track_velocity_offset_m_s, kVelocityOffset_m_s, "m/s");
   }
   if (std::isfinite(timing.duration_s) && timing.duration_s > 0 &&
       2 * timing.duration_s / step > limits.max_integration_steps) {  // per mission, as Monte Carlo trials
-    errors.push_back({"inspection.step_s", "the cases need more integration steps than the server allows"});
+    errors.push_back({"inspection.flight.step_s", "the cases need more integration steps than the server allows"});
   }
 }
 

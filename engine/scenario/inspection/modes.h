@@ -1,8 +1,8 @@
 #pragma once
 // The inspection modes, one module each (the file named beside each group). A mode validates its
-// own fields (the target and start shared by all are checked in inspection_scenario.cpp) and
-// either runs as one stream of samples or, when its work is independent units, plans them
-// (units.h). inspection_scenario.cpp keeps the one table from Mode to these functions.
+// own struct of In::Mode (the target, start and flight shared by all are checked in
+// inspection_scenario.cpp) and either runs as one stream of samples or, when its work is
+// independent units, plans them (units.h). inspection_scenario.cpp keeps the one table from In::Mode to these functions.
 
 #include <memory>
 #include <vector>
@@ -18,8 +18,9 @@ using Errors = std::vector<FieldError>;
 // against theta_0 (figs 2.8-2.11); Tables 2.1/2.2.
 void validate_design(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors);
 RunOutcome run_design(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control);
-void validate_family_or_size_scan(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors);
+void validate_design_family(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors);
 RunOutcome run_design_family(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control);
+void validate_size_scan(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors);
 std::unique_ptr<UnitPlan> plan_size_scan(const In& in, const JobTiming& timing);
 void validate_design_table(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors);
 std::unique_ptr<UnitPlan> plan_design_table(const In& in, const JobTiming& timing);

@@ -25,7 +25,7 @@ Vector3d three(const std::vector<double>& v) {
   return Vector3d(v[0], v[1], v[2]);
 }
 
-relative::Dispersion dispersion_of(const In::Cycle& c) {
+relative::Dispersion dispersion_of(const In::MonteCarlo::Cycle& c) {
   relative::Dispersion d;
   d.sigma << three(c.sigma_position_m), three(c.sigma_velocity_m_s);
   d.correlation = relative::table_2_7_correlation(c.r_position_position, c.r_position_velocity);
@@ -33,8 +33,8 @@ relative::Dispersion dispersion_of(const In::Cycle& c) {
   return d;
 }
 
-std::string cycle_label(const In& in, std::size_t k) {
-  return in.cycles[k].label.empty() ? "cycle" + std::to_string(k + 1) : in.cycles[k].label;
+std::string cycle_label(const In::MonteCarlo& mc, std::size_t k) {
+  return mc.cycles[k].label.empty() ? "cycle" + std::to_string(k + 1) : mc.cycles[k].label;
 }
 
 // Per trial a row (the abscissa is the trial's index), per cycle its t*, whether (1.5) broke
@@ -43,8 +43,8 @@ std::string cycle_label(const In& in, std::size_t k) {
 class MonteCarloPlan final : public UnitPlan {
  public:
   MonteCarloPlan(const In& in, const JobTiming& timing)
-      : in_(in), cap_s_(timing.duration_s), setup_(in), trials_{in.runs, kTrialsPerUnit} {
-    for (const auto& c : in.cycles) {
+      : mc_(std::get<In::MonteCarlo>(in.mode)), seed_(in.seed), cap_s_(timing.duration_s), setup_(in), trials_{mc_.runs, kTrialsPerUnit} {
+    for (const auto& c : mc_.cycles) {
       dispersions_.push_back(dispersion_of(c));
       factors_.push_back(relative::dispersion_factor(dispersions_.back()));
     }
@@ -54,15 +54,15 @@ class MonteCarloPlan final : public UnitPlan {
   void begin(SampleSink& sink) const override {
     sink.on_abscissa({"run", "1"});
     std::vector<ColumnInfo> columns;
-    for (std::size_t k = 0; k < in_.cycles.size(); ++k) {
-      const std::string l = "_" + cycle_label(in_, k);
+    for (std::size_t k = 0; k < mc_.cycles.size(); ++k) {
+      const std::string l = "_" + cycle_label(mc_, k);
       const std::size_t first = columns.size();
       for (ColumnInfo c : std::vector<ColumnInfo>{{"t_star", "days"}, {"t_star_reached", "1"}, {"dx0", "m"}, {"dy0", "m"},
                                                   {"dz0", "m"}, {"dx_dot0", "m/s"}, {"dy_dot0", "m/s"}, {"dz_dot0", "m/s"},
                                                   {"dtheta0", "deg"}}) {
         columns.push_back({c.name + l, c.unit});
       }
-      assign_group(columns, first, cycle_label(in_, k));
+      assign_group(columns, first, cycle_label(mc_, k));
     }
     sink.on_columns(columns);
   }
@@ -70,23 +70,23 @@ class MonteCarloPlan final : public UnitPlan {
     UnitOutput out;
     for (int j = trials_.first(unit); j < trials_.first(unit) + trials_.size(unit) && !stop(); ++j) {
       std::vector<double> row;
-      for (std::size_t k = 0; k < in_.cycles.size(); ++k) {
+      for (std::size_t k = 0; k < mc_.cycles.size(); ++k) {
         const relative::TrialOffset offset = relative::draw_offset(
-            dispersions_[k], factors_[k], relative::run_seed(in_.seed, static_cast<int>(k), in_.first_run + j));
+            dispersions_[k], factors_[k], relative::run_seed(seed_, static_cast<int>(k), mc_.first_run + j));
         const relative::TrialResult r =
-            relative::run_trial(setup_.forces, setup_.target, setup_.start, offset, setup_.settings, cap_s_, in_.run_to_cap);
+            relative::run_trial(setup_.forces, setup_.target, setup_.start, offset, setup_.settings, cap_s_, mc_.run_to_cap);
         row.insert(row.end(), {r.t_star_s / kDay_s, r.reached ? 1.0 : 0.0});
         for (int c = 0; c < 6; ++c) row.push_back(r.offset.state[c]);
         row.push_back(r.offset.theta0_rad * kRadToDeg);
       }
-      out.rows.push_back({static_cast<double>(in_.first_run + j), std::move(row)});
+      out.rows.push_back({static_cast<double>(mc_.first_run + j), std::move(row)});
     }
     return out;
   }
   RunOutcome merge(const std::vector<UnitOutput>& outputs, SampleSink&) const override {
     RunOutcome out;
     add_initial_conditions(out.summary, setup_.theta0_deg, setup_.start, setup_.polar);
-    for (std::size_t k = 0; k < in_.cycles.size(); ++k) {
+    for (std::size_t k = 0; k < mc_.cycles.size(); ++k) {
       std::vector<double> t_star;
       std::vector<bool> reached;
       for (const UnitOutput& o : outputs) {
@@ -96,8 +96,8 @@ class MonteCarloPlan final : public UnitPlan {
         }
       }
       const std::size_t first = out.summary.size();
-      summarise_cycle(cycle_label(in_, k), t_star, reached, out.summary);
-      assign_group(out.summary, first, cycle_label(in_, k));
+      summarise_cycle(cycle_label(mc_, k), t_star, reached, out.summary);
+      assign_group(out.summary, first, cycle_label(mc_, k));
     }
     return out;
   }
@@ -120,7 +120,8 @@ class MonteCarloPlan final : public UnitPlan {
     for (double t : t_star) ++counts[std::min<std::size_t>(19, static_cast<std::size_t>(t / width))];
     summary.push_back({"t_star_histogram_bin_width" + l, width, "days"});
     for (std::size_t b = 0; b < counts.size(); ++b) {
-      summary.push_back({"t_star_histogram_" + std::to_string(b) + l, static_cast<double>(counts[b]), ""});
+      summary.push_back({"t_star_histogram_" + std::to_string(b) + l, static_cast<double>(counts[b]), "", {}, {}, {},
+                         "t_star_histogram", static_cast<int>(b)});
     }
     // The empirical distribution F(t*) of figs 2.24-2.27 at a few durations.
     for (double days : {0.25, 0.5, 1.0, 2.0, 5.0, 10.0}) {
@@ -129,7 +130,8 @@ class MonteCarloPlan final : public UnitPlan {
     }
   }
 
-  In in_;
+  In::MonteCarlo mc_;
+  std::uint64_t seed_;
   double cap_s_;
   TrialSetup setup_;
   UnitRanges trials_;
@@ -140,20 +142,21 @@ class MonteCarloPlan final : public UnitPlan {
 // One flight per error value (a unit each): t* from the nominal start with that error added.
 class ErrorSweepPlan final : public UnitPlan {
  public:
-  ErrorSweepPlan(const In& in, const JobTiming& timing) : in_(in), cap_s_(timing.duration_s), setup_(in) {}
-  int unit_count() const override { return static_cast<int>(in_.sweep_errors.size()); }
+  ErrorSweepPlan(const In& in, const JobTiming& timing)
+      : sweep_(std::get<In::ErrorSweep>(in.mode)), cap_s_(timing.duration_s), setup_(in) {}
+  int unit_count() const override { return static_cast<int>(sweep_.errors.size()); }
   void begin(SampleSink& sink) const override {
     static const ColumnInfo kQuantities[] = {{"dx0", "m"}, {"dy_dot0", "m/s"}, {"dtheta0", "deg"}};
-    sink.on_abscissa(kQuantities[static_cast<int>(in_.sweep_quantity)]);
+    sink.on_abscissa(kQuantities[static_cast<int>(sweep_.quantity)]);
     sink.on_columns({{"t_star", "days"}, {"t_star_reached", "1"}});
   }
   UnitOutput run_unit(int unit, const std::function<bool()>&) const override {
     relative::TrialOffset offset;
-    const double e = in_.sweep_errors[static_cast<std::size_t>(unit)];
-    switch (in_.sweep_quantity) {
-      case In::SweepQuantity::kX0: offset.state[0] = e; break;
-      case In::SweepQuantity::kYDot0: offset.state[4] = e; break;
-      case In::SweepQuantity::kTheta0: offset.theta0_rad = e * kDegToRad; break;
+    const double e = sweep_.errors[static_cast<std::size_t>(unit)];
+    switch (sweep_.quantity) {
+      case In::ErrorSweep::Quantity::kX0: offset.state[0] = e; break;
+      case In::ErrorSweep::Quantity::kYDot0: offset.state[4] = e; break;
+      case In::ErrorSweep::Quantity::kTheta0: offset.theta0_rad = e * kDegToRad; break;
     }
     const relative::TrialResult r = relative::run_trial(setup_.forces, setup_.target, setup_.start, offset, setup_.settings, cap_s_);
     UnitOutput out;
@@ -167,7 +170,7 @@ class ErrorSweepPlan final : public UnitPlan {
   }
 
  private:
-  In in_;
+  In::ErrorSweep sweep_;
   double cap_s_;
   TrialSetup setup_;
 };
@@ -176,16 +179,17 @@ class ErrorSweepPlan final : public UnitPlan {
 
 void validate_monte_carlo(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
   const auto finite = [](double v) { return std::isfinite(v); };
+  const auto& mc = std::get<In::MonteCarlo>(in.mode);
   validate_capped_sweep(timing, limits, "the longest passive flight of a trial", "a Monte Carlo job samples its trials", errors);
-  if (in.cycles.empty()) errors.push_back({"inspection.cycles", "MODE_MONTE_CARLO needs at least one dispersion cycle"});
-  if (in.runs < 1 || in.runs > 100000) errors.push_back({"inspection.runs", "must be in [1, 100000]"});
-  if (in.first_run < 0 || in.first_run > 100000000) errors.push_back({"inspection.first_run", "must be in [0, 1e8]"});
-  if (static_cast<double>(in.runs) * static_cast<double>(in.cycles.size()) > static_cast<double>(limits.max_samples)) {
-    errors.push_back({"inspection.runs", "runs x cycles exceeds the server's sample limit"});
+  if (mc.cycles.empty()) errors.push_back({"inspection.monte_carlo.cycles", "a Monte Carlo needs at least one dispersion cycle"});
+  if (mc.runs < 1 || mc.runs > 100000) errors.push_back({"inspection.monte_carlo.runs", "must be in [1, 100000]"});
+  if (mc.first_run < 0 || mc.first_run > 100000000) errors.push_back({"inspection.monte_carlo.first_run", "must be in [0, 1e8]"});
+  if (static_cast<double>(mc.runs) * static_cast<double>(mc.cycles.size()) > static_cast<double>(limits.max_samples)) {
+    errors.push_back({"inspection.monte_carlo.runs", "runs x cycles exceeds the server's sample limit"});
   }
-  for (std::size_t k = 0; k < in.cycles.size(); ++k) {
-    const In::Cycle& c = in.cycles[k];
-    const std::string path = "inspection.cycles[" + std::to_string(k) + "]";
+  for (std::size_t k = 0; k < mc.cycles.size(); ++k) {
+    const In::MonteCarlo::Cycle& c = mc.cycles[k];
+    const std::string path = "inspection.monte_carlo.cycles[" + std::to_string(k) + "]";
     for (const auto* v : {&c.sigma_position_m, &c.sigma_velocity_m_s}) {
       const bool shape = v->empty() || v->size() == 1 || v->size() == 3;
       const bool values = std::all_of(v->begin(), v->end(), [](double x) { return std::isfinite(x) && x >= 0 && x < 1e6; });
@@ -216,14 +220,16 @@ std::unique_ptr<UnitPlan> plan_monte_carlo(const In& in, const JobTiming& timing
 }
 
 void validate_error_sweep(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
+  const auto& sweep = std::get<In::ErrorSweep>(in.mode);
   validate_capped_sweep(timing, limits, "the longest passive flight of each error", "an error sweep samples its errors", errors);
-  if (in.sweep_errors.empty() || in.sweep_errors.size() > 10000) {
-    errors.push_back({"inspection.sweep_errors", "list 1 to 10000 error values"});
+  if (sweep.errors.empty() || sweep.errors.size() > 10000) {
+    errors.push_back({"inspection.error_sweep.errors", "list 1 to 10000 error values"});
   }
-  const double bound = in.sweep_quantity == In::SweepQuantity::kTheta0 ? 360 : in.sweep_quantity == In::SweepQuantity::kYDot0 ? 100 : 1e5;
-  for (double e : in.sweep_errors) {
+  using Quantity = In::ErrorSweep::Quantity;
+  const double bound = sweep.quantity == Quantity::kTheta0 ? 360 : sweep.quantity == Quantity::kYDot0 ? 100 : 1e5;
+  for (double e : sweep.errors) {
     if (!std::isfinite(e) || std::abs(e) > bound) {
-      errors.push_back({"inspection.sweep_errors", "values must be finite and within +-" + number(bound)});
+      errors.push_back({"inspection.error_sweep.errors", "values must be finite and within +-" + number(bound)});
       break;
     }
   }

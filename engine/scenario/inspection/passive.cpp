@@ -18,7 +18,7 @@ void validate_passive(const In& in, const JobTiming& timing, const JobLimits& li
 }
 
 RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, RunControl& control) {
-  const orbit::ForceModel forces = forces_of(in, in.moon);
+  const orbit::ForceModel forces = forces_of(in, in.flight.moon);
   const double theta0 = initial_arg_latitude_deg(in);
   const relative::TargetOrbit o = target_of(in, theta0);
   const relative::TargetPolar p = relative::target_polar(o, forces.mu());
@@ -32,7 +32,7 @@ RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, 
   const double mu = forces.mu();
   const auto central = [mu](double, const relative::CentralFieldState& y) { return relative::central_field_derivative(y, mu); };
   double t_nominal = 0;
-  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
+  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
   const relative::PassiveFlightResult r = relative::run_passive_flight(
       forces, o, rel, flight_settings(in), timing.duration_s, timing.sample_interval_s, false,
       [&](const relative::PassiveSample& s) {
@@ -61,18 +61,12 @@ RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, 
 }
 
 void validate_theta_scan(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
-  const auto finite = [](double v) { return std::isfinite(v); };
-  const double step = in.step_s.value_or(kDefaultInspectionStep_s);
+  const auto& scan = std::get<In::ThetaScan>(in.mode);
+  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
   validate_capped_sweep(timing, limits, "the longest passive flight of each theta_0", "a theta scan samples theta_0", errors);
-  if (!(finite(in.scan_step_deg) && in.scan_step_deg > 0) || !finite(in.scan_start_deg) || !finite(scan_end_deg(in)) ||
-      scan_end_deg(in) < in.scan_start_deg) {
-    errors.push_back({"inspection.scan_step_deg", "needs scan_start_deg <= scan_end_deg and a positive step"});
-  } else if ((scan_end_deg(in) - in.scan_start_deg) / in.scan_step_deg > 3600) {
-    errors.push_back({"inspection.scan_step_deg", "gives more than 3600 scan points"});
-  } else if (finite(timing.duration_s) && timing.duration_s > 0 &&
-             ((scan_end_deg(in) - in.scan_start_deg) / in.scan_step_deg + 1) * timing.duration_s / step *
-                     (in.scan_with_and_without_moon ? 2 : 1) > limits.max_integration_steps) {
-    errors.push_back({"inspection.scan_step_deg", "the scan needs more integration steps than the server allows"});
+  if (validate_scan_range(scan, "inspection.theta_scan", errors) && std::isfinite(timing.duration_s) && timing.duration_s > 0 &&
+      scan.points() * timing.duration_s / step * (scan.with_and_without_moon ? 2 : 1) > limits.max_integration_steps) {
+    errors.push_back({"inspection.theta_scan.step_deg", "the scan needs more integration steps than the server allows"});
   }
 }
 
@@ -84,12 +78,13 @@ class ThetaScanPlan final : public UnitPlan {
  public:
   ThetaScanPlan(const In& in, const JobTiming& timing)
       : in_(in),
+        scan_(std::get<In::ThetaScan>(in.mode)),
         cap_s_(timing.duration_s),
-        both_(in.scan_with_and_without_moon),
-        forces_(forces_of(in, in.moon && !both_)),
+        both_(scan_.with_and_without_moon),
+        forces_(forces_of(in, in.flight.moon && !both_)),
         with_moon_(both_ ? std::optional<orbit::ForceModel>(forces_of(in, true)) : std::nullopt),
         settings_(flight_settings(in)),
-        points_(scan_points(in)) {}
+        points_(scan_.points()) {}
   int unit_count() const override { return points_; }
   void begin(SampleSink& sink) const override {
     sink.on_abscissa({"theta0", "deg"});
@@ -98,7 +93,7 @@ class ThetaScanPlan final : public UnitPlan {
     sink.on_columns(columns);
   }
   UnitOutput run_unit(int unit, const std::function<bool()>& stop) const override {
-    const double theta0 = in_.scan_start_deg + unit * in_.scan_step_deg;
+    const double theta0 = scan_.start_deg + unit * scan_.step_deg;
     const auto t_star = [&](const orbit::ForceModel& model) -> std::pair<double, bool> {
       const relative::TargetOrbit o = target_of(in_, theta0);
       const relative::TargetPolar p = relative::target_polar(o, model.mu());
@@ -118,7 +113,7 @@ class ThetaScanPlan final : public UnitPlan {
     return out;
   }
   RunOutcome merge(const std::vector<UnitOutput>& outputs, SampleSink&) const override {
-    double best_theta = in_.scan_start_deg, best = -1;
+    double best_theta = scan_.start_deg, best = -1;
     for (const UnitOutput& o : outputs) {
       const UnitRow& row = o.rows.front();
       if (row.values[0] > best) {
@@ -129,7 +124,7 @@ class ThetaScanPlan final : public UnitPlan {
     RunOutcome out;
     out.summary.push_back({"best_theta0", best_theta, "deg"});
     out.summary.push_back({"best_t_star", best, "days"});
-    const auto critical = relative::critical_arguments_of_latitude(in_.inclination_deg * kDegToRad);
+    const auto critical = relative::critical_arguments_of_latitude(in_.target.inclination_deg * kDegToRad);
     for (std::size_t k = 0; k < critical.size(); ++k) {
       out.summary.push_back({"theta0_star_" + std::to_string(k + 1), critical[k] * kRadToDeg, "deg"});
     }
@@ -138,6 +133,7 @@ class ThetaScanPlan final : public UnitPlan {
 
  private:
   In in_;
+  In::ThetaScan scan_;
   double cap_s_;
   bool both_;
   orbit::ForceModel forces_;

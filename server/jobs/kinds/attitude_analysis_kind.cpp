@@ -11,9 +11,8 @@ namespace {
 
 scenario::AttitudeAnalysisInput attitude_analysis_input(const v1::AttitudeAnalysisScenario& a) {
   scenario::AttitudeAnalysisInput in;
-  in.law = a.law() == v1::AttitudeAnalysisScenario::LAW_17   ? scenario::AttitudeAnalysisInput::Law::kLaw17
-           : a.law() == v1::AttitudeAnalysisScenario::LAW_19 ? scenario::AttitudeAnalysisInput::Law::kLaw19
-                                                               : scenario::AttitudeAnalysisInput::Law::kUnspecified;
+  if (a.law() == v1::AttitudeAnalysisScenario::LAW_17) in.law = attitude::ControlLaw::kLaw17;
+  if (a.law() == v1::AttitudeAnalysisScenario::LAW_19) in.law = attitude::ControlLaw::kLaw19;
   in.inertia_kg_m2.assign(a.inertia_kg_m2().begin(), a.inertia_kg_m2().end());
   if (a.has_orbit_rate_rad_s()) in.orbit_rate_rad_s = a.orbit_rate_rad_s();
   in.k_omega.assign(a.k_omega().begin(), a.k_omega().end());

@@ -58,90 +58,95 @@ scenario::InspectionScenarioInput::Maintenance maintenance_input(const v1::Inspe
   return out;
 }
 
-scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario& a, std::uint64_t seed) {
-  using In = scenario::InspectionScenarioInput;
-  In in;
-  in.seed = seed;
-  switch (a.mode()) {
-    case v1::InspectionScenario::MODE_DESIGN: in.mode = In::Mode::kDesign; break;
-    case v1::InspectionScenario::MODE_THETA_SCAN: in.mode = In::Mode::kThetaScan; break;
-    case v1::InspectionScenario::MODE_DESIGN_TABLE: in.mode = In::Mode::kDesignTable; break;
-    case v1::InspectionScenario::MODE_MONTE_CARLO: in.mode = In::Mode::kMonteCarlo; break;
-    case v1::InspectionScenario::MODE_ERROR_SWEEP: in.mode = In::Mode::kErrorSweep; break;
-    case v1::InspectionScenario::MODE_PERTURBATION_SWEEP: in.mode = In::Mode::kPerturbationSweep; break;
-    case v1::InspectionScenario::MODE_DESIGN_FAMILY: in.mode = In::Mode::kDesignFamily; break;
-    case v1::InspectionScenario::MODE_SIZE_SCAN: in.mode = In::Mode::kSizeScan; break;
-    case v1::InspectionScenario::MODE_CONTINUOUS_CONTROL: in.mode = In::Mode::kContinuousControl; break;
-    case v1::InspectionScenario::MODE_IMPULSE_MAINTENANCE: in.mode = In::Mode::kImpulseMaintenance; break;
-    default: in.mode = In::Mode::kPassive;
-  }
-  const auto& t = a.target();
-  in.perigee_altitude_km = t.perigee_altitude_km();
-  in.eccentricity = t.eccentricity();
-  in.inclination_deg = t.inclination_deg();
-  in.raan_deg = t.raan_deg();
-  in.arg_perigee_deg = t.arg_perigee_deg();
-  in.arg_latitude_deg = t.arg_latitude_deg();
-  if (t.has_critical_argument()) in.critical_argument = bounded_count(t.critical_argument(), 1000u);
-  in.initial_position_m = list(a.initial_position_m());
-  in.velocity = a.velocity() == v1::InspectionScenario::VELOCITY_HILL    ? In::Velocity::kHill
-                : a.velocity() == v1::InspectionScenario::VELOCITY_GIVEN ? In::Velocity::kGiven
-                                                                         : In::Velocity::kEnergyMatched;
-  in.initial_velocity_m_s = list(a.initial_velocity_m_s());
-  in.z_velocity_m_s = a.z_velocity_m_s();
-  in.j2 = a.has_j2() ? a.j2() : true;
-  in.moon = a.moon();
-  in.epoch_utc = a.epoch_utc();
-  if (a.has_step_s()) in.step_s = a.step_s();
-  if (a.has_threshold()) in.threshold = a.threshold();
-  in.deformation = a.deformation() == v1::InspectionScenario::DEFORMATION_CENTRE_DRIFT ? In::Deformation::kCentreDrift
-                   : a.deformation() == v1::InspectionScenario::DEFORMATION_REVOLUTION_SIZE
-                       ? In::Deformation::kRevolutionSize
-                       : In::Deformation::kAuto;
-  in.scan_start_deg = a.scan_start_deg();
-  if (a.has_scan_step_deg()) in.scan_step_deg = a.scan_step_deg();
-  if (a.has_scan_end_deg()) in.scan_end_deg = a.scan_end_deg();
-  in.scan_with_and_without_moon = a.scan_with_and_without_moon();
-  in.table_x0_m = list(a.table_x0_m());
-  in.table_perigee_altitudes_km = list(a.table_perigee_altitudes_km());
-  in.table_eccentricities = list(a.table_eccentricities());
-  for (const auto& c : a.cycles()) {
-    In::Cycle cycle;
+using In = scenario::InspectionScenarioInput;
+using Pb = v1::InspectionScenario;
+
+In::Target target_input(const Pb::Target& t) {
+  In::Target out;
+  out.perigee_altitude_km = t.perigee_altitude_km();
+  out.eccentricity = t.eccentricity();
+  out.inclination_deg = t.inclination_deg();
+  out.raan_deg = t.raan_deg();
+  out.arg_perigee_deg = t.arg_perigee_deg();
+  out.arg_latitude_deg = t.arg_latitude_deg();
+  if (t.has_critical_argument()) out.critical_argument = bounded_count(t.critical_argument(), 1000u);
+  return out;
+}
+
+In::Start start_input(const Pb::Start& s) {
+  In::Start out;
+  out.position_m = list(s.position_m());
+  out.velocity = s.velocity() == Pb::Start::VELOCITY_HILL    ? In::Start::Velocity::kHill
+                 : s.velocity() == Pb::Start::VELOCITY_GIVEN ? In::Start::Velocity::kGiven
+                                                             : In::Start::Velocity::kEnergyMatched;
+  out.velocity_m_s = list(s.velocity_m_s());
+  out.z_velocity_m_s = s.z_velocity_m_s();
+  return out;
+}
+
+In::Flight flight_input(const Pb::Flight& f) {
+  In::Flight out;
+  out.j2 = f.has_j2() ? f.j2() : true;
+  out.moon = f.moon();
+  out.epoch_utc = f.epoch_utc();
+  if (f.has_step_s()) out.step_s = f.step_s();
+  if (f.has_threshold()) out.threshold = f.threshold();
+  out.deformation = f.deformation() == Pb::Flight::DEFORMATION_CENTRE_DRIFT      ? In::Flight::Deformation::kCentreDrift
+                    : f.deformation() == Pb::Flight::DEFORMATION_REVOLUTION_SIZE ? In::Flight::Deformation::kRevolutionSize
+                                                                                 : In::Flight::Deformation::kAuto;
+  return out;
+}
+
+// A scan's range: the engine's defaults where the proto leaves a field unset.
+template <class Scan, class Message>
+Scan scan_input(const Message& m) {
+  Scan out;
+  out.start_deg = m.start_deg();
+  if (m.has_step_deg()) out.step_deg = m.step_deg();
+  if (m.has_end_deg()) out.end_deg = m.end_deg();
+  return out;
+}
+
+In::MonteCarlo monte_carlo_input(const Pb::MonteCarlo& m) {
+  In::MonteCarlo out;
+  for (const auto& c : m.cycles()) {
+    In::MonteCarlo::Cycle cycle;
     cycle.label = c.label();
     cycle.sigma_position_m = list(c.sigma_position_m());
     cycle.sigma_velocity_m_s = list(c.sigma_velocity_m_s());
     cycle.r_position_position = c.r_position_position();
     cycle.r_position_velocity = c.r_position_velocity();
     cycle.sigma_theta0_deg = c.sigma_theta0_deg();
-    in.cycles.push_back(cycle);
+    out.cycles.push_back(cycle);
   }
-  if (a.has_runs()) in.runs = bounded_count(a.runs(), 100000000u);
-  in.first_run = bounded_count(a.first_run(), 1000000000u);
-  in.run_to_cap = a.run_to_cap();
-  in.sweep_quantity = a.sweep_quantity() == v1::InspectionScenario::SWEEP_Y_DOT0   ? In::SweepQuantity::kYDot0
-                      : a.sweep_quantity() == v1::InspectionScenario::SWEEP_THETA0 ? In::SweepQuantity::kTheta0
-                                                                                   : In::SweepQuantity::kX0;
-  in.sweep_errors = list(a.sweep_errors());
-  in.sweep_altitudes_km = list(a.sweep_altitudes_km());
-  in.sweep_x0_m = list(a.sweep_x0_m());
-  in.ballistic_differences_m2_kg = list(a.ballistic_differences_m2_kg());
-  in.drag_density_kg_m3 = list(a.drag_density_kg_m3());
-  in.positions_m = list(a.positions_m());
-  in.family_eccentricities = list(a.family_eccentricities());
-  in.family_arg_latitudes_deg = list(a.family_arg_latitudes_deg());
-  for (const auto& c : a.control_cases()) {
-    v1::InspectionScenario::ContinuousControl merged = a.control();
+  if (m.has_runs()) out.runs = bounded_count(m.runs(), 100000000u);
+  out.first_run = bounded_count(m.first_run(), 1000000000u);
+  out.run_to_cap = m.run_to_cap();
+  return out;
+}
+
+// Each case resolved: the campaign's settings with the case's set fields over them (no cases:
+// one unnamed case of the campaign's settings).
+In::ContinuousControl control_campaign_input(const Pb::ControlCampaign& m) {
+  In::ContinuousControl out;
+  for (const auto& c : m.cases()) {
+    Pb::ContinuousControl merged = m.control();
     merged.MergeFrom(c.control());
     In::ControlCase resolved;
     resolved.label = c.label();
     resolved.control = control_input(merged);
     if (c.has_perigee_altitude_km()) resolved.perigee_altitude_km = c.perigee_altitude_km();
     if (c.has_x0_m()) resolved.x0_m = c.x0_m();
-    in.control_cases.push_back(resolved);
+    out.cases.push_back(resolved);
   }
-  if (a.control_cases().empty() && in.mode == In::Mode::kContinuousControl) in.control_cases.push_back({"", control_input(a.control()), {}, {}});
-  for (const auto& c : a.maintenance_cases()) {
-    v1::InspectionScenario::Maintenance merged = a.maintenance();
+  if (m.cases().empty()) out.cases.push_back({"", control_input(m.control()), {}, {}});
+  return out;
+}
+
+In::ImpulseMaintenance maintenance_campaign_input(const Pb::MaintenanceCampaign& m) {
+  In::ImpulseMaintenance out;
+  for (const auto& c : m.cases()) {
+    Pb::Maintenance merged = m.maintenance();
     merged.MergeFrom(c.maintenance());
     In::MaintenanceCase resolved;
     resolved.label = c.label();
@@ -149,11 +154,61 @@ scenario::InspectionScenarioInput inspection_input(const v1::InspectionScenario&
     if (c.has_critical_argument()) resolved.critical_argument = bounded_count(c.critical_argument(), 1000u);
     resolved.arg_latitude_offset_deg = c.arg_latitude_offset_deg();
     resolved.along_track_velocity_offset_m_s = c.along_track_velocity_offset_m_s();
-    in.maintenance_cases.push_back(resolved);
+    out.cases.push_back(resolved);
   }
-  if (a.maintenance_cases().empty() && in.mode == In::Mode::kImpulseMaintenance) {
-    in.maintenance_cases.push_back({"", maintenance_input(a.maintenance()), {}, 0, 0});
+  if (m.cases().empty()) out.cases.push_back({"", maintenance_input(m.maintenance()), {}, 0, 0});
+  return out;
+}
+
+In::Mode mode_input(const Pb& a) {
+  switch (a.mode_case()) {
+    case Pb::kDesign: return In::Design{};
+    case Pb::kThetaScan: {
+      auto scan = scan_input<In::ThetaScan>(a.theta_scan());
+      scan.with_and_without_moon = a.theta_scan().with_and_without_moon();
+      return scan;
+    }
+    case Pb::kDesignTable:
+      return In::DesignTable{list(a.design_table().x0_m()), list(a.design_table().perigee_altitudes_km()),
+                             list(a.design_table().eccentricities())};
+    case Pb::kMonteCarlo: return monte_carlo_input(a.monte_carlo());
+    case Pb::kErrorSweep: {
+      const auto& e = a.error_sweep();
+      using Q = In::ErrorSweep::Quantity;
+      return In::ErrorSweep{e.quantity() == Pb::ErrorSweep::QUANTITY_Y_DOT0   ? Q::kYDot0
+                            : e.quantity() == Pb::ErrorSweep::QUANTITY_THETA0 ? Q::kTheta0
+                                                                              : Q::kX0,
+                            list(e.errors())};
+    }
+    case Pb::kPerturbationSweep: {
+      const auto& p = a.perturbation_sweep();
+      return In::PerturbationSweep{list(p.altitudes_km()), list(p.x0_m()), list(p.ballistic_differences_m2_kg()),
+                                   list(p.drag_density_kg_m3())};
+    }
+    case Pb::kDesignFamily: {
+      const auto& f = a.design_family();
+      return In::DesignFamily{list(f.positions_m()), list(f.eccentricities()), list(f.arg_latitudes_deg())};
+    }
+    case Pb::kSizeScan: {
+      auto scan = scan_input<In::SizeScan>(a.size_scan());
+      scan.positions_m = list(a.size_scan().positions_m());
+      return scan;
+    }
+    case Pb::kContinuousControl: return control_campaign_input(a.continuous_control());
+    case Pb::kImpulseMaintenance: return maintenance_campaign_input(a.impulse_maintenance());
+    case Pb::kPassive:
+    case Pb::MODE_NOT_SET: break;
   }
+  return In::Passive{};
+}
+
+In inspection_input(const Pb& a, std::uint64_t seed) {
+  In in;
+  in.target = target_input(a.target());
+  in.start = start_input(a.start());
+  in.flight = flight_input(a.flight());
+  in.mode = mode_input(a);
+  in.seed = seed;
   return in;
 }
 
@@ -169,7 +224,11 @@ JobKind inspection() {
             return scenario::run_inspection_scenario(inspection_input(spec.inspection(), spec.seed()),
                                                      {spec.duration_s(), spec.sample_interval_s()}, sink, control);
           },
-          [](const v1::JobSpec&) { return std::vector<std::string>{}; }};
+          [](const v1::JobSpec&) { return std::vector<std::string>{}; },
+          [](const v1::JobSpec& spec) {
+            return scenario::plan_inspection_units(inspection_input(spec.inspection(), spec.seed()),
+                                                   {spec.duration_s(), spec.sample_interval_s()});
+          }};
 }
 
 }  // namespace orbitlab::server::kinds

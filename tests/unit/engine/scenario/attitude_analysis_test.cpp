@@ -30,7 +30,7 @@ double metric(const RunOutcome& out, const std::string& name) {
 // omega_0 of the 425 km orbit), the Jacobian matches the closed form, and no samples are produced.
 TEST(AttitudeAnalysis, Law17DefaultsReproduceSection5) {
   AttitudeAnalysisInput in;
-  in.law = AttitudeAnalysisInput::Law::kLaw17;
+  in.law = attitude::ControlLaw::kLaw17;
   NullSink sink;
   Progress progress;
   const RunOutcome out = run_attitude_analysis(in, sink, progress);
@@ -45,7 +45,7 @@ TEST(AttitudeAnalysis, Law17DefaultsReproduceSection5) {
 
 TEST(AttitudeAnalysis, KeepGivenGainsSkipsTheSynthesis) {
   AttitudeAnalysisInput in;
-  in.law = AttitudeAnalysisInput::Law::kLaw19;
+  in.law = attitude::ControlLaw::kLaw19;
   in.k_omega = {300, 300, 700};
   in.k_h = {-0.1, 0.05, -0.05};
   in.k_a = {0.055, 0.1, 0.9};
@@ -61,7 +61,7 @@ TEST(AttitudeAnalysis, RejectsBadInputWithPaths) {
   const auto path_is = [](const std::string& p) { return Field(&FieldError::path, p); };
   AttitudeAnalysisInput in;
   EXPECT_THAT(validate_attitude_analysis(in), Contains(path_is("attitude_analysis.law")));
-  in.law = AttitudeAnalysisInput::Law::kLaw17;
+  in.law = attitude::ControlLaw::kLaw17;
   in.inertia_kg_m2 = {10900, 11100, 2600};  // I1 > I3: (7) is not the stable equilibrium
   EXPECT_THAT(validate_attitude_analysis(in), Contains(path_is("attitude_analysis.inertia_kg_m2")));
   in.inertia_kg_m2 = {1, 1, 5};  // not a rigid body

@@ -132,16 +132,16 @@ TEST(Units, ParallelBatchesStopsWhenAskedAndReportsProgress) {
 
 In monte_carlo() {
   In in;
-  in.mode = In::Mode::kMonteCarlo;
-  in.critical_argument = 1;
-  in.runs = 19;  // not a multiple of the unit size
+  auto& trials = in.mode.emplace<In::MonteCarlo>();
+  in.target.critical_argument = 1;
+  trials.runs = 19;  // not a multiple of the unit size
   in.seed = 3;
-  In::Cycle a, b;
+  In::MonteCarlo::Cycle a, b;
   a.label = "position";
   a.sigma_position_m = {10, 10, 0};
   b.label = "velocity";
   b.sigma_velocity_m_s = {0.01};
-  in.cycles = {a, b};
+  trials.cycles = {a, b};
   return in;
 }
 
@@ -149,20 +149,20 @@ TEST(Units, MonteCarlo) { expect_units_independent_of_order_and_process(monte_ca
 
 TEST(Units, ThetaScanWithAndWithoutTheMoon) {
   In in;
-  in.mode = In::Mode::kThetaScan;
-  in.moon = true;
-  in.scan_with_and_without_moon = true;
-  in.scan_start_deg = 0;
-  in.scan_step_deg = 30;
-  in.scan_end_deg = 330;
+  auto& theta_scan = in.mode.emplace<In::ThetaScan>();
+  in.flight.moon = true;
+  theta_scan.with_and_without_moon = true;
+  theta_scan.start_deg = 0;
+  theta_scan.step_deg = 30;
+  theta_scan.end_deg = 330;
   expect_units_independent_of_order_and_process(in, {86400.0, 0});
 }
 
 // The scan's end defaults to 360 - step in the engine (the server no longer restates it).
 TEST(Units, ThetaScanEndsOneStepShortOfTheFullCircleByDefault) {
   In in;
-  in.mode = In::Mode::kThetaScan;
-  in.scan_step_deg = 90;
+  auto& theta_scan = in.mode.emplace<In::ThetaScan>();
+  theta_scan.step_deg = 90;
   Recorder rec;
   Sequential control;
   run_inspection_scenario(in, {3600.0, 0}, rec, control);
@@ -171,40 +171,40 @@ TEST(Units, ThetaScanEndsOneStepShortOfTheFullCircleByDefault) {
 
 TEST(Units, ErrorSweep) {
   In in;
-  in.mode = In::Mode::kErrorSweep;
-  in.sweep_quantity = In::SweepQuantity::kYDot0;
-  in.sweep_errors = {0, 0.001, 0.002, 0.005, 0.01};
+  auto& error_sweep = in.mode.emplace<In::ErrorSweep>();
+  error_sweep.quantity = In::ErrorSweep::Quantity::kYDot0;
+  error_sweep.errors = {0, 0.001, 0.002, 0.005, 0.01};
   expect_units_independent_of_order_and_process(in, {86400.0, 0});
 }
 
 TEST(Units, SizeScanAndDesignTable) {
   In scan;
-  scan.mode = In::Mode::kSizeScan;
-  scan.scan_step_deg = 10;
-  scan.scan_end_deg = 350;
-  scan.positions_m = {5000, 0, 0, 0, 2000, 0};
+  auto& size_scan = scan.mode.emplace<In::SizeScan>();
+  size_scan.step_deg = 10;
+  size_scan.end_deg = 350;
+  size_scan.positions_m = {5000, 0, 0, 0, 2000, 0};
   expect_units_independent_of_order_and_process(scan, {0, 0});
   In table;
-  table.mode = In::Mode::kDesignTable;
-  for (int k = 1; k <= 20; ++k) table.table_x0_m.push_back(500.0 * k);
-  table.table_perigee_altitudes_km = {300, 500};
-  table.table_eccentricities = {0, 0.1};
+  auto& design_table = table.mode.emplace<In::DesignTable>();
+  for (int k = 1; k <= 20; ++k) design_table.x0_m.push_back(500.0 * k);
+  design_table.perigee_altitudes_km = {300, 500};
+  design_table.eccentricities = {0, 0.1};
   expect_units_independent_of_order_and_process(table, {0, 0});
 }
 
 TEST(Units, PerturbationSweep) {
   In in;
-  in.mode = In::Mode::kPerturbationSweep;
-  in.sweep_altitudes_km = {300, 500, 700};
-  in.sweep_x0_m = {1000, 5000};
-  in.ballistic_differences_m2_kg = {0.01, 0.1};
+  auto& perturbation_sweep = in.mode.emplace<In::PerturbationSweep>();
+  perturbation_sweep.altitudes_km = {300, 500, 700};
+  perturbation_sweep.x0_m = {1000, 5000};
+  perturbation_sweep.ballistic_differences_m2_kg = {0.01, 0.1};
   expect_units_independent_of_order_and_process(in, {86400.0, 0});
 }
 
 TEST(Units, ContinuousControlCasesAndNavigationRuns) {
   In in;
-  in.mode = In::Mode::kContinuousControl;
-  in.perigee_altitude_km = 400;
+  auto& campaign = in.mode.emplace<In::ContinuousControl>();
+  in.target.perigee_altitude_km = 400;
   In::ControlCase lqr;
   lqr.label = "lqr";
   lqr.control.density_kg_m3 = 6e-12;
@@ -215,14 +215,14 @@ TEST(Units, ContinuousControlCasesAndNavigationRuns) {
   short_case.label = "short";
   short_case.control.horizon_s = 500;
   short_case.control.navigation_runs = 0;
-  in.control_cases = {lqr, short_case};
+  campaign.cases = {lqr, short_case};
   in.seed = 5;
   expect_units_independent_of_order_and_process(in, {0, 50});
 }
 
 TEST(Units, ImpulseMaintenanceCasesAndMissions) {
   In in;
-  in.mode = In::Mode::kImpulseMaintenance;
+  auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
   In::MaintenanceCase best;
   best.label = "best";
   best.maintenance.max_impulses = 2;
@@ -231,7 +231,7 @@ TEST(Units, ImpulseMaintenanceCasesAndMissions) {
   fixed.label = "fixed";
   fixed.maintenance.point = 2;
   fixed.maintenance.runs = 0;
-  in.maintenance_cases = {best, fixed};
+  campaign.cases = {best, fixed};
   in.seed = 11;
   expect_units_independent_of_order_and_process(in, {2 * 86400.0, 600});
 }
@@ -244,13 +244,13 @@ TEST(Units, ResultsSayTheirStructure) {
     void on_sample(double, std::span<const double>) override {}
   };
   In in;
-  in.mode = In::Mode::kImpulseMaintenance;
+  auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
   In::MaintenanceCase best;
   best.label = "best";
   best.maintenance.max_impulses = 1;
   In::MaintenanceCase other = best;
   other.label = "other";
-  in.maintenance_cases = {best, other};
+  campaign.cases = {best, other};
   Structure sink;
   Sequential control;
   const RunOutcome out = run_inspection_scenario(in, {86400.0, 600}, sink, control);
@@ -273,10 +273,10 @@ TEST(Units, ResultsSayTheirStructure) {
 
 TEST(Units, StreamingModesHaveNoUnits) {
   In in;
-  in.mode = In::Mode::kPassive;
+  in.mode = In::Passive{};
   EXPECT_EQ(plan_inspection_units(in, {3600, 60}), nullptr);
   In bad = monte_carlo();
-  bad.runs = 0;
+  std::get<In::MonteCarlo>(bad.mode).runs = 0;
   EXPECT_THROW(plan_inspection_units(bad, {86400, 0}), std::invalid_argument);
 }
 

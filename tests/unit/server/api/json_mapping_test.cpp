@@ -37,6 +37,14 @@ TEST(JsonMapping, NamesThePathOfUnknownAndMistypedFields) {
   EXPECT_EQ(parse_error(R"({"orbit": {"gravity": "GRAVITY_MOON"}})").path, "orbit.gravity");
 }
 
+// A spec of the old flat inspection layout is told that the field moved, not just "unknown".
+TEST(JsonMapping, AFieldTheApiMovedSaysSo) {
+  const JsonError moved = parse_error(R"({"inspection": {"mode": "MODE_MONTE_CARLO", "runs": 10}})");
+  EXPECT_EQ(moved.path, "inspection.mode");
+  EXPECT_NE(moved.message.find("upgrade-spec"), std::string::npos) << moved.message;
+  EXPECT_EQ(parse_error(R"({"inspection": {"monte_carlo": {"runz": 10}}})").message, "unknown field");
+}
+
 TEST(JsonMapping, RejectsMalformedAndTooDeepDocuments) {
   EXPECT_NE(parse_error(R"({"duration_s": )").message.find("malformed JSON"), std::string::npos);
   EXPECT_NE(parse_error("[1, 2]").message.find("expected a JSON object"), std::string::npos);

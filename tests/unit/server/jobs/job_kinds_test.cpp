@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "orbitlab/store/schema3.pb.h"
 #include "server/jobs/scenario_runner.h"
 
 namespace orbitlab::server {
@@ -51,6 +52,30 @@ TEST(JobKinds, ASpecWithoutScenarioNamesEveryKind) {
   EXPECT_EQ(errors[0].path, "scenario");
   EXPECT_EQ(errors[0].message, "required: set one scenario kind (orbit, attitude, attitude_analysis, inspection)");
   EXPECT_EQ(scenario_kind(spec), "");
+}
+
+// A gRPC client built from the old proto sends the flat inspection fields as numbers this
+// server no longer has: refused with the reason, not run as a passive flight of the target.
+TEST(JobKinds, FieldsTheServerDoesNotKnowAreRefusedNotDropped) {
+  store::schema3::JobSpec old;
+  old.mutable_inspection()->set_mode(store::schema3::InspectionScenario::MODE_MONTE_CARLO);
+  old.mutable_inspection()->set_runs(100);
+  v1::JobSpec spec;
+  ASSERT_TRUE(spec.ParseFromString(old.SerializeAsString()));
+  spec.set_duration_s(86400);
+  ASSERT_TRUE(spec.has_inspection());
+  auto errors = validate_spec(spec, {});
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0].path, "inspection");
+  EXPECT_NE(errors[0].message.find("no longer part of the API"), std::string::npos) << errors[0].message;
+
+  v1::JobSpec newer;
+  auto* target = newer.mutable_inspection()->mutable_target();
+  target->GetReflection()->MutableUnknownFields(target)->AddVarint(999, 1);
+  errors = validate_spec(newer, {});
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0].path, "inspection.target");
+  EXPECT_NE(errors[0].message.find("not known to this server"), std::string::npos) << errors[0].message;
 }
 
 }  // namespace

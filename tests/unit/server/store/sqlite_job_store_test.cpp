@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include "orbitlab/store/schema3.pb.h"
+
 namespace orbitlab::server {
 namespace {
 
@@ -197,6 +199,58 @@ TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead)
   EXPECT_EQ(reopened.read_samples("new", 0, 5).size(), 2u);
   // Jobs from before tenants are the anonymous tenant's.
   EXPECT_EQ(reopened.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::string()).jobs.size(), 2u);
+}
+
+// A schema-3 store (inspection specs in the flat layout) opens at schema 4 with every spec
+// re-encoded; the results are untouched.
+TEST_F(SqliteJobStoreTest, SchemaThreeInspectionSpecsAreReencoded) {
+  {
+    SqliteJobStore store(db());
+    v1::Job j = job("mc", v1::JOB_STATE_SUCCEEDED);
+    j.set_kind("inspection");
+    store.insert_job(j);
+    v1::Result result;
+    result.set_job_id("mc");
+    result.add_summary()->set_name("t_star_median_position");
+    store.complete_job(j, result);
+    store.insert_job(job("orbit"));
+  }
+  {
+    store::schema3::Job old;
+    auto& in = *old.mutable_spec()->mutable_inspection();
+    in.set_mode(store::schema3::InspectionScenario::MODE_MONTE_CARLO);
+    in.set_runs(40);
+    in.set_moon(true);
+    v1::Job j = job("mc", v1::JOB_STATE_SUCCEEDED);
+    j.set_kind("inspection");
+    const std::string blob = j.SerializeAsString() + old.SerializeAsString();
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(db().c_str(), &raw), SQLITE_OK);
+    sqlite3_stmt* stmt = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(raw, "UPDATE jobs SET job = ? WHERE id = 'mc'", -1, &stmt, nullptr), SQLITE_OK);
+    sqlite3_bind_blob(stmt, 1, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
+    sqlite3_finalize(stmt);
+    ASSERT_EQ(sqlite3_exec(raw, "UPDATE meta SET value = '3' WHERE key = 'schema_version'", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  {
+    SqliteJobStore reopened(db());
+    const auto mc = reopened.get_job("mc");
+    ASSERT_TRUE(mc.has_value());
+    EXPECT_EQ(mc->spec().inspection().monte_carlo().runs(), 40u);
+    EXPECT_TRUE(mc->spec().inspection().flight().moon());
+    EXPECT_EQ(reopened.get_result("mc")->summary(0).name(), "t_star_median_position");
+    EXPECT_TRUE(reopened.get_job("orbit").has_value());
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(db().c_str(), &raw), SQLITE_OK);
+  sqlite3_stmt* stmt = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT value FROM meta WHERE key = 'schema_version'", -1, &stmt, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)), "4");
+  sqlite3_finalize(stmt);
+  sqlite3_close(raw);
 }
 
 TEST_F(SqliteJobStoreTest, ListsOneTenantsJobsOrEveryones) {

@@ -12,8 +12,8 @@ using namespace inspection_test;
 // metrics per case in the summary, and the inputs checked per case.
 TEST(InspectionScenario, ContinuousControlCasesShareTheTimeAxis) {
   In in;
-  in.mode = In::Mode::kContinuousControl;
-  in.perigee_altitude_km = 400;
+  auto& campaign = in.mode.emplace<In::ContinuousControl>();
+  in.target.perigee_altitude_km = 400;
   In::ControlCase lqr, sdre;
   lqr.label = "lqr";
   lqr.control.density_kg_m3 = 6e-12;
@@ -24,7 +24,7 @@ TEST(InspectionScenario, ContinuousControlCasesShareTheTimeAxis) {
   sdre.control.law = relative::ControlLaw::kSdre;
   sdre.control.horizon_s = 1000;
   sdre.x0_m = 2000;
-  in.control_cases = {lqr, sdre};
+  campaign.cases = {lqr, sdre};
   const JobTiming timing{0, 100};
   ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
   Recorder rec;
@@ -46,15 +46,15 @@ TEST(InspectionScenario, ContinuousControlCasesShareTheTimeAxis) {
   EXPECT_NEAR(summary(out, "energy_difference_proxy_lqr"), 2 * relative::kS1EarthMu_m3_s2 / std::pow(6771e3, 2) * summary(out, "dx_final_lqr"), 1e-9);
 
   const auto has = [](const std::string& path) { return Contains(Field(&FieldError::path, path)); };
-  in.control_cases[1].label = "lqr";
-  in.control_cases[0].control.thruster = "warp";
-  in.eccentricity = 0.1;
+  campaign.cases[1].label = "lqr";
+  campaign.cases[0].control.thruster = "warp";
+  in.target.eccentricity = 0.1;
   const auto errors = validate_inspection_scenario(in, timing, {});
-  EXPECT_THAT(errors, AllOf(has("inspection.control_cases[1].label"), has("inspection.control_cases[0].control.thruster"),
+  EXPECT_THAT(errors, AllOf(has("inspection.continuous_control.cases[1].label"), has("inspection.continuous_control.cases[0].control.thruster"),
                             has("inspection.target.eccentricity")));
   In::ControlCase unnamed;
-  in.control_cases = {unnamed, unnamed};
-  EXPECT_THAT(validate_inspection_scenario(in, {0, 0}, {}), AllOf(has("inspection.control_cases[0].label"), has("sample_interval_s")));
+  campaign.cases = {unnamed, unnamed};
+  EXPECT_THAT(validate_inspection_scenario(in, {0, 0}, {}), AllOf(has("inspection.continuous_control.cases[0].label"), has("sample_interval_s")));
 }
 
 

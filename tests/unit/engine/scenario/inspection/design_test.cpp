@@ -12,10 +12,10 @@ using namespace inspection_test;
 // same numbers as the engine's (2.8) and (2.9).
 TEST(InspectionScenario, DesignTableRowsAreTheEngineFormulas) {
   In in;
-  in.mode = In::Mode::kDesignTable;
-  in.table_x0_m = {250, 5000};
-  in.table_perigee_altitudes_km = {500, 1000};
-  in.table_eccentricities = {0, 0.02};
+  auto& design_table = in.mode.emplace<In::DesignTable>();
+  design_table.x0_m = {250, 5000};
+  design_table.perigee_altitudes_km = {500, 1000};
+  design_table.eccentricities = {0, 0.02};
   ASSERT_TRUE(validate_inspection_scenario(in, {}, {}).empty());
   Recorder rec;
   Control control;
@@ -39,9 +39,9 @@ TEST(InspectionScenario, DesignTableRowsAreTheEngineFormulas) {
 // Design: a closed trajectory over one period, its sizes and equal energies in the summary.
 TEST(InspectionScenario, DesignGivesAClosedTrajectoryAndItsSizes) {
   In in;
-  in.mode = In::Mode::kDesign;
-  in.perigee_altitude_km = 500;
-  in.step_s = 1;
+  in.mode = In::Design{};
+  in.target.perigee_altitude_km = 500;
+  in.flight.step_s = 1;
   Recorder rec;
   Control control;
   const double period = 2 * constants::kPi * std::sqrt(std::pow(6871e3, 3) / relative::kS1EarthMu_m3_s2);
@@ -61,9 +61,9 @@ TEST(InspectionScenario, DesignGivesAClosedTrajectoryAndItsSizes) {
 // rho_max/rho_min pair per start; several starts need designed velocities.
 TEST(InspectionScenario, DesignFamilyAndSizeScanNameTheirMembers) {
   In family;
-  family.mode = In::Mode::kDesignFamily;
-  family.positions_m = {1000, 0, 0, 0, 2000, 0};
-  family.family_eccentricities = {0, 0.1};
+  auto& design_family = family.mode.emplace<In::DesignFamily>();
+  design_family.positions_m = {1000, 0, 0, 0, 2000, 0};
+  design_family.eccentricities = {0, 0.1};
   const JobTiming timing{600, 60};
   ASSERT_TRUE(validate_inspection_scenario(family, timing, {}).empty());
   Recorder rec;
@@ -78,10 +78,10 @@ TEST(InspectionScenario, DesignFamilyAndSizeScanNameTheirMembers) {
   EXPECT_EQ(rec.t.size(), 11u);
 
   In scan;
-  scan.mode = In::Mode::kSizeScan;
-  scan.positions_m = {1000, 0, 0};
-  scan.scan_step_deg = 90;
-  scan.scan_end_deg = 270;
+  auto& size_scan = scan.mode.emplace<In::SizeScan>();
+  size_scan.positions_m = {1000, 0, 0};
+  size_scan.step_deg = 90;
+  size_scan.end_deg = 270;
   ASSERT_TRUE(validate_inspection_scenario(scan, {}, {}).empty());
   Recorder sizes;
   run_inspection_scenario(scan, {}, sizes, control);
@@ -91,14 +91,12 @@ TEST(InspectionScenario, DesignFamilyAndSizeScanNameTheirMembers) {
   EXPECT_NEAR(sizes.rows[0][1], 1000, 1);
 
   const auto has = [](const std::string& path) { return Contains(Field(&FieldError::path, path)); };
-  scan.positions_m = {1000, 0};
-  scan.family_eccentricities = {0.1};
-  EXPECT_THAT(validate_inspection_scenario(scan, timing, {}),
-              AllOf(has("inspection.positions_m"), has("inspection.family_eccentricities"), has("duration_s")));
-  family.velocity = In::Velocity::kGiven;
-  family.initial_velocity_m_s = {0, 1, 0};
-  family.positions_m = {0, 0, 0};
-  EXPECT_THAT(validate_inspection_scenario(family, timing, {}), AllOf(has("inspection.velocity"), has("inspection.positions_m")));
+  size_scan.positions_m = {1000, 0};
+  EXPECT_THAT(validate_inspection_scenario(scan, timing, {}), AllOf(has("inspection.size_scan.positions_m"), has("duration_s")));
+  family.start.velocity = In::Start::Velocity::kGiven;
+  family.start.velocity_m_s = {0, 1, 0};
+  design_family.positions_m = {0, 0, 0};
+  EXPECT_THAT(validate_inspection_scenario(family, timing, {}), AllOf(has("inspection.start.velocity"), has("inspection.design_family.positions_m")));
 }
 
 

@@ -13,14 +13,14 @@ using namespace inspection_test;
 // cancel that stops between trials.
 TEST(InspectionScenario, MonteCarloTrialsAreTheSameOnAnyNumberOfThreadsAndCancel) {
   In in;
-  in.mode = In::Mode::kMonteCarlo;
-  in.critical_argument = 1;
-  in.runs = 30;
+  auto& monte_carlo = in.mode.emplace<In::MonteCarlo>();
+  in.target.critical_argument = 1;
+  monte_carlo.runs = 30;
   in.seed = 9;
-  In::Cycle cycle;
+  In::MonteCarlo::Cycle cycle;
   cycle.label = "position";
   cycle.sigma_position_m = {10, 10, 0};
-  in.cycles = {cycle};
+  monte_carlo.cycles = {cycle};
   const JobTiming timing{5 * 86400.0, 0};
   ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
   Recorder serial, parallel;
@@ -42,13 +42,22 @@ TEST(InspectionScenario, MonteCarloTrialsAreTheSameOnAnyNumberOfThreadsAndCancel
   for (int b = 0; b < 20; ++b) trials += summary(out, "t_star_histogram_" + std::to_string(b) + "_position");
   EXPECT_EQ(trials, 30);
   EXPECT_GE(summary(out, "t_star_histogram_19_position"), 1);
+  // The bins say they are one list, and their place in it, without decoding names.
+  for (const SummaryMetric& m : out.summary) {
+    if (m.name.rfind("t_star_histogram_", 0) != 0 || m.name.find("bin_width") != std::string::npos) continue;
+    EXPECT_EQ(m.series, "t_star_histogram") << m.name;
+    ASSERT_TRUE(m.index.has_value()) << m.name;
+    EXPECT_EQ(m.name, "t_star_histogram_" + std::to_string(*m.index) + "_position");
+    EXPECT_EQ(m.group, "position");
+  }
   int below = 0;
   for (const auto& row : serial.rows) below += row[0] < width;
   EXPECT_EQ(summary(out, "t_star_histogram_0_position"), below);
   // Trial 17 alone (first_run) is the 18th row of the 30.
   In one = in;
-  one.runs = 1;
-  one.first_run = 17;
+  auto& first_trial = std::get<In::MonteCarlo>(one.mode);
+  first_trial.runs = 1;
+  first_trial.first_run = 17;
   Recorder single;
   run_inspection_scenario(one, timing, single, control);
   EXPECT_EQ(single.t, (std::vector<double>{17}));
@@ -64,10 +73,10 @@ TEST(InspectionScenario, MonteCarloTrialsAreTheSameOnAnyNumberOfThreadsAndCancel
 // shortens t*.
 TEST(InspectionScenario, ErrorSweepGivesTStarPerError) {
   In in;
-  in.mode = In::Mode::kErrorSweep;
-  in.critical_argument = 1;
-  in.sweep_quantity = In::SweepQuantity::kX0;
-  in.sweep_errors = {0, 10, 40};
+  auto& error_sweep = in.mode.emplace<In::ErrorSweep>();
+  in.target.critical_argument = 1;
+  error_sweep.quantity = In::ErrorSweep::Quantity::kX0;
+  error_sweep.errors = {0, 10, 40};
   const JobTiming timing{3 * 86400.0, 0};
   ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
   Recorder rec;
@@ -78,7 +87,7 @@ TEST(InspectionScenario, ErrorSweepGivesTStarPerError) {
   EXPECT_EQ(rec.rows[0], (std::vector<double>{3.0, 0.0}));  // held to the 3-day cap
   EXPECT_EQ(rec.rows[1][1], 1.0);
   EXPECT_GT(rec.rows[1][0], rec.rows[2][0]);
-  in.sweep_errors = {1e9};
+  error_sweep.errors = {1e9};
   EXPECT_FALSE(validate_inspection_scenario(in, timing, {}).empty());
 }
 

@@ -11,8 +11,8 @@ using namespace inspection_test;
 // Passive flight at theta_0*_1 keeps (1.5) over 10 days; the samples carry the deformation.
 TEST(InspectionScenario, PassiveFlightAtTheCriticalArgumentHolds) {
   In in;
-  in.mode = In::Mode::kPassive;
-  in.critical_argument = 1;
+  in.mode = In::Passive{};
+  in.target.critical_argument = 1;
   Recorder rec;
   Control control;
   const RunOutcome out = run_inspection_scenario(in, {10 * 86400.0, 3600}, rec, control);
@@ -37,11 +37,11 @@ TEST(InspectionScenario, PassiveFlightAtTheCriticalArgumentHolds) {
 // cancel stops it.
 TEST(InspectionScenario, ThetaScanSamplesByThetaAndCancels) {
   In in;
-  in.mode = In::Mode::kThetaScan;
-  in.scan_start_deg = 40;
-  in.scan_end_deg = 50;
-  in.scan_step_deg = 7.5;
-  in.scan_with_and_without_moon = true;
+  auto& theta_scan = in.mode.emplace<In::ThetaScan>();
+  theta_scan.start_deg = 40;
+  theta_scan.end_deg = 50;
+  theta_scan.step_deg = 7.5;
+  theta_scan.with_and_without_moon = true;
   const JobTiming timing{2 * 86400.0, 0};
   ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
   Recorder rec;

@@ -12,12 +12,12 @@ using namespace inspection_test;
 // density is used as given (drag scales with it), and the inputs are checked.
 TEST(InspectionScenario, PerturbationSweepGivesAccelerationsAndTStarPerAltitude) {
   In in;
-  in.mode = In::Mode::kPerturbationSweep;
-  in.initial_position_m = {500, 0, 0};
-  in.step_s = 20;
-  in.sweep_altitudes_km = {300, 900};
-  in.sweep_x0_m = {500};
-  in.ballistic_differences_m2_kg = {0.003};
+  auto& perturbation_sweep_mode = in.mode.emplace<In::PerturbationSweep>();
+  in.start.position_m = {500, 0, 0};
+  in.flight.step_s = 20;
+  perturbation_sweep_mode.altitudes_km = {300, 900};
+  perturbation_sweep_mode.x0_m = {500};
+  perturbation_sweep_mode.ballistic_differences_m2_kg = {0.003};
   const JobTiming timing{2 * 86400.0, 0};
   ASSERT_TRUE(validate_inspection_scenario(in, timing, {}).empty());
   Recorder rec;
@@ -34,7 +34,7 @@ TEST(InspectionScenario, PerturbationSweepGivesAccelerationsAndTStarPerAltitude)
   EXPECT_GT(summary(out, "drag_j2_crossover_dsigma0.003"), 300);
   EXPECT_LT(summary(out, "drag_j2_crossover_dsigma0.003"), 900);
 
-  in.drag_density_kg_m3 = {2 * 2.418e-11, 0};
+  perturbation_sweep_mode.drag_density_kg_m3 = {2 * 2.418e-11, 0};
   Recorder given;
   run_inspection_scenario(in, timing, given, control);
   EXPECT_NEAR(given.rows[0][3] / rec.rows[0][3], 2.0, 1e-12);
@@ -42,13 +42,13 @@ TEST(InspectionScenario, PerturbationSweepGivesAccelerationsAndTStarPerAltitude)
   EXPECT_EQ(given.rows[1][6], 2.0);  // no drag: the cap
 
   const auto has = [](const std::string& path) { return Contains(Field(&FieldError::path, path)); };
-  in.drag_density_kg_m3 = {1e-12};
-  in.sweep_altitudes_km = {900, 300};
-  in.ballistic_differences_m2_kg = {-1};
+  perturbation_sweep_mode.drag_density_kg_m3 = {1e-12};
+  perturbation_sweep_mode.altitudes_km = {900, 300};
+  perturbation_sweep_mode.ballistic_differences_m2_kg = {-1};
   const auto errors = validate_inspection_scenario(in, {86400, 60}, {});
-  EXPECT_THAT(errors, has("inspection.drag_density_kg_m3"));
-  EXPECT_THAT(errors, has("inspection.sweep_altitudes_km"));
-  EXPECT_THAT(errors, has("inspection.ballistic_differences_m2_kg"));
+  EXPECT_THAT(errors, has("inspection.perturbation_sweep.drag_density_kg_m3"));
+  EXPECT_THAT(errors, has("inspection.perturbation_sweep.altitudes_km"));
+  EXPECT_THAT(errors, has("inspection.perturbation_sweep.ballistic_differences_m2_kg"));
   EXPECT_THAT(errors, has("sample_interval_s"));
 }
 
