@@ -28,6 +28,9 @@ constexpr double kKm = 1000.0;
 // RK4 needs enough steps per revolution to be meaningful; fewer is rejected as an input error.
 constexpr double kMinStepsPerRevolution = 20.0;
 constexpr double kMaxStep_s = 3600.0;
+// Apogees beyond: an Earth orbit the models do not mean (the Moon is at 384 000 km), and sizes
+// whose period overflows the step arithmetic.
+constexpr double kMaxAltitude_km = 1e6;
 
 std::string describe(double value) {
   std::ostringstream out;
@@ -89,6 +92,10 @@ void validate_size(const OrbitScenarioInput& in, std::vector<FieldError>& errors
                         "must be >= perigee_altitude_km (" + describe(hp) + " km)"});
       return;
     }
+    if (ha > kMaxAltitude_km) {
+      errors.push_back({"orbit.apogee_altitude_km", "must be at most " + describe(kMaxAltitude_km) + " km"});
+      return;
+    }
     size_ok = true;
     return;
   }
@@ -108,6 +115,10 @@ void validate_size(const OrbitScenarioInput& in, std::vector<FieldError>& errors
   }
   if (!finite(a_km) || a_km <= 0) {
     errors.push_back({"orbit.semi_major_axis_km", "must be a positive number of km"});
+    return;
+  }
+  if (a_km * (1 + e) - constants::kEarthEquatorialRadius_m / kKm > kMaxAltitude_km) {
+    errors.push_back({"orbit.semi_major_axis_km", "its apogee a(1+e) - R_E must be at most " + describe(kMaxAltitude_km) + " km"});
     return;
   }
   const double perigee_alt_km = a_km * (1 - e) - constants::kEarthEquatorialRadius_m / kKm;

@@ -4,6 +4,7 @@
 
 #include "server/api/result_export.h"
 #include "server/jobs/job_watch.h"
+#include "server/jobs/scenario_runner.h"
 
 namespace orbitlab::server {
 
@@ -103,6 +104,10 @@ grpc::Status GrpcJobService::GetJob(grpc::ServerContext* context, const v1::GetJ
 grpc::Status GrpcJobService::ListJobs(grpc::ServerContext* context, const v1::ListJobsRequest* request,
                                       v1::ListJobsResponse* response) {
   return handle("ListJobs", context, [&](const Caller& caller) {
+    if (!v1::JobState_IsValid(request->state())) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "state: " + unknown_enum_value(*v1::JobState_descriptor(), request->state()));
+    }
     JobPage page = manager_.list(request->state(), request->page_size(), request->page_token(), caller);
     for (auto& job : page.jobs) *response->add_jobs() = std::move(job);
     response->set_next_page_token(page.next_page_token);
@@ -156,6 +161,10 @@ grpc::Status GrpcJobService::ExportResult(grpc::ServerContext* context,
                                           const v1::ExportResultRequest* request,
                                           v1::ExportedResult* response) {
   return handle("ExportResult", context, [&](const Caller& caller) {
+    if (!v1::ExportFormat_IsValid(request->format())) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "format: " + unknown_enum_value(*v1::ExportFormat_descriptor(), request->format()));
+    }
     const v1::Result result = manager_.result(request->id(), caller);
     const char* format = request->format() == v1::EXPORT_FORMAT_OEM   ? "oem"
                          : request->format() == v1::EXPORT_FORMAT_AEM ? "aem"

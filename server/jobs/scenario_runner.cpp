@@ -17,10 +17,12 @@ constexpr std::size_t kMaxDescriptionLength = 4000;
 using google::protobuf::FieldDescriptor;
 using google::protobuf::Message;
 
-// A field number this server's proto does not have: over gRPC it would otherwise be dropped
-// silently (a client built from another version of orbitlab.proto), and a spec would run as
-// something else than was meant. JSON requests never get here with one (json_mapping refuses).
-std::optional<scenario::FieldError> first_unknown_field(const Message& m, const std::string& path) {
+// What protobuf itself lets through and the kinds would misread: field numbers this server's
+// proto does not have (over gRPC they would be dropped silently — a client built from another
+// orbitlab.proto — and the spec run as something else than was meant; JSON never gets here with
+// one, json_mapping refuses it), and enum values the enum does not name (proto3 keeps them as
+// numbers, on both transports, and a mapping would read them as its default). The first found.
+std::optional<scenario::FieldError> first_unreadable_field(const Message& m, const std::string& path) {
   const auto& unknown = m.GetReflection()->GetUnknownFields(m);
   if (!unknown.empty()) {
     const int number = unknown.field(0).number();
@@ -33,18 +35,21 @@ std::optional<scenario::FieldError> first_unknown_field(const Message& m, const 
     return scenario::FieldError{where, "field " + std::to_string(number) +
                                            " is not known to this server: was the client built from another orbitlab.proto?"};
   }
+  const auto* reflection = m.GetReflection();
   std::vector<const FieldDescriptor*> fields;
-  m.GetReflection()->ListFields(m, &fields);
+  reflection->ListFields(m, &fields);
   for (const FieldDescriptor* f : fields) {
-    if (f->cpp_type() != FieldDescriptor::CPPTYPE_MESSAGE) continue;
     const std::string here = path.empty() ? f->name() : path + "." + f->name();
-    if (f->is_repeated()) {
-      for (int k = 0; k < m.GetReflection()->FieldSize(m, f); ++k) {
-        auto found = first_unknown_field(m.GetReflection()->GetRepeatedMessage(m, f, k), here + "[" + std::to_string(k) + "]");
-        if (found) return found;
+    const int count = f->is_repeated() ? reflection->FieldSize(m, f) : 1;
+    for (int k = 0; k < count; ++k) {
+      const std::string at = f->is_repeated() ? here + "[" + std::to_string(k) + "]" : here;
+      if (f->cpp_type() == FieldDescriptor::CPPTYPE_ENUM) {
+        const int value = f->is_repeated() ? reflection->GetRepeatedEnumValue(m, f, k) : reflection->GetEnumValue(m, f);
+        if (!f->enum_type()->FindValueByNumber(value)) return scenario::FieldError{at, unknown_enum_value(*f->enum_type(), value)};
+      } else if (f->cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE) {
+        const Message& child = f->is_repeated() ? reflection->GetRepeatedMessage(m, f, k) : reflection->GetMessage(m, f);
+        if (auto found = first_unreadable_field(child, at)) return found;
       }
-    } else if (auto found = first_unknown_field(m.GetReflection()->GetMessage(m, f), here)) {
-      return found;
     }
   }
   return std::nullopt;
@@ -59,7 +64,7 @@ std::string scenario_kind(const v1::JobSpec& spec) {
 
 std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec, const scenario::JobLimits& limits) {
   std::vector<scenario::FieldError> errors;
-  if (auto unknown = first_unknown_field(spec, "")) return {*unknown};
+  if (auto unreadable = first_unreadable_field(spec, "")) return {*unreadable};
   if (spec.name().size() > kMaxNameLength) {
     errors.push_back({"name", "longer than " + std::to_string(kMaxNameLength) + " characters"});
   }
@@ -81,6 +86,12 @@ std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec, const s
 scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sink, scenario::RunControl& control) {
   if (const JobKind* kind = find_job_kind(spec.scenario_case())) return kind->run(spec, sink, control);
   throw std::invalid_argument("job spec has no scenario");
+}
+
+std::string unknown_enum_value(const google::protobuf::EnumDescriptor& type, int value) {
+  std::string names;
+  for (int k = 0; k < type.value_count(); ++k) names += (k ? ", " : "") + type.value(k)->name();
+  return std::to_string(value) + " is not a value of " + type.name() + " (" + names + ")";
 }
 
 std::string describe_errors(const std::vector<scenario::FieldError>& errors) {

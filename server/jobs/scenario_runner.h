@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <google/protobuf/descriptor.h>
+
 #include "engine/scenario/run.h"
 #include "orbitlab/v1/orbitlab.pb.h"
 
@@ -20,6 +22,10 @@ std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec,
 // Runs a validated spec; exceptions from the engine propagate.
 scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sink,
                               scenario::RunControl& control);
+
+// "77 is not a value of JobState (JOB_STATE_UNSPECIFIED, ...)": an enum value a request carries
+// as a number that the enum does not name (proto3 lets it through on both transports).
+std::string unknown_enum_value(const google::protobuf::EnumDescriptor& type, int value);
 
 // "path: message; path: message" — the text of INVALID_ARGUMENT errors.
 std::string describe_errors(const std::vector<scenario::FieldError>& errors);

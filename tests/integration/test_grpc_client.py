@@ -261,6 +261,18 @@ class GrpcClientTest(unittest.TestCase):
             list(self.client.watch("jmissing"))
         self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
         # A message over the server's size limit (--max-body-bytes, 1 MiB) is refused whole.
+        # Enum values the proto does not name (#14 item 6): refused with the field, not defaulted.
+        for call, request, field in ((self.client._stub.ListJobs, pb.ListJobsRequest(state=77), "state"),
+                                     (self.client._stub.ExportResult, pb.ExportResultRequest(id="jmissing", format=99), "format")):
+            with self.assertRaises(grpc.RpcError) as caught:
+                call(request, timeout=30)
+            self.assertEqual(caught.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+            self.assertIn(f"{field}: {77 if field == 'state' else 99} is not a value of", caught.exception.details())
+        law = {"duration_s": 60, "sample_interval_s": 10, "attitude": {"law": 999}}
+        with self.assertRaises(OrbitlabError) as caught:
+            self.client.submit(law)
+        self.assertEqual(caught.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("attitude.law: 999 is not a value of Law", caught.exception.message)
         huge = dict(bad, name="x" * (2 << 20))
         with self.assertRaises(OrbitlabError) as caught:
             self.client.submit(huge)

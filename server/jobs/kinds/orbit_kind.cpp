@@ -56,15 +56,9 @@ scenario::OrbitScenarioInput orbit_input(const v1::OrbitScenario& o) {
 JobKind orbit() {
   return {"orbit", v1::JobSpec::kOrbit,
           [](const v1::JobSpec& spec, const scenario::JobLimits& limits) {
-            std::vector<scenario::FieldError> errors;
-            if (spec.orbit().gravity() != v1::OrbitScenario::GRAVITY_UNSPECIFIED &&
-                !v1::OrbitScenario::Gravity_IsValid(spec.orbit().gravity())) {
-              errors.push_back({"orbit.gravity", "unknown gravity model"});
-            }
-            auto more = scenario::validate_orbit_scenario(orbit_input(spec.orbit()),
-                                                          {spec.duration_s(), spec.sample_interval_s()}, limits);
-            errors.insert(errors.end(), more.begin(), more.end());
-            return errors;
+            // Enum values the proto does not name are refused before (validate_spec).
+            return scenario::validate_orbit_scenario(orbit_input(spec.orbit()), {spec.duration_s(), spec.sample_interval_s()},
+                                                     limits);
           },
           [](const v1::JobSpec& spec, scenario::SampleSink& sink, scenario::RunControl& control) {
             return scenario::run_orbit_scenario(orbit_input(spec.orbit()), {spec.duration_s(), spec.sample_interval_s()},

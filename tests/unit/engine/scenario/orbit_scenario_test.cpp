@@ -308,6 +308,15 @@ TEST(OrbitValidation, RejectsBadFieldsWithTheirPaths) {
   inverted.apogee_altitude_km = 300;
   EXPECT_THAT(errors_for(inverted), Contains(path_is("orbit.apogee_altitude_km")));
 
+  // #14 item 6: refused at submission, not failed at run time.
+  OrbitScenarioInput far = seed000_orbit();
+  far.apogee_altitude_km = 1e308;
+  EXPECT_THAT(errors_for(far), Contains(path_is("orbit.apogee_altitude_km")));
+  OrbitScenarioInput huge;
+  huge.semi_major_axis_km = 1e300;
+  huge.eccentricity = 0;
+  EXPECT_THAT(errors_for(huge), Contains(path_is("orbit.semi_major_axis_km")));
+
   OrbitScenarioInput steep = seed000_orbit();
   steep.inclination_deg = 190;
   EXPECT_THAT(errors_for(steep), Contains(path_is("orbit.inclination_deg")));

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "orbitlab/store/schema3.pb.h"
+#include "server/api/json_mapping.h"
 #include "server/jobs/scenario_runner.h"
 
 namespace orbitlab::server {
@@ -76,6 +77,32 @@ TEST(JobKinds, FieldsTheServerDoesNotKnowAreRefusedNotDropped) {
   ASSERT_EQ(errors.size(), 1u);
   EXPECT_EQ(errors[0].path, "inspection.target");
   EXPECT_NE(errors[0].message.find("not known to this server"), std::string::npos) << errors[0].message;
+}
+
+// #14 item 6: an enum value the proto does not name (a number over JSON or gRPC) is refused at
+// submission with its path, wherever it sits, instead of running as the enum's default.
+TEST(JobKinds, EnumValuesTheProtoDoesNotNameAreRefusedWithTheirPath) {
+  const std::pair<const char*, const char*> cases[] = {
+      {R"({"duration_s": 60, "sample_interval_s": 10, "attitude": {"law": 999}})", "attitude.law"},
+      {R"({"duration_s": 60, "sample_interval_s": 10, "attitude": {"model": "MODEL_FULL", "orbit": {"gravity": 42}}})",
+       "attitude.orbit.gravity"},
+      {R"({"duration_s": 60, "sample_interval_s": 10, "orbit": {"perigee_altitude_km": 400, "apogee_altitude_km": 400,
+           "integrator": 7}})", "orbit.integrator"},
+      {R"({"attitude_analysis": {"analysis": 9}})", "attitude_analysis.analysis"},
+      {R"({"duration_s": 60, "sample_interval_s": 10, "inspection": {"start": {"velocity": 9}}})", "inspection.start.velocity"},
+      {R"({"sample_interval_s": 10, "inspection": {"continuous_control": {"cases": [{"label": "a"},
+           {"label": "b", "control": {"law": 5}}]}}})", "inspection.continuous_control.cases[1].control.law"},
+  };
+  for (const auto& [json, path] : cases) {
+    v1::JobSpec spec;
+    JsonError parse;
+    ASSERT_TRUE(from_json(json, spec, parse)) << json << ": " << parse.text();
+    const auto errors = validate_spec(spec, {});
+    ASSERT_EQ(errors.size(), 1u) << json;
+    EXPECT_EQ(errors[0].path, path);
+    EXPECT_NE(errors[0].message.find("is not a value of"), std::string::npos) << errors[0].message;
+  }
+  EXPECT_EQ(unknown_enum_value(*v1::JobState_descriptor(), 77).substr(0, 28), "77 is not a value of JobStat");
 }
 
 }  // namespace
