@@ -324,7 +324,9 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
                                  describe(t) + " s");
       }
     }
-    if (t != t_sample) x = propagator.state_at(t_sample);
+    // Always the sample's own state: the last adaptive step may have landed on duration_s while
+    // an earlier sample was taken from its dense output, leaving x at that earlier sample.
+    x = propagator.state_at(t_sample);
     el = kepler::elements_from_state({x.r, x.v}, mu);
     if (t_sample == 0) {
       previous_raan = el.raan_rad;

@@ -240,6 +240,37 @@ TEST(OrbitScenario, AdaptiveIntegratorSamplesTheSameGrid) {
   EXPECT_LT(summary(out, "max_abs_relative_energy_drift"), 1e-12);
 }
 
+// #14 item 11: RKF78 steps to duration_s whatever the sampling, so the final sample (and the
+// final_* summary) is the same state at every sample interval. When the last step landed on the
+// end while an earlier sample was taken from its dense output, the final row used to repeat
+// that earlier sample (458 km off at 1e-13 with 10 s samples).
+TEST(OrbitScenario, AdaptiveFinalSampleIsTheStateAtTheEndAtAnyInterval) {
+  for (double tolerance : {1e-10, 1e-13}) {
+    OrbitScenarioInput in = seed000_orbit();
+    in.gravity = OrbitGravity::kJ2;
+    in.adaptive = true;
+    in.rel_tolerance = tolerance;
+    Control control;
+    Recorder end_only;
+    const RunOutcome reference = run_orbit_scenario(in, {86400, 86400}, end_only, control);
+    for (double interval : {10.0, 30.0, 60.0}) {
+      Recorder rec;
+      const RunOutcome out = run_orbit_scenario(in, {86400, interval}, rec, control);
+      ASSERT_EQ(rec.times.back(), 86400);
+      for (std::size_t c = 0; c < rec.columns.size(); ++c) {
+        if (rec.columns[c].name.find("mean") != std::string::npos) continue;  // a moving mean over the samples
+        EXPECT_EQ(rec.rows.back()[c], end_only.rows.back()[c]) << rec.columns[c].name << ", " << tolerance << " at " << interval << " s";
+      }
+      EXPECT_NE(rec.rows.back()[0], rec.rows[rec.rows.size() - 2][0]);
+      for (const auto& m : reference.summary) {
+        if (m.name.rfind("final_", 0) == 0) {
+          EXPECT_EQ(summary(out, m.name), m.value) << m.name << " at " << interval << " s";
+        }
+      }
+    }
+  }
+}
+
 TEST(OrbitScenario, SamplesLandOnTheGridAndTheEnd) {
   Recorder rec;
   Control control;
