@@ -83,6 +83,10 @@ RestGateway::RestGateway(JobManager& manager, const PresetCatalog& presets, Metr
   // SSE streams hold a thread each; dozens of watchers must not starve the API.
   http_->new_task_queue = [] { return new httplib::ThreadPool(64); };
   http_->set_payload_max_length(config.max_body_bytes);
+  // A response's last segment goes out at once: with Nagle on, every request after the first on
+  // a kept-alive connection waited ~40 ms for the client's delayed ACK (#14 item 4). Set on the
+  // listening socket; accepted sockets inherit it.
+  http_->set_tcp_nodelay(true);
   install_adapter();
 }
 

@@ -1,6 +1,7 @@
 """REST gateway against a real server on 127.0.0.1: submit, get, list, result formats, SSE,
 cancel, backpressure, bad input, limits, health/metrics and static files."""
 
+import http.client
 import json
 import re
 import socket
@@ -331,6 +332,25 @@ class BackpressureAndLimitsTest(unittest.TestCase):
 
     def tearDown(self):
         self.server.cleanup()
+
+    def test_requests_on_a_kept_alive_connection_do_not_wait_for_delayed_acks(self):
+        # #14 item 4: with Nagle's algorithm on, each request after the first on a connection
+        # waited ~40 ms for the client's delayed ACK. The bound is half that stall, so that a
+        # busy machine does not fail it while the stall still would.
+        conn = http.client.HTTPConnection("127.0.0.1", self.server.http_port, timeout=30)
+        times = []
+        try:
+            for _ in range(100):
+                start = time.perf_counter()
+                conn.request("GET", "/healthz")
+                response = conn.getresponse()
+                response.read()
+                times.append(time.perf_counter() - start)
+                self.assertEqual(response.status, 200)
+        finally:
+            conn.close()
+        times.sort()
+        self.assertLess(times[50], 0.020, f"median {1000 * times[50]:.1f} ms")
 
     def test_full_queue_answers_429_with_retry_after(self):
         s = self.server
