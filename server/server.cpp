@@ -27,7 +27,13 @@ void write_ports_file(const std::filesystem::path& dir, int http, int grpc_port)
   {
     std::ofstream out(temp_path, std::ios::trunc);
     out << "{\"http\": " << http << ", \"grpc\": " << grpc_port << "}\n";
-    if (!out) throw std::runtime_error("cannot write " + temp_path.string());
+    // Checked after the flush and the close: on a full disk the buffered write only fails
+    // there, and an empty ports.json would be renamed into place (#14 item 7).
+    out.close();
+    if (!out) {
+      std::filesystem::remove(temp_path);
+      throw std::runtime_error("cannot write " + temp_path.string() + " (disk full?)");
+    }
   }
   std::filesystem::rename(temp_path, final_path);
 }

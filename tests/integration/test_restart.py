@@ -131,6 +131,19 @@ class RestartTest(unittest.TestCase):
         caught = run.stdout + run.stderr
         self.assertIn("cannot be created", caught)
 
+    def test_a_ports_file_that_cannot_be_written_is_a_clear_start_up_error(self):
+        # #14 item 7: on a full disk the write of ports.json fails only when it is flushed; the
+        # server used to rename the empty file into place and log nothing. /dev/full fails the
+        # same way (open succeeds, the flush gets ENOSPC).
+        data = self.server.data_dir / "full"
+        data.mkdir()
+        (data / "ports.json.tmp").symlink_to("/dev/full")
+        run = subprocess.run([self.server.binary, "--http-listen", "127.0.0.1:0", "--grpc-listen", "127.0.0.1:0",
+                              "--data-dir", str(data)], capture_output=True, text=True, timeout=30)
+        self.assertNotEqual(run.returncode, 0)
+        self.assertIn("ports.json.tmp (disk full?)", run.stdout + run.stderr)
+        self.assertFalse((data / "ports.json").exists())
+
     def test_a_full_disk_fails_the_job_with_the_reason_and_the_server_stays_up(self):
         # Every file of the server may grow to 3 MiB (RLIMIT_FSIZE, SIGXFSZ ignored): the store
         # of a 20-day orbit sampled every minute (28801 samples, ~5 MB) runs out of room.
