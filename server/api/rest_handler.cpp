@@ -381,8 +381,10 @@ HttpResponse RestHandler::whoami(const Caller& caller) const {
 }
 
 HttpResponse RestHandler::readiness() const {
-  const bool ready = manager_.accepting() && !stopping_;
+  const bool store = manager_.store_writable();
+  const bool ready = manager_.accepting() && !stopping_ && store;
   return json_response(ready ? 200 : 503, dump(json{{"status", ready ? "ready" : "not ready"},
+                                                    {"store", store ? "writable" : "writes failing"},
                                                     {"queue_depth", manager_.queue_depth()},
                                                     {"workers", manager_.worker_count()},
                                                     {"busy_workers", manager_.busy_workers()}}));

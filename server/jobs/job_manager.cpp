@@ -208,9 +208,9 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
   job.set_id(new_job_id());
   try {
     store_.insert_job(job);
+    store_failing_ = false;
   } catch (const StoreError& e) {
-    metrics_.increment("orbitlab_store_errors_total");
-    spdlog::error("job={} submit: store failed: {}", job.id(), e.what());
+    store_failed("submit", job.id(), e);
     throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
   }
   channels_[job.id()] = std::make_shared<JobChannel>(job);
@@ -359,7 +359,18 @@ void JobManager::worker_loop() {
       spdlog::error("job={} worker caught: {}", id, e.what());
     }
     --busy_;
+    if (!store_writable()) {
+      // The store refuses writes (run_job put its job back): wait before trying again, not spin.
+      std::unique_lock lock(mutex_);
+      queue_changed_.wait_for(lock, config_.store_retry_interval, [this] { return stopping_.load(); });
+    }
   }
+}
+
+void JobManager::store_failed(const char* what, const std::string& id, const std::exception& e) {
+  store_failing_ = true;
+  metrics_.increment("orbitlab_store_errors_total");
+  spdlog::error("job={} {}: store failed: {}", id, what, e.what());
 }
 
 void JobManager::store_unsaved() {
@@ -409,7 +420,15 @@ void JobManager::run_job(const std::string& id) {
     job.set_attempt(job.attempt() + 1);
     job.set_started_unix_ms(now_unix_ms());
     job.set_progress(0);
-    store_.update_job(job);
+    try {
+      store_.update_job(job);
+      store_failing_ = false;
+    } catch (const StoreError& e) {
+      // Still QUEUED on disk: back to the queue's front, to start once the store takes writes.
+      store_failed("start", id, e);
+      queue_.push_front(id);
+      return;
+    }
     channel = channels_.at(id);
     running = std::make_shared<Running>();
     running_[id] = running;
@@ -472,16 +491,16 @@ void JobManager::run_job(const std::string& id) {
       store_.update_job(job);
     }
   } catch (const StoreError& e) {
-    metrics_.increment("orbitlab_store_errors_total");
-    spdlog::error("job={} tenant={} store failed while finishing: {}", id, tenant, e.what());
+    store_failed("finish", id, e);
     job.set_state(v1::JOB_STATE_FAILED);
     job.set_error(std::string("result could not be stored: ") + e.what());
     store_.release_space();
     try {
       store_.discard_samples(id);
       store_.update_job(job);
+      store_failing_ = false;  // the FAILED state fits once the samples are gone
     } catch (const StoreError& again) {
-      metrics_.increment("orbitlab_store_errors_total");
+      store_failed("finish (FAILED)", id, again);
       spdlog::error("job={} store failed again: {}; FAILED is kept in memory", id, again.what());
       std::lock_guard lock(mutex_);
       unsaved_[id] = job;

@@ -57,6 +57,9 @@ struct JobManagerConfig {
   scenario::JobLimits limits;
   std::uint32_t max_attempts = 3;
   std::chrono::milliseconds progress_interval{250};
+  // How long a worker waits before it tries a job again after the store refused to mark it
+  // RUNNING (a full disk).
+  std::chrono::milliseconds store_retry_interval{1000};
 };
 
 class JobManager {
@@ -90,6 +93,9 @@ class JobManager {
   double busy_seconds() const;
   unsigned worker_count() const { return static_cast<unsigned>(workers_.size()); }
   bool accepting() const { return accepting_.load(); }
+  // False from a failed store write until the next one succeeds (a full disk): /readyz says
+  // so, and the job that could not be marked RUNNING waits in the queue meanwhile.
+  bool store_writable() const { return !store_failing_.load(); }
   const JobManagerConfig& config() const { return config_; }
 
  private:
@@ -120,6 +126,8 @@ class JobManager {
   // them (before each next run); on disk the job stays RUNNING and a restart re-runs it.
   std::map<std::string, v1::Job> unsaved_;
   void store_unsaved();
+  std::atomic<bool> store_failing_{false};
+  void store_failed(const char* what, const std::string& id, const std::exception& e);
   // The job as callers see it: an unsaved final state over the stored one, its result formats.
   void present_locked(v1::Job& job) const;
   std::vector<std::thread> workers_;

@@ -166,6 +166,8 @@ class RestartTest(unittest.TestCase):
         # Room again after the failed run's samples are gone: a small job still succeeds.
         again = s.submit(example("orbit-leo-two-body-1orbit"))["id"]
         self.assertEqual(s.wait(again)["state"], "JOB_STATE_SUCCEEDED")
+        status, _, ready = s.request("GET", "/readyz")  # the store takes writes again
+        self.assertEqual((status, ready["store"]), (200, "writable"))
 
     def test_the_readme_backup_of_a_running_server_restores_every_job(self):
         s = self.server

@@ -1,5 +1,6 @@
 #include "server/jobs/job_manager.h"
 
+#include <atomic>
 #include <filesystem>
 #include <limits>
 #include <thread>
@@ -35,6 +36,38 @@ v1::JobSpec orbit_spec(double duration_s, double interval_s, double step_s = 10)
 
 // About ten seconds of work on this machine: long enough to be caught running.
 v1::JobSpec long_spec() { return orbit_spec(200 * 86400.0, 86400, 1); }
+
+// A store whose job updates can be made to fail, as on a full disk (inserts still succeed).
+class RefusingStore final : public JobStore {
+ public:
+  explicit RefusingStore(JobStore& inner) : inner_(inner) {}
+  std::atomic<bool> refuse_updates{false};
+  void insert_job(const v1::Job& job) override { inner_.insert_job(job); }
+  void update_job(const v1::Job& job) override {
+    if (refuse_updates) throw StoreError("database or disk is full");
+    inner_.update_job(job);
+  }
+  void complete_job(const v1::Job& job, const v1::Result& result) override { inner_.complete_job(job, result); }
+  void append_samples(const std::string& id, std::int64_t first, const std::vector<v1::Sample>& samples) override {
+    inner_.append_samples(id, first, samples);
+  }
+  void discard_samples(const std::string& id) override { inner_.discard_samples(id); }
+  std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from, std::int64_t max_count) override {
+    return inner_.read_samples(id, from, max_count);
+  }
+  std::optional<v1::Job> get_job(const std::string& id) override { return inner_.get_job(id); }
+  std::optional<v1::Result> get_result(const std::string& id) override { return inner_.get_result(id); }
+  std::optional<v1::Result> get_result_header(const std::string& id) override { return inner_.get_result_header(id); }
+  JobPage list_jobs(v1::JobState state, int page_size, const std::string& token,
+                    const std::optional<std::string>& tenant) override {
+    return inner_.list_jobs(state, page_size, token, tenant);
+  }
+  std::vector<v1::Job> jobs_in_state(v1::JobState state) override { return inner_.jobs_in_state(state); }
+  std::map<v1::JobState, std::int64_t> count_by_state() override { return inner_.count_by_state(); }
+
+ private:
+  JobStore& inner_;
+};
 
 class JobManagerTest : public ::testing::Test {
  protected:
@@ -313,6 +346,29 @@ TEST_F(JobManagerTest, ASlowLiveWatcherSkipsToTheLatestSamplesAndIsToldHowMany) 
   for (std::size_t k = 1; k < seen.size(); ++k) ASSERT_GT(seen[k], seen[k - 1]) << k;  // in order, no repeats
   ASSERT_EQ(wait_for(job.id(), terminal).state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(m.result(job.id(), kOperator).samples_size(), 86401);
+}
+
+// #14 item 7: a job whose QUEUED -> RUNNING write fails (the disk filled after it was accepted)
+// waits in the queue, not lost off it until a restart; the manager says the store is failing
+// (/readyz answers 503) and the job runs once the store takes writes again.
+TEST_F(JobManagerTest, AJobTheStoreCannotMarkRunningWaitsAndRunsWhenWritesSucceedAgain) {
+  RefusingStore refusing(*store_);
+  JobManagerConfig config;
+  config.workers = 1;
+  config.store_retry_interval = 20ms;
+  manager_ = std::make_unique<JobManager>(refusing, metrics_, config);
+  manager_->start();
+  EXPECT_TRUE(manager_->store_writable());
+  refusing.refuse_updates = true;
+  const v1::Job job = manager_->submit(orbit_spec(600, 60), kOperator);
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (manager_->store_writable() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(5ms);
+  ASSERT_FALSE(manager_->store_writable());
+  EXPECT_EQ(manager_->get(job.id(), kOperator).state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(manager_->queue_depth(), 1u);
+  refusing.refuse_updates = false;
+  EXPECT_EQ(wait_for(job.id(), terminal).state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_TRUE(manager_->store_writable());
 }
 
 }  // namespace
