@@ -740,7 +740,8 @@ function onSamples(batch) {
 
 async function showSummary(id) {
   try {
-    const result = await api(`/v1/jobs/${id}/result?format=json`);
+    // The header only (summary and columns): a long result's samples are megabytes.
+    const result = await api(`/v1/jobs/${id}/result/header`);
     const tbody = $('summary-table').querySelector('tbody');
     tbody.replaceChildren(...(result.summary || []).map((m) => {
       const row = document.createElement('tr');

@@ -157,6 +157,7 @@ std::string route_label(const std::string& path) {
       {std::regex("^/v1/jobs/[^/:]+$"), "/v1/jobs/{id}"},
       {std::regex("^/v1/jobs/[^/:]+:cancel$"), "/v1/jobs/{id}:cancel"},
       {std::regex("^/v1/jobs/[^/:]+/result$"), "/v1/jobs/{id}/result"},
+      {std::regex("^/v1/jobs/[^/:]+/result/header$"), "/v1/jobs/{id}/result/header"},
       {std::regex("^/v1/jobs/[^/:]+/events$"), "/v1/jobs/{id}/events"},
       {std::regex("^/v1/presets$"), "/v1/presets"},
       {std::regex("^/v1/presets/[^/]+$"), "/v1/presets/{name}"},
@@ -246,6 +247,8 @@ HttpResponse RestHandler::dispatch(const HttpRequest& request) const {
        }},
       {"GET", std::regex("^/v1/jobs/([^/:]+)/result$"), Access::kCallerOrQueryToken,
        [](const RestHandler& h, const HttpRequest& r, M m, const Caller& c) { return h.job_result(r, m[1], c); }},
+      {"GET", std::regex("^/v1/jobs/([^/:]+)/result/header$"), Access::kCaller,
+       [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) { return h.job_result_header(m[1], c); }},
       {"GET", std::regex("^/v1/jobs/([^/:]+)/events$"), Access::kCallerOrQueryToken,
        [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) { return h.job_events(m[1], c); }},
       {"GET", std::regex("^/v1/presets$"), Access::kCaller,
@@ -346,6 +349,15 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
     res = message_response(200, result);
   }
   return res;
+}
+
+// The summary, columns and abscissa without the samples (#14 item 12): what the dashboard's
+// summary panel needs, in a few KB whatever the result's length.
+HttpResponse RestHandler::job_result_header(const std::string& id, const Caller& caller) const {
+  manager_.get(id, caller);  // kNotFound for another tenant's job
+  v1::Result header = manager_.result_header(id);
+  header.clear_samples();    // a result stored by schema 1 holds its samples inline
+  return message_response(200, header);
 }
 
 HttpResponse RestHandler::job_events(const std::string& id, const Caller& caller) const {

@@ -93,6 +93,7 @@ class RestHandler {
   HttpResponse submit_job(const HttpRequest& request, const Caller& caller) const;
   HttpResponse list_jobs(const HttpRequest& request, const Caller& caller) const;
   HttpResponse job_result(const HttpRequest& request, const std::string& id, const Caller& caller) const;
+  HttpResponse job_result_header(const std::string& id, const Caller& caller) const;
   HttpResponse job_events(const std::string& id, const Caller& caller) const;
   HttpResponse preset(const std::string& name) const;
   HttpResponse whoami(const Caller& caller) const;

@@ -144,6 +144,15 @@ TEST_F(RestHandlerTest, SubmitsRunsAndServesTheResultInEveryFormat) {
   ASSERT_TRUE(result.ParseFromString(protobuf.body));
   EXPECT_EQ(result.samples_size(), 11);
 
+  // The header: summary and columns without a sample (what the dashboard's summary reads).
+  const HttpResponse header = call("GET", "/v1/jobs/" + id + "/result/header");
+  ASSERT_EQ(header.status, 200) << header.body;
+  const json head = json::parse(header.body);
+  EXPECT_TRUE(head.value("samples", json::array()).empty());
+  EXPECT_EQ(head["summary"], json::parse(as_json.body)["summary"]);
+  EXPECT_EQ(head["columns"], json::parse(as_json.body)["columns"]);
+  EXPECT_LT(header.body.size(), as_json.body.size());
+
   EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=oem").status, 200);
   EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=aem").status, 409);
   const HttpResponse bad_format = call("GET", "/v1/jobs/" + id + "/result?format=xml");
@@ -201,6 +210,7 @@ TEST_F(RestHandlerTest, TokensBindJobsToTenants) {
   const HttpResponse other = call("GET", "/v1/jobs/" + id, "", "beta-token");
   EXPECT_EQ(other.status, 404);
   EXPECT_EQ(error_of(other)["message"], "no job " + id);  // the same words as a missing id
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result/header", "", "beta-token").status, 404);
 
   // ?access_token= only where a browser cannot set headers (downloads, EventSource).
   wait_finished(id, "alpha-token");
