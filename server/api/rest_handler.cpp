@@ -184,7 +184,31 @@ RestHandler::RestHandler(JobManager& manager, const PresetCatalog& presets, Metr
                          const ServerConfig& config)
     : manager_(manager), presets_(presets), metrics_(metrics), auth_(auth), config_(config) {}
 
+namespace {
+
+// A state-changing request that a browser marks as coming from another site (#14 item 9): with
+// no tokens every request is an operator's, and any page the user visits could submit or cancel
+// jobs with a CORS-simple POST. Browsers send Sec-Fetch-Site and Origin; curl, the CLI and the
+// clients send neither, so they are not affected. Only the server's own origin is allowed.
+std::optional<std::string> cross_site(const HttpRequest& request) {
+  if (request.method == "GET" || request.method == "HEAD") return std::nullopt;
+  const std::string site = request.header("Sec-Fetch-Site");
+  if (site == "cross-site" || site == "same-site") return "Sec-Fetch-Site: " + site;
+  const std::string origin = request.header("Origin");
+  if (origin.empty()) return std::nullopt;
+  const auto scheme = origin.find("://");
+  const std::string authority = scheme == std::string::npos ? "" : origin.substr(scheme + 3);
+  if (authority.empty() || authority != request.header("Host")) return "Origin " + origin;
+  return std::nullopt;
+}
+
+}  // namespace
+
 HttpResponse RestHandler::handle(const HttpRequest& request) const {
+  if (const auto from = cross_site(request)) {
+    return error_response(403, "PERMISSION_DENIED",
+                          "state-changing requests from another site are refused (" + *from + ")");
+  }
   try {
     return dispatch(request);
   } catch (const JobError& e) {

@@ -224,6 +224,30 @@ TEST_F(RestHandlerTest, TokensBindJobsToTenants) {
   EXPECT_NE(metrics.body.find("orbitlab_"), std::string::npos);
 }
 
+// #14 item 9: what a browser marks as coming from another site may read nothing new and change
+// nothing; the dashboard's own (same-origin) requests and header-less clients go through.
+TEST_F(RestHandlerTest, StateChangingRequestsFromOtherSitesAreRefused) {
+  start();
+  const auto post = [&](std::initializer_list<std::pair<const char*, const char*>> headers) {
+    HttpRequest request = HttpRequest::from_target("POST", "/v1/jobs");
+    request.body = kSmallOrbitJob;
+    request.headers.emplace("Host", "127.0.0.1:8080");
+    for (const auto& [name, value] : headers) request.headers.emplace(name, value);
+    return handler_->handle(request);
+  };
+  const HttpResponse evil = post({{"Origin", "http://evil.example"}});
+  EXPECT_EQ(evil.status, 403);
+  EXPECT_NE(error_of(evil)["message"].get<std::string>().find("Origin http://evil.example"), std::string::npos);
+  EXPECT_EQ(post({{"Sec-Fetch-Site", "cross-site"}}).status, 403);
+  EXPECT_EQ(post({{"Origin", "http://127.0.0.1:9999"}}).status, 403);  // another port is another origin
+  EXPECT_EQ(post({{"Origin", "null"}}).status, 403);
+  EXPECT_EQ(post({{"Origin", "http://127.0.0.1:8080"}, {"Sec-Fetch-Site", "same-origin"}}).status, 201);
+  EXPECT_EQ(post({}).status, 201);  // curl, the CLI
+  HttpRequest read = HttpRequest::from_target("GET", "/v1/jobs");
+  read.headers.emplace("Sec-Fetch-Site", "cross-site");
+  EXPECT_EQ(handler_->handle(read).status, 200);  // reads are the Host check's (not yet built)
+}
+
 TEST_F(RestHandlerTest, RateLimitAnswers429WithRetryAfter) {
   start(/*tokens=*/true, /*rate_per_s=*/0.001, /*burst=*/2);
   EXPECT_EQ(call("GET", "/v1/presets", "", "alpha-token").status, 200);
