@@ -284,6 +284,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   integrator.abs_tolerance = 1e-9;
   orbit::CenterOfMassPropagator propagator(forces, in.formulation, {s0.r_m, s0.v_m_s}, integrator);
   frames::State x{s0.r_m, s0.v_m_s};
+  double x_time = 0;  // the time x is the state at
 
   const double energy0 = forces.energy_integral(0.0, x.r, x.v);
   const auto columns = orbit_columns();
@@ -316,6 +317,7 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
       }
       t = propagator.time();
       x = propagator.state_at(t);
+      x_time = t;
       if (!x.r.allFinite() || !x.v.allFinite()) {
         throw std::runtime_error("state became non-finite at t = " + describe(t) + " s");
       }
@@ -324,9 +326,12 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
                                  describe(t) + " s");
       }
     }
-    // Always the sample's own state: the last adaptive step may have landed on duration_s while
-    // an earlier sample was taken from its dense output, leaving x at that earlier sample.
-    x = propagator.state_at(t_sample);
+    // The sample's own state. Keyed on x's time, not the propagator's: the last adaptive step
+    // may land on duration_s while an earlier sample is read from its dense output.
+    if (x_time != t_sample) {
+      x = propagator.state_at(t_sample);
+      x_time = t_sample;
+    }
     el = kepler::elements_from_state({x.r, x.v}, mu);
     if (t_sample == 0) {
       previous_raan = el.raan_rad;

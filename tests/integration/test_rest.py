@@ -335,22 +335,31 @@ class BackpressureAndLimitsTest(unittest.TestCase):
 
     def test_requests_on_a_kept_alive_connection_do_not_wait_for_delayed_acks(self):
         # #14 item 4: with Nagle's algorithm on, each request after the first on a connection
-        # waited ~40 ms for the client's delayed ACK. The bound is half that stall, so that a
-        # busy machine does not fail it while the stall still would.
-        conn = http.client.HTTPConnection("127.0.0.1", self.server.http_port, timeout=30)
-        times = []
+        # waited ~40 ms for the client's delayed ACK, ~40x a request on a fresh connection. A
+        # ratio of the two, measured interleaved, so that a busy machine slows both alike.
+        def timed(conn):
+            start = time.perf_counter()
+            conn.request("GET", "/healthz")
+            response = conn.getresponse()
+            response.read()
+            self.assertEqual(response.status, 200)
+            return time.perf_counter() - start
+
+        kept = http.client.HTTPConnection("127.0.0.1", self.server.http_port, timeout=30)
+        kept_s, fresh_s = [], []
         try:
-            for _ in range(100):
-                start = time.perf_counter()
-                conn.request("GET", "/healthz")
-                response = conn.getresponse()
-                response.read()
-                times.append(time.perf_counter() - start)
-                self.assertEqual(response.status, 200)
+            for _ in range(60):
+                kept_s.append(timed(kept))
+                fresh = http.client.HTTPConnection("127.0.0.1", self.server.http_port, timeout=30)
+                try:
+                    fresh_s.append(timed(fresh))
+                finally:
+                    fresh.close()
         finally:
-            conn.close()
-        times.sort()
-        self.assertLess(times[50], 0.020, f"median {1000 * times[50]:.1f} ms")
+            kept.close()
+        kept_median, fresh_median = sorted(kept_s)[30], sorted(fresh_s)[30]
+        self.assertLess(kept_median, 3 * fresh_median + 0.005,
+                        f"kept-alive median {1000 * kept_median:.2f} ms, fresh {1000 * fresh_median:.2f} ms")
 
     def test_full_queue_answers_429_with_retry_after(self):
         s = self.server
