@@ -13,7 +13,7 @@ endif()
 set(ORBITLAB_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with grpc_tools and grpcio")
 
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Odeint
+find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Odeint (engine), Beast/Asio (HTTP front)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -22,8 +22,6 @@ find_package(SQLite3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED)  # SHA-256 of access tokens; TLS of both listeners
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 

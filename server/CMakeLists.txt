@@ -23,7 +23,7 @@ const std::vector<std::pair<std::string, std::string>> kBuiltInPresetSources = {
 }  // namespace orbitlab::server
 " @ONLY)
 
-# Jobs, store and streaming: no HTTP here (httplib's <resolv.h> and Eigen do not mix).
+# Jobs, store and streaming: no HTTP here.
 add_library(orbitlab_jobs STATIC
   store/sqlite_job_store.cpp
   store/schema_migration.cpp
@@ -40,6 +40,7 @@ add_library(orbitlab_jobs STATIC
   jobs/kinds/inspection_kind.cpp
   util/metrics.cpp
   api/json_mapping.cpp
+  api/sample_json.cpp
   api/result_export.cpp
   presets.cpp
   ${ORBITLAB_PRESETS_CPP})
@@ -62,9 +63,10 @@ add_library(orbitlab_api STATIC
   api/rest_gateway.cpp
   config.cpp
   server.cpp)
-target_link_libraries(orbitlab_api PUBLIC orbitlab_rest PkgConfig::HTTPLIB gRPC::grpc++
+target_link_libraries(orbitlab_api PUBLIC orbitlab_rest Boost::headers OpenSSL::SSL gRPC::grpc++
   CLI11::CLI11)
 target_compile_definitions(orbitlab_api PRIVATE
+  BOOST_BEAST_USE_STD_STRING_VIEW BOOST_ASIO_NO_DEPRECATED
   ORBITLAB_DEFAULT_WEB_ROOT="${CMAKE_BINARY_DIR}/dashboard")
 
 add_executable(orbitlab-server main.cpp)

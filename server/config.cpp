@@ -83,6 +83,31 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
       ->capture_default_str();
   app.add_option("--tls-cert", c.tls_cert_file, "PEM certificate chain: serve both listeners over TLS");
   app.add_option("--tls-key", c.tls_key_file, "PEM private key of --tls-cert");
+  app.add_option("--http-threads", c.http_threads, "threads running REST requests and event-stream pulls")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-connections", c.max_connections, "HTTP connections of all clients together")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-connections-per-client", c.max_connections_per_client,
+                 "HTTP connections one remote address may hold (behind a proxy: all clients)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--http-header-timeout-s", c.http_header_timeout_s,
+                 "a request's head must arrive within this, from its first byte")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--http-body-timeout-s", c.http_body_timeout_s, "a request's body must arrive within this")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--http-idle-timeout-s", c.http_idle_timeout_s,
+                 "a connection with no request for this long is closed")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--http-send-timeout-s", c.http_send_timeout_s,
+                 "a client that reads nothing of its response for this long is disconnected")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
     if (c.tls_cert_file.empty() != c.tls_key_file.empty()) {

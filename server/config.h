@@ -34,6 +34,15 @@ struct ServerConfig {
   // TLS for both listeners when both paths are given (PEM).
   std::filesystem::path tls_cert_file;
   std::filesystem::path tls_key_file;
+  // The HTTP front (server/api/rest_gateway.cpp): how many connections a client may hold and how
+  // long a request may take, so idle or slow sockets cannot take the API away (#14 item 2).
+  unsigned http_threads = 8;                     // threads running REST routes and stream pulls
+  std::size_t max_connections = 10000;           // all clients (also capped by the open-files limit)
+  std::size_t max_connections_per_client = 64;   // per remote address (behind a proxy: all of them)
+  double http_header_timeout_s = 10;   // a request's head, once its first byte has arrived
+  double http_body_timeout_s = 60;     // a request's body
+  double http_idle_timeout_s = 60;     // a connection waiting for its (next) request
+  double http_send_timeout_s = 30;     // a response the client stops reading
 };
 
 // Splits "host:port"; throws std::invalid_argument with the flag name in the message.

@@ -1,5 +1,7 @@
 // orbitlab-server: parses the configuration, starts the service and waits for SIGTERM/SIGINT.
 
+#include <sys/resource.h>
+
 #include <csignal>
 #include <cstdio>
 
@@ -26,6 +28,13 @@ int main(int argc, char** argv) {
   // A file-size limit (RLIMIT_FSIZE) reached by the store must fail a write, not end the process:
   // the job store reports it as a full disk.
   std::signal(SIGXFSZ, SIG_IGN);
+
+  // Every HTTP connection is a descriptor: take the hard limit (Debian's soft default of 1024
+  // would cap the server near a thousand clients, whatever --max-connections says).
+  if (rlimit files{}; getrlimit(RLIMIT_NOFILE, &files) == 0 && files.rlim_cur < files.rlim_max) {
+    files.rlim_cur = files.rlim_max;
+    setrlimit(RLIMIT_NOFILE, &files);
+  }
 
   try {
     orbitlab::server::Server server(config);

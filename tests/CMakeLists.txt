@@ -48,6 +48,7 @@ add_executable(server_unit_tests
   unit/server/api/json_mapping_test.cpp
   unit/server/api/result_export_test.cpp
   unit/server/api/rest_handler_test.cpp
+  unit/server/api/sample_json_test.cpp
   unit/server/util/metrics_test.cpp
   unit/server/presets_test.cpp
   unit/server/auth/access_tokens_test.cpp)
@@ -76,6 +77,10 @@ add_test(NAME load.many_clients COMMAND ${ORBITLAB_PYTHON} -W ignore::ResourceWa
 # Alone (RUN_SERIAL): its latency bounds compare the server loaded by its own clients with the
 # server idle, which the browser and gRPC suites running beside it on two cores would distort.
 set_tests_properties(load.many_clients PROPERTIES ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS load TIMEOUT 300 RUN_SERIAL TRUE)
+# Idle, slow-header and watching connections against the HTTP front (#14 items 2, 3): alone, as
+# its bounds compare latencies and a job's wall time with and without them.
+add_test(NAME load.hostile_http COMMAND ${ORBITLAB_PYTHON} -W ignore::ResourceWarning ${CMAKE_CURRENT_SOURCE_DIR}/load/test_hostile_http.py -v)
+set_tests_properties(load.hostile_http PROPERTIES ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS load TIMEOUT 300 RUN_SERIAL TRUE)
 
 # End to end: the dashboard in Debian's headless Chromium (playwright-core from tests/e2e).
 find_program(NODE_EXECUTABLE node REQUIRED)

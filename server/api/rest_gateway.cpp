@@ -1,162 +1,644 @@
 #include "server/api/rest_gateway.h"
 
-#include <httplib.h>
-#include <netinet/in.h>
+#include <openssl/ssl.h>
 #include <spdlog/spdlog.h>
-#include <sys/socket.h>
+#include <sys/resource.h>
 
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/ssl.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <chrono>
+#include <condition_variable>
+#include <list>
+#include <map>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
+#include <thread>
+#include <vector>
 
 #include "server/api/rest_handler.h"
 
 namespace orbitlab::server {
 
+namespace beast = boost::beast;
+namespace http = boost::beast::http;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using Clock = std::chrono::steady_clock;
+
 namespace {
 
-thread_local std::chrono::steady_clock::time_point request_start;
+constexpr std::size_t kHeaderLimit = 16 * 1024;   // larger heads get 431
+constexpr std::size_t kReadBufferLimit = 64 * 1024;
+// A stream is pulled again at once after a large piece (a reader catching up), otherwise after a
+// wait that doubles from the first to the longest while nothing comes: live news arrives within
+// a quarter of a second, and a hundred watchers of a running job cost a few pulls a second each.
+constexpr std::size_t kLargePiece = 64 * 1024;
+constexpr auto kFirstPollWait = std::chrono::milliseconds(50);
+constexpr auto kLongestPollWait = std::chrono::milliseconds(250);
+constexpr auto kLingerTimeout = std::chrono::seconds(2);              // after a closing response
+constexpr unsigned kIoThreads = 2;
 
-HttpRequest request_of(const httplib::Request& req) {
-  HttpRequest request;
-  request.method = req.method;
-  request.path = req.path;
-  request.query.insert(req.params.begin(), req.params.end());
-  request.headers.insert(req.headers.begin(), req.headers.end());
-  request.body = req.body;
+std::chrono::milliseconds duration_of(double seconds) {
+  return std::chrono::milliseconds(static_cast<long long>(seconds * 1000.0));
+}
+
+// Connections per remote address and in all; a ticket gives its place back when destroyed.
+class ConnectionCaps {
+ public:
+  ConnectionCaps(std::size_t total, std::size_t per_address) : total_cap_(total), per_address_cap_(per_address) {}
+
+  class Ticket {
+   public:
+    Ticket(ConnectionCaps* caps, std::string address) : caps_(caps), address_(std::move(address)) {}
+    Ticket(Ticket&& other) noexcept : caps_(std::exchange(other.caps_, nullptr)), address_(std::move(other.address_)) {}
+    Ticket& operator=(Ticket&&) = delete;
+    ~Ticket() {
+      if (caps_) caps_->release(address_);
+    }
+
+   private:
+    ConnectionCaps* caps_;
+    std::string address_;
+  };
+
+  // A ticket, or nullopt with the reason when a cap is reached.
+  std::optional<Ticket> admit(const std::string& address, std::string& refusal) {
+    std::lock_guard lock(mutex_);
+    if (total_ >= total_cap_) {
+      refusal = "the server holds its maximum of " + std::to_string(total_cap_) + " connections (--max-connections)";
+      return std::nullopt;
+    }
+    std::size_t& mine = per_address_[address];
+    if (mine >= per_address_cap_) {
+      refusal = address + " holds " + std::to_string(mine) +
+                " connections, the most one client may (--max-connections-per-client)";
+      return std::nullopt;
+    }
+    ++mine;
+    ++total_;
+    return Ticket(this, address);
+  }
+
+ private:
+  void release(const std::string& address) {
+    std::lock_guard lock(mutex_);
+    --total_;
+    const auto it = per_address_.find(address);
+    if (it != per_address_.end() && --it->second == 0) per_address_.erase(it);
+  }
+
+  std::mutex mutex_;
+  std::size_t total_cap_;
+  std::size_t per_address_cap_;
+  std::size_t total_ = 0;
+  std::map<std::string, std::size_t> per_address_;
+};
+
+// What a connection needs to abort at shutdown, whatever its stream type.
+class LiveConnection {
+ public:
+  virtual ~LiveConnection() = default;
+  virtual void abort() = 0;  // only when no I/O thread runs
+};
+
+HttpRequest request_of(http::request<http::string_body>&& req) {
+  HttpRequest request = HttpRequest::from_target(std::string(req.method_string()), req.target());
+  for (const auto& field : req) request.headers.emplace(std::string(field.name_string()), std::string(field.value()));
+  request.body = std::move(req.body());
   return request;
 }
 
-void write_response(HttpResponse&& response, httplib::Response& res) {
-  res.status = response.status;
-  for (const auto& [name, value] : response.headers) res.set_header(name, value);
-  if (!response.producer) {
-    res.set_content(std::move(response.body), response.content_type.c_str());
-    return;
+// --max-connections, kept below the open-files limit (the store, gRPC and logs need some too): past
+// it accept() would fail and the front could not even answer 503.
+std::size_t connection_cap(std::size_t configured) {
+  rlimit files{};
+  if (getrlimit(RLIMIT_NOFILE, &files) != 0 || files.rlim_cur == RLIM_INFINITY) return configured;
+  const std::size_t reserve = 256;
+  const std::size_t usable = files.rlim_cur > 2 * reserve ? files.rlim_cur - reserve : files.rlim_cur / 2;
+  if (usable < configured) {
+    spdlog::info("HTTP connections capped at {} by the open-files limit ({})", usable, files.rlim_cur);
   }
-  res.set_chunked_content_provider(
-      response.content_type, [producer = std::move(response.producer)](std::size_t, httplib::DataSink& sink) {
-        std::string piece;
-        const bool more = producer(piece);
-        if (!piece.empty() && !sink.write(piece.data(), piece.size())) return false;
-        if (!more) sink.done();
-        return true;
-      });
-}
-
-// Debian's cpp-httplib 0.11 is compiled with an accept backlog of 5: a burst of connections
-// (dozens of watchers and scripts at once) overflows it and the extra clients wait a second
-// for a SYN retry. listen() again on the bound socket raises the backlog; the socket is found
-// among the process's descriptors by its port.
-void widen_accept_backlog(int port) {
-  for (int fd = 3; fd < 4096; ++fd) {
-    int listening = 0;
-    socklen_t length = sizeof listening;
-    if (::getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &listening, &length) != 0 || !listening) continue;
-    sockaddr_storage address{};
-    socklen_t size = sizeof address;
-    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &size) != 0) continue;
-    const int bound = address.ss_family == AF_INET    ? ntohs(reinterpret_cast<sockaddr_in*>(&address)->sin_port)
-                      : address.ss_family == AF_INET6 ? ntohs(reinterpret_cast<sockaddr_in6*>(&address)->sin6_port)
-                                                      : -1;
-    if (bound == port) ::listen(fd, 1024);
-  }
+  return std::min(configured, usable);
 }
 
 }  // namespace
 
+struct RestGateway::Front {
+  Front(JobManager& manager, const PresetCatalog& presets, Metrics& metrics, Authenticator& auth,
+        const ServerConfig& config);
+
+  void accept();
+  void on_accept(beast::error_code ec, tcp::socket socket);
+  template <class Stream>
+  void start_connection(Stream stream, std::optional<ConnectionCaps::Ticket> ticket, std::string refusal);
+  HttpResponse handle(const HttpRequest& request) const;
+  void record(const std::string& method, const std::string& path, int status, Clock::time_point started);
+  void register_connection(const std::shared_ptr<LiveConnection>& connection);
+  void stop();
+
+  RestHandler handler;
+  Metrics& metrics;
+  const ServerConfig& config;
+  std::optional<net::ssl::context> tls;
+  ConnectionCaps caps;
+  std::mutex live_mutex;
+  std::list<std::weak_ptr<LiveConnection>> live;  // pruned as connections come and go
+  net::thread_pool handler_threads;
+  net::io_context io;
+  tcp::acceptor acceptor{io};
+  net::steady_timer accept_retry{io};
+  std::atomic<bool> stopping{false};
+  std::mutex serve_mutex;
+  std::condition_variable served;
+  bool serving = false;
+};
+
+namespace {
+
+// One HTTP/1.1 connection over `Stream` (beast::tcp_stream, or an ssl_stream over one). Its
+// handlers run on the connection's strand; the RestHandler runs on the handler threads.
+template <class Stream>
+class Connection : public LiveConnection, public std::enable_shared_from_this<Connection<Stream>> {
+ public:
+  Connection(RestGateway::Front& front, Stream stream, std::optional<ConnectionCaps::Ticket> ticket,
+             std::string refusal)
+      : front_(front),
+        stream_(std::move(stream)),
+        ticket_(std::move(ticket)),
+        refusal_(std::move(refusal)),
+        buffer_(kReadBufferLimit),
+        poll_timer_(stream_.get_executor()),
+        request_deadline_(stream_.get_executor()) {}
+
+  void start() {
+    if constexpr (kTls) {
+      lowest().expires_after(duration_of(front_.config.http_header_timeout_s));
+      stream_.async_handshake(net::ssl::stream_base::server,
+                              [self = this->shared_from_this()](beast::error_code ec) { self->on_handshake(ec); });
+    } else {
+      on_handshake({});
+    }
+  }
+
+  void abort() override {
+    beast::error_code ignored;
+    lowest().socket().close(ignored);
+    // Pending waits hold the connection: end them so it is freed now.
+    request_deadline_.cancel();
+    poll_timer_.cancel();
+  }
+
+ private:
+  static constexpr bool kTls = !std::is_same_v<Stream, beast::tcp_stream>;
+
+  beast::tcp_stream& lowest() { return beast::get_lowest_layer(stream_); }
+
+  void on_handshake(beast::error_code ec) {
+    if (ec) return abort();
+    if (!refusal_.empty()) {
+      keep_alive_ = false;
+      return respond(error_response(503, "UNAVAILABLE", refusal_));
+    }
+    wait_for_request();
+  }
+
+  // The idle wait: bytes of the next request may already be buffered (pipelining).
+  void wait_for_request() {
+    if (buffer_.size() > 0) return read_head();
+    lowest().expires_after(duration_of(front_.config.http_idle_timeout_s));
+    stream_.async_read_some(buffer_.prepare(4096),
+                            [self = this->shared_from_this()](beast::error_code ec, std::size_t n) {
+                              if (ec) return self->abort();  // idle timeout, or the client left
+                              self->buffer_.commit(n);
+                              self->read_head();
+                            });
+  }
+
+  void read_head() {
+    parser_.emplace();
+    parser_->header_limit(kHeaderLimit);
+    parser_->body_limit(front_.config.max_body_bytes);
+    arm_request_deadline(front_.config.http_header_timeout_s);
+    http::async_read_header(stream_, buffer_, *parser_,
+                            [self = this->shared_from_this()](beast::error_code ec, std::size_t) { self->on_head(ec); });
+  }
+
+  // The stream's own expiry closes the socket, which leaves no way to answer 408; a request's
+  // deadline is this timer instead, which cancels the read.
+  void arm_request_deadline(double seconds) {
+    lowest().expires_never();
+    deadline_passed_ = false;
+    request_deadline_.expires_after(duration_of(seconds));
+    request_deadline_.async_wait([self = this->shared_from_this()](beast::error_code ec) {
+      if (ec) return;  // cancelled: the read finished first
+      self->deadline_passed_ = true;
+      beast::error_code ignored;
+      self->lowest().socket().cancel(ignored);
+    });
+  }
+
+  void on_head(beast::error_code ec) {
+    request_deadline_.cancel();
+    if (ec) return refuse_frame(ec, Part::kHead);
+    auto& head = parser_->get();
+    if (const auto length = parser_->content_length(); length && *length > front_.config.max_body_bytes) {
+      return refuse_frame(http::error::body_limit, Part::kBody);
+    }
+    if (parser_->is_done()) return dispatch();
+    if (beast::iequals(head[http::field::expect], "100-continue")) {
+      lowest().expires_after(duration_of(front_.config.http_send_timeout_s));
+      net::async_write(stream_, net::buffer(kContinue, sizeof kContinue - 1),
+                       [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
+                         if (ec) return self->abort();
+                         self->read_body();
+                       });
+      return;
+    }
+    read_body();
+  }
+
+  void read_body() {
+    arm_request_deadline(front_.config.http_body_timeout_s);
+    http::async_read(stream_, buffer_, *parser_, [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
+      self->request_deadline_.cancel();
+      if (ec) return self->refuse_frame(ec, Part::kBody);
+      self->dispatch();
+    });
+  }
+
+  // A request that cannot be read to its end: answered when the client can still hear it, and
+  // the connection closed (its framing can no longer be trusted).
+  enum class Part { kHead, kBody };
+  void refuse_frame(beast::error_code ec, Part part) {
+    if (deadline_passed_) ec = beast::error::timeout;
+    if (ec == http::error::end_of_stream || ec == net::error::eof || ec == net::error::connection_reset ||
+        ec == net::error::operation_aborted || ec == net::ssl::error::stream_truncated) {
+      return abort();
+    }
+    keep_alive_ = false;
+    method_.clear();
+    if (ec == beast::error::timeout) {
+      return respond(error_response(408, "DEADLINE_EXCEEDED",
+                                    part == Part::kHead ? "request head not received in time (--http-header-timeout-s)"
+                                                        : "request body not received in time (--http-body-timeout-s)"));
+    }
+    if (ec == http::error::body_limit) {
+      return respond(error_response(413, "INVALID_ARGUMENT",
+                                    "request body too large (at most " + std::to_string(front_.config.max_body_bytes) +
+                                        " bytes, --max-body-bytes)"));
+    }
+    if (ec == http::error::header_limit || ec == http::error::buffer_overflow) {
+      return respond(error_response(431, "INVALID_ARGUMENT", "request head too large"));
+    }
+    respond(error_response(400, "INVALID_ARGUMENT", "malformed HTTP request: " + ec.message()));
+  }
+
+  void dispatch() {
+    http::request<http::string_body> req = parser_->release();
+    parser_.reset();
+    keep_alive_ = req.keep_alive();
+    version_ = req.version();
+    head_only_ = req.method() == http::verb::head;
+    method_ = std::string(req.method_string());
+    started_ = Clock::now();
+    auto request = std::make_shared<HttpRequest>(request_of(std::move(req)));
+    path_ = request->path;
+    net::post(front_.handler_threads, [self = this->shared_from_this(), request] {
+      auto response = std::make_shared<HttpResponse>(self->front_.handle(*request));
+      net::post(self->stream_.get_executor(), [self, response] { self->respond(std::move(*response)); });
+    });
+  }
+
+  // Runs on the strand.
+  void respond(HttpResponse&& answer) {
+    if (front_.stopping) keep_alive_ = false;
+    status_ = answer.status;
+    if (answer.producer) return start_stream(std::move(answer));
+    whole_.emplace(static_cast<http::status>(answer.status), version_);
+    fill_head(*whole_, answer);
+    whole_->body() = std::move(answer.body);
+    whole_->prepare_payload();
+    if (head_only_) whole_->body().clear();  // HEAD: the length of the GET, no body
+    serializer_.emplace(*whole_);
+    write_some();
+  }
+
+  template <class Message>
+  void fill_head(Message& message, const HttpResponse& answer) {
+    for (const auto& [name, value] : answer.headers) message.insert(name, value);
+    if (!answer.content_type.empty()) message.set(http::field::content_type, answer.content_type);
+    message.set(http::field::server, "orbitlab");
+    message.keep_alive(keep_alive_);
+  }
+
+  // A whole body is written piece by piece, so the send deadline counts from the last progress,
+  // not from the start of a large download.
+  void write_some() {
+    lowest().expires_after(duration_of(front_.config.http_send_timeout_s));
+    http::async_write_some(stream_, *serializer_, [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return self->abort();
+      if (!self->serializer_->is_done()) return self->write_some();
+      self->serializer_.reset();
+      self->whole_.reset();
+      self->on_response_written();
+    });
+  }
+
+  // A streamed body: chunked (HTTP/1.1) or until close (HTTP/1.0).
+  void start_stream(HttpResponse&& answer) {
+    producer_ = std::move(answer.producer);
+    chunked_ = version_ >= 11;
+    if (!chunked_) keep_alive_ = false;
+    stream_head_.emplace(static_cast<http::status>(answer.status), version_);
+    fill_head(*stream_head_, answer);
+    if (chunked_) stream_head_->chunked(true);
+    head_serializer_.emplace(*stream_head_);
+    lowest().expires_after(duration_of(front_.config.http_send_timeout_s));
+    http::async_write_header(stream_, *head_serializer_,
+                             [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
+                               if (ec) return self->abort();
+                               if (self->head_only_) return self->end_stream();
+                               self->pull();
+                             });
+  }
+
+  // The next piece is asked for only once the previous one is written: a client that does not
+  // read holds one piece, never a growing queue.
+  void pull() {
+    net::post(front_.handler_threads, [self = this->shared_from_this()] {
+      auto piece = std::make_shared<std::string>();
+      bool more = false;
+      if (!self->front_.stopping) {
+        try {
+          more = self->producer_(*piece);
+        } catch (const std::exception& e) {
+          spdlog::warn("event stream of {} ended: {}", self->path_, e.what());
+          more = false;
+        }
+      }
+      net::post(self->stream_.get_executor(), [self, piece, more] { self->on_piece(std::move(*piece), more); });
+    });
+  }
+
+  void on_piece(std::string piece, bool more) {
+    if (piece.empty()) {
+      if (!more) return end_stream();
+      poll_wait_ = std::min(kLongestPollWait, poll_wait_ * 2);
+      return poll_later();
+    }
+    piece_ = std::move(piece);
+    lowest().expires_after(duration_of(front_.config.http_send_timeout_s));
+    const auto written = [self = this->shared_from_this(), more](beast::error_code ec, std::size_t) {
+      if (ec) return self->abort();  // the client left or stopped reading
+      const bool large = self->piece_.size() >= kLargePiece;
+      self->piece_.clear();
+      if (!more) return self->end_stream();
+      if (large) return self->pull();
+      self->poll_wait_ = kFirstPollWait;
+      self->poll_later();
+    };
+    if (chunked_) {
+      net::async_write(stream_, http::make_chunk(net::buffer(piece_)), written);
+    } else {
+      net::async_write(stream_, net::buffer(piece_), written);
+    }
+  }
+
+  void poll_later() {
+    poll_timer_.expires_after(poll_wait_);
+    poll_timer_.async_wait([self = this->shared_from_this()](beast::error_code ec) {
+      if (ec) return self->abort();
+      self->pull();
+    });
+  }
+
+  void end_stream() {
+    producer_ = nullptr;
+    if (!chunked_ || head_only_) return on_response_written();
+    lowest().expires_after(duration_of(front_.config.http_send_timeout_s));
+    net::async_write(stream_, http::make_chunk_last(), [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return self->abort();
+      self->on_response_written();
+    });
+  }
+
+  void on_response_written() {
+    stream_head_.reset();
+    head_serializer_.reset();
+    if (!method_.empty()) front_.record(method_, path_, status_, started_);
+    if (keep_alive_ && !front_.stopping) return wait_for_request();
+    linger_close();
+  }
+
+  // Closing at once with unread request bytes would make the kernel reset the connection and
+  // the client could lose the answer (a 413 sent before the body was read): stop sending, read
+  // and drop what still comes for a moment, then close.
+  void linger_close() {
+    beast::error_code ignored;
+    if constexpr (kTls) {
+      return abort();
+    } else {
+      lowest().socket().shutdown(tcp::socket::shutdown_send, ignored);
+      lowest().expires_after(kLingerTimeout);
+      drain();
+    }
+  }
+
+  void drain() {
+    lowest().async_read_some(net::buffer(drain_buffer_), [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return self->abort();
+      self->drain();
+    });
+  }
+
+  static constexpr char kContinue[] = "HTTP/1.1 100 Continue\r\n\r\n";
+
+  RestGateway::Front& front_;
+  Stream stream_;
+  std::optional<ConnectionCaps::Ticket> ticket_;
+  std::string refusal_;  // not empty: over a cap, answer 503 and close
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  // The request being answered.
+  bool keep_alive_ = true;
+  unsigned version_ = 11;
+  bool head_only_ = false;
+  std::string method_;
+  std::string path_;
+  int status_ = 0;
+  Clock::time_point started_;
+  // The answer being written: whole, or a streamed head and its pieces.
+  std::optional<http::response<http::string_body>> whole_;
+  std::optional<http::response_serializer<http::string_body>> serializer_;
+  std::optional<http::response<http::empty_body>> stream_head_;
+  std::optional<http::response_serializer<http::empty_body>> head_serializer_;
+  HttpResponse::Producer producer_;
+  bool chunked_ = true;
+  std::string piece_;
+  net::steady_timer poll_timer_;
+  std::chrono::milliseconds poll_wait_ = kFirstPollWait / 2;  // the first empty pull doubles it
+  net::steady_timer request_deadline_;
+  bool deadline_passed_ = false;
+  std::array<char, 4096> drain_buffer_{};
+};
+
+}  // namespace
+
+RestGateway::Front::Front(JobManager& manager, const PresetCatalog& presets, Metrics& metrics, Authenticator& auth,
+                          const ServerConfig& config)
+    : handler(manager, presets, metrics, auth, config),
+      metrics(metrics),
+      config(config),
+      caps(connection_cap(config.max_connections), config.max_connections_per_client),
+      handler_threads(config.http_threads) {
+  if (!config.tls_cert_file.empty()) {
+    tls.emplace(net::ssl::context::tls_server);
+    tls->set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
+                     net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 | net::ssl::context::no_tlsv1_1);
+    beast::error_code ec;
+    tls->use_certificate_chain_file(config.tls_cert_file.string(), ec);
+    if (!ec) tls->use_private_key_file(config.tls_key_file.string(), net::ssl::context::pem, ec);
+    if (ec || SSL_CTX_check_private_key(tls->native_handle()) != 1) {
+      throw std::runtime_error("cannot serve HTTPS with " + config.tls_cert_file.string() + " and " +
+                               config.tls_key_file.string() + " (not a matching PEM certificate and key)");
+    }
+  }
+  metrics.describe("orbitlab_http_requests_total", Metrics::Type::kCounter,
+                   "HTTP requests, by method, route and status code.");
+  metrics.describe_histogram("orbitlab_http_request_seconds", "HTTP request latency (SSE: whole stream), by route.",
+                             kRequestLatencyBuckets);
+}
+
+HttpResponse RestGateway::Front::handle(const HttpRequest& request) const {
+  try {
+    return handler.handle(request);
+  } catch (const std::exception& e) {  // RestHandler promises not to throw; a transport still answers
+    return error_response(500, "INTERNAL", e.what());
+  }
+}
+
+void RestGateway::Front::record(const std::string& method, const std::string& path, int status,
+                                Clock::time_point started) {
+  const std::string route = route_label(path);
+  metrics.increment("orbitlab_http_requests_total", {{"method", method}, {"route", route}, {"code", std::to_string(status)}});
+  metrics.observe("orbitlab_http_request_seconds", {{"route", route}},
+                  std::chrono::duration<double>(Clock::now() - started).count());
+}
+
+void RestGateway::Front::register_connection(const std::shared_ptr<LiveConnection>& connection) {
+  std::lock_guard lock(live_mutex);
+  if (live.size() > 64) live.remove_if([](const auto& weak) { return weak.expired(); });
+  live.push_back(connection);
+}
+
+void RestGateway::Front::accept() {
+  acceptor.async_accept(net::make_strand(io), [this](beast::error_code ec, tcp::socket socket) {
+    on_accept(ec, std::move(socket));
+  });
+}
+
+void RestGateway::Front::on_accept(beast::error_code ec, tcp::socket socket) {
+  if (stopping || !acceptor.is_open()) return;
+  if (ec) {
+    // Out of descriptors (EMFILE) and the like: try again shortly instead of spinning.
+    spdlog::warn("HTTP accept failed: {}", ec.message());
+    accept_retry.expires_after(std::chrono::milliseconds(100));
+    accept_retry.async_wait([this](beast::error_code) {
+      if (!stopping) accept();
+    });
+    return;
+  }
+  beast::error_code ignored;
+  socket.set_option(tcp::no_delay(true), ignored);  // #14 item 4: no Nagle wait on kept-alive replies
+  const std::string address = socket.remote_endpoint(ignored).address().to_string();
+  std::string refusal;
+  auto ticket = caps.admit(address, refusal);
+  if (!ticket) spdlog::debug("HTTP connection refused: {}", refusal);
+  if (tls) {
+    start_connection(beast::ssl_stream<beast::tcp_stream>(beast::tcp_stream(std::move(socket)), *tls), std::move(ticket),
+                     std::move(refusal));
+  } else {
+    start_connection(beast::tcp_stream(std::move(socket)), std::move(ticket), std::move(refusal));
+  }
+  accept();
+}
+
+template <class Stream>
+void RestGateway::Front::start_connection(Stream stream, std::optional<ConnectionCaps::Ticket> ticket,
+                                          std::string refusal) {
+  auto connection = std::make_shared<Connection<Stream>>(*this, std::move(stream), std::move(ticket), std::move(refusal));
+  register_connection(connection);
+  connection->start();
+}
+
+void RestGateway::Front::stop() {
+  if (stopping.exchange(true)) return;
+  handler.stop();
+  io.stop();
+  {
+    std::unique_lock lock(serve_mutex);
+    served.wait(lock, [this] { return !serving; });
+  }
+  handler_threads.stop();
+  handler_threads.join();
+  // No I/O thread runs now: the sockets can be closed from here.
+  beast::error_code ignored;
+  acceptor.close(ignored);
+  std::lock_guard lock(live_mutex);
+  for (const auto& weak : live) {
+    if (const auto connection = weak.lock()) connection->abort();
+  }
+}
+
 RestGateway::RestGateway(JobManager& manager, const PresetCatalog& presets, Metrics& metrics,
                          Authenticator& auth, const ServerConfig& config)
-    : metrics_(metrics),
-      handler_(std::make_unique<RestHandler>(manager, presets, metrics, auth, config)),
-      http_(config.tls_cert_file.empty()
-                ? std::make_unique<httplib::Server>()
-                : std::make_unique<httplib::SSLServer>(config.tls_cert_file.c_str(), config.tls_key_file.c_str())) {
-  if (!http_->is_valid()) {
-    throw std::runtime_error("cannot serve HTTPS with " + config.tls_cert_file.string() + " and " +
-                             config.tls_key_file.string() + " (not a matching PEM certificate and key)");
-  }
-  metrics_.describe("orbitlab_http_requests_total", Metrics::Type::kCounter,
-                    "HTTP requests, by method, route and status code.");
-  metrics_.describe_histogram("orbitlab_http_request_seconds",
-                              "HTTP request latency (SSE: whole stream), by route.",
-                              kRequestLatencyBuckets);
-  // SSE streams hold a thread each; dozens of watchers must not starve the API.
-  http_->new_task_queue = [] { return new httplib::ThreadPool(64); };
-  http_->set_payload_max_length(config.max_body_bytes);
-  // A response's last segment goes out at once: with Nagle on, every request after the first on
-  // a kept-alive connection waited ~40 ms for the client's delayed ACK (#14 item 4). Set on the
-  // listening socket; accepted sockets inherit it.
-  http_->set_tcp_nodelay(true);
-  install_adapter();
-}
+    : front_(std::make_unique<Front>(manager, presets, metrics, auth, config)) {}
 
-RestGateway::~RestGateway() = default;
+RestGateway::~RestGateway() { stop(); }
 
 int RestGateway::bind(const std::string& host, int port) {
-  const int bound = port == 0 ? http_->bind_to_any_port(host) : (http_->bind_to_port(host, port) ? port : -1);
-  if (bound <= 0) {
-    throw std::runtime_error("cannot listen for HTTP on " + host + ":" + std::to_string(port));
+  try {
+    tcp::resolver resolver(front_->io);
+    const auto results = resolver.resolve(host, std::to_string(port), tcp::resolver::passive);
+    if (results.empty()) throw std::runtime_error("no address");
+    const tcp::endpoint endpoint = *results.begin();
+    tcp::acceptor& acceptor = front_->acceptor;
+    acceptor.open(endpoint.protocol());
+    acceptor.set_option(net::socket_base::reuse_address(true));
+    acceptor.bind(endpoint);
+    // Bursts of clients (dozens of watchers and scripts at once) must not overflow the backlog.
+    acceptor.listen(1024);
+    return acceptor.local_endpoint().port();
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot listen for HTTP on " + host + ":" + std::to_string(port) + ": " + e.what());
   }
-  widen_accept_backlog(bound);
-  return bound;
 }
 
-void RestGateway::serve() { http_->listen_after_bind(); }
-
-void RestGateway::stop() {
-  handler_->stop();
-  http_->stop();
+void RestGateway::serve() {
+  std::vector<std::thread> io_threads;
+  {
+    std::lock_guard lock(front_->serve_mutex);
+    if (front_->stopping) return;
+    front_->serving = true;
+    front_->accept();
+    for (unsigned i = 0; i < kIoThreads; ++i) io_threads.emplace_back([this] { front_->io.run(); });
+  }
+  for (auto& thread : io_threads) thread.join();
+  {
+    std::lock_guard lock(front_->serve_mutex);
+    front_->serving = false;
+  }
+  front_->served.notify_all();
 }
 
-// Every request goes to the handler; what stays here is cpp-httplib's own behaviour.
-void RestGateway::install_adapter() {
-  httplib::Server& s = *http_;
-  const auto serve = [this](const httplib::Request& req, httplib::Response& res) {
-    write_response(handler_->handle(request_of(req)), res);
-  };
-  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
-    request_start = std::chrono::steady_clock::now();
-    // cpp-httplib 0.11 answers 400 to a POST without Content-Length before routing, and
-    // `curl -X POST .../JOB:cancel` sends none: such a request has no body, so it is served here.
-    if (req.method == "POST" && !req.has_header("Content-Length") && !req.has_header("Transfer-Encoding")) {
-      write_response(handler_->handle(request_of(req)), res);
-      return httplib::Server::HandlerResponse::Handled;
-    }
-    return httplib::Server::HandlerResponse::Unhandled;
-  });
-  s.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
-    const std::string route = route_label(req.path);
-    metrics_.increment("orbitlab_http_requests_total",
-                       {{"method", req.method}, {"route", route}, {"code", std::to_string(res.status)}});
-    metrics_.observe("orbitlab_http_request_seconds", {{"route", route}},
-                     std::chrono::duration<double>(std::chrono::steady_clock::now() - request_start).count());
-  });
-  // Statuses cpp-httplib decides before the handler (413, 400 on a malformed request).
-  s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
-    if (!res.body.empty()) return;
-    HttpResponse error = res.status == 413   ? error_response(413, "INVALID_ARGUMENT", "request body too large")
-                         : res.status == 404 ? error_response(404, "NOT_FOUND", "no route " + req.method + " " + req.path)
-                                             : error_response(res.status, "ERROR", "HTTP " + std::to_string(res.status));
-    res.set_content(std::move(error.body), error.content_type.c_str());
-  });
-  s.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-    std::string what = "unexpected error";
-    try {
-      std::rethrow_exception(ep);
-    } catch (const std::exception& e) {
-      what = e.what();
-    } catch (...) {
-    }
-    HttpResponse error = error_response(500, "INTERNAL", what);
-    res.status = 500;
-    res.set_content(std::move(error.body), error.content_type.c_str());
-  });
-  s.Get(".*", serve);
-  s.Post(".*", serve);
-  s.Put(".*", serve);
-  s.Patch(".*", serve);
-  s.Delete(".*", serve);
-  s.Options(".*", serve);
-}
+void RestGateway::stop() { front_->stop(); }
 
 }  // namespace orbitlab::server

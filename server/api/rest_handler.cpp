@@ -6,6 +6,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/api/json_mapping.h"
+#include "server/api/sample_json.h"
 #include "server/api/result_export.h"
 #include "server/jobs/job_watch.h"
 
@@ -391,19 +393,43 @@ HttpResponse RestHandler::job_events(const std::string& id, const Caller& caller
   res.content_type = "text/event-stream";
   res.headers.emplace("Cache-Control", "no-cache");
   res.headers.emplace("X-Accel-Buffering", "no");
-  res.producer = [this, watch](std::string& out) {
+  // A keep-alive comment after a second of silence: a client that left is noticed at the
+  // transport's next write, and proxies do not time the stream out.
+  auto last_sent = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
+  res.producer = [this, watch, last_sent](std::string& out) {
     if (stopping_ || watch->finished()) return false;
-    // Waits at most a second, then sends a keep-alive comment: a client that left is noticed
-    // at the transport's next write.
-    if (auto event = watch->next(std::chrono::milliseconds(1000))) {
+    const auto now = std::chrono::steady_clock::now();
+    // What is ready, up to a bounded piece: a fast reader catches up in few pulls.
+    constexpr std::size_t kPieceBytes = 256 * 1024;
+    while (out.size() < kPieceBytes) {
+      const auto event = watch->next(std::chrono::milliseconds(0));
+      if (!event) break;
       const char* type = event->has_status() ? "status" : "samples";
-      out += "id: " + std::to_string(event->sequence()) + "\nevent: " + type + "\ndata: " + to_json(*event) + "\n\n";
-    } else {
+      out += "id: " + std::to_string(event->sequence()) + "\nevent: " + type + "\ndata: " +
+             job_event_json(*event, [this](const v1::Job& job) { return cached_job_json(job); }) + "\n\n";
+      *last_sent = now;
+    }
+    if (out.empty() && now - *last_sent >= std::chrono::seconds(1)) {
       out += ": keep-alive\n\n";
+      *last_sent = now;
     }
     return !watch->finished();
   };
   return res;
+}
+
+std::string RestHandler::cached_job_json(const v1::Job& job) const {
+  std::string bytes = job.SerializeAsString();
+  {
+    std::lock_guard lock(job_json_mutex_);
+    const auto it = job_json_.find(job.id());
+    if (it != job_json_.end() && it->second.first == bytes) return it->second.second;
+  }
+  std::string json = to_json(job);
+  std::lock_guard lock(job_json_mutex_);
+  if (job_json_.size() >= 1024) job_json_.clear();  // bounded; the live jobs fill it again
+  job_json_[job.id()] = {std::move(bytes), json};
+  return json;
 }
 
 HttpResponse RestHandler::preset(const std::string& name) const {

@@ -2,24 +2,27 @@
 // RestHandler: the REST API of the README as a function of the request — (method, path, query,
 // headers, body) → (status, headers, body) — with no sockets and no HTTP library, so every route
 // is unit-tested directly (tests/unit/server/api/rest_handler_test.cpp) and a transport only
-// adapts it (rest_gateway.cpp: cpp-httplib). Owns: routing, admission (bearer tokens, rate
+// adapts it (rest_gateway.cpp: Boost.Beast). Owns: routing, admission (bearer tokens, rate
 // limits), the JSON mapping of requests and answers, error bodies, result formats, the SSE
 // stream and the dashboard's static files.
 // Promises:
 //  - errors are JSON bodies {"error": {code, status, message, fields}} with the README's codes;
 //  - every /v1 route and /metrics admit their caller first (401 UNAUTHENTICATED, 429 with
 //    Retry-After); health probes and the dashboard's files are open;
-//  - a streamed body (SSE) is a producer the transport pulls; each pull blocks for at most about
-//    a second, so a transport notices a client that left and shutdown is never held up;
+//  - a streamed body (SSE) is a producer the transport pulls; a pull never waits for news (it
+//    appends nothing when there is none, and the transport asks again shortly), so streams hold
+//    no thread between pulls and shutdown is never held up;
 //  - a static file is served only from inside the web root.
 // Never: throw to the transport (every exception becomes a 500 body), block on a job's worker.
 
 #include <atomic>
 #include <functional>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -52,8 +55,9 @@ struct HttpRequest {
 };
 
 struct HttpResponse {
-  // Appends the next piece of a streamed body to `out`; returns false when the body is complete
-  // (after appending its last piece, possibly empty). May block for at most about a second.
+  // Appends the next piece of a streamed body to `out`, or nothing if none is ready yet (the
+  // transport pulls again after a short wait); returns false when the body is complete (after
+  // appending its last piece, possibly empty). Never blocks waiting for data.
   using Producer = std::function<bool(std::string& out)>;
 
   int status = 200;
@@ -104,8 +108,14 @@ class RestHandler {
   const PresetCatalog& presets_;
   Metrics& metrics_;
   Authenticator& auth_;
+  // A status event's job as JSON, encoded once for all its watchers: every progress step goes to
+  // each of them, and protobuf's JSON printer is slow. Keyed by job id, checked by its bytes.
+  std::string cached_job_json(const v1::Job& job) const;
+
   const ServerConfig& config_;
   std::atomic<bool> stopping_{false};
+  mutable std::mutex job_json_mutex_;
+  mutable std::unordered_map<std::string, std::pair<std::string, std::string>> job_json_;  // id -> (bytes, JSON)
 };
 
 }  // namespace orbitlab::server

@@ -109,6 +109,8 @@ std::optional<v1::JobEvent> JobChannel::next(Cursor& cursor, std::chrono::millis
   if (cursor.finished) return std::nullopt;
   if (auto event = take_locked(cursor, max_batch)) return event;
   if (cursor.samples_sent < first_index_) return std::nullopt;
+  // A zero wait is a look, not a wait: wait_for(0) still enters the kernel and gives up the CPU.
+  if (timeout <= std::chrono::milliseconds(0)) return std::nullopt;
   changed_.wait_for(lock, timeout, [&] {
     return cursor.samples_sent < first_index_ + samples_.size() || cursor.samples_sent < first_index_ ||
            cursor.status_version_seen < status_version_;

@@ -325,6 +325,92 @@ class RestGatewayTest(unittest.TestCase):
         self.assertEqual(s.request("GET", "/healthz")[0], 200)
 
 
+def exchange(port, data, timeout=10):
+    """Sends raw bytes on a fresh connection; returns everything the server sends until it closes."""
+    with socket.create_connection(("127.0.0.1", port), timeout=timeout) as sock:
+        sock.sendall(data)
+        reply = b""
+        while chunk := sock.recv(65536):
+            reply += chunk
+    return reply
+
+
+def status_lines(reply):
+    """The status codes of the responses in `reply` (a response may follow a body directly)."""
+    return re.findall(rb"HTTP/1\.1 (\d{3}) [A-Za-z ]+\r\n", reply)
+
+
+class HttpFramingTest(unittest.TestCase):
+    """#14 item 8: requests whose framing is ambiguous are refused, and the connection closed;
+    pipelined and kept-alive requests are all answered."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = OrbitlabServer("--workers", "1", "--max-body-bytes", "4096").start()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.cleanup()
+
+    def test_conflicting_or_negative_content_lengths_are_400(self):
+        body = json.dumps(example("orbit-leo-two-body-1orbit")).encode()
+        for lengths in ([len(body), len(body) - 10], [-1], [len(body), "x"]):
+            head = b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+            head += b"".join(f"Content-Length: {n}\r\n".encode() for n in lengths)
+            reply = exchange(self.server.http_port, head + b"\r\n" + body)
+            self.assertEqual(status_lines(reply), [b"400"], (lengths, reply[:200]))
+            self.assertIn(b'"status":"INVALID_ARGUMENT"', reply)
+        both = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Length: 5\r\nTransfer-Encoding: chunked\r\n\r\n"
+                b"0\r\n\r\n")
+        self.assertEqual(status_lines(exchange(self.server.http_port, both)), [b"400"])
+        _, _, jobs = self.server.request("GET", "/v1/jobs")
+        self.assertEqual(jobs.get("jobs", []), [], "none of them submitted a job")
+
+    def test_pipelined_requests_are_all_answered_in_order(self):
+        requests = b"".join(f"GET {path} HTTP/1.1\r\nHost: x\r\n\r\n".encode()
+                            for path in ("/healthz", "/v1/none", "/readyz"))
+        requests += b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+        reply = exchange(self.server.http_port, requests)
+        self.assertEqual(status_lines(reply), [b"200", b"404", b"200", b"200"])
+
+    def test_a_kept_alive_connection_serves_many_requests(self):
+        conn = http.client.HTTPConnection("127.0.0.1", self.server.http_port, timeout=10)
+        try:
+            for _ in range(50):  # cpp-httplib closed after 5
+                conn.request("GET", "/healthz")
+                response = conn.getresponse()
+                self.assertEqual((response.status, response.read()), (200, b'{"status":"ok"}'))
+                self.assertNotEqual(response.getheader("Connection"), "close")
+        finally:
+            conn.close()
+
+    def test_a_body_over_the_limit_is_413_before_it_is_sent(self):
+        # With Expect: 100-continue the client waits for a go-ahead: it gets the 413 instead.
+        head = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                b"Content-Length: 100000\r\nExpect: 100-continue\r\n\r\n")
+        reply = exchange(self.server.http_port, head)
+        self.assertEqual(status_lines(reply), [b"413"])
+        self.assertIn(b"--max-body-bytes", reply)
+        continued = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Length: 2\r\n"
+                     b"Expect: 100-continue\r\nConnection: close\r\n\r\n")
+        with socket.create_connection(("127.0.0.1", self.server.http_port), timeout=10) as sock:
+            sock.sendall(continued)
+            self.assertTrue(sock.recv(4096).startswith(b"HTTP/1.1 100 Continue\r\n\r\n"))
+            sock.sendall(b"{}")
+            reply = b""
+            while chunk := sock.recv(65536):
+                reply += chunk
+        self.assertEqual(status_lines(reply), [b"400"])  # an empty spec: the body did arrive
+
+    def test_http_1_0_and_head(self):
+        reply = exchange(self.server.http_port, b"GET /healthz HTTP/1.0\r\n\r\n")
+        self.assertTrue(reply.startswith(b"HTTP/1.0 200 "), reply[:60])
+        self.assertTrue(reply.endswith(b'{"status":"ok"}'))
+        reply = exchange(self.server.http_port, b"HEAD /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        self.assertIn(b"Content-Length: 15\r\n", reply)
+        self.assertTrue(reply.endswith(b"\r\n\r\n"), "no body after a HEAD's head")
+
+
 class BackpressureAndLimitsTest(unittest.TestCase):
     def setUp(self):
         self.server = OrbitlabServer("--workers", "1", "--queue-capacity", "1",

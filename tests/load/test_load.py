@@ -15,7 +15,7 @@ import unittest
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
-from orbitlab_server import OrbitlabServer, example  # noqa: E402
+from orbitlab_server import OrbitlabServer, example, rss_kib  # noqa: E402
 
 from orbitlab_client import OrbitlabClient  # noqa: E402
 
@@ -25,12 +25,6 @@ SSE_WATCHERS = 24
 GRPC_WATCHERS = 24
 STALLED = 4
 
-
-def rss_kib(pid):
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1])
-    return 0
 
 
 def quantile(values, q):

@@ -1,5 +1,6 @@
 #include "server/api/rest_handler.h"
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -274,8 +275,14 @@ TEST_F(RestHandlerTest, EventStreamIsPulledUntilTheFinalStatus) {
   ASSERT_EQ(res.status, 200);
   EXPECT_EQ(res.content_type, "text/event-stream");
   ASSERT_TRUE(static_cast<bool>(res.producer));
+  // A pull never waits for news: the test, like the transport, pulls again after a pause.
   std::string stream;
-  for (int pulls = 0; pulls < 200 && res.producer(stream); ++pulls) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  for (bool more = true; more && std::chrono::steady_clock::now() < deadline;) {
+    std::string piece;
+    more = res.producer(piece);
+    if (piece.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    stream += piece;
   }
   EXPECT_NE(stream.find("event: samples"), std::string::npos);
   const std::size_t last = stream.rfind("event: status");

@@ -1,0 +1,263 @@
+"""The HTTP front under hostile traffic (#14 items 2 and 3), on loopback against a real server.
+Clients connect from distinct 127.0.0.x source addresses, as distinct hosts would.
+
+- 500 idle connections, 100 that send a header byte every second and 100 SSE watchers open at
+  once: /healthz stays fast (p99 <= 100 ms over 50 fresh connections) and a job submits and runs;
+  the slow-header connections are cut at --http-header-timeout-s.
+- One address holds at most --max-connections-per-client connections; the next gets 503.
+- 100 SSE watchers of a running job, 50 reading ~1 KB/s and 50 not reading: the job's wall time
+  stays within 1.2x of its time alone (+0.3 s for a short job's scheduling noise), and the
+  server's memory stays bounded and is given back when they leave.
+Bounded: about a minute on two cores; run alone (RUN_SERIAL), as its bounds compare latencies."""
+
+import http.client
+import json
+import resource
+import selectors
+import socket
+import sys
+import threading
+import time
+import unittest
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
+from orbitlab_server import OrbitlabServer, example, rss_kib  # noqa: E402
+
+HEADER_TIMEOUT_S = 6
+
+
+
+def connect(port, host_number, rcvbuf=None):
+    """A TCP connection from 127.0.0.<host_number>."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    if rcvbuf:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+    sock.bind((f"127.0.0.{host_number}", 0))
+    sock.settimeout(10)
+    sock.connect(("127.0.0.1", port))
+    return sock
+
+
+def timed_get(port, path, host_number, timeout=10):
+    """(status, seconds) of one GET on a fresh connection from 127.0.0.<host_number>."""
+    t0 = time.perf_counter()
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout,
+                                      source_address=(f"127.0.0.{host_number}", 0))
+    conn.request("GET", path)
+    response = conn.getresponse()
+    response.read()
+    conn.close()
+    return response.status, time.perf_counter() - t0
+
+
+def watched_spec(name, duration_s=86400, step_s=0.02):
+    """About a second of engine work with 1441 samples: long enough to be watched."""
+    spec = example("orbit-leo-j2-1day")
+    spec.update(name=name, duration_s=duration_s, sample_interval_s=60)
+    spec["orbit"]["step_s"] = step_s
+    return spec
+
+
+def wall_time_s(job):
+    return (int(job["finished_unix_ms"]) - int(job["started_unix_ms"])) / 1000
+
+
+class Drainer(threading.Thread):
+    """Reads and drops what the server sends on many sockets, at most `bytes_per_s` on each
+    (None: as fast as it comes); notes which sockets the server closed."""
+
+    def __init__(self, sockets, bytes_per_s=None):
+        super().__init__(daemon=True)
+        self.selector = selectors.DefaultSelector()
+        self.bytes_per_s = bytes_per_s
+        self.closed = set()
+        self.received = {}
+        self.stop = threading.Event()
+        for sock in sockets:
+            sock.setblocking(False)
+            self.selector.register(sock, selectors.EVENT_READ)
+            self.received[sock] = b""
+
+    def run(self):
+        tick = 0.1
+        while not self.stop.is_set():
+            budget = int(self.bytes_per_s * tick) if self.bytes_per_s else 65536
+            for key, _ in self.selector.select(timeout=tick):
+                sock = key.fileobj
+                try:
+                    data = sock.recv(budget)
+                except (BlockingIOError, InterruptedError):
+                    continue
+                except OSError:
+                    data = b""
+                if not data:
+                    self.closed.add(sock)
+                    self.selector.unregister(sock)
+                elif len(self.received[sock]) < 256:
+                    self.received[sock] += data
+            if self.bytes_per_s:
+                time.sleep(tick)
+
+
+class HostileHttpTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+        resource.setrlimit(resource.RLIMIT_NOFILE, (max(soft, min(hard, 8192)), hard))
+
+    def start_server(self, *args, workers="2"):
+        self.server = OrbitlabServer("--workers", workers, "--rate-limit-rps", "0", *args).start()
+        self.addCleanup(self.server.cleanup)
+        return self.server
+
+    def open_sockets(self, count, first_host, per_host, rcvbuf=None):
+        sockets = []
+        for k in range(count):
+            sockets.append(connect(self.server.http_port, first_host + k // per_host, rcvbuf))
+        self.addCleanup(lambda: [sock.close() for sock in sockets])
+        return sockets
+
+    def test_idle_slow_and_watching_connections_leave_the_api_available(self):
+        s = self.start_server("--http-header-timeout-s", str(HEADER_TIMEOUT_S))
+        baseline = sorted(timed_get(s.http_port, "/healthz", 200)[1] for _ in range(20))
+
+        long_job = s.submit(watched_spec("watched", duration_s=20 * 86400, step_s=0.05))["id"]
+        idle = self.open_sockets(500, 10, 10)           # 127.0.0.10-59, 10 each
+        slow = self.open_sockets(100, 60, 10)           # 127.0.0.60-69
+        watchers = self.open_sockets(100, 70, 10)       # 127.0.0.70-79
+        slow_started = time.monotonic()
+        for sock in watchers:
+            sock.sendall(f"GET /v1/jobs/{long_job}/events HTTP/1.1\r\nHost: x\r\n\r\n".encode())
+        drainer = Drainer(watchers)
+        drainer.start()
+        self.addCleanup(drainer.stop.set)
+
+        cut = Drainer(slow)  # reads the slow connections' answers as they come
+        cut.start()
+        self.addCleanup(cut.stop.set)
+        stop_dribbling = threading.Event()
+
+        def dribble():  # one header byte a second on each slow connection
+            head = b"GET /healthz HTTP/1.1\r\nX-Slow: " + b"a" * 200
+            sent = 0
+            while not stop_dribbling.is_set() and sent < len(head):
+                for sock in slow:
+                    if sock in cut.closed:
+                        continue
+                    try:
+                        sock.send(head[sent:sent + 1])
+                    except OSError:
+                        pass
+                sent += 1
+                stop_dribbling.wait(1.0)
+
+        dribbler = threading.Thread(target=dribble, daemon=True)
+        dribbler.start()
+        self.addCleanup(stop_dribbling.set)
+
+        # Everyone is connected and the watchers have their stream's head.
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and sum(b"200 OK" in r for r in drainer.received.values()) < 100:
+            time.sleep(0.05)
+        self.assertEqual(sum(b"200 OK" in r for r in drainer.received.values()), 100, "all 100 watchers served")
+
+        loaded = sorted(timed_get(s.http_port, "/healthz", 201 + k % 20)[1] for k in range(50))
+        p99 = loaded[int(0.99 * len(loaded))]
+        print(f"\n/healthz idle p50 {baseline[10] * 1000:.1f} ms; with 500 idle + 100 slow-header + 100 SSE "
+              f"p50 {loaded[25] * 1000:.1f} ms, p99 {p99 * 1000:.1f} ms", file=sys.stderr)
+        self.assertLessEqual(p99, 0.100)
+        self.assertLess(time.monotonic() - slow_started, HEADER_TIMEOUT_S, "measured while the slow heads were open")
+
+        job = s.wait(s.submit(example("orbit-leo-two-body-1orbit"))["id"], timeout_s=30)
+        self.assertEqual(job["state"], "JOB_STATE_SUCCEEDED")
+
+        # The slow heads are cut at the header deadline (408), the idle connections are still open.
+        deadline = slow_started + HEADER_TIMEOUT_S + 10
+        while time.monotonic() < deadline and len(cut.closed) < len(slow):
+            time.sleep(0.1)
+        cut_after = time.monotonic() - slow_started
+        self.assertEqual(len(cut.closed), len(slow), "every slow-header connection closed")
+        answers = [r.split(b"\r\n")[0] for r in cut.received.values()]
+        self.assertTrue(all(b" 408 " in a for a in answers), f"answered 408: {set(answers)}")
+        self.assertGreaterEqual(cut_after, HEADER_TIMEOUT_S - 1)
+        print(f"slow-header connections cut after {cut_after:.1f} s (deadline {HEADER_TIMEOUT_S} s)", file=sys.stderr)
+        idle_probe = Drainer(idle[:50])
+        idle_probe.start()
+        time.sleep(0.3)  # a probe of state, not a wait for it: closed sockets show at once
+        idle_probe.stop.set()
+        self.assertEqual(len(idle_probe.closed), 0, "idle connections are kept until --http-idle-timeout-s")
+
+    def test_one_address_holds_at_most_its_cap(self):
+        s = self.start_server("--max-connections-per-client", "8")
+        mine = self.open_sockets(8, 90, 8)
+        for sock in mine[:2]:  # the held connections are served
+            sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+            self.assertIn(b"200 OK", sock.recv(4096))
+        extra = connect(s.http_port, 90)
+        self.addCleanup(extra.close)
+        answer = b""
+        while b"\r\n\r\n" not in answer or b"}" not in answer:
+            chunk = extra.recv(4096)
+            if not chunk:
+                break
+            answer += chunk
+        self.assertIn(b" 503 ", answer.split(b"\r\n")[0])
+        self.assertIn(b"--max-connections-per-client", answer)
+        self.assertEqual(timed_get(s.http_port, "/healthz", 91)[0], 200)  # another address is served
+        mine[0].close()
+        deadline = time.monotonic() + 10  # the server notices the close and gives the place back
+        while time.monotonic() < deadline:
+            try:
+                if timed_get(s.http_port, "/healthz", 90, timeout=2)[0] == 200:
+                    break
+            except OSError:
+                pass
+            time.sleep(0.05)
+        else:
+            self.fail("a closed connection's place was not given back")
+
+    def test_slow_watchers_do_not_slow_the_job_and_memory_comes_back(self):
+        s = self.start_server(workers="1")  # one job on one core; the other serves the watchers
+        alone = wall_time_s(s.wait(s.submit(watched_spec("alone", step_s=0.01))["id"], timeout_s=60))
+        rss_before = rss_kib(s.process.pid)
+
+        job = s.submit(watched_spec("watched", step_s=0.01))["id"]
+        reading = self.open_sockets(50, 100, 10, rcvbuf=4096)
+        stalled = self.open_sockets(50, 110, 10, rcvbuf=4096)
+        for sock in reading + stalled:
+            sock.sendall(f"GET /v1/jobs/{job}/events HTTP/1.1\r\nHost: x\r\n\r\n".encode())
+        slow_reader = Drainer(reading, bytes_per_s=1024)
+        slow_reader.start()
+        self.addCleanup(slow_reader.stop.set)
+        peak = 0
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            peak = max(peak, rss_kib(s.process.pid))
+            _, _, state = s.request("GET", f"/v1/jobs/{job}")
+            if state["state"] in ("JOB_STATE_SUCCEEDED", "JOB_STATE_FAILED"):
+                break
+            time.sleep(0.05)
+        self.assertEqual(state["state"], "JOB_STATE_SUCCEEDED")
+        watched = wall_time_s(state)
+        print(f"\njob alone {alone:.2f} s, with 50 slow + 50 stalled SSE watchers {watched:.2f} s "
+              f"({watched / alone:.2f}x); RSS {rss_before / 1024:.0f} MiB before, peak {peak / 1024:.0f} MiB",
+              file=sys.stderr)
+        self.assertLessEqual(watched, 1.2 * alone + 0.3)
+        self.assertLess(peak - rss_before, 200 * 1024, "memory bounded while 100 watchers lag")
+
+        slow_reader.stop.set()
+        for sock in reading + stalled:
+            sock.close()
+        deadline = time.monotonic() + 15
+        after = rss_kib(s.process.pid)
+        while time.monotonic() < deadline and after - rss_before > 50 * 1024:
+            time.sleep(0.2)
+            after = rss_kib(s.process.pid)
+        print(f"RSS {after / 1024:.0f} MiB after the watchers left", file=sys.stderr)
+        self.assertLess(after - rss_before, 50 * 1024, "memory given back when the watchers leave")
+        self.assertEqual(timed_get(s.http_port, "/healthz", 120)[0], 200)
+
+
+if __name__ == "__main__":
+    unittest.main()
