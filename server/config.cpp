@@ -83,6 +83,10 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
       ->capture_default_str();
   app.add_option("--tls-cert", c.tls_cert_file, "PEM certificate chain: serve both listeners over TLS");
   app.add_option("--tls-key", c.tls_key_file, "PEM private key of --tls-cert");
+  app.add_option("--allowed-hosts", c.allowed_hosts,
+                 "Host names the REST API answers besides IP addresses and localhost (name, .domain "
+                 "for subdomains, * for any; comma-separated)")
+      ->delimiter(',');
   app.add_option("--http-threads", c.http_threads, "threads running REST requests and event-stream pulls")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

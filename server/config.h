@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace orbitlab::server {
 
@@ -34,6 +35,9 @@ struct ServerConfig {
   // TLS for both listeners when both paths are given (PEM).
   std::filesystem::path tls_cert_file;
   std::filesystem::path tls_key_file;
+  // Host header values the REST API answers besides IP literals and localhost (DNS rebinding,
+  // #14 item 9): "name", ".domain" for its subdomains, "*" for any. Probes are exempt.
+  std::vector<std::string> allowed_hosts;
   // The HTTP front (server/api/rest_gateway.cpp): how many connections a client may hold and how
   // long a request may take, so idle or slow sockets cannot take the API away (#14 item 2).
   unsigned http_threads = 8;                     // threads running REST routes and stream pulls

@@ -1,5 +1,6 @@
 #include "server/api/rest_handler.h"
 
+#include <arpa/inet.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -204,9 +205,51 @@ std::optional<std::string> cross_site(const HttpRequest& request) {
   return std::nullopt;
 }
 
+// The host name of a Host header ("[::1]:8080" -> "::1", "Example.org:80" -> "example.org").
+std::string host_name(std::string_view host) {
+  if (!host.empty() && host.front() == '[') {
+    host = host.substr(1, host.find(']') == std::string_view::npos ? host.size() - 1 : host.find(']') - 1);
+  } else if (const auto colon = host.find(':'); colon != std::string_view::npos && host.find(':', colon + 1) == std::string_view::npos) {
+    host = host.substr(0, colon);
+  }
+  std::string name(host);
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (!name.empty() && name.back() == '.') name.pop_back();
+  return name;
+}
+
+bool is_ip_literal(const std::string& name) {
+  unsigned char address[16];
+  return inet_pton(AF_INET, name.c_str(), address) == 1 || inet_pton(AF_INET6, name.c_str(), address) == 1;
+}
+
 }  // namespace
 
+// DNS rebinding (#14 item 9): a page on attacker.example whose name is made to resolve to
+// 127.0.0.1 reaches this server as same-origin, with "Host: attacker.example". Only names this
+// server is known by are answered: IP literals (a rebinding needs a name), localhost, the listen
+// host and --allowed-hosts. A request without Host (HTTP/1.0, raw sockets) is no browser's.
+bool RestHandler::host_allowed(const HttpRequest& request) const {
+  if (request.path == "/healthz" || request.path == "/readyz") return true;  // probes use the pod address
+  if (!request.has_header("Host")) return true;
+  const std::string name = host_name(request.header("Host"));
+  if (name == "localhost" || name.ends_with(".localhost") || is_ip_literal(name)) return true;
+  const std::string listen_host = host_name(config_.http_listen.substr(0, config_.http_listen.rfind(':')));
+  if (name == listen_host) return true;
+  for (const std::string& allowed : config_.allowed_hosts) {
+    const std::string pattern = host_name(allowed);
+    if (pattern == "*" || pattern == name) return true;
+    if (pattern.size() > 1 && pattern.front() == '.' && (name.ends_with(pattern) || name == pattern.substr(1))) return true;
+  }
+  return false;
+}
+
 HttpResponse RestHandler::handle(const HttpRequest& request) const {
+  if (!host_allowed(request)) {
+    return error_response(403, "PERMISSION_DENIED",
+                          "this server does not answer to Host \"" + request.header("Host") +
+                              "\" (an operator adds it with --allowed-hosts)");
+  }
   if (const auto from = cross_site(request)) {
     return error_response(403, "PERMISSION_DENIED",
                           "state-changing requests from another site are refused (" + *from + ")");

@@ -90,6 +90,7 @@ class RestHandler {
  private:
   struct Route;
   HttpResponse dispatch(const HttpRequest& request) const;
+  bool host_allowed(const HttpRequest& request) const;
   // The caller, or the 401/429 answer. `query_token`: also take ?access_token= (EventSource and
   // download links cannot set headers).
   std::optional<Caller> admit(const HttpRequest& request, HttpResponse& refusal, bool query_token = false) const;

@@ -52,6 +52,7 @@ struct Fixture {
     std::ofstream(dir / "secret.txt") << kSecret;
     config.web_root = dir / "web";
     config.max_body_bytes = 64 * 1024;
+    config.allowed_hosts = {"x"};  // the corpus's Host, so that inputs reach the routes
     store = std::make_unique<SqliteJobStore>(dir / "orbitlab.db");
     JobManagerConfig jm;
     jm.workers = 1;

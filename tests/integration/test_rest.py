@@ -307,7 +307,7 @@ class RestGatewayTest(unittest.TestCase):
         self.assertEqual(s.request("GET", "/vendor/uPlot.iife.min.js", raw=True)[0], 200)
         # Path traversal never leaves the web root.
         with socket.create_connection(("127.0.0.1", s.http_port), timeout=5) as sock:
-            sock.sendall(b"GET /../../../../etc/passwd HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+            sock.sendall(b"GET /../../../../etc/passwd HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
             reply = b""
             while chunk := sock.recv(65536):
                 reply += chunk
@@ -316,7 +316,7 @@ class RestGatewayTest(unittest.TestCase):
         # A path that is not UTF-8 gets a JSON 404 (it used to end the process: found by
         # tests/fuzz/rest_request_fuzzer).
         with socket.create_connection(("127.0.0.1", s.http_port), timeout=5) as sock:
-            sock.sendall(b"GET /\xff\xfe/v1 HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+            sock.sendall(b"GET /\xff\xfe/v1 HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
             reply = b""
             while chunk := sock.recv(65536):
                 reply += chunk
@@ -355,21 +355,21 @@ class HttpFramingTest(unittest.TestCase):
     def test_conflicting_or_negative_content_lengths_are_400(self):
         body = json.dumps(example("orbit-leo-two-body-1orbit")).encode()
         for lengths in ([len(body), len(body) - 10], [-1], [len(body), "x"]):
-            head = b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+            head = b"POST /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
             head += b"".join(f"Content-Length: {n}\r\n".encode() for n in lengths)
             reply = exchange(self.server.http_port, head + b"\r\n" + body)
             self.assertEqual(status_lines(reply), [b"400"], (lengths, reply[:200]))
             self.assertIn(b'"status":"INVALID_ARGUMENT"', reply)
-        both = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Length: 5\r\nTransfer-Encoding: chunked\r\n\r\n"
+        both = (b"POST /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 5\r\nTransfer-Encoding: chunked\r\n\r\n"
                 b"0\r\n\r\n")
         self.assertEqual(status_lines(exchange(self.server.http_port, both)), [b"400"])
         _, _, jobs = self.server.request("GET", "/v1/jobs")
         self.assertEqual(jobs.get("jobs", []), [], "none of them submitted a job")
 
     def test_pipelined_requests_are_all_answered_in_order(self):
-        requests = b"".join(f"GET {path} HTTP/1.1\r\nHost: x\r\n\r\n".encode()
+        requests = b"".join(f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n".encode()
                             for path in ("/healthz", "/v1/none", "/readyz"))
-        requests += b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+        requests += b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"
         reply = exchange(self.server.http_port, requests)
         self.assertEqual(status_lines(reply), [b"200", b"404", b"200", b"200"])
 
@@ -386,12 +386,12 @@ class HttpFramingTest(unittest.TestCase):
 
     def test_a_body_over_the_limit_is_413_before_it_is_sent(self):
         # With Expect: 100-continue the client waits for a go-ahead: it gets the 413 instead.
-        head = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+        head = (b"POST /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
                 b"Content-Length: 100000\r\nExpect: 100-continue\r\n\r\n")
         reply = exchange(self.server.http_port, head)
         self.assertEqual(status_lines(reply), [b"413"])
         self.assertIn(b"--max-body-bytes", reply)
-        continued = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Length: 2\r\n"
+        continued = (b"POST /v1/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 2\r\n"
                      b"Expect: 100-continue\r\nConnection: close\r\n\r\n")
         with socket.create_connection(("127.0.0.1", self.server.http_port), timeout=10) as sock:
             sock.sendall(continued)
@@ -402,11 +402,19 @@ class HttpFramingTest(unittest.TestCase):
                 reply += chunk
         self.assertEqual(status_lines(reply), [b"400"])  # an empty spec: the body did arrive
 
+    def test_unknown_host_names_are_refused_but_probes_answered(self):
+        # #14 item 9 (DNS rebinding): a name this server is not known by gets 403, probes 200.
+        for path, expected in (("/v1/jobs", b"403"), ("/", b"403"), ("/healthz", b"200"), ("/readyz", b"200")):
+            reply = exchange(self.server.http_port,
+                             f"GET {path} HTTP/1.1\r\nHost: rebound.example:8080\r\nConnection: close\r\n\r\n".encode())
+            self.assertEqual(status_lines(reply), [expected], path)
+        self.assertEqual(self.server.request("GET", "/v1/jobs")[0], 200)  # Host: 127.0.0.1:port
+
     def test_http_1_0_and_head(self):
         reply = exchange(self.server.http_port, b"GET /healthz HTTP/1.0\r\n\r\n")
         self.assertTrue(reply.startswith(b"HTTP/1.0 200 "), reply[:60])
         self.assertTrue(reply.endswith(b'{"status":"ok"}'))
-        reply = exchange(self.server.http_port, b"HEAD /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        reply = exchange(self.server.http_port, b"HEAD /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
         self.assertIn(b"Content-Length: 15\r\n", reply)
         self.assertTrue(reply.endswith(b"\r\n\r\n"), "no body after a HEAD's head")
 

@@ -128,7 +128,7 @@ class HostileHttpTest(unittest.TestCase):
         watchers = self.open_sockets(100, 70, 10)       # 127.0.0.70-79
         slow_started = time.monotonic()
         for sock in watchers:
-            sock.sendall(f"GET /v1/jobs/{long_job}/events HTTP/1.1\r\nHost: x\r\n\r\n".encode())
+            sock.sendall(f"GET /v1/jobs/{long_job}/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n".encode())
         drainer = Drainer(watchers)
         drainer.start()
         self.addCleanup(drainer.stop.set)
@@ -192,7 +192,7 @@ class HostileHttpTest(unittest.TestCase):
         s = self.start_server("--max-connections-per-client", "8")
         mine = self.open_sockets(8, 90, 8)
         for sock in mine[:2]:  # the held connections are served
-            sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+            sock.sendall(b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
             self.assertIn(b"200 OK", sock.recv(4096))
         extra = connect(s.http_port, 90)
         self.addCleanup(extra.close)
@@ -226,7 +226,7 @@ class HostileHttpTest(unittest.TestCase):
         reading = self.open_sockets(50, 100, 10, rcvbuf=4096)
         stalled = self.open_sockets(50, 110, 10, rcvbuf=4096)
         for sock in reading + stalled:
-            sock.sendall(f"GET /v1/jobs/{job}/events HTTP/1.1\r\nHost: x\r\n\r\n".encode())
+            sock.sendall(f"GET /v1/jobs/{job}/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n".encode())
         slow_reader = Drainer(reading, bytes_per_s=1024)
         slow_reader.start()
         self.addCleanup(slow_reader.stop.set)

@@ -65,7 +65,7 @@ class LoadTest(unittest.TestCase):
         for k in range(STALLED):
             sock = socket.create_connection(("127.0.0.1", s.http_port))
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-            sock.sendall(f"GET /v1/jobs/{watched[k % 4]}/events HTTP/1.1\r\nHost: x\r\n\r\n".encode())
+            sock.sendall(f"GET /v1/jobs/{watched[k % 4]}/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n".encode())
             stalled.append(sock)
 
         errors, submit_ms, get_ms, throttled = [], [], [], [0]

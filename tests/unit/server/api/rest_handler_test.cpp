@@ -246,7 +246,37 @@ TEST_F(RestHandlerTest, StateChangingRequestsFromOtherSitesAreRefused) {
   EXPECT_EQ(post({}).status, 201);  // curl, the CLI
   HttpRequest read = HttpRequest::from_target("GET", "/v1/jobs");
   read.headers.emplace("Sec-Fetch-Site", "cross-site");
-  EXPECT_EQ(handler_->handle(read).status, 200);  // reads are the Host check's (not yet built)
+  EXPECT_EQ(handler_->handle(read).status, 200);  // reads are the Host check's
+}
+
+// #14 item 9: DNS rebinding. A page whose name resolves to this server sends its own name as
+// Host; only IP literals, localhost, the listen host and --allowed-hosts are answered, and the
+// probes whatever the Host (kubelet sends the pod address, a Service its name).
+TEST_F(RestHandlerTest, OnlyKnownHostNamesAreAnswered) {
+  config_.http_listen = "orbitlab.internal:8080";
+  config_.allowed_hosts = {"orbitlab.example.org", ".svc.cluster.local"};
+  start();
+  const auto get = [&](const std::string& path, const char* host) {
+    HttpRequest request = HttpRequest::from_target("GET", path);
+    if (host) request.headers.emplace("Host", host);
+    return handler_->handle(request);
+  };
+  for (const char* host : {"127.0.0.1:8080", "[::1]:8080", "10.1.2.3", "localhost:8080", "LocalHost.",
+                           "orbitlab.internal:8080", "orbitlab.example.org", "orbitlab.ns.svc.cluster.local:80"}) {
+    EXPECT_EQ(get("/v1/jobs", host).status, 200) << host;
+  }
+  EXPECT_EQ(get("/v1/jobs", nullptr).status, 200);  // no Host: not a browser
+  for (const char* host : {"attacker.example", "attacker.example:8080", "orbitlab.example.org.evil.example",
+                           "svc.cluster.local.evil", "127.0.0.1.nip.io"}) {
+    const HttpResponse refused = get("/v1/jobs", host);
+    EXPECT_EQ(refused.status, 403) << host;
+    EXPECT_NE(error_of(refused)["message"].get<std::string>().find("--allowed-hosts"), std::string::npos);
+    EXPECT_EQ(get("/", host).status, 403) << "the dashboard too";
+  }
+  EXPECT_EQ(get("/healthz", "attacker.example").status, 200);
+  EXPECT_EQ(get("/readyz", "10-1-2-3.pod.example").status, 200);
+  config_.allowed_hosts = {"*"};
+  EXPECT_EQ(get("/v1/jobs", "anything.example").status, 200);
 }
 
 TEST_F(RestHandlerTest, RateLimitAnswers429WithRetryAfter) {
