@@ -376,15 +376,20 @@ class Connection : public LiveConnection, public std::enable_shared_from_this<Co
     net::post(front_.handler_threads, [self = this->shared_from_this()] {
       auto piece = std::make_shared<std::string>();
       bool more = false;
+      bool failed = false;
       if (!self->front_.stopping) {
         try {
           more = self->producer_(*piece);
         } catch (const std::exception& e) {
-          spdlog::warn("event stream of {} ended: {}", self->path_, e.what());
-          more = false;
+          spdlog::warn("streamed body of {} broke off: {}", self->path_, e.what());
+          failed = true;
         }
       }
-      net::post(self->stream_.get_executor(), [self, piece, more] { self->on_piece(std::move(*piece), more); });
+      net::post(self->stream_.get_executor(), [self, piece, more, failed] {
+        // A body that broke off must not look complete: no last chunk, the connection is cut.
+        if (failed) return self->abort();
+        self->on_piece(std::move(*piece), more);
+      });
     });
   }
 

@@ -397,6 +397,90 @@ HttpResponse RestHandler::list_jobs(const HttpRequest& request, const Caller& ca
   return message_response(200, response);
 }
 
+namespace {
+
+// A stored result written page by page (#14 item 1): the part before the samples, each sample
+// as `row` writes it (after `separator` from the second on), the part after. The samples are
+// read from the store a page at a time, so a request holds one page whatever the result's size.
+class ResultStream {
+ public:
+  using Row = std::function<void(std::string&, const v1::Sample&)>;
+  ResultStream(JobManager& manager, std::string id, v1::Result header, std::string before, std::string after,
+               Row row, std::string separator)
+      : manager_(manager),
+        id_(std::move(id)),
+        before_(std::move(before)),
+        after_(std::move(after)),
+        row_(std::move(row)),
+        separator_(std::move(separator)) {
+    inline_.Swap(header.mutable_samples());  // a schema-1 result's samples, after any chunks
+  }
+
+  bool pull(std::string& out) {
+    constexpr std::size_t kPage = 2000;
+    if (!started_) {
+      started_ = true;
+      out += before_;
+      return true;
+    }
+    if (!chunks_done_) {
+      const std::vector<v1::Sample> page = manager_.stored_samples(id_, next_, kPage);
+      for (const auto& sample : page) emit(out, sample);
+      next_ += page.size();
+      if (!page.empty()) return true;
+      chunks_done_ = true;
+    }
+    if (inline_next_ < inline_.size()) {
+      for (const int end = std::min(inline_.size(), inline_next_ + static_cast<int>(kPage)); inline_next_ < end; ++inline_next_) {
+        emit(out, inline_[inline_next_]);
+      }
+      return true;
+    }
+    out += after_;
+    return false;
+  }
+
+ private:
+  void emit(std::string& out, const v1::Sample& sample) {
+    if (!first_) out += separator_;
+    first_ = false;
+    row_(out, sample);
+  }
+
+  JobManager& manager_;
+  std::string id_;
+  std::string before_;
+  std::string after_;
+  Row row_;
+  std::string separator_;
+  google::protobuf::RepeatedPtrField<v1::Sample> inline_;
+  bool started_ = false;
+  bool chunks_done_ = false;
+  bool first_ = true;
+  std::size_t next_ = 0;
+  int inline_next_ = 0;
+};
+
+// A sample as one element of Result.samples (field 4) in protobuf's wire format: what
+// Result::SerializeToString writes for it, so that the streamed bytes equal the message's.
+void append_sample_protobuf(std::string& out, const v1::Sample& sample) {
+  out += static_cast<char>((4 << 3) | 2);
+  for (std::uint64_t size = sample.ByteSizeLong();; size >>= 7) {
+    if (size < 0x80) {
+      out += static_cast<char>(size);
+      break;
+    }
+    out += static_cast<char>((size & 0x7F) | 0x80);
+  }
+  sample.AppendToString(&out);
+}
+
+HttpResponse::Producer stream_producer(std::shared_ptr<ResultStream> stream) {
+  return [stream](std::string& out) { return stream->pull(out); };
+}
+
+}  // namespace
+
 HttpResponse RestHandler::job_result(const HttpRequest& request, const std::string& id, const Caller& caller) const {
   const std::string format = request.param("format").value_or("");
   const bool wants_protobuf = request.header("Accept").find(kProtobufType) != std::string::npos;
@@ -404,19 +488,39 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
       format != "aem") {
     return error_response(400, "INVALID_ARGUMENT", "format: expected json, csv, oem, aem or protobuf");
   }
-  const v1::Result result = manager_.result(id, caller);
+  const v1::Job job = manager_.get(id, caller);  // kNotFound for another tenant's job
   HttpResponse res;
-  if (format == "csv" || format == "oem" || format == "aem") {
-    TextExport text = export_result(format, manager_.get(id, caller), result);
+  if (format == "oem" || format == "aem") {  // CCSDS files: built whole (their headers need the span)
+    TextExport text = export_result(format, job, manager_.result(id, caller));
     res.headers.emplace("Content-Disposition", "attachment; filename=\"" + text.filename + "\"");
     res.content_type = text.content_type;
     res.body = std::move(text.content);
+    return res;
+  }
+  v1::Result header = manager_.result_header(id);  // kFailedPrecondition without a result
+  v1::Result frame = header;
+  frame.clear_samples();
+  std::shared_ptr<ResultStream> stream;
+  if (format == "csv") {
+    res.headers.emplace("Content-Disposition", "attachment; filename=\"" + id + ".csv\"");
+    res.content_type = "text/csv";
+    stream = std::make_shared<ResultStream>(manager_, id, std::move(header), result_csv_header(frame), "",
+                                            append_csv_row, "");
   } else if (format == "protobuf" || (format.empty() && wants_protobuf)) {
     res.content_type = kProtobufType;
-    result.SerializeToString(&res.body);
+    v1::Result before = frame;
+    before.clear_abscissa();
+    v1::Result after;
+    if (frame.has_abscissa()) *after.mutable_abscissa() = frame.abscissa();
+    stream = std::make_shared<ResultStream>(manager_, id, std::move(header), before.SerializeAsString(),
+                                            after.SerializeAsString(), append_sample_protobuf, "");
   } else {
-    res = message_response(200, result);
+    res.content_type = "application/json";
+    JsonAroundSamples around = json_around_samples(frame);
+    stream = std::make_shared<ResultStream>(manager_, id, std::move(header), std::move(around.before),
+                                            std::move(around.after), append_sample_json, ",");
   }
+  res.producer = stream_producer(std::move(stream));
   return res;
 }
 

@@ -62,15 +62,22 @@ std::string object_name(const v1::Job& job) { return job.spec().name().empty() ?
 
 }  // namespace
 
-std::string result_csv(const v1::Result& result) {
+std::string result_csv_header(const v1::Result& result) {
   std::string out = result.has_abscissa() ? result.abscissa().name() + unit_suffix(result.abscissa().unit()) : "t_s";
   for (const auto& c : result.columns()) out += ',' + c.name() + unit_suffix(c.unit());
   out += '\n';
-  for (const auto& s : result.samples()) {
-    out += number(s.t_s());
-    for (double v : s.values()) out += ',' + number(v);
-    out += '\n';
-  }
+  return out;
+}
+
+void append_csv_row(std::string& out, const v1::Sample& sample) {
+  out += number(sample.t_s());
+  for (double v : sample.values()) out += ',' + number(v);
+  out += '\n';
+}
+
+std::string result_csv(const v1::Result& result) {
+  std::string out = result_csv_header(result);
+  for (const auto& s : result.samples()) append_csv_row(out, s);
   return out;
 }
 

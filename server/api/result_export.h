@@ -15,6 +15,9 @@
 namespace orbitlab::server {
 
 std::string result_csv(const v1::Result& result);
+// The same in parts, for a result streamed page by page: the header line, then one row a sample.
+std::string result_csv_header(const v1::Result& result);
+void append_csv_row(std::string& out, const v1::Sample& sample);
 
 // Throws JobError(kFailedPrecondition) for jobs that are not of the orbit kind.
 std::string result_oem(const v1::Job& job, const v1::Result& result,

@@ -8,6 +8,10 @@ Clients connect from distinct 127.0.0.x source addresses, as distinct hosts woul
 - 100 SSE watchers of a running job, 50 reading ~1 KB/s and 50 not reading: the job's wall time
   stays within 1.2x of its time alone (+0.3 s for a short job's scheduling noise), and the
   server's memory stays bounded and is given back when they leave.
+- The largest allowed result (~200 000 samples, ~70 MB of JSON) fetched 4 times in a row and 4
+  at once, as JSON, CSV and protobuf: the server's memory grows by less than 150 MiB (it grew
+  by ~1.25 GB a JSON request when results were built whole); a watchdog kills the server at
+  +2 GiB so that a regression fails without taking the machine down.
 Bounded: about a minute on two cores; run alone (RUN_SERIAL), as its bounds compare latencies."""
 
 import http.client
@@ -257,6 +261,65 @@ class HostileHttpTest(unittest.TestCase):
         print(f"RSS {after / 1024:.0f} MiB after the watchers left", file=sys.stderr)
         self.assertLess(after - rss_before, 50 * 1024, "memory given back when the watchers leave")
         self.assertEqual(timed_get(s.http_port, "/healthz", 120)[0], 200)
+
+
+    def test_the_largest_result_streams_in_bounded_memory(self):
+        s = self.start_server("--max-samples", "200000")
+        spec = example("orbit-leo-two-body-1orbit")
+        spec.update(name="largest", duration_s=199990, sample_interval_s=1)
+        spec["orbit"]["step_s"] = 1
+        job = s.wait(s.submit(spec)["id"], timeout_s=120)
+        self.assertEqual(job["state"], "JOB_STATE_SUCCEEDED", job)
+        baseline = rss_kib(s.process.pid)
+        peak = [baseline]
+        done = threading.Event()
+
+        def watchdog():  # the bound, enforced while the requests run
+            while not done.wait(0.05):
+                peak[0] = max(peak[0], rss_kib(s.process.pid))
+                if peak[0] - baseline > 2 * 1024 * 1024:
+                    s.kill()
+                    return
+
+        guard = threading.Thread(target=watchdog, daemon=True)
+        guard.start()
+        self.addCleanup(done.set)
+
+        def fetch(fmt, counts):
+            conn = http.client.HTTPConnection("127.0.0.1", s.http_port, timeout=120)
+            conn.request("GET", f"/v1/jobs/{job['id']}/result?format={fmt}")
+            response = conn.getresponse()
+            size, tail = 0, b""
+            while chunk := response.read(1 << 20):
+                size += len(chunk)
+                tail = (tail + chunk)[-64:]
+            conn.close()
+            counts.append((fmt, response.status, size, tail))
+
+        results = []
+        t0 = time.perf_counter()
+        for _ in range(4):
+            fetch("json", results)
+        sequential_s = time.perf_counter() - t0
+        threads = [threading.Thread(target=fetch, args=(fmt, results))
+                   for fmt in ("json", "json", "csv", "protobuf")]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=180)
+        done.set()
+        guard.join()
+        growth_mib = (peak[0] - baseline) / 1024
+        json_size = results[0][2]
+        print(f"\nlargest result: {json_size / 1e6:.1f} MB of JSON, {sequential_s / 4:.2f} s a request; "
+              f"RSS {baseline / 1024:.0f} MiB before, +{growth_mib:.0f} MiB at the peak of 4 sequential "
+              f"and 4 concurrent requests", file=sys.stderr)
+        self.assertEqual(s.process.poll(), None, f"the watchdog stopped the server at +{growth_mib:.0f} MiB")
+        self.assertEqual([r[1] for r in results], [200] * 8)
+        self.assertTrue(all(r[2] == json_size for r in results if r[0] == "json"), "every JSON body complete")
+        self.assertTrue(results[0][3].endswith(b"}"), results[0][3])
+        self.assertGreater(json_size, 50e6)
+        self.assertLess(growth_mib, 150)
 
 
 if __name__ == "__main__":

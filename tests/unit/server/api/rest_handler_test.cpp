@@ -1,4 +1,6 @@
 #include "server/api/rest_handler.h"
+#include "server/api/json_mapping.h"
+#include "server/api/result_export.h"
 
 #include <chrono>
 #include <filesystem>
@@ -81,6 +83,15 @@ class RestHandlerTest : public ::testing::Test {
     }
   }
   static json error_of(const HttpResponse& res) { return json::parse(res.body)["error"]; }
+  // The whole body: pulled to its end when streamed (results, events), as a transport would.
+  static std::string body_of(const HttpResponse& res, std::size_t* pulls = nullptr) {
+    if (!res.producer) return res.body;
+    std::string body;
+    std::size_t count = 0;
+    for (bool more = true; more && count < 100000; ++count) more = res.producer(body);
+    if (pulls) *pulls = count;
+    return body;
+  }
 
   fs::path dir_;
   ServerConfig config_;
@@ -131,18 +142,20 @@ TEST_F(RestHandlerTest, SubmitsRunsAndServesTheResultInEveryFormat) {
   const HttpResponse as_json = call("GET", "/v1/jobs/" + id + "/result");
   ASSERT_EQ(as_json.status, 200);
   EXPECT_EQ(as_json.content_type, "application/json");
-  EXPECT_EQ(json::parse(as_json.body)["samples"].size(), 11u);  // 0, 60, ..., 600 s
+  const std::string json_body = body_of(as_json);
+  EXPECT_EQ(json::parse(json_body)["samples"].size(), 11u);  // 0, 60, ..., 600 s
 
   const HttpResponse csv = call("GET", "/v1/jobs/" + id + "/result?format=csv");
   ASSERT_EQ(csv.status, 200);
   EXPECT_NE(csv.header("Content-Disposition").find("attachment"), std::string::npos);
-  EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), 12);  // header + 11 rows
+  const std::string csv_body = body_of(csv);
+  EXPECT_EQ(std::count(csv_body.begin(), csv_body.end(), '\n'), 12);  // header + 11 rows
 
   HttpRequest binary = HttpRequest::from_target("GET", "/v1/jobs/" + id + "/result");
   binary.headers.emplace("Accept", "application/x-protobuf");
   const HttpResponse protobuf = handler_->handle(binary);
   v1::Result result;
-  ASSERT_TRUE(result.ParseFromString(protobuf.body));
+  ASSERT_TRUE(result.ParseFromString(body_of(protobuf)));
   EXPECT_EQ(result.samples_size(), 11);
 
   // The header: summary and columns without a sample (what the dashboard's summary reads).
@@ -150,15 +163,40 @@ TEST_F(RestHandlerTest, SubmitsRunsAndServesTheResultInEveryFormat) {
   ASSERT_EQ(header.status, 200) << header.body;
   const json head = json::parse(header.body);
   EXPECT_TRUE(head.value("samples", json::array()).empty());
-  EXPECT_EQ(head["summary"], json::parse(as_json.body)["summary"]);
-  EXPECT_EQ(head["columns"], json::parse(as_json.body)["columns"]);
-  EXPECT_LT(header.body.size(), as_json.body.size());
+  EXPECT_EQ(head["summary"], json::parse(json_body)["summary"]);
+  EXPECT_EQ(head["columns"], json::parse(json_body)["columns"]);
+  EXPECT_LT(header.body.size(), json_body.size());
 
   EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=oem").status, 200);
   EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=aem").status, 409);
   const HttpResponse bad_format = call("GET", "/v1/jobs/" + id + "/result?format=xml");
   EXPECT_EQ(bad_format.status, 400);
   EXPECT_EQ(error_of(bad_format)["status"], "INVALID_ARGUMENT");
+}
+
+// #14 item 1: a result is streamed from the store page by page, and the streamed bytes are
+// exactly the whole message's: protobuf's JSON mapping (NaN as "NaN"), its binary encoding,
+// the CSV export.
+TEST_F(RestHandlerTest, ResultsStreamPageByPageAndEqualTheWholeMessage) {
+  start();
+  // 5001 samples: three pages of 2000, chunks of 1024 in the store; NaN in the moving means.
+  const std::string id = json::parse(call("POST", "/v1/jobs", R"({"name": "long", "duration_s": 5000,
+      "sample_interval_s": 1, "orbit": {"perigee_altitude_km": 400, "apogee_altitude_km": 420,
+      "inclination_deg": 51.6, "step_s": 1}})").body)["id"];
+  ASSERT_EQ(wait_finished(id)["state"], "JOB_STATE_SUCCEEDED");
+  const v1::Result whole = manager_->result(id, Caller::operator_of(""));
+  ASSERT_EQ(whole.samples_size(), 5001);
+
+  std::size_t pulls = 0;
+  const std::string json_body = body_of(call("GET", "/v1/jobs/" + id + "/result"), &pulls);
+  EXPECT_EQ(json_body, to_json(whole));
+  EXPECT_NE(json_body.find("\"NaN\""), std::string::npos);
+  EXPECT_GE(pulls, 4u) << "the frame, then one page a pull";
+  EXPECT_EQ(body_of(call("GET", "/v1/jobs/" + id + "/result?format=protobuf")), whole.SerializeAsString());
+  EXPECT_EQ(body_of(call("GET", "/v1/jobs/" + id + "/result?format=csv")), result_csv(whole));
+
+  // Not finished, or another tenant's: the answer is decided before any byte is streamed.
+  EXPECT_EQ(call("GET", "/v1/jobs/jnone/result").status, 404);
 }
 
 TEST_F(RestHandlerTest, BadInputIsAnErrorBodyWithTheFieldPath) {
