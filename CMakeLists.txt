@@ -21,6 +21,7 @@ find_package(spdlog REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # gzip of HTTP answers
 find_package(OpenSSL REQUIRED)  # SHA-256 of access tokens; TLS of both listeners
 
 add_compile_options(-Wall -Wextra -Wpedantic)

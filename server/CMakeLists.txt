@@ -54,8 +54,8 @@ target_include_directories(orbitlab_auth PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(orbitlab_auth PUBLIC orbitlab_proto OpenSSL::Crypto nlohmann_json::nlohmann_json)
 
 # The REST API as a function of the request (no sockets, no HTTP library): unit-tested directly.
-add_library(orbitlab_rest STATIC api/rest_handler.cpp)
-target_link_libraries(orbitlab_rest PUBLIC orbitlab_jobs orbitlab_auth)
+add_library(orbitlab_rest STATIC api/rest_handler.cpp api/http_compression.cpp)
+target_link_libraries(orbitlab_rest PUBLIC orbitlab_jobs orbitlab_auth ZLIB::ZLIB)
 
 # Transports: gRPC service, REST gateway, static files, configuration.
 add_library(orbitlab_api STATIC

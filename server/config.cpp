@@ -112,6 +112,10 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
                  "a client that reads nothing of its response for this long is disconnected")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--http-gzip-level", c.http_gzip_level,
+                 "gzip level of JSON/CSV/text answers for clients that accept it (0: never compress)")
+      ->check(CLI::Range(0, 9))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
     if (c.tls_cert_file.empty() != c.tls_key_file.empty()) {

@@ -47,6 +47,7 @@ struct ServerConfig {
   double http_body_timeout_s = 60;     // a request's body
   double http_idle_timeout_s = 60;     // a connection waiting for its (next) request
   double http_send_timeout_s = 30;     // a response the client stops reading
+  int http_gzip_level = 1;             // zlib level of gzip answers (0: never compress)
 };
 
 // Splits "host:port"; throws std::invalid_argument with the flag name in the message.

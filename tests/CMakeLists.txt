@@ -49,6 +49,7 @@ add_executable(server_unit_tests
   unit/server/api/result_export_test.cpp
   unit/server/api/rest_handler_test.cpp
   unit/server/api/sample_json_test.cpp
+  unit/server/api/http_compression_test.cpp
   unit/server/util/metrics_test.cpp
   unit/server/presets_test.cpp
   unit/server/auth/access_tokens_test.cpp)

@@ -26,4 +26,15 @@ foreach(source ${UPLOT_DIST}/uPlot.iife.min.js ${UPLOT_DIST}/uPlot.min.css
     DEPENDS ${source})
   list(APPEND WEB_OUTPUTS ${ORBITLAB_WEB_OUT}/vendor/${file})
 endforeach()
-add_custom_target(orbitlab_web ALL DEPENDS ${WEB_OUTPUTS})
+# Each file is also stored gzipped (file.gz): the server sends that copy to clients that accept
+# gzip, so three.core.js (1.5 MB) is never compressed per request. Rebuilt only when its file
+# changes.
+find_program(GZIP_EXECUTABLE gzip REQUIRED)
+set(WEB_PACKED "")
+foreach(output IN LISTS WEB_OUTPUTS)
+  add_custom_command(OUTPUT ${output}.gz
+    COMMAND ${GZIP_EXECUTABLE} -9 -n -k -f ${output}
+    DEPENDS ${output})
+  list(APPEND WEB_PACKED ${output}.gz)
+endforeach()
+add_custom_target(orbitlab_web ALL DEPENDS ${WEB_OUTPUTS} ${WEB_PACKED})

@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "server/api/http_compression.h"
 #include "server/api/rest_handler.h"
 
 namespace orbitlab::server {
@@ -313,6 +314,7 @@ class Connection : public LiveConnection, public std::enable_shared_from_this<Co
     path_ = request->path;
     net::post(front_.handler_threads, [self = this->shared_from_this(), request] {
       auto response = std::make_shared<HttpResponse>(self->front_.handle(*request));
+      gzip_response(*request, *response, self->front_.config.http_gzip_level);
       net::post(self->stream_.get_executor(), [self, response] { self->respond(std::move(*response)); });
     });
   }

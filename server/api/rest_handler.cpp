@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/api/http_compression.h"
 #include "server/api/json_mapping.h"
 #include "server/api/sample_json.h"
 #include "server/api/result_export.h"
@@ -475,6 +476,28 @@ void append_sample_protobuf(std::string& out, const v1::Sample& sample) {
   sample.AppendToString(&out);
 }
 
+// Conditional GET (#14 item 12): finished results never change and the dashboard's files change
+// only with the build, so a client revalidates with If-None-Match and gets 304 without a body.
+// A tag's gzip variant ("t-gz", set by the transport) matches it too.
+bool matches_if_none_match(const HttpRequest& request, const std::string& tag) {
+  const std::string header = request.header("If-None-Match");
+  if (header.empty()) return false;
+  if (header.find('*') != std::string::npos) return true;
+  const std::string gz = tag.substr(0, tag.size() - 1) + "-gz\"";
+  return header.find(tag) != std::string::npos || header.find(gz) != std::string::npos;
+}
+
+HttpResponse not_modified(const std::string& tag, const std::string& cache_control) {
+  HttpResponse res;
+  res.status = 304;
+  res.headers.emplace("ETag", tag);
+  res.headers.emplace("Cache-Control", cache_control);
+  return res;
+}
+
+constexpr const char* kResultCaching = "private, no-cache";  // revalidate; 304 costs nothing
+constexpr const char* kAssetCaching = "no-cache";
+
 HttpResponse::Producer stream_producer(std::shared_ptr<ResultStream> stream) {
   return [stream](std::string& out) { return stream->pull(out); };
 }
@@ -489,7 +512,16 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
     return error_response(400, "INVALID_ARGUMENT", "format: expected json, csv, oem, aem or protobuf");
   }
   const v1::Job job = manager_.get(id, caller);  // kNotFound for another tenant's job
+  const std::string resolved = format.empty() ? (wants_protobuf ? "protobuf" : "json") : format;
+  const std::string tag = "\"" + id + "-" + std::to_string(job.finished_unix_ms()) + "-" + resolved + "\"";
+  if (job.state() == v1::JOB_STATE_SUCCEEDED && matches_if_none_match(request, tag)) {
+    return not_modified(tag, kResultCaching);
+  }
   HttpResponse res;
+  if (job.state() == v1::JOB_STATE_SUCCEEDED) {
+    res.headers.emplace("ETag", tag);
+    res.headers.emplace("Cache-Control", kResultCaching);
+  }
   if (format == "oem" || format == "aem") {  // CCSDS files: built whole (their headers need the span)
     TextExport text = export_result(format, job, manager_.result(id, caller));
     res.headers.emplace("Content-Disposition", "attachment; filename=\"" + text.filename + "\"");
@@ -620,10 +652,31 @@ HttpResponse RestHandler::static_file(const HttpRequest& request) const {
   std::error_code ec;
   if (std::filesystem::is_directory(file, ec)) file /= "index.html";
   if (!std::filesystem::is_regular_file(file, ec)) return not_found();
-  std::ifstream in(file, std::ios::binary);
+  // The tag is the file's size and time; the build's gzip copy beside it (file.gz, no older than
+  // the file) is served as is to clients that accept it.
+  const auto size = std::filesystem::file_size(file, ec);
+  const auto modified = std::filesystem::last_write_time(file, ec);
+  char tag_text[64];
+  std::snprintf(tag_text, sizeof tag_text, "\"%llx-%llx\"", static_cast<unsigned long long>(size),
+                static_cast<unsigned long long>(modified.time_since_epoch().count()));
+  const std::string tag = tag_text;
+  if (matches_if_none_match(request, tag)) return not_modified(tag, kAssetCaching);
+  std::filesystem::path packed = file;
+  packed += ".gz";
+  const bool serve_packed = accepts_gzip(request.header("Accept-Encoding")) &&
+                            std::filesystem::is_regular_file(packed, ec) &&
+                            std::filesystem::last_write_time(packed, ec) >= modified && !ec;
+  std::ifstream in(serve_packed ? packed : file, std::ios::binary);
   if (!in) return not_found();
   HttpResponse res;
   res.content_type = content_type_of(file);
+  res.headers.emplace("Cache-Control", kAssetCaching);
+  res.headers.emplace("ETag", tag);
+  if (serve_packed) {
+    res.headers.emplace("Content-Encoding", "gzip");
+    res.headers.emplace("Vary", "Accept-Encoding");
+    res.headers.find("ETag")->second.insert(tag.size() - 1, "-gz");
+  }
   res.body.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   return res;
 }

@@ -1,6 +1,7 @@
 """REST gateway against a real server on 127.0.0.1: submit, get, list, result formats, SSE,
 cancel, backpressure, bad input, limits, health/metrics and static files."""
 
+import gzip
 import http.client
 import json
 import re
@@ -417,6 +418,72 @@ class HttpFramingTest(unittest.TestCase):
         reply = exchange(self.server.http_port, b"HEAD /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
         self.assertIn(b"Content-Length: 15\r\n", reply)
         self.assertTrue(reply.endswith(b"\r\n\r\n"), "no body after a HEAD's head")
+
+
+class CompressionAndCachingTest(unittest.TestCase):
+    """#14 item 12: gzip chosen by the server (no Brotli at its slowest), the dashboard's files
+    pre-compressed at build time, ETag + 304 for files and finished results."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = OrbitlabServer("--workers", "1").start()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.cleanup()
+
+    BROWSER = {"Accept-Encoding": "gzip, deflate, br, zstd"}
+
+    def get(self, path, headers=None):
+        conn = http.client.HTTPConnection("127.0.0.1", self.server.http_port, timeout=30)
+        try:
+            conn.request("GET", path, headers=headers or {})
+            response = conn.getresponse()
+            return response.status, {k.lower(): v for k, v in response.getheaders()}, response.read()
+        finally:
+            conn.close()
+
+    def test_dashboard_files_come_pre_compressed_and_revalidate(self):
+        status, plain_headers, plain = self.get("/vendor/three.core.js")
+        self.assertEqual(status, 200)
+        self.assertNotIn("content-encoding", plain_headers)
+        status, headers, packed = self.get("/vendor/three.core.js", self.BROWSER)
+        self.assertEqual((status, headers["content-encoding"], headers["vary"]), (200, "gzip", "Accept-Encoding"))
+        self.assertEqual(gzip.decompress(packed), plain)
+        self.assertLess(len(packed), len(plain) / 3)
+        self.assertEqual(headers["cache-control"], "no-cache")
+        for tag in (plain_headers["etag"], headers["etag"]):
+            status, again, body = self.get("/vendor/three.core.js", {"If-None-Match": tag, **self.BROWSER})
+            self.assertEqual((status, body), (304, b""), tag)
+            self.assertEqual(again["etag"], plain_headers["etag"])
+        self.assertEqual(self.get("/vendor/three.core.js", {"If-None-Match": '"other"'})[0], 200)
+
+    def test_results_are_gzipped_for_browsers_and_carry_an_etag(self):
+        s = self.server
+        job = s.wait(s.submit(example("orbit-leo-j2-1day"))["id"])
+        path = f"/v1/jobs/{job['id']}/result"
+        status, headers, plain = self.get(path)
+        self.assertEqual(status, 200)
+        self.assertNotIn("content-encoding", headers)
+        status, zipped_headers, packed = self.get(path, self.BROWSER)
+        self.assertEqual((status, zipped_headers["content-encoding"]), (200, "gzip"))
+        self.assertEqual(gzip.decompress(packed), plain)
+        self.assertEqual(zipped_headers["etag"], headers["etag"][:-1] + '-gz"')
+        self.assertEqual(headers["cache-control"], "private, no-cache")
+        self.assertEqual(self.get(path, {"If-None-Match": headers["etag"]})[:3:2], (304, b""))
+        self.assertEqual(self.get(path, {"If-None-Match": zipped_headers["etag"], **self.BROWSER})[0], 304)
+        csv_status, csv_headers, _ = self.get(path + "?format=csv", {"If-None-Match": headers["etag"]})
+        self.assertEqual(csv_status, 200, "another format is another tag")
+        self.assertNotEqual(csv_headers["etag"], headers["etag"])
+        # Protobuf (doubles barely compress) and event streams (events must leave at once) stay as they are.
+        status, proto_headers, _ = self.get(path + "?format=protobuf", self.BROWSER)
+        self.assertNotIn("content-encoding", proto_headers)
+        conn = http.client.HTTPConnection("127.0.0.1", s.http_port, timeout=30)
+        conn.request("GET", f"/v1/jobs/{job['id']}/events", headers=self.BROWSER)
+        events = conn.getresponse()
+        self.assertNotIn("content-encoding", {k.lower() for k, _ in events.getheaders()})
+        events.read()
+        conn.close()
 
 
 class BackpressureAndLimitsTest(unittest.TestCase):
