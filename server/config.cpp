@@ -65,6 +65,9 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
                  "on SIGTERM, how long running jobs may finish before they are re-queued")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  app.add_flag("--check-store", c.check_store,
+               "check every page of the job store in --data-dir (PRAGMA quick_check), print the "
+               "outcome and exit: 0 sound, 1 damaged (start-up checks only the header and schema)");
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
       ->capture_default_str();

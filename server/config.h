@@ -26,6 +26,7 @@ struct ServerConfig {
   // A live watcher (SSE, WatchJob) further behind than this skips to the latest samples.
   std::size_t watch_max_lag_samples = 100000;
   std::string log_level = "info";
+  bool check_store = false;  // check every page of the store, report and exit (no serving)
   // Access control (README "Operating orbitlab"): without a tokens file every request is
   // anonymous and an operator's; with one, anonymous requests only if allow_anonymous.
   std::filesystem::path tokens_file;

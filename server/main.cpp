@@ -3,12 +3,14 @@
 #include <sys/resource.h>
 
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
 
 #include <spdlog/spdlog.h>
 
 #include "server/config.h"
 #include "server/server.h"
+#include "server/store/sqlite_job_store.h"
 
 int main(int argc, char** argv) {
   orbitlab::server::ServerConfig config;
@@ -34,6 +36,22 @@ int main(int argc, char** argv) {
   if (rlimit files{}; getrlimit(RLIMIT_NOFILE, &files) == 0 && files.rlim_cur < files.rlim_max) {
     files.rlim_cur = files.rlim_max;
     setrlimit(RLIMIT_NOFILE, &files);
+  }
+
+  if (config.check_store) {  // on demand: reads the whole store, which start-up does not
+    try {
+      if (!std::filesystem::is_regular_file(config.data_dir / "orbitlab.db")) {
+        std::printf("%s: no job store here\n", (config.data_dir / "orbitlab.db").c_str());
+        return 1;
+      }
+      orbitlab::server::SqliteJobStore store(config.data_dir / "orbitlab.db");
+      const std::string outcome = store.check_integrity();
+      std::printf("%s: %s\n", (config.data_dir / "orbitlab.db").c_str(), outcome.c_str());
+      return outcome == "ok" ? 0 : 1;
+    } catch (const std::exception& e) {
+      std::printf("%s: %s\n", (config.data_dir / "orbitlab.db").c_str(), e.what());
+      return 1;
+    }
   }
 
   try {

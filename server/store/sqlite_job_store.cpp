@@ -119,8 +119,10 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
   }
   try {
     sqlite3_busy_timeout(db_, 5000);
-    // Checks the file is a database at all before changing anything.
-    exec("PRAGMA quick_check");
+    // Checks the file is a database at all before changing anything: the header and the schema,
+    // a bounded read. A whole-file check (PRAGMA quick_check) grew with the store (9.6 s cold for
+    // 1.5 GB, #14 item 10); it is on demand: orbitlab-server --check-store, check_integrity().
+    exec("SELECT count(*) FROM sqlite_master");
     exec("PRAGMA journal_mode=WAL");
     exec("PRAGMA synchronous=FULL");
     exec("PRAGMA foreign_keys=ON");
@@ -180,6 +182,23 @@ void SqliteJobStore::upgrade_jobs_to_schema4() {
   for (const auto& [id, bytes] : changed) {
     Statement(db_, "UPDATE jobs SET job = ? WHERE id = ?").bind_blob(1, bytes).bind(2, id).run();
   }
+}
+
+std::string SqliteJobStore::check_integrity() {
+  std::lock_guard lock(mutex_);
+  std::string problems;
+  try {
+    Statement check(db_, "PRAGMA quick_check");
+    while (check.step()) {
+      const std::string line = check.column_blob(0);
+      if (line == "ok") continue;
+      if (!problems.empty()) problems += '\n';
+      problems += line;
+    }
+  } catch (const StoreError& e) {  // a page too damaged to walk
+    problems += (problems.empty() ? "" : "\n") + std::string(e.what());
+  }
+  return problems.empty() ? "ok" : problems;
 }
 
 SqliteJobStore::~SqliteJobStore() {

@@ -40,6 +40,9 @@ class SqliteJobStore final : public JobStore {
   std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
   std::map<v1::JobState, std::int64_t> count_by_state() override;
   void release_space() override;
+  // Reads every page (PRAGMA quick_check): "ok", or the problems found, one a line. Takes time
+  // in proportion to the store's size; start-up only checks the header and schema.
+  std::string check_integrity();
 
  private:
   void exec(const char* sql);

@@ -202,6 +202,43 @@ class RestartTest(unittest.TestCase):
         self.assertNotEqual(self.server.process.returncode, 0)
         self.assertGreater(self.server.process.returncode, 0)  # an exit, not a crash signal
 
+    def test_start_up_reads_a_bounded_part_of_the_store_and_the_full_check_is_on_demand(self):
+        # #14 item 10: start-up ran PRAGMA quick_check over the whole file (9.6 s cold for 1.5 GB).
+        # A damaged page among the stored samples shows the difference without timing anything:
+        # a start-up that reads only the header and schema starts; --check-store finds it.
+        s = self.server.start()
+        spec = example("orbit-leo-two-body-1orbit")
+        spec.update(name="many-chunks", duration_s=20000, sample_interval_s=1)
+        spec["orbit"]["step_s"] = 1
+        job = s.wait(s.submit(spec)["id"], timeout_s=60)
+        self.assertEqual(job["state"], "JOB_STATE_SUCCEEDED")
+        self.assertEqual(s.stop(), 0)  # a clean stop checkpoints the WAL into the file
+        database = s.data_dir / "orbitlab.db"
+        sound = subprocess.run([s.binary, "--data-dir", str(s.data_dir), "--check-store"],
+                               capture_output=True, text=True, timeout=60)
+        self.assertEqual((sound.returncode, sound.stdout.strip()[-2:]), (0, "ok"), sound.stdout)
+
+        import sqlite3
+        with sqlite3.connect(database) as db:
+            pages = [row[0] for row in db.execute("SELECT pageno FROM dbstat WHERE name = 'result_chunks' "
+                                                  "AND pagetype = 'overflow' ORDER BY pageno")]
+            page_size = db.execute("PRAGMA page_size").fetchone()[0]
+        self.assertGreater(len(pages), 20)
+        victim = pages[len(pages) // 2]
+        with open(database, "r+b") as f:
+            f.seek((victim - 1) * page_size)
+            f.write(b"\xff" * page_size)
+
+        s.start()  # the previous main refused to start: "database disk image is malformed"
+        _, _, listed = s.request("GET", "/v1/jobs")
+        self.assertEqual([j["id"] for j in listed["jobs"]], [job["id"]])
+        s.stop()
+        damaged = subprocess.run([s.binary, "--data-dir", str(s.data_dir), "--check-store"],
+                                 capture_output=True, text=True, timeout=60)
+        self.assertEqual(damaged.returncode, 1, damaged.stdout)
+        self.assertNotIn(": ok", damaged.stdout)
+        self.assertIn(str(database), damaged.stdout)
+
 
 if __name__ == "__main__":
     unittest.main()
