@@ -28,6 +28,7 @@ add_library(orbitlab_jobs STATIC
   store/sqlite_job_store.cpp
   store/schema_migration.cpp
   jobs/job_channel.cpp
+  jobs/fair_queue.cpp
   jobs/job_manager.cpp
   jobs/job_watch.cpp
   jobs/task_pool.cpp

@@ -44,6 +44,13 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
   app.add_option("--queue-capacity", c.queue_capacity, "queued jobs before submissions get 429")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--max-queued-per-tenant", c.max_queued_per_tenant,
+                 "queued jobs one tenant may hold (0: with --tokens a quarter of --queue-capacity, "
+                 "else all of it)")
+      ->capture_default_str();
+  app.add_option("--max-running-per-tenant", c.max_running_per_tenant,
+                 "jobs one tenant may run at once (0: with --tokens all workers but one, else all)")
+      ->capture_default_str();
   app.add_option("--max-duration-s", c.max_duration_s, "longest simulated duration a job may ask")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

@@ -17,6 +17,11 @@ struct ServerConfig {
   std::filesystem::path web_root;  // default: the dashboard built next to the binary
   unsigned workers = 0;            // 0: one per core
   std::size_t queue_capacity = 256;
+  // Between tenants (#14 item 5), 0 = automatic: with --tokens (several tenants) a tenant may
+  // queue a quarter of --queue-capacity and run on all workers but one (at least one); without
+  // tokens there is one tenant, who may use the whole queue and every worker.
+  std::size_t max_queued_per_tenant = 0;
+  unsigned max_running_per_tenant = 0;
   double max_duration_s = 400.0 * 86400.0;  // a year of maintenance and more
   std::size_t max_samples = 200000;
   double max_integration_steps = 5e8;  // of all a job's integrations together (a few minutes' work)

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <system_error>
+#include <thread>
 
 #include "server/api/grpc_service.h"
 #include "server/api/rest_gateway.h"
@@ -74,6 +75,14 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   JobManagerConfig jm;
   jm.workers = config_.workers;
   jm.queue_capacity = config_.queue_capacity;
+  // Several tenants (tokens) share the queue and the workers; a lone one has them all.
+  const bool tenants = !config_.tokens_file.empty();
+  const unsigned workers = config_.workers ? config_.workers : std::max(1u, std::thread::hardware_concurrency());
+  jm.max_queued_per_tenant = config_.max_queued_per_tenant
+                                 ? config_.max_queued_per_tenant
+                                 : (tenants ? std::max<std::size_t>(1, config_.queue_capacity / 4) : 0);
+  jm.max_running_per_tenant = config_.max_running_per_tenant ? config_.max_running_per_tenant
+                                                             : (tenants ? std::max(1u, workers - 1) : 0);
   jm.limits.max_duration_s = config_.max_duration_s;
   jm.limits.max_samples = config_.max_samples;
   jm.limits.max_integration_steps = config_.max_integration_steps;

@@ -41,6 +41,7 @@ add_executable(server_unit_tests
   unit/server/store/sqlite_job_store_test.cpp
   unit/server/store/schema_migration_test.cpp
   unit/server/jobs/job_channel_test.cpp
+  unit/server/jobs/fair_queue_test.cpp
   unit/server/jobs/job_manager_test.cpp
   unit/server/jobs/task_pool_test.cpp
   unit/server/jobs/job_kinds_test.cpp

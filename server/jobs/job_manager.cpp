@@ -157,7 +157,7 @@ void JobManager::start() {
   std::lock_guard lock(mutex_);
   for (v1::Job& job : store_.jobs_in_state(v1::JOB_STATE_QUEUED)) {
     channels_[job.id()] = std::make_shared<JobChannel>(job);
-    queue_.push_back(job.id());
+    queue_.push_back(job.id(), job.tenant());
   }
   if (!queue_.empty()) spdlog::info("recovery: {} queued jobs", queue_.size());
   for (unsigned k = 0; k < config_.workers; ++k) workers_.emplace_back([this] { worker_loop(); });
@@ -205,6 +205,12 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
                    "queue is full (" + std::to_string(config_.queue_capacity) +
                        " jobs waiting); retry later");
   }
+  if (config_.max_queued_per_tenant > 0 && queue_.size_of(caller.tenant) >= config_.max_queued_per_tenant) {
+    metrics_.increment("orbitlab_jobs_rejected_total", {{"reason", "tenant_queue_full"}});
+    throw JobError(JobError::Code::kQueueFull,
+                   "this tenant has " + std::to_string(config_.max_queued_per_tenant) +
+                       " jobs waiting, the most one tenant may (--max-queued-per-tenant); retry later");
+  }
   job.set_id(new_job_id());
   try {
     store_.insert_job(job);
@@ -214,7 +220,7 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
     throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
   }
   channels_[job.id()] = std::make_shared<JobChannel>(job);
-  queue_.push_back(job.id());
+  queue_.push_back(job.id(), job.tenant());
   queue_changed_.notify_one();
   metrics_.increment("orbitlab_jobs_submitted_total", {{"kind", job.kind()}});
   spdlog::info("job={} tenant={} submitted kind={} name=\"{}\" duration_s={}", job.id(),
@@ -289,7 +295,7 @@ v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
   job->set_error("cancelled by request before it started");
   job->set_finished_unix_ms(now_unix_ms());
   store_.update_job(*job);
-  std::erase(queue_, id);
+  queue_.erase(id);
   if (auto it = channels_.find(id); it != channels_.end()) {
     it->second->close(*job);
     channels_.erase(it);
@@ -340,15 +346,25 @@ std::size_t JobManager::queue_depth() const {
   return queue_.size();
 }
 
+bool JobManager::may_start_locked(const std::string& tenant) const {
+  if (config_.max_running_per_tenant == 0) return true;
+  const auto it = running_by_tenant_.find(tenant);
+  return it == running_by_tenant_.end() || it->second < config_.max_running_per_tenant;
+}
+
 void JobManager::worker_loop() {
   for (;;) {
     std::string id;
+    std::string tenant;
     {
       std::unique_lock lock(mutex_);
-      queue_changed_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      const auto may_start = [this](const std::string& t) { return may_start_locked(t); };
+      queue_changed_.wait(lock, [&] { return stopping_ || queue_.any_may_start(may_start); });
       if (stopping_) return;
-      id = queue_.front();
-      queue_.pop_front();
+      FairQueue::Entry next = *queue_.pop(may_start);
+      id = std::move(next.id);
+      tenant = std::move(next.tenant);
+      ++running_by_tenant_[tenant];
     }
     ++busy_;
     store_unsaved();
@@ -359,6 +375,12 @@ void JobManager::worker_loop() {
       spdlog::error("job={} worker caught: {}", id, e.what());
     }
     --busy_;
+    {
+      // The tenant may start another job now: another worker may be waiting for that.
+      std::lock_guard lock(mutex_);
+      if (--running_by_tenant_[tenant] == 0) running_by_tenant_.erase(tenant);
+    }
+    queue_changed_.notify_all();
     if (!store_writable()) {
       // The store refuses writes (run_job put its job back): wait before trying again, not spin.
       std::unique_lock lock(mutex_);
@@ -426,7 +448,7 @@ void JobManager::run_job(const std::string& id) {
     } catch (const StoreError& e) {
       // Still QUEUED on disk: back to the queue's front, to start once the store takes writes.
       store_failed("start", id, e);
-      queue_.push_front(id);
+      queue_.push_front(id, stored->tenant());
       return;
     }
     channel = channels_.at(id);

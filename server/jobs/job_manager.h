@@ -26,6 +26,7 @@
 
 #include "engine/scenario/run.h"
 #include "server/jobs/caller.h"
+#include "server/jobs/fair_queue.h"
 #include "server/jobs/job_channel.h"
 #include "server/jobs/task_pool.h"
 #include "server/store/job_store.h"
@@ -54,6 +55,11 @@ struct JobManagerConfig {
   ScenarioRunner run;    // empty: run_spec
   unsigned workers = 0;  // 0: one per core
   std::size_t queue_capacity = 256;
+  // Sharing between tenants (#14 item 5): the queue is taken round robin between tenants; one
+  // tenant may hold at most this many queued jobs (0: the whole queue) and run at most this many
+  // at once (0: every worker). The server derives defaults (config.h).
+  std::size_t max_queued_per_tenant = 0;
+  unsigned max_running_per_tenant = 0;
   scenario::JobLimits limits;
   std::uint32_t max_attempts = 3;
   std::chrono::milliseconds progress_interval{250};
@@ -119,7 +125,9 @@ class JobManager {
   mutable std::mutex mutex_;
   std::condition_variable queue_changed_;
   std::condition_variable running_changed_;
-  std::deque<std::string> queue_;
+  FairQueue queue_;
+  std::map<std::string, unsigned> running_by_tenant_;  // jobs taken by workers, per tenant
+  bool may_start_locked(const std::string& tenant) const;
   std::map<std::string, std::shared_ptr<JobChannel>> channels_;
   std::map<std::string, std::shared_ptr<Running>> running_;
   // Final states the store refused (a full disk): what get/list report until a retry stores

@@ -115,6 +115,26 @@ class TokensAndTenantsTest(unittest.TestCase):
         _, _, own = self.call("red", "POST", "/v1/jobs", long_orbit_spec("red-long"))
         self.assertEqual(self.call("red", "POST", f"/v1/jobs/{own['id']}:cancel", b"")[0], 200)
 
+    def test_with_tokens_one_tenant_cannot_hold_every_worker(self):
+        # #14 item 5, the defaults with --tokens: a tenant runs on all workers but one (here 1 of
+        # 2), so another tenant's short job runs while the first tenant's long jobs wait.
+        first = self.call("red", "POST", "/v1/jobs", long_orbit_spec("red-1"))[2]
+        self.server.token = TOKENS["red"]
+        try:
+            self.server.wait(first["id"], states=("RUNNING",))
+        finally:
+            self.server.token = None
+        second = self.call("red", "POST", "/v1/jobs", long_orbit_spec("red-2"))[2]
+        short = self.call("blue", "POST", "/v1/jobs", short_spec("blue-short"))[2]
+        self.server.token = TOKENS["blue"]
+        try:
+            self.assertEqual(self.server.wait(short["id"], timeout_s=30)["state"], "JOB_STATE_SUCCEEDED")
+        finally:
+            self.server.token = None
+        self.assertEqual(self.call("red", "GET", f"/v1/jobs/{second['id']}")[2]["state"], "JOB_STATE_QUEUED")
+        for job in (second, first):
+            self.call("red", "POST", f"/v1/jobs/{job['id']}:cancel")
+
     def test_metrics_are_for_operators(self):
         self.assertEqual(self.server.request("GET", "/metrics", raw=True)[0], 401)
         self.assertEqual(self.call("red", "GET", "/metrics", raw=True)[0], 403)

@@ -84,11 +84,14 @@ class JobManagerTest : public ::testing::Test {
     store_.reset();
     fs::remove_all(dir_);
   }
-  JobManager& start(unsigned workers = 1, std::size_t capacity = 16, ScenarioRunner run = {}) {
+  JobManager& start(unsigned workers = 1, std::size_t capacity = 16, ScenarioRunner run = {},
+                    std::size_t queued_per_tenant = 0, unsigned running_per_tenant = 0) {
     JobManagerConfig config;
     config.run = std::move(run);
     config.workers = workers;
     config.queue_capacity = capacity;
+    config.max_queued_per_tenant = queued_per_tenant;
+    config.max_running_per_tenant = running_per_tenant;
     manager_ = std::make_unique<JobManager>(*store_, metrics_, config);
     manager_->start();
     return *manager_;
@@ -215,6 +218,31 @@ TEST_F(JobManagerTest, FullQueueRefusesAndQueuedJobCanBeCancelled) {
     EXPECT_EQ(e.code(), JobError::Code::kFailedPrecondition);
   }
   EXPECT_THROW(m.get("no-such-job", kOperator), JobError);
+}
+
+// #14 item 5: two of one tenant's long jobs no longer hold both workers while another tenant's
+// short job waits, and one tenant cannot fill the queue for everyone.
+TEST_F(JobManagerTest, TenantsShareTheWorkersAndTheQueue) {
+  JobManager& m = start(/*workers=*/2, /*capacity=*/8, {}, /*queued_per_tenant=*/3, /*running_per_tenant=*/1);
+  const Caller red{"red", false}, blue{"blue", false};
+  std::vector<v1::Job> reds = {m.submit(long_spec(), red)};
+  wait_for(reds[0].id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; });
+  for (int k = 0; k < 3; ++k) reds.push_back(m.submit(long_spec(), red));
+  try {
+    m.submit(long_spec(), red);
+    FAIL() << "red queued more than its 3";
+  } catch (const JobError& e) {
+    EXPECT_EQ(e.code(), JobError::Code::kQueueFull);
+    EXPECT_NE(std::string(e.what()).find("--max-queued-per-tenant"), std::string::npos);
+  }
+  const v1::Job short_one = m.submit(orbit_spec(600, 60), blue);  // blue still may queue
+  EXPECT_EQ(wait_for(short_one.id(), terminal, 10s).state(), v1::JOB_STATE_SUCCEEDED);
+  // All the while red ran one job at a time, and the second worker was free for blue.
+  EXPECT_EQ(m.get(reds[1].id(), red).state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(m.get(reds[0].id(), red).state(), v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(m.busy_workers(), 1u);
+  for (const auto& job : reds) m.cancel(job.id(), red);
+  EXPECT_EQ(wait_for(reds[0].id(), terminal).state(), v1::JOB_STATE_CANCELLED);
 }
 
 // A run that throws, or whose state turns to NaN (the engine throws then, as orbit and attitude
