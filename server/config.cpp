@@ -119,7 +119,13 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--http-send-timeout-s", c.http_send_timeout_s,
-                 "a client that reads nothing of its response for this long is disconnected")
+                 "a client that reads nothing of its response or watch stream (REST and gRPC) for "
+                 "this long is disconnected")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-grpc-watchers", c.max_grpc_watchers,
+                 "gRPC WatchJob streams at once (each holds a thread); per address at most "
+                 "--max-connections-per-client")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--http-gzip-level", c.http_gzip_level,

@@ -52,7 +52,8 @@ struct ServerConfig {
   double http_header_timeout_s = 10;   // a request's head, once its first byte has arrived
   double http_body_timeout_s = 60;     // a request's body
   double http_idle_timeout_s = 60;     // a connection waiting for its (next) request
-  double http_send_timeout_s = 30;     // a response the client stops reading
+  double http_send_timeout_s = 30;     // a response or watch stream (REST, gRPC) the client stops reading
+  std::size_t max_grpc_watchers = 512;  // WatchJob streams at once (each holds a gRPC thread)
   int http_gzip_level = 1;             // zlib level of gzip answers (0: never compress)
 };
 

@@ -88,8 +88,12 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   jm.limits.max_integration_steps = config_.max_integration_steps;
   jm.max_attempts = config_.max_attempts;
   manager_ = std::make_unique<JobManager>(*store_, *metrics_, jm);
-  grpc_service_ = std::make_unique<GrpcJobService>(*manager_, *presets_, *metrics_, *auth_,
-                                                   config_.watch_max_lag_samples);
+  GrpcJobService::WatchLimits watch_limits;
+  watch_limits.max_lag_samples = config_.watch_max_lag_samples;
+  watch_limits.max_watchers = config_.max_grpc_watchers;
+  watch_limits.max_watchers_per_peer = config_.max_connections_per_client;
+  watch_limits.send_timeout = std::chrono::milliseconds(static_cast<long>(config_.http_send_timeout_s * 1000));
+  grpc_service_ = std::make_unique<GrpcJobService>(*manager_, *presets_, *metrics_, *auth_, watch_limits);
   rest_ = std::make_unique<RestGateway>(*manager_, *presets_, *metrics_, *auth_, config_);
 
   metrics_->describe("orbitlab_jobs", Metrics::Type::kGauge, "Jobs in the store, by state.");

@@ -43,14 +43,71 @@ const char* code_name(grpc::StatusCode code) {
 }  // namespace
 
 GrpcJobService::GrpcJobService(JobManager& manager, const PresetCatalog& presets,
-                               Metrics& metrics, Authenticator& auth, std::size_t watch_max_lag_samples)
-    : manager_(manager), presets_(presets), metrics_(metrics), auth_(auth),
-      watch_max_lag_samples_(watch_max_lag_samples) {
+                               Metrics& metrics, Authenticator& auth, WatchLimits limits)
+    : manager_(manager), presets_(presets), metrics_(metrics), auth_(auth), limits_(limits) {
   metrics_.describe("orbitlab_grpc_requests_total", Metrics::Type::kCounter,
                     "gRPC calls, by method and status code.");
   metrics_.describe_histogram("orbitlab_grpc_request_seconds",
                               "gRPC call latency (streams: whole stream), by method.",
                               kRequestLatencyBuckets);
+  watchdog_ = std::thread([this] { watchdog(); });
+}
+
+GrpcJobService::~GrpcJobService() {
+  {
+    std::lock_guard lock(watches_mutex_);
+    stopping_ = true;
+  }
+  watchdog_wake_.notify_all();
+  watchdog_.join();
+}
+
+// The address of a peer such as "ipv4:127.0.0.1:53412" or "ipv6:[::1]:53412", without its port.
+static std::string peer_address(const std::string& peer) {
+  const std::size_t colon = peer.rfind(':');
+  return colon == std::string::npos || colon < peer.find(':') + 1 ? peer : peer.substr(0, colon);
+}
+
+std::optional<GrpcJobService::WatchSlot> GrpcJobService::open_watch(grpc::ServerContext* context,
+                                                                    std::string& refusal) {
+  const std::string peer = peer_address(context->peer());
+  std::lock_guard lock(watches_mutex_);
+  if (watches_.size() >= limits_.max_watchers) {
+    refusal = "the server holds its maximum of " + std::to_string(limits_.max_watchers) + " watchers";
+    return std::nullopt;
+  }
+  std::size_t& mine = watches_per_peer_[peer];
+  if (mine >= limits_.max_watchers_per_peer) {
+    refusal = peer + " holds " + std::to_string(mine) +
+              " watchers, the most one client may (--max-connections-per-client)";
+    return std::nullopt;
+  }
+  ++mine;
+  return watches_.insert(watches_.end(), ActiveWatch{context, peer, std::nullopt});
+}
+
+void GrpcJobService::close_watch(WatchSlot slot) {
+  std::lock_guard lock(watches_mutex_);
+  if (auto it = watches_per_peer_.find(slot->peer); it != watches_per_peer_.end() && --it->second == 0) {
+    watches_per_peer_.erase(it);
+  }
+  watches_.erase(slot);
+}
+
+// Cancels the watches whose Write has been stuck for longer than the send timeout: the client
+// stopped reading. TryCancel makes the blocked Write return false, and the handler ends.
+void GrpcJobService::watchdog() {
+  std::unique_lock lock(watches_mutex_);
+  while (!stopping_) {
+    watchdog_wake_.wait_for(lock, std::chrono::milliseconds(250));
+    const auto now = std::chrono::steady_clock::now();
+    for (ActiveWatch& watch : watches_) {
+      if (watch.cancelled || !watch.writing_since || now - *watch.writing_since < limits_.send_timeout) continue;
+      spdlog::info("gRPC watcher {} read nothing for {} ms: cancelled", watch.peer, limits_.send_timeout.count());
+      watch.cancelled = true;
+      watch.context->TryCancel();
+    }
+  }
 }
 
 template <class F>
@@ -127,14 +184,27 @@ grpc::Status GrpcJobService::WatchJob(grpc::ServerContext* context,
                                       const v1::WatchJobRequest* request,
                                       grpc::ServerWriter<v1::JobEvent>* writer) {
   return handle("WatchJob", context, [&](const Caller& caller) {
+    std::string refusal;
+    const auto slot = open_watch(context, refusal);
+    if (!slot) return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, refusal);
+    struct Close {
+      GrpcJobService* service;
+      WatchSlot slot;
+      ~Close() { service->close_watch(slot); }
+    } close{this, *slot};
     JobWatch watch(manager_, request->id(), caller);
-    watch.set_max_lag(watch_max_lag_samples_);
+    watch.set_max_lag(limits_.max_lag_samples);
+    const auto writing = [&](bool now_writing) {
+      std::lock_guard lock(watches_mutex_);
+      (*slot)->writing_since = now_writing ? std::optional(std::chrono::steady_clock::now()) : std::nullopt;
+    };
     while (!watch.finished()) {
       if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "client left");
       if (auto event = watch.next(std::chrono::milliseconds(500))) {
-        if (!writer->Write(*event)) {
-          return grpc::Status(grpc::StatusCode::CANCELLED, "client left");
-        }
+        writing(true);
+        const bool written = writer->Write(*event);
+        writing(false);
+        if (!written) return grpc::Status(grpc::StatusCode::CANCELLED, "client left or stopped reading");
       }
     }
     return grpc::Status::OK;

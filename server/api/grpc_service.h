@@ -2,6 +2,21 @@
 // gRPC JobService over the JobManager. Maps JobError codes to gRPC status codes
 // (INVALID_ARGUMENT, NOT_FOUND, RESOURCE_EXHAUSTED, FAILED_PRECONDITION, UNAVAILABLE) with the
 // same messages the REST gateway returns.
+//
+// WatchJob streams hold a synchronous-server thread each, so they are bounded like the REST
+// watchers (#14 item 13): at most `max_watchers` at once and `max_watchers_per_peer` from one
+// address (more: RESOURCE_EXHAUSTED), and a watcher whose Write has not completed for
+// `send_timeout` (it stopped reading and flow control stopped the server) is cancelled by a
+// watchdog thread, which gives its thread back.
+
+#include <chrono>
+#include <condition_variable>
+#include <list>
+#include <map>
+#include <mutex>
+#include <string>
+#include <optional>
+#include <thread>
 
 #include "orbitlab/v1/orbitlab.grpc.pb.h"
 #include "server/auth/access_tokens.h"
@@ -13,8 +28,15 @@ namespace orbitlab::server {
 
 class GrpcJobService final : public v1::JobService::Service {
  public:
+  struct WatchLimits {
+    std::size_t max_lag_samples = 100000;
+    std::size_t max_watchers = 512;
+    std::size_t max_watchers_per_peer = 64;
+    std::chrono::milliseconds send_timeout{30000};
+  };
   GrpcJobService(JobManager& manager, const PresetCatalog& presets, Metrics& metrics, Authenticator& auth,
-                 std::size_t watch_max_lag_samples);
+                 WatchLimits limits);
+  ~GrpcJobService() override;
 
   grpc::Status SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest*, v1::Job*) override;
   grpc::Status GetJob(grpc::ServerContext*, const v1::GetJobRequest*, v1::Job*) override;
@@ -35,11 +57,29 @@ class GrpcJobService final : public v1::JobService::Service {
   template <class F>
   grpc::Status handle(const char* method, grpc::ServerContext* context, F&& body);
 
+  // One open WatchJob; `writing_since` is set while a Write is in progress.
+  struct ActiveWatch {
+    grpc::ServerContext* context;
+    std::string peer;
+    std::optional<std::chrono::steady_clock::time_point> writing_since;
+    bool cancelled = false;
+  };
+  using WatchSlot = std::list<ActiveWatch>::iterator;
+  std::optional<WatchSlot> open_watch(grpc::ServerContext* context, std::string& refusal);
+  void close_watch(WatchSlot slot);
+  void watchdog();
+
   JobManager& manager_;
   const PresetCatalog& presets_;
   Metrics& metrics_;
   Authenticator& auth_;
-  std::size_t watch_max_lag_samples_;
+  WatchLimits limits_;
+  std::mutex watches_mutex_;
+  std::condition_variable watchdog_wake_;
+  std::list<ActiveWatch> watches_;
+  std::map<std::string, std::size_t> watches_per_peer_;
+  bool stopping_ = false;
+  std::thread watchdog_;
 };
 
 }  // namespace orbitlab::server

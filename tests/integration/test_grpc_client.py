@@ -16,6 +16,7 @@ from orbitlab_server import REPO, OrbitlabServer, example, long_orbit_spec  # no
 
 from orbitlab_client import OrbitlabClient, OrbitlabError  # noqa: E402
 from orbitlab.v1 import orbitlab_pb2 as pb  # noqa: E402
+from orbitlab.v1 import orbitlab_pb2_grpc as pb_grpc  # noqa: E402
 
 
 class GrpcClientTest(unittest.TestCase):
@@ -319,6 +320,66 @@ class GrpcClientTest(unittest.TestCase):
         run = subprocess.run(cli + ["get", "jmissing"], capture_output=True, text=True, timeout=60)
         self.assertEqual(run.returncode, 2)
         self.assertIn("NOT_FOUND", run.stderr)
+
+
+class GrpcWatcherBoundsTest(unittest.TestCase):
+    """#14 item 13: WatchJob streams hold a synchronous-server thread each; a watcher that stops
+    reading is cancelled after --http-send-timeout-s, and one address holds at most
+    --max-connections-per-client of them."""
+
+    def setUp(self):
+        self.server = OrbitlabServer("--workers", "1", "--http-send-timeout-s", "2",
+                                     "--max-connections-per-client", "4").start()
+        self.addCleanup(self.server.cleanup)
+        spec = example("orbit-leo-j2-1day")
+        spec.update(name="watched", duration_s=20 * 86400, sample_interval_s=10)  # 172 801 samples
+        spec["orbit"]["step_s"] = 0.05  # a minute of work: running all the test long
+        self.job = self.server.submit(spec)["id"]
+        self.server.wait(self.job, states=("RUNNING",))
+        # No BDP probing: the flow-control window stays small, so a reader that stops stops the
+        # server's Write soon.
+        self.channel = grpc.insecure_channel(self.server.grpc_target, options=[("grpc.http2.bdp_probe", 0)])
+        self.addCleanup(self.channel.close)
+        self.stub = pb_grpc.JobServiceStub(self.channel)
+
+    def tearDown(self):
+        self.server.request("POST", f"/v1/jobs/{self.job}:cancel")
+
+    def test_a_watcher_that_stops_reading_is_cancelled(self):
+        stalled = self.stub.WatchJob(pb.WatchJobRequest(id=self.job))
+        next(stalled)  # the stream is open; from now on nothing is read
+        deadline = time.monotonic() + 60
+        while "read nothing for" not in self.server.log() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        self.assertIn("read nothing for 2000 ms: cancelled", self.server.log())
+        with self.assertRaises(grpc.RpcError) as ended:
+            for _ in stalled:  # what was in flight, then the end
+                pass
+        self.assertEqual(ended.exception.code(), grpc.StatusCode.CANCELLED)
+        self.assertEqual(self.server.request("GET", f"/v1/jobs/{self.job}")[2]["state"], "JOB_STATE_RUNNING")
+
+    def test_one_address_holds_at_most_its_cap_of_watchers(self):
+        open_streams = [self.stub.WatchJob(pb.WatchJobRequest(id=self.job)) for _ in range(4)]
+        for stream in open_streams:
+            next(stream)
+        refused = self.stub.WatchJob(pb.WatchJobRequest(id=self.job))
+        with self.assertRaises(grpc.RpcError) as caught:
+            next(refused)
+        self.assertEqual(caught.exception.code(), grpc.StatusCode.RESOURCE_EXHAUSTED)
+        self.assertIn("--max-connections-per-client", caught.exception.details())
+        open_streams[0].cancel()
+        deadline = time.monotonic() + 10  # the server notices the cancel and gives the place back
+        while True:
+            again = self.stub.WatchJob(pb.WatchJobRequest(id=self.job))
+            try:
+                next(again)
+                break
+            except grpc.RpcError as e:
+                self.assertEqual(e.code(), grpc.StatusCode.RESOURCE_EXHAUSTED)
+                self.assertLess(time.monotonic(), deadline, "a cancelled watcher's place was not given back")
+                time.sleep(0.05)
+        for stream in open_streams[1:] + [again]:
+            stream.cancel()
 
 
 if __name__ == "__main__":
