@@ -812,6 +812,7 @@ function showJob(id) {
   api(`/v1/jobs/${id}`).then((job) => {
     if (view.id !== id) return;  // the user moved on meanwhile
     renderJobHeader(job);
+    if (stateName(job.state) === 'SUCCEEDED') return loadFinished(id);
     openStream(id);
   }).catch((e) => {
     $('job-title').textContent = id;
@@ -819,6 +820,18 @@ function showJob(id) {
     $('job-error').hidden = false;
     $('stream-note').textContent = '';
   });
+}
+
+// A finished job's samples come from its stored result, thinned by the server to what a plot
+// shows (?max_points=, both ends kept): replaying a long run's events would be megabytes.
+const PLOT_POINTS = 5000;
+async function loadFinished(id) {
+  const result = await api(`/v1/jobs/${id}/result?max_points=${PLOT_POINTS}`);
+  if (view.id !== id) return;
+  view.columns = [];
+  onSamples(result);  // a Result has a sample batch's shape: columns, abscissa, samples
+  $('stream-note').textContent = `finished · ${view.t.length} samples plotted`;
+  showSummary(id);
 }
 
 function openStream(id) {

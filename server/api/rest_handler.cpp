@@ -417,6 +417,14 @@ class ResultStream {
     inline_.Swap(header.mutable_samples());  // a schema-1 result's samples, after any chunks
   }
 
+  // Keeps every stride-th sample and the last of `total` (#14 item 12, ?max_points=): at most
+  // max_points samples, evenly spaced in index, both ends kept.
+  void decimate(std::size_t total, std::size_t max_points) {
+    if (max_points < 2 || total <= max_points) return;
+    stride_ = (total - 1 + max_points - 2) / (max_points - 1);
+    last_ = total - 1;
+  }
+
   bool pull(std::string& out) {
     constexpr std::size_t kPage = 2000;
     if (!started_) {
@@ -443,6 +451,8 @@ class ResultStream {
 
  private:
   void emit(std::string& out, const v1::Sample& sample) {
+    const std::size_t index = index_++;
+    if (stride_ > 1 && index % stride_ != 0 && index != last_) return;
     if (!first_) out += separator_;
     first_ = false;
     row_(out, sample);
@@ -460,6 +470,9 @@ class ResultStream {
   bool first_ = true;
   std::size_t next_ = 0;
   int inline_next_ = 0;
+  std::size_t index_ = 0;   // of the next sample, chunks and inline ones together
+  std::size_t stride_ = 1;
+  std::size_t last_ = 0;
 };
 
 // A sample as one element of Result.samples (field 4) in protobuf's wire format: what
@@ -511,9 +524,18 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
       format != "aem") {
     return error_response(400, "INVALID_ARGUMENT", "format: expected json, csv, oem, aem or protobuf");
   }
+  std::size_t max_points = 0;  // 0: every sample
+  if (const auto text = request.param("max_points"); text && !text->empty()) {
+    const auto parsed = std::from_chars(text->data(), text->data() + text->size(), max_points);
+    if (parsed.ec != std::errc() || parsed.ptr != text->data() + text->size() || max_points < 2) {
+      return error_response(400, "INVALID_ARGUMENT", "max_points: expected a whole number of at least 2",
+                            {{"max_points", "expected a whole number of at least 2"}});
+    }
+  }
   const v1::Job job = manager_.get(id, caller);  // kNotFound for another tenant's job
   const std::string resolved = format.empty() ? (wants_protobuf ? "protobuf" : "json") : format;
-  const std::string tag = "\"" + id + "-" + std::to_string(job.finished_unix_ms()) + "-" + resolved + "\"";
+  const std::string tag = "\"" + id + "-" + std::to_string(job.finished_unix_ms()) + "-" + resolved +
+                          (max_points ? "-" + std::to_string(max_points) : "") + "\"";
   if (job.state() == v1::JOB_STATE_SUCCEEDED && matches_if_none_match(request, tag)) {
     return not_modified(tag, kResultCaching);
   }
@@ -523,6 +545,10 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
     res.headers.emplace("Cache-Control", kResultCaching);
   }
   if (format == "oem" || format == "aem") {  // CCSDS files: built whole (their headers need the span)
+    if (max_points) {
+      return error_response(400, "INVALID_ARGUMENT", "max_points applies to json, csv and protobuf, not " + format,
+                            {{"max_points", "not for " + format}});
+    }
     TextExport text = export_result(format, job, manager_.result(id, caller));
     res.headers.emplace("Content-Disposition", "attachment; filename=\"" + text.filename + "\"");
     res.content_type = text.content_type;
@@ -530,6 +556,7 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
     return res;
   }
   v1::Result header = manager_.result_header(id);  // kFailedPrecondition without a result
+  const std::size_t header_inline = static_cast<std::size_t>(header.samples_size());
   v1::Result frame = header;
   frame.clear_samples();
   std::shared_ptr<ResultStream> stream;
@@ -552,6 +579,7 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
     stream = std::make_shared<ResultStream>(manager_, id, std::move(header), std::move(around.before),
                                             std::move(around.after), append_sample_json, ",");
   }
+  if (max_points) stream->decimate(manager_.stored_sample_count(id) + header_inline, max_points);
   res.producer = stream_producer(std::move(stream));
   return res;
 }

@@ -320,6 +320,10 @@ std::vector<v1::Sample> JobManager::stored_samples(const std::string& id, std::s
   return store_.read_samples(id, static_cast<std::int64_t>(from), static_cast<std::int64_t>(max_count));
 }
 
+std::size_t JobManager::stored_sample_count(const std::string& id) {
+  return static_cast<std::size_t>(store_.count_samples(id));
+}
+
 void JobManager::throw_no_result(const std::string& id, const Caller& caller) {
   const v1::Job job = get(id, caller);
   throw JobError(JobError::Code::kFailedPrecondition,

@@ -90,6 +90,7 @@ class JobManager {
   // replays a long run without holding it whole (after get() has admitted its caller).
   v1::Result result_header(const std::string& id);
   std::vector<v1::Sample> stored_samples(const std::string& id, std::size_t from, std::size_t max_count);
+  std::size_t stored_sample_count(const std::string& id);
   // The live channel of a queued or running job; nullptr once the job is finished.
   std::shared_ptr<const JobChannel> channel(const std::string& id) const;
 

@@ -45,6 +45,8 @@ class JobStore {
   // Up to max_count appended samples from index `from` on (fewer at the end, none past it).
   virtual std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from,
                                                std::int64_t max_count) = 0;
+  // How many appended samples the job's current run has (without reading them).
+  virtual std::int64_t count_samples(const std::string& id) = 0;
   virtual std::optional<v1::Job> get_job(const std::string& id) = 0;
   // The complete result (summary, columns, every sample) of a SUCCEEDED job.
   virtual std::optional<v1::Result> get_result(const std::string& id) = 0;

@@ -306,6 +306,13 @@ std::vector<v1::Sample> SqliteJobStore::read_samples_locked(const std::string& i
   return out;
 }
 
+std::int64_t SqliteJobStore::count_samples(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement stmt(db_, "SELECT coalesce(sum(count), 0) FROM result_chunks WHERE job_id = ?1");
+  stmt.bind(1, id);
+  return stmt.step() ? stmt.column_int(0) : 0;
+}
+
 std::vector<v1::Sample> SqliteJobStore::read_samples(const std::string& id, std::int64_t from,
                                                      std::int64_t max_count) {
   std::lock_guard lock(mutex_);

@@ -32,6 +32,7 @@ class SqliteJobStore final : public JobStore {
   void discard_samples(const std::string& id) override;
   std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from,
                                        std::int64_t max_count) override;
+  std::int64_t count_samples(const std::string& id) override;
   std::optional<v1::Job> get_job(const std::string& id) override;
   std::optional<v1::Result> get_result(const std::string& id) override;
   std::optional<v1::Result> get_result_header(const std::string& id) override;

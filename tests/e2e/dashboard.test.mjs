@@ -96,9 +96,14 @@ test('the seed-000 full-model preset plots its altitude decay and ground track',
   const page = await newPage();
   await submitPreset(page, 'orbit-s0-full-8day');
   await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
-  // 8 days every 60 s.
-  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 11521);
-  await page.waitForFunction(() => document.querySelector('[data-testid=ground-track]').dataset.points === '11521');
+  // 8 days every 60 s, all of them when watched live; if the run finished before the page
+  // looked, the stored result thinned to 5000 points (the next test).
+  await page.waitForFunction(() => {
+    const n = Number(document.querySelector('[data-testid=job-points]').dataset.count);
+    return n === 11521 || (n > 4000 && n <= 5000);
+  });
+  const plotted = await page.getAttribute('[data-testid=job-points]', 'data-count');
+  await page.waitForFunction((n) => document.querySelector('[data-testid=ground-track]').dataset.points === n, plotted);
   assert.equal(await page.locator('[data-testid=plots] .plot[data-column=altitude] canvas').count(), 1);
   assert.equal(await page.locator('[data-testid=plots] .plot[data-column=mean_semi_major_axis] canvas').count(), 1);
   await page.waitForSelector('[data-testid=summary-table] tr');
@@ -108,6 +113,28 @@ test('the seed-000 full-model preset plots its altitude decay and ground track',
   assert.match(decay, /-0\.0[1-4]\d*/);  // tens of metres per day lost to drag
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-s0-full-8day.png'), fullPage: true });
+  await page.close();
+});
+
+test('a finished long run is plotted from its stored result, thinned by the server', async () => {
+  // 8641 samples (a day every 10 s); opened after it finished, the page asks for 5000 points.
+  const spec = JSON.parse(readFileSync(join(here, '../../clients/examples/orbit-leo-j2-1day.json'), 'utf8'));
+  Object.assign(spec, { name: 'thinned', sample_interval_s: 10 });
+  const job = await (await fetch(server.url + '/v1/jobs', { method: 'POST', body: JSON.stringify(spec) })).json();
+  for (let state = ''; state !== 'JOB_STATE_SUCCEEDED';) {
+    state = (await (await fetch(`${server.url}/v1/jobs/${job.id}`)).json()).state;
+    assert.ok(!['JOB_STATE_FAILED', 'JOB_STATE_CANCELLED'].includes(state), state);
+    await new Promise((resolve) => setTimeout(resolve, 50));
+  }
+  const page = await newPage();
+  await page.goto(`${server.url}/#/jobs/${job.id}`);
+  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) > 0);
+  const count = Number(await page.getAttribute('[data-testid=job-points]', 'data-count'));
+  assert.ok(count > 4000 && count <= 5000, `plotted ${count} of 8641`);
+  assert.match(await page.textContent('#stream-note'), /finished · \d+ samples plotted/);
+  await page.waitForSelector('[data-testid=summary-table] tr');
+  assert.deepEqual(page.errors, []);
   await page.close();
 });
 

@@ -19,6 +19,7 @@ import json
 import resource
 import selectors
 import socket
+import subprocess
 import sys
 import threading
 import time
@@ -53,6 +54,29 @@ def timed_get(port, path, host_number, timeout=10):
     response.read()
     conn.close()
     return response.status, time.perf_counter() - t0
+
+
+LATENCY_PROBE = """
+import http.client, json, sys, time
+port, count, first = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+seconds = []
+for k in range(count):
+    t0 = time.perf_counter()
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10, source_address=(f"127.0.0.{first + k % 20}", 0))
+    conn.request("GET", "/healthz")
+    assert conn.getresponse().read() == b'{"status":"ok"}'
+    conn.close()
+    seconds.append(time.perf_counter() - t0)
+print(json.dumps(seconds))
+"""
+
+
+def healthz_latencies(port, count, first_host):
+    """Seconds of `count` GET /healthz on fresh connections, measured by a process of its own: the
+    test's threads that drain hundreds of sockets must not add their GIL waits to the figure."""
+    probe = subprocess.run([sys.executable, "-c", LATENCY_PROBE, str(port), str(count), str(first_host)],
+                           capture_output=True, text=True, timeout=120, check=True)
+    return sorted(json.loads(probe.stdout))
 
 
 def watched_spec(name, duration_s=86400, step_s=0.02):
@@ -124,7 +148,7 @@ class HostileHttpTest(unittest.TestCase):
 
     def test_idle_slow_and_watching_connections_leave_the_api_available(self):
         s = self.start_server("--http-header-timeout-s", str(HEADER_TIMEOUT_S))
-        baseline = sorted(timed_get(s.http_port, "/healthz", 200)[1] for _ in range(20))
+        baseline = healthz_latencies(s.http_port, 20, 200)
 
         long_job = s.submit(watched_spec("watched", duration_s=20 * 86400, step_s=0.05))["id"]
         idle = self.open_sockets(500, 10, 10)           # 127.0.0.10-59, 10 each
@@ -166,10 +190,10 @@ class HostileHttpTest(unittest.TestCase):
             time.sleep(0.05)
         self.assertEqual(sum(b"200 OK" in r for r in drainer.received.values()), 100, "all 100 watchers served")
 
-        loaded = sorted(timed_get(s.http_port, "/healthz", 201 + k % 20)[1] for k in range(50))
-        p99 = loaded[int(0.99 * len(loaded))]
+        loaded = healthz_latencies(s.http_port, 100, 201)
+        p99 = loaded[int(0.99 * (len(loaded) - 1))]
         print(f"\n/healthz idle p50 {baseline[10] * 1000:.1f} ms; with 500 idle + 100 slow-header + 100 SSE "
-              f"p50 {loaded[25] * 1000:.1f} ms, p99 {p99 * 1000:.1f} ms", file=sys.stderr)
+              f"p50 {loaded[50] * 1000:.1f} ms, p99 {p99 * 1000:.1f} ms, max {loaded[-1] * 1000:.1f} ms", file=sys.stderr)
         self.assertLessEqual(p99, 0.100)
         self.assertLess(time.monotonic() - slow_started, HEADER_TIMEOUT_S, "measured while the slow heads were open")
 

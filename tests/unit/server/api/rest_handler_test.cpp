@@ -197,6 +197,26 @@ TEST_F(RestHandlerTest, ResultsStreamPageByPageAndEqualTheWholeMessage) {
 
   // Not finished, or another tenant's: the answer is decided before any byte is streamed.
   EXPECT_EQ(call("GET", "/v1/jobs/jnone/result").status, 404);
+
+  // ?max_points=: evenly spaced samples, both ends kept, at most that many, in every format.
+  const json decimated = json::parse(body_of(call("GET", "/v1/jobs/" + id + "/result?max_points=100")));
+  const auto& kept = decimated["samples"];
+  ASSERT_LE(kept.size(), 100u);
+  ASSERT_GE(kept.size(), 90u);
+  EXPECT_EQ(kept.front()["t_s"], 0);
+  EXPECT_EQ(kept.back()["t_s"], 5000);
+  EXPECT_EQ(kept[1]["t_s"].get<double>() - kept[0]["t_s"].get<double>(),
+            kept[2]["t_s"].get<double>() - kept[1]["t_s"].get<double>());
+  EXPECT_EQ(decimated["summary"], json::parse(json_body)["summary"]) << "the summary is the whole run's";
+  v1::Result few;
+  ASSERT_TRUE(few.ParseFromString(body_of(call("GET", "/v1/jobs/" + id + "/result?format=protobuf&max_points=10"))));
+  EXPECT_LE(few.samples_size(), 10);
+  EXPECT_EQ(few.samples(few.samples_size() - 1).t_s(), 5000);
+  EXPECT_EQ(body_of(call("GET", "/v1/jobs/" + id + "/result?max_points=6000")), json_body) << "more than there are";
+  for (const char* bad : {"1", "0", "-5", "x", "10.5"}) {
+    EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?max_points=" + std::string(bad)).status, 400) << bad;
+  }
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=oem&max_points=10").status, 400);
 }
 
 TEST_F(RestHandlerTest, BadInputIsAnErrorBodyWithTheFieldPath) {

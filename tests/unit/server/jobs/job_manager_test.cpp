@@ -55,6 +55,7 @@ class RefusingStore final : public JobStore {
   std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from, std::int64_t max_count) override {
     return inner_.read_samples(id, from, max_count);
   }
+  std::int64_t count_samples(const std::string& id) override { return inner_.count_samples(id); }
   std::optional<v1::Job> get_job(const std::string& id) override { return inner_.get_job(id); }
   std::optional<v1::Result> get_result(const std::string& id) override { return inner_.get_result(id); }
   std::optional<v1::Result> get_result_header(const std::string& id) override { return inner_.get_result_header(id); }
