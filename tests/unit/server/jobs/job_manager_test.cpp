@@ -241,6 +241,11 @@ TEST_F(JobManagerTest, TenantsShareTheWorkersAndTheQueue) {
   // All the while red ran one job at a time, and the second worker was free for blue.
   EXPECT_EQ(m.get(reds[1].id(), red).state(), v1::JOB_STATE_QUEUED);
   EXPECT_EQ(m.get(reds[0].id(), red).state(), v1::JOB_STATE_RUNNING);
+  // Blue's worker counts itself free just after its job's final state: wait for it, bounded.
+  for (const auto until = std::chrono::steady_clock::now() + 10s;
+       m.busy_workers() != 1u && std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(5ms);
+  }
   EXPECT_EQ(m.busy_workers(), 1u);
   for (const auto& job : reds) m.cancel(job.id(), red);
   EXPECT_EQ(wait_for(reds[0].id(), terminal).state(), v1::JOB_STATE_CANCELLED);
