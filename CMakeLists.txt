@@ -23,6 +23,8 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # gzip of HTTP answers
 find_package(OpenSSL REQUIRED)  # SHA-256 of access tokens; TLS of both listeners
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET libpqxx)  # the PostgreSQL job store (Debian libpqxx-dev 6.4)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 

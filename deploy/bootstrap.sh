@@ -16,11 +16,11 @@ log() { printf '\033[1m[bootstrap]\033[0m %s\n' "$*" >&2; }
 packages=(
   build-essential cmake pkg-config git ca-certificates curl
   libeigen3-dev libboost-dev libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  nlohmann-json3-dev libspdlog-dev libsqlite3-dev libcli11-dev libssl-dev zlib1g-dev
+  nlohmann-json3-dev libspdlog-dev libsqlite3-dev libpqxx-dev libpq-dev libcli11-dev libssl-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-grpcio python3-protobuf python3-grpc-tools python3-numpy
 )
-(( with_tests )) && packages+=(chromium sqlite3 openssl clang libclang-rt-14-dev)
+(( with_tests )) && packages+=(chromium sqlite3 openssl clang libclang-rt-14-dev postgresql)
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()

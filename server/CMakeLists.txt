@@ -25,10 +25,10 @@ const std::vector<std::pair<std::string, std::string>> kBuiltInPresetSources = {
 
 # Jobs, store and streaming: no HTTP here.
 add_library(orbitlab_jobs STATIC
+  store/job_store.cpp
   store/sqlite_job_store.cpp
   store/schema_migration.cpp
   jobs/job_channel.cpp
-  jobs/fair_queue.cpp
   jobs/job_manager.cpp
   jobs/job_watch.cpp
   jobs/task_pool.cpp
@@ -49,6 +49,11 @@ target_include_directories(orbitlab_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(orbitlab_jobs PUBLIC orbitlab_engine orbitlab_proto orbitlab_store_proto SQLite::SQLite3
   spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads)
 
+# The PostgreSQL job store (#15): its own library, so that only the server and its tests link
+# libpqxx (the fuzz targets and the unit tests of everything else do not).
+add_library(orbitlab_store_postgres STATIC store/postgres_job_store.cpp)
+target_link_libraries(orbitlab_store_postgres PUBLIC orbitlab_jobs PkgConfig::PQXX)
+
 # Access tokens, rate limits: what both transports admit (no HTTP, no gRPC here).
 add_library(orbitlab_auth STATIC auth/access_tokens.cpp)
 target_include_directories(orbitlab_auth PUBLIC ${PROJECT_SOURCE_DIR})
@@ -64,7 +69,7 @@ add_library(orbitlab_api STATIC
   api/rest_gateway.cpp
   config.cpp
   server.cpp)
-target_link_libraries(orbitlab_api PUBLIC orbitlab_rest Boost::headers OpenSSL::SSL gRPC::grpc++
+target_link_libraries(orbitlab_api PUBLIC orbitlab_rest orbitlab_store_postgres Boost::headers OpenSSL::SSL gRPC::grpc++
   CLI11::CLI11)
 target_compile_definitions(orbitlab_api PRIVATE
   BOOST_BEAST_USE_STD_STRING_VIEW BOOST_ASIO_NO_DEPRECATED

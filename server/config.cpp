@@ -29,6 +29,22 @@ std::pair<std::string, int> split_listen_address(const std::string& flag,
   return {host, port};
 }
 
+void check_store_url(const std::string& url) {
+  if (url.empty()) return;
+  if (url.rfind("postgresql://", 0) != 0 && url.rfind("postgres://", 0) != 0) {
+    throw std::invalid_argument("--store takes postgresql://USER@HOST:PORT/DB (without it: SQLite in --data-dir)");
+  }
+  // A password on the command line is visible to every user of the machine (ps, /proc).
+  const std::string authority = url.substr(url.find("//") + 2, url.find_first_of("/?", url.find("//") + 2) -
+                                                                    (url.find("//") + 2));
+  const auto at = authority.find('@');
+  if ((at != std::string::npos && authority.substr(0, at).find(':') != std::string::npos) ||
+      url.find("password=") != std::string::npos) {
+    throw std::invalid_argument(
+        "--store must not hold a password: put it in --store-password-file or PGPASSFILE");
+  }
+}
+
 bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
   CLI::App app{"orbitlab-server: spacecraft flight-dynamics simulation service"};
   app.set_config("--config", "", "config file (key = value, keys are the long flag names)");
@@ -37,6 +53,29 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
   app.add_option("--grpc-listen", c.grpc_listen, "gRPC address HOST:PORT (port 0: any)")
       ->capture_default_str();
   app.add_option("--data-dir", c.data_dir, "directory of the job store and ports.json")
+      ->capture_default_str();
+  app.add_option("--store", c.store_url,
+                 "job store: empty for SQLite in --data-dir, or postgresql://USER@HOST:PORT/DB[?sslmode=...] "
+                 "shared by replicas (password: --store-password-file or PGPASSFILE)");
+  app.add_option("--store-password-file", c.store_password_file,
+                 "file holding the PostgreSQL password (first line)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--store-pool-size", c.store_pool_size,
+                 "PostgreSQL connections per replica (0: workers + 4)")
+      ->capture_default_str();
+  app.add_option("--lease-s", c.lease_s,
+                 "lease of a running job in the store: another replica takes the job over once it expires")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--heartbeat-s", c.heartbeat_s, "how often a replica renews its leases (below --lease-s)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--replica-name", c.replica_name,
+                 "this replica's name in the store's leases (default: host name, pid, random; in "
+                 "Kubernetes the pod name)");
+  app.add_option("--queue-poll-s", c.queue_poll_s,
+                 "how often idle workers look in the store for jobs submitted to other replicas")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--web-root", c.web_root, "directory of the dashboard's static files");
   app.add_option("--workers", c.workers, "simulation worker threads (0: one per core)")
@@ -142,6 +181,10 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
     }
     split_listen_address("--http-listen", c.http_listen);
     split_listen_address("--grpc-listen", c.grpc_listen);
+    check_store_url(c.store_url);
+    if (c.heartbeat_s >= c.lease_s) {
+      throw std::invalid_argument("--heartbeat-s must be below --lease-s (a lease must be renewed before it expires)");
+    }
   } catch (const CLI::ParseError& e) {
     exit_code = app.exit(e);
     return false;

@@ -14,6 +14,18 @@ struct ServerConfig {
   std::string http_listen = "127.0.0.1:8080";
   std::string grpc_listen = "127.0.0.1:50051";
   std::filesystem::path data_dir = "data";
+  // The job store: empty for SQLite in data_dir (one process); postgresql://USER@HOST:PORT/DB
+  // for a PostgreSQL store that several replicas share (#15). Its password never comes from the
+  // command line: store_password_file, or libpq's PGPASSFILE / ~/.pgpass.
+  std::string store_url;
+  std::filesystem::path store_password_file;
+  unsigned store_pool_size = 0;  // connections per replica (0: workers + 4)
+  // Leases of running jobs in a shared store: renewed every heartbeat, taken over by another
+  // replica once expired (README "Running a cluster").
+  double lease_s = 30;
+  double heartbeat_s = 10;
+  std::string replica_name;  // the owner of this replica's leases (default: host, pid, random)
+  double queue_poll_s = 0.5;  // how often idle workers look for jobs submitted elsewhere
   std::filesystem::path web_root;  // default: the dashboard built next to the binary
   unsigned workers = 0;            // 0: one per core
   std::size_t queue_capacity = 256;
@@ -59,6 +71,9 @@ struct ServerConfig {
 
 // Splits "host:port"; throws std::invalid_argument with the flag name in the message.
 std::pair<std::string, int> split_listen_address(const std::string& flag, const std::string& value);
+
+// Refuses what --store cannot take (another scheme, a password in the URL): invalid_argument.
+void check_store_url(const std::string& url);
 
 // Parses argv. Returns false and sets exit_code when the process should exit (help, bad flags).
 bool parse_config(int argc, char** argv, ServerConfig& config, int& exit_code);

@@ -14,6 +14,7 @@
 #include "server/auth/access_tokens.h"
 #include "server/jobs/job_manager.h"
 #include "server/presets.h"
+#include "server/store/postgres_job_store.h"
 #include "server/store/sqlite_job_store.h"
 #include "server/util/metrics.h"
 
@@ -49,6 +50,38 @@ std::string read_pem(const std::filesystem::path& file, const char* flag) {
   return text.str();
 }
 
+std::string read_password(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  if (!in || !std::getline(in, line)) {
+    throw std::runtime_error("--store-password-file " + file.string() + " cannot be read");
+  }
+  while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+  return line;
+}
+
+// The PostgreSQL store, waiting a bounded time for the database: a replica that starts before
+// its database (a cluster coming up) retries instead of failing at once.
+std::unique_ptr<JobStore> open_postgres(const ServerConfig& config, unsigned workers) {
+  PostgresStoreOptions options;
+  options.url = config.store_url;
+  if (!config.store_password_file.empty()) options.password = read_password(config.store_password_file);
+  options.pool_size = config.store_pool_size ? config.store_pool_size : workers + 4;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  for (auto wait = std::chrono::milliseconds(250);; wait = std::min(wait * 2, std::chrono::milliseconds(5000))) {
+    try {
+      auto store = std::make_unique<PostgresJobStore>(options);
+      spdlog::info("job store {} (schema {}, pool of {})", store->display_url(), store->schema_version(),
+                   options.pool_size);
+      return store;
+    } catch (const StoreUnavailable& e) {
+      if (std::chrono::steady_clock::now() + wait > deadline) throw;
+      spdlog::warn("job store not reachable yet: {}; retrying in {} ms", e.what(), wait.count());
+      std::this_thread::sleep_for(wait);
+    }
+  }
+}
+
 }  // namespace
 
 Server::Server(ServerConfig config) : config_(std::move(config)) {
@@ -70,14 +103,23 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
     tls_cert_pem_ = read_pem(config_.tls_cert_file, "--tls-cert");
     tls_key_pem_ = read_pem(config_.tls_key_file, "--tls-key");
   }
-  store_ = std::make_unique<SqliteJobStore>(config_.data_dir / "orbitlab.db");
+  const unsigned workers = config_.workers ? config_.workers : std::max(1u, std::thread::hardware_concurrency());
+  if (config_.store_url.empty()) {
+    store_ = std::make_unique<SqliteJobStore>(config_.data_dir / "orbitlab.db");
+  } else {
+    store_ = open_postgres(config_, workers);
+  }
 
   JobManagerConfig jm;
   jm.workers = config_.workers;
   jm.queue_capacity = config_.queue_capacity;
+  const auto ms = [](double seconds) { return std::chrono::milliseconds(static_cast<long>(seconds * 1000)); };
+  jm.owner = config_.replica_name;
+  jm.lease = ms(config_.lease_s);
+  jm.heartbeat = ms(config_.heartbeat_s);
+  jm.queue_poll = ms(config_.queue_poll_s);
   // Several tenants (tokens) share the queue and the workers; a lone one has them all.
   const bool tenants = !config_.tokens_file.empty();
-  const unsigned workers = config_.workers ? config_.workers : std::max(1u, std::thread::hardware_concurrency());
   jm.max_queued_per_tenant = config_.max_queued_per_tenant
                                  ? config_.max_queued_per_tenant
                                  : (tenants ? std::max<std::size_t>(1, config_.queue_capacity / 4) : 0);
@@ -103,12 +145,16 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   metrics_->describe("orbitlab_worker_busy_seconds_total", Metrics::Type::kCounter,
                      "Seconds workers spent running jobs (utilisation: its rate / orbitlab_workers).");
   metrics_->on_render([this](Metrics& m) {
-    const auto counts = store_->count_by_state();
-    for (int s = v1::JOB_STATE_QUEUED; s <= v1::JOB_STATE_CANCELLED; ++s) {
-      const auto state = static_cast<v1::JobState>(s);
-      const auto it = counts.find(state);
-      m.set("orbitlab_jobs", {{"state", v1::JobState_Name(state)}},
-            it == counts.end() ? 0.0 : static_cast<double>(it->second));
+    try {
+      const auto counts = store_->count_by_state();
+      for (int s = v1::JOB_STATE_QUEUED; s <= v1::JOB_STATE_CANCELLED; ++s) {
+        const auto state = static_cast<v1::JobState>(s);
+        const auto it = counts.find(state);
+        m.set("orbitlab_jobs", {{"state", v1::JobState_Name(state)}},
+              it == counts.end() ? 0.0 : static_cast<double>(it->second));
+      }
+    } catch (const StoreError&) {
+      // The store is away: /metrics still answers, without the store's gauges.
     }
     m.set("orbitlab_queue_depth", {}, static_cast<double>(manager_->queue_depth()));
     m.set("orbitlab_workers_busy", {}, manager_->busy_workers());

@@ -16,7 +16,7 @@ class Server;
 
 namespace orbitlab::server {
 
-class SqliteJobStore;
+class JobStore;
 class JobManager;
 class GrpcJobService;
 class RestGateway;
@@ -40,7 +40,7 @@ class Server {
   std::unique_ptr<Metrics> metrics_;
   std::unique_ptr<PresetCatalog> presets_;
   std::unique_ptr<Authenticator> auth_;
-  std::unique_ptr<SqliteJobStore> store_;
+  std::unique_ptr<JobStore> store_;
   std::unique_ptr<JobManager> manager_;
   std::unique_ptr<GrpcJobService> grpc_service_;
   std::unique_ptr<grpc::Server> grpc_server_;

@@ -39,9 +39,9 @@ gtest_discover_tests(engine_unit_tests PROPERTIES LABELS unit)
 
 add_executable(server_unit_tests
   unit/server/store/sqlite_job_store_test.cpp
+  unit/server/store/job_store_conformance.cpp
   unit/server/store/schema_migration_test.cpp
   unit/server/jobs/job_channel_test.cpp
-  unit/server/jobs/fair_queue_test.cpp
   unit/server/jobs/job_manager_test.cpp
   unit/server/jobs/task_pool_test.cpp
   unit/server/jobs/job_kinds_test.cpp
@@ -56,6 +56,32 @@ add_executable(server_unit_tests
   unit/server/auth/access_tokens_test.cpp)
 target_link_libraries(server_unit_tests PRIVATE orbitlab_rest GTest::gmock GTest::gtest_main)
 gtest_discover_tests(server_unit_tests PROPERTIES LABELS unit)
+
+# A real PostgreSQL 15 for the tests that need one (CTest fixture `postgres`): started once in
+# the build tree, stopped after the last of them.
+set(ORBITLAB_TEST_POSTGRES_DIR ${CMAKE_BINARY_DIR}/test-postgres)
+add_test(NAME postgres.start COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.py start ${ORBITLAB_TEST_POSTGRES_DIR})
+add_test(NAME postgres.stop COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/support/postgres.py stop ${ORBITLAB_TEST_POSTGRES_DIR})
+set_tests_properties(postgres.start PROPERTIES FIXTURES_SETUP postgres LABELS integration TIMEOUT 120)
+set_tests_properties(postgres.stop PROPERTIES FIXTURES_CLEANUP postgres LABELS integration TIMEOUT 120)
+
+# The PostgreSQL job store: the store conformance suite and its own tests (one database each).
+add_executable(postgres_store_tests
+  unit/server/store/postgres_job_store_test.cpp
+  unit/server/store/job_store_conformance.cpp)
+target_link_libraries(postgres_store_tests PRIVATE orbitlab_store_postgres GTest::gtest)
+add_test(NAME integration.postgres_store COMMAND postgres_store_tests)
+set_tests_properties(integration.postgres_store PROPERTIES
+  ENVIRONMENT "ORBITLAB_TEST_POSTGRES_URL_FILE=${ORBITLAB_TEST_POSTGRES_DIR}/url"
+  FIXTURES_REQUIRED postgres LABELS integration TIMEOUT 300)
+
+# Replicas on one PostgreSQL (its own server, started by the test): sharing, kill -9, SIGSTOP
+# past the lease, the database away. Alone: its kill cycles and outages are timed on two cores.
+add_test(NAME integration.cluster
+  COMMAND ${ORBITLAB_PYTHON} -W ignore::ResourceWarning ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_cluster.py -v)
+set_tests_properties(integration.cluster PROPERTIES
+  ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
+  LABELS integration TIMEOUT 900 RUN_SERIAL TRUE)
 
 # Integration: a real orbitlab-server on 127.0.0.1 with ephemeral ports, driven over REST and
 # through the Python gRPC client. Debian's /usr/bin/python3 carries grpcio and protobuf.

@@ -651,9 +651,14 @@ HttpResponse RestHandler::whoami(const Caller& caller) const {
 
 HttpResponse RestHandler::readiness() const {
   const bool store = manager_.store_writable();
-  const bool ready = manager_.accepting() && !stopping_ && store;
+  // A store of this replica's own (SQLite) that fails writes takes it out of service; a shared
+  // database that is away does not: every replica would leave the Service together, and clients
+  // would meet refused connections instead of 503 UNAVAILABLE with its reason (README "Running
+  // a cluster"). The body says which.
+  const bool shared = !config_.store_url.empty();
+  const bool ready = manager_.accepting() && !stopping_ && (store || shared);
   return json_response(ready ? 200 : 503, dump(json{{"status", ready ? "ready" : "not ready"},
-                                                    {"store", store ? "writable" : "writes failing"},
+                                                    {"store", store ? "writable" : shared ? "unreachable" : "writes failing"},
                                                     {"queue_depth", manager_.queue_depth()},
                                                     {"workers", manager_.worker_count()},
                                                     {"busy_workers", manager_.busy_workers()}}));

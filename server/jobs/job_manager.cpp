@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <cstdio>
 
 #include "server/jobs/job_kinds.h"
@@ -29,8 +31,9 @@ class StreamingSink final : public scenario::SampleSink {
  public:
   static constexpr std::size_t kSamplesPerChunk = 1024;
 
-  StreamingSink(const std::string& id, v1::Result& result, JobChannel& channel, JobStore& store, Metrics& metrics)
-      : id_(id), result_(result), channel_(channel), store_(store), metrics_(metrics) {}
+  StreamingSink(const std::string& id, std::int64_t token, v1::Result& result, JobChannel& channel,
+                JobStore& store, Metrics& metrics)
+      : id_(id), token_(token), result_(result), channel_(channel), store_(store), metrics_(metrics) {}
   void on_abscissa(const scenario::ColumnInfo& abscissa) override {
     result_.mutable_abscissa()->set_name(abscissa.name);
     result_.mutable_abscissa()->set_unit(abscissa.unit);
@@ -60,7 +63,12 @@ class StreamingSink final : public scenario::SampleSink {
   void flush() {
     if (pending_.empty()) return;
     try {
-      store_.append_samples(id_, static_cast<std::int64_t>(flushed_), pending_);
+      store_.append_samples(id_, token_, static_cast<std::int64_t>(flushed_), pending_);
+    } catch (const LeaseLost&) {
+      throw;
+    } catch (const StoreUnavailable&) {
+      metrics_.increment("orbitlab_store_errors_total");
+      throw;  // the database is away: the run is given back, not failed
     } catch (const StoreError& e) {
       metrics_.increment("orbitlab_store_errors_total");
       throw StoreError(std::string("samples could not be stored: ") + e.what());
@@ -72,6 +80,7 @@ class StreamingSink final : public scenario::SampleSink {
 
  private:
   const std::string& id_;
+  std::int64_t token_;
   v1::Result& result_;
   JobChannel& channel_;
   JobStore& store_;
@@ -82,36 +91,69 @@ class StreamingSink final : public scenario::SampleSink {
 
 class JobControl final : public scenario::RunControl {
  public:
-  JobControl(const std::atomic<bool>& cancel, const std::atomic<bool>& abort, v1::Job& job,
-             JobChannel& channel, std::chrono::milliseconds interval, TaskPool& pool)
-      : cancel_(cancel), abort_(abort), job_(job), channel_(channel), interval_(interval), pool_(pool) {}
+  struct Flags {
+    const std::atomic<bool>& cancel;
+    const std::atomic<bool>& abort;
+    std::atomic<bool>& lease_lost;
+  };
+  JobControl(Flags flags, v1::Job& job, std::int64_t token, JobChannel& channel, JobStore& store,
+             const JobManagerConfig& config, TaskPool& pool)
+      : flags_(flags), job_(job), token_(token), channel_(channel), store_(store), config_(config), pool_(pool) {}
   void parallel_for(int count, const std::function<void(int)>& task) override { pool_.run(count, task); }
   bool stop_requested() const override {
-    return cancel_.load(std::memory_order_relaxed) || abort_.load(std::memory_order_relaxed);
+    return flags_.cancel.load(std::memory_order_relaxed) || flags_.abort.load(std::memory_order_relaxed) ||
+           flags_.lease_lost.load(std::memory_order_relaxed);
   }
   void on_progress(double fraction) override {
     const auto now = std::chrono::steady_clock::now();
-    if (now - last_publish_ < interval_) return;
+    if (now - last_publish_ < config_.progress_interval) return;
     last_publish_ = now;
     job_.set_progress(fraction);
     channel_.publish_status(job_);
+    if (now - last_stored_ < config_.progress_store_interval) return;
+    last_stored_ = now;
+    // What other replicas' callers see; a failure here costs only that.
+    try {
+      store_.update_run(job_, token_);
+    } catch (const LeaseLost& e) {
+      spdlog::warn("job={} {}: the run stops", job_.id(), e.what());
+      flags_.lease_lost = true;
+    } catch (const StoreError& e) {
+      spdlog::warn("job={} progress not stored: {}", job_.id(), e.what());
+    }
   }
 
  private:
-  const std::atomic<bool>& cancel_;
-  const std::atomic<bool>& abort_;
+  Flags flags_;
   v1::Job& job_;
+  std::int64_t token_;
   JobChannel& channel_;
-  std::chrono::milliseconds interval_;
+  JobStore& store_;
+  const JobManagerConfig& config_;
   std::chrono::steady_clock::time_point last_publish_{};
+  std::chrono::steady_clock::time_point last_stored_ = std::chrono::steady_clock::now();
   TaskPool& pool_;
 };
+
+std::string default_owner(std::mt19937_64& random) {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "orbitlab");
+  (void)random;
+  return host + std::string("-") + std::to_string(::getpid());
+}
 
 }  // namespace
 
 JobManager::JobManager(JobStore& store, Metrics& metrics, JobManagerConfig config)
     : store_(store), metrics_(metrics), config_(std::move(config)), id_random_(std::random_device{}()) {
   if (config_.workers == 0) config_.workers = std::max(1u, std::thread::hardware_concurrency());
+  // A name per process lifetime, even when the operator names the replica (a pod restarted under
+  // its old name must not renew the leases of the runs its predecessor held).
+  {
+    char suffix[16];
+    std::snprintf(suffix, sizeof suffix, "/%06x", static_cast<unsigned>(id_random_() & 0xffffff));
+    config_.owner = (config_.owner.empty() ? default_owner(id_random_) : config_.owner) + suffix;
+  }
   // Helpers for jobs that split into independent tasks: with the job's own worker, one thread
   // per worker slot.
   tasks_ = std::make_unique<TaskPool>(std::max(1u, config_.workers - 1));
@@ -125,6 +167,10 @@ JobManager::JobManager(JobStore& store, Metrics& metrics, JobManagerConfig confi
                               {0.01, 0.1, 0.5, 1, 5, 10, 30, 60, 300, 1800, 3600, 14400});
   metrics_.describe("orbitlab_store_errors_total", Metrics::Type::kCounter,
                     "Job store operations that failed.");
+  metrics_.describe("orbitlab_leases_lost_total", Metrics::Type::kCounter,
+                    "Runs abandoned because their lease expired or passed to another run.");
+  metrics_.describe("orbitlab_jobs_reaped_total", Metrics::Type::kCounter,
+                    "Jobs of expired leases put back in the queue or failed, by this replica.");
 }
 
 JobManager::~JobManager() { shutdown(std::chrono::milliseconds(0)); }
@@ -136,32 +182,33 @@ std::string JobManager::new_job_id() {
   return buffer;
 }
 
-void JobManager::start() {
-  std::vector<v1::Job> interrupted = store_.jobs_in_state(v1::JOB_STATE_RUNNING);
-  for (v1::Job& job : interrupted) {
-    if (job.attempt() >= config_.max_attempts) {
-      job.set_state(v1::JOB_STATE_FAILED);
-      job.set_error("interrupted by a server stop in " + std::to_string(job.attempt()) +
-                    " attempts; not retried again");
-      job.set_finished_unix_ms(now_unix_ms());
-      spdlog::warn("job={} recovery: failed after {} interrupted attempts", job.id(),
-                   job.attempt());
+void JobManager::reap() {
+  for (const ReapedJob& job : store_.reap_expired(config_.max_attempts)) {
+    metrics_.increment("orbitlab_jobs_reaped_total");
+    if (job.state == v1::JOB_STATE_QUEUED) {
+      spdlog::info("job={} attempt {} was interrupted (its lease expired), queued again", job.id, job.attempt);
     } else {
-      job.set_state(v1::JOB_STATE_QUEUED);
-      job.set_progress(0);
-      spdlog::info("job={} recovery: attempt {} was interrupted, queued again", job.id(),
-                   job.attempt());
+      spdlog::warn("job={} lease expired after attempt {}: {}", job.id, job.attempt,
+                   v1::JobState_Name(job.state));
     }
-    store_.update_job(job);
   }
-  std::lock_guard lock(mutex_);
-  for (v1::Job& job : store_.jobs_in_state(v1::JOB_STATE_QUEUED)) {
-    channels_[job.id()] = std::make_shared<JobChannel>(job);
-    queue_.push_back(job.id(), job.tenant());
+}
+
+void JobManager::start() {
+  // Takes over the work of claimers that are gone: in a SQLite store every earlier lease is
+  // (one process per file), in a shared store only the expired ones.
+  reap();
+  last_queue_depth_ = static_cast<std::size_t>(store_.count_queued(std::nullopt));
+  if (last_queue_depth_ > 0) spdlog::info("recovery: {} queued jobs", last_queue_depth_.load());
+  {
+    std::lock_guard lock(mutex_);
+    work_hint_ = true;
   }
-  if (!queue_.empty()) spdlog::info("recovery: {} queued jobs", queue_.size());
   for (unsigned k = 0; k < config_.workers; ++k) workers_.emplace_back([this] { worker_loop(); });
+  keeper_ = std::thread([this] { keeper_loop(); });
   accepting_ = true;
+  spdlog::info("job manager {}: {} workers, lease {} ms, heartbeat {} ms", config_.owner, config_.workers,
+               config_.lease.count(), config_.heartbeat.count());
 }
 
 void JobManager::shutdown(std::chrono::milliseconds drain) {
@@ -181,6 +228,8 @@ void JobManager::shutdown(std::chrono::milliseconds drain) {
     if (worker.joinable()) worker.join();
   }
   workers_.clear();
+  keeper_wake_.notify_all();
+  if (keeper_.joinable()) keeper_.join();
 }
 
 v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
@@ -198,29 +247,39 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
   job.set_tenant(caller.tenant);
   job.set_created_unix_ms(now_unix_ms());
 
-  std::lock_guard lock(mutex_);
-  if (queue_.size() >= config_.queue_capacity) {
-    metrics_.increment("orbitlab_jobs_rejected_total", {{"reason", "queue_full"}});
-    throw JobError(JobError::Code::kQueueFull,
-                   "queue is full (" + std::to_string(config_.queue_capacity) +
-                       " jobs waiting); retry later");
-  }
-  if (config_.max_queued_per_tenant > 0 && queue_.size_of(caller.tenant) >= config_.max_queued_per_tenant) {
-    metrics_.increment("orbitlab_jobs_rejected_total", {{"reason", "tenant_queue_full"}});
-    throw JobError(JobError::Code::kQueueFull,
-                   "this tenant has " + std::to_string(config_.max_queued_per_tenant) +
-                       " jobs waiting, the most one tenant may (--max-queued-per-tenant); retry later");
-  }
-  job.set_id(new_job_id());
   try {
+    // Counted in the store, over every replica's submissions. Two replicas counting at once may
+    // both admit one more: the caps are a guard against floods, not exact quotas.
+    const auto queued = static_cast<std::size_t>(store_.count_queued(std::nullopt));
+    last_queue_depth_ = queued;
+    if (queued >= config_.queue_capacity) {
+      metrics_.increment("orbitlab_jobs_rejected_total", {{"reason", "queue_full"}});
+      throw JobError(JobError::Code::kQueueFull,
+                     "queue is full (" + std::to_string(config_.queue_capacity) +
+                         " jobs waiting); retry later");
+    }
+    if (config_.max_queued_per_tenant > 0 &&
+        static_cast<std::size_t>(store_.count_queued(caller.tenant)) >= config_.max_queued_per_tenant) {
+      metrics_.increment("orbitlab_jobs_rejected_total", {{"reason", "tenant_queue_full"}});
+      throw JobError(JobError::Code::kQueueFull,
+                     "this tenant has " + std::to_string(config_.max_queued_per_tenant) +
+                         " jobs waiting, the most one tenant may (--max-queued-per-tenant); retry later");
+    }
+    {
+      std::lock_guard lock(mutex_);
+      job.set_id(new_job_id());
+    }
     store_.insert_job(job);
     store_failing_ = false;
   } catch (const StoreError& e) {
     store_failed("submit", job.id(), e);
     throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
   }
-  channels_[job.id()] = std::make_shared<JobChannel>(job);
-  queue_.push_back(job.id(), job.tenant());
+  ++last_queue_depth_;
+  {
+    std::lock_guard lock(mutex_);
+    work_hint_ = true;
+  }
   queue_changed_.notify_one();
   metrics_.increment("orbitlab_jobs_submitted_total", {{"kind", job.kind()}});
   spdlog::info("job={} tenant={} submitted kind={} name=\"{}\" duration_s={}", job.id(),
@@ -229,7 +288,7 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
 }
 
 void JobManager::present_locked(v1::Job& job) const {
-  if (auto it = unsaved_.find(job.id()); it != unsaved_.end()) job = it->second;
+  if (auto it = unsaved_.find(job.id()); it != unsaved_.end()) job = it->second.job;
   // Jobs stored before the field existed learn their formats from their spec.
   if (job.result_formats().empty()) {
     for (auto& format : result_formats(job.spec())) job.add_result_formats(std::move(format));
@@ -241,7 +300,11 @@ std::optional<v1::Job> JobManager::find(const std::string& id, const Caller& cal
   if (auto live = channel(id)) {
     job = live->latest_status();
   } else {
-    job = store_.get_job(id);
+    try {
+      job = store_.get_job(id);
+    } catch (const StoreError& e) {
+      throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
+    }
   }
   if (!job) return std::nullopt;
   {
@@ -266,6 +329,8 @@ JobPage JobManager::list(v1::JobState state, int page_size, const std::string& p
                             caller.admin ? std::nullopt : std::optional<std::string>(caller.tenant));
   } catch (const std::invalid_argument& e) {
     throw JobError(JobError::Code::kInvalidArgument, e.what());
+  } catch (const StoreError& e) {
+    throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
   }
   // Running jobs carry live progress in their channel; unsaved final states win over the disk.
   for (v1::Job& job : page.jobs) {
@@ -278,50 +343,75 @@ JobPage JobManager::list(v1::JobState state, int page_size, const std::string& p
 
 v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
   if (!find(id, caller)) throw JobError(JobError::Code::kNotFound, "no job " + id);
-  std::unique_lock lock(mutex_);
-  if (auto it = running_.find(id); it != running_.end()) {
-    it->second->cancel_requested = true;
-    spdlog::info("job={} cancel requested while running", id);
-    return channels_.at(id)->latest_status();
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = running_.find(id); it != running_.end()) {
+      it->second->cancel_requested = true;
+      spdlog::info("job={} cancel requested while running", id);
+      return channels_.at(id)->latest_status();
+    }
   }
-  std::optional<v1::Job> job = store_.get_job(id);
-  if (!job) throw JobError(JobError::Code::kNotFound, "no job " + id);
-  present_locked(*job);
-  if (is_terminal(job->state())) {
-    throw JobError(JobError::Code::kFailedPrecondition,
-                   "job " + id + " already finished as " + v1::JobState_Name(job->state()));
+  std::optional<CancelRequest> request;
+  try {
+    request = store_.request_cancel(id, "cancelled by request before it started");
+  } catch (const StoreError& e) {
+    throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
   }
-  job->set_state(v1::JOB_STATE_CANCELLED);
-  job->set_error("cancelled by request before it started");
-  job->set_finished_unix_ms(now_unix_ms());
-  store_.update_job(*job);
-  queue_.erase(id);
-  if (auto it = channels_.find(id); it != channels_.end()) {
-    it->second->close(*job);
-    channels_.erase(it);
+  if (!request) throw JobError(JobError::Code::kNotFound, "no job " + id);
+  v1::Job& job = request->job;
+  {
+    std::lock_guard lock(mutex_);
+    present_locked(job);
   }
-  spdlog::info("job={} cancelled while queued", id);
-  return *job;
+  switch (request->outcome) {
+    case CancelRequest::Outcome::kFlagged:
+      // Running on another replica (or just claimed here): its runner sees the request at its
+      // next cancel poll.
+      spdlog::info("job={} cancel requested; it runs elsewhere", id);
+      return job;
+    case CancelRequest::Outcome::kCancelled:
+      if (last_queue_depth_ > 0) --last_queue_depth_;
+      spdlog::info("job={} cancelled while queued", id);
+      return job;
+    case CancelRequest::Outcome::kAlreadyFinished:
+      break;
+  }
+  throw JobError(JobError::Code::kFailedPrecondition,
+                 "job " + id + " already finished as " + v1::JobState_Name(job.state()));
 }
+
+namespace {
+// A read from the store, its failures reported as the API's UNAVAILABLE.
+template <typename Read>
+auto read_or_unavailable(Read&& read) {
+  try {
+    return read();
+  } catch (const StoreError& e) {
+    throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
+  }
+}
+}  // namespace
 
 v1::Result JobManager::result(const std::string& id, const Caller& caller) {
   get(id, caller);  // kNotFound for another tenant's job
-  if (auto result = store_.get_result(id)) return *result;
+  if (auto result = read_or_unavailable([&] { return store_.get_result(id); })) return *result;
   throw_no_result(id, caller);
 }
 
 v1::Result JobManager::result_header(const std::string& id) {
-  if (auto result = store_.get_result_header(id)) return *result;
+  if (auto result = read_or_unavailable([&] { return store_.get_result_header(id); })) return *result;
   throw_no_result(id, Caller::operator_of(""));
 }
 
 std::vector<v1::Sample> JobManager::stored_samples(const std::string& id, std::size_t from,
                                                    std::size_t max_count) {
-  return store_.read_samples(id, static_cast<std::int64_t>(from), static_cast<std::int64_t>(max_count));
+  return read_or_unavailable([&] {
+    return store_.read_samples(id, static_cast<std::int64_t>(from), static_cast<std::int64_t>(max_count));
+  });
 }
 
 std::size_t JobManager::stored_sample_count(const std::string& id) {
-  return static_cast<std::size_t>(store_.count_samples(id));
+  return read_or_unavailable([&] { return static_cast<std::size_t>(store_.count_samples(id)); });
 }
 
 void JobManager::throw_no_result(const std::string& id, const Caller& caller) {
@@ -337,6 +427,18 @@ std::shared_ptr<const JobChannel> JobManager::channel(const std::string& id) con
   return it == channels_.end() ? nullptr : it->second;
 }
 
+std::shared_ptr<const JobChannel> JobManager::wait_channel(const std::string& id,
+                                                          std::chrono::milliseconds timeout) const {
+  std::unique_lock lock(mutex_);
+  std::shared_ptr<const JobChannel> found;
+  channel_added_.wait_for(lock, timeout, [&] {
+    auto it = channels_.find(id);
+    if (it != channels_.end()) found = it->second;
+    return found != nullptr || stopping_.load();
+  });
+  return found;
+}
+
 double JobManager::busy_seconds() const {
   std::lock_guard lock(mutex_);
   double total = finished_busy_seconds_;
@@ -346,49 +448,110 @@ double JobManager::busy_seconds() const {
 }
 
 std::size_t JobManager::queue_depth() const {
-  std::lock_guard lock(mutex_);
-  return queue_.size();
-}
-
-bool JobManager::may_start_locked(const std::string& tenant) const {
-  if (config_.max_running_per_tenant == 0) return true;
-  const auto it = running_by_tenant_.find(tenant);
-  return it == running_by_tenant_.end() || it->second < config_.max_running_per_tenant;
+  try {
+    last_queue_depth_ = static_cast<std::size_t>(store_.count_queued(std::nullopt));
+  } catch (const StoreError&) {
+    // The last count: metrics and /readyz keep answering while the store is away.
+  }
+  return last_queue_depth_;
 }
 
 void JobManager::worker_loop() {
   for (;;) {
-    std::string id;
-    std::string tenant;
     {
+      // Woken by a submission here or a run ending; otherwise looks in the store every
+      // queue_poll for work submitted to other replicas.
       std::unique_lock lock(mutex_);
-      const auto may_start = [this](const std::string& t) { return may_start_locked(t); };
-      queue_changed_.wait(lock, [&] { return stopping_ || queue_.any_may_start(may_start); });
+      queue_changed_.wait_for(lock, config_.queue_poll, [this] { return stopping_ || work_hint_; });
       if (stopping_) return;
-      FairQueue::Entry next = *queue_.pop(may_start);
-      id = std::move(next.id);
-      tenant = std::move(next.tenant);
-      ++running_by_tenant_[tenant];
+      work_hint_ = false;
     }
-    ++busy_;
     store_unsaved();
+    std::optional<ClaimedJob> claimed;
     try {
-      run_job(id);
+      ClaimRules rules;
+      rules.owner = config_.owner;
+      rules.lease = config_.lease;
+      rules.max_running_per_tenant = config_.max_running_per_tenant;
+      claimed = store_.claim_job(rules);
+      store_failing_ = false;
+    } catch (const StoreError& e) {
+      // Nothing changed in the store: the job stays QUEUED. Wait before trying again, not spin.
+      store_failed("claim", "-", e);
+      std::unique_lock lock(mutex_);
+      queue_changed_.wait_for(lock, config_.store_retry_interval, [this] { return stopping_.load(); });
+      continue;
+    }
+    if (!claimed) continue;
+    {
+      // One claim may reveal more work: let another idle worker look at once.
+      std::lock_guard lock(mutex_);
+      work_hint_ = true;
+    }
+    queue_changed_.notify_one();
+    ++busy_;
+    const std::string id = claimed->job.id();
+    try {
+      run_job(std::move(*claimed));
     } catch (const std::exception& e) {
       // The worker survives anything a job does; the job itself was marked in run_job.
       spdlog::error("job={} worker caught: {}", id, e.what());
     }
     --busy_;
     {
-      // The tenant may start another job now: another worker may be waiting for that.
       std::lock_guard lock(mutex_);
-      if (--running_by_tenant_[tenant] == 0) running_by_tenant_.erase(tenant);
+      work_hint_ = true;  // the tenant may start another job now
     }
     queue_changed_.notify_all();
-    if (!store_writable()) {
-      // The store refuses writes (run_job put its job back): wait before trying again, not spin.
+  }
+}
+
+void JobManager::keeper_loop() {
+  auto next_heartbeat = std::chrono::steady_clock::now() + config_.heartbeat;
+  for (;;) {
+    {
       std::unique_lock lock(mutex_);
-      queue_changed_.wait_for(lock, config_.store_retry_interval, [this] { return stopping_.load(); });
+      keeper_wake_.wait_for(lock, std::min(config_.cancel_poll, config_.heartbeat),
+                            [this] { return workers_.empty() && stopping_.load(); });
+      if (stopping_ && workers_.empty()) return;
+    }
+    const bool heartbeat = std::chrono::steady_clock::now() >= next_heartbeat;
+    bool any_running;
+    {
+      std::lock_guard lock(mutex_);
+      any_running = !running_.empty() || !unsaved_.empty();
+    }
+    if (!heartbeat && !any_running) continue;
+    try {
+      if (heartbeat || any_running) {
+        // A renewal on every cancel poll while runs are held would write every second; the
+        // renewal is due at the heartbeat, the poll for cancels reads the same statement.
+        const LeaseStatus status = store_.renew_leases(config_.owner, heartbeat ? config_.lease : std::chrono::milliseconds(0));
+        std::lock_guard lock(mutex_);
+        for (auto& [id, running] : running_) {
+          const bool held = std::find(status.held.begin(), status.held.end(), id) != status.held.end();
+          if (!held && running->token != 0 && !running->lease_lost.exchange(true)) {
+            metrics_.increment("orbitlab_leases_lost_total");
+            spdlog::warn("job={} lease lost (expired or taken over): the run stops and writes nothing more", id);
+          }
+        }
+        for (const auto& id : status.cancel_requested) {
+          if (auto it = running_.find(id); it != running_.end() && !it->second->cancel_requested.exchange(true)) {
+            spdlog::info("job={} cancel requested through the store", id);
+          }
+        }
+      }
+      if (heartbeat) {
+        next_heartbeat = std::chrono::steady_clock::now() + config_.heartbeat;
+        reap();
+        std::lock_guard lock(mutex_);
+        work_hint_ = true;
+        queue_changed_.notify_one();
+      }
+      store_failing_ = false;
+    } catch (const StoreError& e) {
+      store_failed("heartbeat", "-", e);
+      if (heartbeat) next_heartbeat = std::chrono::steady_clock::now() + config_.store_retry_interval;
     }
   }
 }
@@ -400,20 +563,23 @@ void JobManager::store_failed(const char* what, const std::string& id, const std
 }
 
 void JobManager::store_unsaved() {
-  std::map<std::string, v1::Job> pending;
+  std::map<std::string, Unsaved> pending;
   {
     std::lock_guard lock(mutex_);
     if (unsaved_.empty()) return;
     pending = unsaved_;
   }
   store_.release_space();
-  for (const auto& [id, job] : pending) {
+  for (const auto& [id, unsaved] : pending) {
     try {
-      store_.discard_samples(id);
-      store_.update_job(job);
+      store_.finish_run(unsaved.job, unsaved.token, nullptr);
       std::lock_guard lock(mutex_);
       unsaved_.erase(id);
-      spdlog::info("job={} final state {} stored at last", id, v1::JobState_Name(job.state()));
+      spdlog::info("job={} final state {} stored at last", id, v1::JobState_Name(unsaved.job.state()));
+    } catch (const LeaseLost&) {
+      // Expired meanwhile: the reaper re-runs the job, as after a crash.
+      std::lock_guard lock(mutex_);
+      unsaved_.erase(id);
     } catch (const StoreError&) {
       metrics_.increment("orbitlab_store_errors_total");
     }
@@ -433,55 +599,64 @@ void JobManager::finish_channel(const std::string& id, const v1::Job& final_stat
   running_changed_.notify_all();
 }
 
-void JobManager::run_job(const std::string& id) {
-  std::shared_ptr<JobChannel> channel;
-  std::shared_ptr<Running> running;
-  v1::Job job;
+void JobManager::run_job(ClaimedJob claimed) {
+  v1::Job job = std::move(claimed.job);
+  const std::string id = job.id();
+  const std::int64_t token = claimed.token;
+  auto channel = std::make_shared<JobChannel>(job);
+  auto running = std::make_shared<Running>();
+  running->token = token;
   {
     std::lock_guard lock(mutex_);
-    std::optional<v1::Job> stored = store_.get_job(id);
-    if (!stored || stored->state() != v1::JOB_STATE_QUEUED) return;  // cancelled meanwhile
-    job = *stored;
-    job.set_state(v1::JOB_STATE_RUNNING);
-    job.set_attempt(job.attempt() + 1);
-    job.set_started_unix_ms(now_unix_ms());
-    job.set_progress(0);
-    try {
-      store_.update_job(job);
-      store_failing_ = false;
-    } catch (const StoreError& e) {
-      // Still QUEUED on disk: back to the queue's front, to start once the store takes writes.
-      store_failed("start", id, e);
-      queue_.push_front(id, stored->tenant());
-      return;
-    }
-    channel = channels_.at(id);
-    running = std::make_shared<Running>();
+    channels_[id] = channel;
     running_[id] = running;
   }
-  channel->publish_status(job);
+  channel_added_.notify_all();
   const std::string tenant = job.tenant().empty() ? "-" : job.tenant();
-  spdlog::info("job={} tenant={} running attempt={}", id, tenant, job.attempt());
+  spdlog::info("job={} tenant={} running attempt={} token={}", id, tenant, job.attempt(), token);
 
   const auto t0 = std::chrono::steady_clock::now();
   v1::Result result;
   result.set_job_id(id);
-  StreamingSink sink(id, result, *channel, store_, metrics_);
-  JobControl control(running->cancel_requested, aborting_, job, *channel,
-                     config_.progress_interval, *tasks_);
+  StreamingSink sink(id, token, result, *channel, store_, metrics_);
+  JobControl control({running->cancel_requested, aborting_, running->lease_lost}, job, token, *channel, store_,
+                     config_, *tasks_);
   std::optional<scenario::RunOutcome> outcome;
   std::string failure;
+  bool store_away = false;
   try {
-    store_.discard_samples(id);  // an interrupted earlier attempt's
     outcome = config_.run ? config_.run(job.spec(), sink, control) : run_spec(job.spec(), sink, control);
     if (outcome->status == scenario::RunStatus::kCompleted) sink.flush();
+  } catch (const LeaseLost&) {
+    running->lease_lost = true;
+  } catch (const StoreUnavailable& e) {
+    store_away = true;
+    store_failed("run", id, e);
   } catch (const std::exception& e) {
     outcome.reset();
     failure = e.what();
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  if (!outcome) {
+  if (running->lease_lost) {
+    // Another run holds the job now (or will, once it is reaped): nothing of this one is
+    // written. Watchers here see the store's view of the job.
+    metrics_.increment("orbitlab_jobs_finished_total", {{"kind", job.kind()}, {"state", "LEASE_LOST"}});
+    std::optional<v1::Job> now;
+    try {
+      now = store_.get_job(id);
+    } catch (const StoreError&) {
+    }
+    finish_channel(id, now ? *now : job);
+    spdlog::warn("job={} tenant={} abandoned after {:.3f} s: lease lost", id, tenant, seconds);
+    return;
+  }
+  if (store_away) {
+    // Not the job's fault: back to the queue (or, if the database stays away past the lease,
+    // re-queued by whichever replica reaps it).
+    job.set_state(v1::JOB_STATE_QUEUED);
+    job.set_progress(0);
+  } else if (!outcome) {
     job.set_state(v1::JOB_STATE_FAILED);
     job.set_error("run failed: " + failure);
   } else if (outcome->status == scenario::RunStatus::kCompleted) {
@@ -502,35 +677,49 @@ void JobManager::run_job(const std::string& id) {
     job.set_state(v1::JOB_STATE_CANCELLED);
     job.set_error("cancelled by request while running");
   } else {
-    // Server shutdown: back to the queue, to run again at the next start.
+    // Server shutdown: back to the queue, to run again at the next start or on another replica.
     job.set_state(v1::JOB_STATE_QUEUED);
     job.set_progress(0);
   }
   if (job.state() != v1::JOB_STATE_QUEUED) job.set_finished_unix_ms(now_unix_ms());
 
+  bool lost = false;
   try {
-    if (job.state() == v1::JOB_STATE_SUCCEEDED) {
-      store_.complete_job(job, result);
-    } else {
-      // A queued job runs again from the start; failed or cancelled runs have no result.
-      store_.discard_samples(id);
-      store_.update_job(job);
-    }
+    store_.finish_run(job, token, job.state() == v1::JOB_STATE_SUCCEEDED ? &result : nullptr);
+  } catch (const LeaseLost& e) {
+    lost = true;
+    metrics_.increment("orbitlab_leases_lost_total");
+    spdlog::warn("job={} final state not written: {}", id, e.what());
+  } catch (const StoreUnavailable& e) {
+    // Kept until the store answers again (store_unsaved); if the lease expires meanwhile the job
+    // is re-run elsewhere, as after a crash.
+    store_failed("finish", id, e);
+    std::lock_guard lock(mutex_);
+    unsaved_[id] = {job, token};
   } catch (const StoreError& e) {
     store_failed("finish", id, e);
     job.set_state(v1::JOB_STATE_FAILED);
     job.set_error(std::string("result could not be stored: ") + e.what());
     store_.release_space();
     try {
-      store_.discard_samples(id);
-      store_.update_job(job);
-      store_failing_ = false;  // the FAILED state fits once the samples are gone
+      store_.finish_run(job, token, nullptr);  // the FAILED state fits once the samples are gone
+      store_failing_ = false;
+    } catch (const LeaseLost&) {
+      lost = true;
     } catch (const StoreError& again) {
       store_failed("finish (FAILED)", id, again);
       spdlog::error("job={} store failed again: {}; FAILED is kept in memory", id, again.what());
       std::lock_guard lock(mutex_);
-      unsaved_[id] = job;
+      unsaved_[id] = {job, token};
     }
+  }
+  if (lost) {
+    std::optional<v1::Job> now;
+    try {
+      now = store_.get_job(id);
+    } catch (const StoreError&) {
+    }
+    if (now) job = *now;
   }
   finish_channel(id, job);
   metrics_.observe("orbitlab_job_run_seconds", {{"kind", job.kind()}}, seconds);

@@ -1,20 +1,23 @@
 #pragma once
-// JobManager: accepts jobs, queues them (bounded), runs them on a worker pool, and keeps their
-// live channels. It owns the worker threads; the engine runs synchronously on them.
+// JobManager: accepts jobs into the store's queue, runs the jobs its workers claim from it, and
+// keeps the live channels of the runs it holds. It owns the worker threads and a lease keeper;
+// the engine runs synchronously on the workers. Several managers (replicas) may share one store:
+// the store's claim, leases and fencing tokens (job_store.h) decide who runs what.
 // Promises:
 //  - submit() returns only after the job is durable in the store (or throws and stores nothing);
 //  - a full queue is refused (kQueueFull), never silently dropped;
-//  - cancel() stops a running job within one integration step (well under a second);
-//  - on start(), jobs left RUNNING by a crash are re-queued (attempt counter) or, after
-//    max_attempts, FAILED with the reason; QUEUED jobs are re-queued in submission order;
+//  - cancel() stops a job running here within one integration step (well under a second), one
+//    running on another replica within that replica's cancel poll (about a second);
+//  - jobs whose lease expired (their runner crashed, paused or lost the store) are re-queued
+//    (attempt counter) or, after max_attempts, FAILED with the reason — at start() and on every
+//    heartbeat; a run whose lease is lost stops and writes nothing more;
 //  - shutdown() stops taking jobs, lets running ones finish within the drain time, and puts
-//    the rest back to QUEUED so that the next start runs them again.
+//    the rest back to QUEUED so that the next start (or another replica) runs them again.
 // Never: block a worker on a subscriber (channels are cursor-based), lose an accepted job.
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
-#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -26,7 +29,6 @@
 
 #include "engine/scenario/run.h"
 #include "server/jobs/caller.h"
-#include "server/jobs/fair_queue.h"
 #include "server/jobs/job_channel.h"
 #include "server/jobs/task_pool.h"
 #include "server/store/job_store.h"
@@ -54,12 +56,23 @@ using ScenarioRunner = std::function<scenario::RunOutcome(const v1::JobSpec&, sc
 struct JobManagerConfig {
   ScenarioRunner run;    // empty: run_spec
   unsigned workers = 0;  // 0: one per core
+  // Queued jobs in the whole store (every replica's submissions count).
   std::size_t queue_capacity = 256;
-  // Sharing between tenants (#14 item 5): the queue is taken round robin between tenants; one
+  // Sharing between tenants (#14 item 5): claims take tenants in turn (job_store.h); one
   // tenant may hold at most this many queued jobs (0: the whole queue) and run at most this many
-  // at once (0: every worker). The server derives defaults (config.h).
+  // at once over the store (0: no limit). The server derives defaults (config.h).
   std::size_t max_queued_per_tenant = 0;
   unsigned max_running_per_tenant = 0;
+  // This manager's name in the leases it holds: unique among the store's live claimers.
+  std::string owner;  // empty: host name, pid and a random suffix
+  std::chrono::milliseconds lease{30000};
+  std::chrono::milliseconds heartbeat{10000};
+  // How often an idle worker looks in the store for work submitted elsewhere, and how often a
+  // cancel sent to another replica is looked for.
+  std::chrono::milliseconds queue_poll{500};
+  std::chrono::milliseconds cancel_poll{1000};
+  // How often a run's progress is written to the store (what other replicas report).
+  std::chrono::milliseconds progress_store_interval{2000};
   scenario::JobLimits limits;
   std::uint32_t max_attempts = 3;
   std::chrono::milliseconds progress_interval{250};
@@ -93,8 +106,12 @@ class JobManager {
   std::size_t stored_sample_count(const std::string& id);
   // The live channel of a queued or running job; nullptr once the job is finished.
   std::shared_ptr<const JobChannel> channel(const std::string& id) const;
+  // The same, waiting up to `timeout` for a run of the job to start here.
+  std::shared_ptr<const JobChannel> wait_channel(const std::string& id, std::chrono::milliseconds timeout) const;
 
+  // Queued jobs in the store (the last known count while the store is away).
   std::size_t queue_depth() const;
+  const std::string& owner() const { return config_.owner; }
   unsigned busy_workers() const { return busy_.load(); }
   // Seconds of job runs so far, the running ones included: the workers' utilisation over time.
   double busy_seconds() const;
@@ -107,12 +124,16 @@ class JobManager {
 
  private:
   struct Running {
+    std::int64_t token = 0;
     std::atomic<bool> cancel_requested{false};
+    std::atomic<bool> lease_lost{false};  // the store gave the job to another run: write nothing
     std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   };
   double finished_busy_seconds_ = 0;  // under mutex_
   void worker_loop();
-  void run_job(const std::string& id);
+  void keeper_loop();
+  void run_job(ClaimedJob claimed);
+  void reap();
   std::string new_job_id();
   void finish_channel(const std::string& id, const v1::Job& final_status);
   [[noreturn]] void throw_no_result(const std::string& id, const Caller& caller);
@@ -126,20 +147,27 @@ class JobManager {
   mutable std::mutex mutex_;
   std::condition_variable queue_changed_;
   std::condition_variable running_changed_;
-  FairQueue queue_;
-  std::map<std::string, unsigned> running_by_tenant_;  // jobs taken by workers, per tenant
-  bool may_start_locked(const std::string& tenant) const;
+  std::condition_variable keeper_wake_;
+  mutable std::condition_variable channel_added_;
+  bool work_hint_ = false;  // under mutex_: a job was submitted or given back here
+  mutable std::atomic<std::size_t> last_queue_depth_{0};
+  // The runs this manager holds.
   std::map<std::string, std::shared_ptr<JobChannel>> channels_;
   std::map<std::string, std::shared_ptr<Running>> running_;
   // Final states the store refused (a full disk): what get/list report until a retry stores
   // them (before each next run); on disk the job stays RUNNING and a restart re-runs it.
-  std::map<std::string, v1::Job> unsaved_;
+  struct Unsaved {
+    v1::Job job;
+    std::int64_t token;
+  };
+  std::map<std::string, Unsaved> unsaved_;
   void store_unsaved();
   std::atomic<bool> store_failing_{false};
   void store_failed(const char* what, const std::string& id, const std::exception& e);
   // The job as callers see it: an unsaved final state over the stored one, its result formats.
   void present_locked(v1::Job& job) const;
   std::vector<std::thread> workers_;
+  std::thread keeper_;
   std::unique_ptr<TaskPool> tasks_;
   std::mt19937_64 id_random_;
   std::atomic<bool> accepting_{false};

@@ -1,5 +1,6 @@
 #include "server/jobs/job_watch.h"
 
+
 namespace orbitlab::server {
 
 namespace {
@@ -13,17 +14,47 @@ bool is_terminal(v1::JobState s) {
 
 JobWatch::JobWatch(JobManager& manager, const std::string& id, const Caller& caller)
     : manager_(manager), id_(id) {
-  v1::Job job = manager.get(id, caller);  // throws kNotFound, for another tenant's job too
-  channel_ = manager.channel(id);
-  if (channel_) return;
-  if (!is_terminal(job.state())) {
-    // The job finished or started between the two looks; its channel is authoritative if any.
-    channel_ = manager.channel(id);
-    if (channel_) return;
-    job = manager.get(id, caller);
+  attach(manager.get(id, caller));  // throws kNotFound, for another tenant's job too
+}
+
+void JobWatch::attach(const v1::Job& job) {
+  channel_ = manager_.channel(id_);
+  if (channel_) {
+    elsewhere_.reset();
+    return;
   }
-  if (job.state() == v1::JOB_STATE_SUCCEEDED) stored_header_ = manager.result_header(id);
-  stored_job_ = std::move(job);
+  if (!is_terminal(job.state())) {
+    elsewhere_ = job;
+    return;
+  }
+  if (job.state() == v1::JOB_STATE_SUCCEEDED) stored_header_ = manager_.result_header(id_);
+  stored_job_ = job;
+  elsewhere_.reset();
+}
+
+std::optional<v1::JobEvent> JobWatch::next_elsewhere(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (bool first = true;; first = false) {
+    const v1::Job before = *elsewhere_;
+    const v1::Job now = manager_.get(id_, Caller::operator_of(""));
+    attach(now);
+    if (!elsewhere_) return std::nullopt;  // here now, or ended: the caller goes on with that
+    if (first && sequence_ == 0) {
+      // The first event of a watch is the job's status.
+      v1::JobEvent event;
+      *event.mutable_status() = now;
+      return event;
+    }
+    if (now.state() != before.state() || now.progress() != before.progress() || now.attempt() != before.attempt()) {
+      v1::JobEvent event;
+      *event.mutable_status() = now;
+      return event;
+    }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left <= std::chrono::milliseconds(0)) return std::nullopt;
+    // A run starting here wakes the wait at once; a change elsewhere is seen at the next look.
+    manager_.wait_channel(id_, std::min(left, kStorePoll));
+  }
 }
 
 namespace {
@@ -77,6 +108,14 @@ std::optional<v1::JobEvent> JobWatch::next_stored() {
 std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
   if (finished_) return std::nullopt;
   std::optional<v1::JobEvent> event;
+  if (elsewhere_) {
+    event = next_elsewhere(timeout);
+    if (event || elsewhere_) {
+      if (event) event->set_sequence(++sequence_);
+      return event;
+    }
+    // Attached to the live channel or the replay: go on with it now.
+  }
   if (channel_) {
     for (;;) {
       if (max_lag_ > 0) {

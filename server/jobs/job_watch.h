@@ -1,8 +1,10 @@
 #pragma once
-// JobWatch: the event stream of one job as WatchJob and the SSE route deliver it. For a queued
-// or running job it follows the live channel from its start (history first, read from the store
+// JobWatch: the event stream of one job as WatchJob and the SSE route deliver it. For a job
+// running here it follows the live channel from its start (history first, read from the store
 // where the channel has already let it go, then live); for a finished job it replays the stored
-// result in batches and the final status. Either way it holds one batch at a time. Sequence
+// result in batches and the final status. A job that is queued, or runs on another replica,
+// is followed through the store: a status event whenever its state or progress changes, until
+// it runs here (then live) or ends (then the replay). It holds one batch at a time. Sequence
 // numbers count up from 1 within one watch.
 
 #include <chrono>
@@ -27,6 +29,11 @@ class JobWatch {
 
  private:
   std::optional<v1::JobEvent> next_stored();
+  // Waits (up to `timeout`) for a job that is neither here nor finished to change.
+  std::optional<v1::JobEvent> next_elsewhere(std::chrono::milliseconds timeout);
+  // Starts following `job`: its live channel if it runs here, the replay if it ended.
+  void attach(const v1::Job& job);
+  static constexpr std::chrono::milliseconds kStorePoll{250};
   // The next batch of stored samples from cursor_.samples_sent, with the columns if not yet sent.
   std::optional<v1::JobEvent> stored_batch(const std::vector<v1::Column>& columns,
                                            const std::optional<v1::Column>& abscissa, std::size_t until);
@@ -37,6 +44,7 @@ class JobWatch {
   JobChannel::Cursor cursor_;
   // A finished job: its final status, its result's columns and inline samples (schema-1 stores).
   std::optional<v1::Job> stored_job_;
+  std::optional<v1::Job> elsewhere_;  // queued, or running on another replica: last reported
   std::optional<v1::Result> stored_header_;
   bool stored_chunks_done_ = false;
   int inline_sent_ = 0;

@@ -1,13 +1,21 @@
 #pragma once
-// JobStore: the durable record of every accepted job and every finished result.
+// JobStore: the durable record of every accepted job and every finished result, and the queue
+// that workers (of one process, or of every replica sharing a PostgreSQL store) take jobs from.
 // Promises: insert_job returns only after the job is on disk (a job is never acknowledged
-// before it is durable); complete_job commits the final state and the result atomically (a
-// reader sees either no result and a non-terminal state, or both). Thread-safe.
-// A run streams its samples here in chunks (append_samples) while it runs, so that no one holds
-// a long run's whole history in memory; the chunks become part of the result only when
-// complete_job commits it, and a run that starts again first discards its predecessor's.
+// before it is durable); finish_run commits the final state and the result atomically (a reader
+// sees either no result and a non-terminal state, or both). Thread-safe.
+//
+// The queue and leases (#15): claim_job marks the fairest queued job RUNNING and gives its
+// claimer a lease — owner, a fencing token that grows with every claim, and an expiry on the
+// store's clock, renewed by renew_leases. Every write of a run names its token and is refused
+// (LeaseLost) once the lease is not the run's any more: expired, or taken over by a re-run.
+// reap_expired puts the jobs of expired leases back in the queue (or fails them after their
+// last attempt); that is how a dead or paused claimer's work moves to a live one.
+// A run streams its samples here in chunks (append_samples) while it runs; the chunks become
+// part of the result only when finish_run commits it, and a claim discards its predecessor's.
 // Failures throw StoreError; the store never terminates the process.
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -24,24 +32,86 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A fenced write of a run whose lease has expired or passed to another run.
+class LeaseLost : public StoreError {
+ public:
+  using StoreError::StoreError;
+};
+
+// The store cannot be reached (a database away, a broken connection): retry later. What was
+// acknowledged before stays; nothing half-written remains.
+class StoreUnavailable : public StoreError {
+ public:
+  using StoreError::StoreError;
+};
+
 struct JobPage {
   std::vector<v1::Job> jobs;
   std::string next_page_token;  // empty on the last page
+};
+
+struct ClaimRules {
+  std::string owner;                  // who claims: a replica's name, unique while it lives
+  std::chrono::milliseconds lease{30000};
+  unsigned max_running_per_tenant = 0;  // over every claimer of the store; 0: no limit
+};
+
+// A job as its claim marked it (RUNNING, attempt + 1, started now) and the run's token.
+struct ClaimedJob {
+  v1::Job job;
+  std::int64_t token = 0;
+};
+
+struct LeaseStatus {
+  std::vector<std::string> held;              // renewed
+  std::vector<std::string> cancel_requested;  // held, and someone asked to cancel them
+};
+
+struct CancelRequest {
+  v1::Job job;  // as it is after the request
+  enum class Outcome { kCancelled, kFlagged, kAlreadyFinished } outcome;
+};
+
+struct ReapedJob {
+  std::string id;
+  v1::JobState state;  // QUEUED again, or FAILED after its last attempt
+  std::uint32_t attempt;
 };
 
 class JobStore {
  public:
   virtual ~JobStore() = default;
   virtual void insert_job(const v1::Job& job) = 0;
-  // Replaces the stored job record (state, progress, attempt, timestamps, error).
-  virtual void update_job(const v1::Job& job) = 0;
-  // `result` carries the summary and columns; its samples are the appended chunks followed by
-  // any samples it holds itself.
-  virtual void complete_job(const v1::Job& job, const v1::Result& result) = 0;
-  // Samples first_index, first_index + 1, ... of the job's current run.
-  virtual void append_samples(const std::string& id, std::int64_t first_index,
+
+  // --- the queue ---
+  // The next job to run, fairly between tenants: the tenant with the fewest running jobs
+  // first, among equals the one served longest ago, within a tenant the oldest job. A tenant
+  // at max_running_per_tenant is passed over. nullopt when nothing may start.
+  virtual std::optional<ClaimedJob> claim_job(const ClaimRules& rules) = 0;
+  // Extends every unexpired lease of `owner` to `lease` from now (zero: extends nothing, only
+  // reports); says which it still holds and which of those were asked to cancel (a cancel sent
+  // to another replica reaches the run this way).
+  virtual LeaseStatus renew_leases(const std::string& owner, std::chrono::milliseconds lease) = 0;
+  // Jobs whose lease expired (or RUNNING jobs with no lease at all): QUEUED again, or FAILED
+  // once they ran max_attempts times. Safe to call from every claimer at any time.
+  virtual std::vector<ReapedJob> reap_expired(std::uint32_t max_attempts) = 0;
+  // A queued job is CANCELLED at once; a running one is flagged for its runner, which ends it;
+  // a finished one is left as it is. nullopt: no such job.
+  virtual std::optional<CancelRequest> request_cancel(const std::string& id, const std::string& reason) = 0;
+  virtual std::int64_t count_queued(const std::optional<std::string>& tenant) = 0;
+
+  // --- writes of a run, fenced by its token ---
+  // Progress (and any other field of a RUNNING job).
+  virtual void update_run(const v1::Job& job, std::int64_t token) = 0;
+  // Samples first_index, first_index + 1, ... of the run.
+  virtual void append_samples(const std::string& id, std::int64_t token, std::int64_t first_index,
                               const std::vector<v1::Sample>& samples) = 0;
-  virtual void discard_samples(const std::string& id) = 0;
+  // Ends the run and its lease. SUCCEEDED: `result` (summary and columns) is stored with the
+  // appended chunks as its samples. Any other state (FAILED, CANCELLED, or QUEUED to run again
+  // later): the run's samples are discarded.
+  virtual void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) = 0;
+
+  // --- reads ---
   // Up to max_count appended samples from index `from` on (fewer at the end, none past it).
   virtual std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from,
                                                std::int64_t max_count) = 0;
@@ -56,12 +126,24 @@ class JobStore {
   // previous page.
   virtual JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token,
                             const std::optional<std::string>& tenant) = 0;
-  // Oldest first: the order in which recovered jobs are re-queued.
+  // Oldest first.
   virtual std::vector<v1::Job> jobs_in_state(v1::JobState state) = 0;
   virtual std::map<v1::JobState, std::int64_t> count_by_state() = 0;
   // After a failed write (a full disk): gives back what space it can (e.g. a write-ahead log)
   // so that the next small write may succeed. Best effort, never throws.
   virtual void release_space() {}
 };
+
+// Shared by the implementations, so that both stores decide alike.
+namespace store_rules {
+// A list page token (the sequence number to list below): INT64_MAX for none; invalid_argument
+// for anything this server did not issue.
+std::int64_t parse_page_token(const std::string& token);
+// The job as a claim marks it: RUNNING, one more attempt, started now.
+void mark_claimed(v1::Job& job, std::int64_t now_unix_ms);
+// The job as a reap leaves it: CANCELLED if a cancel was asked, FAILED after its last attempt,
+// else QUEUED to run again.
+void mark_reaped(v1::Job& job, bool cancel_requested, std::uint32_t max_attempts, std::int64_t now_unix_ms);
+}  // namespace store_rules
 
 }  // namespace orbitlab::server

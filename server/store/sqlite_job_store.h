@@ -5,6 +5,9 @@
 // for filtering and ordering beside them; a result's samples are rows of result_chunks, each a
 // serialized SampleBatch of consecutive samples keyed by the index of its first. One connection behind a mutex: the store is not the
 // bottleneck of a simulation service, and SQLite serialises writers anyway.
+// One process owns the file (an exclusive lock on `<file>.lock`; a second server on the same
+// data directory is refused): leases left by an earlier process are therefore dead, and opening
+// the store ends them, so a restart after kill -9 re-runs at once rather than after the expiry.
 
 #include <filesystem>
 #include <mutex>
@@ -25,11 +28,15 @@ class SqliteJobStore final : public JobStore {
   SqliteJobStore& operator=(const SqliteJobStore&) = delete;
 
   void insert_job(const v1::Job& job) override;
-  void update_job(const v1::Job& job) override;
-  void complete_job(const v1::Job& job, const v1::Result& result) override;
-  void append_samples(const std::string& id, std::int64_t first_index,
+  std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override;
+  LeaseStatus renew_leases(const std::string& owner, std::chrono::milliseconds lease) override;
+  std::vector<ReapedJob> reap_expired(std::uint32_t max_attempts) override;
+  std::optional<CancelRequest> request_cancel(const std::string& id, const std::string& reason) override;
+  std::int64_t count_queued(const std::optional<std::string>& tenant) override;
+  void update_run(const v1::Job& job, std::int64_t token) override;
+  void append_samples(const std::string& id, std::int64_t token, std::int64_t first_index,
                       const std::vector<v1::Sample>& samples) override;
-  void discard_samples(const std::string& id) override;
+  void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) override;
   std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from,
                                        std::int64_t max_count) override;
   std::int64_t count_samples(const std::string& id) override;
@@ -49,10 +56,13 @@ class SqliteJobStore final : public JobStore {
   void exec(const char* sql);
   void upgrade_jobs_to_schema4();
   void update_job_locked(const v1::Job& job);
+  // Throws LeaseLost unless `token` is the job's unexpired lease.
+  void check_lease_locked(const std::string& id, std::int64_t token);
   std::optional<v1::Result> get_result_header_locked(const std::string& id);
   std::vector<v1::Sample> read_samples_locked(const std::string& id, std::int64_t from,
                                               std::int64_t max_count);
   sqlite3* db_ = nullptr;
+  int lock_fd_ = -1;
   std::mutex mutex_;
 };
 

@@ -37,21 +37,38 @@ v1::JobSpec orbit_spec(double duration_s, double interval_s, double step_s = 10)
 // About ten seconds of work on this machine: long enough to be caught running.
 v1::JobSpec long_spec() { return orbit_spec(200 * 86400.0, 86400, 1); }
 
-// A store whose job updates can be made to fail, as on a full disk (inserts still succeed).
+// A store whose claims and run writes can be made to fail, as on a full disk (inserts still
+// succeed).
 class RefusingStore final : public JobStore {
  public:
   explicit RefusingStore(JobStore& inner) : inner_(inner) {}
   std::atomic<bool> refuse_updates{false};
   void insert_job(const v1::Job& job) override { inner_.insert_job(job); }
-  void update_job(const v1::Job& job) override {
-    if (refuse_updates) throw StoreError("database or disk is full");
-    inner_.update_job(job);
+  std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override {
+    refuse();
+    return inner_.claim_job(rules);
   }
-  void complete_job(const v1::Job& job, const v1::Result& result) override { inner_.complete_job(job, result); }
-  void append_samples(const std::string& id, std::int64_t first, const std::vector<v1::Sample>& samples) override {
-    inner_.append_samples(id, first, samples);
+  LeaseStatus renew_leases(const std::string& owner, std::chrono::milliseconds lease) override {
+    return inner_.renew_leases(owner, lease);
   }
-  void discard_samples(const std::string& id) override { inner_.discard_samples(id); }
+  std::vector<ReapedJob> reap_expired(std::uint32_t max_attempts) override { return inner_.reap_expired(max_attempts); }
+  std::optional<CancelRequest> request_cancel(const std::string& id, const std::string& reason) override {
+    return inner_.request_cancel(id, reason);
+  }
+  std::int64_t count_queued(const std::optional<std::string>& tenant) override { return inner_.count_queued(tenant); }
+  void update_run(const v1::Job& job, std::int64_t token) override {
+    refuse();
+    inner_.update_run(job, token);
+  }
+  void append_samples(const std::string& id, std::int64_t token, std::int64_t first,
+                      const std::vector<v1::Sample>& samples) override {
+    refuse();
+    inner_.append_samples(id, token, first, samples);
+  }
+  void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) override {
+    refuse();
+    inner_.finish_run(job, token, result);
+  }
   std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from, std::int64_t max_count) override {
     return inner_.read_samples(id, from, max_count);
   }
@@ -67,6 +84,9 @@ class RefusingStore final : public JobStore {
   std::map<v1::JobState, std::int64_t> count_by_state() override { return inner_.count_by_state(); }
 
  private:
+  void refuse() const {
+    if (refuse_updates) throw StoreError("database or disk is full");
+  }
   JobStore& inner_;
 };
 

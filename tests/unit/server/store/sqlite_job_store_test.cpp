@@ -7,6 +7,7 @@
 #include <sqlite3.h>
 
 #include "orbitlab/store/schema3.pb.h"
+#include "tests/unit/server/store/job_store_conformance.h"
 
 namespace orbitlab::server {
 namespace {
@@ -35,6 +36,18 @@ class SqliteJobStoreTest : public ::testing::Test {
   fs::path dir_;
 };
 
+// Runs the store's only queued job `id` to success with `result` (the way a worker would).
+void run_to_success(JobStore& store, const std::string& id, const v1::Result& result) {
+  ClaimRules rules;
+  rules.owner = "test";
+  const auto claimed = store.claim_job(rules);
+  ASSERT_TRUE(claimed.has_value());
+  ASSERT_EQ(claimed->job.id(), id);
+  v1::Job done = claimed->job;
+  done.set_state(v1::JOB_STATE_SUCCEEDED);
+  store.finish_run(done, claimed->token, &result);
+}
+
 TEST_F(SqliteJobStoreTest, InsertedJobSurvivesReopening) {
   {
     SqliteJobStore store(db());
@@ -48,57 +61,25 @@ TEST_F(SqliteJobStoreTest, InsertedJobSurvivesReopening) {
   EXPECT_FALSE(reopened.get_job("b").has_value());
 }
 
-TEST_F(SqliteJobStoreTest, DuplicateIdIsRefused) {
-  SqliteJobStore store(db());
-  store.insert_job(job("a"));
-  EXPECT_THROW(store.insert_job(job("a")), StoreError);
-}
-
-TEST_F(SqliteJobStoreTest, CompleteStoresResultWithFinalState) {
-  SqliteJobStore store(db());
-  store.insert_job(job("a"));
-  v1::Job done = job("a", v1::JOB_STATE_SUCCEEDED);
-  v1::Result result;
-  result.set_job_id("a");
-  result.add_samples()->set_t_s(5);
-  store.complete_job(done, result);
-  EXPECT_EQ(store.get_job("a")->state(), v1::JOB_STATE_SUCCEEDED);
-  ASSERT_TRUE(store.get_result("a").has_value());
-  EXPECT_EQ(store.get_result("a")->samples(0).t_s(), 5);
-}
-
-TEST_F(SqliteJobStoreTest, CompleteOfUnknownJobStoresNothing) {
-  SqliteJobStore store(db());
-  v1::Result result;
-  EXPECT_THROW(store.complete_job(job("ghost", v1::JOB_STATE_SUCCEEDED), result), StoreError);
-  EXPECT_FALSE(store.get_result("ghost").has_value());  // rolled back with the failed update
-}
-
-TEST_F(SqliteJobStoreTest, ListsNewestFirstWithFilterAndPages) {
-  SqliteJobStore store(db());
-  for (int k = 0; k < 7; ++k) {
-    store.insert_job(job("j" + std::to_string(k),
-                         k % 2 ? v1::JOB_STATE_SUCCEEDED : v1::JOB_STATE_QUEUED));
+// One process per data directory: leases a store finds at opening are therefore dead.
+TEST_F(SqliteJobStoreTest, ASecondServerOnTheSameFileIsRefusedAndOldLeasesEndAtOpening) {
+  {
+    SqliteJobStore store(db());
+    store.insert_job(job("a"));
+    ClaimRules rules;
+    rules.owner = "killed";
+    ASSERT_TRUE(store.claim_job(rules).has_value());
+    try {
+      SqliteJobStore second(db());
+      FAIL() << "two stores opened one file";
+    } catch (const StoreError& e) {
+      EXPECT_NE(std::string(e.what()).find("in use by another orbitlab process"), std::string::npos) << e.what();
+    }
   }
-  JobPage first = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "", std::nullopt);
-  ASSERT_EQ(first.jobs.size(), 3u);
-  EXPECT_EQ(first.jobs[0].id(), "j6");
-  EXPECT_FALSE(first.next_page_token.empty());
-  JobPage second = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, first.next_page_token, std::nullopt);
-  EXPECT_EQ(second.jobs[0].id(), "j3");
-  JobPage third = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, second.next_page_token, std::nullopt);
-  ASSERT_EQ(third.jobs.size(), 1u);
-  EXPECT_TRUE(third.next_page_token.empty());
-
-  JobPage succeeded = store.list_jobs(v1::JOB_STATE_SUCCEEDED, 10, "", std::nullopt);
-  ASSERT_EQ(succeeded.jobs.size(), 3u);
-  for (const auto& j : succeeded.jobs) EXPECT_EQ(j.state(), v1::JOB_STATE_SUCCEEDED);
-  EXPECT_THROW(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "garbage", std::nullopt), std::invalid_argument);
-
-  EXPECT_EQ(store.count_by_state()[v1::JOB_STATE_QUEUED], 4);
-  const auto queued = store.jobs_in_state(v1::JOB_STATE_QUEUED);
-  ASSERT_EQ(queued.size(), 4u);
-  EXPECT_EQ(queued.front().id(), "j0");  // oldest first, for re-queueing
+  SqliteJobStore reopened(db());
+  const auto reaped = reopened.reap_expired(3);
+  ASSERT_EQ(reaped.size(), 1u);  // at once, not after the 30 s lease
+  EXPECT_EQ(reopened.get_job("a")->state(), v1::JOB_STATE_QUEUED);
 }
 
 TEST_F(SqliteJobStoreTest, CorruptFileGivesAClearError) {
@@ -120,56 +101,8 @@ TEST_F(SqliteJobStoreTest, UsesWriteAheadLogging) {
   EXPECT_TRUE(fs::exists(dir_ / "orbitlab.db-wal"));
 }
 
-std::vector<v1::Sample> samples(int from, int count) {
-  std::vector<v1::Sample> out;
-  for (int k = from; k < from + count; ++k) {
-    v1::Sample s;
-    s.set_t_s(k);
-    s.add_values(10.0 * k);
-    out.push_back(s);
-  }
-  return out;
-}
-
-std::vector<double> times(const std::vector<v1::Sample>& samples) {
-  std::vector<double> t;
-  for (const auto& s : samples) t.push_back(s.t_s());
-  return t;
-}
-
-TEST_F(SqliteJobStoreTest, StreamedChunksAreReadAcrossTheirBordersAndJoinTheResultOnCompletion) {
-  SqliteJobStore store(db());
-  store.insert_job(job("a", v1::JOB_STATE_RUNNING));
-  store.append_samples("a", 0, samples(0, 4));
-  store.append_samples("a", 4, samples(4, 4));
-  store.append_samples("a", 8, samples(8, 2));
-  EXPECT_EQ(times(store.read_samples("a", 3, 3)), (std::vector<double>{3, 4, 5}));
-  EXPECT_EQ(times(store.read_samples("a", 7, 100)), (std::vector<double>{7, 8, 9}));
-  EXPECT_TRUE(store.read_samples("a", 10, 5).empty());
-  EXPECT_TRUE(store.read_samples("b", 0, 5).empty());
-  EXPECT_FALSE(store.get_result("a").has_value());  // not before complete_job
-
-  v1::Result header;
-  header.set_job_id("a");
-  header.add_columns()->set_name("x");
-  store.complete_job(job("a", v1::JOB_STATE_SUCCEEDED), header);
-  const auto result = store.get_result("a");
-  ASSERT_TRUE(result.has_value());
-  ASSERT_EQ(result->samples_size(), 10);
-  for (int k = 0; k < 10; ++k) EXPECT_EQ(result->samples(k).values(0), 10.0 * k);
-  EXPECT_EQ(store.get_result_header("a")->samples_size(), 0);
-  EXPECT_EQ(store.get_result_header("a")->columns(0).name(), "x");
-}
-
-TEST_F(SqliteJobStoreTest, DiscardedSamplesAreGoneAndAReRunStartsAfresh) {
-  SqliteJobStore store(db());
-  store.insert_job(job("a", v1::JOB_STATE_RUNNING));
-  store.append_samples("a", 0, samples(0, 5));
-  store.discard_samples("a");
-  EXPECT_TRUE(store.read_samples("a", 0, 10).empty());
-  store.append_samples("a", 0, samples(100, 2));
-  EXPECT_EQ(times(store.read_samples("a", 0, 10)), (std::vector<double>{100, 101}));
-}
+using testing::samples;
+using testing::times;
 
 // A store written by the first schema (whole results inline) opens, upgrades and reads back.
 TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead) {
@@ -179,13 +112,15 @@ TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead)
     v1::Result inline_result;
     inline_result.set_job_id("old");
     for (const auto& s : samples(0, 3)) *inline_result.add_samples() = s;
-    store.complete_job(job("old", v1::JOB_STATE_SUCCEEDED), inline_result);
+    run_to_success(store, "old", inline_result);
   }
   {
     // Make it look like schema 1: no chunk table, no tenant column, version 1.
     sqlite3* raw = nullptr;
     ASSERT_EQ(sqlite3_open(db().c_str(), &raw), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(raw, "DROP TABLE result_chunks; DROP INDEX jobs_by_tenant; ALTER TABLE jobs DROP COLUMN tenant;"
+    ASSERT_EQ(sqlite3_exec(raw, "DROP TABLE result_chunks; DROP TABLE leases; DROP TABLE tenants; DROP INDEX jobs_by_tenant;"
+                           " DROP INDEX jobs_by_tenant_state; ALTER TABLE jobs DROP COLUMN tenant;"
+                           " ALTER TABLE jobs DROP COLUMN run_token; ALTER TABLE jobs DROP COLUMN cancel_requested;"
                            " UPDATE meta SET value = '1' WHERE key = 'schema_version';",
                            nullptr, nullptr, nullptr), SQLITE_OK);
     sqlite3_close(raw);
@@ -194,25 +129,29 @@ TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead)
   const auto old = reopened.get_result("old");
   ASSERT_TRUE(old.has_value());
   EXPECT_EQ(times({old->samples().begin(), old->samples().end()}), (std::vector<double>{0, 1, 2}));
-  reopened.insert_job(job("new", v1::JOB_STATE_RUNNING));
-  reopened.append_samples("new", 0, samples(0, 2));  // the chunk table exists now
+  reopened.insert_job(job("new"));
+  ClaimRules rules;
+  rules.owner = "test";
+  const auto claimed = reopened.claim_job(rules);  // the queue's tables exist now
+  ASSERT_TRUE(claimed.has_value());
+  reopened.append_samples("new", claimed->token, 0, samples(0, 2));  // and the chunk table
   EXPECT_EQ(reopened.read_samples("new", 0, 5).size(), 2u);
   // Jobs from before tenants are the anonymous tenant's.
   EXPECT_EQ(reopened.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::string()).jobs.size(), 2u);
 }
 
-// A schema-3 store (inspection specs in the flat layout) opens at schema 4 with every spec
+// A schema-3 store (inspection specs in the flat layout) opens at schema 5 with every spec
 // re-encoded; the results are untouched.
 TEST_F(SqliteJobStoreTest, SchemaThreeInspectionSpecsAreReencoded) {
   {
     SqliteJobStore store(db());
-    v1::Job j = job("mc", v1::JOB_STATE_SUCCEEDED);
+    v1::Job j = job("mc");
     j.set_kind("inspection");
     store.insert_job(j);
     v1::Result result;
     result.set_job_id("mc");
     result.add_summary()->set_name("t_star_median_position");
-    store.complete_job(j, result);
+    run_to_success(store, "mc", result);
     store.insert_job(job("orbit"));
   }
   {
@@ -248,31 +187,27 @@ TEST_F(SqliteJobStoreTest, SchemaThreeInspectionSpecsAreReencoded) {
   sqlite3_stmt* stmt = nullptr;
   ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT value FROM meta WHERE key = 'schema_version'", -1, &stmt, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
-  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)), "4");
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)), "5");
   sqlite3_finalize(stmt);
   sqlite3_close(raw);
 }
 
-TEST_F(SqliteJobStoreTest, ListsOneTenantsJobsOrEveryones) {
-  SqliteJobStore store(db());
-  for (int k = 0; k < 5; ++k) {
-    v1::Job j = job("t" + std::to_string(k), k == 4 ? v1::JOB_STATE_SUCCEEDED : v1::JOB_STATE_QUEUED);
-    j.set_tenant(k % 2 ? "blue" : "red");
-    store.insert_job(j);
-  }
-  const auto ids = [](const JobPage& p) {
-    std::vector<std::string> v;
-    for (const auto& j : p.jobs) v.push_back(j.id());
-    return v;
-  };
-  EXPECT_EQ(ids(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", "red")), (std::vector<std::string>{"t4", "t2", "t0"}));
-  EXPECT_EQ(ids(store.list_jobs(v1::JOB_STATE_QUEUED, 10, "", "red")), (std::vector<std::string>{"t2", "t0"}));
-  EXPECT_EQ(ids(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", "green")), std::vector<std::string>{});
-  EXPECT_EQ(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::nullopt).jobs.size(), 5u);
-  const JobPage first = store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 1, "", "blue");
-  EXPECT_EQ(ids(first), std::vector<std::string>{"t3"});
-  EXPECT_EQ(ids(store.list_jobs(v1::JOB_STATE_UNSPECIFIED, 5, first.next_page_token, "blue")), std::vector<std::string>{"t1"});
+fs::path conformance_dir() {
+  return fs::temp_directory_path() / ("orbitlab-conformance-" + std::to_string(::getpid()));
 }
+
+using testing::JobStoreConformance;
+INSTANTIATE_TEST_SUITE_P(Sqlite, JobStoreConformance,
+                         ::testing::Values(testing::StoreFactory{
+                             "sqlite",
+                             [] {
+                               fs::remove_all(conformance_dir());
+                               fs::create_directories(conformance_dir());
+                               return std::unique_ptr<JobStore>(
+                                   std::make_unique<SqliteJobStore>(conformance_dir() / "orbitlab.db"));
+                             },
+                             [] { fs::remove_all(conformance_dir()); }}),
+                         testing::factory_name);
 
 }  // namespace
 }  // namespace orbitlab::server

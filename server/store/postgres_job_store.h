@@ -1,0 +1,97 @@
+#pragma once
+// PostgreSQL implementation of JobStore: the store that several replicas share (#15). Every
+// piece of coordination is one PostgreSQL transaction — claims with FOR UPDATE SKIP LOCKED,
+// leases with an expiry on the database's clock, fencing by token under a row lock on the
+// lease — so no replica talks to another.
+//
+// Connections: a small pool per replica (`pool_size`, default workers + 4: one per worker for
+// its run's writes, the rest for API reads, the heartbeat and the reaper). PostgreSQL's
+// max_connections must cover replicas x pool_size plus its reserved slots; README "Running a
+// cluster" has the arithmetic. Nothing relies on per-connection state: no prepared statements
+// by name, no LISTEN, no session advisory locks (migrations take a transaction-scoped one), no
+// lock held across transactions — so a transaction-mode pooler (PgBouncer) may sit in between.
+//
+// Schema: versioned migrations (postgres_migrations.cpp) applied at open under an advisory
+// lock, each in its own transaction; a version also records the oldest server that can still
+// use it, so replicas of two releases can run during a rolling upgrade.
+// Samples: rows of result_chunks (bytea with STORAGE EXTERNAL — doubles do not compress, so the
+// store does not try), read a bounded page at a time; one chunk is ~1024 samples, far from the
+// 1 GB limit of a value.
+
+#include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "server/store/job_store.h"
+
+namespace orbitlab::server {
+
+struct PostgresStoreOptions {
+  // postgresql://USER@HOST:PORT/DB[?sslmode=...]: libpq's URI; a password comes from
+  // `password` (read from --store-password-file) or libpq's own PGPASSFILE / ~/.pgpass.
+  std::string url;
+  std::string password;
+  unsigned pool_size = 6;
+  std::chrono::milliseconds connect_timeout{5000};
+  // How long a caller waits for a free pooled connection before StoreUnavailable.
+  std::chrono::milliseconds acquire_timeout{10000};
+};
+
+class PostgresJobStore final : public JobStore {
+ public:
+  // Connects, migrates the schema (or checks that it is usable by this version) and keeps the
+  // pool. Throws StoreUnavailable when the database cannot be reached, StoreError otherwise.
+  explicit PostgresJobStore(PostgresStoreOptions options);
+  ~PostgresJobStore() override;
+  PostgresJobStore(const PostgresJobStore&) = delete;
+  PostgresJobStore& operator=(const PostgresJobStore&) = delete;
+
+  void insert_job(const v1::Job& job) override;
+  std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override;
+  LeaseStatus renew_leases(const std::string& owner, std::chrono::milliseconds lease) override;
+  std::vector<ReapedJob> reap_expired(std::uint32_t max_attempts) override;
+  std::optional<CancelRequest> request_cancel(const std::string& id, const std::string& reason) override;
+  std::int64_t count_queued(const std::optional<std::string>& tenant) override;
+  void update_run(const v1::Job& job, std::int64_t token) override;
+  void append_samples(const std::string& id, std::int64_t token, std::int64_t first_index,
+                      const std::vector<v1::Sample>& samples) override;
+  void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) override;
+  std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from,
+                                       std::int64_t max_count) override;
+  std::int64_t count_samples(const std::string& id) override;
+  std::optional<v1::Job> get_job(const std::string& id) override;
+  std::optional<v1::Result> get_result(const std::string& id) override;
+  std::optional<v1::Result> get_result_header(const std::string& id) override;
+  JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token,
+                    const std::optional<std::string>& tenant) override;
+  std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
+  std::map<v1::JobState, std::int64_t> count_by_state() override;
+
+  // The schema version this store is at, and the one this server writes.
+  int schema_version();
+  static int current_schema_version();
+  // The connection string without any password, for logs.
+  const std::string& display_url() const { return display_url_; }
+
+ private:
+  struct Connection;  // a pqxx::connection (libpqxx stays out of this header)
+  class PooledConnection;
+  PooledConnection acquire();
+  void release(std::unique_ptr<Connection> connection, bool healthy);
+  // Runs `work` in one transaction on a pooled connection, translating libpq failures.
+  template <typename Work>
+  auto transact(const char* what, Work&& work);
+
+  PostgresStoreOptions options_;
+  std::string connection_string_;
+  std::string display_url_;
+  std::mutex pool_mutex_;
+  std::condition_variable pool_free_;
+  std::vector<std::unique_ptr<Connection>> idle_;
+  unsigned open_ = 0;  // connections made and not dropped, idle or in use
+};
+
+}  // namespace orbitlab::server

@@ -1,0 +1,278 @@
+"""Replicas sharing one PostgreSQL store (#15): real orbitlab-server processes on 127.0.0.1 and a
+real PostgreSQL 15 started by the test (tests/support/postgres.py).
+
+Leases are short here (--lease-s 3, --heartbeat-s 1) so that take-overs happen within seconds;
+the mechanism is the one of the 30 s default."""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import sys
+import threading
+import time
+import unittest
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
+from orbitlab_server import OrbitlabServer, example  # noqa: E402
+from postgres import PostgresServer  # noqa: E402
+
+LEASE = ["--lease-s", "3", "--heartbeat-s", "1", "--queue-poll-s", "0.2"]
+
+
+def short_spec(k: int) -> dict:
+    """Different small orbit jobs (a fraction of a second each), told apart by their name."""
+    spec = example("orbit-leo-j2-1day")
+    spec.update(name=f"short-{k}", duration_s=2 * 86400 + 600 * k, sample_interval_s=300)
+    spec["orbit"]["step_s"] = 10
+    return spec
+
+
+def streaming_spec(name: str, days: float) -> dict:
+    """A job of a few seconds that streams chunks of samples to the store all along."""
+    spec = example("orbit-leo-j2-1day")
+    spec.update(name=name, duration_s=days * 86400, sample_interval_s=600)
+    spec["orbit"]["step_s"] = 1
+    return spec
+
+
+def csv_of(server: OrbitlabServer, job_id: str) -> bytes:
+    status, _, body = server.request("GET", f"/v1/jobs/{job_id}/result?format=csv", raw=True)
+    assert status == 200, (status, body[:200])
+    return body
+
+
+def state(job: dict) -> str:
+    return job["state"].removeprefix("JOB_STATE_")
+
+
+def ran_on(replica: OrbitlabServer, job_id: str) -> int:
+    """How many runs of the job this replica started (from its log)."""
+    return replica.log().count(f"job={job_id} tenant=- running")
+
+
+class Cluster:
+    def __init__(self, url: str, count: int, *extra: str):
+        self.url = url
+        self.extra = extra
+        self.replicas = [self.make(k) for k in range(count)]
+
+    def make(self, k: int) -> OrbitlabServer:
+        return OrbitlabServer("--store", self.url, "--workers", "1", "--replica-name", f"r{k}", *LEASE, *self.extra)
+
+    def start(self) -> "Cluster":
+        for replica in self.replicas:
+            replica.start(timeout_s=60)
+        return self
+
+    def cleanup(self) -> None:
+        for replica in self.replicas:
+            replica.cleanup()
+
+    def wait_all(self, ids, timeout_s: float = 120, via: OrbitlabServer | None = None) -> dict:
+        deadline = time.monotonic() + timeout_s
+        pending, final = set(ids), {}
+        while pending and time.monotonic() < deadline:
+            server = via or random.choice([r for r in self.replicas if r.process and r.process.poll() is None])
+            for job_id in list(pending):
+                status, _, job = server.request("GET", f"/v1/jobs/{job_id}")
+                if status == 200 and state(job) in ("SUCCEEDED", "FAILED", "CANCELLED"):
+                    final[job_id] = job
+                    pending.discard(job_id)
+            time.sleep(0.1)
+        if pending:
+            raise AssertionError(f"{len(pending)} jobs did not finish: {sorted(pending)[:5]}")
+        return final
+
+
+class ClusterTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.pg = PostgresServer().start()
+        # The reference: the same specs run by one process on the embedded SQLite store.
+        cls.reference = OrbitlabServer("--workers", "2").start()
+        cls.reference_csv: dict[str, bytes] = {}
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.reference.cleanup()
+        cls.pg.cleanup()
+
+    def reference_of(self, spec: dict) -> bytes:
+        key = spec["name"]
+        if key not in self.reference_csv:
+            job = self.reference.submit(spec)
+            done = self.reference.wait(job["id"], timeout_s=120)
+            self.assertEqual(state(done), "SUCCEEDED", done)
+            self.reference_csv[key] = csv_of(self.reference, job["id"])
+        return self.reference_csv[key]
+
+    def pg_running(self) -> bool:
+        try:
+            self.pg.psql("SELECT 1")
+            return True
+        except Exception:
+            return False
+
+    def database(self, name: str) -> str:
+        return self.pg.create_database(name)
+
+    def test_three_replicas_share_the_queue_and_agree_with_one_sqlite_process(self):
+        cluster = Cluster(self.database("share"), 3).start()
+        try:
+            specs = [short_spec(k) for k in range(12)]
+            ids = []
+            for k, spec in enumerate(specs):
+                ids.append(cluster.replicas[k % 3].submit(spec)["id"])  # round robin
+            final = cluster.wait_all(ids)
+            self.assertTrue(all(state(j) == "SUCCEEDED" for j in final.values()), final)
+            runs = [sum(ran_on(r, i) for i in ids) for r in cluster.replicas]
+            print(f"\n  jobs run per replica: {runs}")
+            self.assertEqual(sum(runs), len(ids))  # each job ran once
+            self.assertTrue(all(n > 0 for n in runs), runs)
+            for spec, job_id in zip(specs, ids):
+                reader = random.choice(cluster.replicas)  # any replica serves any result
+                self.assertEqual(csv_of(reader, job_id), self.reference_of(spec), spec["name"])
+            # A job queued or running elsewhere is watched from any replica (status through the
+            # store, then the stored replay).
+            watched = cluster.replicas[0].submit(short_spec(99))["id"]
+            events = cluster.replicas[2].sse_events(watched, timeout_s=60)
+            kinds = [k for k, _ in events]
+            self.assertEqual(kinds[-1], "status")
+            self.assertEqual(state(events[-1][1]["status"]), "SUCCEEDED")
+            self.assertIn("samples", kinds)
+        finally:
+            cluster.cleanup()
+
+    def test_a_replica_paused_past_its_lease_cannot_touch_the_rerun(self):
+        url = self.database("fencing")
+        cluster = Cluster(url, 2)
+        paused, taker = cluster.replicas
+        try:
+            paused.start(timeout_s=60)
+            spec = streaming_spec("fenced", 60)
+            job_id = paused.submit(spec)["id"]
+            # Wait until it runs on `paused` and has streamed some chunks.
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline:
+                _, _, job = paused.request("GET", f"/v1/jobs/{job_id}")
+                if state(job) == "RUNNING" and job.get("progress", 0) > 0.1:
+                    break
+                time.sleep(0.05)
+            self.assertEqual(state(job), "RUNNING")
+            taker.start(timeout_s=60)
+            paused.process.send_signal(signal.SIGSTOP)
+            try:
+                # The lease (3 s) expires on the database's clock; `taker` reaps and re-runs it.
+                deadline = time.monotonic() + 30
+                while time.monotonic() < deadline:
+                    _, _, job = taker.request("GET", f"/v1/jobs/{job_id}")
+                    if state(job) == "RUNNING" and job.get("attempt") == 2:
+                        break
+                    time.sleep(0.05)
+                self.assertEqual((state(job), job.get("attempt")), ("RUNNING", 2), job)
+            finally:
+                paused.process.send_signal(signal.SIGCONT)
+            done = cluster.wait_all([job_id], via=taker)[job_id]
+            self.assertEqual(state(done), "SUCCEEDED", done)
+            self.assertEqual(done["attempt"], 2)
+            # The paused replica learnt that it lost the lease and wrote nothing more.
+            deadline = time.monotonic() + 20
+            while "lease lost" not in paused.log() and time.monotonic() < deadline:
+                time.sleep(0.1)
+            self.assertIn("lease lost", paused.log())
+            self.assertEqual(ran_on(taker, job_id), 1)
+            self.assertEqual(csv_of(paused, job_id), self.reference_of(spec))
+            self.assertEqual(csv_of(taker, job_id), self.reference_of(spec))
+        finally:
+            cluster.cleanup()
+
+    def test_replicas_killed_under_load_lose_no_acknowledged_job(self):
+        cluster = Cluster(self.database("kills"), 3).start()
+        acknowledged: list[tuple[str, dict]] = []
+        lock = threading.Lock()
+        stop = threading.Event()
+        specs = [short_spec(k) for k in range(4)]
+
+        def submitter():
+            k = 0
+            while not stop.is_set():
+                live = [r for r in cluster.replicas if r.process and r.process.poll() is None and r.http_port]
+                if live:
+                    spec = specs[k % len(specs)]
+                    try:
+                        status, _, body = random.choice(live).request("POST", "/v1/jobs", spec)
+                    except OSError:
+                        status = 0  # the replica died while answering: not acknowledged
+                    if status == 201:
+                        with lock:
+                            acknowledged.append((body["id"], spec))
+                    k += 1
+                time.sleep(0.05)
+
+        thread = threading.Thread(target=submitter)
+        thread.start()
+        try:
+            rng = random.Random(15)
+            for cycle in range(20):
+                victim = rng.randrange(3)
+                cluster.replicas[victim].kill()
+                time.sleep(0.3)
+                cluster.replicas[victim].start(timeout_s=60)
+                time.sleep(0.5)
+        finally:
+            stop.set()
+            thread.join()
+        try:
+            ids = [i for i, _ in acknowledged]
+            print(f"\n  acknowledged {len(ids)} jobs over 20 kill -9 cycles")
+            self.assertGreater(len(ids), 50)
+            final = cluster.wait_all(ids, timeout_s=300)
+            failed = {i: j for i, j in final.items() if state(j) != "SUCCEEDED"}
+            self.assertEqual(failed, {})
+            reader = cluster.replicas[0]
+            for job_id, spec in acknowledged:
+                self.assertEqual(csv_of(reader, job_id), self.reference_of(spec), job_id)
+        finally:
+            cluster.cleanup()
+
+    def test_the_database_away_for_ten_seconds_answers_503_and_loses_nothing(self):
+        cluster = Cluster(self.database("away"), 2).start()
+        a, b = cluster.replicas
+        try:
+            before = [a.submit(short_spec(k))["id"] for k in range(3)]
+            running = b.submit(streaming_spec("across-outage", 30))["id"]
+            self.pg.stop()
+            self.addCleanup(lambda: self.pg.start() if not self.pg_running() else None)
+            t0 = time.monotonic()
+            refused = 0
+            while time.monotonic() - t0 < 10:
+                status, _, body = a.request("POST", "/v1/jobs", short_spec(50))
+                if status == 503:
+                    refused += 1
+                    self.assertEqual(body["error"]["status"], "UNAVAILABLE", body)
+                else:
+                    self.fail(f"a submission was answered {status} while the database was away")
+                self.assertEqual(a.request("GET", "/healthz")[0], 200)  # liveness never depends on it
+                # Ready all the same (every replica would be unready: README "Running a cluster"),
+                # and saying why.
+                status, _, ready = a.request("GET", "/readyz")
+                self.assertEqual(status, 200, ready)
+                self.assertEqual(ready["store"], "unreachable", ready)
+                time.sleep(0.2)
+            self.assertGreater(refused, 5)
+            self.assertEqual(b.request("GET", f"/v1/jobs/{before[0]}")[0], 503)
+            self.pg.start()
+            after = a.submit(short_spec(51))["id"]
+            final = cluster.wait_all(before + [running, after], timeout_s=180)
+            self.assertTrue(all(state(j) == "SUCCEEDED" for j in final.values()),
+                            {i: (state(j), j.get("error")) for i, j in final.items()})
+            self.assertEqual(csv_of(a, running), self.reference_of(streaming_spec("across-outage", 30)))
+        finally:
+            cluster.cleanup()
+
+
+if __name__ == "__main__":
+    unittest.main()

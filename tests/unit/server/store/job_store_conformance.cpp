@@ -1,0 +1,302 @@
+#include "tests/unit/server/store/job_store_conformance.h"
+
+#include <chrono>
+#include <thread>
+
+namespace orbitlab::server::testing {
+
+std::vector<v1::Sample> samples(int from, int count) {
+  std::vector<v1::Sample> out;
+  for (int k = from; k < from + count; ++k) {
+    v1::Sample s;
+    s.set_t_s(k);
+    s.add_values(10.0 * k);
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<double> times(const std::vector<v1::Sample>& samples) {
+  std::vector<double> t;
+  for (const auto& s : samples) t.push_back(s.t_s());
+  return t;
+}
+
+namespace {
+
+using namespace std::chrono_literals;
+
+v1::Job job(const std::string& id, const std::string& tenant = "", v1::JobState state = v1::JOB_STATE_QUEUED) {
+  v1::Job j;
+  j.set_id(id);
+  j.set_state(state);
+  j.set_kind("orbit");
+  j.set_tenant(tenant);
+  j.mutable_spec()->set_duration_s(60);
+  return j;
+}
+
+ClaimRules rules(const std::string& owner = "replica-a", std::chrono::milliseconds lease = 30s, unsigned cap = 0) {
+  ClaimRules r;
+  r.owner = owner;
+  r.lease = lease;
+  r.max_running_per_tenant = cap;
+  return r;
+}
+
+// Waits (bounded) until `owner` no longer holds the lease of `id`: leases end on the store's
+// clock, so the test waits on the store, not on a sleep of its own.
+bool wait_until_expired(JobStore& store, const std::string& owner, const std::string& id) {
+  for (const auto until = std::chrono::steady_clock::now() + 10s; std::chrono::steady_clock::now() < until;) {
+    const auto held = store.renew_leases(owner, 0ms).held;
+    if (std::find(held.begin(), held.end(), id) == held.end()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return false;
+}
+
+TEST_P(JobStoreConformance, AnInsertedJobIsReadBackAndADuplicateIdRefused) {
+  store_->insert_job(job("a", "red"));
+  const auto a = store_->get_job("a");
+  ASSERT_TRUE(a.has_value());
+  EXPECT_EQ(a->state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(a->tenant(), "red");
+  EXPECT_EQ(a->spec().duration_s(), 60);
+  EXPECT_FALSE(store_->get_job("b").has_value());
+  EXPECT_THROW(store_->insert_job(job("a")), StoreError);
+  EXPECT_EQ(store_->count_queued(std::nullopt), 1);
+  EXPECT_EQ(store_->count_queued(std::string("red")), 1);
+  EXPECT_EQ(store_->count_queued(std::string("blue")), 0);
+}
+
+TEST_P(JobStoreConformance, ListsNewestFirstByStateAndTenantInPages) {
+  for (int k = 0; k < 7; ++k) {
+    store_->insert_job(job("j" + std::to_string(k), k % 2 ? "blue" : "red",
+                           k % 3 == 2 ? v1::JOB_STATE_SUCCEEDED : v1::JOB_STATE_QUEUED));
+  }
+  const auto ids = [](const JobPage& p) {
+    std::vector<std::string> v;
+    for (const auto& j : p.jobs) v.push_back(j.id());
+    return v;
+  };
+  const JobPage first = store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "", std::nullopt);
+  EXPECT_EQ(ids(first), (std::vector<std::string>{"j6", "j5", "j4"}));
+  ASSERT_FALSE(first.next_page_token.empty());
+  const JobPage second = store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, first.next_page_token, std::nullopt);
+  EXPECT_EQ(ids(second), (std::vector<std::string>{"j3", "j2", "j1"}));
+  const JobPage third = store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, second.next_page_token, std::nullopt);
+  EXPECT_EQ(ids(third), std::vector<std::string>{"j0"});
+  EXPECT_TRUE(third.next_page_token.empty());
+  EXPECT_EQ(ids(store_->list_jobs(v1::JOB_STATE_SUCCEEDED, 10, "", std::nullopt)), (std::vector<std::string>{"j5", "j2"}));
+  EXPECT_EQ(ids(store_->list_jobs(v1::JOB_STATE_QUEUED, 10, "", std::string("red"))),
+            (std::vector<std::string>{"j6", "j4", "j0"}));
+  EXPECT_EQ(ids(store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::string("green"))), std::vector<std::string>{});
+  EXPECT_THROW(store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "garbage", std::nullopt), std::invalid_argument);
+  EXPECT_EQ(store_->count_by_state()[v1::JOB_STATE_QUEUED], 5);
+  const auto queued = store_->jobs_in_state(v1::JOB_STATE_QUEUED);
+  ASSERT_EQ(queued.size(), 5u);
+  EXPECT_EQ(queued.front().id(), "j0");  // oldest first
+}
+
+// Claims take the tenant with the fewest running jobs, then the one served longest ago, then
+// the oldest job: red's three jobs submitted first do not make blue's wait.
+TEST_P(JobStoreConformance, ClaimsTakeTenantsInTurnAndKeepTheRunningCap) {
+  for (const auto& [id, tenant] : std::vector<std::pair<std::string, std::string>>{
+           {"r1", "red"}, {"r2", "red"}, {"r3", "red"}, {"b1", "blue"}, {"b2", "blue"}}) {
+    store_->insert_job(job(id, tenant));
+  }
+  std::vector<std::string> order;
+  std::vector<ClaimedJob> claimed;
+  for (int k = 0; k < 2; ++k) {
+    auto c = store_->claim_job(rules("a", 30s, /*cap=*/1));
+    ASSERT_TRUE(c.has_value());
+    order.push_back(c->job.id());
+    claimed.push_back(*c);
+  }
+  EXPECT_EQ(order, (std::vector<std::string>{"r1", "b1"}));
+  EXPECT_FALSE(store_->claim_job(rules("b", 30s, 1)).has_value()) << "a tenant at its cap was given a second job";
+  // One worker (no cap, one job at a time): red and blue alternate.
+  for (auto& c : claimed) {
+    c.job.set_state(v1::JOB_STATE_SUCCEEDED);
+    store_->finish_run(c.job, c.token, nullptr);
+  }
+  order.clear();
+  std::int64_t last_token = claimed.back().token;
+  while (auto c = store_->claim_job(rules())) {
+    EXPECT_GT(c->token, last_token);  // tokens only grow
+    last_token = c->token;
+    order.push_back(c->job.id());
+    EXPECT_EQ(c->job.state(), v1::JOB_STATE_RUNNING);
+    EXPECT_EQ(c->job.attempt(), 1u);
+    EXPECT_GT(c->job.started_unix_ms(), 0);
+    EXPECT_EQ(store_->get_job(c->job.id())->state(), v1::JOB_STATE_RUNNING);
+    c->job.set_state(v1::JOB_STATE_SUCCEEDED);
+    store_->finish_run(c->job, c->token, nullptr);
+  }
+  EXPECT_EQ(order, (std::vector<std::string>{"r2", "b2", "r3"}));
+  EXPECT_EQ(store_->count_queued(std::nullopt), 0);
+}
+
+TEST_P(JobStoreConformance, StreamedChunksAreReadAcrossTheirBordersAndJoinTheResult) {
+  store_->insert_job(job("a"));
+  const auto c = store_->claim_job(rules());
+  ASSERT_TRUE(c.has_value());
+  store_->append_samples("a", c->token, 0, samples(0, 4));
+  store_->append_samples("a", c->token, 4, samples(4, 4));
+  store_->append_samples("a", c->token, 8, samples(8, 2));
+  EXPECT_EQ(store_->count_samples("a"), 10);
+  EXPECT_EQ(times(store_->read_samples("a", 3, 3)), (std::vector<double>{3, 4, 5}));
+  EXPECT_EQ(times(store_->read_samples("a", 7, 100)), (std::vector<double>{7, 8, 9}));
+  EXPECT_TRUE(store_->read_samples("a", 10, 5).empty());
+  EXPECT_TRUE(store_->read_samples("b", 0, 5).empty());
+  EXPECT_FALSE(store_->get_result("a").has_value());  // not before the run finishes
+
+  v1::Result header;
+  header.set_job_id("a");
+  header.add_columns()->set_name("x");
+  v1::Job done = c->job;
+  done.set_state(v1::JOB_STATE_SUCCEEDED);
+  store_->finish_run(done, c->token, &header);
+  EXPECT_EQ(store_->get_job("a")->state(), v1::JOB_STATE_SUCCEEDED);
+  const auto result = store_->get_result("a");
+  ASSERT_TRUE(result.has_value());
+  ASSERT_EQ(result->samples_size(), 10);
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(result->samples(k).values(0), 10.0 * k);
+  EXPECT_EQ(store_->get_result_header("a")->samples_size(), 0);
+  EXPECT_EQ(store_->get_result_header("a")->columns(0).name(), "x");
+  // The lease ended with the run.
+  EXPECT_THROW(store_->append_samples("a", c->token, 10, samples(10, 1)), LeaseLost);
+}
+
+// The fencing promise: once a lease has expired, nothing its holder writes lands, and after a
+// re-claim only the new run's writes count.
+TEST_P(JobStoreConformance, WritesOfAnExpiredOrReplacedLeaseAreRefused) {
+  store_->insert_job(job("a"));
+  const auto first = store_->claim_job(rules("paused", 300ms));
+  ASSERT_TRUE(first.has_value());
+  store_->append_samples("a", first->token, 0, samples(0, 3));
+  ASSERT_TRUE(wait_until_expired(*store_, "paused", "a"));
+  EXPECT_THROW(store_->append_samples("a", first->token, 3, samples(3, 3)), LeaseLost);
+  v1::Job progressed = first->job;
+  progressed.set_progress(0.5);
+  EXPECT_THROW(store_->update_run(progressed, first->token), LeaseLost);
+  EXPECT_FALSE(store_->claim_job(rules("live")).has_value()) << "a RUNNING job was claimed before it was reaped";
+
+  const auto reaped = store_->reap_expired(3);
+  ASSERT_EQ(reaped.size(), 1u);
+  EXPECT_EQ(reaped[0].state, v1::JOB_STATE_QUEUED);
+  const auto second = store_->claim_job(rules("live"));
+  ASSERT_TRUE(second.has_value());
+  EXPECT_GT(second->token, first->token);
+  EXPECT_EQ(second->job.attempt(), 2u);
+  EXPECT_EQ(store_->count_samples("a"), 0);  // the first run's samples are gone
+
+  store_->append_samples("a", second->token, 0, samples(100, 2));
+  EXPECT_THROW(store_->append_samples("a", first->token, 2, samples(2, 1)), LeaseLost);
+  v1::Job late = first->job;
+  late.set_state(v1::JOB_STATE_FAILED);
+  EXPECT_THROW(store_->finish_run(late, first->token, nullptr), LeaseLost);
+  EXPECT_EQ(store_->get_job("a")->state(), v1::JOB_STATE_RUNNING);
+  v1::Job done = second->job;
+  done.set_state(v1::JOB_STATE_SUCCEEDED);
+  v1::Result header;
+  header.set_job_id("a");
+  store_->finish_run(done, second->token, &header);
+  const auto result = store_->get_result("a");
+  ASSERT_TRUE(result.has_value());
+  EXPECT_EQ(times({result->samples().begin(), result->samples().end()}), (std::vector<double>{100, 101}));
+  EXPECT_TRUE(store_->renew_leases("paused", 30s).held.empty());
+}
+
+TEST_P(JobStoreConformance, ARenewedLeaseOutlivesItsFirstExpiryAndCarriesCancelRequests) {
+  store_->insert_job(job("a"));
+  store_->insert_job(job("b"));
+  const auto claimed_at = std::chrono::steady_clock::now();
+  const auto a = store_->claim_job(rules("me", 2s));
+  ASSERT_TRUE(a.has_value());
+  EXPECT_EQ(store_->renew_leases("me", 30s).held, std::vector<std::string>{"a"});
+  // Past the first expiry (with a margin for the store's clock): the renewal is what holds it.
+  std::this_thread::sleep_until(claimed_at + 2500ms);
+  EXPECT_EQ(store_->renew_leases("me", 0ms).held, std::vector<std::string>{"a"});
+  EXPECT_TRUE(store_->reap_expired(3).empty());
+  EXPECT_TRUE(store_->renew_leases("someone-else", 30s).held.empty());
+
+  const auto flagged = store_->request_cancel("a", "cancelled by request before it started");
+  ASSERT_TRUE(flagged.has_value());
+  EXPECT_EQ(flagged->outcome, CancelRequest::Outcome::kFlagged);
+  EXPECT_EQ(flagged->job.state(), v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(store_->renew_leases("me", 0ms).cancel_requested, std::vector<std::string>{"a"});
+
+  const auto queued = store_->request_cancel("b", "cancelled by request before it started");
+  ASSERT_TRUE(queued.has_value());
+  EXPECT_EQ(queued->outcome, CancelRequest::Outcome::kCancelled);
+  EXPECT_EQ(store_->get_job("b")->state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(store_->get_job("b")->error(), "cancelled by request before it started");
+  EXPECT_EQ(store_->request_cancel("b", "again")->outcome, CancelRequest::Outcome::kAlreadyFinished);
+  EXPECT_FALSE(store_->request_cancel("nobody", "x").has_value());
+}
+
+TEST_P(JobStoreConformance, ExpiredRunsAreRequeuedUntilTheirLastAttemptAndCancelledOnesEnd) {
+  store_->insert_job(job("a"));
+  for (std::uint32_t attempt = 1; attempt <= 2; ++attempt) {
+    const auto c = store_->claim_job(rules("dies", 200ms));
+    ASSERT_TRUE(c.has_value());
+    EXPECT_EQ(c->job.attempt(), attempt);
+    ASSERT_TRUE(wait_until_expired(*store_, "dies", "a"));
+    const auto reaped = store_->reap_expired(2);
+    ASSERT_EQ(reaped.size(), 1u);
+    EXPECT_EQ(reaped[0].state, attempt < 2 ? v1::JOB_STATE_QUEUED : v1::JOB_STATE_FAILED);
+  }
+  EXPECT_EQ(store_->get_job("a")->state(), v1::JOB_STATE_FAILED);
+  EXPECT_NE(store_->get_job("a")->error().find("2 attempts"), std::string::npos);
+
+  store_->insert_job(job("b"));
+  ASSERT_TRUE(store_->claim_job(rules("dies", 200ms)).has_value());
+  ASSERT_EQ(store_->request_cancel("b", "x")->outcome, CancelRequest::Outcome::kFlagged);
+  ASSERT_TRUE(wait_until_expired(*store_, "dies", "b"));
+  ASSERT_EQ(store_->reap_expired(3).size(), 1u);
+  EXPECT_EQ(store_->get_job("b")->state(), v1::JOB_STATE_CANCELLED);  // not run again
+
+  // A job RUNNING with no lease at all (a store from before leases) is reaped at once.
+  store_->insert_job(job("c", "", v1::JOB_STATE_RUNNING));
+  const auto reaped = store_->reap_expired(3);
+  ASSERT_EQ(reaped.size(), 1u);
+  EXPECT_EQ(reaped[0].id, "c");
+  EXPECT_EQ(store_->get_job("c")->state(), v1::JOB_STATE_QUEUED);
+}
+
+TEST_P(JobStoreConformance, ARunEndedWithoutResultLeavesNoSamplesAndARerunStartsAfresh) {
+  store_->insert_job(job("a"));
+  auto c = store_->claim_job(rules());
+  ASSERT_TRUE(c.has_value());
+  store_->append_samples("a", c->token, 0, samples(0, 5));
+  c->job.set_state(v1::JOB_STATE_QUEUED);  // a drain that gave it back
+  store_->finish_run(c->job, c->token, nullptr);
+  EXPECT_EQ(store_->count_samples("a"), 0);
+  EXPECT_EQ(store_->get_job("a")->state(), v1::JOB_STATE_QUEUED);
+  auto again = store_->claim_job(rules());
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->job.attempt(), 2u);
+  store_->append_samples("a", again->token, 0, samples(100, 2));
+  EXPECT_EQ(times(store_->read_samples("a", 0, 10)), (std::vector<double>{100, 101}));
+  again->job.set_state(v1::JOB_STATE_FAILED);
+  again->job.set_error("run failed: x");
+  store_->finish_run(again->job, again->token, nullptr);
+  EXPECT_EQ(store_->count_samples("a"), 0);
+  EXPECT_FALSE(store_->get_result("a").has_value());
+  EXPECT_EQ(store_->get_job("a")->error(), "run failed: x");
+}
+
+TEST_P(JobStoreConformance, ProgressOfARunIsStoredUnderItsLease) {
+  store_->insert_job(job("a"));
+  auto c = store_->claim_job(rules());
+  ASSERT_TRUE(c.has_value());
+  c->job.set_progress(0.25);
+  store_->update_run(c->job, c->token);
+  EXPECT_DOUBLE_EQ(store_->get_job("a")->progress(), 0.25);
+  EXPECT_EQ(store_->get_job("a")->state(), v1::JOB_STATE_RUNNING);
+  EXPECT_THROW(store_->update_run(c->job, c->token + 1000), LeaseLost);
+}
+
+}  // namespace
+}  // namespace orbitlab::server::testing

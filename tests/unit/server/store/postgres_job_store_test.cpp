@@ -1,0 +1,220 @@
+// The PostgreSQL store against a real PostgreSQL 15, started for these tests by the CTest
+// fixture `postgres` (tests/support/postgres.py); ORBITLAB_TEST_POSTGRES_URL_FILE names the file
+// holding its URL. Each test gets a database of its own.
+
+#include "server/store/postgres_job_store.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <pqxx/pqxx>
+
+#include "tests/unit/server/store/job_store_conformance.h"
+
+namespace orbitlab::server {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string server_url() {
+  const char* file = std::getenv("ORBITLAB_TEST_POSTGRES_URL_FILE");
+  if (!file) return "";
+  std::ifstream in(file);
+  std::string url;
+  std::getline(in, url);
+  return url;
+}
+
+// postgresql://postgres@127.0.0.1:PORT/postgres -> the same server, database `name`.
+std::string url_of(const std::string& name) {
+  const std::string base = server_url();
+  return base.substr(0, base.rfind('/') + 1) + name;
+}
+
+std::atomic<int> database_serial{0};
+
+std::string create_database() {
+  const std::string name = "orbitlab_t" + std::to_string(::getpid()) + "_" + std::to_string(++database_serial);
+  pqxx::connection admin(server_url());
+  pqxx::nontransaction tx(admin);
+  tx.exec("DROP DATABASE IF EXISTS " + name);
+  tx.exec("CREATE DATABASE " + name);
+  return name;
+}
+
+void drop_database(const std::string& name) {
+  pqxx::connection admin(server_url());
+  pqxx::nontransaction tx(admin);
+  tx.exec("DROP DATABASE IF EXISTS " + name + " WITH (FORCE)");
+}
+
+PostgresStoreOptions options_for(const std::string& database, unsigned pool = 4) {
+  PostgresStoreOptions options;
+  options.url = url_of(database);
+  options.pool_size = pool;
+  return options;
+}
+
+std::string current_database;
+
+using testing::JobStoreConformance;
+INSTANTIATE_TEST_SUITE_P(Postgres, JobStoreConformance,
+                         ::testing::Values(testing::StoreFactory{
+                             "postgres",
+                             [] {
+                               current_database = create_database();
+                               return std::unique_ptr<JobStore>(
+                                   std::make_unique<PostgresJobStore>(options_for(current_database)));
+                             },
+                             [] { drop_database(current_database); }}),
+                         testing::factory_name);
+
+class PostgresJobStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override { database_ = create_database(); }
+  void TearDown() override { drop_database(database_); }
+  static v1::Job job(const std::string& id, const std::string& tenant = "") {
+    v1::Job j;
+    j.set_id(id);
+    j.set_state(v1::JOB_STATE_QUEUED);
+    j.set_kind("orbit");
+    j.set_tenant(tenant);
+    return j;
+  }
+  std::string database_;
+};
+
+// Replicas starting together: one applies the migrations under the advisory lock, the others
+// wait for it and find the schema current.
+TEST_F(PostgresJobStoreTest, ReplicasOpeningAtOnceMigrateTheSchemaOnce) {
+  std::vector<std::thread> openers;
+  std::atomic<int> opened{0};
+  for (int k = 0; k < 4; ++k) {
+    openers.emplace_back([&] {
+      PostgresJobStore store(options_for(database_, 1));
+      if (store.schema_version() == PostgresJobStore::current_schema_version()) ++opened;
+    });
+  }
+  for (auto& t : openers) t.join();
+  EXPECT_EQ(opened, 4);
+  pqxx::connection c(url_of(database_));
+  pqxx::work tx(c);
+  EXPECT_EQ(tx.exec1("SELECT count(*) FROM orbitlab_schema")[0].as<int>(), PostgresJobStore::current_schema_version());
+}
+
+// A rolling upgrade: a newer release's schema that this one can still use is used; one that it
+// cannot is refused with the reason, before anything is written.
+TEST_F(PostgresJobStoreTest, ANewerSchemaIsUsedOnlyWhenItSaysThisVersionCanReadIt) {
+  { PostgresJobStore store(options_for(database_)); }
+  const int next = PostgresJobStore::current_schema_version() + 1;
+  {
+    pqxx::connection c(url_of(database_));
+    pqxx::work tx(c);
+    tx.exec_params("INSERT INTO orbitlab_schema (version, readable_by, description) VALUES ($1, 1, 'adds a column')", next);
+    tx.commit();
+  }
+  {
+    PostgresJobStore store(options_for(database_));
+    store.insert_job(job("a"));
+    EXPECT_EQ(store.schema_version(), next);
+  }
+  {
+    pqxx::connection c(url_of(database_));
+    pqxx::work tx(c);
+    tx.exec_params("INSERT INTO orbitlab_schema (version, readable_by, description) VALUES ($1, $1, 'drops one')", next + 1);
+    tx.commit();
+  }
+  try {
+    PostgresJobStore store(options_for(database_));
+    FAIL() << "a schema this version cannot read was accepted";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("knows up to"), std::string::npos) << e.what();
+  }
+}
+
+// FOR UPDATE SKIP LOCKED: claimers of several replicas at once never get the same job, and
+// every job is claimed.
+TEST_F(PostgresJobStoreTest, ConcurrentClaimersNeverShareAJob) {
+  PostgresJobStore store(options_for(database_, 8));
+  constexpr int kJobs = 120;
+  for (int k = 0; k < kJobs; ++k) store.insert_job(job("j" + std::to_string(k), k % 3 ? "red" : "blue"));
+  std::mutex mutex;
+  std::multiset<std::string> claimed;
+  std::vector<std::thread> claimers;
+  for (int r = 0; r < 4; ++r) {
+    claimers.emplace_back([&, r] {
+      PostgresJobStore replica(options_for(database_, 2));
+      ClaimRules rules;
+      rules.owner = "replica-" + std::to_string(r);
+      while (auto c = replica.claim_job(rules)) {
+        std::lock_guard lock(mutex);
+        claimed.insert(c->job.id());
+      }
+    });
+  }
+  for (auto& t : claimers) t.join();
+  EXPECT_EQ(claimed.size(), static_cast<std::size_t>(kJobs));
+  EXPECT_EQ(std::set<std::string>(claimed.begin(), claimed.end()).size(), static_cast<std::size_t>(kJobs));
+  EXPECT_EQ(store.count_queued(std::nullopt), 0);
+}
+
+// The per-tenant running cap is counted under the tenant's row lock: replicas claiming at once
+// do not both take the last free slot.
+TEST_F(PostgresJobStoreTest, TheRunningCapHoldsAcrossReplicasClaimingAtOnce) {
+  PostgresJobStore store(options_for(database_, 8));
+  for (int k = 0; k < 40; ++k) store.insert_job(job("j" + std::to_string(k), "red"));
+  std::atomic<int> got{0};
+  std::vector<std::thread> claimers;
+  for (int r = 0; r < 4; ++r) {
+    claimers.emplace_back([&, r] {
+      PostgresJobStore replica(options_for(database_, 1));
+      ClaimRules rules;
+      rules.owner = "replica-" + std::to_string(r);
+      rules.max_running_per_tenant = 2;
+      for (int attempt = 0; attempt < 10; ++attempt) {
+        if (replica.claim_job(rules)) ++got;
+      }
+    });
+  }
+  for (auto& t : claimers) t.join();
+  EXPECT_EQ(got, 2);
+}
+
+// Sample chunks are kept uncompressed out of line (doubles do not compress).
+TEST_F(PostgresJobStoreTest, SampleChunksAreStoredExternalWithoutCompression) {
+  PostgresJobStore store(options_for(database_));
+  pqxx::connection c(url_of(database_));
+  pqxx::work tx(c);
+  EXPECT_EQ(tx.exec1("SELECT attstorage FROM pg_attribute WHERE attrelid = 'result_chunks'::regclass"
+                     " AND attname = 'samples'")[0].as<std::string>(),
+            "e");
+}
+
+TEST_F(PostgresJobStoreTest, AnUnreachableDatabaseIsUnavailableNotAnError) {
+  PostgresStoreOptions options;
+  // A port nothing listens on (the fixture's, plus one, is very unlikely to be taken).
+  const std::string base = server_url();
+  const auto colon = base.rfind(':');
+  const int port = std::stoi(base.substr(colon + 1, base.rfind('/') - colon - 1));
+  options.url = "postgresql://postgres@127.0.0.1:" + std::to_string(port == 65535 ? 1 : port + 1) + "/postgres";
+  options.connect_timeout = 1000ms;
+  EXPECT_THROW(PostgresJobStore store(options), StoreUnavailable);
+}
+
+}  // namespace
+}  // namespace orbitlab::server
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  if (orbitlab::server::server_url().empty()) {
+    std::fprintf(stderr, "ORBITLAB_TEST_POSTGRES_URL_FILE is not set: run through CTest (fixture postgres)\n");
+    return 1;
+  }
+  return RUN_ALL_TESTS();
+}
