@@ -51,7 +51,7 @@ target_link_libraries(orbitlab_jobs PUBLIC orbitlab_engine orbitlab_proto orbitl
 
 # The PostgreSQL job store (#15): its own library, so that only the server and its tests link
 # libpqxx (the fuzz targets and the unit tests of everything else do not).
-add_library(orbitlab_store_postgres STATIC store/postgres_job_store.cpp)
+add_library(orbitlab_store_postgres STATIC store/postgres_job_store.cpp store/store_import.cpp)
 target_link_libraries(orbitlab_store_postgres PUBLIC orbitlab_jobs PkgConfig::PQXX)
 
 # Access tokens, rate limits: what both transports admit (no HTTP, no gRPC here).

@@ -114,6 +114,10 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
   app.add_flag("--check-store", c.check_store,
                "check every page of the job store in --data-dir (PRAGMA quick_check), print the "
                "outcome and exit: 0 sound, 1 damaged (start-up checks only the header and schema)");
+  app.add_option("--import-sqlite", c.import_sqlite_dir,
+                 "copy the SQLite store of this data directory (its server stopped) into --store, "
+                 "then exit; jobs already there are skipped, so an interrupted import runs again")
+      ->check(CLI::ExistingDirectory);
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
       ->capture_default_str();
@@ -182,6 +186,9 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
     split_listen_address("--http-listen", c.http_listen);
     split_listen_address("--grpc-listen", c.grpc_listen);
     check_store_url(c.store_url);
+    if (!c.import_sqlite_dir.empty() && c.store_url.empty()) {
+      throw std::invalid_argument("--import-sqlite needs --store postgresql://... (where to copy the jobs to)");
+    }
     if (c.heartbeat_s >= c.lease_s) {
       throw std::invalid_argument("--heartbeat-s must be below --lease-s (a lease must be renewed before it expires)");
     }

@@ -44,6 +44,8 @@ struct ServerConfig {
   std::size_t watch_max_lag_samples = 100000;
   std::string log_level = "info";
   bool check_store = false;  // check every page of the store, report and exit (no serving)
+  // Copy the SQLite store of this data directory into --store (PostgreSQL) and exit.
+  std::filesystem::path import_sqlite_dir;
   // Access control (README "Operating orbitlab"): without a tokens file every request is
   // anonymous and an operator's; with one, anonymous requests only if allow_anonymous.
   std::filesystem::path tokens_file;

@@ -2,6 +2,7 @@
 
 #include <sys/resource.h>
 
+#include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <cstdio>
@@ -10,7 +11,9 @@
 
 #include "server/config.h"
 #include "server/server.h"
+#include "server/store/postgres_job_store.h"
 #include "server/store/sqlite_job_store.h"
+#include "server/store/store_import.h"
 
 int main(int argc, char** argv) {
   orbitlab::server::ServerConfig config;
@@ -50,6 +53,28 @@ int main(int argc, char** argv) {
       return outcome == "ok" ? 0 : 1;
     } catch (const std::exception& e) {
       std::printf("%s: %s\n", (config.data_dir / "orbitlab.db").c_str(), e.what());
+      return 1;
+    }
+  }
+
+  if (!config.import_sqlite_dir.empty()) {
+    try {
+      orbitlab::server::SqliteJobStore from(config.import_sqlite_dir / "orbitlab.db");
+      orbitlab::server::PostgresJobStore to(orbitlab::server::postgres_options(config, 1));
+      auto last = std::chrono::steady_clock::now();
+      const auto counts = orbitlab::server::import_sqlite_store(
+          from, to, [&](const orbitlab::server::ImportCounts& c, std::int64_t total) {
+            if (std::chrono::steady_clock::now() - last < std::chrono::seconds(2)) return;
+            last = std::chrono::steady_clock::now();
+            spdlog::info("import: {} of {} jobs", c.jobs + c.skipped, total);
+          });
+      std::printf("imported %lld jobs (%lld results, %lld samples) into %s; %lld already there\n",
+                  static_cast<long long>(counts.jobs), static_cast<long long>(counts.results),
+                  static_cast<long long>(counts.samples), to.display_url().c_str(),
+                  static_cast<long long>(counts.skipped));
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "import failed: %s\n", e.what());
       return 1;
     }
   }

@@ -63,10 +63,7 @@ std::string read_password(const std::filesystem::path& file) {
 // The PostgreSQL store, waiting a bounded time for the database: a replica that starts before
 // its database (a cluster coming up) retries instead of failing at once.
 std::unique_ptr<JobStore> open_postgres(const ServerConfig& config, unsigned workers) {
-  PostgresStoreOptions options;
-  options.url = config.store_url;
-  if (!config.store_password_file.empty()) options.password = read_password(config.store_password_file);
-  options.pool_size = config.store_pool_size ? config.store_pool_size : workers + 4;
+  const PostgresStoreOptions options = postgres_options(config, workers);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   for (auto wait = std::chrono::milliseconds(250);; wait = std::min(wait * 2, std::chrono::milliseconds(5000))) {
     try {
@@ -83,6 +80,14 @@ std::unique_ptr<JobStore> open_postgres(const ServerConfig& config, unsigned wor
 }
 
 }  // namespace
+
+PostgresStoreOptions postgres_options(const ServerConfig& config, unsigned workers) {
+  PostgresStoreOptions options;
+  options.url = config.store_url;
+  if (!config.store_password_file.empty()) options.password = read_password(config.store_password_file);
+  options.pool_size = config.store_pool_size ? config.store_pool_size : workers + 4;
+  return options;
+}
 
 Server::Server(ServerConfig config) : config_(std::move(config)) {
   if (config_.web_root.empty()) config_.web_root = ORBITLAB_DEFAULT_WEB_ROOT;

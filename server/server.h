@@ -24,6 +24,10 @@ class Metrics;
 class PresetCatalog;
 class Authenticator;
 
+struct PostgresStoreOptions;
+// The PostgreSQL store's options from the configuration (URL, password file, pool size).
+PostgresStoreOptions postgres_options(const ServerConfig& config, unsigned workers);
+
 class Server {
  public:
   // Opens the data directory and the store; throws with a clear reason if either is unusable.

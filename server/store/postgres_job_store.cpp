@@ -447,6 +447,35 @@ void PostgresJobStore::finish_run(const v1::Job& job, std::int64_t token, const 
   });
 }
 
+bool PostgresJobStore::import_job(const v1::Job& job, const std::optional<v1::Result>& header,
+                                  const std::function<std::vector<v1::Sample>(std::int64_t from)>& next_samples) {
+  return transact("import", [&](pqxx::work& tx) {
+    const pqxx::result inserted = tx.exec_params(
+        "INSERT INTO jobs (id, tenant, state, job) VALUES ($1, $2, $3, $4) ON CONFLICT (id) DO NOTHING RETURNING seq",
+        job.id(), job.tenant(), static_cast<int>(job.state()), bytes_param(serialize(job)));
+    if (inserted.empty()) return false;
+    tx.exec_params("INSERT INTO tenants (tenant) VALUES ($1) ON CONFLICT DO NOTHING", job.tenant());
+    for (std::int64_t from = 0;;) {
+      const std::vector<v1::Sample> page = next_samples(from);
+      if (page.empty()) break;
+      // Chunks of the size a run writes.
+      for (std::size_t k = 0; k < page.size(); k += 1024) {
+        v1::SampleBatch batch;
+        const std::size_t end = std::min(page.size(), k + 1024);
+        for (std::size_t i = k; i < end; ++i) *batch.add_samples() = page[i];
+        tx.exec_params("INSERT INTO result_chunks (job_id, first_index, count, token, samples) VALUES ($1, $2, $3, 0, $4)",
+                       job.id(), from + static_cast<std::int64_t>(k), static_cast<int>(end - k),
+                       bytes_param(serialize(batch)));
+      }
+      from += static_cast<std::int64_t>(page.size());
+    }
+    if (header) {
+      tx.exec_params("INSERT INTO results (job_id, result) VALUES ($1, $2)", job.id(), bytes_param(serialize(*header)));
+    }
+    return true;
+  });
+}
+
 std::vector<v1::Sample> PostgresJobStore::read_samples(const std::string& id, std::int64_t from, std::int64_t max_count) {
   std::vector<v1::Sample> out;
   if (max_count <= 0) return out;

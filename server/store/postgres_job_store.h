@@ -20,6 +20,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -70,6 +71,12 @@ class PostgresJobStore final : public JobStore {
   std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
   std::map<v1::JobState, std::int64_t> count_by_state() override;
 
+  // Moving in from SQLite (--import-sqlite): stores `job` as it is (state, attempt, tenant),
+  // its result header and the samples `next_samples(from)` gives page by page (an empty page
+  // ends them), in one transaction. False, and nothing written, if the job id is already here:
+  // an interrupted import is run again.
+  bool import_job(const v1::Job& job, const std::optional<v1::Result>& header,
+                  const std::function<std::vector<v1::Sample>(std::int64_t from)>& next_samples);
   // The schema version this store is at, and the one this server writes.
   int schema_version();
   static int current_schema_version();

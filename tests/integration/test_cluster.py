@@ -6,9 +6,12 @@ the mechanism is the one of the 30 s default."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import random
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -272,6 +275,55 @@ class ClusterTest(unittest.TestCase):
             self.assertEqual(csv_of(a, running), self.reference_of(streaming_spec("across-outage", 30)))
         finally:
             cluster.cleanup()
+
+
+    def test_a_sqlite_store_moves_into_postgresql_with_its_tenants_and_results(self):
+        tokens = {"red": "red-token-0123456789", "blue": "blue-token-0123456789", "ops": "ops-token-0123456789"}
+        config = Path(self.reference.data_dir) / "import-tokens.json"
+        config.write_text(json.dumps([{"tenant": t, "token_sha256": hashlib.sha256(v.encode()).hexdigest(),
+                                       "admin": t == "ops"} for t, v in tokens.items()]))
+        source = OrbitlabServer("--workers", "1", "--tokens", str(config)).start()
+        try:
+            submitted = []  # (tenant, id, spec)
+            for k in range(4):
+                tenant = "red" if k % 2 else "blue"
+                source.token = tokens[tenant]
+                spec = short_spec(k)
+                submitted.append((tenant, source.submit(spec)["id"], spec))
+            source.token = tokens["ops"]
+            for _, job_id, _ in submitted:
+                self.assertEqual(state(source.wait(job_id, timeout_s=60)), "SUCCEEDED")
+            source.token = tokens["blue"]
+            queued = source.submit(streaming_spec("cancelled-in-source", 60))["id"]
+            source.request("POST", f"/v1/jobs/{queued}:cancel")
+            source.token = tokens["ops"]
+            listed = [j["id"] for j in source.request("GET", "/v1/jobs?page_size=50")[2]["jobs"]]
+            source.stop()
+
+            url = self.database("imported")
+            command = [source.binary, "--import-sqlite", str(source.data_dir), "--store", url]
+            first = subprocess.run(command, capture_output=True, text=True, timeout=120)
+            self.assertEqual(first.returncode, 0, first.stderr)
+            self.assertIn("imported 5 jobs (4 results", first.stdout)
+            again = subprocess.run(command, capture_output=True, text=True, timeout=120)
+            self.assertIn("imported 0 jobs", again.stdout)
+            self.assertIn("5 already there", again.stdout)
+
+            replica = OrbitlabServer("--store", url, "--tokens", str(config), *LEASE).start(timeout_s=60)
+            try:
+                replica.token = tokens["ops"]
+                self.assertEqual([j["id"] for j in replica.request("GET", "/v1/jobs?page_size=50")[2]["jobs"]], listed)
+                for tenant, job_id, spec in submitted:
+                    replica.token = tokens[tenant]
+                    self.assertEqual(csv_of(replica, job_id), self.reference_of(spec))
+                    replica.token = tokens["red" if tenant == "blue" else "blue"]
+                    self.assertEqual(replica.request("GET", f"/v1/jobs/{job_id}")[0], 404)  # still not theirs
+                replica.token = tokens["blue"]
+                self.assertEqual(state(replica.request("GET", f"/v1/jobs/{queued}")[2]), "CANCELLED")
+            finally:
+                replica.cleanup()
+        finally:
+            source.cleanup()
 
 
 if __name__ == "__main__":
