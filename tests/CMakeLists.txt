@@ -110,8 +110,14 @@ set_tests_properties(load.many_clients PROPERTIES ENVIRONMENT "${ORBITLAB_TEST_E
 add_test(NAME load.hostile_http COMMAND ${ORBITLAB_PYTHON} -W ignore::ResourceWarning ${CMAKE_CURRENT_SOURCE_DIR}/load/test_hostile_http.py -v)
 set_tests_properties(load.hostile_http PROPERTIES ENVIRONMENT "${ORBITLAB_TEST_ENV}" LABELS load TIMEOUT 300 RUN_SERIAL TRUE)
 
-# End to end: the dashboard in Debian's headless Chromium (playwright-core from tests/e2e).
 find_program(NODE_EXECUTABLE node REQUIRED)
+
+# deploy/kubernetes rendered and checked against the Kubernetes, KEDA and CloudNativePG schemas
+# (npm packages of tests/deploy; offline).
+add_test(NAME deploy.kubernetes COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/deploy/kubernetes.test.mjs)
+set_tests_properties(deploy.kubernetes PROPERTIES LABELS unit TIMEOUT 120)
+
+# End to end: the dashboard in Debian's headless Chromium (playwright-core from tests/e2e).
 add_test(NAME e2e.dashboard
   COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.test.mjs)
 set_tests_properties(e2e.dashboard PROPERTIES

@@ -326,5 +326,64 @@ class ClusterTest(unittest.TestCase):
             source.cleanup()
 
 
+    def test_the_kubernetes_config_runs_a_replica_and_kedas_query_counts_its_queue(self):
+        import yaml  # Debian's python3-yaml
+        kube = Path(__file__).resolve().parents[2] / "deploy" / "kubernetes"
+        config_map = yaml.safe_load((kube / "base" / "configmap.yaml").read_text())
+        scaled = list(yaml.safe_load_all((kube / "overlays" / "keda" / "scaledobject.yaml").read_text()))
+        query = next(d for d in scaled if d["kind"] == "ScaledObject")["spec"]["triggers"][0]["metadata"]["query"]
+        conf = Path(self.reference.data_dir) / "k8s-orbitlab.conf"
+        conf.write_text(config_map["data"]["orbitlab.conf"])
+        url = self.database("kube")
+        # The file's every key is a flag this server takes; flags given here override its store
+        # and leases (the test's database, short leases).
+        replica = OrbitlabServer("--config", str(conf), "--store", url, "--workers", "1", *LEASE).start(timeout_s=60)
+        try:
+            ids = [replica.submit(streaming_spec(f"keda-{k}", 200))["id"] for k in range(3)]
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline:
+                states = [state(replica.request("GET", f"/v1/jobs/{i}")[2]) for i in ids]
+                if "RUNNING" in states:
+                    break
+                time.sleep(0.05)
+            counted = int(self.pg.psql(query, database="kube"))
+            self.assertEqual(counted, sum(s in ("QUEUED", "RUNNING") for s in states), states)
+            self.assertGreaterEqual(counted, 2)
+            for i in ids:
+                replica.request("POST", f"/v1/jobs/{i}:cancel")
+            # A Host from the Service's DNS name is answered (allowed-hosts in the ConfigMap).
+            status, _, _ = replica.request("GET", "/v1/jobs", headers={"Host": "orbitlab-http.default.svc"})
+            self.assertEqual(status, 200)
+        finally:
+            replica.cleanup()
+
+
+    def test_a_pg_dump_backup_restores_into_a_working_store(self):
+        # README "Running a cluster", Backups: the commands as written there.
+        url = self.database("backed_up")
+        replica = OrbitlabServer("--store", url, *LEASE).start(timeout_s=60)
+        try:
+            specs = [short_spec(k) for k in range(3)]
+            ids = [replica.submit(s)["id"] for s in specs]
+            for i in ids:
+                self.assertEqual(state(replica.wait(i, timeout_s=60)), "SUCCEEDED")
+            dump = Path(replica.data_dir) / "orbitlab.dump"
+            subprocess.run(["pg_dump", "--format=custom", f"--file={dump}", url], check=True, timeout=120)
+        finally:
+            replica.kill()
+        restored = self.database("restored")
+        subprocess.run(["pg_restore", "--no-owner", f"--dbname={restored}", str(dump)], check=True, timeout=120)
+        again = OrbitlabServer("--store", restored, *LEASE).start(timeout_s=60)
+        try:
+            for spec, job_id in zip(specs, ids):
+                self.assertEqual(csv_of(again, job_id), self.reference_of(spec))
+            # The restored store takes new work (its sequences came back with it).
+            new = again.submit(short_spec(7))["id"]
+            self.assertEqual(state(again.wait(new, timeout_s=60)), "SUCCEEDED")
+        finally:
+            again.cleanup()
+            replica.cleanup()
+
+
 if __name__ == "__main__":
     unittest.main()
