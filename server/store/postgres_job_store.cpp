@@ -11,17 +11,16 @@ namespace orbitlab::server {
 
 namespace {
 
-// One step of the schema. `readable_by`: the oldest schema version whose server still works on
-// a database at this version (the steps add, they do not take away, until a step says so), so
-// a rolling upgrade may run both releases on one database.
+// This release's schema, step by step. A step adds (tables, columns with defaults, indexes) and
+// keeps readable_by where it was, so that the previous release keeps working on it during a
+// rolling upgrade; one that takes something away raises readable_by to itself.
+// States as stored: the proto's numbers (1 QUEUED, 2 RUNNING, ...).
 struct Migration {
   int version;
   int readable_by;
   const char* description;
   const char* sql;
 };
-
-// States as stored: the proto's numbers (1 QUEUED, 2 RUNNING, ...).
 constexpr Migration kMigrations[] = {
     {1, 1, "jobs, results, sample chunks, leases, tenants' turns",
      R"sql(
@@ -240,6 +239,12 @@ PostgresJobStore::PostgresJobStore(PostgresStoreOptions options) : options_(std:
   add("application_name", "orbitlab", false);
   if (!options_.password.empty()) add("password", options_.password, false);
 
+  for (const Migration& m : kMigrations) migrations_.push_back({m.version, m.readable_by, m.description, m.sql});
+  for (const auto& m : options_.later_migrations) {
+    if (m.version != migrations_.back().version + 1) throw StoreError("schema migrations must be numbered in steps of one");
+    migrations_.push_back(m);
+  }
+  const int known = known_schema_version();
   transact("migrate", [&](pqxx::work& tx) {
     tx.exec_params("SELECT pg_advisory_xact_lock($1)", kSchemaLockKey);
     tx.exec(
@@ -248,28 +253,30 @@ PostgresJobStore::PostgresJobStore(PostgresStoreOptions options) : options_(std:
         " applied_at timestamptz NOT NULL DEFAULT now())");
     const pqxx::row top = tx.exec1("SELECT coalesce(max(version), 0) FROM orbitlab_schema");
     const int stored = top[0].as<int>();
-    if (stored > kCurrentVersion) {
+    if (stored > known) {
       const pqxx::row row = tx.exec_params1("SELECT readable_by FROM orbitlab_schema WHERE version = $1", stored);
       const int readable_by = row[0].as<int>();
-      if (readable_by > kCurrentVersion) {
+      if (readable_by > known) {
         throw StoreError("the database's orbitlab schema is at version " + std::to_string(stored) +
                          ", which servers of schema " + std::to_string(readable_by) +
-                         " or newer can use; this server knows up to " + std::to_string(kCurrentVersion));
+                         " or newer can use; this server knows up to " + std::to_string(known));
       }
-      spdlog::info("store schema {} (newer than this server's {}, still usable by it)", stored, kCurrentVersion);
+      spdlog::info("store schema {} (newer than this server's {}, still usable by it)", stored, known);
       return;
     }
-    for (const Migration& m : kMigrations) {
+    for (const SchemaMigration& m : migrations_) {
       if (m.version <= stored) continue;
       spdlog::info("store schema: applying version {} ({})", m.version, m.description);
       tx.exec(m.sql);
       tx.exec_params("INSERT INTO orbitlab_schema (version, readable_by, description) VALUES ($1, $2, $3)",
-                     m.version, m.readable_by, std::string(m.description));
+                     m.version, m.readable_by, m.description);
     }
   });
 }
 
 int PostgresJobStore::current_schema_version() { return kCurrentVersion; }
+
+int PostgresJobStore::known_schema_version() const { return migrations_.back().version; }
 
 int PostgresJobStore::schema_version() {
   return transact("schema version", [&](pqxx::work& tx) {

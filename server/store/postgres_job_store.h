@@ -30,6 +30,15 @@
 
 namespace orbitlab::server {
 
+// One step of the schema (postgres_job_store.cpp lists this release's). `readable_by`: the oldest
+// schema version whose server still works on a database at this version.
+struct SchemaMigration {
+  int version;
+  int readable_by;
+  std::string description;
+  std::string sql;
+};
+
 struct PostgresStoreOptions {
   // postgresql://USER@HOST:PORT/DB[?sslmode=...]: libpq's URI; a password comes from
   // `password` (read from --store-password-file) or libpq's own PGPASSFILE / ~/.pgpass.
@@ -39,6 +48,9 @@ struct PostgresStoreOptions {
   std::chrono::milliseconds connect_timeout{5000};
   // How long a caller waits for a free pooled connection before StoreUnavailable.
   std::chrono::milliseconds acquire_timeout{10000};
+  // Steps after this release's own, as a later release would bring them (the rolling-upgrade
+  // tests play the next release with these).
+  std::vector<SchemaMigration> later_migrations;
 };
 
 class PostgresJobStore final : public JobStore {
@@ -77,8 +89,9 @@ class PostgresJobStore final : public JobStore {
   // an interrupted import is run again.
   bool import_job(const v1::Job& job, const std::optional<v1::Result>& header,
                   const std::function<std::vector<v1::Sample>(std::int64_t from)>& next_samples);
-  // The schema version this store is at, and the one this server writes.
+  // The schema version this store is at, and the newest this server knows.
   int schema_version();
+  int known_schema_version() const;
   static int current_schema_version();
   // The connection string without any password, for logs.
   const std::string& display_url() const { return display_url_; }
@@ -93,6 +106,7 @@ class PostgresJobStore final : public JobStore {
   auto transact(const char* what, Work&& work);
 
   PostgresStoreOptions options_;
+  std::vector<SchemaMigration> migrations_;  // this release's, then options_.later_migrations
   std::string connection_string_;
   std::string display_url_;
   std::mutex pool_mutex_;

@@ -166,6 +166,9 @@ class ClusterTest(unittest.TestCase):
                 time.sleep(0.05)
             self.assertEqual(state(job), "RUNNING")
             taker.start(timeout_s=60)
+            # Its start-up (done before it listens) took over only expired leases: not this one.
+            _, _, job = taker.request("GET", f"/v1/jobs/{job_id}")
+            self.assertEqual((state(job), job.get("attempt")), ("RUNNING", 1), job)
             paused.process.send_signal(signal.SIGSTOP)
             try:
                 # The lease (3 s) expires on the database's clock; `taker` reaps and re-runs it.

@@ -138,6 +138,56 @@ TEST_F(PostgresJobStoreTest, ANewerSchemaIsUsedOnlyWhenItSaysThisVersionCanReadI
   }
 }
 
+// A rolling upgrade: replicas of this release run jobs while a replica of the next one migrates
+// the schema (a column added, readable by this release) and runs jobs beside them. Every job
+// runs once, every result is whole, and a replica of this release started after the upgrade
+// still works.
+TEST_F(PostgresJobStoreTest, TwoReleasesRunSideBySideWhileTheSchemaUpgrades) {
+  constexpr int kJobs = 40, kSamples = 3000;
+  PostgresJobStore old_release(options_for(database_, 2));
+  for (int k = 0; k < kJobs; ++k) old_release.insert_job(job("j" + std::to_string(k), k % 2 ? "red" : "blue"));
+  PostgresStoreOptions next = options_for(database_, 2);
+  next.later_migrations.push_back({PostgresJobStore::current_schema_version() + 1, 1, "jobs.priority",
+                                   "ALTER TABLE jobs ADD COLUMN priority integer NOT NULL DEFAULT 0;"
+                                   "CREATE INDEX jobs_by_priority ON jobs (priority, seq)"});
+  std::atomic<int> ran{0};
+  const auto worker = [&](JobStore& store, const std::string& owner) {
+    ClaimRules rules;
+    rules.owner = owner;
+    while (auto c = store.claim_job(rules)) {
+      std::vector<v1::Sample> samples(kSamples);
+      for (int i = 0; i < kSamples; ++i) samples[i].set_t_s(i);
+      store.append_samples(c->job.id(), c->token, 0, {samples.begin(), samples.begin() + 1024});
+      store.append_samples(c->job.id(), c->token, 1024, {samples.begin() + 1024, samples.end()});
+      c->job.set_state(v1::JOB_STATE_SUCCEEDED);
+      v1::Result header;
+      header.set_job_id(c->job.id());
+      store.finish_run(c->job, c->token, &header);
+      ++ran;
+    }
+  };
+  std::thread old_worker(worker, std::ref(old_release), "old");
+  while (ran < 5) std::this_thread::sleep_for(1ms);  // the old release is busy when the new one starts
+  PostgresJobStore new_release(next);
+  EXPECT_EQ(new_release.schema_version(), PostgresJobStore::current_schema_version() + 1);
+  std::thread new_worker(worker, std::ref(new_release), "new");
+  old_worker.join();
+  new_worker.join();
+  EXPECT_EQ(ran, kJobs);
+  PostgresJobStore old_again(options_for(database_, 1));  // this release, on the upgraded schema
+  EXPECT_EQ(old_again.count_by_state()[v1::JOB_STATE_SUCCEEDED], kJobs);
+  for (int k = 0; k < kJobs; ++k) {
+    const std::string id = "j" + std::to_string(k);
+    EXPECT_EQ(old_again.count_samples(id), kSamples) << id;
+    EXPECT_EQ(new_release.get_result(id)->samples_size(), kSamples) << id;
+    EXPECT_EQ(old_again.get_job(id)->attempt(), 1u) << id;
+  }
+  old_again.insert_job(job("after"));
+  ClaimRules rules;
+  rules.owner = "old-again";
+  EXPECT_TRUE(old_again.claim_job(rules).has_value());
+}
+
 // FOR UPDATE SKIP LOCKED: claimers of several replicas at once never get the same job, and
 // every job is claimed.
 TEST_F(PostgresJobStoreTest, ConcurrentClaimersNeverShareAJob) {
