@@ -364,11 +364,19 @@ v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
     present_locked(job);
   }
   switch (request->outcome) {
-    case CancelRequest::Outcome::kFlagged:
-      // Running on another replica (or just claimed here): its runner sees the request at its
-      // next cancel poll.
-      spdlog::info("job={} cancel requested; it runs elsewhere", id);
+    case CancelRequest::Outcome::kFlagged: {
+      // Claimed here a moment ago (its run registers just after the claim, and looks at the
+      // store's flag once registered), or running on another replica, whose runner sees the
+      // request at its next cancel poll.
+      std::lock_guard lock(mutex_);
+      if (auto it = running_.find(id); it != running_.end()) {
+        it->second->cancel_requested = true;
+        spdlog::info("job={} cancel requested while running", id);
+      } else {
+        spdlog::info("job={} cancel requested; it runs elsewhere", id);
+      }
       return job;
+    }
     case CancelRequest::Outcome::kCancelled:
       if (last_queue_depth_ > 0) --last_queue_depth_;
       spdlog::info("job={} cancelled while queued", id);
@@ -530,7 +538,7 @@ void JobManager::keeper_loop() {
         std::lock_guard lock(mutex_);
         for (auto& [id, running] : running_) {
           const bool held = std::find(status.held.begin(), status.held.end(), id) != status.held.end();
-          if (!held && running->token != 0 && !running->lease_lost.exchange(true)) {
+          if (!held && !running->finishing && !running->lease_lost.exchange(true)) {
             metrics_.increment("orbitlab_leases_lost_total");
             spdlog::warn("job={} lease lost (expired or taken over): the run stops and writes nothing more", id);
           }
@@ -612,6 +620,15 @@ void JobManager::run_job(ClaimedJob claimed) {
     running_[id] = running;
   }
   channel_added_.notify_all();
+  // A cancel that reached the store between the claim and the registration above.
+  try {
+    const LeaseStatus status = store_.renew_leases(config_.owner, std::chrono::milliseconds(0));
+    if (std::find(status.cancel_requested.begin(), status.cancel_requested.end(), id) != status.cancel_requested.end()) {
+      running->cancel_requested = true;
+    }
+  } catch (const StoreError&) {
+    // The keeper's next poll sees it.
+  }
   const std::string tenant = job.tenant().empty() ? "-" : job.tenant();
   spdlog::info("job={} tenant={} running attempt={} token={}", id, tenant, job.attempt(), token);
 
@@ -684,6 +701,7 @@ void JobManager::run_job(ClaimedJob claimed) {
   if (job.state() != v1::JOB_STATE_QUEUED) job.set_finished_unix_ms(now_unix_ms());
 
   bool lost = false;
+  running->finishing = true;
   try {
     store_.finish_run(job, token, job.state() == v1::JOB_STATE_SUCCEEDED ? &result : nullptr);
   } catch (const LeaseLost& e) {

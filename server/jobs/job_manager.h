@@ -127,6 +127,7 @@ class JobManager {
     std::int64_t token = 0;
     std::atomic<bool> cancel_requested{false};
     std::atomic<bool> lease_lost{false};  // the store gave the job to another run: write nothing
+    std::atomic<bool> finishing{false};   // its final write is under way (the lease ends with it)
     std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   };
   double finished_busy_seconds_ = 0;  // under mutex_

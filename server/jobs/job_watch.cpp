@@ -138,6 +138,17 @@ std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
       if (event || cursor_.finished || cursor_.samples_sent >= channel_->retained_from()) break;
     }
     finished_ = cursor_.finished;
+    if (finished_) {
+      const v1::Job last = channel_->latest_status();
+      if (!is_terminal(last.state())) {
+        // The run here ended without ending the job (its lease passed to another replica, or
+        // it was given back): follow the job on, from its next run's start.
+        finished_ = false;
+        channel_.reset();
+        cursor_ = {};
+        elsewhere_ = last;
+      }
+    }
   } else {
     event = next_stored();
   }

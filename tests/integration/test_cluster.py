@@ -169,6 +169,12 @@ class ClusterTest(unittest.TestCase):
             # Its start-up (done before it listens) took over only expired leases: not this one.
             _, _, job = taker.request("GET", f"/v1/jobs/{job_id}")
             self.assertEqual((state(job), job.get("attempt")), ("RUNNING", 1), job)
+            # A watcher on the paused replica: when its run is abandoned, the watch follows the
+            # job on to the re-run's result.
+            watched = {}
+            watcher = threading.Thread(target=lambda: watched.update(events=paused.sse_events(job_id, timeout_s=120)))
+            watcher.start()
+            time.sleep(0.5)  # let the watch attach to the live run (it works either way)
             paused.process.send_signal(signal.SIGSTOP)
             try:
                 # The lease (3 s) expires on the database's clock; `taker` reaps and re-runs it.
@@ -192,6 +198,15 @@ class ClusterTest(unittest.TestCase):
             self.assertEqual(ran_on(taker, job_id), 1)
             self.assertEqual(csv_of(paused, job_id), self.reference_of(spec))
             self.assertEqual(csv_of(taker, job_id), self.reference_of(spec))
+            watcher.join(timeout=120)
+            events = watched["events"]
+            self.assertEqual(events[-1][0], "status")
+            self.assertEqual(state(events[-1][1]["status"]), "SUCCEEDED")
+            second = max(k for k, (kind, data) in enumerate(events)
+                         if kind == "status" and data["status"].get("attempt") == 2 and state(data["status"]) == "RUNNING")
+            after = sum(len(d["samples"].get("samples", [])) for kind, d in events[second:] if kind == "samples")
+            rows = self.reference_of(spec).decode().count("\n") - 1
+            self.assertEqual(after, rows, "the watch delivers the re-run's samples from its start")
         finally:
             cluster.cleanup()
 
