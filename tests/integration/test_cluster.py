@@ -155,13 +155,14 @@ class ClusterTest(unittest.TestCase):
         paused, taker = cluster.replicas
         try:
             paused.start(timeout_s=60)
-            spec = streaming_spec("fenced", 60)
+            # Long enough (0.8 s per 60 days on a fast machine) to be still running when paused.
+            spec = streaming_spec("fenced", 400)
             job_id = paused.submit(spec)["id"]
             # Wait until it runs on `paused` and has streamed some chunks.
             deadline = time.monotonic() + 30
             while time.monotonic() < deadline:
                 _, _, job = paused.request("GET", f"/v1/jobs/{job_id}")
-                if state(job) == "RUNNING" and job.get("progress", 0) > 0.1:
+                if state(job) == "RUNNING" and job.get("progress", 0) > 0.02:
                     break
                 time.sleep(0.05)
             self.assertEqual(state(job), "RUNNING")
@@ -169,12 +170,12 @@ class ClusterTest(unittest.TestCase):
             # Its start-up (done before it listens) took over only expired leases: not this one.
             _, _, job = taker.request("GET", f"/v1/jobs/{job_id}")
             self.assertEqual((state(job), job.get("attempt")), ("RUNNING", 1), job)
+            self.assertLess(job.get("progress", 0), 0.5, "the run must still be going when it is paused")
             # A watcher on the paused replica: when its run is abandoned, the watch follows the
             # job on to the re-run's result.
             watched = {}
             watcher = threading.Thread(target=lambda: watched.update(events=paused.sse_events(job_id, timeout_s=120)))
             watcher.start()
-            time.sleep(0.5)  # let the watch attach to the live run (it works either way)
             paused.process.send_signal(signal.SIGSTOP)
             try:
                 # The lease (3 s) expires on the database's clock; `taker` reaps and re-runs it.
