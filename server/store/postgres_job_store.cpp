@@ -173,7 +173,16 @@ PostgresJobStore::PooledConnection PostgresJobStore::acquire() {
       --open_;
     }
     pool_free_.notify_one();
-    throw StoreUnavailable("cannot connect to the job store " + display_url_ + ": " + one_line(e.what()));
+    const std::string reason = one_line(e.what());
+    // A refusal that waiting will not change (credentials, names, TLS) is a configuration
+    // error: the start fails at once with it, rather than retrying.
+    for (const char* misconfigured : {"password authentication failed", "no password supplied", "does not exist",
+                                      "SSL was required", "authentication failed", "no pg_hba.conf entry"}) {
+      if (reason.find(misconfigured) != std::string::npos) {
+        throw StoreError("the job store " + display_url_ + " refuses this server: " + reason);
+      }
+    }
+    throw StoreUnavailable("cannot connect to the job store " + display_url_ + ": " + reason);
   }
 }
 

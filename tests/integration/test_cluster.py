@@ -404,5 +404,48 @@ class ClusterTest(unittest.TestCase):
             replica.cleanup()
 
 
+    def test_the_password_comes_from_a_file_or_pgpassfile_never_the_command_line(self):
+        self.database("secret")
+        self.pg.require_password("orbitlab_pw", "s3cret-pw", "secret")
+        url = f"postgresql://orbitlab_pw@127.0.0.1:{self.pg.port}/secret"
+        directory = Path(self.reference.data_dir)
+        # In the URL: refused before anything connects.
+        bad = subprocess.run([self.reference.binary, "--store", url.replace("orbitlab_pw@", "orbitlab_pw:s3cret-pw@")],
+                             capture_output=True, text=True, timeout=30)
+        self.assertNotEqual(bad.returncode, 0)
+        self.assertIn("must not hold a password", bad.stderr)
+        # A wrong one: the database refuses, and the start fails at once with the reason (waiting
+        # for the database would not change it).
+        (directory / "pw").write_text("wrong\n")
+        wrong = OrbitlabServer("--store", url, "--store-password-file", str(directory / "pw"), *LEASE)
+        t0 = time.monotonic()
+        with self.assertRaises(RuntimeError) as refused:
+            wrong.start(timeout_s=90)
+        self.assertIn("password authentication failed", str(refused.exception))
+        self.assertLess(time.monotonic() - t0, 30)
+        wrong.cleanup()
+        # --store-password-file.
+        (directory / "pw").write_text("s3cret-pw\n")
+        replica = OrbitlabServer("--store", url, "--store-password-file", str(directory / "pw"), *LEASE).start(timeout_s=60)
+        try:
+            job = replica.submit(short_spec(1))["id"]
+            self.assertEqual(state(replica.wait(job, timeout_s=60)), "SUCCEEDED")
+        finally:
+            replica.cleanup()
+        # libpq's PGPASSFILE (mode 0600, as libpq requires).
+        passfile = directory / "pgpass"
+        passfile.write_text(f"127.0.0.1:{self.pg.port}:secret:orbitlab_pw:s3cret-pw\n")
+        passfile.chmod(0o600)
+        os.environ["PGPASSFILE"] = str(passfile)
+        try:
+            replica = OrbitlabServer("--store", url, *LEASE).start(timeout_s=60)
+            try:
+                self.assertEqual(state(replica.wait(job, timeout_s=10)), "SUCCEEDED")
+            finally:
+                replica.cleanup()
+        finally:
+            del os.environ["PGPASSFILE"]
+
+
 if __name__ == "__main__":
     unittest.main()

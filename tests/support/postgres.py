@@ -90,6 +90,17 @@ class PostgresServer:
             check=True, capture_output=True, text=True)
         return result.stdout.strip()
 
+    def require_password(self, user: str, password: str, database: str) -> None:
+        """A login role that must give its password (scram-sha-256) for `database`; every other
+        role keeps the cluster's trust."""
+        self.psql(f"CREATE ROLE {user} LOGIN PASSWORD '{password}'")
+        self.psql(f'GRANT ALL ON DATABASE "{database}" TO {user}')
+        self.psql(f'ALTER DATABASE "{database}" OWNER TO {user}')
+        hba = self.data / "pg_hba.conf"
+        hba.write_text(f"host {database} {user} 127.0.0.1/32 scram-sha-256\n" + hba.read_text())
+        self._run(BIN / "pg_ctl", "-D", self.data, "reload")
+        time.sleep(0.2)  # the postmaster re-reads pg_hba.conf on SIGHUP, asynchronously
+
     def create_database(self, name: str) -> str:
         self.psql(f'CREATE DATABASE "{name}"')
         return self.url(name)

@@ -257,6 +257,24 @@ TEST_F(PostgresJobStoreTest, AnUnreachableDatabaseIsUnavailableNotAnError) {
   EXPECT_THROW(PostgresJobStore store(options), StoreUnavailable);
 }
 
+// libpq's keywords in the URL are honoured: sslmode=require against this test server (which
+// has no TLS) is refused by libpq, not silently downgraded.
+TEST_F(PostgresJobStoreTest, SslmodeInTheUrlIsHonoured) {
+  PostgresStoreOptions options = options_for(database_);
+  options.url += "?sslmode=require";
+  try {
+    PostgresJobStore store(options);
+    FAIL() << "sslmode=require connected without TLS";
+  } catch (const StoreUnavailable& e) {
+    FAIL() << "a refusal that waiting cannot change was taken for an outage: " << e.what();
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("SSL"), std::string::npos) << e.what();
+  }
+  options.url = url_of(database_) + "?sslmode=disable";
+  PostgresJobStore plain(options);
+  EXPECT_EQ(plain.schema_version(), PostgresJobStore::current_schema_version());
+}
+
 }  // namespace
 }  // namespace orbitlab::server
 
