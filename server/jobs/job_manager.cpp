@@ -135,10 +135,9 @@ class JobControl final : public scenario::RunControl {
   TaskPool& pool_;
 };
 
-std::string default_owner(std::mt19937_64& random) {
+std::string default_owner() {
   char host[256] = {};
   if (::gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "orbitlab");
-  (void)random;
   return host + std::string("-") + std::to_string(::getpid());
 }
 
@@ -152,7 +151,7 @@ JobManager::JobManager(JobStore& store, Metrics& metrics, JobManagerConfig confi
   {
     char suffix[16];
     std::snprintf(suffix, sizeof suffix, "/%06x", static_cast<unsigned>(id_random_() & 0xffffff));
-    config_.owner = (config_.owner.empty() ? default_owner(id_random_) : config_.owner) + suffix;
+    config_.owner = (config_.owner.empty() ? default_owner() : config_.owner) + suffix;
   }
   // Helpers for jobs that split into independent tasks: with the job's own worker, one thread
   // per worker slot.
@@ -228,6 +227,11 @@ void JobManager::shutdown(std::chrono::milliseconds drain) {
     if (worker.joinable()) worker.join();
   }
   workers_.clear();
+  {
+    // After the workers: a run they gave back still needed its lease until its last write.
+    std::lock_guard lock(mutex_);
+    keeper_stop_ = true;
+  }
   keeper_wake_.notify_all();
   if (keeper_.joinable()) keeper_.join();
 }
@@ -519,9 +523,8 @@ void JobManager::keeper_loop() {
   for (;;) {
     {
       std::unique_lock lock(mutex_);
-      keeper_wake_.wait_for(lock, std::min(config_.cancel_poll, config_.heartbeat),
-                            [this] { return workers_.empty() && stopping_.load(); });
-      if (stopping_ && workers_.empty()) return;
+      keeper_wake_.wait_for(lock, std::min(config_.cancel_poll, config_.heartbeat), [this] { return keeper_stop_; });
+      if (keeper_stop_) return;
     }
     const bool heartbeat = std::chrono::steady_clock::now() >= next_heartbeat;
     bool any_running;
@@ -531,10 +534,10 @@ void JobManager::keeper_loop() {
     }
     if (!heartbeat && !any_running) continue;
     try {
-      if (heartbeat || any_running) {
-        // A renewal on every cancel poll while runs are held would write every second; the
-        // renewal is due at the heartbeat, the poll for cancels reads the same statement.
-        const LeaseStatus status = store_.renew_leases(config_.owner, heartbeat ? config_.lease : std::chrono::milliseconds(0));
+      // The renewal is due at the heartbeat; between heartbeats the same statement with no
+      // extension (no write) polls for cancels and lost leases while runs are held.
+      const LeaseStatus status = store_.renew_leases(config_.owner, heartbeat ? config_.lease : std::chrono::milliseconds(0));
+      {
         std::lock_guard lock(mutex_);
         for (auto& [id, running] : running_) {
           const bool held = std::find(status.held.begin(), status.held.end(), id) != status.held.end();

@@ -151,6 +151,7 @@ class JobManager {
   std::condition_variable keeper_wake_;
   mutable std::condition_variable channel_added_;
   bool work_hint_ = false;  // under mutex_: a job was submitted or given back here
+  bool keeper_stop_ = false;  // under mutex_: shutdown is done with the leases
   mutable std::atomic<std::size_t> last_queue_depth_{0};
   // The runs this manager holds.
   std::map<std::string, std::shared_ptr<JobChannel>> channels_;

@@ -1,6 +1,20 @@
 #include "server/store/job_store.h"
 
+#include <chrono>
+
 namespace orbitlab::server::store_rules {
+
+std::int64_t now_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string serialize(const google::protobuf::Message& message) {
+  std::string bytes;
+  if (!message.SerializeToString(&bytes)) throw StoreError("cannot serialize record");
+  return bytes;
+}
 
 std::int64_t parse_page_token(const std::string& token) {
   if (token.empty()) return INT64_MAX;
@@ -36,6 +50,25 @@ void mark_reaped(v1::Job& job, bool cancel_requested, std::uint32_t max_attempts
     job.set_state(v1::JOB_STATE_QUEUED);
     job.set_progress(0);
   }
+}
+
+std::string encode_chunk(const v1::Sample* first, std::size_t count) {
+  v1::SampleBatch batch;
+  for (std::size_t k = 0; k < count; ++k) *batch.add_samples() = first[k];
+  std::string bytes;
+  if (!batch.SerializeToString(&bytes)) throw StoreError("cannot serialize a sample chunk");
+  return bytes;
+}
+
+bool continue_from_chunk(const std::string& bytes, std::int64_t first, std::int64_t end, std::int64_t& next,
+                         std::vector<v1::Sample>& out, const std::string& id) {
+  if (first > next) return false;
+  v1::SampleBatch batch;
+  if (!batch.ParseFromString(bytes)) throw StoreError("job store holds an unreadable sample chunk for " + id);
+  for (std::int64_t k = next - first; k < batch.samples_size() && next < end; ++k, ++next) {
+    out.push_back(batch.samples(static_cast<int>(k)));
+  }
+  return true;
 }
 
 }  // namespace orbitlab::server::store_rules

@@ -136,6 +136,10 @@ class JobStore {
 
 // Shared by the implementations, so that both stores decide alike.
 namespace store_rules {
+// Milliseconds since the Unix epoch, by this process's clock.
+std::int64_t now_ms();
+// A record's bytes; StoreError if it cannot be serialized.
+std::string serialize(const google::protobuf::Message& message);
 // A list page token (the sequence number to list below): INT64_MAX for none; invalid_argument
 // for anything this server did not issue.
 std::int64_t parse_page_token(const std::string& token);
@@ -144,6 +148,13 @@ void mark_claimed(v1::Job& job, std::int64_t now_unix_ms);
 // The job as a reap leaves it: CANCELLED if a cancel was asked, FAILED after its last attempt,
 // else QUEUED to run again.
 void mark_reaped(v1::Job& job, bool cancel_requested, std::uint32_t max_attempts, std::int64_t now_unix_ms);
+// A chunk of samples as stored: a serialized SampleBatch of samples [first, first + count).
+std::string encode_chunk(const v1::Sample* first, std::size_t count);
+// Reading: appends the samples of stored chunk `bytes` (its first sample's index `first`) from
+// index `next` on, up to `end` (exclusive), advancing `next`. False when the chunk begins past
+// `next` (a gap: what follows is not contiguous with what was asked). `id` names the job in errors.
+bool continue_from_chunk(const std::string& bytes, std::int64_t first, std::int64_t end, std::int64_t& next,
+                         std::vector<v1::Sample>& out, const std::string& id);
 }  // namespace store_rules
 
 }  // namespace orbitlab::server

@@ -11,6 +11,9 @@ namespace orbitlab::server {
 
 namespace {
 
+using store_rules::now_ms;
+using store_rules::serialize;
+
 // This release's schema, step by step. A step adds (tables, columns with defaults, indexes) and
 // keeps readable_by where it was, so that the previous release keeps working on it during a
 // rolling upgrade; one that takes something away raises readable_by to itself.
@@ -66,18 +69,6 @@ CREATE TABLE tenants (
 constexpr int kCurrentVersion = kMigrations[std::size(kMigrations) - 1].version;
 // pg_advisory_xact_lock's key for schema changes: any constant the application owns.
 constexpr std::int64_t kSchemaLockKey = 0x6f72626974;  // "orbit"
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-std::string serialize(const google::protobuf::Message& message) {
-  std::string bytes;
-  if (!message.SerializeToString(&bytes)) throw StoreError("cannot serialize record");
-  return bytes;
-}
 
 pqxx::binarystring bytes_param(const std::string& bytes) { return pqxx::binarystring(bytes.data(), bytes.size()); }
 
@@ -329,8 +320,8 @@ std::optional<ClaimedJob> PostgresJobStore::claim_job(const ClaimRules& rules) {
     ClaimedJob claimed{parse_job(next[0][1]), 0};
     const std::string tenant = next[0][2].as<std::string>();
     tx.exec_params("INSERT INTO tenants (tenant) VALUES ($1) ON CONFLICT DO NOTHING", tenant);
-    const pqxx::row turn = tx.exec_params1("SELECT last_claim FROM tenants WHERE tenant = $1 FOR UPDATE", tenant);
-    (void)turn;
+    // The tenant's row, locked until the claim commits: claims for one tenant take turns.
+    tx.exec_params1("SELECT last_claim FROM tenants WHERE tenant = $1 FOR UPDATE", tenant);
     if (cap > 0) {
       // Counted again under the tenant's row lock: two replicas claiming for one tenant at once
       // would otherwise both see room for one more.
@@ -436,9 +427,7 @@ void PostgresJobStore::update_run(const v1::Job& job, std::int64_t token) {
 void PostgresJobStore::append_samples(const std::string& id, std::int64_t token, std::int64_t first_index,
                                       const std::vector<v1::Sample>& samples) {
   if (samples.empty()) return;
-  v1::SampleBatch batch;
-  for (const auto& s : samples) *batch.add_samples() = s;
-  const std::string bytes = serialize(batch);
+  const std::string bytes = store_rules::encode_chunk(samples.data(), samples.size());
   transact("append samples", [&](pqxx::work& tx) {
     check_lease(tx, id, token);
     tx.exec_params("INSERT INTO result_chunks (job_id, first_index, count, token, samples) VALUES ($1, $2, $3, $4, $5)",
@@ -476,12 +465,10 @@ bool PostgresJobStore::import_job(const v1::Job& job, const std::optional<v1::Re
       if (page.empty()) break;
       // Chunks of the size a run writes.
       for (std::size_t k = 0; k < page.size(); k += 1024) {
-        v1::SampleBatch batch;
         const std::size_t end = std::min(page.size(), k + 1024);
-        for (std::size_t i = k; i < end; ++i) *batch.add_samples() = page[i];
         tx.exec_params("INSERT INTO result_chunks (job_id, first_index, count, token, samples) VALUES ($1, $2, $3, 0, $4)",
                        job.id(), from + static_cast<std::int64_t>(k), static_cast<int>(end - k),
-                       bytes_param(serialize(batch)));
+                       bytes_param(store_rules::encode_chunk(page.data() + k, end - k)));
       }
       from += static_cast<std::int64_t>(page.size());
     }
@@ -504,15 +491,7 @@ std::vector<v1::Sample> PostgresJobStore::read_samples(const std::string& id, st
         id, from, max_count);
     std::int64_t next = from;
     for (const auto& row : chunks) {
-      const std::int64_t first = row[0].as<std::int64_t>();
-      if (first > next) break;  // a gap: what follows is not contiguous with what was asked
-      v1::SampleBatch batch;
-      if (!batch.ParseFromString(bytes_of(row[1]))) {
-        throw StoreError("job store holds an unreadable sample chunk for " + id);
-      }
-      for (std::int64_t k = next - first; k < batch.samples_size() && next < from + max_count; ++k, ++next) {
-        out.push_back(batch.samples(static_cast<int>(k)));
-      }
+      if (!store_rules::continue_from_chunk(bytes_of(row[1]), row[0].as<std::int64_t>(), from + max_count, next, out, id)) break;
     }
     return std::move(out);
   });

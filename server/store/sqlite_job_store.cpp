@@ -17,17 +17,14 @@ namespace orbitlab::server {
 
 namespace {
 
+using store_rules::now_ms;
+using store_rules::serialize;
+
 // 1: jobs and whole results; 2: + result_chunks (samples streamed while a job runs); 3: + the
 // jobs' tenant; 4: inspection specs in the per-mode layout (schema_migration.h); 5: the queue
 // in the store — leases, fencing tokens, cancel requests, tenants' turns (#15). Older stores
 // are upgraded in place, in one transaction: version-1 results hold their samples inline.
 constexpr int kSchemaVersion = 5;
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 // RAII prepared statement with typed binds; every failure becomes a StoreError.
 class Statement {
@@ -86,12 +83,6 @@ v1::Job parse_job(const std::string& bytes) {
   v1::Job job;
   if (!job.ParseFromString(bytes)) throw StoreError("job store holds an unreadable job record");
   return job;
-}
-
-std::string serialize(const google::protobuf::Message& message) {
-  std::string bytes;
-  if (!message.SerializeToString(&bytes)) throw StoreError("cannot serialize record");
-  return bytes;
 }
 
 // Every statement of one logical change runs inside one transaction; an exception rolls back.
@@ -452,9 +443,7 @@ std::optional<v1::Job> SqliteJobStore::get_job(const std::string& id) {
 void SqliteJobStore::append_samples(const std::string& id, std::int64_t token, std::int64_t first_index,
                                     const std::vector<v1::Sample>& samples) {
   if (samples.empty()) return;
-  v1::SampleBatch batch;
-  for (const auto& s : samples) *batch.add_samples() = s;
-  const std::string bytes = serialize(batch);
+  const std::string bytes = store_rules::encode_chunk(samples.data(), samples.size());
   std::lock_guard lock(mutex_);
   Transaction tx(db_);
   check_lease_locked(id, token);
@@ -483,16 +472,8 @@ std::vector<v1::Sample> SqliteJobStore::read_samples_locked(const std::string& i
                  "first_index + count > ?2 AND first_index < ?2 + ?3 ORDER BY first_index");
   stmt.bind(1, id).bind(2, from).bind(3, max_count);
   std::int64_t next = from;
-  while (stmt.step()) {
-    const std::int64_t first = stmt.column_int(0);
-    if (first > next) break;  // a gap: what follows is not contiguous with what was asked
-    v1::SampleBatch batch;
-    if (!batch.ParseFromString(stmt.column_blob(1))) {
-      throw StoreError("job store holds an unreadable sample chunk for " + id);
-    }
-    for (std::int64_t k = next - first; k < batch.samples_size() && next < from + max_count; ++k, ++next) {
-      out.push_back(batch.samples(static_cast<int>(k)));
-    }
+  while (stmt.step() &&
+         store_rules::continue_from_chunk(stmt.column_blob(1), stmt.column_int(0), from + max_count, next, out, id)) {
   }
   return out;
 }

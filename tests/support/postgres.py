@@ -99,7 +99,17 @@ class PostgresServer:
         hba = self.data / "pg_hba.conf"
         hba.write_text(f"host {database} {user} 127.0.0.1/32 scram-sha-256\n" + hba.read_text())
         self._run(BIN / "pg_ctl", "-D", self.data, "reload")
-        time.sleep(0.2)  # the postmaster re-reads pg_hba.conf on SIGHUP, asynchronously
+        # The postmaster re-reads pg_hba.conf on SIGHUP, asynchronously: wait until a login
+        # without the password is refused.
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            probe = subprocess.run(["psql", "-X", "-w", "-d", f"postgresql://{user}@127.0.0.1:{self.port}/{database}",
+                                    "-c", "SELECT 1"], capture_output=True, text=True,
+                                   env={k: v for k, v in os.environ.items() if k not in ("PGPASSWORD", "PGPASSFILE")})
+            if probe.returncode != 0 and "password" in probe.stderr:
+                return
+            time.sleep(0.05)
+        raise RuntimeError(f"pg_hba.conf change for {user} did not take effect")
 
     def create_database(self, name: str) -> str:
         self.psql(f'CREATE DATABASE "{name}"')
