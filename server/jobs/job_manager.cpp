@@ -527,27 +527,31 @@ void JobManager::keeper_loop() {
       if (keeper_stop_) return;
     }
     const bool heartbeat = std::chrono::steady_clock::now() >= next_heartbeat;
-    bool any_running;
+    // The runs carried out here (and final states still to be written): only their leases are
+    // renewed, so one this process lost track of runs out and is reaped.
+    std::vector<std::int64_t> tokens;
     {
       std::lock_guard lock(mutex_);
-      any_running = !running_.empty() || !unsaved_.empty();
+      for (const auto& [id, running] : running_) tokens.push_back(running->token);
+      for (const auto& [id, unsaved] : unsaved_) tokens.push_back(unsaved.token);
     }
-    if (!heartbeat && !any_running) continue;
+    if (!heartbeat && tokens.empty()) continue;
     try {
       // The renewal is due at the heartbeat; between heartbeats the same statement with no
       // extension (no write) polls for cancels and lost leases while runs are held.
-      const LeaseStatus status = store_.renew_leases(config_.owner, heartbeat ? config_.lease : std::chrono::milliseconds(0));
+      const LeaseStatus status =
+          store_.renew_leases(config_.owner, tokens, heartbeat ? config_.lease : std::chrono::milliseconds(0));
+      const auto listed = [](const std::vector<std::int64_t>& list, std::int64_t token) {
+        return std::find(list.begin(), list.end(), token) != list.end();
+      };
       {
         std::lock_guard lock(mutex_);
         for (auto& [id, running] : running_) {
-          const bool held = std::find(status.held.begin(), status.held.end(), id) != status.held.end();
-          if (!held && !running->finishing && !running->lease_lost.exchange(true)) {
+          if (!listed(status.held, running->token) && !running->finishing && !running->lease_lost.exchange(true)) {
             metrics_.increment("orbitlab_leases_lost_total");
             spdlog::warn("job={} lease lost (expired or taken over): the run stops and writes nothing more", id);
           }
-        }
-        for (const auto& id : status.cancel_requested) {
-          if (auto it = running_.find(id); it != running_.end() && !it->second->cancel_requested.exchange(true)) {
+          if (listed(status.cancel_requested, running->token) && !running->cancel_requested.exchange(true)) {
             spdlog::info("job={} cancel requested through the store", id);
           }
         }
@@ -583,7 +587,7 @@ void JobManager::store_unsaved() {
   store_.release_space();
   for (const auto& [id, unsaved] : pending) {
     try {
-      store_.finish_run(unsaved.job, unsaved.token, nullptr);
+      store_.finish_run(unsaved.job, unsaved.token, unsaved.result.get());
       std::lock_guard lock(mutex_);
       unsaved_.erase(id);
       spdlog::info("job={} final state {} stored at last", id, v1::JobState_Name(unsaved.job.state()));
@@ -625,8 +629,8 @@ void JobManager::run_job(ClaimedJob claimed) {
   channel_added_.notify_all();
   // A cancel that reached the store between the claim and the registration above.
   try {
-    const LeaseStatus status = store_.renew_leases(config_.owner, std::chrono::milliseconds(0));
-    if (std::find(status.cancel_requested.begin(), status.cancel_requested.end(), id) != status.cancel_requested.end()) {
+    const LeaseStatus status = store_.renew_leases(config_.owner, {token}, std::chrono::milliseconds(0));
+    if (std::find(status.cancel_requested.begin(), status.cancel_requested.end(), token) != status.cancel_requested.end()) {
       running->cancel_requested = true;
     }
   } catch (const StoreError&) {
@@ -716,7 +720,8 @@ void JobManager::run_job(ClaimedJob claimed) {
     // is re-run elsewhere, as after a crash.
     store_failed("finish", id, e);
     std::lock_guard lock(mutex_);
-    unsaved_[id] = {job, token};
+    unsaved_[id] = {job, token,
+                    job.state() == v1::JOB_STATE_SUCCEEDED ? std::make_shared<const v1::Result>(result) : nullptr};
   } catch (const StoreError& e) {
     store_failed("finish", id, e);
     job.set_state(v1::JOB_STATE_FAILED);
@@ -731,7 +736,7 @@ void JobManager::run_job(ClaimedJob claimed) {
       store_failed("finish (FAILED)", id, again);
       spdlog::error("job={} store failed again: {}; FAILED is kept in memory", id, again.what());
       std::lock_guard lock(mutex_);
-      unsaved_[id] = {job, token};
+      unsaved_[id] = {job, token, nullptr};
     }
   }
   if (lost) {

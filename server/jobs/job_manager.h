@@ -161,6 +161,7 @@ class JobManager {
   struct Unsaved {
     v1::Job job;
     std::int64_t token;
+    std::shared_ptr<const v1::Result> result;  // a SUCCEEDED run's header (its samples are stored)
   };
   std::map<std::string, Unsaved> unsaved_;
   void store_unsaved();

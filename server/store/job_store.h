@@ -62,9 +62,10 @@ struct ClaimedJob {
   std::int64_t token = 0;
 };
 
+// Leases named by their fencing tokens (unique across the store).
 struct LeaseStatus {
-  std::vector<std::string> held;              // renewed
-  std::vector<std::string> cancel_requested;  // held, and someone asked to cancel them
+  std::vector<std::int64_t> held;              // still the run's own, unexpired (renewed if asked)
+  std::vector<std::int64_t> cancel_requested;  // held, and someone asked to cancel their job
 };
 
 struct CancelRequest {
@@ -88,10 +89,13 @@ class JobStore {
   // first, among equals the one served longest ago, within a tenant the oldest job. A tenant
   // at max_running_per_tenant is passed over. nullopt when nothing may start.
   virtual std::optional<ClaimedJob> claim_job(const ClaimRules& rules) = 0;
-  // Extends every unexpired lease of `owner` to `lease` from now (zero: extends nothing, only
-  // reports); says which it still holds and which of those were asked to cancel (a cancel sent
-  // to another replica reaches the run this way).
-  virtual LeaseStatus renew_leases(const std::string& owner, std::chrono::milliseconds lease) = 0;
+  // Extends the unexpired leases of `owner` among `tokens` (the runs it is carrying out) to
+  // `lease` from now (zero: extends nothing, only reports); says which it still holds and which
+  // of those were asked to cancel (a cancel sent to another replica reaches the run this way).
+  // Only named runs are renewed: a lease the owner lost track of (a claim whose commit reply
+  // never arrived) expires and is reaped, instead of being kept alive with nobody running it.
+  virtual LeaseStatus renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
+                                   std::chrono::milliseconds lease) = 0;
   // Jobs whose lease expired (or RUNNING jobs with no lease at all): QUEUED again, or FAILED
   // once they ran max_attempts times. Safe to call from every claimer at any time.
   virtual std::vector<ReapedJob> reap_expired(std::uint32_t max_attempts) = 0;

@@ -344,21 +344,27 @@ std::optional<ClaimedJob> PostgresJobStore::claim_job(const ClaimRules& rules) {
   });
 }
 
-LeaseStatus PostgresJobStore::renew_leases(const std::string& owner, std::chrono::milliseconds lease) {
+LeaseStatus PostgresJobStore::renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
+                                           std::chrono::milliseconds lease) {
+  LeaseStatus status;
+  if (tokens.empty()) return status;
+  std::string array = "{";
+  for (std::size_t k = 0; k < tokens.size(); ++k) array += (k ? "," : "") + std::to_string(tokens[k]);
+  array += "}";
   return transact("renew", [&](pqxx::work& tx) {
     if (lease.count() > 0) {
       tx.exec_params(
           "UPDATE leases SET expires_at = now() + $1 * interval '1 millisecond'"
-          " WHERE owner = $2 AND expires_at > now()",
-          static_cast<std::int64_t>(lease.count()), owner);
+          " WHERE owner = $2 AND token = ANY($3::bigint[]) AND expires_at > now()",
+          static_cast<std::int64_t>(lease.count()), owner, array);
     }
-    LeaseStatus status;
     for (const auto& row : tx.exec_params(
-             "SELECT l.job_id, j.cancel_requested FROM leases l JOIN jobs j ON j.id = l.job_id"
-             " WHERE l.owner = $1 AND l.expires_at > now() AND j.run_token = l.token ORDER BY l.job_id",
-             owner)) {
-      status.held.push_back(row[0].as<std::string>());
-      if (row[1].as<bool>()) status.cancel_requested.push_back(row[0].as<std::string>());
+             "SELECT l.token, j.cancel_requested FROM leases l JOIN jobs j ON j.id = l.job_id"
+             " WHERE l.owner = $1 AND l.token = ANY($2::bigint[]) AND l.expires_at > now() AND j.run_token = l.token"
+             " ORDER BY l.token",
+             owner, array)) {
+      status.held.push_back(row[0].as<std::int64_t>());
+      if (row[1].as<bool>()) status.cancel_requested.push_back(row[0].as<std::int64_t>());
     }
     return status;
   });

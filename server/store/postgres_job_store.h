@@ -64,7 +64,8 @@ class PostgresJobStore final : public JobStore {
 
   void insert_job(const v1::Job& job) override;
   std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override;
-  LeaseStatus renew_leases(const std::string& owner, std::chrono::milliseconds lease) override;
+  LeaseStatus renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
+                           std::chrono::milliseconds lease) override;
   std::vector<ReapedJob> reap_expired(std::uint32_t max_attempts) override;
   std::optional<CancelRequest> request_cancel(const std::string& id, const std::string& reason) override;
   std::int64_t count_queued(const std::optional<std::string>& tenant) override;

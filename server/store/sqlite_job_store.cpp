@@ -5,6 +5,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <string>
@@ -325,25 +326,33 @@ std::optional<ClaimedJob> SqliteJobStore::claim_job(const ClaimRules& rules) {
   return claimed;
 }
 
-LeaseStatus SqliteJobStore::renew_leases(const std::string& owner, std::chrono::milliseconds lease) {
+LeaseStatus SqliteJobStore::renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
+                                         std::chrono::milliseconds lease) {
   std::lock_guard lock(mutex_);
   const std::int64_t now = now_ms();
-  if (lease.count() > 0) {
-    Statement(db_, "UPDATE leases SET expires_ms = ?1 WHERE owner = ?2 AND expires_ms > ?3")
-        .bind(1, now + lease.count())
-        .bind(2, owner)
-        .bind(3, now)
-        .run();
-  }
   LeaseStatus status;
-  Statement held(db_,
-                 "SELECT l.job_id, j.cancel_requested FROM leases l JOIN jobs j ON j.id = l.job_id"
-                 " WHERE l.owner = ?1 AND l.expires_ms > ?2 AND j.run_token = l.token");
-  held.bind(1, owner).bind(2, now);
-  while (held.step()) {
-    status.held.push_back(held.column_blob(0));
-    if (held.column_int(1) != 0) status.cancel_requested.push_back(held.column_blob(0));
+  Transaction tx(db_);
+  for (const std::int64_t token : tokens) {
+    if (lease.count() > 0) {
+      Statement(db_, "UPDATE leases SET expires_ms = ?1 WHERE owner = ?2 AND token = ?3 AND expires_ms > ?4")
+          .bind(1, now + lease.count())
+          .bind(2, owner)
+          .bind(3, token)
+          .bind(4, now)
+          .run();
+    }
+    Statement held(db_,
+                   "SELECT j.cancel_requested FROM leases l JOIN jobs j ON j.id = l.job_id"
+                   " WHERE l.owner = ?1 AND l.token = ?2 AND l.expires_ms > ?3 AND j.run_token = l.token");
+    held.bind(1, owner).bind(2, token).bind(3, now);
+    if (held.step()) {
+      status.held.push_back(token);
+      if (held.column_int(0) != 0) status.cancel_requested.push_back(token);
+    }
   }
+  tx.commit();
+  std::sort(status.held.begin(), status.held.end());
+  std::sort(status.cancel_requested.begin(), status.cancel_requested.end());
   return status;
 }
 

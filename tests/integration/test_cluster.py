@@ -86,8 +86,22 @@ class Cluster:
                     pending.discard(job_id)
             time.sleep(0.1)
         if pending:
-            raise AssertionError(f"{len(pending)} jobs did not finish: {sorted(pending)[:5]}")
+            raise AssertionError(f"{len(pending)} jobs did not finish:\n" + self.explain(sorted(pending)[:3]))
         return final
+
+    def explain(self, ids) -> str:
+        """Each job's state and every replica's log lines about it: what a failure needs to be read."""
+        lines = []
+        for job_id in ids:
+            status, _, job = self.replicas[0].request("GET", f"/v1/jobs/{job_id}")
+            lines.append(f"{job_id}: {status} {job if status != 200 else (state(job), job.get('attempt'), job.get('progress'))}")
+            for k, replica in enumerate(self.replicas):
+                lines += [f"  r{k}: {line}" for line in replica.log().splitlines() if job_id in line]
+        lines.append("store errors and leases lost:")
+        for k, replica in enumerate(self.replicas):
+            lines += [f"  r{k}: {line}" for line in replica.log().splitlines()
+                      if "store failed" in line or "lease" in line][-15:]
+        return "\n".join(lines)
 
 
 class ClusterTest(unittest.TestCase):

@@ -43,13 +43,20 @@ class RefusingStore final : public JobStore {
  public:
   explicit RefusingStore(JobStore& inner) : inner_(inner) {}
   std::atomic<bool> refuse_updates{false};
+  // The database goes away just after committing a claim: the claimer is told it is unreachable.
+  std::atomic<int> claim_replies_to_lose{0};
+  // A short blip at a run's end: its final write fails as unreachable, the next one succeeds.
+  std::atomic<int> finishes_to_fail{0};
   void insert_job(const v1::Job& job) override { inner_.insert_job(job); }
   std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override {
     refuse();
-    return inner_.claim_job(rules);
+    auto claimed = inner_.claim_job(rules);
+    if (claimed && claim_replies_to_lose.fetch_sub(1) > 0) throw StoreUnavailable("connection lost during commit");
+    return claimed;
   }
-  LeaseStatus renew_leases(const std::string& owner, std::chrono::milliseconds lease) override {
-    return inner_.renew_leases(owner, lease);
+  LeaseStatus renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
+                           std::chrono::milliseconds lease) override {
+    return inner_.renew_leases(owner, tokens, lease);
   }
   std::vector<ReapedJob> reap_expired(std::uint32_t max_attempts) override { return inner_.reap_expired(max_attempts); }
   std::optional<CancelRequest> request_cancel(const std::string& id, const std::string& reason) override {
@@ -67,6 +74,7 @@ class RefusingStore final : public JobStore {
   }
   void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) override {
     refuse();
+    if (finishes_to_fail.fetch_sub(1) > 0) throw StoreUnavailable("connection refused");
     inner_.finish_run(job, token, result);
   }
   std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from, std::int64_t max_count) override {
@@ -114,6 +122,21 @@ class JobManagerTest : public ::testing::Test {
     config.max_queued_per_tenant = queued_per_tenant;
     config.max_running_per_tenant = running_per_tenant;
     manager_ = std::make_unique<JobManager>(*store_, metrics_, config);
+    manager_->start();
+    return *manager_;
+  }
+  struct Leases {
+    std::chrono::milliseconds lease, heartbeat;
+  };
+  // One worker on `store` (e.g. a fault-injecting wrapper), retrying the store quickly.
+  JobManager& start_on(JobStore& store, Leases leases) {
+    JobManagerConfig config;
+    config.workers = 1;
+    config.lease = leases.lease;
+    config.heartbeat = leases.heartbeat;
+    config.store_retry_interval = 20ms;
+    config.queue_poll = 20ms;
+    manager_ = std::make_unique<JobManager>(store, metrics_, config);
     manager_->start();
     return *manager_;
   }
@@ -423,6 +446,36 @@ TEST_F(JobManagerTest, AJobTheStoreCannotMarkRunningWaitsAndRunsWhenWritesSuccee
   refusing.refuse_updates = false;
   EXPECT_EQ(wait_for(job.id(), terminal).state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_TRUE(manager_->store_writable());
+}
+
+// A claim committed whose reply never came: nobody here runs it, so its lease must run out
+// (not be renewed with the others) and the job run again.
+TEST_F(JobManagerTest, AClaimWhoseReplyWasLostRunsAgainAfterItsLease) {
+  RefusingStore refusing(*store_);
+  refusing.claim_replies_to_lose = 1;
+  const v1::Job job = start_on(refusing, {.lease = 400ms, .heartbeat = 100ms}).submit(orbit_spec(600, 60), kOperator);
+  const v1::Job done = wait_for(job.id(), terminal);
+  EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error();
+  EXPECT_EQ(done.attempt(), 2u);
+}
+
+// A blip shorter than the lease at the very end of a run: the final state is written once the
+// store answers, with the result the run produced.
+TEST_F(JobManagerTest, AResultWhoseFinalWriteMetABlipIsStoredWhole) {
+  RefusingStore refusing(*store_);
+  refusing.finishes_to_fail = 1;
+  const v1::Job job = start_on(refusing, {.lease = 30s, .heartbeat = 10s}).submit(orbit_spec(3600, 60), kOperator);
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (std::chrono::steady_clock::now() < deadline &&
+         (!store_->get_job(job.id()) || store_->get_job(job.id())->state() != v1::JOB_STATE_SUCCEEDED)) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_EQ(store_->get_job(job.id())->state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(store_->get_job(job.id())->attempt(), 1u);
+  const auto result = store_->get_result(job.id());
+  ASSERT_TRUE(result.has_value());
+  EXPECT_EQ(result->samples_size(), 61);
+  EXPECT_GT(result->summary_size(), 0);
 }
 
 }  // namespace

@@ -46,10 +46,9 @@ ClaimRules rules(const std::string& owner = "replica-a", std::chrono::millisecon
 
 // Waits (bounded) until `owner` no longer holds the lease of `id`: leases end on the store's
 // clock, so the test waits on the store, not on a sleep of its own.
-bool wait_until_expired(JobStore& store, const std::string& owner, const std::string& id) {
+bool wait_until_expired(JobStore& store, const std::string& owner, std::int64_t token) {
   for (const auto until = std::chrono::steady_clock::now() + 10s; std::chrono::steady_clock::now() < until;) {
-    const auto held = store.renew_leases(owner, 0ms).held;
-    if (std::find(held.begin(), held.end(), id) == held.end()) return true;
+    if (store.renew_leases(owner, {token}, 0ms).held.empty()) return true;
     std::this_thread::sleep_for(10ms);
   }
   return false;
@@ -175,7 +174,7 @@ TEST_P(JobStoreConformance, WritesOfAnExpiredOrReplacedLeaseAreRefused) {
   const auto first = store_->claim_job(rules("paused", 300ms));
   ASSERT_TRUE(first.has_value());
   store_->append_samples("a", first->token, 0, samples(0, 3));
-  ASSERT_TRUE(wait_until_expired(*store_, "paused", "a"));
+  ASSERT_TRUE(wait_until_expired(*store_, "paused", first->token));
   EXPECT_THROW(store_->append_samples("a", first->token, 3, samples(3, 3)), LeaseLost);
   v1::Job progressed = first->job;
   progressed.set_progress(0.5);
@@ -205,7 +204,7 @@ TEST_P(JobStoreConformance, WritesOfAnExpiredOrReplacedLeaseAreRefused) {
   const auto result = store_->get_result("a");
   ASSERT_TRUE(result.has_value());
   EXPECT_EQ(times({result->samples().begin(), result->samples().end()}), (std::vector<double>{100, 101}));
-  EXPECT_TRUE(store_->renew_leases("paused", 30s).held.empty());
+  EXPECT_TRUE(store_->renew_leases("paused", {first->token, second->token}, 30s).held.empty());
 }
 
 TEST_P(JobStoreConformance, ARenewedLeaseOutlivesItsFirstExpiryAndCarriesCancelRequests) {
@@ -214,18 +213,19 @@ TEST_P(JobStoreConformance, ARenewedLeaseOutlivesItsFirstExpiryAndCarriesCancelR
   const auto claimed_at = std::chrono::steady_clock::now();
   const auto a = store_->claim_job(rules("me", 2s));
   ASSERT_TRUE(a.has_value());
-  EXPECT_EQ(store_->renew_leases("me", 30s).held, std::vector<std::string>{"a"});
+  const std::vector<std::int64_t> mine{a->token};
+  EXPECT_EQ(store_->renew_leases("me", mine, 30s).held, mine);
   // Past the first expiry (with a margin for the store's clock): the renewal is what holds it.
   std::this_thread::sleep_until(claimed_at + 2500ms);
-  EXPECT_EQ(store_->renew_leases("me", 0ms).held, std::vector<std::string>{"a"});
+  EXPECT_EQ(store_->renew_leases("me", mine, 0ms).held, mine);
   EXPECT_TRUE(store_->reap_expired(3).empty());
-  EXPECT_TRUE(store_->renew_leases("someone-else", 30s).held.empty());
+  EXPECT_TRUE(store_->renew_leases("someone-else", mine, 30s).held.empty());
 
   const auto flagged = store_->request_cancel("a", "cancelled by request before it started");
   ASSERT_TRUE(flagged.has_value());
   EXPECT_EQ(flagged->outcome, CancelRequest::Outcome::kFlagged);
   EXPECT_EQ(flagged->job.state(), v1::JOB_STATE_RUNNING);
-  EXPECT_EQ(store_->renew_leases("me", 0ms).cancel_requested, std::vector<std::string>{"a"});
+  EXPECT_EQ(store_->renew_leases("me", mine, 0ms).cancel_requested, mine);
 
   const auto queued = store_->request_cancel("b", "cancelled by request before it started");
   ASSERT_TRUE(queued.has_value());
@@ -236,13 +236,31 @@ TEST_P(JobStoreConformance, ARenewedLeaseOutlivesItsFirstExpiryAndCarriesCancelR
   EXPECT_FALSE(store_->request_cancel("nobody", "x").has_value());
 }
 
+// A claim whose holder lost track of it (its commit went through, the reply did not arrive) is
+// not kept alive by the holder's renewals of its other runs: it expires and is run again.
+TEST_P(JobStoreConformance, OnlyTheNamedRunsAreRenewed) {
+  store_->insert_job(job("a"));
+  store_->insert_job(job("b"));
+  const auto claimed_at = std::chrono::steady_clock::now();
+  const auto a = store_->claim_job(rules("me", 1s));
+  const auto orphan = store_->claim_job(rules("me", 1s));
+  ASSERT_TRUE(a && orphan);
+  EXPECT_EQ(store_->renew_leases("me", {a->token}, 30s).held, std::vector<std::int64_t>{a->token});
+  std::this_thread::sleep_until(claimed_at + 1500ms);
+  ASSERT_TRUE(wait_until_expired(*store_, "me", orphan->token));
+  const auto reaped = store_->reap_expired(3);
+  ASSERT_EQ(reaped.size(), 1u);
+  EXPECT_EQ(reaped[0].id, orphan->job.id());
+  EXPECT_EQ(store_->get_job(a->job.id())->state(), v1::JOB_STATE_RUNNING);
+}
+
 TEST_P(JobStoreConformance, ExpiredRunsAreRequeuedUntilTheirLastAttemptAndCancelledOnesEnd) {
   store_->insert_job(job("a"));
   for (std::uint32_t attempt = 1; attempt <= 2; ++attempt) {
     const auto c = store_->claim_job(rules("dies", 200ms));
     ASSERT_TRUE(c.has_value());
     EXPECT_EQ(c->job.attempt(), attempt);
-    ASSERT_TRUE(wait_until_expired(*store_, "dies", "a"));
+    ASSERT_TRUE(wait_until_expired(*store_, "dies", c->token));
     const auto reaped = store_->reap_expired(2);
     ASSERT_EQ(reaped.size(), 1u);
     EXPECT_EQ(reaped[0].state, attempt < 2 ? v1::JOB_STATE_QUEUED : v1::JOB_STATE_FAILED);
@@ -251,9 +269,10 @@ TEST_P(JobStoreConformance, ExpiredRunsAreRequeuedUntilTheirLastAttemptAndCancel
   EXPECT_NE(store_->get_job("a")->error().find("2 attempts"), std::string::npos);
 
   store_->insert_job(job("b"));
-  ASSERT_TRUE(store_->claim_job(rules("dies", 200ms)).has_value());
+  const auto b = store_->claim_job(rules("dies", 200ms));
+  ASSERT_TRUE(b.has_value());
   ASSERT_EQ(store_->request_cancel("b", "x")->outcome, CancelRequest::Outcome::kFlagged);
-  ASSERT_TRUE(wait_until_expired(*store_, "dies", "b"));
+  ASSERT_TRUE(wait_until_expired(*store_, "dies", b->token));
   ASSERT_EQ(store_->reap_expired(3).size(), 1u);
   EXPECT_EQ(store_->get_job("b")->state(), v1::JOB_STATE_CANCELLED);  // not run again
 
