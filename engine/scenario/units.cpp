@@ -1,6 +1,8 @@
 #include "engine/scenario/units.h"
 
 #include <atomic>
+#include <stdexcept>
+#include <string>
 
 namespace orbitlab::scenario {
 
@@ -55,6 +57,18 @@ RunOutcome run_units(const UnitPlan& plan, SampleSink& sink, RunControl& control
   RunOutcome outcome = plan.merge(outputs, sink);
   control.on_progress(1.0);
   return outcome;
+}
+
+RunOutcome merge_units(const UnitPlan& plan, const std::vector<UnitOutput>& outputs, SampleSink& sink) {
+  if (static_cast<int>(outputs.size()) != plan.unit_count()) {
+    throw std::invalid_argument("a merge needs one output per unit: " + std::to_string(outputs.size()) + " of " +
+                                std::to_string(plan.unit_count()));
+  }
+  plan.begin(sink);
+  for (const UnitOutput& output : outputs) {
+    for (const UnitRow& row : output.rows) sink.on_sample(row.abscissa, row.values);
+  }
+  return plan.merge(outputs, sink);
 }
 
 }  // namespace orbitlab::scenario

@@ -59,6 +59,10 @@ bool parallel_batches(int count, int batch, RunControl& control,
 // by weight, merge. Cancelled as soon as control asks.
 RunOutcome run_units(const UnitPlan& plan, SampleSink& sink, RunControl& control);
 
+// The same sink calls from outputs that were run elsewhere (outputs[k] being unit k's): begin,
+// every unit's rows in unit order, merge. invalid_argument unless there is one output per unit.
+RunOutcome merge_units(const UnitPlan& plan, const std::vector<UnitOutput>& outputs, SampleSink& sink);
+
 // Splits `count` items into units of at most `per_unit`: unit k covers [first(k), first(k) + size(k)).
 struct UnitRanges {
   int count = 0, per_unit = 1;

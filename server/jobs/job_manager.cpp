@@ -8,6 +8,7 @@
 
 #include "server/jobs/job_kinds.h"
 #include "server/jobs/scenario_runner.h"
+#include "server/jobs/unit_codec.h"
 
 namespace orbitlab::server {
 
@@ -17,11 +18,6 @@ std::int64_t now_unix_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(
              std::chrono::system_clock::now().time_since_epoch())
       .count();
-}
-
-bool is_terminal(v1::JobState s) {
-  return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED ||
-         s == v1::JOB_STATE_CANCELLED;
 }
 
 // Streams a run's samples: each goes to the live channel at once and, in chunks of
@@ -184,7 +180,15 @@ std::string JobManager::new_job_id() {
 void JobManager::reap() {
   for (const ReapedJob& job : store_.reap_expired(config_.max_attempts)) {
     metrics_.increment("orbitlab_jobs_reaped_total");
-    if (job.state == v1::JOB_STATE_QUEUED) {
+    if (job.unit >= 0) {
+      if (job.state == v1::JOB_STATE_QUEUED) {
+        spdlog::info("job={} unit={} attempt {} was interrupted (its lease expired), queued again", job.id, job.unit,
+                     job.attempt);
+      } else {
+        spdlog::warn("job={} unit={} lease expired after attempt {}: the job is {}", job.id, job.unit, job.attempt,
+                     v1::JobState_Name(job.state));
+      }
+    } else if (job.state == v1::JOB_STATE_QUEUED) {
       spdlog::info("job={} attempt {} was interrupted (its lease expired), queued again", job.id, job.attempt);
     } else {
       spdlog::warn("job={} lease expired after attempt {}: {}", job.id, job.attempt,
@@ -273,7 +277,17 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
       std::lock_guard lock(mutex_);
       job.set_id(new_job_id());
     }
-    store_.insert_job(job);
+    // A campaign goes in as its units, for every worker of every replica to claim.
+    std::vector<double> unit_weights;
+    if (auto plan = config_.run ? nullptr : plan_spec(spec)) {  // an injected runner runs jobs whole
+      for (int k = 0; k < plan->unit_count(); ++k) unit_weights.push_back(plan->unit_weight(k));
+      job.set_units_total(static_cast<std::uint32_t>(unit_weights.size()));
+    }
+    if (unit_weights.empty()) {
+      store_.insert_job(job);
+    } else {
+      store_.insert_job_as_units(job, unit_weights);
+    }
     store_failing_ = false;
   } catch (const StoreError& e) {
     store_failed("submit", job.id(), e);
@@ -284,7 +298,11 @@ v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
     std::lock_guard lock(mutex_);
     work_hint_ = true;
   }
-  queue_changed_.notify_one();
+  if (job.units_total() > 1) {
+    queue_changed_.notify_all();  // work for every worker here
+  } else {
+    queue_changed_.notify_one();
+  }
   metrics_.increment("orbitlab_jobs_submitted_total", {{"kind", job.kind()}});
   spdlog::info("job={} tenant={} submitted kind={} name=\"{}\" duration_s={}", job.id(),
                job.tenant().empty() ? "-" : job.tenant(), job.kind(), spec.name(), spec.duration_s());
@@ -456,6 +474,7 @@ double JobManager::busy_seconds() const {
   double total = finished_busy_seconds_;
   const auto now = std::chrono::steady_clock::now();
   for (const auto& [id, running] : running_) total += std::chrono::duration<double>(now - running->started).count();
+  for (const auto& [token, unit] : unit_runs_) total += std::chrono::duration<double>(now - unit.running->started).count();
   return total;
 }
 
@@ -504,7 +523,11 @@ void JobManager::worker_loop() {
     ++busy_;
     const std::string id = claimed->job.id();
     try {
-      run_job(std::move(*claimed));
+      if (claimed->unit >= 0) {
+        run_unit(std::move(*claimed));
+      } else {
+        run_job(std::move(*claimed));
+      }
     } catch (const std::exception& e) {
       // The worker survives anything a job does; the job itself was marked in run_job.
       spdlog::error("job={} worker caught: {}", id, e.what());
@@ -533,6 +556,7 @@ void JobManager::keeper_loop() {
     {
       std::lock_guard lock(mutex_);
       for (const auto& [id, running] : running_) tokens.push_back(running->token);
+      for (const auto& [token, unit] : unit_runs_) tokens.push_back(token);
       for (const auto& [id, unsaved] : unsaved_) tokens.push_back(unsaved.token);
     }
     if (!heartbeat && tokens.empty()) continue;
@@ -553,6 +577,12 @@ void JobManager::keeper_loop() {
           }
           if (listed(status.cancel_requested, running->token) && !running->cancel_requested.exchange(true)) {
             spdlog::info("job={} cancel requested through the store", id);
+          }
+        }
+        for (auto& [token, unit] : unit_runs_) {
+          if (!listed(status.held, token) && !unit.running->finishing && !unit.running->lease_lost.exchange(true)) {
+            spdlog::info("job={} unit={} no longer held (cancelled, failed, or its lease expired): it stops",
+                         unit.job_id, unit.unit);
           }
         }
       }
@@ -598,6 +628,99 @@ void JobManager::store_unsaved() {
     } catch (const StoreError&) {
       metrics_.increment("orbitlab_store_errors_total");
     }
+  }
+}
+
+std::shared_ptr<const scenario::UnitPlan> JobManager::plan_for(const v1::Job& job) {
+  {
+    std::lock_guard lock(plans_mutex_);
+    if (auto it = plans_.find(job.id()); it != plans_.end()) return it->second;
+  }
+  std::shared_ptr<const scenario::UnitPlan> plan = plan_spec(job.spec());
+  if (!plan) throw std::invalid_argument("job " + job.id() + " has units but its spec plans none");
+  std::lock_guard lock(plans_mutex_);
+  // A few jobs' plans: units of one job mostly follow each other.
+  constexpr std::size_t kPlansKept = 8;
+  if (plans_.size() >= kPlansKept) plans_.erase(plans_.begin());
+  plans_[job.id()] = plan;
+  return plan;
+}
+
+scenario::RunOutcome JobManager::merge_job(const v1::Job& job, scenario::SampleSink& sink) {
+  const std::shared_ptr<const scenario::UnitPlan> plan = plan_for(job);
+  std::vector<scenario::UnitOutput> outputs;
+  for (const std::string& bytes : store_.unit_outputs(job.id())) {
+    store::UnitOutput record;
+    if (!record.ParseFromString(bytes)) throw StoreError("job store holds an unreadable unit output of " + job.id());
+    if (record.unit() != outputs.size()) {
+      throw StoreError("job " + job.id() + " lacks the output of unit " + std::to_string(outputs.size()));
+    }
+    outputs.push_back(decode_unit_output(record));
+  }
+  scenario::RunOutcome outcome = scenario::merge_units(*plan, outputs, sink);
+  std::lock_guard lock(plans_mutex_);
+  plans_.erase(job.id());
+  return outcome;
+}
+
+void JobManager::run_unit(ClaimedJob claimed) {
+  const std::string id = claimed.job.id();
+  const int unit = claimed.unit;
+  auto running = std::make_shared<Running>();
+  running->token = claimed.token;
+  {
+    std::lock_guard lock(mutex_);
+    unit_runs_[claimed.token] = {id, unit, running};
+  }
+  const auto forget = [&] {
+    std::lock_guard lock(mutex_);
+    finished_busy_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - running->started).count();
+    unit_runs_.erase(claimed.token);
+  };
+  spdlog::debug("job={} unit={} running attempt={} token={}", id, unit, claimed.unit_attempt, claimed.token);
+  const std::function<bool()> stop = [&] {
+    return running->cancel_requested.load(std::memory_order_relaxed) ||
+           running->lease_lost.load(std::memory_order_relaxed) || aborting_.load(std::memory_order_relaxed);
+  };
+  std::optional<scenario::UnitOutput> output;
+  std::string failure;
+  try {
+    scenario::UnitOutput out = plan_for(claimed.job)->run_unit(unit, stop);
+    if (!stop()) output = std::move(out);
+  } catch (const std::exception& e) {
+    failure = e.what();
+  }
+  std::optional<ClaimedJob> merge;
+  try {
+    if (running->lease_lost || running->cancel_requested) {
+      // Its job ended (cancelled, failed) or another run has the unit: nothing to write.
+    } else if (!failure.empty()) {
+      spdlog::error("job={} unit={} failed: {}", id, unit, failure);
+      store_.fail_unit(claimed, "unit " + std::to_string(unit) + " failed: " + failure);
+    } else if (!output) {
+      store_.release_unit(claimed);  // shutting down: another worker takes it
+    } else {
+      std::string bytes;
+      if (!encode_unit_output(id, unit, *output).SerializeToString(&bytes)) {
+        throw StoreError("cannot serialize the output of unit " + std::to_string(unit));
+      }
+      running->finishing = true;
+      ClaimRules rules;
+      rules.owner = config_.owner;
+      rules.lease = config_.lease;
+      merge = store_.commit_unit(claimed, bytes, rules);
+      store_failing_ = false;
+    }
+  } catch (const LeaseLost& e) {
+    spdlog::info("job={} unit={} not committed: {}", id, unit, e.what());
+  } catch (const StoreError& e) {
+    // Not written: its lease runs out and the unit is run again, as after a crash.
+    store_failed("unit", id, e);
+  }
+  forget();
+  if (merge) {
+    spdlog::info("job={} all {} units in: merging here", id, merge->job.units_total());
+    run_job(std::move(*merge));
   }
 }
 
@@ -649,7 +772,11 @@ void JobManager::run_job(ClaimedJob claimed) {
   std::string failure;
   bool store_away = false;
   try {
-    outcome = config_.run ? config_.run(job.spec(), sink, control) : run_spec(job.spec(), sink, control);
+    if (claimed.merge) {
+      outcome = merge_job(job, sink);
+    } else {
+      outcome = config_.run ? config_.run(job.spec(), sink, control) : run_spec(job.spec(), sink, control);
+    }
     if (outcome->status == scenario::RunStatus::kCompleted) sink.flush();
   } catch (const LeaseLost&) {
     running->lease_lost = true;

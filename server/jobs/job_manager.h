@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "engine/scenario/run.h"
+#include "engine/scenario/units.h"
 #include "server/jobs/caller.h"
 #include "server/jobs/job_channel.h"
 #include "server/jobs/task_pool.h"
@@ -54,7 +55,7 @@ class JobError : public std::runtime_error {
 using ScenarioRunner = std::function<scenario::RunOutcome(const v1::JobSpec&, scenario::SampleSink&, scenario::RunControl&)>;
 
 struct JobManagerConfig {
-  ScenarioRunner run;    // empty: run_spec
+  ScenarioRunner run;    // empty: run_spec, a campaign as units in the store; set: every job run whole by it
   unsigned workers = 0;  // 0: one per core
   // Queued jobs in the whole store (every replica's submissions count).
   std::size_t queue_capacity = 256;
@@ -134,6 +135,12 @@ class JobManager {
   void worker_loop();
   void keeper_loop();
   void run_job(ClaimedJob claimed);
+  // One unit of a job run as units; merges the job when it was the last to commit.
+  void run_unit(ClaimedJob claimed);
+  // The job's plan (built from its spec alone, so every replica builds the same), kept for the
+  // next units of the job.
+  std::shared_ptr<const scenario::UnitPlan> plan_for(const v1::Job& job);
+  scenario::RunOutcome merge_job(const v1::Job& job, scenario::SampleSink& sink);
   void reap();
   std::string new_job_id();
   void finish_channel(const std::string& id, const v1::Job& final_status);
@@ -156,6 +163,15 @@ class JobManager {
   // The runs this manager holds.
   std::map<std::string, std::shared_ptr<JobChannel>> channels_;
   std::map<std::string, std::shared_ptr<Running>> running_;
+  // Units running here, by their lease token.
+  struct UnitRun {
+    std::string job_id;
+    int unit;
+    std::shared_ptr<Running> running;
+  };
+  std::map<std::int64_t, UnitRun> unit_runs_;
+  std::mutex plans_mutex_;
+  std::map<std::string, std::shared_ptr<const scenario::UnitPlan>> plans_;  // a few recent jobs'
   // Final states the store refused (a full disk): what get/list report until a retry stores
   // them (before each next run); on disk the job stays RUNNING and a restart re-runs it.
   struct Unsaved {

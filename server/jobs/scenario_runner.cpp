@@ -88,6 +88,11 @@ scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sin
   throw std::invalid_argument("job spec has no scenario");
 }
 
+std::unique_ptr<scenario::UnitPlan> plan_spec(const v1::JobSpec& spec) {
+  const JobKind* kind = find_job_kind(spec.scenario_case());
+  return kind && kind->plan ? kind->plan(spec) : nullptr;
+}
+
 std::string unknown_enum_value(const google::protobuf::EnumDescriptor& type, int value) {
   std::string names;
   for (int k = 0; k < type.value_count(); ++k) names += (k ? ", " : "") + type.value(k)->name();

@@ -3,12 +3,14 @@
 // maps fields one to one, validates with the API's field paths, and runs the chosen kind.
 // Each is a look-up in the registry of job kinds (job_kinds.h).
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <google/protobuf/descriptor.h>
 
 #include "engine/scenario/run.h"
+#include "engine/scenario/units.h"
 #include "orbitlab/v1/orbitlab.pb.h"
 
 namespace orbitlab::server {
@@ -22,6 +24,10 @@ std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec,
 // Runs a validated spec; exceptions from the engine propagate.
 scenario::RunOutcome run_spec(const v1::JobSpec& spec, scenario::SampleSink& sink,
                               scenario::RunControl& control);
+
+// A validated spec's independent units (engine/scenario/units.h), which the server runs as
+// units in the store; nullptr for a job run as one stream.
+std::unique_ptr<scenario::UnitPlan> plan_spec(const v1::JobSpec& spec);
 
 // "77 is not a value of JobState (JOB_STATE_UNSPECIFIED, ...)": an enum value a request carries
 // as a number that the enum does not name (proto3 lets it through on both transports).

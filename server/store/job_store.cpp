@@ -31,9 +31,26 @@ std::int64_t parse_page_token(const std::string& token) {
 void mark_claimed(v1::Job& job, std::int64_t now_unix_ms) {
   job.set_state(v1::JOB_STATE_RUNNING);
   job.set_attempt(job.attempt() + 1);
+  job.clear_error();
+  if (job.units_total() > 0 && job.started_unix_ms() != 0) return;  // its units have run
   job.set_started_unix_ms(now_unix_ms);
   job.set_progress(0);
-  job.clear_error();
+}
+
+void mark_unit_committed(v1::Job& job, double weight_done, double weight_total) {
+  job.set_units_done(job.units_done() + 1);
+  job.set_progress(weight_total > 0 ? 0.99 * weight_done / weight_total : 0.99);
+}
+
+void mark_unit_failed(v1::Job& job, const std::string& reason, std::int64_t now_unix_ms) {
+  job.set_state(v1::JOB_STATE_FAILED);
+  job.set_error(reason);
+  job.set_finished_unix_ms(now_unix_ms);
+}
+
+std::string unit_interrupted_reason(int unit, std::uint32_t attempt) {
+  return "unit " + std::to_string(unit) + " was interrupted in " + std::to_string(attempt) +
+         " attempts (its runners stopped or lost their lease); not retried again";
 }
 
 void mark_reaped(v1::Job& job, bool cancel_requested, std::uint32_t max_attempts, std::int64_t now_unix_ms) {
@@ -48,7 +65,7 @@ void mark_reaped(v1::Job& job, bool cancel_requested, std::uint32_t max_attempts
     job.set_finished_unix_ms(now_unix_ms);
   } else {
     job.set_state(v1::JOB_STATE_QUEUED);
-    job.set_progress(0);
+    if (job.units_total() == 0) job.set_progress(0);  // a merge's units stay done
   }
 }
 

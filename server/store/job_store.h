@@ -13,6 +13,13 @@
 // last attempt); that is how a dead or paused claimer's work moves to a live one.
 // A run streams its samples here in chunks (append_samples) while it runs; the chunks become
 // part of the result only when finish_run commits it, and a claim discards its predecessor's.
+//
+// Units (#16): a campaign planned into independent units (engine/scenario/units.h) is inserted
+// with them (insert_job_as_units). Claims then hand out its units one by one, with leases and
+// fencing as for jobs and in the same fair order (a unit is its tenant's work like a job); each
+// unit's output is committed (commit_unit), its job's progress counting it; whoever commits the
+// last unit is given the job itself to merge (a claim of it, as a job run), and its result is
+// written as any run's. A unit whose lease runs out is run again alone, until max_attempts.
 // Failures throw StoreError; the store never terminates the process.
 
 #include <chrono>
@@ -56,10 +63,14 @@ struct ClaimRules {
   unsigned max_running_per_tenant = 0;  // over every claimer of the store; 0: no limit
 };
 
-// A job as its claim marked it (RUNNING, attempt + 1, started now) and the run's token.
+// A job as its claim marked it (RUNNING, attempt + 1, started now) and the run's token; or
+// one unit of a job run as units (unit >= 0), with the job as it is.
 struct ClaimedJob {
   v1::Job job;
   std::int64_t token = 0;
+  int unit = -1;                   // -1: the job itself
+  std::uint32_t unit_attempt = 0;  // the unit's run, counting this one
+  bool merge = false;              // the job itself, whose units are all in: merge them
 };
 
 // Leases named by their fencing tokens (unique across the store).
@@ -75,14 +86,18 @@ struct CancelRequest {
 
 struct ReapedJob {
   std::string id;
-  v1::JobState state;  // QUEUED again, or FAILED after its last attempt
+  v1::JobState state;  // QUEUED again (the job or its unit), or the job FAILED after the last attempt
   std::uint32_t attempt;
+  int unit = -1;  // the unit reaped, -1 for the job itself
 };
 
 class JobStore {
  public:
   virtual ~JobStore() = default;
   virtual void insert_job(const v1::Job& job) = 0;
+  // A QUEUED job run as units, one per weight (its share of the work, for progress), all in
+  // one commit.
+  virtual void insert_job_as_units(const v1::Job& job, const std::vector<double>& unit_weights) = 0;
 
   // --- the queue ---
   // The next job to run, fairly between tenants: the tenant with the fewest running jobs
@@ -104,6 +119,20 @@ class JobStore {
   virtual std::optional<CancelRequest> request_cancel(const std::string& id, const std::string& reason) = 0;
   virtual std::int64_t count_queued(const std::optional<std::string>& tenant) = 0;
 
+  // --- units of a job, fenced by the unit's token ---
+  // Stores the unit's output and ends its lease; the job's progress and units_done count it.
+  // When it was the job's last unit, returns the job claimed for its merge under merge_rules
+  // (owner, lease). LeaseLost if the lease is not the unit's any more (expired, re-run, or the
+  // job ended: cancelled, failed).
+  virtual std::optional<ClaimedJob> commit_unit(const ClaimedJob& unit, const std::string& output,
+                                                const ClaimRules& merge_rules) = 0;
+  // The unit's run failed (not its runner): the job ends FAILED with `reason`.
+  virtual void fail_unit(const ClaimedJob& unit, const std::string& reason) = 0;
+  // Gives the unit back to the queue (its runner shuts down), this attempt not counted.
+  virtual void release_unit(const ClaimedJob& unit) = 0;
+  // Every committed unit's output, by unit index.
+  virtual std::vector<std::string> unit_outputs(const std::string& id) = 0;
+
   // --- writes of a run, fenced by its token ---
   // Progress (and any other field of a RUNNING job).
   virtual void update_run(const v1::Job& job, std::int64_t token) = 0;
@@ -112,7 +141,7 @@ class JobStore {
                               const std::vector<v1::Sample>& samples) = 0;
   // Ends the run and its lease. SUCCEEDED: `result` (summary and columns) is stored with the
   // appended chunks as its samples. Any other state (FAILED, CANCELLED, or QUEUED to run again
-  // later): the run's samples are discarded.
+  // later): the run's samples are discarded. A final state also discards the job's units.
   virtual void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) = 0;
 
   // --- reads ---
@@ -147,8 +176,15 @@ std::string serialize(const google::protobuf::Message& message);
 // A list page token (the sequence number to list below): INT64_MAX for none; invalid_argument
 // for anything this server did not issue.
 std::int64_t parse_page_token(const std::string& token);
-// The job as a claim marks it: RUNNING, one more attempt, started now.
+// The job as a claim marks it: RUNNING, one more attempt, started now. A claim of a job run as
+// units (its first unit's, or its merge's) keeps the time it started and its progress.
 void mark_claimed(v1::Job& job, std::int64_t now_unix_ms);
+// A committed unit's job: units_done + 1, progress by committed weight (the last share is the
+// merge's, as in scenario::run_units).
+void mark_unit_committed(v1::Job& job, double weight_done, double weight_total);
+// The job of a unit that failed, or was interrupted `attempt` times.
+void mark_unit_failed(v1::Job& job, const std::string& reason, std::int64_t now_unix_ms);
+std::string unit_interrupted_reason(int unit, std::uint32_t attempt);
 // The job as a reap leaves it: CANCELLED if a cancel was asked, FAILED after its last attempt,
 // else QUEUED to run again.
 void mark_reaped(v1::Job& job, bool cancel_requested, std::uint32_t max_attempts, std::int64_t now_unix_ms);

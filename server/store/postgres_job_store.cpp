@@ -65,6 +65,38 @@ CREATE TABLE tenants (
   last_claim bigint NOT NULL DEFAULT 0
 );
 )sql"},
+    // Units (#16). readable_by 2: a release of schema 1 beside it would run a campaign whole
+    // while others run its units, and reap a campaign whose units run (it has no job lease).
+    {2, 2, "jobs run as units: units with their leases, units' outputs, the jobs' unit counts",
+     R"sql(
+ALTER TABLE jobs ADD COLUMN unit_count integer NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN units_done integer NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN unit_weight_total double precision NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN unit_weight_done double precision NOT NULL DEFAULT 0;
+CREATE INDEX jobs_queue_by_tenant ON jobs (tenant, state, seq);
+CREATE TABLE units (
+  job_id text NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+  unit integer NOT NULL,
+  tenant text NOT NULL,
+  job_seq bigint NOT NULL,
+  state smallint NOT NULL,
+  attempt integer NOT NULL DEFAULT 0,
+  weight double precision NOT NULL,
+  owner text NOT NULL DEFAULT '',
+  token bigint NOT NULL DEFAULT 0,
+  expires_at timestamptz NOT NULL DEFAULT '-infinity',
+  PRIMARY KEY (job_id, unit)
+);
+CREATE INDEX units_queue ON units (tenant, state, job_seq, unit);
+CREATE INDEX units_running ON units (token) WHERE state = 2;
+CREATE TABLE unit_outputs (
+  job_id text NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+  unit integer NOT NULL,
+  output bytea NOT NULL,
+  PRIMARY KEY (job_id, unit)
+);
+INSERT INTO tenants (tenant) SELECT DISTINCT tenant FROM jobs ON CONFLICT DO NOTHING;
+)sql"},
 };
 constexpr int kCurrentVersion = kMigrations[std::size(kMigrations) - 1].version;
 // pg_advisory_xact_lock's key for schema changes: any constant the application owns.
@@ -191,6 +223,19 @@ void PostgresJobStore::release(std::unique_ptr<Connection> connection, bool heal
 
 template <typename Work>
 auto PostgresJobStore::transact(const char* what, Work&& work) {
+  // A deadlock between two claimers' row locks (PostgreSQL ends one transaction to break it):
+  // the loser runs again. Lock order is units, then jobs, to make this rare.
+  for (int attempt = 1;; ++attempt) {
+    try {
+      return transact_once(what, work);
+    } catch (const pqxx::transaction_rollback& e) {
+      if (attempt >= 5) throw StoreError(std::string("job store ") + what + " failed: " + one_line(e.what()));
+    }
+  }
+}
+
+template <typename Work>
+auto PostgresJobStore::transact_once(const char* what, Work& work) {
   PooledConnection connection = acquire();
   try {
     pqxx::work tx(*connection);
@@ -210,6 +255,8 @@ auto PostgresJobStore::transact(const char* what, Work&& work) {
   } catch (const pqxx::in_doubt_error& e) {
     connection.broke();
     throw StoreUnavailable(std::string("job store lost during commit (") + what + "): " + one_line(e.what()));
+  } catch (const pqxx::transaction_rollback&) {
+    throw;  // transact runs it again
   } catch (const pqxx::unique_violation& e) {
     throw StoreError(std::string("job store refused a duplicate (") + what + "): " + one_line(e.what()));
   } catch (const pqxx::sql_error& e) {
@@ -284,10 +331,44 @@ int PostgresJobStore::schema_version() {
   });
 }
 
-void PostgresJobStore::insert_job(const v1::Job& job) {
+namespace {
+// A PostgreSQL array literal of numbers, for `= ANY($n::bigint[])` and unnest.
+template <typename Number>
+std::string array_literal(const std::vector<Number>& values) {
+  std::string out = "{";
+  char buffer[32];
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    if constexpr (std::is_floating_point_v<Number>) {
+      std::snprintf(buffer, sizeof buffer, "%.17g", values[k]);
+    } else {
+      std::snprintf(buffer, sizeof buffer, "%lld", static_cast<long long>(values[k]));
+    }
+    out += (k ? "," : "");
+    out += buffer;
+  }
+  return out + "}";
+}
+}  // namespace
+
+void PostgresJobStore::insert_job(const v1::Job& job) { insert_job_as_units(job, {}); }
+
+void PostgresJobStore::insert_job_as_units(const v1::Job& job, const std::vector<double>& unit_weights) {
+  double total = 0;
+  for (const double w : unit_weights) total += w;
+  const std::string weights = array_literal(unit_weights);
   transact("insert", [&](pqxx::work& tx) {
-    tx.exec_params("INSERT INTO jobs (id, tenant, state, job) VALUES ($1, $2, $3, $4)", job.id(), job.tenant(),
-                   static_cast<int>(job.state()), bytes_param(serialize(job)));
+    const pqxx::row seq = tx.exec_params1(
+        "INSERT INTO jobs (id, tenant, state, job, unit_count, unit_weight_total) VALUES ($1, $2, $3, $4, $5, $6)"
+        " RETURNING seq",
+        job.id(), job.tenant(), static_cast<int>(job.state()), bytes_param(serialize(job)),
+        static_cast<int>(unit_weights.size()), total);
+    tx.exec_params("INSERT INTO tenants (tenant) VALUES ($1) ON CONFLICT DO NOTHING", job.tenant());
+    if (!unit_weights.empty()) {
+      tx.exec_params(
+          "INSERT INTO units (job_id, unit, tenant, job_seq, state, weight)"
+          " SELECT $1, k - 1, $2, $3, 1, w FROM unnest($4::float8[]) WITH ORDINALITY AS t (w, k)",
+          job.id(), job.tenant(), seq[0].as<std::int64_t>(), weights);
+    }
   });
 }
 
@@ -308,60 +389,107 @@ void check_lease(pqxx::work& tx, const std::string& id, std::int64_t token) {
 std::optional<ClaimedJob> PostgresJobStore::claim_job(const ClaimRules& rules) {
   return transact("claim", [&](pqxx::work& tx) -> std::optional<ClaimedJob> {
     const int cap = static_cast<int>(rules.max_running_per_tenant);
-    const pqxx::result next = tx.exec_params(
-        "SELECT j.id, j.job, j.tenant FROM jobs j LEFT JOIN tenants t ON t.tenant = j.tenant"
-        " WHERE j.state = 1 AND ($1 = 0 OR (SELECT count(*) FROM jobs r"
-        "   WHERE r.tenant = j.tenant AND r.state = 2) < $1)"
-        " ORDER BY (SELECT count(*) FROM jobs r WHERE r.tenant = j.tenant AND r.state = 2),"
-        "   coalesce(t.last_claim, 0), j.seq"
-        " LIMIT 1 FOR UPDATE OF j SKIP LOCKED",
+    // Tenants in turn order: fewest running (jobs held and units), served longest ago, oldest
+    // queued work first. Correlated index probes on the small tenants table: a claim costs the
+    // same with 10 000 units queued as with one.
+    const pqxx::result turns = tx.exec_params(
+        "SELECT tenant, oldest FROM (SELECT t.tenant, t.last_claim,"
+        " (SELECT count(*) FROM jobs r WHERE r.tenant = t.tenant AND r.state = 2 AND r.run_token <> 0)"
+        " + (SELECT count(*) FROM units r WHERE r.tenant = t.tenant AND r.state = 2) AS running,"
+        " LEAST((SELECT min(seq) FROM jobs j WHERE j.tenant = t.tenant AND j.state = 1 AND j.units_done = j.unit_count),"
+        "       (SELECT min(job_seq) FROM units u WHERE u.tenant = t.tenant AND u.state = 1)) AS oldest"
+        " FROM tenants t) x WHERE oldest IS NOT NULL AND ($1 = 0 OR running < $1)"
+        " ORDER BY running, last_claim, oldest",
         cap);
-    if (next.empty()) return std::nullopt;
-    ClaimedJob claimed{parse_job(next[0][1]), 0};
-    const std::string tenant = next[0][2].as<std::string>();
-    tx.exec_params("INSERT INTO tenants (tenant) VALUES ($1) ON CONFLICT DO NOTHING", tenant);
-    // The tenant's row, locked until the claim commits: claims for one tenant take turns.
-    tx.exec_params1("SELECT last_claim FROM tenants WHERE tenant = $1 FOR UPDATE", tenant);
-    if (cap > 0) {
-      // Counted again under the tenant's row lock: two replicas claiming for one tenant at once
-      // would otherwise both see room for one more.
-      const int running = tx.exec_params1("SELECT count(*) FROM jobs WHERE tenant = $1 AND state = 2", tenant)[0].as<int>();
-      if (running >= cap) return std::nullopt;  // rolled back: the job stays QUEUED
+    for (pqxx::result::size_type k = 0; k < turns.size(); ++k) {
+      const std::string tenant = turns[k][0].as<std::string>();
+      // The tenant's row, locked until the claim commits: claims for one tenant take turns. Only
+      // the first is waited for (nothing else is held then, so no deadlock); a tenant another
+      // claimer is serving is passed for the next.
+      const pqxx::result locked = tx.exec_params(
+          k == 0 ? "SELECT 1 FROM tenants WHERE tenant = $1 FOR UPDATE"
+                 : "SELECT 1 FROM tenants WHERE tenant = $1 FOR UPDATE SKIP LOCKED",
+          tenant);
+      if (locked.empty()) continue;
+      if (cap > 0) {
+        // Counted again under the lock: two claimers for one tenant would both see room.
+        const int running = tx.exec_params1(
+            "SELECT (SELECT count(*) FROM jobs WHERE tenant = $1 AND state = 2 AND run_token <> 0)"
+            " + (SELECT count(*) FROM units WHERE tenant = $1 AND state = 2)",
+            tenant)[0].as<int>();
+        if (running >= cap) continue;
+      }
+      const pqxx::result job = tx.exec_params(
+          "SELECT id, job, unit_count, seq FROM jobs WHERE tenant = $1 AND state = 1 AND units_done = unit_count"
+          " ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED",
+          tenant);
+      const pqxx::result unit = tx.exec_params(
+          "SELECT job_id, unit, attempt, job_seq FROM units WHERE tenant = $1 AND state = 1"
+          " ORDER BY job_seq, unit LIMIT 1 FOR UPDATE SKIP LOCKED",
+          tenant);
+      if (job.empty() && unit.empty()) continue;
+      ClaimedJob claimed;
+      claimed.token = tx.exec1("SELECT nextval('lease_tokens')")[0].as<std::int64_t>();
+      const auto lease_ms = static_cast<std::int64_t>(rules.lease.count());
+      if (!job.empty() && (unit.empty() || job[0][3].as<std::int64_t>() < unit[0][3].as<std::int64_t>())) {
+        claimed.job = parse_job(job[0][1]);
+        claimed.merge = job[0][2].as<int>() > 0;
+        store_rules::mark_claimed(claimed.job, now_ms());
+        tx.exec_params("UPDATE jobs SET state = 2, job = $1, run_token = $2, cancel_requested = false WHERE id = $3",
+                       bytes_param(serialize(claimed.job)), claimed.token, claimed.job.id());
+        tx.exec_params(
+            "INSERT INTO leases (job_id, owner, token, expires_at) VALUES ($1, $2, $3, now() + $4 * interval '1 millisecond')"
+            " ON CONFLICT (job_id) DO UPDATE SET owner = excluded.owner, token = excluded.token,"
+            " expires_at = excluded.expires_at",
+            claimed.job.id(), rules.owner, claimed.token, lease_ms);
+        tx.exec_params("DELETE FROM result_chunks WHERE job_id = $1", claimed.job.id());  // an earlier attempt's
+      } else {
+        const std::string id = unit[0][0].as<std::string>();
+        claimed.unit = unit[0][1].as<int>();
+        claimed.unit_attempt = unit[0][2].as<std::uint32_t>() + 1;
+        tx.exec_params(
+            "UPDATE units SET state = 2, attempt = $1, owner = $2, token = $3,"
+            " expires_at = now() + $4 * interval '1 millisecond' WHERE job_id = $5 AND unit = $6",
+            static_cast<std::int64_t>(claimed.unit_attempt), rules.owner, claimed.token, lease_ms, id, claimed.unit);
+        const pqxx::row row = tx.exec_params1("SELECT job, state FROM jobs WHERE id = $1", id);
+        claimed.job = parse_job(row[0]);
+        if (row[1].as<int>() == v1::JOB_STATE_QUEUED) {  // its first unit: the job starts
+          store_rules::mark_claimed(claimed.job, now_ms());
+          tx.exec_params("UPDATE jobs SET state = 2, job = $1 WHERE id = $2 AND state = 1",
+                         bytes_param(serialize(claimed.job)), id);
+        }
+      }
+      tx.exec_params("UPDATE tenants SET last_claim = $1 WHERE tenant = $2", claimed.token, tenant);
+      return claimed;
     }
-    claimed.token = tx.exec1("SELECT nextval('lease_tokens')")[0].as<std::int64_t>();
-    v1::Job& job = claimed.job;
-    store_rules::mark_claimed(job, now_ms());
-    tx.exec_params("UPDATE jobs SET state = 2, job = $1, run_token = $2, cancel_requested = false WHERE id = $3",
-                   bytes_param(serialize(job)), claimed.token, job.id());
-    tx.exec_params(
-        "INSERT INTO leases (job_id, owner, token, expires_at) VALUES ($1, $2, $3, now() + $4 * interval '1 millisecond')"
-        " ON CONFLICT (job_id) DO UPDATE SET owner = excluded.owner, token = excluded.token,"
-        " expires_at = excluded.expires_at",
-        job.id(), rules.owner, claimed.token, static_cast<std::int64_t>(rules.lease.count()));
-    tx.exec_params("UPDATE tenants SET last_claim = $1 WHERE tenant = $2", claimed.token, tenant);
-    tx.exec_params("DELETE FROM result_chunks WHERE job_id = $1", job.id());  // an earlier attempt's
-    return claimed;
+    return std::nullopt;
   });
 }
 
 LeaseStatus PostgresJobStore::renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
                                            std::chrono::milliseconds lease) {
-  LeaseStatus status;
-  if (tokens.empty()) return status;
-  std::string array = "{";
-  for (std::size_t k = 0; k < tokens.size(); ++k) array += (k ? "," : "") + std::to_string(tokens[k]);
-  array += "}";
+  if (tokens.empty()) return {};
+  const std::string array = array_literal(tokens);
   return transact("renew", [&](pqxx::work& tx) {
+    LeaseStatus status;
     if (lease.count() > 0) {
+      const auto lease_ms = static_cast<std::int64_t>(lease.count());
       tx.exec_params(
           "UPDATE leases SET expires_at = now() + $1 * interval '1 millisecond'"
           " WHERE owner = $2 AND token = ANY($3::bigint[]) AND expires_at > now()",
-          static_cast<std::int64_t>(lease.count()), owner, array);
+          lease_ms, owner, array);
+      tx.exec_params(
+          "UPDATE units SET expires_at = now() + $1 * interval '1 millisecond'"
+          " WHERE token = ANY($3::bigint[]) AND state = 2 AND owner = $2 AND expires_at > now()",
+          lease_ms, owner, array);
     }
+    // A unit's lease is held while its row is (a cancelled or failed job has no units left).
     for (const auto& row : tx.exec_params(
              "SELECT l.token, j.cancel_requested FROM leases l JOIN jobs j ON j.id = l.job_id"
              " WHERE l.owner = $1 AND l.token = ANY($2::bigint[]) AND l.expires_at > now() AND j.run_token = l.token"
-             " ORDER BY l.token",
+             " UNION ALL SELECT token, false FROM units"
+             " WHERE token = ANY($2::bigint[]) AND state = 2 AND owner = $1 AND expires_at > now()"
+             " ORDER BY 1",
              owner, array)) {
       status.held.push_back(row[0].as<std::int64_t>());
       if (row[1].as<bool>()) status.cancel_requested.push_back(row[0].as<std::int64_t>());
@@ -370,13 +498,34 @@ LeaseStatus PostgresJobStore::renew_leases(const std::string& owner, const std::
   });
 }
 
+namespace {
+void delete_units(pqxx::work& tx, const std::string& id) {
+  tx.exec_params("DELETE FROM units WHERE job_id = $1", id);
+  tx.exec_params("DELETE FROM unit_outputs WHERE job_id = $1", id);
+}
+
+// Locks the unit's row; LeaseLost unless `unit` holds its unexpired lease. Returns its weight.
+double check_unit_lease(pqxx::work& tx, const ClaimedJob& unit) {
+  const pqxx::result lease = tx.exec_params(
+      "SELECT weight FROM units WHERE job_id = $1 AND unit = $2 AND token = $3 AND state = 2 AND expires_at > now()"
+      " FOR UPDATE",
+      unit.job.id(), unit.unit, unit.token);
+  if (lease.empty()) {
+    throw LeaseLost("the lease of unit " + std::to_string(unit.unit) + " of job " + unit.job.id() + " (token " +
+                    std::to_string(unit.token) + ") has expired, passed to another run, or its job ended");
+  }
+  return lease[0][0].as<double>();
+}
+}  // namespace
+
 std::vector<ReapedJob> PostgresJobStore::reap_expired(std::uint32_t max_attempts) {
   return transact("reap", [&](pqxx::work& tx) {
     // SKIP LOCKED: replicas reaping at once share the work instead of queueing on each other.
     const pqxx::result expired = tx.exec(
         "SELECT j.job, j.cancel_requested FROM jobs j LEFT JOIN leases l"
         " ON l.job_id = j.id AND l.token = j.run_token"
-        " WHERE j.state = 2 AND (l.job_id IS NULL OR l.expires_at <= now())"
+        " WHERE j.state = 2 AND (j.unit_count = 0 OR j.run_token <> 0)"  // not while its units run
+        " AND (l.job_id IS NULL OR l.expires_at <= now())"
         " ORDER BY j.seq FOR UPDATE OF j SKIP LOCKED");
     std::vector<ReapedJob> reaped;
     for (const auto& row : expired) {
@@ -387,19 +536,110 @@ std::vector<ReapedJob> PostgresJobStore::reap_expired(std::uint32_t max_attempts
       tx.exec_params("UPDATE jobs SET state = $1, job = $2, run_token = 0, cancel_requested = false WHERE id = $3",
                      static_cast<int>(job.state()), bytes_param(serialize(job)), job.id());
       tx.exec_params("DELETE FROM result_chunks WHERE job_id = $1", job.id());
+      if (job.state() != v1::JOB_STATE_QUEUED) delete_units(tx, job.id());
       reaped.push_back({job.id(), job.state(), job.attempt()});
+    }
+    // Units whose runner stopped answering: queued again alone, or the end of their job.
+    for (const auto& row : tx.exec("SELECT job_id, unit, attempt FROM units WHERE state = 2 AND expires_at <= now()"
+                                   " ORDER BY job_id, unit FOR UPDATE SKIP LOCKED")) {
+      const std::string id = row[0].as<std::string>();
+      const int unit = row[1].as<int>();
+      const auto attempt = row[2].as<std::uint32_t>();
+      if (attempt < max_attempts) {
+        tx.exec_params("UPDATE units SET state = 1, owner = '', token = 0 WHERE job_id = $1 AND unit = $2", id, unit);
+        reaped.push_back({id, v1::JOB_STATE_QUEUED, attempt, unit});
+        continue;
+      }
+      const pqxx::result found = tx.exec_params("SELECT job FROM jobs WHERE id = $1 FOR UPDATE", id);
+      if (found.empty()) continue;
+      v1::Job job = parse_job(found[0][0]);
+      store_rules::mark_unit_failed(job, store_rules::unit_interrupted_reason(unit, attempt), now_ms());
+      tx.exec_params("UPDATE jobs SET state = $1, job = $2 WHERE id = $3", static_cast<int>(job.state()),
+                     bytes_param(serialize(job)), id);
+      delete_units(tx, id);
+      reaped.push_back({id, v1::JOB_STATE_FAILED, attempt, unit});
     }
     return reaped;
   });
 }
 
+
+std::optional<ClaimedJob> PostgresJobStore::commit_unit(const ClaimedJob& unit, const std::string& output,
+                                                        const ClaimRules& merge_rules) {
+  return transact("commit unit", [&](pqxx::work& tx) -> std::optional<ClaimedJob> {
+    const double weight = check_unit_lease(tx, unit);
+    tx.exec_params(
+        "INSERT INTO unit_outputs (job_id, unit, output) VALUES ($1, $2, $3)"
+        " ON CONFLICT (job_id, unit) DO UPDATE SET output = excluded.output",
+        unit.job.id(), unit.unit, bytes_param(output));
+    tx.exec_params("UPDATE units SET state = 3, owner = '', expires_at = '-infinity' WHERE job_id = $1 AND unit = $2",
+                   unit.job.id(), unit.unit);
+    const pqxx::row row = tx.exec_params1(
+        "UPDATE jobs SET units_done = units_done + 1, unit_weight_done = unit_weight_done + $2 WHERE id = $1"
+        " RETURNING job, unit_count, units_done, unit_weight_done, unit_weight_total",
+        unit.job.id(), weight);
+    v1::Job job = parse_job(row[0]);
+    store_rules::mark_unit_committed(job, row[3].as<double>(), row[4].as<double>());
+    std::optional<ClaimedJob> merge;
+    if (row[2].as<int>() == row[1].as<int>()) {
+      // The committer merges: the job's own lease, as a claim would give it.
+      merge = ClaimedJob{job, tx.exec1("SELECT nextval('lease_tokens')")[0].as<std::int64_t>(), -1, 0, true};
+      tx.exec_params(
+          "INSERT INTO leases (job_id, owner, token, expires_at) VALUES ($1, $2, $3, now() + $4 * interval '1 millisecond')"
+          " ON CONFLICT (job_id) DO UPDATE SET owner = excluded.owner, token = excluded.token,"
+          " expires_at = excluded.expires_at",
+          job.id(), merge_rules.owner, merge->token, static_cast<std::int64_t>(merge_rules.lease.count()));
+    }
+    tx.exec_params("UPDATE jobs SET job = $1, run_token = $2 WHERE id = $3", bytes_param(serialize(job)),
+                   merge ? merge->token : 0, job.id());
+    return merge;
+  });
+}
+
+void PostgresJobStore::fail_unit(const ClaimedJob& unit, const std::string& reason) {
+  transact("fail unit", [&](pqxx::work& tx) {
+    check_unit_lease(tx, unit);
+    const pqxx::row row = tx.exec_params1("SELECT job FROM jobs WHERE id = $1 FOR UPDATE", unit.job.id());
+    v1::Job job = parse_job(row[0]);
+    store_rules::mark_unit_failed(job, reason, now_ms());
+    tx.exec_params("UPDATE jobs SET state = $1, job = $2 WHERE id = $3", static_cast<int>(job.state()),
+                   bytes_param(serialize(job)), job.id());
+    delete_units(tx, job.id());
+  });
+}
+
+void PostgresJobStore::release_unit(const ClaimedJob& unit) {
+  transact("release unit", [&](pqxx::work& tx) {
+    check_unit_lease(tx, unit);
+    tx.exec_params(
+        "UPDATE units SET state = 1, attempt = attempt - 1, owner = '', token = 0, expires_at = '-infinity'"
+        " WHERE job_id = $1 AND unit = $2",
+        unit.job.id(), unit.unit);
+  });
+}
+
+std::vector<std::string> PostgresJobStore::unit_outputs(const std::string& id) {
+  return transact("read unit outputs", [&](pqxx::work& tx) {
+    std::vector<std::string> outputs;
+    for (const auto& row : tx.exec_params("SELECT output FROM unit_outputs WHERE job_id = $1 ORDER BY unit", id)) {
+      outputs.push_back(bytes_of(row[0]));
+    }
+    return outputs;
+  });
+}
+
 std::optional<CancelRequest> PostgresJobStore::request_cancel(const std::string& id, const std::string& reason) {
   return transact("cancel", [&](pqxx::work& tx) -> std::optional<CancelRequest> {
-    const pqxx::result found = tx.exec_params("SELECT job FROM jobs WHERE id = $1 FOR UPDATE", id);
+    tx.exec_params("SELECT 1 FROM units WHERE job_id = $1 FOR UPDATE", id);  // units before jobs, as everywhere
+    const pqxx::result found = tx.exec_params("SELECT job, run_token FROM jobs WHERE id = $1 FOR UPDATE", id);
     if (found.empty()) return std::nullopt;
     CancelRequest request{parse_job(found[0][0]), CancelRequest::Outcome::kAlreadyFinished};
     v1::Job& job = request.job;
-    if (job.state() == v1::JOB_STATE_QUEUED) {
+    const bool units_running = job.units_total() > 0 && found[0][1].as<std::int64_t>() == 0;
+    if (job.state() == v1::JOB_STATE_QUEUED || (job.state() == v1::JOB_STATE_RUNNING && units_running)) {
+      // Nobody holds the job itself: it ends now, its units with it; their runners find their
+      // leases gone at their next look.
+      delete_units(tx, id);
       job.set_state(v1::JOB_STATE_CANCELLED);
       job.set_error(reason);
       job.set_finished_unix_ms(now_ms());
@@ -455,6 +695,7 @@ void PostgresJobStore::finish_run(const v1::Job& job, std::int64_t token, const 
     tx.exec_params("UPDATE jobs SET state = $1, job = $2, run_token = 0, cancel_requested = false WHERE id = $3",
                    static_cast<int>(job.state()), bytes_param(serialize(job)), job.id());
     tx.exec_params("DELETE FROM leases WHERE job_id = $1", job.id());
+    if (job.state() != v1::JOB_STATE_QUEUED) delete_units(tx, job.id());
   });
 }
 
@@ -486,9 +727,9 @@ bool PostgresJobStore::import_job(const v1::Job& job, const std::optional<v1::Re
 }
 
 std::vector<v1::Sample> PostgresJobStore::read_samples(const std::string& id, std::int64_t from, std::int64_t max_count) {
-  std::vector<v1::Sample> out;
-  if (max_count <= 0) return out;
+  if (max_count <= 0) return {};
   return transact("read samples", [&](pqxx::work& tx) {
+    std::vector<v1::Sample> out;
     // The chunks overlapping [from, from + max_count): a bounded page, since libpq holds a whole
     // result set in memory.
     const pqxx::result chunks = tx.exec_params(
@@ -499,7 +740,7 @@ std::vector<v1::Sample> PostgresJobStore::read_samples(const std::string& id, st
     for (const auto& row : chunks) {
       if (!store_rules::continue_from_chunk(bytes_of(row[1]), row[0].as<std::int64_t>(), from + max_count, next, out, id)) break;
     }
-    return std::move(out);
+    return out;
   });
 }
 

@@ -63,6 +63,12 @@ class PostgresJobStore final : public JobStore {
   PostgresJobStore& operator=(const PostgresJobStore&) = delete;
 
   void insert_job(const v1::Job& job) override;
+  void insert_job_as_units(const v1::Job& job, const std::vector<double>& unit_weights) override;
+  std::optional<ClaimedJob> commit_unit(const ClaimedJob& unit, const std::string& output,
+                                        const ClaimRules& merge_rules) override;
+  void fail_unit(const ClaimedJob& unit, const std::string& reason) override;
+  void release_unit(const ClaimedJob& unit) override;
+  std::vector<std::string> unit_outputs(const std::string& id) override;
   std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override;
   LeaseStatus renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
                            std::chrono::milliseconds lease) override;
@@ -103,8 +109,11 @@ class PostgresJobStore final : public JobStore {
   PooledConnection acquire();
   void release(std::unique_ptr<Connection> connection, bool healthy);
   // Runs `work` in one transaction on a pooled connection, translating libpq failures.
+  // A transaction PostgreSQL rolled back to break a deadlock runs again (a few times).
   template <typename Work>
   auto transact(const char* what, Work&& work);
+  template <typename Work>
+  auto transact_once(const char* what, Work& work);
 
   PostgresStoreOptions options_;
   std::vector<SchemaMigration> migrations_;  // this release's, then options_.later_migrations

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstring>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -23,9 +24,10 @@ using store_rules::serialize;
 
 // 1: jobs and whole results; 2: + result_chunks (samples streamed while a job runs); 3: + the
 // jobs' tenant; 4: inspection specs in the per-mode layout (schema_migration.h); 5: the queue
-// in the store — leases, fencing tokens, cancel requests, tenants' turns (#15). Older stores
+// in the store — leases, fencing tokens, cancel requests, tenants' turns (#15); 6: jobs run as
+// units (#16) — units with their leases, units' outputs, the jobs' unit counts. Older stores
 // are upgraded in place, in one transaction: version-1 results hold their samples inline.
-constexpr int kSchemaVersion = 5;
+constexpr int kSchemaVersion = 6;
 
 // RAII prepared statement with typed binds; every failure becomes a StoreError.
 class Statement {
@@ -51,6 +53,11 @@ class Statement {
     check(sqlite3_bind_int64(stmt_, index, value));
     return *this;
   }
+  Statement& bind(int index, int value) { return bind(index, static_cast<std::int64_t>(value)); }
+  Statement& bind_double(int index, double value) {
+    check(sqlite3_bind_double(stmt_, index, value));
+    return *this;
+  }
   // True while a row is available.
   bool step() {
     const int rc = sqlite3_step(stmt_);
@@ -62,7 +69,13 @@ class Statement {
     while (step()) {
     }
   }
+  // For running the statement again with new binds.
+  void reset() {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+  }
   std::int64_t column_int(int i) { return sqlite3_column_int64(stmt_, i); }
+  double column_double(int i) { return sqlite3_column_double(stmt_, i); }
   std::string column_blob(int i) {
     const void* data = sqlite3_column_blob(stmt_, i);
     const int size = sqlite3_column_bytes(stmt_, i);
@@ -157,7 +170,17 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
         "CREATE TABLE IF NOT EXISTS leases(job_id TEXT PRIMARY KEY REFERENCES jobs(id),"
         " owner TEXT NOT NULL, token INTEGER NOT NULL, expires_ms INTEGER NOT NULL);"
         "CREATE TABLE IF NOT EXISTS tenants(tenant TEXT PRIMARY KEY,"
-        " last_claim INTEGER NOT NULL DEFAULT 0);");
+        " last_claim INTEGER NOT NULL DEFAULT 0);"
+        // A job's units (schema 6), each with its lease; state 1 queued, 2 running, 3 done.
+        "CREATE TABLE IF NOT EXISTS units(job_id TEXT NOT NULL REFERENCES jobs(id), unit INTEGER NOT NULL,"
+        " tenant TEXT NOT NULL, job_seq INTEGER NOT NULL, state INTEGER NOT NULL,"
+        " attempt INTEGER NOT NULL DEFAULT 0, weight REAL NOT NULL, owner TEXT NOT NULL DEFAULT '',"
+        " token INTEGER NOT NULL DEFAULT 0, expires_ms INTEGER NOT NULL DEFAULT 0,"
+        " PRIMARY KEY(job_id, unit));"
+        "CREATE INDEX IF NOT EXISTS units_queue ON units(tenant, state, job_seq, unit);"
+        "CREATE INDEX IF NOT EXISTS units_by_token ON units(token);"
+        "CREATE TABLE IF NOT EXISTS unit_outputs(job_id TEXT NOT NULL REFERENCES jobs(id),"
+        " unit INTEGER NOT NULL, output BLOB NOT NULL, PRIMARY KEY(job_id, unit));");
     const bool lacks_run_token = [&] {
       Statement columns(db_, "SELECT count(*) FROM pragma_table_info('jobs') WHERE name = 'run_token'");
       return columns.step() && columns.column_int(0) == 0;
@@ -165,7 +188,7 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
     Statement version(db_, "SELECT value FROM meta WHERE key = 'schema_version'");
     if (version.step()) {
       const std::string stored = version.column_blob(0);
-      if (stored == "1" || stored == "2" || stored == "3" || stored == "4") {
+      if (stored == "1" || stored == "2" || stored == "3" || stored == "4" || stored == "5") {
         Transaction tx(db_);
         // 1 -> 2 added result_chunks (created above); 2 -> 3 the jobs' tenant, which jobs
         // stored before tokens existed do not have: they are the anonymous tenant's.
@@ -177,6 +200,7 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
           exec("ALTER TABLE jobs ADD COLUMN run_token INTEGER NOT NULL DEFAULT 0");
           exec("ALTER TABLE jobs ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0");
         }
+        add_unit_columns();  // 5 -> 6
         Statement(db_, "UPDATE meta SET value = ? WHERE key = 'schema_version'")
             .bind(1, std::to_string(kSchemaVersion))
             .run();
@@ -190,12 +214,15 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
         exec("ALTER TABLE jobs ADD COLUMN run_token INTEGER NOT NULL DEFAULT 0");
         exec("ALTER TABLE jobs ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0");
       }
+      add_unit_columns();
       Statement(db_, "INSERT INTO meta(key, value) VALUES('schema_version', ?)")
           .bind(1, std::to_string(kSchemaVersion))
           .run();
     }
     exec("CREATE INDEX IF NOT EXISTS jobs_by_tenant ON jobs(tenant, seq)");
     exec("CREATE INDEX IF NOT EXISTS jobs_by_tenant_state ON jobs(tenant, state)");
+    // Claims walk the tenants' table: every tenant with work in the queue has a row.
+    exec("INSERT OR IGNORE INTO tenants(tenant) SELECT DISTINCT tenant FROM jobs WHERE state IN (1, 2)");
     // Held by the exclusive lock above, the file is this process's: a lease in it belongs to a
     // process that has ended, and its jobs are free to be reaped now.
     exec("UPDATE leases SET expires_ms = 0");
@@ -205,6 +232,15 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
     ::close(lock_fd_);
     throw StoreError("job store " + file.string() + " is not usable: " + e.what());
   }
+}
+
+void SqliteJobStore::add_unit_columns() {
+  Statement has(db_, "SELECT count(*) FROM pragma_table_info('jobs') WHERE name = 'unit_count'");
+  if (has.step() && has.column_int(0) > 0) return;
+  exec("ALTER TABLE jobs ADD COLUMN unit_count INTEGER NOT NULL DEFAULT 0");
+  exec("ALTER TABLE jobs ADD COLUMN units_done INTEGER NOT NULL DEFAULT 0");
+  exec("ALTER TABLE jobs ADD COLUMN unit_weight_total REAL NOT NULL DEFAULT 0");
+  exec("ALTER TABLE jobs ADD COLUMN unit_weight_done REAL NOT NULL DEFAULT 0");
 }
 
 // 3 -> 4: every job re-encoded (results did not change shape). Runs inside the caller's
@@ -255,14 +291,30 @@ void SqliteJobStore::exec(const char* sql) {
   }
 }
 
-void SqliteJobStore::insert_job(const v1::Job& job) {
+void SqliteJobStore::insert_job(const v1::Job& job) { insert_job_as_units(job, {}); }
+
+void SqliteJobStore::insert_job_as_units(const v1::Job& job, const std::vector<double>& unit_weights) {
+  double total = 0;
+  for (const double w : unit_weights) total += w;
   std::lock_guard lock(mutex_);
-  Statement(db_, "INSERT INTO jobs(id, state, job, tenant) VALUES(?, ?, ?, ?)")
+  Transaction tx(db_);
+  Statement(db_, "INSERT INTO jobs(id, state, job, tenant, unit_count, unit_weight_total) VALUES(?, ?, ?, ?, ?, ?)")
       .bind(1, job.id())
       .bind(2, static_cast<std::int64_t>(job.state()))
       .bind_blob(3, serialize(job))
       .bind(4, job.tenant())
+      .bind(5, static_cast<std::int64_t>(unit_weights.size()))
+      .bind_double(6, total)
       .run();
+  const std::int64_t seq = sqlite3_last_insert_rowid(db_);
+  Statement(db_, "INSERT OR IGNORE INTO tenants(tenant) VALUES(?1)").bind(1, job.tenant()).run();
+  Statement unit(db_, "INSERT INTO units(job_id, unit, tenant, job_seq, state, weight) VALUES(?1, ?2, ?3, ?4, 1, ?5)");
+  for (std::size_t k = 0; k < unit_weights.size(); ++k) {
+    unit.reset();
+    unit.bind(1, job.id()).bind(2, static_cast<std::int64_t>(k)).bind(3, job.tenant()).bind(4, seq).bind_double(5, unit_weights[k]);
+    unit.run();
+  }
+  tx.commit();
 }
 
 void SqliteJobStore::update_job_locked(const v1::Job& job) {
@@ -281,47 +333,82 @@ void SqliteJobStore::check_lease_locked(const std::string& id, std::int64_t toke
   }
 }
 
+std::int64_t SqliteJobStore::next_token_locked() {
+  Statement counter(db_,
+                    "INSERT INTO meta(key, value) VALUES('last_token', '1') ON CONFLICT(key)"
+                    " DO UPDATE SET value = CAST(value AS INTEGER) + 1 RETURNING CAST(value AS INTEGER)");
+  if (!counter.step()) throw StoreError("job store: no fencing token");
+  return counter.column_int(0);
+}
+
 std::optional<ClaimedJob> SqliteJobStore::claim_job(const ClaimRules& rules) {
   std::lock_guard lock(mutex_);
   Transaction tx(db_);
-  // S(j) = the tenant's running jobs; fewest first, then the tenant served longest ago.
-  Statement next(db_,
-                 "SELECT j.id, j.job, j.tenant FROM jobs j LEFT JOIN tenants t ON t.tenant = j.tenant"
-                 " WHERE j.state = 1 AND (?1 = 0 OR (SELECT count(*) FROM jobs r"
-                 "   WHERE r.tenant = j.tenant AND r.state = 2) < ?1)"
-                 " ORDER BY (SELECT count(*) FROM jobs r WHERE r.tenant = j.tenant AND r.state = 2),"
-                 "   coalesce(t.last_claim, 0), j.seq LIMIT 1");
-  next.bind(1, static_cast<std::int64_t>(rules.max_running_per_tenant));
-  if (!next.step()) return std::nullopt;
-  ClaimedJob claimed{parse_job(next.column_blob(1)), 0};
-  const std::string tenant = next.column_blob(2);
-  {
-    Statement counter(db_,
-                      "INSERT INTO meta(key, value) VALUES('last_token', '1') ON CONFLICT(key)"
-                      " DO UPDATE SET value = CAST(value AS INTEGER) + 1 RETURNING CAST(value AS INTEGER)");
-    if (!counter.step()) throw StoreError("job store: no fencing token");
-    claimed.token = counter.column_int(0);
+  // The tenant whose turn it is: fewest running (jobs held and units), then served longest ago,
+  // then the oldest queued work. Correlated look-ups on the small tenants table, each an index
+  // probe, so a claim costs the same with 10 000 units queued as with one.
+  Statement turn(db_,
+                 "SELECT tenant, running, oldest FROM (SELECT t.tenant, t.last_claim,"
+                 " (SELECT count(*) FROM jobs r WHERE r.tenant = t.tenant AND r.state = 2 AND r.run_token <> 0)"
+                 " + (SELECT count(*) FROM units r WHERE r.tenant = t.tenant AND r.state = 2) AS running,"
+                 " min(coalesce((SELECT min(seq) FROM jobs j WHERE j.tenant = t.tenant AND j.state = 1"
+                 "   AND j.units_done = j.unit_count), 9223372036854775807),"
+                 "   coalesce((SELECT min(job_seq) FROM units u WHERE u.tenant = t.tenant AND u.state = 1),"
+                 "   9223372036854775807)) AS oldest FROM tenants t)"
+                 " WHERE oldest < 9223372036854775807 AND (?1 = 0 OR running < ?1)"
+                 " ORDER BY running, last_claim, oldest LIMIT 1");
+  turn.bind(1, static_cast<std::int64_t>(rules.max_running_per_tenant));
+  if (!turn.step()) return std::nullopt;
+  const std::string tenant = turn.column_blob(0);
+  const std::int64_t oldest = turn.column_int(2);
+
+  ClaimedJob claimed;
+  claimed.token = next_token_locked();
+  const std::int64_t now = now_ms();
+  Statement job_row(db_, "SELECT id, job, unit_count FROM jobs WHERE tenant = ?1 AND state = 1 AND seq = ?2"
+                         " AND units_done = unit_count");
+  job_row.bind(1, tenant).bind(2, oldest);
+  if (job_row.step()) {
+    // A job run whole, or one whose units are all in: its merge.
+    claimed.job = parse_job(job_row.column_blob(1));
+    claimed.merge = job_row.column_int(2) > 0;
+    store_rules::mark_claimed(claimed.job, now);
+    Statement(db_, "UPDATE jobs SET state = 2, job = ?1, run_token = ?2, cancel_requested = 0 WHERE id = ?3")
+        .bind_blob(1, serialize(claimed.job))
+        .bind(2, claimed.token)
+        .bind(3, claimed.job.id())
+        .run();
+    Statement(db_, "INSERT OR REPLACE INTO leases(job_id, owner, token, expires_ms) VALUES(?1, ?2, ?3, ?4)")
+        .bind(1, claimed.job.id())
+        .bind(2, rules.owner)
+        .bind(3, claimed.token)
+        .bind(4, now + rules.lease.count())
+        .run();
+    // An interrupted earlier attempt's samples.
+    Statement(db_, "DELETE FROM result_chunks WHERE job_id = ?1").bind(1, claimed.job.id()).run();
+  } else {
+    Statement unit_row(db_, "SELECT u.job_id, u.unit, u.attempt, j.job, j.state FROM units u JOIN jobs j ON j.id = u.job_id"
+                            " WHERE u.tenant = ?1 AND u.state = 1 AND u.job_seq = ?2 ORDER BY u.unit LIMIT 1");
+    unit_row.bind(1, tenant).bind(2, oldest);
+    if (!unit_row.step()) throw StoreError("job store: the queue changed under a claim");
+    claimed.job = parse_job(unit_row.column_blob(3));
+    claimed.unit = static_cast<int>(unit_row.column_int(1));
+    claimed.unit_attempt = static_cast<std::uint32_t>(unit_row.column_int(2)) + 1;
+    Statement(db_, "UPDATE units SET state = 2, attempt = ?1, owner = ?2, token = ?3, expires_ms = ?4"
+                   " WHERE job_id = ?5 AND unit = ?6")
+        .bind(1, static_cast<std::int64_t>(claimed.unit_attempt))
+        .bind(2, rules.owner)
+        .bind(3, claimed.token)
+        .bind(4, now + rules.lease.count())
+        .bind(5, claimed.job.id())
+        .bind(6, claimed.unit)
+        .run();
+    if (unit_row.column_int(4) == v1::JOB_STATE_QUEUED) {  // its first unit: the job starts
+      store_rules::mark_claimed(claimed.job, now);
+      update_job_locked(claimed.job);
+    }
   }
-  v1::Job& job = claimed.job;
-  store_rules::mark_claimed(job, now_ms());
-  Statement(db_, "UPDATE jobs SET state = 2, job = ?1, run_token = ?2, cancel_requested = 0 WHERE id = ?3")
-      .bind_blob(1, serialize(job))
-      .bind(2, claimed.token)
-      .bind(3, job.id())
-      .run();
-  Statement(db_, "INSERT OR REPLACE INTO leases(job_id, owner, token, expires_ms) VALUES(?1, ?2, ?3, ?4)")
-      .bind(1, job.id())
-      .bind(2, rules.owner)
-      .bind(3, claimed.token)
-      .bind(4, now_ms() + rules.lease.count())
-      .run();
-  Statement(db_, "INSERT INTO tenants(tenant, last_claim) VALUES(?1, ?2) ON CONFLICT(tenant)"
-                 " DO UPDATE SET last_claim = excluded.last_claim")
-      .bind(1, tenant)
-      .bind(2, claimed.token)
-      .run();
-  // An interrupted earlier attempt's samples.
-  Statement(db_, "DELETE FROM result_chunks WHERE job_id = ?1").bind(1, job.id()).run();
+  Statement(db_, "UPDATE tenants SET last_claim = ?1 WHERE tenant = ?2").bind(1, claimed.token).bind(2, tenant).run();
   tx.commit();
   return claimed;
 }
@@ -348,7 +435,20 @@ LeaseStatus SqliteJobStore::renew_leases(const std::string& owner, const std::ve
     if (held.step()) {
       status.held.push_back(token);
       if (held.column_int(0) != 0) status.cancel_requested.push_back(token);
+      continue;
     }
+    // A unit's (a cancelled or failed job has no units left: its runners find theirs gone).
+    if (lease.count() > 0) {
+      Statement(db_, "UPDATE units SET expires_ms = ?1 WHERE token = ?2 AND owner = ?3 AND state = 2 AND expires_ms > ?4")
+          .bind(1, now + lease.count())
+          .bind(2, token)
+          .bind(3, owner)
+          .bind(4, now)
+          .run();
+    }
+    Statement unit(db_, "SELECT 1 FROM units WHERE token = ?1 AND owner = ?2 AND state = 2 AND expires_ms > ?3");
+    unit.bind(1, token).bind(2, owner).bind(3, now);
+    if (unit.step()) status.held.push_back(token);
   }
   tx.commit();
   std::sort(status.held.begin(), status.held.end());
@@ -364,7 +464,8 @@ std::vector<ReapedJob> SqliteJobStore::reap_expired(std::uint32_t max_attempts) 
     Statement expired(db_,
                       "SELECT j.job, j.cancel_requested FROM jobs j LEFT JOIN leases l"
                       " ON l.job_id = j.id AND l.token = j.run_token"
-                      " WHERE j.state = 2 AND (l.job_id IS NULL OR l.expires_ms <= ?1) ORDER BY j.seq");
+                      " WHERE j.state = 2 AND (j.unit_count = 0 OR j.run_token <> 0)"  // not while its units run
+                      " AND (l.job_id IS NULL OR l.expires_ms <= ?1) ORDER BY j.seq");
     expired.bind(1, now_ms());
     while (expired.step()) found.emplace_back(parse_job(expired.column_blob(0)), expired.column_int(1) != 0);
   }
@@ -378,10 +479,133 @@ std::vector<ReapedJob> SqliteJobStore::reap_expired(std::uint32_t max_attempts) 
         .run();
     Statement(db_, "DELETE FROM leases WHERE job_id = ?1").bind(1, job.id()).run();
     Statement(db_, "DELETE FROM result_chunks WHERE job_id = ?1").bind(1, job.id()).run();
+    if (job.state() != v1::JOB_STATE_QUEUED) delete_units_locked(job.id());
     reaped.push_back({job.id(), job.state(), job.attempt()});
+  }
+  // Units whose runner stopped answering: queued again alone, or the end of their job.
+  std::vector<std::tuple<std::string, int, std::uint32_t>> units;
+  {
+    Statement expired(db_, "SELECT job_id, unit, attempt FROM units WHERE state = 2 AND expires_ms <= ?1");
+    expired.bind(1, now_ms());
+    while (expired.step()) {
+      units.emplace_back(expired.column_blob(0), static_cast<int>(expired.column_int(1)),
+                         static_cast<std::uint32_t>(expired.column_int(2)));
+    }
+  }
+  for (const auto& [id, unit, attempt] : units) {
+    if (attempt < max_attempts) {
+      Statement(db_, "UPDATE units SET state = 1, owner = '', token = 0 WHERE job_id = ?1 AND unit = ?2")
+          .bind(1, id)
+          .bind(2, unit)
+          .run();
+      reaped.push_back({id, v1::JOB_STATE_QUEUED, attempt, unit});
+      continue;
+    }
+    Statement found(db_, "SELECT job FROM jobs WHERE id = ?1");
+    found.bind(1, id);
+    if (!found.step()) continue;
+    v1::Job job = parse_job(found.column_blob(0));
+    store_rules::mark_unit_failed(job, store_rules::unit_interrupted_reason(unit, attempt), now_ms());
+    update_job_locked(job);
+    delete_units_locked(id);
+    reaped.push_back({id, v1::JOB_STATE_FAILED, attempt, unit});
   }
   tx.commit();
   return reaped;
+}
+
+void SqliteJobStore::delete_units_locked(const std::string& id) {
+  Statement(db_, "DELETE FROM units WHERE job_id = ?1").bind(1, id).run();
+  Statement(db_, "DELETE FROM unit_outputs WHERE job_id = ?1").bind(1, id).run();
+}
+
+// The unit's job row, locked by the caller's transaction; LeaseLost unless `unit` holds an
+// unexpired lease on its unit.
+void SqliteJobStore::check_unit_lease_locked(const ClaimedJob& unit) {
+  Statement lease(db_, "SELECT 1 FROM units WHERE job_id = ?1 AND unit = ?2 AND token = ?3 AND state = 2 AND expires_ms > ?4");
+  lease.bind(1, unit.job.id()).bind(2, unit.unit).bind(3, unit.token).bind(4, now_ms());
+  if (!lease.step()) {
+    throw LeaseLost("the lease of unit " + std::to_string(unit.unit) + " of job " + unit.job.id() + " (token " +
+                    std::to_string(unit.token) + ") has expired, passed to another run, or its job ended");
+  }
+}
+
+std::optional<ClaimedJob> SqliteJobStore::commit_unit(const ClaimedJob& unit, const std::string& output,
+                                                      const ClaimRules& merge_rules) {
+  std::lock_guard lock(mutex_);
+  Transaction tx(db_);
+  check_unit_lease_locked(unit);
+  Statement(db_, "INSERT OR REPLACE INTO unit_outputs(job_id, unit, output) VALUES(?1, ?2, ?3)")
+      .bind(1, unit.job.id())
+      .bind(2, unit.unit)
+      .bind_blob(3, output)
+      .run();
+  Statement(db_, "UPDATE units SET state = 3, owner = '', expires_ms = 0 WHERE job_id = ?1 AND unit = ?2")
+      .bind(1, unit.job.id())
+      .bind(2, unit.unit)
+      .run();
+  Statement(db_, "UPDATE jobs SET units_done = units_done + 1,"
+                 " unit_weight_done = unit_weight_done + (SELECT weight FROM units WHERE job_id = ?1 AND unit = ?2)"
+                 " WHERE id = ?1")
+      .bind(1, unit.job.id())
+      .bind(2, unit.unit)
+      .run();
+  Statement row(db_, "SELECT job, unit_count, units_done, unit_weight_done, unit_weight_total FROM jobs WHERE id = ?1");
+  row.bind(1, unit.job.id());
+  if (!row.step()) throw StoreError("job store has no job " + unit.job.id());
+  v1::Job job = parse_job(row.column_blob(0));
+  const bool last = row.column_int(2) == row.column_int(1);
+  store_rules::mark_unit_committed(job, row.column_double(3), row.column_double(4));
+  std::optional<ClaimedJob> merge;
+  if (last) {
+    // The committer merges: the job's own lease, as a claim would give it.
+    merge = ClaimedJob{job, next_token_locked(), -1, 0, true};
+    Statement(db_, "UPDATE jobs SET run_token = ?1 WHERE id = ?2").bind(1, merge->token).bind(2, job.id()).run();
+    Statement(db_, "INSERT OR REPLACE INTO leases(job_id, owner, token, expires_ms) VALUES(?1, ?2, ?3, ?4)")
+        .bind(1, job.id())
+        .bind(2, merge_rules.owner)
+        .bind(3, merge->token)
+        .bind(4, now_ms() + merge_rules.lease.count())
+        .run();
+  }
+  update_job_locked(job);
+  tx.commit();
+  return merge;
+}
+
+void SqliteJobStore::fail_unit(const ClaimedJob& unit, const std::string& reason) {
+  std::lock_guard lock(mutex_);
+  Transaction tx(db_);
+  check_unit_lease_locked(unit);
+  Statement row(db_, "SELECT job FROM jobs WHERE id = ?1");
+  row.bind(1, unit.job.id());
+  if (!row.step()) throw StoreError("job store has no job " + unit.job.id());
+  v1::Job job = parse_job(row.column_blob(0));
+  store_rules::mark_unit_failed(job, reason, now_ms());
+  update_job_locked(job);
+  delete_units_locked(job.id());
+  tx.commit();
+}
+
+void SqliteJobStore::release_unit(const ClaimedJob& unit) {
+  std::lock_guard lock(mutex_);
+  Transaction tx(db_);
+  check_unit_lease_locked(unit);
+  Statement(db_, "UPDATE units SET state = 1, attempt = attempt - 1, owner = '', token = 0, expires_ms = 0"
+                 " WHERE job_id = ?1 AND unit = ?2")
+      .bind(1, unit.job.id())
+      .bind(2, unit.unit)
+      .run();
+  tx.commit();
+}
+
+std::vector<std::string> SqliteJobStore::unit_outputs(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement stmt(db_, "SELECT output FROM unit_outputs WHERE job_id = ?1 ORDER BY unit");
+  stmt.bind(1, id);
+  std::vector<std::string> outputs;
+  while (stmt.step()) outputs.push_back(stmt.column_blob(0));
+  return outputs;
 }
 
 std::optional<CancelRequest> SqliteJobStore::request_cancel(const std::string& id, const std::string& reason) {
@@ -392,11 +616,17 @@ std::optional<CancelRequest> SqliteJobStore::request_cancel(const std::string& i
   if (!stmt.step()) return std::nullopt;
   CancelRequest request{parse_job(stmt.column_blob(0)), CancelRequest::Outcome::kAlreadyFinished};
   v1::Job& job = request.job;
-  if (job.state() == v1::JOB_STATE_QUEUED) {
+  Statement held(db_, "SELECT run_token FROM jobs WHERE id = ?1");
+  held.bind(1, id);
+  const bool units_running = held.step() && held.column_int(0) == 0 && job.units_total() > 0;
+  if (job.state() == v1::JOB_STATE_QUEUED || (job.state() == v1::JOB_STATE_RUNNING && units_running)) {
+    // Nobody holds the job itself: it ends now. Its units go with it, and their runners, finding
+    // their leases gone, stop at their next look (the keeper's poll).
     job.set_state(v1::JOB_STATE_CANCELLED);
     job.set_error(reason);
     job.set_finished_unix_ms(now_ms());
     update_job_locked(job);
+    delete_units_locked(id);
     request.outcome = CancelRequest::Outcome::kCancelled;
   } else if (job.state() == v1::JOB_STATE_RUNNING) {
     Statement(db_, "UPDATE jobs SET cancel_requested = 1 WHERE id = ?1").bind(1, id).run();
@@ -438,6 +668,7 @@ void SqliteJobStore::finish_run(const v1::Job& job, std::int64_t token, const v1
   update_job_locked(job);
   Statement(db_, "UPDATE jobs SET run_token = 0, cancel_requested = 0 WHERE id = ?1").bind(1, job.id()).run();
   Statement(db_, "DELETE FROM leases WHERE job_id = ?1").bind(1, job.id()).run();
+  if (job.state() != v1::JOB_STATE_QUEUED) delete_units_locked(job.id());
   tx.commit();
 }
 

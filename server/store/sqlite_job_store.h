@@ -28,6 +28,12 @@ class SqliteJobStore final : public JobStore {
   SqliteJobStore& operator=(const SqliteJobStore&) = delete;
 
   void insert_job(const v1::Job& job) override;
+  void insert_job_as_units(const v1::Job& job, const std::vector<double>& unit_weights) override;
+  std::optional<ClaimedJob> commit_unit(const ClaimedJob& unit, const std::string& output,
+                                        const ClaimRules& merge_rules) override;
+  void fail_unit(const ClaimedJob& unit, const std::string& reason) override;
+  void release_unit(const ClaimedJob& unit) override;
+  std::vector<std::string> unit_outputs(const std::string& id) override;
   std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override;
   LeaseStatus renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
                            std::chrono::milliseconds lease) override;
@@ -56,6 +62,10 @@ class SqliteJobStore final : public JobStore {
  private:
   void exec(const char* sql);
   void upgrade_jobs_to_schema4();
+  void add_unit_columns();
+  std::int64_t next_token_locked();
+  void delete_units_locked(const std::string& id);
+  void check_unit_lease_locked(const ClaimedJob& unit);
   void update_job_locked(const v1::Job& job);
   // Throws LeaseLost unless `token` is the job's unexpired lease.
   void check_lease_locked(const std::string& id, std::int64_t token);

@@ -19,7 +19,14 @@ ImportCounts import_sqlite_store(SqliteJobStore& from, PostgresJobStore& to,
 
   ImportCounts counts;
   constexpr std::int64_t kPage = 16 * 1024;
-  for (const v1::Job& job : jobs) {
+  for (v1::Job& job : jobs) {
+    const bool finished = job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
+                          job.state() == v1::JOB_STATE_CANCELLED;
+    if (!finished) {
+      // Its units are not carried over: it runs again whole (a campaign's own in-process path).
+      job.clear_units_total();
+      job.clear_units_done();
+    }
     std::optional<v1::Result> header;
     if (job.state() == v1::JOB_STATE_SUCCEEDED) header = from.get_result_header(job.id());
     std::int64_t copied = 0;

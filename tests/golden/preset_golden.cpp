@@ -7,6 +7,10 @@
 //   preset_golden --record FILE  write FILE anew (only when a change of output is intended,
 //                                said in the commit that does it)
 //
+// A preset that plans units (a campaign) is also run as the server runs it (#16): each unit on
+// its own, last unit first, its output through the store's record (unit_codec) and back, then
+// merged; its hash must be the whole run's, whatever the order the units finish in.
+//
 // Hashes are of IEEE-754 bit patterns, so they hold for one build on one machine kind (glibc's
 // libm picks its variant by CPU features); see tests/golden/README.md.
 
@@ -26,6 +30,7 @@
 
 #include "server/auth/access_tokens.h"
 #include "server/jobs/scenario_runner.h"
+#include "server/jobs/unit_codec.h"
 #include "server/presets.h"
 
 namespace {
@@ -122,19 +127,45 @@ struct Golden {
   std::string hash;
   std::size_t samples = 0;
   double seconds = 0;
+  std::string units_hash;  // of the run as units; empty for a preset without units
+  int units = 0;
 };
+
+// The units of `plan` run one by one, last first, each output encoded and decoded as it
+// crosses processes, then merged: the hash of what the merge hands its sink.
+std::string run_as_units(const scenario::UnitPlan& plan, const std::string& name) {
+  std::vector<scenario::UnitOutput> outputs(static_cast<std::size_t>(plan.unit_count()));
+  for (int k = plan.unit_count() - 1; k >= 0; --k) {
+    std::string bytes;
+    server::encode_unit_output(name, k, plan.run_unit(k, [] { return false; })).SerializeToString(&bytes);
+    store::UnitOutput record;
+    if (!record.ParseFromString(bytes)) throw std::runtime_error("unit output does not parse back");
+    outputs[static_cast<std::size_t>(k)] = server::decode_unit_output(record);
+  }
+  RecordingSink sink;
+  sink.on_outcome(scenario::merge_units(plan, outputs, sink));
+  return server::sha256_hex(sink.text());
+}
 
 Golden run_preset(const v1::Preset& preset) {
   v1::JobSpec spec = preset.spec();
   shorten(spec);
   const auto errors = server::validate_spec(spec, scenario::JobLimits::unbounded());
   if (!errors.empty()) throw std::runtime_error("shortened spec is invalid: " + server::describe_errors(errors));
+  Golden golden;
+  if (const auto plan = server::plan_spec(spec)) {
+    golden.units = plan->unit_count();
+    golden.units_hash = run_as_units(*plan, preset.name());
+  }
   RecordingSink sink;
   SequentialControl control;
   const auto start = std::chrono::steady_clock::now();
   sink.on_outcome(server::run_spec(spec, sink, control));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return {server::sha256_hex(sink.text()), sink.samples(), seconds};
+  golden.hash = server::sha256_hex(sink.text());
+  golden.samples = sink.samples();
+  golden.seconds = seconds;
+  return golden;
 }
 
 std::map<std::string, std::string> read_golden(const std::string& path) {
@@ -209,8 +240,13 @@ int main(int argc, char** argv) {
       } else if (it->second != results[k].hash) {
         verdict = "DIFFERENT";
         ++bad;
+      } else if (!results[k].units_hash.empty() && results[k].units_hash != results[k].hash) {
+        verdict = "UNITS DIFFER";  // run as units, the output is not the whole run's
+        ++bad;
       }
-      std::printf("%-34s %-10s %7zu samples %7.2f s\n", name.c_str(), verdict.c_str(), results[k].samples, results[k].seconds);
+      std::printf("%-34s %-12s %7zu samples %7.2f s%s\n", name.c_str(), verdict.c_str(), results[k].samples,
+                  results[k].seconds,
+                  results[k].units ? (" (" + std::to_string(results[k].units) + " units)").c_str() : "");
       if (it != golden.end()) golden.erase(it);
     }
     for (const auto& [name, hash] : golden) {

@@ -9,6 +9,7 @@
 
 #include "server/jobs/job_watch.h"
 #include "server/jobs/scenario_runner.h"
+#include "server/presets.h"
 #include "server/store/sqlite_job_store.h"
 
 namespace orbitlab::server {
@@ -48,6 +49,17 @@ class RefusingStore final : public JobStore {
   // A short blip at a run's end: its final write fails as unreachable, the next one succeeds.
   std::atomic<int> finishes_to_fail{0};
   void insert_job(const v1::Job& job) override { inner_.insert_job(job); }
+  void insert_job_as_units(const v1::Job& job, const std::vector<double>& weights) override {
+    inner_.insert_job_as_units(job, weights);
+  }
+  std::optional<ClaimedJob> commit_unit(const ClaimedJob& unit, const std::string& output,
+                                        const ClaimRules& merge_rules) override {
+    refuse();
+    return inner_.commit_unit(unit, output, merge_rules);
+  }
+  void fail_unit(const ClaimedJob& unit, const std::string& reason) override { inner_.fail_unit(unit, reason); }
+  void release_unit(const ClaimedJob& unit) override { inner_.release_unit(unit); }
+  std::vector<std::string> unit_outputs(const std::string& id) override { return inner_.unit_outputs(id); }
   std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override {
     refuse();
     auto claimed = inner_.claim_job(rules);
@@ -476,6 +488,47 @@ TEST_F(JobManagerTest, AResultWhoseFinalWriteMetABlipIsStoredWhole) {
   ASSERT_TRUE(result.has_value());
   EXPECT_EQ(result->samples_size(), 61);
   EXPECT_GT(result->summary_size(), 0);
+}
+
+// #16 item 2: a campaign run as units through the store (claimed one by one, outputs stored,
+// merged by whoever commits the last) stores the result, byte for byte, of its run whole in one
+// worker (the in-process path).
+TEST_F(JobManagerTest, ACampaignRunAsUnitsStoresTheResultOfItsRunInOneWorker) {
+  auto preset = PresetCatalog::built_in().find("s1-mc-circular-a10km");
+  ASSERT_TRUE(preset.has_value());
+  v1::JobSpec spec = preset->spec();
+  spec.set_duration_s(2 * 86400.0);
+  spec.mutable_inspection()->mutable_monte_carlo()->set_runs(40);  // 5 units of 8 trials
+
+  JobManager& m = start(2);
+  const v1::Job submitted = m.submit(spec, kOperator);
+  EXPECT_EQ(submitted.units_total(), 5u);
+  const v1::Job done = wait_for(submitted.id(), terminal, 60s);
+  ASSERT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error();
+  EXPECT_EQ(done.units_done(), 5u);
+  EXPECT_EQ(done.attempt(), 1u);
+  v1::Result as_units = m.result(submitted.id(), kOperator);
+  manager_.reset();
+
+  SqliteJobStore whole_store(dir_ / "whole.db");
+  JobManagerConfig config;
+  config.workers = 2;
+  config.run = run_spec;
+  JobManager whole(whole_store, metrics_, config);
+  whole.start();
+  const v1::Job reference = whole.submit(spec, kOperator);
+  EXPECT_EQ(reference.units_total(), 0u);
+  for (const auto until = std::chrono::steady_clock::now() + 60s;
+       !terminal(whole.get(reference.id(), kOperator)) && std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_EQ(whole.get(reference.id(), kOperator).state(), v1::JOB_STATE_SUCCEEDED);
+  v1::Result in_one_worker = whole.result(reference.id(), kOperator);
+  whole.shutdown(5s);
+  as_units.clear_job_id();
+  in_one_worker.clear_job_id();
+  EXPECT_GT(as_units.samples_size(), 0);
+  EXPECT_EQ(as_units.SerializeAsString(), in_one_worker.SerializeAsString());
 }
 
 }  // namespace

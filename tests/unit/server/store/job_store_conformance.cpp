@@ -317,5 +317,165 @@ TEST_P(JobStoreConformance, ProgressOfARunIsStoredUnderItsLease) {
   EXPECT_THROW(store_->update_run(c->job, c->token + 1000), LeaseLost);
 }
 
+
+// --- units (#16) ---
+
+v1::Job campaign(const std::string& id, int units, const std::string& tenant = "") {
+  v1::Job j = job(id, tenant);
+  j.set_kind("inspection");
+  j.set_units_total(static_cast<std::uint32_t>(units));
+  return j;
+}
+
+// Claims until nothing is left, committing each unit claimed with the output "<unit>".
+std::optional<ClaimedJob> commit(JobStore& store, const ClaimedJob& unit, const std::string& owner = "replica-a") {
+  return store.commit_unit(unit, "out-" + std::to_string(unit.unit), rules(owner));
+}
+
+TEST_P(JobStoreConformance, UnitsAreClaimedOneByOneAndWhoeverCommitsTheLastMerges) {
+  store_->insert_job_as_units(campaign("c", 3), {1, 1, 2});
+  EXPECT_EQ(store_->get_job("c")->state(), v1::JOB_STATE_QUEUED);
+  std::vector<ClaimedJob> units;
+  for (int k = 0; k < 3; ++k) {
+    auto u = store_->claim_job(rules(k == 1 ? "replica-b" : "replica-a"));
+    ASSERT_TRUE(u.has_value());
+    EXPECT_EQ(u->unit, k);
+    EXPECT_EQ(u->unit_attempt, 1u);
+    EXPECT_FALSE(u->merge);
+    units.push_back(*u);
+  }
+  EXPECT_FALSE(store_->claim_job(rules()).has_value());
+  const v1::Job running = *store_->get_job("c");
+  EXPECT_EQ(running.state(), v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(running.attempt(), 1u);
+  EXPECT_GT(running.started_unix_ms(), 0);
+  // Held by their claimers, each renewable by its own owner only.
+  EXPECT_EQ(store_->renew_leases("replica-b", {units[0].token, units[1].token}, 30s).held,
+            std::vector<std::int64_t>{units[1].token});
+
+  EXPECT_FALSE(commit(*store_, units[2]).has_value());
+  EXPECT_NEAR(store_->get_job("c")->progress(), 0.99 * 2 / 4, 1e-12);  // by weight
+  EXPECT_EQ(store_->get_job("c")->units_done(), 1u);
+  EXPECT_FALSE(commit(*store_, units[0]).has_value());
+  EXPECT_THROW(commit(*store_, units[0]), LeaseLost);  // once only
+  const auto merge = commit(*store_, units[1], "replica-b");
+  ASSERT_TRUE(merge.has_value());
+  EXPECT_TRUE(merge->merge);
+  EXPECT_EQ(merge->unit, -1);
+  EXPECT_EQ(store_->get_job("c")->units_done(), 3u);
+  EXPECT_EQ(store_->renew_leases("replica-b", {merge->token}, 30s).held, std::vector<std::int64_t>{merge->token});
+  EXPECT_FALSE(store_->claim_job(rules()).has_value());
+  EXPECT_EQ(store_->unit_outputs("c"), (std::vector<std::string>{"out-0", "out-1", "out-2"}));
+
+  // The merge is a run of the job: fenced writes, then its result.
+  store_->append_samples("c", merge->token, 0, samples(0, 2));
+  v1::Job done = merge->job;
+  done.set_state(v1::JOB_STATE_SUCCEEDED);
+  v1::Result header;
+  header.set_job_id("c");
+  store_->finish_run(done, merge->token, &header);
+  EXPECT_EQ(store_->get_job("c")->state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(store_->get_result("c")->samples_size(), 2);
+  EXPECT_TRUE(store_->unit_outputs("c").empty());  // the units went with the run
+}
+
+TEST_P(JobStoreConformance, ALostUnitRunsAgainAloneUntilItsLastAttemptFailsTheJob) {
+  store_->insert_job_as_units(campaign("c", 2), {1, 1});
+  const auto lost = store_->claim_job(rules("dies", 200ms));
+  const auto kept = store_->claim_job(rules("lives"));
+  ASSERT_TRUE(lost && kept);
+  EXPECT_FALSE(commit(*store_, *kept, "lives").has_value());
+  ASSERT_TRUE(wait_until_expired(*store_, "dies", lost->token));
+  const auto reaped = store_->reap_expired(2);
+  ASSERT_EQ(reaped.size(), 1u);
+  EXPECT_EQ(reaped[0].unit, 0);
+  EXPECT_EQ(reaped[0].state, v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(store_->get_job("c")->state(), v1::JOB_STATE_RUNNING);  // the job goes on
+
+  const auto again = store_->claim_job(rules("dies", 200ms));
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->unit, 0);
+  EXPECT_EQ(again->unit_attempt, 2u);
+  EXPECT_GT(again->token, lost->token);
+  EXPECT_THROW(commit(*store_, *lost, "dies"), LeaseLost);  // the first run's output is refused
+  ASSERT_TRUE(wait_until_expired(*store_, "dies", again->token));
+  ASSERT_EQ(store_->reap_expired(2).size(), 1u);
+  const v1::Job failed = *store_->get_job("c");
+  EXPECT_EQ(failed.state(), v1::JOB_STATE_FAILED);
+  EXPECT_NE(failed.error().find("unit 0 was interrupted in 2 attempts"), std::string::npos) << failed.error();
+  EXPECT_TRUE(store_->unit_outputs("c").empty());
+  EXPECT_FALSE(store_->claim_job(rules()).has_value());
+}
+
+TEST_P(JobStoreConformance, CancellingAJobWhoseUnitsRunEndsItAndTheirLeases) {
+  store_->insert_job_as_units(campaign("c", 3), {1, 1, 1});
+  const auto u0 = store_->claim_job(rules());
+  ASSERT_TRUE(u0.has_value());
+  const auto request = store_->request_cancel("c", "cancelled by request while running");
+  ASSERT_TRUE(request.has_value());
+  EXPECT_EQ(request->outcome, CancelRequest::Outcome::kCancelled);
+  EXPECT_EQ(store_->get_job("c")->state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_TRUE(store_->renew_leases("replica-a", {u0->token}, 30s).held.empty());
+  EXPECT_THROW(commit(*store_, *u0), LeaseLost);
+  EXPECT_FALSE(store_->claim_job(rules()).has_value());
+  EXPECT_TRUE(store_->reap_expired(3).empty());
+
+  store_->insert_job_as_units(campaign("q", 2), {1, 1});  // queued: cancelled before any unit ran
+  EXPECT_EQ(store_->request_cancel("q", "x")->outcome, CancelRequest::Outcome::kCancelled);
+  EXPECT_FALSE(store_->claim_job(rules()).has_value());
+}
+
+TEST_P(JobStoreConformance, AFailedUnitFailsItsJobAndAReleasedOneIsClaimedAgainUncounted) {
+  store_->insert_job_as_units(campaign("c", 2), {1, 1});
+  const auto u0 = store_->claim_job(rules());
+  ASSERT_TRUE(u0.has_value());
+  store_->release_unit(*u0);  // its runner shuts down
+  const auto again = store_->claim_job(rules());
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->unit, 0);
+  EXPECT_EQ(again->unit_attempt, 1u);
+  EXPECT_THROW(store_->release_unit(*u0), LeaseLost);
+  store_->fail_unit(*again, "unit 0 failed: no convergence");
+  const v1::Job failed = *store_->get_job("c");
+  EXPECT_EQ(failed.state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(failed.error(), "unit 0 failed: no convergence");
+  EXPECT_GT(failed.finished_unix_ms(), 0);
+  EXPECT_FALSE(store_->claim_job(rules()).has_value());
+}
+
+// The fairness of #15 holds for units: a tenant's many units are its work, like jobs, and a
+// tenant with fewer running goes first.
+TEST_P(JobStoreConformance, ATenantsManyUnitsDoNotStarveAnotherTenantsJob) {
+  store_->insert_job_as_units(campaign("big", 50, "red"), std::vector<double>(50, 1.0));
+  store_->insert_job(job("small", "blue"));
+  const auto first = store_->claim_job(rules());
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(first->job.id(), "big");  // the oldest work
+  const auto second = store_->claim_job(rules());
+  ASSERT_TRUE(second.has_value());
+  EXPECT_EQ(second->job.id(), "small");  // blue had none running
+  EXPECT_EQ(second->unit, -1);
+  // At the per-tenant cap, red's units wait for red's running ones.
+  EXPECT_FALSE(store_->claim_job(rules("replica-a", 30s, 1)).has_value());
+  EXPECT_TRUE(store_->claim_job(rules("replica-a", 30s, 2)).has_value());
+}
+
+TEST_P(JobStoreConformance, AMergeWhoseLeaseRunsOutIsClaimedAgainAsAMerge) {
+  store_->insert_job_as_units(campaign("c", 1), {1});
+  const auto u = store_->claim_job(rules());
+  ASSERT_TRUE(u.has_value());
+  const auto merge = store_->commit_unit(*u, "out-0", rules("dies", 200ms));
+  ASSERT_TRUE(merge.has_value());
+  ASSERT_TRUE(wait_until_expired(*store_, "dies", merge->token));
+  ASSERT_EQ(store_->reap_expired(3).size(), 1u);
+  EXPECT_EQ(store_->get_job("c")->state(), v1::JOB_STATE_QUEUED);
+  const auto again = store_->claim_job(rules());
+  ASSERT_TRUE(again.has_value());
+  EXPECT_TRUE(again->merge);
+  EXPECT_EQ(again->job.attempt(), 2u);
+  EXPECT_EQ(store_->unit_outputs("c"), std::vector<std::string>{"out-0"});
+  EXPECT_NEAR(again->job.progress(), 0.99, 1e-12);
+}
+
 }  // namespace
 }  // namespace orbitlab::server::testing

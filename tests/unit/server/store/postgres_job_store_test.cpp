@@ -116,7 +116,8 @@ TEST_F(PostgresJobStoreTest, ANewerSchemaIsUsedOnlyWhenItSaysThisVersionCanReadI
   {
     pqxx::connection c(url_of(database_));
     pqxx::work tx(c);
-    tx.exec_params("INSERT INTO orbitlab_schema (version, readable_by, description) VALUES ($1, 1, 'adds a column')", next);
+    tx.exec_params("INSERT INTO orbitlab_schema (version, readable_by, description) VALUES ($1, $2, 'adds a column')",
+                   next, PostgresJobStore::current_schema_version());
     tx.commit();
   }
   {
@@ -147,7 +148,8 @@ TEST_F(PostgresJobStoreTest, TwoReleasesRunSideBySideWhileTheSchemaUpgrades) {
   PostgresJobStore old_release(options_for(database_, 2));
   for (int k = 0; k < kJobs; ++k) old_release.insert_job(job("j" + std::to_string(k), k % 2 ? "red" : "blue"));
   PostgresStoreOptions next = options_for(database_, 2);
-  next.later_migrations.push_back({PostgresJobStore::current_schema_version() + 1, 1, "jobs.priority",
+  next.later_migrations.push_back({PostgresJobStore::current_schema_version() + 1,
+                                   PostgresJobStore::current_schema_version(), "jobs.priority",
                                    "ALTER TABLE jobs ADD COLUMN priority integer NOT NULL DEFAULT 0;"
                                    "CREATE INDEX jobs_by_priority ON jobs (priority, seq)"});
   std::atomic<int> ran{0};
