@@ -82,6 +82,11 @@ add_test(NAME integration.cluster
 set_tests_properties(integration.cluster PROPERTIES
   ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
   LABELS integration TIMEOUT 900 RUN_SERIAL TRUE)
+add_test(NAME integration.cluster_units
+  COMMAND ${ORBITLAB_PYTHON} -W ignore::ResourceWarning ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_cluster_units.py -v)
+set_tests_properties(integration.cluster_units PROPERTIES
+  ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
+  LABELS integration TIMEOUT 900 RUN_SERIAL TRUE)
 
 # Integration: a real orbitlab-server on 127.0.0.1 with ephemeral ports, driven over REST and
 # through the Python gRPC client. Debian's /usr/bin/python3 carries grpcio and protobuf.

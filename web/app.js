@@ -199,6 +199,7 @@ const view = {
   figures: [], attitude: null, followLive: true, spec: null, transientH: 0,
   abscissa: null,  // what t holds when not time (a scan's theta0, a table's x0)
   region: null,    // inspection jobs: the allowed region (1.6) once the summary is known
+  units: { total: 0, done: new Set() },  // a campaign's units: how many, which are in
 };
 
 // The x axis of a job's plots: time in hours, or the result's abscissa.
@@ -223,6 +224,7 @@ function renderJobHeader(job) {
   badge.textContent = state;
   badge.className = `state ${state}`;
   $('job-progress').value = Number(job.progress || 0);
+  renderUnits(job);
   $('cancel-button').hidden = TERMINAL.has(state);
   const err = $('job-error');
   err.textContent = job.error || '';
@@ -792,10 +794,50 @@ function showCaseTable(summary) {
   }));
 }
 
+// A campaign run as units (Job.units_total): one cell per unit, filled as the unit's rows
+// arrive (unit_rows events, from whichever replica ran it), or all at once for a finished job.
+function renderUnits(job) {
+  const total = Number(job.units_total || 0);
+  $('unit-strip').hidden = total === 0;
+  if (total === 0) return;
+  if (view.units.total !== total) view.units = { total, done: new Set() };
+  view.units.committed = Number(job.units_done || 0);
+  if (view.units.committed >= total) for (let k = 0; k < total; ++k) view.units.done.add(k);
+  drawUnits();
+}
+
+// A unit's rows are the result's rows, sent as the unit commits (commit order): plotted at once,
+// then replaced by the merged result when its samples arrive.
+function onUnitRows(rows) {
+  view.units.done.add(Number(rows.unit || 0));
+  view.units.committed = Math.max(view.units.committed || 0, view.units.done.size);
+  drawUnits();
+  view.unitPreview = true;
+  onSamples({ columns: rows.columns, abscissa: rows.abscissa, samples: rows.samples || [] });
+}
+
+function drawUnits() {
+  const { total, done } = view.units;
+  if (!total) return;
+  const canvas = $('unit-cells');
+  const columns = Math.min(total, 160);
+  const rows = Math.ceil(total / columns);
+  const cellH = Math.max(3, Math.min(12, Math.floor(48 / rows)));
+  canvas.height = rows * cellH;
+  const ctx = canvas.getContext('2d');
+  const cellW = canvas.width / columns;
+  ctx.clearRect(0, 0, canvas.width, canvas.height);
+  for (let k = 0; k < total; ++k) {
+    ctx.fillStyle = done.has(k) ? '#2a7d4f' : '#d5d9de';
+    ctx.fillRect((k % columns) * cellW, Math.floor(k / columns) * cellH, Math.max(1, cellW - (cellW > 3 ? 1 : 0)), cellH - 1);
+  }
+  $('unit-count').textContent = `${view.units.committed} of ${total} units in`;
+}
+
 function showJob(id) {
   closeStream();
   Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true, spec: null,
-    abscissa: null, region: null, regionFromSummary: false });
+    abscissa: null, region: null, regionFromSummary: false, units: { total: 0, done: new Set() }, unitPreview: false });
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
@@ -842,7 +884,14 @@ function openStream(id) {
     resetSeries();
     $('stream-note').textContent = 'live';
   });
-  source.addEventListener('samples', (e) => onSamples(JSON.parse(e.data).samples));
+  source.addEventListener('samples', (e) => {
+    if (view.unitPreview) {  // the merged result follows the units' preview: it replaces it
+      view.unitPreview = false;
+      resetSeries();
+    }
+    onSamples(JSON.parse(e.data).samples);
+  });
+  source.addEventListener('unit_rows', (e) => onUnitRows(JSON.parse(e.data).unit_rows));
   source.addEventListener('status', (e) => {
     const job = JSON.parse(e.data).status;
     renderJobHeader(job);

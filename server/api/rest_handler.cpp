@@ -611,7 +611,7 @@ HttpResponse RestHandler::job_events(const std::string& id, const Caller& caller
     while (out.size() < kPieceBytes) {
       const auto event = watch->next(std::chrono::milliseconds(0));
       if (!event) break;
-      const char* type = event->has_status() ? "status" : "samples";
+      const char* type = event->has_status() ? "status" : event->has_unit_rows() ? "unit_rows" : "samples";
       out += "id: " + std::to_string(event->sequence()) + "\nevent: " + type + "\ndata: " +
              job_event_json(*event, [this](const v1::Job& job) { return cached_job_json(job); }) + "\n\n";
       *last_sent = now;

@@ -148,6 +148,8 @@ std::string job_event_json(const v1::JobEvent& event,
     out += ",\"samples\":" + sample_batch_json(event.samples());
   } else if (event.has_status()) {
     out += ",\"status\":" + job_json(event.status());
+  } else if (event.has_unit_rows()) {
+    out += ",\"unit_rows\":" + to_json(event.unit_rows());
   }
   out += '}';
   return out;

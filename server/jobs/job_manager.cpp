@@ -20,6 +20,15 @@ std::int64_t now_unix_ms() {
       .count();
 }
 
+v1::Column to_column(const scenario::ColumnInfo& c) {
+  v1::Column column;
+  column.set_name(c.name);
+  column.set_unit(c.unit);
+  column.set_group(c.group);
+  column.set_quantity(c.quantity);
+  return column;
+}
+
 // Streams a run's samples: each goes to the live channel at once and, in chunks of
 // kSamplesPerChunk, to the store, after which the channel lets it go. The run's columns go to
 // the result, which thus never holds the samples themselves.
@@ -37,14 +46,7 @@ class StreamingSink final : public scenario::SampleSink {
   }
   void on_columns(const std::vector<scenario::ColumnInfo>& columns) override {
     std::vector<v1::Column> proto_columns;
-    for (const auto& c : columns) {
-      v1::Column* column = result_.add_columns();
-      column->set_name(c.name);
-      column->set_unit(c.unit);
-      column->set_group(c.group);
-      column->set_quantity(c.quantity);
-      proto_columns.push_back(*column);
-    }
+    for (const auto& c : columns) proto_columns.push_back(*result_.add_columns() = to_column(c));
     channel_.set_columns(std::move(proto_columns));
   }
   void on_sample(double t_s, std::span<const double> values) override {
@@ -166,6 +168,13 @@ JobManager::JobManager(JobStore& store, Metrics& metrics, JobManagerConfig confi
                     "Runs abandoned because their lease expired or passed to another run.");
   metrics_.describe("orbitlab_jobs_reaped_total", Metrics::Type::kCounter,
                     "Jobs of expired leases put back in the queue or failed, by this replica.");
+  metrics_.describe("orbitlab_units_finished_total", Metrics::Type::kCounter,
+                    "Units of campaigns run here, by outcome (committed, failed, released, abandoned).");
+  metrics_.describe_histogram("orbitlab_unit_run_seconds", "Wall time of units run here, store writes included.",
+                              {0.01, 0.05, 0.1, 0.25, 0.5, 1, 2, 5, 10, 30, 60});
+  metrics_.describe_histogram("orbitlab_unit_store_seconds",
+                              "Per unit run here, the time of its claim and its commit in the store.",
+                              {0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.5});
 }
 
 JobManager::~JobManager() { shutdown(std::chrono::milliseconds(0)); }
@@ -499,6 +508,7 @@ void JobManager::worker_loop() {
     }
     store_unsaved();
     std::optional<ClaimedJob> claimed;
+    const auto claim_started = std::chrono::steady_clock::now();
     try {
       ClaimRules rules;
       rules.owner = config_.owner;
@@ -524,7 +534,7 @@ void JobManager::worker_loop() {
     const std::string id = claimed->job.id();
     try {
       if (claimed->unit >= 0) {
-        run_unit(std::move(*claimed));
+        run_unit(std::move(*claimed), std::chrono::steady_clock::now() - claim_started);
       } else {
         run_job(std::move(*claimed));
       }
@@ -663,7 +673,49 @@ scenario::RunOutcome JobManager::merge_job(const v1::Job& job, scenario::SampleS
   return outcome;
 }
 
-void JobManager::run_unit(ClaimedJob claimed) {
+std::vector<std::pair<std::int64_t, v1::UnitRows>> JobManager::committed_units(const v1::Job& job, std::int64_t after,
+                                                                               int max_count) {
+  std::vector<std::pair<std::int64_t, v1::UnitRows>> events;
+  for (const CommittedUnit& unit : read_or_unavailable([&] { return store_.committed_units(job.id(), after, max_count); })) {
+    store::UnitOutput record;
+    if (!record.ParseFromString(unit.output)) throw StoreError("job store holds an unreadable unit output of " + job.id());
+    v1::UnitRows rows;
+    rows.set_unit(static_cast<std::uint32_t>(unit.unit));
+    for (const auto& row : record.rows()) {
+      v1::Sample* sample = rows.add_samples();
+      sample->set_t_s(row.abscissa());
+      *sample->mutable_values() = row.values();
+    }
+    events.emplace_back(unit.ordinal, std::move(rows));
+  }
+  return events;
+}
+
+namespace {
+// What a plan's begin() declares, as the API's columns.
+class HeaderSink final : public scenario::SampleSink {
+ public:
+  explicit HeaderSink(v1::UnitRows& rows) : rows_(rows) {}
+  void on_abscissa(const scenario::ColumnInfo& a) override {
+    rows_.mutable_abscissa()->set_name(a.name);
+    rows_.mutable_abscissa()->set_unit(a.unit);
+  }
+  void on_columns(const std::vector<scenario::ColumnInfo>& columns) override {
+    for (const auto& c : columns) *rows_.add_columns() = to_column(c);
+  }
+  void on_sample(double, std::span<const double>) override {}
+
+ private:
+  v1::UnitRows& rows_;
+};
+}  // namespace
+
+void JobManager::describe_rows(const v1::Job& job, v1::UnitRows& rows) {
+  HeaderSink sink(rows);
+  plan_for(job)->begin(sink);
+}
+
+void JobManager::run_unit(ClaimedJob claimed, std::chrono::steady_clock::duration claim_time) {
   const std::string id = claimed.job.id();
   const int unit = claimed.unit;
   auto running = std::make_shared<Running>();
@@ -672,9 +724,13 @@ void JobManager::run_unit(ClaimedJob claimed) {
     std::lock_guard lock(mutex_);
     unit_runs_[claimed.token] = {id, unit, running};
   }
+  const char* outcome = "abandoned";  // its job ended, its lease expired, or the store failed
   const auto forget = [&] {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - running->started).count();
+    metrics_.increment("orbitlab_units_finished_total", {{"outcome", outcome}});
+    metrics_.observe("orbitlab_unit_run_seconds", {}, seconds);
     std::lock_guard lock(mutex_);
-    finished_busy_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - running->started).count();
+    finished_busy_seconds_ += seconds;
     unit_runs_.erase(claimed.token);
   };
   spdlog::debug("job={} unit={} running attempt={} token={}", id, unit, claimed.unit_attempt, claimed.token);
@@ -697,8 +753,10 @@ void JobManager::run_unit(ClaimedJob claimed) {
     } else if (!failure.empty()) {
       spdlog::error("job={} unit={} failed: {}", id, unit, failure);
       store_.fail_unit(claimed, "unit " + std::to_string(unit) + " failed: " + failure);
+      outcome = "failed";
     } else if (!output) {
       store_.release_unit(claimed);  // shutting down: another worker takes it
+      outcome = "released";
     } else {
       std::string bytes;
       if (!encode_unit_output(id, unit, *output).SerializeToString(&bytes)) {
@@ -708,7 +766,11 @@ void JobManager::run_unit(ClaimedJob claimed) {
       ClaimRules rules;
       rules.owner = config_.owner;
       rules.lease = config_.lease;
+      const auto commit_started = std::chrono::steady_clock::now();
       merge = store_.commit_unit(claimed, bytes, rules);
+      outcome = "committed";
+      metrics_.observe("orbitlab_unit_store_seconds", {},
+                       std::chrono::duration<double>(claim_time + (std::chrono::steady_clock::now() - commit_started)).count());
       store_failing_ = false;
     }
   } catch (const LeaseLost& e) {

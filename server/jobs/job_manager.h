@@ -104,6 +104,13 @@ class JobManager {
   // replays a long run without holding it whole (after get() has admitted its caller).
   v1::Result result_header(const std::string& id);
   std::vector<v1::Sample> stored_samples(const std::string& id, std::size_t from, std::size_t max_count);
+  // A campaign's units committed after its `after`-th commit, as live-view events (columns not
+  // set); at most max_count.
+  std::vector<std::pair<std::int64_t, v1::UnitRows>> committed_units(const v1::Job& job, std::int64_t after,
+                                                                     int max_count);
+  // The columns (and abscissa) a campaign's rows have, from its plan: what the first UnitRows
+  // event of a watch carries.
+  void describe_rows(const v1::Job& job, v1::UnitRows& rows);
   std::size_t stored_sample_count(const std::string& id);
   // The live channel of a queued or running job; nullptr once the job is finished.
   std::shared_ptr<const JobChannel> channel(const std::string& id) const;
@@ -136,7 +143,7 @@ class JobManager {
   void keeper_loop();
   void run_job(ClaimedJob claimed);
   // One unit of a job run as units; merges the job when it was the last to commit.
-  void run_unit(ClaimedJob claimed);
+  void run_unit(ClaimedJob claimed, std::chrono::steady_clock::duration claim_time);
   // The job's plan (built from its spec alone, so every replica builds the same), kept for the
   // next units of the job.
   std::shared_ptr<const scenario::UnitPlan> plan_for(const v1::Job& job);

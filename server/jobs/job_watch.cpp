@@ -50,11 +50,35 @@ std::optional<v1::JobEvent> JobWatch::next_elsewhere(std::chrono::milliseconds t
       *event.mutable_status() = now;
       return event;
     }
+    if (auto unit = next_unit(now)) return unit;
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left <= std::chrono::milliseconds(0)) return std::nullopt;
     // A run starting here wakes the wait at once; a change elsewhere is seen at the next look.
     manager_.wait_channel(id_, std::min(left, kStorePoll));
   }
+}
+
+std::optional<v1::JobEvent> JobWatch::next_unit(const v1::Job& job) {
+  constexpr int kUnitsPerRead = 16;
+  if (units_pending_.empty() && job.units_total() > 0 && static_cast<std::int64_t>(job.units_done()) > units_seen_) {
+    for (auto& [ordinal, rows] : manager_.committed_units(job, units_seen_, kUnitsPerRead)) {
+      units_seen_ = ordinal;
+      units_pending_.push_back(std::move(rows));
+    }
+  }
+  if (units_pending_.empty()) return std::nullopt;
+  v1::JobEvent event;
+  *event.mutable_unit_rows() = std::move(units_pending_.front());
+  units_pending_.pop_front();
+  if (!unit_columns_sent_) {
+    try {
+      manager_.describe_rows(job, *event.mutable_unit_rows());
+    } catch (const std::exception&) {
+      // A spec that plans no more (a later release's): the rows go without their header.
+    }
+    unit_columns_sent_ = true;
+  }
+  return event;
 }
 
 namespace {

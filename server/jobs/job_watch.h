@@ -4,10 +4,13 @@
 // where the channel has already let it go, then live); for a finished job it replays the stored
 // result in batches and the final status. A job that is queued, or runs on another replica,
 // is followed through the store: a status event whenever its state or progress changes, until
-// it runs here (then live) or ends (then the replay). It holds one batch at a time. Sequence
-// numbers count up from 1 within one watch.
+// it runs here (then live) or ends (then the replay). A campaign run as units is followed so
+// while its units run (on any replica): after each status, the units committed since, one
+// UnitRows event each (orbitlab.proto's live view of a campaign). It holds one batch at a time.
+// Sequence numbers count up from 1 within one watch.
 
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -37,6 +40,8 @@ class JobWatch {
   // The next batch of stored samples from cursor_.samples_sent, with the columns if not yet sent.
   std::optional<v1::JobEvent> stored_batch(const std::vector<v1::Column>& columns,
                                            const std::optional<v1::Column>& abscissa, std::size_t until);
+  // The next committed unit of a campaign followed through the store, if one is new.
+  std::optional<v1::JobEvent> next_unit(const v1::Job& job);
 
   JobManager& manager_;
   std::string id_;
@@ -51,6 +56,9 @@ class JobWatch {
   std::uint64_t sequence_ = 0;
   std::size_t max_lag_ = 0;
   std::uint64_t dropped_ = 0;  // skipped, not yet reported
+  std::int64_t units_seen_ = 0;  // a campaign's commits delivered (their ordinal)
+  std::deque<v1::UnitRows> units_pending_;
+  bool unit_columns_sent_ = false;
   bool finished_ = false;
 };
 

@@ -79,6 +79,12 @@ struct LeaseStatus {
   std::vector<std::int64_t> cancel_requested;  // held, and someone asked to cancel their job
 };
 
+struct CommittedUnit {
+  std::int64_t ordinal = 0;  // 1 for the job's first unit to commit, 2 for the next, ...
+  int unit = 0;
+  std::string output;
+};
+
 struct CancelRequest {
   v1::Job job;  // as it is after the request
   enum class Outcome { kCancelled, kFlagged, kAlreadyFinished } outcome;
@@ -132,6 +138,9 @@ class JobStore {
   virtual void release_unit(const ClaimedJob& unit) = 0;
   // Every committed unit's output, by unit index.
   virtual std::vector<std::string> unit_outputs(const std::string& id) = 0;
+  // Units committed after the `after`-th commit of the job (commits are numbered 1, 2, ... in the
+  // order they happened), at most max_count, in commit order: what a live view shows next.
+  virtual std::vector<CommittedUnit> committed_units(const std::string& id, std::int64_t after, int max_count) = 0;
 
   // --- writes of a run, fenced by its token ---
   // Progress (and any other field of a RUNNING job).

@@ -92,9 +92,11 @@ CREATE INDEX units_running ON units (token) WHERE state = 2;
 CREATE TABLE unit_outputs (
   job_id text NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
   unit integer NOT NULL,
+  ordinal integer NOT NULL,
   output bytea NOT NULL,
   PRIMARY KEY (job_id, unit)
 );
+CREATE INDEX unit_outputs_in_commit_order ON unit_outputs (job_id, ordinal);
 INSERT INTO tenants (tenant) SELECT DISTINCT tenant FROM jobs ON CONFLICT DO NOTHING;
 )sql"},
 };
@@ -568,16 +570,16 @@ std::optional<ClaimedJob> PostgresJobStore::commit_unit(const ClaimedJob& unit, 
                                                         const ClaimRules& merge_rules) {
   return transact("commit unit", [&](pqxx::work& tx) -> std::optional<ClaimedJob> {
     const double weight = check_unit_lease(tx, unit);
-    tx.exec_params(
-        "INSERT INTO unit_outputs (job_id, unit, output) VALUES ($1, $2, $3)"
-        " ON CONFLICT (job_id, unit) DO UPDATE SET output = excluded.output",
-        unit.job.id(), unit.unit, bytes_param(output));
     tx.exec_params("UPDATE units SET state = 3, owner = '', expires_at = '-infinity' WHERE job_id = $1 AND unit = $2",
                    unit.job.id(), unit.unit);
     const pqxx::row row = tx.exec_params1(
         "UPDATE jobs SET units_done = units_done + 1, unit_weight_done = unit_weight_done + $2 WHERE id = $1"
         " RETURNING job, unit_count, units_done, unit_weight_done, unit_weight_total",
         unit.job.id(), weight);
+    tx.exec_params(
+        "INSERT INTO unit_outputs (job_id, unit, ordinal, output) VALUES ($1, $2, $3, $4)"
+        " ON CONFLICT (job_id, unit) DO UPDATE SET ordinal = excluded.ordinal, output = excluded.output",
+        unit.job.id(), unit.unit, row[2].as<int>(), bytes_param(output));
     v1::Job job = parse_job(row[0]);
     store_rules::mark_unit_committed(job, row[3].as<double>(), row[4].as<double>());
     std::optional<ClaimedJob> merge;
@@ -615,6 +617,19 @@ void PostgresJobStore::release_unit(const ClaimedJob& unit) {
         "UPDATE units SET state = 1, attempt = attempt - 1, owner = '', token = 0, expires_at = '-infinity'"
         " WHERE job_id = $1 AND unit = $2",
         unit.job.id(), unit.unit);
+  });
+}
+
+std::vector<CommittedUnit> PostgresJobStore::committed_units(const std::string& id, std::int64_t after,
+                                                             int max_count) {
+  return transact("read committed units", [&](pqxx::work& tx) {
+    std::vector<CommittedUnit> units;
+    for (const auto& row : tx.exec_params("SELECT ordinal, unit, output FROM unit_outputs WHERE job_id = $1"
+                                          " AND ordinal > $2 ORDER BY ordinal LIMIT $3",
+                                          id, after, max_count)) {
+      units.push_back({row[0].as<std::int64_t>(), row[1].as<int>(), bytes_of(row[2])});
+    }
+    return units;
   });
 }
 

@@ -180,7 +180,8 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
         "CREATE INDEX IF NOT EXISTS units_queue ON units(tenant, state, job_seq, unit);"
         "CREATE INDEX IF NOT EXISTS units_by_token ON units(token);"
         "CREATE TABLE IF NOT EXISTS unit_outputs(job_id TEXT NOT NULL REFERENCES jobs(id),"
-        " unit INTEGER NOT NULL, output BLOB NOT NULL, PRIMARY KEY(job_id, unit));");
+        " unit INTEGER NOT NULL, ordinal INTEGER NOT NULL, output BLOB NOT NULL, PRIMARY KEY(job_id, unit));"
+        "CREATE INDEX IF NOT EXISTS unit_outputs_in_commit_order ON unit_outputs(job_id, ordinal);");
     const bool lacks_run_token = [&] {
       Statement columns(db_, "SELECT count(*) FROM pragma_table_info('jobs') WHERE name = 'run_token'");
       return columns.step() && columns.column_int(0) == 0;
@@ -535,24 +536,25 @@ std::optional<ClaimedJob> SqliteJobStore::commit_unit(const ClaimedJob& unit, co
   std::lock_guard lock(mutex_);
   Transaction tx(db_);
   check_unit_lease_locked(unit);
-  Statement(db_, "INSERT OR REPLACE INTO unit_outputs(job_id, unit, output) VALUES(?1, ?2, ?3)")
-      .bind(1, unit.job.id())
-      .bind(2, unit.unit)
-      .bind_blob(3, output)
-      .run();
-  Statement(db_, "UPDATE units SET state = 3, owner = '', expires_ms = 0 WHERE job_id = ?1 AND unit = ?2")
-      .bind(1, unit.job.id())
-      .bind(2, unit.unit)
-      .run();
   Statement(db_, "UPDATE jobs SET units_done = units_done + 1,"
                  " unit_weight_done = unit_weight_done + (SELECT weight FROM units WHERE job_id = ?1 AND unit = ?2)"
                  " WHERE id = ?1")
       .bind(1, unit.job.id())
       .bind(2, unit.unit)
       .run();
+  Statement(db_, "UPDATE units SET state = 3, owner = '', expires_ms = 0 WHERE job_id = ?1 AND unit = ?2")
+      .bind(1, unit.job.id())
+      .bind(2, unit.unit)
+      .run();
   Statement row(db_, "SELECT job, unit_count, units_done, unit_weight_done, unit_weight_total FROM jobs WHERE id = ?1");
   row.bind(1, unit.job.id());
   if (!row.step()) throw StoreError("job store has no job " + unit.job.id());
+  Statement(db_, "INSERT OR REPLACE INTO unit_outputs(job_id, unit, ordinal, output) VALUES(?1, ?2, ?3, ?4)")
+      .bind(1, unit.job.id())
+      .bind(2, unit.unit)
+      .bind(3, row.column_int(2))
+      .bind_blob(4, output)
+      .run();
   v1::Job job = parse_job(row.column_blob(0));
   const bool last = row.column_int(2) == row.column_int(1);
   store_rules::mark_unit_committed(job, row.column_double(3), row.column_double(4));
@@ -597,6 +599,16 @@ void SqliteJobStore::release_unit(const ClaimedJob& unit) {
       .bind(2, unit.unit)
       .run();
   tx.commit();
+}
+
+std::vector<CommittedUnit> SqliteJobStore::committed_units(const std::string& id, std::int64_t after, int max_count) {
+  std::lock_guard lock(mutex_);
+  Statement stmt(db_, "SELECT ordinal, unit, output FROM unit_outputs WHERE job_id = ?1 AND ordinal > ?2"
+                      " ORDER BY ordinal LIMIT ?3");
+  stmt.bind(1, id).bind(2, after).bind(3, max_count);
+  std::vector<CommittedUnit> units;
+  while (stmt.step()) units.push_back({stmt.column_int(0), static_cast<int>(stmt.column_int(1)), stmt.column_blob(2)});
+  return units;
 }
 
 std::vector<std::string> SqliteJobStore::unit_outputs(const std::string& id) {

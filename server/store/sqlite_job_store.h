@@ -34,6 +34,7 @@ class SqliteJobStore final : public JobStore {
   void fail_unit(const ClaimedJob& unit, const std::string& reason) override;
   void release_unit(const ClaimedJob& unit) override;
   std::vector<std::string> unit_outputs(const std::string& id) override;
+  std::vector<CommittedUnit> committed_units(const std::string& id, std::int64_t after, int max_count) override;
   std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override;
   LeaseStatus renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
                            std::chrono::milliseconds lease) override;

@@ -122,6 +122,7 @@ test("keda: replicas follow queued and running jobs, within the database's conne
   const trigger = scaled.spec.triggers[0];
   assert.equal(trigger.type, "postgresql");
   assert.match(trigger.metadata.query, /FROM jobs WHERE state IN \(1, 2\)/);
+  assert.match(trigger.metadata.query, /FROM units WHERE state IN \(1, 2\)/);  // a campaign's units count
   assert.equal(trigger.metadata.host, settings.store.match(/@([^:/]+)/)[1]);
   const auth = one(docs, "TriggerAuthentication", trigger.authenticationRef.name);
   assert.ok(EXTERNAL_SECRETS.has(auth.spec.secretTargetRef[0].name));

@@ -227,10 +227,13 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   assert.ok(await page.locator('#osk-panel').isHidden());
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-fig-2-14.png'), fullPage: true });
 
-  // Monte Carlo: the histogram and F(t*) of both cycles, fed as trials finish (200 here).
+  // Monte Carlo: the histogram and F(t*) of both cycles, fed as units of 8 trials commit (200
+  // trials here), then from the merged result; the campaign's units as a strip of cells.
   await submitPreset(page, 's1-mc-circular-a10km', (spec) => { spec.inspection.monte_carlo.runs = 200; });
   await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
   await page.waitForFunction(() => document.querySelector('[data-testid=mc-histogram]').dataset.trials === '200');
+  await page.waitForFunction(() => document.querySelector('[data-testid=unit-count]').textContent === '25 of 25 units in');
+  assert.ok(await page.locator('[data-testid=unit-cells]').isVisible());
   assert.match(await page.textContent('#mc-legend'), /position \(200 trials\).*velocity \(200 trials\)/);
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-mc.png'), fullPage: true });
 

@@ -373,6 +373,11 @@ class ClusterTest(unittest.TestCase):
         replica = OrbitlabServer("--config", str(conf), "--store", url, "--workers", "1", *LEASE).start(timeout_s=60)
         try:
             ids = [replica.submit(streaming_spec(f"keda-{k}", 200))["id"] for k in range(3)]
+            # A campaign's units count one by one (queued behind the jobs: the oldest work first).
+            campaign = example("s1-mc-circular-a10km")
+            campaign["inspection"]["monte_carlo"]["runs"] = 48
+            campaign_job = replica.submit(campaign)
+            self.assertEqual(campaign_job["units_total"], 6)
             deadline = time.monotonic() + 30
             while time.monotonic() < deadline:
                 states = [state(replica.request("GET", f"/v1/jobs/{i}")[2]) for i in ids]
@@ -380,9 +385,9 @@ class ClusterTest(unittest.TestCase):
                     break
                 time.sleep(0.05)
             counted = int(self.pg.psql(query, database="kube"))
-            self.assertEqual(counted, sum(s in ("QUEUED", "RUNNING") for s in states), states)
-            self.assertGreaterEqual(counted, 2)
-            for i in ids:
+            self.assertEqual(counted, sum(s in ("QUEUED", "RUNNING") for s in states) + 6, states)
+            self.assertGreaterEqual(counted, 8)
+            for i in ids + [campaign_job["id"]]:
                 replica.request("POST", f"/v1/jobs/{i}:cancel")
             # A Host from the Service's DNS name is answered (allowed-hosts in the ConfigMap).
             status, _, _ = replica.request("GET", "/v1/jobs", headers={"Host": "orbitlab-http.default.svc"})

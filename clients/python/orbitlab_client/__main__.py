@@ -60,8 +60,11 @@ def _watch(client: OrbitlabClient, job_id: str, quiet: bool = False):
         if event.HasField("samples"):
             samples += len(event.samples.samples)
             return
+        if not event.HasField("status"):
+            return  # a campaign's unit as it commits: its count comes with the status
         job = event.status
-        line = f"{job.id} {state_name(job.state):9s} {_progress_bar(job.progress)} {samples} samples"
+        line = f"{job.id} {state_name(job.state):9s} {_progress_bar(job.progress)} "
+        line += f"{job.units_done} of {job.units_total} units" if job.units_total and samples == 0 else f"{samples} samples"
         if not quiet:
             end = "\r" if interactive and job.state not in (3, 4, 5) else "\n"
             print(line, end=end, file=sys.stderr, flush=True)

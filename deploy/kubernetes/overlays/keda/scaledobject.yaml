@@ -34,6 +34,7 @@ spec:
         userName: orbitlab
         dbName: orbitlab
         sslmode: require
-        # Queued (1) and running (2) jobs; two per replica (its workers).
-        query: "SELECT count(*) FROM jobs WHERE state IN (1, 2)"
+        # Work queued (1) or running (2): jobs run whole (or a campaign being merged) and
+        # campaigns' units; two per replica (its workers).
+        query: "SELECT (SELECT count(*) FROM jobs WHERE state IN (1, 2) AND units_done = unit_count) + (SELECT count(*) FROM units WHERE state IN (1, 2))"
         targetQueryValue: "2"

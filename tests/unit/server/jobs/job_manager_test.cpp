@@ -3,6 +3,7 @@
 #include <atomic>
 #include <filesystem>
 #include <limits>
+#include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -60,6 +61,9 @@ class RefusingStore final : public JobStore {
   void fail_unit(const ClaimedJob& unit, const std::string& reason) override { inner_.fail_unit(unit, reason); }
   void release_unit(const ClaimedJob& unit) override { inner_.release_unit(unit); }
   std::vector<std::string> unit_outputs(const std::string& id) override { return inner_.unit_outputs(id); }
+  std::vector<CommittedUnit> committed_units(const std::string& id, std::int64_t after, int max_count) override {
+    return inner_.committed_units(id, after, max_count);
+  }
   std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override {
     refuse();
     auto claimed = inner_.claim_job(rules);
@@ -529,6 +533,52 @@ TEST_F(JobManagerTest, ACampaignRunAsUnitsStoresTheResultOfItsRunInOneWorker) {
   in_one_worker.clear_job_id();
   EXPECT_GT(as_units.samples_size(), 0);
   EXPECT_EQ(as_units.SerializeAsString(), in_one_worker.SerializeAsString());
+}
+
+// The live view of a campaign: its units' rows as they commit (commit order, each named by its
+// unit, the columns on the first), then the merged result replayed and the final status.
+TEST_F(JobManagerTest, AWatcherOfACampaignSeesEachUnitsRowsAsItCommitsThenTheResult) {
+  auto preset = PresetCatalog::built_in().find("s1-mc-circular-a10km");
+  ASSERT_TRUE(preset.has_value());
+  v1::JobSpec spec = preset->spec();
+  spec.set_duration_s(3 * 86400.0);
+  auto& mc = *spec.mutable_inspection()->mutable_monte_carlo();
+  mc.set_runs(48);  // 6 units of 8 trials, each flown its 3 days: a fraction of a second a unit
+  mc.set_run_to_cap(true);
+  JobManager& m = start(1);
+  const v1::Job job = m.submit(spec, kOperator);
+  JobWatch watch(m, job.id(), kOperator);
+  std::vector<v1::UnitRows> units;
+  std::vector<v1::Sample> replayed;
+  std::optional<v1::Job> final;
+  for (const auto until = std::chrono::steady_clock::now() + 60s; !watch.finished() && std::chrono::steady_clock::now() < until;) {
+    const auto event = watch.next(100ms);
+    if (!event) continue;
+    if (event->has_unit_rows()) units.push_back(event->unit_rows());
+    if (event->has_samples()) replayed.insert(replayed.end(), event->samples().samples().begin(), event->samples().samples().end());
+    if (event->has_status()) final = event->status();
+  }
+  ASSERT_TRUE(final.has_value());
+  ASSERT_EQ(final->state(), v1::JOB_STATE_SUCCEEDED) << final->error();
+  ASSERT_GE(units.size(), 2u) << "the watch began before the first unit committed";
+  EXPECT_GT(units[0].columns_size(), 0);
+  EXPECT_EQ(units[1].columns_size(), 0);
+  std::set<std::uint32_t> seen;
+  const v1::Result result = m.result(job.id(), kOperator);
+  for (const v1::UnitRows& u : units) {
+    EXPECT_TRUE(seen.insert(u.unit()).second) << "unit " << u.unit() << " twice";
+    EXPECT_LT(u.unit(), 6u);
+    ASSERT_GT(u.samples_size(), 0);
+    // Its rows are in the result, as they were sent.
+    const auto found = std::find_if(result.samples().begin(), result.samples().end(), [&](const v1::Sample& s) {
+      return s.SerializeAsString() == u.samples(0).SerializeAsString();
+    });
+    ASSERT_NE(found, result.samples().end()) << "unit " << u.unit();
+    for (int k = 0; k < u.samples_size(); ++k) {
+      EXPECT_EQ((found + k)->SerializeAsString(), u.samples(k).SerializeAsString());
+    }
+  }
+  ASSERT_EQ(replayed.size(), static_cast<std::size_t>(result.samples_size()));  // then the result itself
 }
 
 }  // namespace

@@ -366,6 +366,16 @@ TEST_P(JobStoreConformance, UnitsAreClaimedOneByOneAndWhoeverCommitsTheLastMerge
   EXPECT_EQ(store_->renew_leases("replica-b", {merge->token}, 30s).held, std::vector<std::int64_t>{merge->token});
   EXPECT_FALSE(store_->claim_job(rules()).has_value());
   EXPECT_EQ(store_->unit_outputs("c"), (std::vector<std::string>{"out-0", "out-1", "out-2"}));
+  // In commit order, for live views: 2, 0, 1.
+  const auto committed = store_->committed_units("c", 0, 10);
+  ASSERT_EQ(committed.size(), 3u);
+  EXPECT_EQ((std::vector<int>{committed[0].unit, committed[1].unit, committed[2].unit}), (std::vector<int>{2, 0, 1}));
+  EXPECT_EQ((std::vector<std::int64_t>{committed[0].ordinal, committed[2].ordinal}), (std::vector<std::int64_t>{1, 3}));
+  EXPECT_EQ(committed[1].output, "out-0");
+  const auto after_two = store_->committed_units("c", 2, 10);
+  ASSERT_EQ(after_two.size(), 1u);
+  EXPECT_EQ(after_two[0].unit, 1);
+  EXPECT_EQ(store_->committed_units("c", 0, 1).size(), 1u);
 
   // The merge is a run of the job: fenced writes, then its result.
   store_->append_samples("c", merge->token, 0, samples(0, 2));
