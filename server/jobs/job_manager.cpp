@@ -218,6 +218,7 @@ void JobManager::start() {
   }
   for (unsigned k = 0; k < config_.workers; ++k) workers_.emplace_back([this] { worker_loop(); });
   keeper_ = std::thread([this] { keeper_loop(); });
+  queue_watch_ = std::thread([this] { queue_watch_loop(); });
   accepting_ = true;
   spdlog::info("job manager {}: {} workers, lease {} ms, heartbeat {} ms", config_.owner, config_.workers,
                config_.lease.count(), config_.heartbeat.count());
@@ -229,10 +230,10 @@ void JobManager::shutdown(std::chrono::milliseconds drain) {
     std::unique_lock lock(mutex_);
     if (stopping_.exchange(true) && workers_.empty()) return;
     queue_changed_.notify_all();
-    if (!running_changed_.wait_for(lock, drain, [this] { return running_.empty(); })) {
-      spdlog::info("shutdown: {} running jobs did not finish within {} ms; they will run again "
-                   "at the next start",
-                   running_.size(), drain.count());
+    if (!running_changed_.wait_for(lock, drain, [this] { return running_.empty() && unit_runs_.empty(); })) {
+      spdlog::info("shutdown: {} running jobs and {} units did not finish within {} ms; they will run again "
+                   "at the next start or elsewhere",
+                   running_.size(), unit_runs_.size(), drain.count());
     }
     aborting_ = true;
   }
@@ -240,6 +241,7 @@ void JobManager::shutdown(std::chrono::milliseconds drain) {
     if (worker.joinable()) worker.join();
   }
   workers_.clear();
+  if (queue_watch_.joinable()) queue_watch_.join();
   {
     // After the workers: a run they gave back still needed its lease until its last write.
     std::lock_guard lock(mutex_);
@@ -551,6 +553,20 @@ void JobManager::worker_loop() {
   }
 }
 
+void JobManager::queue_watch_loop() {
+  std::uint64_t seen = store_.change_version(JobStore::kQueue);
+  while (!stopping_) {
+    const std::uint64_t now = store_.wait_for_change(JobStore::kQueue, seen, std::chrono::milliseconds(200));
+    if (now == seen) continue;
+    seen = now;
+    {
+      std::lock_guard lock(mutex_);
+      work_hint_ = true;
+    }
+    queue_changed_.notify_all();
+  }
+}
+
 void JobManager::keeper_loop() {
   auto next_heartbeat = std::chrono::steady_clock::now() + config_.heartbeat;
   for (;;) {
@@ -729,9 +745,12 @@ void JobManager::run_unit(ClaimedJob claimed, std::chrono::steady_clock::duratio
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - running->started).count();
     metrics_.increment("orbitlab_units_finished_total", {{"outcome", outcome}});
     metrics_.observe("orbitlab_unit_run_seconds", {}, seconds);
-    std::lock_guard lock(mutex_);
-    finished_busy_seconds_ += seconds;
-    unit_runs_.erase(claimed.token);
+    {
+      std::lock_guard lock(mutex_);
+      finished_busy_seconds_ += seconds;
+      unit_runs_.erase(claimed.token);
+    }
+    running_changed_.notify_all();
   };
   spdlog::debug("job={} unit={} running attempt={} token={}", id, unit, claimed.unit_attempt, claimed.token);
   const std::function<bool()> stop = [&] {
@@ -812,6 +831,7 @@ void JobManager::run_job(ClaimedJob claimed) {
     running_[id] = running;
   }
   channel_added_.notify_all();
+  store_.note_change(id);  // a watcher following the job through the store attaches here
   // A cancel that reached the store between the claim and the registration above.
   try {
     const LeaseStatus status = store_.renew_leases(config_.owner, {token}, std::chrono::milliseconds(0));

@@ -116,6 +116,12 @@ class JobManager {
   std::shared_ptr<const JobChannel> channel(const std::string& id) const;
   // The same, waiting up to `timeout` for a run of the job to start here.
   std::shared_ptr<const JobChannel> wait_channel(const std::string& id, std::chrono::milliseconds timeout) const;
+  // The store's change feed for a job (JobStore::wait_for_change): a state, progress or unit
+  // change anywhere, or a run starting here.
+  std::uint64_t change_version(const std::string& id) const { return store_.change_version(id); }
+  std::uint64_t wait_for_change(const std::string& id, std::uint64_t seen, std::chrono::milliseconds timeout) const {
+    return store_.wait_for_change(id, seen, timeout);
+  }
 
   // Queued jobs in the store (the last known count while the store is away).
   std::size_t queue_depth() const;
@@ -141,6 +147,8 @@ class JobManager {
   double finished_busy_seconds_ = 0;  // under mutex_
   void worker_loop();
   void keeper_loop();
+  // Wakes idle workers when work is queued anywhere (the store's change feed).
+  void queue_watch_loop();
   void run_job(ClaimedJob claimed);
   // One unit of a job run as units; merges the job when it was the last to commit.
   void run_unit(ClaimedJob claimed, std::chrono::steady_clock::duration claim_time);
@@ -194,6 +202,7 @@ class JobManager {
   void present_locked(v1::Job& job) const;
   std::vector<std::thread> workers_;
   std::thread keeper_;
+  std::thread queue_watch_;
   std::unique_ptr<TaskPool> tasks_;
   std::mt19937_64 id_random_;
   std::atomic<bool> accepting_{false};

@@ -35,8 +35,11 @@ void JobWatch::attach(const v1::Job& job) {
 std::optional<v1::JobEvent> JobWatch::next_elsewhere(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (bool first = true;; first = false) {
+    const std::uint64_t version = manager_.change_version(id_);  // a change after this wakes the wait
     const v1::Job before = *elsewhere_;
     const v1::Job now = manager_.get(id_, Caller::operator_of(""));
+    // Read now: the units' outputs go once the job is merged, and this may be its last look.
+    fetch_units(now);
     attach(now);
     if (!elsewhere_) return std::nullopt;  // here now, or ended: the caller goes on with that
     if (first && sequence_ == 0) {
@@ -50,34 +53,42 @@ std::optional<v1::JobEvent> JobWatch::next_elsewhere(std::chrono::milliseconds t
       *event.mutable_status() = now;
       return event;
     }
-    if (auto unit = next_unit(now)) return unit;
+    if (auto unit = next_unit()) return unit;
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left <= std::chrono::milliseconds(0)) return std::nullopt;
-    // A run starting here wakes the wait at once; a change elsewhere is seen at the next look.
-    manager_.wait_channel(id_, std::min(left, kStorePoll));
+    // Woken by a change here or (NOTIFY) on another replica; the poll is for changes not heard.
+    manager_.wait_for_change(id_, version, std::min(left, kStorePoll));
   }
 }
 
-std::optional<v1::JobEvent> JobWatch::next_unit(const v1::Job& job) {
-  constexpr int kUnitsPerRead = 16;
-  if (units_pending_.empty() && job.units_total() > 0 && static_cast<std::int64_t>(job.units_done()) > units_seen_) {
-    for (auto& [ordinal, rows] : manager_.committed_units(job, units_seen_, kUnitsPerRead)) {
+void JobWatch::fetch_units(const v1::Job& job) {
+  if (job.units_total() == 0 || static_cast<std::int64_t>(job.units_done()) <= units_seen_) return;
+  // All that are new (a bounded wait for a watcher: units_total at most), so that none is lost
+  // when the merge removes the outputs.
+  for (;;) {
+    constexpr int kUnitsPerRead = 64;
+    auto fetched = manager_.committed_units(job, units_seen_, kUnitsPerRead);
+    for (auto& [ordinal, rows] : fetched) {
       units_seen_ = ordinal;
+      if (!unit_columns_sent_) {
+        try {
+          manager_.describe_rows(job, rows);
+        } catch (const std::exception&) {
+          // A spec that plans no more (a later release's): the rows go without their header.
+        }
+        unit_columns_sent_ = true;
+      }
       units_pending_.push_back(std::move(rows));
     }
+    if (fetched.size() < static_cast<std::size_t>(kUnitsPerRead)) return;
   }
+}
+
+std::optional<v1::JobEvent> JobWatch::next_unit() {
   if (units_pending_.empty()) return std::nullopt;
   v1::JobEvent event;
   *event.mutable_unit_rows() = std::move(units_pending_.front());
   units_pending_.pop_front();
-  if (!unit_columns_sent_) {
-    try {
-      manager_.describe_rows(job, *event.mutable_unit_rows());
-    } catch (const std::exception&) {
-      // A spec that plans no more (a later release's): the rows go without their header.
-    }
-    unit_columns_sent_ = true;
-  }
   return event;
 }
 
@@ -131,7 +142,11 @@ std::optional<v1::JobEvent> JobWatch::next_stored() {
 
 std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
   if (finished_) return std::nullopt;
-  std::optional<v1::JobEvent> event;
+  std::optional<v1::JobEvent> event = next_unit();  // units read before the job left "elsewhere"
+  if (event) {
+    event->set_sequence(++sequence_);
+    return event;
+  }
   if (elsewhere_) {
     event = next_elsewhere(timeout);
     if (event || elsewhere_) {

@@ -36,12 +36,13 @@ class JobWatch {
   std::optional<v1::JobEvent> next_elsewhere(std::chrono::milliseconds timeout);
   // Starts following `job`: its live channel if it runs here, the replay if it ended.
   void attach(const v1::Job& job);
-  static constexpr std::chrono::milliseconds kStorePoll{250};
+  static constexpr std::chrono::milliseconds kStorePoll{1000};  // when no change is heard of
   // The next batch of stored samples from cursor_.samples_sent, with the columns if not yet sent.
   std::optional<v1::JobEvent> stored_batch(const std::vector<v1::Column>& columns,
                                            const std::optional<v1::Column>& abscissa, std::size_t until);
-  // The next committed unit of a campaign followed through the store, if one is new.
-  std::optional<v1::JobEvent> next_unit(const v1::Job& job);
+  // Reads the units a campaign committed since the last look into units_pending_.
+  void fetch_units(const v1::Job& job);
+  std::optional<v1::JobEvent> next_unit();
 
   JobManager& manager_;
   std::string id_;

@@ -2,6 +2,41 @@
 
 #include <chrono>
 
+namespace orbitlab::server {
+
+std::uint64_t JobStore::version_locked(const std::string& key) const {
+  const auto it = change_versions_.find(key);
+  // A cleared map starts every key again above what any waiter saw before.
+  return (change_epoch_ << 32) + (it == change_versions_.end() ? 0 : it->second);
+}
+
+std::uint64_t JobStore::change_version(const std::string& key) const {
+  std::lock_guard lock(change_mutex_);
+  return version_locked(key);
+}
+
+std::uint64_t JobStore::wait_for_change(const std::string& key, std::uint64_t seen, std::chrono::milliseconds timeout) {
+  std::unique_lock lock(change_mutex_);
+  change_cv_.wait_for(lock, timeout, [&] { return version_locked(key) != seen; });
+  return version_locked(key);
+}
+
+void JobStore::note_change(const std::string& key) {
+  {
+    std::lock_guard lock(change_mutex_);
+    // Ids of jobs long finished would pile up: past a bound, start again (every waiter wakes once).
+    constexpr std::size_t kKeysKept = 10000;
+    if (change_versions_.size() >= kKeysKept) {
+      change_versions_.clear();
+      ++change_epoch_;
+    }
+    ++change_versions_[key];
+  }
+  change_cv_.notify_all();
+}
+
+}  // namespace orbitlab::server
+
 namespace orbitlab::server::store_rules {
 
 std::int64_t now_ms() {

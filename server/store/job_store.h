@@ -23,8 +23,10 @@
 // Failures throw StoreError; the store never terminates the process.
 
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -174,6 +176,25 @@ class JobStore {
   // After a failed write (a full disk): gives back what space it can (e.g. a write-ahead log)
   // so that the next small write may succeed. Best effort, never throws.
   virtual void release_space() {}
+
+  // --- changes, to wake waiters (#16) ---
+  // A version per key — a job's id, or kQueue for "work was queued" — that grows whenever this
+  // store commits a change to it or (PostgreSQL) hears of one from another replica (NOTIFY).
+  // Waiters then look in the store, which stays the record: a missed change costs only the
+  // waiter's own time-out.
+  static constexpr const char* kQueue = "";
+  virtual std::uint64_t change_version(const std::string& key) const;
+  // Returns the key's version once it differs from `seen`, or after `timeout`.
+  virtual std::uint64_t wait_for_change(const std::string& key, std::uint64_t seen, std::chrono::milliseconds timeout);
+  // Marks a change known here (the store's own writes; a run that starts in this process).
+  void note_change(const std::string& key);
+
+ private:
+  std::uint64_t version_locked(const std::string& key) const;
+  mutable std::mutex change_mutex_;
+  std::condition_variable change_cv_;
+  std::map<std::string, std::uint64_t> change_versions_;  // bounded: cleared past a size
+  std::uint64_t change_epoch_ = 0;                         // counts the clearings
 };
 
 // Shared by the implementations, so that both stores decide alike.

@@ -5,6 +5,7 @@
 #include <pqxx/pqxx>
 
 #include <algorithm>
+#include <set>
 #include <utility>
 
 namespace orbitlab::server {
@@ -173,7 +174,49 @@ class PostgresJobStore::PooledConnection {
   bool healthy_ = true;
 };
 
-PostgresJobStore::~PostgresJobStore() = default;
+PostgresJobStore::~PostgresJobStore() {
+  {
+    std::lock_guard lock(listener_mutex_);
+    listener_stop_ = true;
+  }
+  listener_wake_.notify_all();
+  if (listener_.joinable()) listener_.join();
+}
+
+namespace {
+class ChangeReceiver final : public pqxx::notification_receiver {
+ public:
+  ChangeReceiver(pqxx::connection_base& c, std::function<void(const std::string&)> on_change)
+      : pqxx::notification_receiver(c, "orbitlab_changes"), on_change_(std::move(on_change)) {}
+  void operator()(const std::string& payload, int) override { on_change_(payload); }
+
+ private:
+  std::function<void(const std::string&)> on_change_;
+};
+}  // namespace
+
+void PostgresJobStore::listen_loop() {
+  const auto stopping = [&] {
+    std::lock_guard lock(listener_mutex_);
+    return listener_stop_;
+  };
+  bool told = false;  // the failure was logged (once per outage)
+  while (!stopping()) {
+    try {
+      pqxx::connection connection(connection_string_);
+      ChangeReceiver receiver(connection, [this](const std::string& key) { note_change(key); });
+      // Whatever was announced while this replica was not listening: waiters look again.
+      note_change(kQueue);
+      told = false;
+      while (!stopping()) connection.await_notification(0, 200000);  // 0.2 s: to notice the stop
+    } catch (const std::exception& e) {
+      if (!told) spdlog::warn("store: not listening for other replicas' changes ({}); retrying", one_line(e.what()));
+      told = true;
+      std::unique_lock lock(listener_mutex_);
+      listener_wake_.wait_for(lock, std::chrono::seconds(1), [&] { return listener_stop_; });
+    }
+  }
+}
 
 PostgresJobStore::PooledConnection PostgresJobStore::acquire() {
   std::unique_lock lock(pool_mutex_);
@@ -321,6 +364,7 @@ PostgresJobStore::PostgresJobStore(PostgresStoreOptions options) : options_(std:
                      m.version, m.readable_by, m.description);
     }
   });
+  if (options_.listen) listener_ = std::thread([this] { listen_loop(); });
 }
 
 int PostgresJobStore::current_schema_version() { return kCurrentVersion; }
@@ -352,13 +396,29 @@ std::string array_literal(const std::vector<Number>& values) {
 }
 }  // namespace
 
+namespace {
+// Tells every replica listening (listen_loop) that `key` (a job id, or JobStore::kQueue) changed,
+// when the transaction commits; `keys` collects them for this process's own waiters.
+void announce(pqxx::work& tx, std::set<std::string>& keys, const std::string& key) {
+  tx.exec_params("SELECT pg_notify('orbitlab_changes', $1)", key);
+  keys.insert(key);
+}
+}  // namespace
+
+void PostgresJobStore::note_changes(const std::set<std::string>& keys) {
+  for (const auto& key : keys) note_change(key);
+}
+
 void PostgresJobStore::insert_job(const v1::Job& job) { insert_job_as_units(job, {}); }
 
 void PostgresJobStore::insert_job_as_units(const v1::Job& job, const std::vector<double>& unit_weights) {
   double total = 0;
   for (const double w : unit_weights) total += w;
   const std::string weights = array_literal(unit_weights);
+  std::set<std::string> changed;
   transact("insert", [&](pqxx::work& tx) {
+    announce(tx, changed, kQueue);
+    announce(tx, changed, job.id());
     const pqxx::row seq = tx.exec_params1(
         "INSERT INTO jobs (id, tenant, state, job, unit_count, unit_weight_total) VALUES ($1, $2, $3, $4, $5, $6)"
         " RETURNING seq",
@@ -372,6 +432,7 @@ void PostgresJobStore::insert_job_as_units(const v1::Job& job, const std::vector
           job.id(), job.tenant(), seq[0].as<std::int64_t>(), weights);
     }
   });
+  note_changes(changed);
 }
 
 namespace {
@@ -389,7 +450,8 @@ void check_lease(pqxx::work& tx, const std::string& id, std::int64_t token) {
 }  // namespace
 
 std::optional<ClaimedJob> PostgresJobStore::claim_job(const ClaimRules& rules) {
-  return transact("claim", [&](pqxx::work& tx) -> std::optional<ClaimedJob> {
+  std::set<std::string> changed;
+  auto claim = transact("claim", [&](pqxx::work& tx) -> std::optional<ClaimedJob> {
     const int cap = static_cast<int>(rules.max_running_per_tenant);
     // Tenants in turn order: fewest running (jobs held and units), served longest ago, oldest
     // queued work first. Correlated index probes on the small tenants table: a claim costs the
@@ -462,10 +524,13 @@ std::optional<ClaimedJob> PostgresJobStore::claim_job(const ClaimRules& rules) {
         }
       }
       tx.exec_params("UPDATE tenants SET last_claim = $1 WHERE tenant = $2", claimed.token, tenant);
+      announce(tx, changed, claimed.job.id());
       return claimed;
     }
     return std::nullopt;
   });
+  note_changes(changed);
+  return claim;
 }
 
 LeaseStatus PostgresJobStore::renew_leases(const std::string& owner, const std::vector<std::int64_t>& tokens,
@@ -521,7 +586,8 @@ double check_unit_lease(pqxx::work& tx, const ClaimedJob& unit) {
 }  // namespace
 
 std::vector<ReapedJob> PostgresJobStore::reap_expired(std::uint32_t max_attempts) {
-  return transact("reap", [&](pqxx::work& tx) {
+  std::set<std::string> changed;
+  auto all = transact("reap", [&](pqxx::work& tx) {
     // SKIP LOCKED: replicas reaping at once share the work instead of queueing on each other.
     const pqxx::result expired = tx.exec(
         "SELECT j.job, j.cancel_requested FROM jobs j LEFT JOIN leases l"
@@ -561,14 +627,21 @@ std::vector<ReapedJob> PostgresJobStore::reap_expired(std::uint32_t max_attempts
       delete_units(tx, id);
       reaped.push_back({id, v1::JOB_STATE_FAILED, attempt, unit});
     }
+    for (const ReapedJob& r : reaped) {
+      announce(tx, changed, r.id);
+      if (r.state == v1::JOB_STATE_QUEUED) announce(tx, changed, kQueue);
+    }
     return reaped;
   });
+  note_changes(changed);
+  return all;
 }
 
 
 std::optional<ClaimedJob> PostgresJobStore::commit_unit(const ClaimedJob& unit, const std::string& output,
                                                         const ClaimRules& merge_rules) {
-  return transact("commit unit", [&](pqxx::work& tx) -> std::optional<ClaimedJob> {
+  std::set<std::string> changed;
+  auto merge_claim = transact("commit unit", [&](pqxx::work& tx) -> std::optional<ClaimedJob> {
     const double weight = check_unit_lease(tx, unit);
     tx.exec_params("UPDATE units SET state = 3, owner = '', expires_at = '-infinity' WHERE job_id = $1 AND unit = $2",
                    unit.job.id(), unit.unit);
@@ -594,12 +667,17 @@ std::optional<ClaimedJob> PostgresJobStore::commit_unit(const ClaimedJob& unit, 
     }
     tx.exec_params("UPDATE jobs SET job = $1, run_token = $2 WHERE id = $3", bytes_param(serialize(job)),
                    merge ? merge->token : 0, job.id());
+    announce(tx, changed, job.id());
     return merge;
   });
+  note_changes(changed);
+  return merge_claim;
 }
 
 void PostgresJobStore::fail_unit(const ClaimedJob& unit, const std::string& reason) {
+  std::set<std::string> changed;
   transact("fail unit", [&](pqxx::work& tx) {
+    announce(tx, changed, unit.job.id());
     check_unit_lease(tx, unit);
     const pqxx::row row = tx.exec_params1("SELECT job FROM jobs WHERE id = $1 FOR UPDATE", unit.job.id());
     v1::Job job = parse_job(row[0]);
@@ -608,16 +686,20 @@ void PostgresJobStore::fail_unit(const ClaimedJob& unit, const std::string& reas
                    bytes_param(serialize(job)), job.id());
     delete_units(tx, job.id());
   });
+  note_changes(changed);
 }
 
 void PostgresJobStore::release_unit(const ClaimedJob& unit) {
+  std::set<std::string> changed;
   transact("release unit", [&](pqxx::work& tx) {
     check_unit_lease(tx, unit);
+    announce(tx, changed, kQueue);
     tx.exec_params(
         "UPDATE units SET state = 1, attempt = attempt - 1, owner = '', token = 0, expires_at = '-infinity'"
         " WHERE job_id = $1 AND unit = $2",
         unit.job.id(), unit.unit);
   });
+  note_changes(changed);
 }
 
 std::vector<CommittedUnit> PostgresJobStore::committed_units(const std::string& id, std::int64_t after,
@@ -644,7 +726,8 @@ std::vector<std::string> PostgresJobStore::unit_outputs(const std::string& id) {
 }
 
 std::optional<CancelRequest> PostgresJobStore::request_cancel(const std::string& id, const std::string& reason) {
-  return transact("cancel", [&](pqxx::work& tx) -> std::optional<CancelRequest> {
+  std::set<std::string> changed;
+  auto request = transact("cancel", [&](pqxx::work& tx) -> std::optional<CancelRequest> {
     tx.exec_params("SELECT 1 FROM units WHERE job_id = $1 FOR UPDATE", id);  // units before jobs, as everywhere
     const pqxx::result found = tx.exec_params("SELECT job, run_token FROM jobs WHERE id = $1 FOR UPDATE", id);
     if (found.empty()) return std::nullopt;
@@ -665,8 +748,11 @@ std::optional<CancelRequest> PostgresJobStore::request_cancel(const std::string&
       tx.exec_params("UPDATE jobs SET cancel_requested = true WHERE id = $1", id);
       request.outcome = CancelRequest::Outcome::kFlagged;
     }
+    announce(tx, changed, id);
     return request;
   });
+  note_changes(changed);
+  return request;
 }
 
 std::int64_t PostgresJobStore::count_queued(const std::optional<std::string>& tenant) {
@@ -678,11 +764,14 @@ std::int64_t PostgresJobStore::count_queued(const std::optional<std::string>& te
 }
 
 void PostgresJobStore::update_run(const v1::Job& job, std::int64_t token) {
+  std::set<std::string> changed;
   transact("progress", [&](pqxx::work& tx) {
     check_lease(tx, job.id(), token);
     tx.exec_params("UPDATE jobs SET job = $1 WHERE id = $2 AND run_token = $3", bytes_param(serialize(job)),
                    job.id(), token);
+    announce(tx, changed, job.id());
   });
+  note_changes(changed);
 }
 
 void PostgresJobStore::append_samples(const std::string& id, std::int64_t token, std::int64_t first_index,
@@ -698,6 +787,7 @@ void PostgresJobStore::append_samples(const std::string& id, std::int64_t token,
 
 void PostgresJobStore::finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) {
   const std::string result_bytes = result ? serialize(*result) : std::string();
+  std::set<std::string> changed;
   transact("finish", [&](pqxx::work& tx) {
     check_lease(tx, job.id(), token);
     if (result) {
@@ -711,7 +801,10 @@ void PostgresJobStore::finish_run(const v1::Job& job, std::int64_t token, const 
                    static_cast<int>(job.state()), bytes_param(serialize(job)), job.id());
     tx.exec_params("DELETE FROM leases WHERE job_id = $1", job.id());
     if (job.state() != v1::JOB_STATE_QUEUED) delete_units(tx, job.id());
+    announce(tx, changed, job.id());
+    if (job.state() == v1::JOB_STATE_QUEUED) announce(tx, changed, kQueue);
   });
+  note_changes(changed);
 }
 
 bool PostgresJobStore::import_job(const v1::Job& job, const std::optional<v1::Result>& header,

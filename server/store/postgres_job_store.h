@@ -7,9 +7,14 @@
 // Connections: a small pool per replica (`pool_size`, default workers + 4: one per worker for
 // its run's writes, the rest for API reads, the heartbeat and the reaper). PostgreSQL's
 // max_connections must cover replicas x pool_size plus its reserved slots; README "Running a
-// cluster" has the arithmetic. Nothing relies on per-connection state: no prepared statements
-// by name, no LISTEN, no session advisory locks (migrations take a transaction-scoped one), no
+// cluster" has the arithmetic. The pool relies on no per-connection state: no prepared
+// statements by name, no session advisory locks (migrations take a transaction-scoped one), no
 // lock held across transactions — so a transaction-mode pooler (PgBouncer) may sit in between.
+// Changes (#16): every write that matters to a waiter NOTIFYs `orbitlab_changes` with its key
+// (job id, or "" for work queued); one more connection, outside the pool, LISTENs and wakes
+// this replica's waiters (JobStore::wait_for_change). Through a transaction-mode pooler LISTEN
+// hears nothing: waiters then fall back to their polls (idle workers --queue-poll-s, watchers
+// 1 s), slower but correct, since the store stays the record.
 //
 // Schema: versioned migrations (postgres_migrations.cpp) applied at open under an advisory
 // lock, each in its own transaction; a version also records the oldest server that can still
@@ -23,7 +28,9 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "server/store/job_store.h"
@@ -51,6 +58,7 @@ struct PostgresStoreOptions {
   // Steps after this release's own, as a later release would bring them (the rolling-upgrade
   // tests play the next release with these).
   std::vector<SchemaMigration> later_migrations;
+  bool listen = true;  // LISTEN for other replicas' changes (one connection of its own)
 };
 
 class PostgresJobStore final : public JobStore {
@@ -118,6 +126,13 @@ class PostgresJobStore final : public JobStore {
 
   PostgresStoreOptions options_;
   std::vector<SchemaMigration> migrations_;  // this release's, then options_.later_migrations
+  void note_changes(const std::set<std::string>& keys);
+  // LISTENs on a connection of its own and notes what other replicas announce; reconnects.
+  void listen_loop();
+  std::thread listener_;
+  std::mutex listener_mutex_;
+  std::condition_variable listener_wake_;
+  bool listener_stop_ = false;  // under listener_mutex_
   std::string connection_string_;
   std::string display_url_;
   std::mutex pool_mutex_;

@@ -316,6 +316,8 @@ void SqliteJobStore::insert_job_as_units(const v1::Job& job, const std::vector<d
     unit.run();
   }
   tx.commit();
+  note_change(kQueue);
+  note_change(job.id());
 }
 
 void SqliteJobStore::update_job_locked(const v1::Job& job) {
@@ -411,6 +413,7 @@ std::optional<ClaimedJob> SqliteJobStore::claim_job(const ClaimRules& rules) {
   }
   Statement(db_, "UPDATE tenants SET last_claim = ?1 WHERE tenant = ?2").bind(1, claimed.token).bind(2, tenant).run();
   tx.commit();
+  note_change(claimed.job.id());
   return claimed;
 }
 
@@ -512,6 +515,10 @@ std::vector<ReapedJob> SqliteJobStore::reap_expired(std::uint32_t max_attempts) 
     reaped.push_back({id, v1::JOB_STATE_FAILED, attempt, unit});
   }
   tx.commit();
+  for (const ReapedJob& r : reaped) {
+    note_change(r.id);
+    if (r.state == v1::JOB_STATE_QUEUED) note_change(kQueue);
+  }
   return reaped;
 }
 
@@ -572,6 +579,7 @@ std::optional<ClaimedJob> SqliteJobStore::commit_unit(const ClaimedJob& unit, co
   }
   update_job_locked(job);
   tx.commit();
+  note_change(job.id());
   return merge;
 }
 
@@ -587,6 +595,7 @@ void SqliteJobStore::fail_unit(const ClaimedJob& unit, const std::string& reason
   update_job_locked(job);
   delete_units_locked(job.id());
   tx.commit();
+  note_change(job.id());
 }
 
 void SqliteJobStore::release_unit(const ClaimedJob& unit) {
@@ -599,6 +608,7 @@ void SqliteJobStore::release_unit(const ClaimedJob& unit) {
       .bind(2, unit.unit)
       .run();
   tx.commit();
+  note_change(kQueue);
 }
 
 std::vector<CommittedUnit> SqliteJobStore::committed_units(const std::string& id, std::int64_t after, int max_count) {
@@ -645,6 +655,7 @@ std::optional<CancelRequest> SqliteJobStore::request_cancel(const std::string& i
     request.outcome = CancelRequest::Outcome::kFlagged;
   }
   tx.commit();
+  note_change(id);
   return request;
 }
 
@@ -662,6 +673,7 @@ void SqliteJobStore::update_run(const v1::Job& job, std::int64_t token) {
   check_lease_locked(job.id(), token);
   update_job_locked(job);
   tx.commit();
+  note_change(job.id());
 }
 
 void SqliteJobStore::finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) {
@@ -682,6 +694,8 @@ void SqliteJobStore::finish_run(const v1::Job& job, std::int64_t token, const v1
   Statement(db_, "DELETE FROM leases WHERE job_id = ?1").bind(1, job.id()).run();
   if (job.state() != v1::JOB_STATE_QUEUED) delete_units_locked(job.id());
   tx.commit();
+  note_change(job.id());
+  if (job.state() == v1::JOB_STATE_QUEUED) note_change(kQueue);
 }
 
 std::optional<v1::Job> SqliteJobStore::get_job(const std::string& id) {

@@ -126,10 +126,10 @@ test("keda: replicas follow queued and running jobs, within the database's conne
   assert.equal(trigger.metadata.host, settings.store.match(/@([^:/]+)/)[1]);
   const auth = one(docs, "TriggerAuthentication", trigger.authenticationRef.name);
   assert.ok(EXTERNAL_SECRETS.has(auth.spec.secretTargetRef[0].name));
-  // README "Running a cluster": max_connections >= replicas x pool + superuser reserve (3) +
-  // a few for the operator and KEDA.
+  // README "Running a cluster": max_connections >= replicas x (pool + the LISTEN connection) +
+  // superuser reserve (3) + a few for the operator and KEDA.
   const maxConnections = Number(one(docs, "Cluster", "orbitlab-db").spec.postgresql.parameters.max_connections);
   const pool = Number(settings["store-pool-size"]);
-  assert.ok(maxConnections >= scaled.spec.maxReplicaCount * pool + 3 + 5,
+  assert.ok(maxConnections >= scaled.spec.maxReplicaCount * (pool + 1) + 3 + 5,
             `${maxConnections} connections for ${scaled.spec.maxReplicaCount} x ${pool}`);
 });

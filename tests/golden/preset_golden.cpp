@@ -129,6 +129,7 @@ struct Golden {
   double seconds = 0;
   std::string units_hash;  // of the run as units; empty for a preset without units
   int units = 0;
+  double plan_seconds = 0;  // building the plan from the spec, as every replica does once per job
 };
 
 // The units of `plan` run one by one, last first, each output encoded and decoded as it
@@ -153,7 +154,9 @@ Golden run_preset(const v1::Preset& preset) {
   const auto errors = server::validate_spec(spec, scenario::JobLimits::unbounded());
   if (!errors.empty()) throw std::runtime_error("shortened spec is invalid: " + server::describe_errors(errors));
   Golden golden;
+  const auto planning = std::chrono::steady_clock::now();
   if (const auto plan = server::plan_spec(spec)) {
+    golden.plan_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - planning).count();
     golden.units = plan->unit_count();
     golden.units_hash = run_as_units(*plan, preset.name());
   }
@@ -246,7 +249,9 @@ int main(int argc, char** argv) {
       }
       std::printf("%-34s %-12s %7zu samples %7.2f s%s\n", name.c_str(), verdict.c_str(), results[k].samples,
                   results[k].seconds,
-                  results[k].units ? (" (" + std::to_string(results[k].units) + " units)").c_str() : "");
+                  results[k].units ? (" (" + std::to_string(results[k].units) + " units, planned in " +
+                                      std::to_string(static_cast<int>(1e6 * results[k].plan_seconds)) + " us)").c_str()
+                                   : "");
       if (it != golden.end()) golden.erase(it);
     }
     for (const auto& [name, hash] : golden) {

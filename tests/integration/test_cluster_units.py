@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 import sys
+import threading
 import time
 import unittest
 from pathlib import Path
@@ -115,6 +116,44 @@ class ClusterUnitsTest(unittest.TestCase):
             requeued = sum(r.log().count("was interrupted (its lease expired), queued again") for r in cluster.replicas)
             self.assertGreaterEqual(requeued, 1, "no unit of the killed replica was run again")
             self.assert_same_result(cluster.replicas[2], job_id, spec)
+        finally:
+            cluster.cleanup()
+
+    def test_a_watcher_on_another_replica_sees_each_unit_as_it_commits(self):
+        spec = campaign("watched", 48, 30, to_cap=True)  # 6 units of about a second
+        cluster = Cluster(self.pg.create_database("units_watch"), 3).start()
+        first, second, watcher = cluster.replicas
+        try:
+            job_id = first.submit(spec)["id"]
+            # Beside the watcher, a poller notes when each commit becomes visible in the store.
+            visible: dict[int, float] = {}
+            stop = threading.Event()
+
+            def poll():
+                while not stop.is_set():
+                    status, _, job = second.request("GET", f"/v1/jobs/{job_id}")
+                    if status == 200:
+                        visible.setdefault(job.get("units_done", 0), time.monotonic())
+                    time.sleep(0.02)
+
+            poller = threading.Thread(target=poll)
+            poller.start()
+            try:
+                events = watcher.sse_events(job_id, timeout_s=120, timed=True)
+            finally:
+                stop.set()
+                poller.join()
+            units = [(data["unit_rows"], at) for kind, data, at in events if kind == "unit_rows"]
+            self.assertEqual(state(events[-1][1]["status"]), "SUCCEEDED")
+            self.assertGreaterEqual(len(units), 4, "the watch began before most units committed")
+            self.assertEqual(len({u["unit"] for u, _ in units}), len(units))
+            self.assertIn("columns", units[0][0])
+            self.assertTrue(any(kind == "samples" for kind, _, _ in events))  # then the merged result
+            # The k-th unit event against the moment the k-th commit was visible to the poller.
+            delays = [at - visible[k + 1] for k, (_, at) in enumerate(units) if k + 1 in visible]
+            print(f"\n  unit events after their commits were visible: {', '.join(f'{d:.2f}' for d in delays)} s")
+            self.assertTrue(delays)
+            self.assertLess(max(delays), 1.0)
         finally:
             cluster.cleanup()
 

@@ -128,8 +128,9 @@ class OrbitlabServer:
                 return job
             time.sleep(0.05)
 
-    def sse_events(self, job_id: str, timeout_s: float = 30.0, query: str = ""):
-        """Reads /v1/jobs/{id}/events to its end; returns [(event type, parsed data)]."""
+    def sse_events(self, job_id: str, timeout_s: float = 30.0, query: str = "", timed: bool = False):
+        """Reads /v1/jobs/{id}/events to its end; returns [(event type, parsed data)], with
+        `timed` [(event type, parsed data, time.monotonic() of its arrival)]."""
         if self.tls_ca:
             conn = http.client.HTTPSConnection("127.0.0.1", self.http_port, timeout=timeout_s,
                                                context=self._ssl_context())
@@ -148,7 +149,8 @@ class OrbitlabServer:
             elif line.startswith("data: "):
                 data.append(line[6:])
             elif line == "" and kind:
-                events.append((kind, json.loads("".join(data))))
+                parsed = json.loads("".join(data))
+                events.append((kind, parsed, time.monotonic()) if timed else (kind, parsed))
                 kind, data = None, []
         conn.close()
         return events

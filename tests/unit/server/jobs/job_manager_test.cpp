@@ -64,6 +64,10 @@ class RefusingStore final : public JobStore {
   std::vector<CommittedUnit> committed_units(const std::string& id, std::int64_t after, int max_count) override {
     return inner_.committed_units(id, after, max_count);
   }
+  std::uint64_t change_version(const std::string& key) const override { return inner_.change_version(key); }
+  std::uint64_t wait_for_change(const std::string& key, std::uint64_t seen, std::chrono::milliseconds timeout) override {
+    return inner_.wait_for_change(key, seen, timeout);
+  }
   std::optional<ClaimedJob> claim_job(const ClaimRules& rules) override {
     refuse();
     auto claimed = inner_.claim_job(rules);
@@ -126,6 +130,7 @@ class JobManagerTest : public ::testing::Test {
   }
   void TearDown() override {
     manager_.reset();
+    refusing_.reset();
     store_.reset();
     fs::remove_all(dir_);
   }
@@ -169,9 +174,15 @@ class JobManagerTest : public ::testing::Test {
     return j.state() == v1::JOB_STATE_SUCCEEDED || j.state() == v1::JOB_STATE_FAILED ||
            j.state() == v1::JOB_STATE_CANCELLED;
   }
+  // A fault-injecting wrapper of store_, outliving the manager that uses it (TearDown).
+  RefusingStore& refusing_store() {
+    refusing_ = std::make_unique<RefusingStore>(*store_);
+    return *refusing_;
+  }
   fs::path dir_;
   Metrics metrics_;
   std::unique_ptr<SqliteJobStore> store_;
+  std::unique_ptr<RefusingStore> refusing_;
   std::unique_ptr<JobManager> manager_;
 };
 
@@ -445,7 +456,7 @@ TEST_F(JobManagerTest, ASlowLiveWatcherSkipsToTheLatestSamplesAndIsToldHowMany) 
 // waits in the queue, not lost off it until a restart; the manager says the store is failing
 // (/readyz answers 503) and the job runs once the store takes writes again.
 TEST_F(JobManagerTest, AJobTheStoreCannotMarkRunningWaitsAndRunsWhenWritesSucceedAgain) {
-  RefusingStore refusing(*store_);
+  RefusingStore& refusing = refusing_store();
   JobManagerConfig config;
   config.workers = 1;
   config.store_retry_interval = 20ms;
@@ -467,7 +478,7 @@ TEST_F(JobManagerTest, AJobTheStoreCannotMarkRunningWaitsAndRunsWhenWritesSuccee
 // A claim committed whose reply never came: nobody here runs it, so its lease must run out
 // (not be renewed with the others) and the job run again.
 TEST_F(JobManagerTest, AClaimWhoseReplyWasLostRunsAgainAfterItsLease) {
-  RefusingStore refusing(*store_);
+  RefusingStore& refusing = refusing_store();
   refusing.claim_replies_to_lose = 1;
   const v1::Job job = start_on(refusing, {.lease = 400ms, .heartbeat = 100ms}).submit(orbit_spec(600, 60), kOperator);
   const v1::Job done = wait_for(job.id(), terminal);
@@ -478,7 +489,7 @@ TEST_F(JobManagerTest, AClaimWhoseReplyWasLostRunsAgainAfterItsLease) {
 // A blip shorter than the lease at the very end of a run: the final state is written once the
 // store answers, with the result the run produced.
 TEST_F(JobManagerTest, AResultWhoseFinalWriteMetABlipIsStoredWhole) {
-  RefusingStore refusing(*store_);
+  RefusingStore& refusing = refusing_store();
   refusing.finishes_to_fail = 1;
   const v1::Job job = start_on(refusing, {.lease = 30s, .heartbeat = 10s}).submit(orbit_spec(3600, 60), kOperator);
   const auto deadline = std::chrono::steady_clock::now() + 20s;

@@ -454,9 +454,10 @@ TEST_P(JobStoreConformance, AFailedUnitFailsItsJobAndAReleasedOneIsClaimedAgainU
 }
 
 // The fairness of #15 holds for units: a tenant's many units are its work, like jobs, and a
-// tenant with fewer running goes first.
+// tenant with fewer running goes first (#16: "a 10 000-unit job of one tenant does not starve
+// another's single job").
 TEST_P(JobStoreConformance, ATenantsManyUnitsDoNotStarveAnotherTenantsJob) {
-  store_->insert_job_as_units(campaign("big", 50, "red"), std::vector<double>(50, 1.0));
+  store_->insert_job_as_units(campaign("big", 10000, "red"), std::vector<double>(10000, 1.0));
   store_->insert_job(job("small", "blue"));
   const auto first = store_->claim_job(rules());
   ASSERT_TRUE(first.has_value());

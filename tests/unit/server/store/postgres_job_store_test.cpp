@@ -216,6 +216,36 @@ TEST_F(PostgresJobStoreTest, ConcurrentClaimersNeverShareAJob) {
   EXPECT_EQ(store.count_queued(std::nullopt), 0);
 }
 
+// #16: a change one replica commits wakes another's waiters through NOTIFY, at once (the only
+// way here: the waiting store writes nothing itself), for the queue and for one job. A replica
+// that does not listen (behind a transaction-mode pooler) hears nothing and relies on its polls.
+TEST_F(PostgresJobStoreTest, AChangeOneReplicaCommitsWakesAnothersWaiters) {
+  PostgresJobStore listening(options_for(database_));
+  PostgresStoreOptions deaf_options = options_for(database_);
+  deaf_options.listen = false;
+  PostgresJobStore deaf(deaf_options);
+  PostgresJobStore writer(options_for(database_));
+  // The listener is connected once it has noted its first (re)connection.
+  for (const auto until = std::chrono::steady_clock::now() + 10s;
+       listening.change_version(JobStore::kQueue) == 0 && std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(10ms);
+  }
+  const std::uint64_t queue_seen = listening.change_version(JobStore::kQueue);
+  const std::uint64_t deaf_seen = deaf.change_version(JobStore::kQueue);
+  const auto t0 = std::chrono::steady_clock::now();
+  writer.insert_job(job("a"));
+  EXPECT_NE(listening.wait_for_change(JobStore::kQueue, queue_seen, 5s), queue_seen);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+  EXPECT_EQ(deaf.wait_for_change(JobStore::kQueue, deaf_seen, 300ms), deaf_seen);
+
+  const std::uint64_t job_seen = listening.change_version("a");
+  ClaimRules rules;
+  rules.owner = "writer";
+  ASSERT_TRUE(writer.claim_job(rules).has_value());
+  EXPECT_NE(listening.wait_for_change("a", job_seen, 5s), job_seen);
+  EXPECT_EQ(listening.get_job("a")->state(), v1::JOB_STATE_RUNNING);  // the store is the record
+}
+
 // The per-tenant running cap is counted under the tenant's row lock: replicas claiming at once
 // do not both take the last free slot.
 TEST_F(PostgresJobStoreTest, TheRunningCapHoldsAcrossReplicasClaimingAtOnce) {
