@@ -142,11 +142,7 @@ std::optional<v1::JobEvent> JobWatch::next_stored() {
 
 std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
   if (finished_) return std::nullopt;
-  std::optional<v1::JobEvent> event = next_unit();  // units read before the job left "elsewhere"
-  if (event) {
-    event->set_sequence(++sequence_);
-    return event;
-  }
+  std::optional<v1::JobEvent> event;
   if (elsewhere_) {
     event = next_elsewhere(timeout);
     if (event || elsewhere_) {
@@ -154,6 +150,11 @@ std::optional<v1::JobEvent> JobWatch::next(std::chrono::milliseconds timeout) {
       return event;
     }
     // Attached to the live channel or the replay: go on with it now.
+  }
+  // Units read before the job left "elsewhere" come before its samples.
+  if ((event = next_unit())) {
+    event->set_sequence(++sequence_);
+    return event;
   }
   if (channel_) {
     for (;;) {

@@ -215,6 +215,10 @@ void mark_unit_committed(v1::Job& job, double weight_done, double weight_total);
 // The job of a unit that failed, or was interrupted `attempt` times.
 void mark_unit_failed(v1::Job& job, const std::string& reason, std::int64_t now_unix_ms);
 std::string unit_interrupted_reason(int unit, std::uint32_t attempt);
+// How long a finished job's unit outputs stay readable (committed_units): a watcher woken by
+// the last commit may look only after the merge has ended the job, and must still find it.
+// Reaps remove them after.
+constexpr std::chrono::milliseconds kUnitOutputsKept{60000};
 // The job as a reap leaves it: CANCELLED if a cancel was asked, FAILED after its last attempt,
 // else QUEUED to run again.
 void mark_reaped(v1::Job& job, bool cancel_requested, std::uint32_t max_attempts, std::int64_t now_unix_ms);

@@ -95,9 +95,11 @@ CREATE TABLE unit_outputs (
   unit integer NOT NULL,
   ordinal integer NOT NULL,
   output bytea NOT NULL,
+  keep_until timestamptz,
   PRIMARY KEY (job_id, unit)
 );
 CREATE INDEX unit_outputs_in_commit_order ON unit_outputs (job_id, ordinal);
+CREATE INDEX unit_outputs_retired ON unit_outputs (keep_until) WHERE keep_until IS NOT NULL;
 INSERT INTO tenants (tenant) SELECT DISTINCT tenant FROM jobs ON CONFLICT DO NOTHING;
 )sql"},
 };
@@ -568,7 +570,9 @@ LeaseStatus PostgresJobStore::renew_leases(const std::string& owner, const std::
 namespace {
 void delete_units(pqxx::work& tx, const std::string& id) {
   tx.exec_params("DELETE FROM units WHERE job_id = $1", id);
-  tx.exec_params("DELETE FROM unit_outputs WHERE job_id = $1", id);
+  tx.exec_params(
+      "UPDATE unit_outputs SET keep_until = now() + $2 * interval '1 millisecond' WHERE job_id = $1 AND keep_until IS NULL",
+      id, static_cast<std::int64_t>(store_rules::kUnitOutputsKept.count()));
 }
 
 // Locks the unit's row; LeaseLost unless `unit` holds its unexpired lease. Returns its weight.
@@ -607,6 +611,7 @@ std::vector<ReapedJob> PostgresJobStore::reap_expired(std::uint32_t max_attempts
       if (job.state() != v1::JOB_STATE_QUEUED) delete_units(tx, job.id());
       reaped.push_back({job.id(), job.state(), job.attempt()});
     }
+    tx.exec("DELETE FROM unit_outputs WHERE keep_until <= now()");
     // Units whose runner stopped answering: queued again alone, or the end of their job.
     for (const auto& row : tx.exec("SELECT job_id, unit, attempt FROM units WHERE state = 2 AND expires_at <= now()"
                                    " ORDER BY job_id, unit FOR UPDATE SKIP LOCKED")) {

@@ -180,8 +180,10 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
         "CREATE INDEX IF NOT EXISTS units_queue ON units(tenant, state, job_seq, unit);"
         "CREATE INDEX IF NOT EXISTS units_by_token ON units(token);"
         "CREATE TABLE IF NOT EXISTS unit_outputs(job_id TEXT NOT NULL REFERENCES jobs(id),"
-        " unit INTEGER NOT NULL, ordinal INTEGER NOT NULL, output BLOB NOT NULL, PRIMARY KEY(job_id, unit));"
-        "CREATE INDEX IF NOT EXISTS unit_outputs_in_commit_order ON unit_outputs(job_id, ordinal);");
+        " unit INTEGER NOT NULL, ordinal INTEGER NOT NULL, output BLOB NOT NULL,"
+        " keep_until_ms INTEGER NOT NULL DEFAULT 0, PRIMARY KEY(job_id, unit));"
+        "CREATE INDEX IF NOT EXISTS unit_outputs_in_commit_order ON unit_outputs(job_id, ordinal);"
+        "CREATE INDEX IF NOT EXISTS unit_outputs_retired ON unit_outputs(keep_until_ms) WHERE keep_until_ms > 0;");
     const bool lacks_run_token = [&] {
       Statement columns(db_, "SELECT count(*) FROM pragma_table_info('jobs') WHERE name = 'run_token'");
       return columns.step() && columns.column_int(0) == 0;
@@ -486,6 +488,7 @@ std::vector<ReapedJob> SqliteJobStore::reap_expired(std::uint32_t max_attempts) 
     if (job.state() != v1::JOB_STATE_QUEUED) delete_units_locked(job.id());
     reaped.push_back({job.id(), job.state(), job.attempt()});
   }
+  Statement(db_, "DELETE FROM unit_outputs WHERE keep_until_ms > 0 AND keep_until_ms <= ?1").bind(1, now_ms()).run();
   // Units whose runner stopped answering: queued again alone, or the end of their job.
   std::vector<std::tuple<std::string, int, std::uint32_t>> units;
   {
@@ -524,7 +527,10 @@ std::vector<ReapedJob> SqliteJobStore::reap_expired(std::uint32_t max_attempts) 
 
 void SqliteJobStore::delete_units_locked(const std::string& id) {
   Statement(db_, "DELETE FROM units WHERE job_id = ?1").bind(1, id).run();
-  Statement(db_, "DELETE FROM unit_outputs WHERE job_id = ?1").bind(1, id).run();
+  Statement(db_, "UPDATE unit_outputs SET keep_until_ms = ?2 WHERE job_id = ?1 AND keep_until_ms = 0")
+      .bind(1, id)
+      .bind(2, now_ms() + store_rules::kUnitOutputsKept.count())
+      .run();
 }
 
 // The unit's job row, locked by the caller's transaction; LeaseLost unless `unit` holds an
@@ -633,14 +639,12 @@ std::vector<std::string> SqliteJobStore::unit_outputs(const std::string& id) {
 std::optional<CancelRequest> SqliteJobStore::request_cancel(const std::string& id, const std::string& reason) {
   std::lock_guard lock(mutex_);
   Transaction tx(db_);
-  Statement stmt(db_, "SELECT job FROM jobs WHERE id = ?1");
+  Statement stmt(db_, "SELECT job, run_token FROM jobs WHERE id = ?1");
   stmt.bind(1, id);
   if (!stmt.step()) return std::nullopt;
   CancelRequest request{parse_job(stmt.column_blob(0)), CancelRequest::Outcome::kAlreadyFinished};
   v1::Job& job = request.job;
-  Statement held(db_, "SELECT run_token FROM jobs WHERE id = ?1");
-  held.bind(1, id);
-  const bool units_running = held.step() && held.column_int(0) == 0 && job.units_total() > 0;
+  const bool units_running = job.units_total() > 0 && stmt.column_int(1) == 0;
   if (job.state() == v1::JOB_STATE_QUEUED || (job.state() == v1::JOB_STATE_RUNNING && units_running)) {
     // Nobody holds the job itself: it ends now. Its units go with it, and their runners, finding
     // their leases gone, stop at their next look (the keeper's poll).

@@ -145,10 +145,12 @@ class ClusterUnitsTest(unittest.TestCase):
                 poller.join()
             units = [(data["unit_rows"], at) for kind, data, at in events if kind == "unit_rows"]
             self.assertEqual(state(events[-1][1]["status"]), "SUCCEEDED")
-            self.assertGreaterEqual(len(units), 4, "the watch began before most units committed")
+            self.assertEqual(len(units), 6, "every unit, the last ones (merged at once) included")
             self.assertEqual(len({u["unit"] for u, _ in units}), len(units))
             self.assertIn("columns", units[0][0])
-            self.assertTrue(any(kind == "samples" for kind, _, _ in events))  # then the merged result
+            kinds = [kind for kind, _, _ in events]
+            self.assertIn("samples", kinds)  # then the merged result, after every unit
+            self.assertGreater(kinds.index("samples"), max(i for i, k in enumerate(kinds) if k == "unit_rows"))
             # The k-th unit event against the moment the k-th commit was visible to the poller.
             delays = [at - visible[k + 1] for k, (_, at) in enumerate(units) if k + 1 in visible]
             print(f"\n  unit events after their commits were visible: {', '.join(f'{d:.2f}' for d in delays)} s")

@@ -480,7 +480,7 @@ TEST_F(JobManagerTest, AJobTheStoreCannotMarkRunningWaitsAndRunsWhenWritesSuccee
 TEST_F(JobManagerTest, AClaimWhoseReplyWasLostRunsAgainAfterItsLease) {
   RefusingStore& refusing = refusing_store();
   refusing.claim_replies_to_lose = 1;
-  const v1::Job job = start_on(refusing, {.lease = 400ms, .heartbeat = 100ms}).submit(orbit_spec(600, 60), kOperator);
+  const v1::Job job = start_on(refusing, {.lease = 1s, .heartbeat = 100ms}).submit(orbit_spec(600, 60), kOperator);
   const v1::Job done = wait_for(job.id(), terminal);
   EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error();
   EXPECT_EQ(done.attempt(), 2u);
@@ -565,7 +565,10 @@ TEST_F(JobManagerTest, AWatcherOfACampaignSeesEachUnitsRowsAsItCommitsThenTheRes
   for (const auto until = std::chrono::steady_clock::now() + 60s; !watch.finished() && std::chrono::steady_clock::now() < until;) {
     const auto event = watch.next(100ms);
     if (!event) continue;
-    if (event->has_unit_rows()) units.push_back(event->unit_rows());
+    if (event->has_unit_rows()) {
+      EXPECT_TRUE(replayed.empty()) << "unit " << event->unit_rows().unit() << " after the merged samples";
+      units.push_back(event->unit_rows());
+    }
     if (event->has_samples()) replayed.insert(replayed.end(), event->samples().samples().begin(), event->samples().samples().end());
     if (event->has_status()) final = event->status();
   }

@@ -327,7 +327,7 @@ v1::Job campaign(const std::string& id, int units, const std::string& tenant = "
   return j;
 }
 
-// Claims until nothing is left, committing each unit claimed with the output "<unit>".
+// Commits a claimed unit with the output "out-<unit>"; the merge claim if it was the last.
 std::optional<ClaimedJob> commit(JobStore& store, const ClaimedJob& unit, const std::string& owner = "replica-a") {
   return store.commit_unit(unit, "out-" + std::to_string(unit.unit), rules(owner));
 }
@@ -386,7 +386,9 @@ TEST_P(JobStoreConformance, UnitsAreClaimedOneByOneAndWhoeverCommitsTheLastMerge
   store_->finish_run(done, merge->token, &header);
   EXPECT_EQ(store_->get_job("c")->state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(store_->get_result("c")->samples_size(), 2);
-  EXPECT_TRUE(store_->unit_outputs("c").empty());  // the units went with the run
+  EXPECT_TRUE(store_->reap_expired(3).empty());  // nothing of it runs again
+  // The outputs stay readable a while (kUnitOutputsKept) for a watcher's last look.
+  EXPECT_EQ(store_->committed_units("c", 2, 10).size(), 1u);
 }
 
 TEST_P(JobStoreConformance, ALostUnitRunsAgainAloneUntilItsLastAttemptFailsTheJob) {
@@ -413,7 +415,7 @@ TEST_P(JobStoreConformance, ALostUnitRunsAgainAloneUntilItsLastAttemptFailsTheJo
   const v1::Job failed = *store_->get_job("c");
   EXPECT_EQ(failed.state(), v1::JOB_STATE_FAILED);
   EXPECT_NE(failed.error().find("unit 0 was interrupted in 2 attempts"), std::string::npos) << failed.error();
-  EXPECT_TRUE(store_->unit_outputs("c").empty());
+  EXPECT_EQ(store_->committed_units("c", 0, 10).size(), 1u);  // the unit that committed, for watchers
   EXPECT_FALSE(store_->claim_job(rules()).has_value());
 }
 
