@@ -46,6 +46,7 @@ add_library(orbitlab_engine STATIC
   environment/atmosphere.cpp
   integrate/adaptive.cpp
   orbit/force_model.cpp
+  orbit/greenwich_track.cpp
   orbit/acceleration_model.cpp
   core/kepler.cpp
   relative/inspection.cpp

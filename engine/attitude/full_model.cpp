@@ -15,13 +15,16 @@ namespace {
 
 const Vector3d kEarthRate(0, 0, frames::kEarthRotationRate_rad_s);
 
-Matrix3d b_of(const Vector18& x) {
+// B (body -> Greenwich) from the rotational state: rows b1, b2 and their cross product.
+Matrix3d b_of(const Vector12& y) {
   Matrix3d b;
-  b.row(0) = x.segment<3>(9).transpose();
-  b.row(1) = x.segment<3>(12).transpose();
-  b.row(2) = x.segment<3>(9).cross(x.segment<3>(12)).transpose();
+  b.row(0) = y.segment<3>(3).transpose();
+  b.row(1) = y.segment<3>(6).transpose();
+  b.row(2) = y.segment<3>(3).cross(y.segment<3>(6)).transpose();
   return b;
 }
+
+Vector12 rotational(const Vector18& x) { return x.tail<12>(); }
 
 }  // namespace
 
@@ -41,11 +44,15 @@ Matrix3d FullModel::orbital_to_greenwich(const Vector3d& r, const Vector3d& v) {
 }
 
 Matrix3d FullModel::attitude_matrix(const Vector18& x) {
-  return orbital_to_greenwich(x.segment<3>(0), x.segment<3>(3)).transpose() * b_of(x);
+  return orbital_to_greenwich(x.segment<3>(0), x.segment<3>(3)).transpose() * b_of(rotational(x));
 }
 
 Matrix3d FullModel::body_to_inertial(double t, const Vector18& x) const {
-  return forces_.eci_to_ecef(t).transpose() * b_of(x);
+  return body_to_inertial(t, rotational(x));
+}
+
+Matrix3d FullModel::body_to_inertial(double t, const Vector12& y) const {
+  return forces_.eci_to_ecef(t).transpose() * b_of(y);
 }
 
 Angles FullModel::angles_from(const Matrix3d& a) {
@@ -76,31 +83,47 @@ Vector3d FullModel::control(const Matrix3d& a, const Vector3d& omega, const Vect
 }
 
 FullModelOutputs FullModel::outputs(double t, const Vector18& x) const {
-  const Vector3d r_eci = forces_.eci_to_ecef(t).transpose() * Vector3d(x.segment<3>(0));
-  return outputs(t, x, settings_.aerodynamic_torque ? forces_.density(t, r_eci) : 0.0);
+  const Vector3d r = x.segment<3>(0);
+  return outputs(t, x, settings_.aerodynamic_torque ? forces_.density_ecef(t, r) : 0.0);
 }
 
 FullModelOutputs FullModel::outputs(double /*t*/, const Vector18& x, double rho) const {
-  const Vector3d r = x.segment<3>(0), v = x.segment<3>(3), omega = x.segment<3>(6), h = x.segment<3>(15);
+  return outputs(OrbitPoint{x.segment<3>(0), x.segment<3>(3), rho}, rotational(x));
+}
+
+OrbitPoint FullModel::orbit_point(double t, const Vector3d& r, const Vector3d& v) const {
+  return {r, v, forces_.density_ecef(t, r)};
+}
+
+FullModelOutputs FullModel::outputs(const OrbitPoint& orbit, const Vector12& y) const {
+  FullModelOutputs out = torques(orbit, y);
+  out.angles = angles_from(orbital_to_greenwich(orbit.r, orbit.v).transpose() * b_of(y));
+  return out;
+}
+
+// The torques and rates of outputs(), without the angles (the derivative needs no angles: the
+// laws read the matrix A).
+FullModelOutputs FullModel::torques(const OrbitPoint& orbit, const Vector12& y) const {
+  const Vector3d& r = orbit.r;
+  const Vector3d omega = y.segment<3>(0), h = y.segment<3>(9);
   const Vector3d I = settings_.inertia_kg_m2;
-  const Matrix3d b = b_of(x);
-  const Matrix3d a = orbital_to_greenwich(r, v).transpose() * b;  // A = C^T B
+  const Matrix3d b = b_of(y);
+  const Matrix3d a = orbital_to_greenwich(r, orbit.v).transpose() * b;  // A = C^T B
   const Vector3d r_body = b.transpose() * r;
-  const Vector3d v_body = b.transpose() * v;  // relative to the co-rotating atmosphere
+  const Vector3d v_body = b.transpose() * orbit.v;  // relative to the co-rotating atmosphere
 
   FullModelOutputs out;
-  out.angles = angles_from(a);
   out.omega = omega;
   out.h = h;
-  const double mu = forces_.mu();
-  const double rn = r.norm();
-  out.gravity_torque = 3 * mu / std::pow(rn, 5) * r_body.cross(I.cwiseProduct(r_body));  // (1)
+  const double r2 = r.squaredNorm();
+  const double r5 = r2 * r2 * std::sqrt(r2);
+  out.gravity_torque = 3 * forces_.mu() / r5 * r_body.cross(I.cwiseProduct(r_body));  // (1)
   // (1): rho p (0, v3, -v2), p = pi R^2 x_c |v1| + S_b x_b |v2| + 2 R L x_c sqrt(v2^2 + v3^2).
   const SpacecraftShape& s = settings_.shape;
   const double p = constants::kPi * s.radius_m * s.radius_m * s.body_centre_m * std::abs(v_body[0]) +
                    s.panel_area_m2 * s.panel_centre_m * std::abs(v_body[1]) +
                    2 * s.radius_m * s.length_m * s.body_centre_m * std::hypot(v_body[1], v_body[2]);
-  if (!settings_.aerodynamic_torque) rho = 0.0;
+  const double rho = settings_.aerodynamic_torque ? orbit.density : 0.0;
   out.aero_torque = rho * p * Vector3d(0, v_body[2], -v_body[1]);
 
   Vector3d m = control(a, omega, h);
@@ -118,40 +141,50 @@ FullModelOutputs FullModel::outputs(double /*t*/, const Vector18& x, double rho)
   return out;
 }
 
-Vector18 FullModel::derivative(double t, const Vector18& x) const {
-  const Vector3d r = x.segment<3>(0), v = x.segment<3>(3), omega = x.segment<3>(6), h = x.segment<3>(15);
+Vector12 FullModel::attitude_derivative(const OrbitPoint& orbit, const Vector12& y) const {
+  const Vector3d omega = y.segment<3>(0), h = y.segment<3>(9);
   const Vector3d I = settings_.inertia_kg_m2;
-  // One density evaluation serves both the drag and the aerodynamic torque.
-  const double rho = forces_.density(t, forces_.eci_to_ecef(t).transpose() * r);
-  const FullModelOutputs o = outputs(t, x, rho);
-  const Matrix3d b = b_of(x);
+  const FullModelOutputs o = torques(orbit, y);
 
+  Vector12 dy;
+  // (10): I omega' + omega x I omega = M_grav + M_aero + M_c.
+  dy.segment<3>(0) = (o.gravity_torque + o.aero_torque + o.control_torque -
+                      omega.cross(I.cwiseProduct(omega)))
+                         .cwiseQuotient(I);
+  // (2): B' = B [omega]x - [w_E]x B, first two rows: row_i(B [omega]x) = b_i x omega, and
+  // [w_E]x B has rows (-w_E b2, w_E b1, 0).
+  const Vector3d b1 = y.segment<3>(3), b2 = y.segment<3>(6);
+  const double w = kEarthRate[2];
+  dy.segment<3>(3) = b1.cross(omega) + w * b2;
+  dy.segment<3>(6) = b2.cross(omega) - w * b1;
+  // (9): H' = H x omega - M_c.
+  dy.segment<3>(9) = h.cross(omega) - o.control_torque;
+  return dy;
+}
+
+Vector18 FullModel::derivative(double t, const Vector18& x) const {
+  const Vector3d r = x.segment<3>(0), v = x.segment<3>(3);
+  // One density evaluation serves both the drag and the aerodynamic torque.
+  const double rho = forces_.density_ecef(t, r);
   Vector18 dx;
   dx.segment<3>(0) = v;
   dx.segment<3>(3) = forces_.greenwich_acceleration(t, r, v, rho);
-  // (10): I omega' + omega x I omega = M_grav + M_aero + M_c.
-  dx.segment<3>(6) = (o.gravity_torque + o.aero_torque + o.control_torque -
-                      omega.cross(I.cwiseProduct(omega)))
-                         .cwiseQuotient(I);
-  // (2): B' = B [omega]x - [w_E]x B, first two rows.
-  const Matrix3d omega_x = (Matrix3d() << 0, -omega[2], omega[1], omega[2], 0, -omega[0], -omega[1],
-                            omega[0], 0)
-                               .finished();
-  const Matrix3d earth_x = (Matrix3d() << 0, -kEarthRate[2], 0, kEarthRate[2], 0, 0, 0, 0, 0).finished();
-  const Matrix3d b_dot = b * omega_x - earth_x * b;
-  dx.segment<3>(9) = b_dot.row(0).transpose();
-  dx.segment<3>(12) = b_dot.row(1).transpose();
-  // (9): H' = H x omega - M_c.
-  dx.segment<3>(15) = h.cross(omega) - o.control_torque;
+  dx.tail<12>() = attitude_derivative({r, v, rho}, rotational(x));
   return dx;
 }
 
-void FullModel::orthonormalise(Vector18& x) {
-  Vector3d b1 = x.segment<3>(9).normalized();
-  Vector3d b2 = x.segment<3>(12);
+void FullModel::orthonormalise(Vector12& y) {
+  Vector3d b1 = y.segment<3>(3).normalized();
+  Vector3d b2 = y.segment<3>(6);
   b2 = (b2 - b1.dot(b2) * b1).normalized();
-  x.segment<3>(9) = b1;
-  x.segment<3>(12) = b2;
+  y.segment<3>(3) = b1;
+  y.segment<3>(6) = b2;
+}
+
+void FullModel::orthonormalise(Vector18& x) {
+  Vector12 y = rotational(x);
+  orthonormalise(y);
+  x.tail<12>() = y;
 }
 
 }  // namespace orbitlab::attitude

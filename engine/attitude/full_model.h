@@ -17,6 +17,16 @@
 namespace orbitlab::attitude {
 
 using Vector18 = Eigen::Matrix<double, 18, 1>;
+// The rotational part of the state, omega, b1, b2, H: the last 12 components of Vector18.
+using Vector12 = Eigen::Matrix<double, 12, 1>;
+
+// The centre of mass at one instant as the rotational motion sees it: Greenwich position and
+// velocity and the atmospheric density there.
+struct OrbitPoint {
+  Eigen::Vector3d r;
+  Eigen::Vector3d v;
+  double density;
+};
 
 // S0 section 2: cylinder of radius R and length L along x1, two panels of total area S_b in the
 // x1x3 plane; pressure centres at (x_c, 0, 0) and (x_b, 0, 0).
@@ -65,12 +75,20 @@ class FullModel {
   Vector18 initial_state(const frames::State& orbit_eci, const Eigen::Matrix3d& a,
                          const Eigen::Vector3d& omega, const Eigen::Vector3d& h) const;
 
+  // The coupled system (S0's single integration of orbit and attitude).
   Vector18 derivative(double t, const Vector18& x) const;
   FullModelOutputs outputs(double t, const Vector18& x) const;
   // The same, with the atmospheric density at the spacecraft already known.
   FullModelOutputs outputs(double t, const Vector18& x, double density) const;
+  // The rotational motion alone, driven by a centre of mass integrated on its own (multi-rate):
+  // (10), (2) and (9) with the orbit given. derivative() is this plus the orbit's equations.
+  Vector12 attitude_derivative(const OrbitPoint& orbit, const Vector12& y) const;
+  FullModelOutputs outputs(const OrbitPoint& orbit, const Vector12& y) const;
+  // The orbit point of a Greenwich state at t (the density from the force model).
+  OrbitPoint orbit_point(double t, const Eigen::Vector3d& r, const Eigen::Vector3d& v) const;
   // Gram-Schmidt on the B rows after a step (RK4 does not keep B orthogonal).
   static void orthonormalise(Vector18& x);
+  static void orthonormalise(Vector12& y);
 
   // Orbital -> Greenwich (columns E1, E2, E3) from the Greenwich state; E2 along the absolute
   // orbital angular momentum.
@@ -81,10 +99,12 @@ class FullModel {
   // Body -> mean-of-date inertial frame at t (B rotated out of the Greenwich frame): the
   // attitude an AEM reports.
   Eigen::Matrix3d body_to_inertial(double t, const Vector18& x) const;
+  Eigen::Matrix3d body_to_inertial(double t, const Vector12& y) const;
 
  private:
   Eigen::Vector3d control(const Eigen::Matrix3d& a, const Eigen::Vector3d& omega,
                           const Eigen::Vector3d& h) const;
+  FullModelOutputs torques(const OrbitPoint& orbit, const Vector12& y) const;
 
   const orbit::ForceModel& forces_;
   FullModelSettings settings_;

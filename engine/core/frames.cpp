@@ -90,20 +90,44 @@ constexpr double kWgs84F = 1.0 / 298.257223563;
 constexpr double kWgs84E2 = kWgs84F * (2 - kWgs84F);
 }  // namespace
 
-Geodetic geodetic_from_ecef(const Vector3d& r) {
+namespace {
+
+// Bowring's formula (Survey Review 23, 1976) from the parametric latitude of the geocentric
+// direction, tan(beta) = (a/b) z/p, carried as unnormalised (cos, sin) pairs: square roots
+// only. One round is exact to 2e-8 m in height from 5 km below the surface to beyond GEO at
+// every latitude; a second round takes the latitude to 1e-15 rad (checked against
+// ecef_from_geodetic in the tests).
+struct HeightAndLatitude {
+  double height_m, sin_lat, cos_lat;
+};
+
+HeightAndLatitude geodetic_iteration(const Vector3d& r, int rounds) {
+  constexpr double b = kWgs84A_m * (1 - kWgs84F);
+  constexpr double second_e2 = kWgs84E2 / (1 - kWgs84E2);
   const double p = std::hypot(r.x(), r.y());
-  Geodetic g{0, std::atan2(r.y(), r.x()), 0};
-  double lat = std::atan2(r.z(), p * (1 - kWgs84E2));
-  for (int k = 0; k < 5; ++k) {
-    const double s = std::sin(lat), c = std::cos(lat);
-    const double n = kWgs84A_m / std::sqrt(1 - kWgs84E2 * s * s);
-    // Height from whichever of p, z is better conditioned at this latitude.
-    g.height_m = std::abs(c) > 0.7 ? p / c - n : r.z() / s - n * (1 - kWgs84E2);
-    lat = std::atan2(r.z(), p * (1 - kWgs84E2 * n / (n + g.height_m)));
+  double cos_beta = b * p, sin_beta = kWgs84A_m * r.z();  // unnormalised
+  double s = 0, c = 1;
+  for (int k = 0; k < rounds; ++k) {
+    const double beta_length = 1.0 / std::sqrt(cos_beta * cos_beta + sin_beta * sin_beta);
+    cos_beta *= beta_length, sin_beta *= beta_length;
+    const double along_z = r.z() + second_e2 * b * sin_beta * sin_beta * sin_beta;
+    const double along_p = p - kWgs84E2 * kWgs84A_m * cos_beta * cos_beta * cos_beta;
+    const double lat_length = 1.0 / std::sqrt(along_p * along_p + along_z * along_z);
+    s = along_z * lat_length, c = along_p * lat_length;
+    cos_beta = c, sin_beta = (1 - kWgs84F) * s;  // tan(beta) = (1 - f) tan(lat)
   }
-  g.latitude_rad = lat;
-  return g;
+  // The distance along the normal: well conditioned at every latitude.
+  return {p * c + r.z() * s - kWgs84A_m * std::sqrt(1 - kWgs84E2 * s * s), s, c};
 }
+
+}  // namespace
+
+Geodetic geodetic_from_ecef(const Vector3d& r) {
+  const HeightAndLatitude h = geodetic_iteration(r, 2);
+  return {std::atan2(h.sin_lat, h.cos_lat), std::atan2(r.y(), r.x()), h.height_m};
+}
+
+double geodetic_height_m(const Vector3d& r) { return geodetic_iteration(r, 1).height_m; }
 
 Vector3d ecef_from_geodetic(const Geodetic& g) {
   const double s = std::sin(g.latitude_rad), c = std::cos(g.latitude_rad);

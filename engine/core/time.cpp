@@ -73,6 +73,26 @@ CalendarDate calendar_date(const JulianDate& jd) {
   return out;
 }
 
+int day_of_year(const JulianDate& jd) {
+  // Julian day number of the civil day (its noon), combined as calendar_date does.
+  const double whole = std::floor(jd.day + 0.5);
+  const long long day_number =
+      static_cast<long long>(whole) + static_cast<long long>(std::floor((jd.day + 0.5 - whole) + jd.fraction));
+  // Days since 0000-03-01 in eras of 400 years; the year starts in March so that the leap
+  // day falls last.
+  const long long z = day_number - 1721120;  // JDN of 0000-03-01
+  const long long era = (z >= 0 ? z : z - 146096) / 146097;
+  const long long day_of_era = z - era * 146097;
+  const long long year_of_era = (day_of_era - day_of_era / 1460 + day_of_era / 36524 - day_of_era / 146096) / 365;
+  const long long day_of_march_year = day_of_era - (365 * year_of_era + year_of_era / 4 - year_of_era / 100);
+  const long long civil_year = year_of_era + era * 400 + (day_of_march_year >= 306 ? 1 : 0);
+  const bool leap = (civil_year % 4 == 0 && civil_year % 100 != 0) || civil_year % 400 == 0;
+  // 1 March is day 60 (61 in a leap year); January and February close the March year.
+  const long long from_january = day_of_march_year >= 306 ? day_of_march_year - 306
+                                                           : day_of_march_year + 59 + (leap ? 1 : 0);
+  return static_cast<int>(from_january) + 1;
+}
+
 double tai_minus_utc_s(const JulianDate& utc) {
   const double t = utc.total();
   if (t < kLeapSeconds.front().first) {

@@ -40,6 +40,9 @@ struct CalendarDate {
 // Proleptic Gregorian calendar <-> Julian date (Meeus, "Astronomical Algorithms", ch. 7).
 JulianDate julian_date(const CalendarDate& date);
 CalendarDate calendar_date(const JulianDate& jd);
+// Day of the year (1 = 1 January) of the calendar day containing jd: integer arithmetic only
+// (days to civil date, H. Hinnant's algorithm), cheap enough for a force model's derivative.
+int day_of_year(const JulianDate& jd);
 
 // TAI - UTC in seconds at a UTC instant; throws std::out_of_range before 1972-01-01.
 double tai_minus_utc_s(const JulianDate& utc);

@@ -65,13 +65,6 @@ double polynomial(const std::array<double, N>& p, double x) {
   return sum;
 }
 
-int day_of_year(const time::JulianDate& utc) {
-  const time::CalendarDate date = time::calendar_date(utc);
-  const double jan1 = time::julian_date({date.year, 1, 1, 0, 0, 0}).total();
-  const double today = time::julian_date({date.year, date.month, date.day, 0, 0, 0}).total();
-  return static_cast<int>(std::lround(today - jan1)) + 1;
-}
-
 }  // namespace
 
 double kp_from_ap(double ap) {
@@ -125,6 +118,9 @@ GostAtmosphere::GostAtmosphere(const SpaceWeather& weather) : weather_(weather) 
   for (const auto& row : csv_rows(kGostSemiannualCsv)) {
     semiannual_.at(static_cast<std::size_t>(number(row[0]))) = number(row[1]);
   }
+  const double lag = levels_[level_index(weather_.f81)].phi1;
+  lag_cos_ = std::cos(lag);
+  lag_sin_ = std::sin(lag);
 }
 
 int GostAtmosphere::level_index(double f81) {
@@ -174,22 +170,25 @@ double GostAtmosphere::density_at(double h, double day, double cos_phi) const {
   return f.rho_night * k0 * (1 + k1 + k2 + k3 + k4);
 }
 
-double GostAtmosphere::cos_bulge_angle(const Eigen::Vector3d& r, const Eigen::Vector3d& sun,
-                                       double gmst, double lag) {
-  const double alpha = std::atan2(sun.y(), sun.x());
-  const double delta = std::asin(sun.z() / sun.norm());
-  const double beta = alpha - gmst + lag;
-  return (r.z() * std::sin(delta) +
-          std::cos(delta) * (r.x() * std::cos(beta) + r.y() * std::sin(beta))) /
-         r.norm();
+namespace {
+
+double cos_to_apex(const Eigen::Vector3d& r, const Eigen::Vector3d& sun, double lag_cos, double lag_sin) {
+  const Eigen::Vector3d s = sun / sun.norm();
+  const Eigen::Vector3d apex(s.x() * lag_cos - s.y() * lag_sin, s.x() * lag_sin + s.y() * lag_cos, s.z());
+  return r.dot(apex) / r.norm();
+}
+
+}  // namespace
+
+double GostAtmosphere::cos_bulge_angle(const Eigen::Vector3d& r, const Eigen::Vector3d& sun_ecef, double lag) {
+  return cos_to_apex(r, sun_ecef, std::cos(lag), std::sin(lag));
 }
 
 double GostAtmosphere::density(const AtmosphereQuery& q) const {
   const double h = q.geodetic_height_m / 1000.0;
   // Above the standard's range the density (< 1e-14 kg/m^3 at 1500 km) is taken as zero.
   if (h > kMaxHeight_km) return 0.0;
-  const double lag = levels_[level_index(weather_.f81)].phi1;
-  return density_at(h, day_of_year(q.utc), cos_bulge_angle(q.r_ecef_m, q.sun_eci_m, q.gmst_rad, lag));
+  return density_at(h, time::day_of_year(q.utc), cos_to_apex(q.r_ecef_m, q.sun_ecef_m, lag_cos_, lag_sin_));
 }
 
 ExponentialAtmosphere::ExponentialAtmosphere() {

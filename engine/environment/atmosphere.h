@@ -22,8 +22,7 @@ struct AtmosphereQuery {
   Eigen::Vector3d r_ecef_m;
   double geodetic_height_m;
   time::JulianDate utc;
-  Eigen::Vector3d sun_eci_m;   // geocentric Sun, mean equator and equinox of date
-  double gmst_rad;             // Greenwich sidereal angle at utc
+  Eigen::Vector3d sun_ecef_m;  // geocentric Sun in the same Earth-fixed frame
 };
 
 class AtmosphereModel {
@@ -70,9 +69,10 @@ class GostAtmosphere final : public AtmosphereModel {
 
   // cos(phi), phi = angle between the position and the diurnal bulge apex: the standard's
   // cos(phi) = [z sin(delta) + cos(delta) (x cos(beta) + y sin(beta))]/r,
-  // beta = alpha - S - w_E t + phi1 (S + w_E t is the Greenwich sidereal angle).
-  static double cos_bulge_angle(const Eigen::Vector3d& r_ecef, const Eigen::Vector3d& sun_eci,
-                                double gmst_rad, double bulge_lag_rad);
+  // beta = alpha - S - w_E t + phi1 (S + w_E t is the Greenwich sidereal angle), i.e. the Sun's
+  // Earth-fixed direction turned east by phi1 about the pole.
+  static double cos_bulge_angle(const Eigen::Vector3d& r_ecef, const Eigen::Vector3d& sun_ecef,
+                                double bulge_lag_rad);
 
  private:
   struct Level {
@@ -87,6 +87,7 @@ class GostAtmosphere final : public AtmosphereModel {
   SpaceWeather weather_;
   std::array<Level, 7> levels_{};
   std::array<double, 9> semiannual_{};  // A0..A8
+  double lag_cos_ = 1, lag_sin_ = 0;     // of phi1 at the level of F81
 };
 
 class ExponentialAtmosphere final : public AtmosphereModel {

@@ -1,5 +1,6 @@
 #include "engine/environment/spherical_harmonics.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -104,6 +105,9 @@ GravityCoefficients egm96_coefficients(int max_degree) {
 //   a_nm = sqrt((2n+1)(2n-1)/((n-m)(n+m))), b_nm = sqrt((2n+1)(n+m-1)(n-m-1)/((n-m)(n+m)(2n-3))),
 // with x~ = x R/r^2 (etc.), rho = R/r, Vbar_00 = R/r. The acceleration (M&G 3.33) turns its
 // factorial ratios into the factors below (N_nm / N_{n+1,m+-1} etc.).
+// Along a column the recursion is linear with the same factors for V and W, so
+//   Vbar_nm = Vbar_mm g_nm,  Wbar_nm = Wbar_mm g_nm,  g_mm = 1, g_{m+1,m} = a z~,
+// and each sum of (3.33) over n is a column's diagonal times a sum of coefficients times g.
 SphericalHarmonicGravity::SphericalHarmonicGravity(GravityCoefficients coefficients, int degree,
                                                    int order)
     : coefficients_(std::move(coefficients)), degree_(degree), order_(order) {
@@ -116,23 +120,28 @@ SphericalHarmonicGravity::SphericalHarmonicGravity(GravityCoefficients coefficie
     throw std::invalid_argument("gravity order must be in 0..degree");
   }
   const int nmax = degree + 1;
+  g_stride_ = nmax + 2;
+  t_stride_ = order + 1;
   diagonal_.assign(nmax + 1, 0.0);
   for (int m = 1; m <= nmax; ++m) {
     diagonal_[m] = m == 1 ? std::sqrt(3.0) : std::sqrt((2.0 * m + 1) / (2.0 * m));
   }
+  step_a_.assign((nmax + 1) * g_stride_, 0.0);
+  step_b_.assign(step_a_.size(), 0.0);
   for (int m = 0; m <= nmax; ++m) {
-    column_offset_.push_back(column_steps_.size());
     for (int n = m + 1; n <= nmax; ++n) {
-      ColumnStep step;
-      step.a = std::sqrt((2.0 * n + 1) * (2.0 * n - 1) / ((n - m) * (n + m)));
-      step.b = n - m - 1 > 0 ? std::sqrt((2.0 * n + 1) * (n + m - 1) * (n - m - 1) /
-                                         ((n - m) * (n + m) * (2.0 * n - 3)))
-                             : 0.0;
-      column_steps_.push_back(step);
+      step_a_[g_index(n - m, m)] = std::sqrt((2.0 * n + 1) * (2.0 * n - 1) / ((n - m) * (n + m)));
+      step_b_[g_index(n - m, m)] =
+          n - m - 1 > 0 ? std::sqrt((2.0 * n + 1) * (n + m - 1) * (n - m - 1) /
+                                    ((n - m) * (n + m) * (2.0 * n - 3)))
+                        : 0.0;
     }
   }
+  const std::size_t terms = (degree + 1) * t_stride_;
+  for (auto* table : {&potential_c_, &potential_s_, &high_c_, &high_s_, &low_c_, &low_s_, &z_c_, &z_s_}) {
+    table->assign(terms, 0.0);
+  }
   for (int m = 0; m <= order; ++m) {
-    term_offset_.push_back(terms_.size());
     for (int n = m; n <= degree; ++n) {
       const double q = (2.0 * n + 1) / (2.0 * n + 3);
       const double f_z = std::sqrt(q * (n - m + 1) * (n + m + 1));
@@ -144,77 +153,95 @@ SphericalHarmonicGravity::SphericalHarmonicGravity(GravityCoefficients coefficie
         f_high = 0.5 * std::sqrt(q * (n + m + 1) * (n + m + 2));
         f_low = 0.5 * std::sqrt((m == 1 ? 2.0 : 1.0) * q * (n - m + 1) * (n - m + 2));
       }
-      const double c = coefficients_.cbar(n, m), s = coefficients_.sbar(n, m);
-      terms_.push_back({c, s, c * f_high, s * f_high, c * f_low, s * f_low, c * f_z, s * f_z});
+      const double c = coefficients_.cbar(n, m), s = m == 0 ? 0.0 : coefficients_.sbar(n, m);
+      const std::size_t i = t_index(n - m, m);
+      potential_c_[i] = c, potential_s_[i] = s;
+      high_c_[i] = c * f_high, high_s_[i] = s * f_high;
+      low_c_[i] = c * f_low, low_s_[i] = s * f_low;
+      z_c_[i] = c * f_z, z_s_[i] = s * f_z;
     }
   }
-  term_offset_.push_back(terms_.size());
 }
 
 template <class T, bool kWithPotential>
 Eigen::Matrix<T, 3, 1> SphericalHarmonicGravity::evaluate(const Eigen::Matrix<T, 3, 1>& r,
                                                           T* potential) const {
   using std::sqrt;
-  constexpr int kColumn = kEgm96MaxDegree + 3;
+  constexpr int kSide = kEgm96MaxDegree + 2;
   const int nmax = degree_ + 1;
   const double R = coefficients_.reference_radius_m;
   const T r2 = r.squaredNorm();
   const T xt = r.x() * R / r2, yt = r.y() * R / r2, zt = r.z() * R / r2;
   const T rho2 = R * R / r2;
 
-  // Three rolling columns (orders m-1, m, m+1) of Vbar and Wbar, indexed by degree.
-  std::array<std::array<T, kColumn>, 3> V, W;
-  T v_diag = R / sqrt(r2), w_diag = T(0.0);
-  const auto fill_column = [&](int m) {
-    auto& vc = V[m % 3];
-    auto& wc = W[m % 3];
-    if (m > 0) {
-      const T v_next = diagonal_[m] * (xt * v_diag - yt * w_diag);
-      w_diag = diagonal_[m] * (xt * w_diag + yt * v_diag);
-      v_diag = v_next;
+  // Diagonals Vbar_mm, Wbar_mm (a short chain), then g row by row across all columns.
+  std::array<T, kSide + 1> v_diag, w_diag;
+  v_diag[0] = R / sqrt(r2), w_diag[0] = T(0.0);
+  for (int m = 1; m <= nmax; ++m) {
+    v_diag[m] = diagonal_[m] * (xt * v_diag[m - 1] - yt * w_diag[m - 1]);
+    w_diag[m] = diagonal_[m] * (xt * w_diag[m - 1] + yt * v_diag[m - 1]);
+  }
+  std::array<T, (kSide + 1) * (kSide + 1)> g;  // rows 0..nmax+1 of stride <= kSide + 1
+  for (int k = 0; k <= nmax + 1; ++k) g[g_index(k, -1)] = T(0.0);  // the pad column (m = -1)
+  for (int m = 0; m <= nmax; ++m) g[g_index(0, m)] = T(1.0);
+  for (int m = 0; m < nmax; ++m) g[g_index(1, m)] = step_a_[g_index(1, m)] * zt;
+  for (int k = 2; k <= nmax; ++k) {
+    const double* __restrict a = &step_a_[g_index(k, 0)];
+    const double* __restrict b = &step_b_[g_index(k, 0)];
+    const T* __restrict g1 = &g[g_index(k - 1, 0)];
+    const T* __restrict g2 = &g[g_index(k - 2, 0)];
+    T* __restrict row = &g[g_index(k, 0)];
+    for (int m = 0; m <= nmax - k; ++m) row[m] = a[m] * zt * g1[m] - b[m] * rho2 * g2[m];
+  }
+
+  // Per order m, the sums over n of M&G (3.33)'s coefficients times g (see the constructor):
+  // one accumulator per order, so a row of terms adds into all of them at once. Each sum adds
+  // its terms in increasing n whatever the vector width: results do not depend on the SIMD.
+  constexpr int kOrders = kEgm96MaxDegree + 1;
+  std::array<T, kOrders> hc, hs, lc, ls, zc, zs, pc, ps;
+  const int orders = order_ + 1;
+  for (int m = 0; m < orders; ++m) {
+    hc[m] = hs[m] = lc[m] = ls[m] = zc[m] = zs[m] = pc[m] = ps[m] = T(0.0);
+  }
+  for (int k = 0; k <= degree_; ++k) {
+    const int last = std::min(order_, degree_ - k);
+    const std::size_t t = t_index(k, 0);
+    const T* __restrict g_same = &g[g_index(k, 0)];         // g_{n,m}
+    const T* __restrict g_high = g_same + 1;                // g_{n+1,m+1}
+    const T* __restrict g_z = &g[g_index(k + 1, 0)];        // g_{n+1,m}
+    const T* __restrict g_low = &g[g_index(k + 2, 0)] - 1;  // g_{n+1,m-1}: the pad column at m = 0
+    const double* __restrict h_c = &high_c_[t];
+    const double* __restrict h_s = &high_s_[t];
+    const double* __restrict zc_k = &z_c_[t];
+    const double* __restrict zs_k = &z_s_[t];
+    const double* __restrict l_c = &low_c_[t];
+    const double* __restrict l_s = &low_s_[t];
+    for (int m = 0; m <= last; ++m) {
+      hc[m] += h_c[m] * g_high[m];
+      hs[m] += h_s[m] * g_high[m];
+      zc[m] += zc_k[m] * g_z[m];
+      zs[m] += zs_k[m] * g_z[m];
+      lc[m] += l_c[m] * g_low[m];
+      ls[m] += l_s[m] * g_low[m];
     }
-    vc[m] = v_diag;
-    wc[m] = w_diag;
-    const ColumnStep* step = column_steps_.data() + column_offset_[m];
-    if (m + 1 <= nmax) {
-      vc[m + 1] = step->a * zt * vc[m];
-      wc[m + 1] = step->a * zt * wc[m];
-      ++step;
+    if constexpr (kWithPotential) {
+      for (int m = 0; m <= last; ++m) {
+        pc[m] += potential_c_[t + m] * g_same[m];
+        ps[m] += potential_s_[t + m] * g_same[m];
+      }
     }
-    for (int n = m + 2; n <= nmax; ++n, ++step) {
-      vc[n] = step->a * zt * vc[n - 1] - step->b * rho2 * vc[n - 2];
-      wc[n] = step->a * zt * wc[n - 1] - step->b * rho2 * wc[n - 2];
-    }
-  };
+  }
 
   T ax(0.0), ay(0.0), az(0.0), u(0.0);
-  fill_column(0);
-  for (int m = 0; m <= order_; ++m) {
-    fill_column(m + 1);
-    const auto& vp = V[(m + 2) % 3];  // column m-1 (its factors are zero for m = 0)
-    const auto& wp = W[(m + 2) % 3];
-    const auto& vc = V[m % 3];
-    const auto& wc = W[m % 3];
-    const auto& vn = V[(m + 1) % 3];
-    const auto& wn = W[(m + 1) % 3];
-    const Term* term = terms_.data() + term_offset_[m];
-    if (m == 0) {
-      for (int n = 0; n <= degree_; ++n, ++term) {
-        if constexpr (kWithPotential) u += term->c * vc[n];
-        ax -= term->c_high * vn[n + 1];
-        ay -= term->c_high * wn[n + 1];
-        az -= term->c_z * vc[n + 1];
-      }
-      continue;
+  for (int m = 0; m < orders; ++m) {
+    ax += -v_diag[m + 1] * hc[m] - w_diag[m + 1] * hs[m];
+    ay += -w_diag[m + 1] * hc[m] + v_diag[m + 1] * hs[m];
+    az -= v_diag[m] * zc[m] + w_diag[m] * zs[m];
+    if (m > 0) {
+      ax += v_diag[m - 1] * lc[m] + w_diag[m - 1] * ls[m];
+      ay += -w_diag[m - 1] * lc[m] + v_diag[m - 1] * ls[m];
     }
-    for (int n = m; n <= degree_; ++n, ++term) {
-      if constexpr (kWithPotential) u += term->c * vc[n] + term->s * wc[n];
-      ax += -term->c_high * vn[n + 1] - term->s_high * wn[n + 1] + term->c_low * vp[n + 1] +
-            term->s_low * wp[n + 1];
-      ay += -term->c_high * wn[n + 1] + term->s_high * vn[n + 1] - term->c_low * wp[n + 1] +
-            term->s_low * vp[n + 1];
-      az -= term->c_z * vc[n + 1] + term->s_z * wc[n + 1];
-    }
+    if constexpr (kWithPotential) u += v_diag[m] * pc[m] + w_diag[m] * ps[m];
   }
   const double gm = coefficients_.mu_m3_s2;
   if constexpr (kWithPotential) *potential = (gm / R) * u;

@@ -3,7 +3,10 @@
 // (4-pi geodesy normalisation, no Condon-Shortley phase), evaluated in the Earth-fixed frame.
 // Recursion: the Cunningham V/W functions (Montenbruck & Gill, "Satellite Orbits", sec. 3.2.4)
 // in fully normalised form, so every quantity stays O(1) to any degree in the coefficient file
-// (the unnormalised recursion over- and underflows past degree ~150). The acceleration gradient
+// (the unnormalised recursion over- and underflows past degree ~150). No trigonometry: the
+// Cartesian position enters through x R/r^2, y R/r^2, z R/r^2 and R/r only. Each column of V and
+// W is its diagonal value times one polynomial in z R/r^2 and (R/r)^2 (the recursion along a
+// column is linear and the same for V and W), so the sums run once per column, not per term. The acceleration gradient
 // (for variational equations) is the exact derivative of the same recursion by forward-mode
 // automatic differentiation.
 
@@ -55,26 +58,24 @@ class SphericalHarmonicGravity final : public GravityModel {
   template <class T, bool kWithPotential>
   Eigen::Matrix<T, 3, 1> evaluate(const Eigen::Matrix<T, 3, 1>& r, T* potential) const;
 
-  // Per (n, m) term, laid out order by order (m outer, n inner) as the evaluation walks them:
-  // the coefficients multiplied by the acceleration factors (see the .cpp for the derivation).
-  struct Term {
-    double c, s;                  // Cbar, Sbar (potential)
-    double c_high, s_high;        // x/y factors on the order m+1 column
-    double c_low, s_low;          // x/y factors on the order m-1 column
-    double c_z, s_z;              // z factors on the order m column
-  };
-  struct ColumnStep {
-    double a, b;                  // Vbar_nm = a z~ Vbar_{n-1,m} - b rho^2 Vbar_{n-2,m}
-  };
+  // g is laid out by (k, m), k = n - m, row k contiguous in m, so the recursion fills a row of
+  // every column at once (no chain of dependences along a column). A zero pad column sits
+  // before m = 0 (read as g_{n+1,m-1} at m = 0, where the factor is 0).
+  std::size_t g_index(int k, int m) const { return static_cast<std::size_t>(k) * g_stride_ + m + 1; }
+  std::size_t t_index(int k, int m) const { return static_cast<std::size_t>(k) * t_stride_ + m; }
 
   GravityCoefficients coefficients_;
   int degree_;
   int order_;
-  std::vector<double> diagonal_;            // d_m, m = 1..degree+1
-  std::vector<std::size_t> column_offset_;  // start of order m in column_steps_ (n = m+1..)
-  std::vector<ColumnStep> column_steps_;
-  std::vector<std::size_t> term_offset_;    // start of order m in terms_ (n = m..degree)
-  std::vector<Term> terms_;
+  std::size_t g_stride_ = 0;      // nmax + 2 = degree + 3
+  std::vector<double> diagonal_;  // d_m, m = 1..degree+1
+  // g_{m+k,m} = a zt g_{m+k-1,m} - b rho^2 g_{m+k-2,m}: a, b at g_index(k, m).
+  std::vector<double> step_a_, step_b_;
+  // Per term (n = m + k, m) at t_index(k, m): the coefficients times the acceleration factors
+  // of M&G (3.33) on columns m+1 (high), m-1 (low) and m (z), and the plain coefficients
+  // (potential); zero where the term is outside degree/order. Cosine and sine apart.
+  std::size_t t_stride_ = 0;  // order + 1
+  std::vector<double> potential_c_, potential_s_, high_c_, high_s_, low_c_, low_s_, z_c_, z_s_;
 };
 
 }  // namespace orbitlab::environment

@@ -14,6 +14,7 @@ using Eigen::Vector3d;
 
 namespace {
 const Vector3d kEarthRate(0, 0, frames::kEarthRotationRate_rad_s);
+constexpr double kSunTableStep_s = 3600.0;
 }
 
 ForceModel::ForceModel(const ForceModelSettings& s)
@@ -36,6 +37,11 @@ ForceModel::ForceModel(const ForceModelSettings& s)
     needs_.density = needs_.density || n.density;
   }
   if (needs_.density) atmosphere_ = environment::make_atmosphere(s.drag->atmosphere);
+  if (s.sun_table_span_s > 0 && (needs_.sun || needs_.density)) {
+    const std::size_t nodes = static_cast<std::size_t>(std::ceil(s.sun_table_span_s / kSunTableStep_s)) + 2;
+    sun_table_.reserve(nodes);
+    for (std::size_t k = 0; k < nodes; ++k) sun_table_.push_back(environment::sun_position_eci(tt_at(k * kSunTableStep_s)));
+  }
   if (needs_.moon && s.moon_ephemeris == ForceModelSettings::MoonEphemeris::kTwoBodyS1) {
     two_body_moon_.emplace();
   }
@@ -58,6 +64,12 @@ Vector3d ForceModel::gravity(double t, const Vector3d& r) const {
   return to_ecef.transpose() * earth_fixed_gravity_->acceleration(to_ecef * r);
 }
 
+double ForceModel::density_ecef(double t, const Eigen::Matrix3d& to_ecef, const Vector3d& r_ecef,
+                                const Vector3d& sun_eci) const {
+  return atmosphere_->density(
+      {r_ecef, frames::geodetic_height_m(r_ecef), settings_.epoch_utc.plus_seconds(t), to_ecef * sun_eci});
+}
+
 ForceModel::ThirdBodies ForceModel::third_bodies(double t, bool with_moon) const {
   return bodies_at(t, with_moon, atmosphere_ != nullptr);
 }
@@ -66,9 +78,9 @@ ForceModel::ThirdBodies ForceModel::third_bodies(double t, bool with_moon) const
 ForceModel::ThirdBodies ForceModel::bodies_at(double t, bool with_moon, bool sun_for_density) const {
   ThirdBodies b;
   if (!sun_for_density && !needs_.sun && !needs_.moon) return b;
-  const time::JulianDate tt = tt_at(t);
-  if (sun_for_density || needs_.sun) b.sun_eci = environment::sun_position_eci(tt);
+  if (sun_for_density || needs_.sun) b.sun_eci = sun_eci(t);
   if (needs_.moon && with_moon) {
+    const time::JulianDate tt = tt_at(t);
     b.moon_eci = two_body_moon_ ? two_body_moon_->position_eci(tt) : environment::moon_position_eci(tt);
   }
   return b;
@@ -85,9 +97,8 @@ Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v
 Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v, const ThirdBodies& b) const {
   double rho = 0;
   if (atmosphere_) {
-    const Vector3d r_ecef = eci_to_ecef(t) * r;
-    rho = atmosphere_->density({r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
-                                settings_.epoch_utc.plus_seconds(t), b.sun_eci, rotation_angle(t)});
+    const Eigen::Matrix3d m = eci_to_ecef(t);
+    rho = density_ecef(t, m, m * r, b.sun_eci);
   }
   return with_perturbations(t, r, v, b, rho);
 }
@@ -102,20 +113,42 @@ Vector3d ForceModel::with_perturbations(double t, const Vector3d& r, const Vecto
 
 double ForceModel::density(double t, const Vector3d& r) const {
   if (!atmosphere_) return 0.0;
-  const time::JulianDate tt = settings_.epoch_utc.plus_seconds(t + tt_minus_utc_s_);
-  const Vector3d r_ecef = eci_to_ecef(t) * r;
-  return atmosphere_->density({r_ecef, frames::geodetic_from_ecef(r_ecef).height_m,
-                               settings_.epoch_utc.plus_seconds(t), environment::sun_position_eci(tt),
-                               rotation_angle(t)});
+  return density_ecef(t, eci_to_ecef(t) * r);
 }
 
+double ForceModel::density_ecef(double t, const Vector3d& r_ecef) const {
+  if (!atmosphere_) return 0.0;
+  return density_ecef(t, eci_to_ecef(t), r_ecef, sun_eci(t));
+}
+
+Vector3d ForceModel::sun_eci(double t) const {
+  const double node = t / kSunTableStep_s;
+  if (!(node >= 0) || node + 1 >= static_cast<double>(sun_table_.size())) {
+    return environment::sun_position_eci(tt_at(t));
+  }
+  const std::size_t k = static_cast<std::size_t>(node);
+  const double fraction = node - static_cast<double>(k);
+  return sun_table_[k] + fraction * (sun_table_[k + 1] - sun_table_[k]);
+}
+
+// The harmonic field is evaluated where the position already is (Earth-fixed); only the
+// perturbations, written for the inertial frame, see the rotated state. One rotation per call.
 Vector3d ForceModel::greenwich_acceleration(double t, const Vector3d& r, const Vector3d& v,
                                             std::optional<double> density) const {
   const Eigen::Matrix3d m = eci_to_ecef(t);
-  const Vector3d r_eci = m.transpose() * r;
-  const Vector3d v_eci = m.transpose() * (v + kEarthRate.cross(r));
-  return m * acceleration(t, r_eci, v_eci, density) - 2 * kEarthRate.cross(v) -
-         kEarthRate.cross(kEarthRate.cross(r));
+  Vector3d a = earth_fixed_gravity_ ? earth_fixed_gravity_->acceleration(r)
+                                    : Vector3d(m * inertial_gravity_->acceleration(m.transpose() * r));
+  if (!perturbations_.empty()) {
+    const Vector3d r_eci = m.transpose() * r;
+    const Vector3d v_eci = m.transpose() * (v + kEarthRate.cross(r));
+    const ThirdBodies b = bodies_at(t, true, atmosphere_ && !density);
+    const double rho = density ? *density : atmosphere_ ? density_ecef(t, m, r, b.sun_eci) : 0.0;
+    const AccelerationContext context{t, r_eci, v_eci, b.sun_eci, b.moon_eci, rho};
+    Vector3d perturbing = Vector3d::Zero();
+    for (const auto& model : perturbations_) perturbing += model->acceleration(context);
+    a += m * perturbing;
+  }
+  return a - 2 * kEarthRate.cross(v) - kEarthRate.cross(kEarthRate.cross(r));
 }
 
 double ForceModel::energy_integral(double t, const Vector3d& r, const Vector3d& v) const {

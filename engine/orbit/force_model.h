@@ -8,6 +8,7 @@
 
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -39,6 +40,10 @@ struct ForceModelSettings {
   // kSeries: the analytic low-precision Moon; kTwoBodyS1: S1's two-body Moon from 2023-01-30.
   enum class MoonEphemeris { kSeries, kTwoBodyS1 };
   MoonEphemeris moon_ephemeris = MoonEphemeris::kSeries;
+  // > 0: the Sun's series is evaluated once an hour over [0, span] at construction and
+  // interpolated linearly in between (the Sun moves 0.04 deg an hour: the chord is within
+  // 7e-8 of the arc, far inside the series' own 0.01 deg), instead of at every call.
+  double sun_table_span_s = 0;
 };
 
 class ForceModel {
@@ -69,8 +74,9 @@ class ForceModel {
   // The energy integral the gravity field conserves: v^2/2 - U for the point-mass and J2 fields,
   // the Jacobi integral v^2/2 - U - w_E (r x v)_z for the Earth-fixed harmonic field.
   double energy_integral(double t, const Eigen::Vector3d& r_eci, const Eigen::Vector3d& v_eci) const;
-  // Atmospheric density at the spacecraft (kg/m^3); 0 without drag.
+  // Atmospheric density at the spacecraft (kg/m^3); 0 without drag. ECI or Earth-fixed position.
   double density(double t, const Eigen::Vector3d& r_eci) const;
+  double density_ecef(double t, const Eigen::Vector3d& r_ecef) const;
   // Acceleration relative to the rotating Earth (S0's Greenwich formulation):
   // r'' = a - 2 w x r' - w x (w x r), all in the Earth-fixed frame.
   Eigen::Vector3d greenwich_acceleration(double t, const Eigen::Vector3d& r_ecef,
@@ -80,10 +86,15 @@ class ForceModel {
  private:
   Eigen::Vector3d gravity(double t, const Eigen::Vector3d& r_eci) const;
   ThirdBodies bodies_at(double t, bool with_moon, bool sun_for_density) const;
+  double density_ecef(double t, const Eigen::Matrix3d& to_ecef, const Eigen::Vector3d& r_ecef,
+                      const Eigen::Vector3d& sun_eci) const;
   Eigen::Vector3d with_perturbations(double t, const Eigen::Vector3d& r, const Eigen::Vector3d& v,
                                      const ThirdBodies& bodies, double density) const;
 
+  Eigen::Vector3d sun_eci(double t) const;
+
   ForceModelSettings settings_;
+  std::vector<Eigen::Vector3d> sun_table_;  // every kSunTableStep_s from t = 0
   double theta0_;
   double tt_minus_utc_s_;
   std::unique_ptr<environment::GravityModel> inertial_gravity_;

@@ -1,5 +1,6 @@
 #include "engine/scenario/attitude_scenario.h"
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -9,6 +10,7 @@
 #include "engine/attitude/linear_analysis.h"
 #include "engine/core/constants.h"
 #include "engine/integrate/rk4.h"
+#include "engine/orbit/greenwich_track.h"
 #include "engine/scenario/validation.h"
 
 namespace orbitlab::scenario {
@@ -166,7 +168,9 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
   frames::State orbit0{};
   double omega0 = in.orbit_rate_rad_s.value_or(0);
   if (in.orbit) {
-    forces.emplace(force_model_settings(*in.orbit));
+    orbit::ForceModelSettings force_settings = force_model_settings(*in.orbit);
+    force_settings.sun_table_span_s = timing.duration_s;
+    forces.emplace(force_settings);
     const auto el = initial_elements(*in.orbit);
     const auto s = kepler::state_from_elements(el, forces->mu());
     orbit0 = {s.r_m, s.v_m_s};
@@ -219,25 +223,70 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
     settings.limits.max_momentum_n_m_s = in.max_wheel_momentum_n_m_s;
     settings.limits.max_torque_n_m = in.max_wheel_torque_n_m;
     const attitude::FullModel model(*forces, settings, in.law);
-    attitude::Vector18 x = model.initial_state(orbit0, angles0, rates0, h0);
-    Eigen::Quaterniond last_q(model.body_to_inertial(0, x));
+    const attitude::Vector18 x0 = model.initial_state(orbit0, angles0, rates0, h0);
+    Eigen::Quaterniond last_q(model.body_to_inertial(0, x0));
     if (last_q.w() < 0) last_q.coeffs() = -last_q.coeffs();
-    const auto f = [&](double t, const attitude::Vector18& y) { return model.derivative(t, y); };
-    double t = 0;
-    for (double t_sample : times) {
-      if (!advance_to_sample(t, t_sample, step, x, f, control,
-                             [](attitude::Vector18& y) { attitude::FullModel::orthonormalise(y); })) {
-        outcome.status = RunStatus::kCancelled;
-        return outcome;
-      }
-      const attitude::FullModelOutputs o = model.outputs(t, x);
-      Eigen::Quaterniond q(model.body_to_inertial(t, x));
+    const auto record_full = [&](double t, const attitude::OrbitPoint& point, const attitude::Vector12& y) {
+      const attitude::FullModelOutputs o = model.outputs(point, y);
+      Eigen::Quaterniond q(model.body_to_inertial(t, y));
       // q and -q are one attitude; keep the sign nearest the previous sample so that the AEM
       // is continuous (an orbitally oriented body turns once per orbit in inertial space).
       if (q.coeffs().dot(last_q.coeffs()) < 0) q.coeffs() = -q.coeffs();
       last_q = q;
-      record(t_sample, o.angles, o.omega, o.h, o.control_torque,
-             (x.head<3>().norm() - constants::kEarthEquatorialRadius_m) / 1e3, q.normalized());
+      record(t, o.angles, o.omega, o.h, o.control_torque,
+             (point.r.norm() - constants::kEarthEquatorialRadius_m) / 1e3, q.normalized());
+    };
+    const auto orthonormalise = [](auto& y) { attitude::FullModel::orthonormalise(y); };
+    double t = 0;
+    if (!in.orbit->adaptive) {
+      // S0's single RK4 of the coupled 18-dimensional system.
+      attitude::Vector18 x = x0;
+      const auto f = [&](double t, const attitude::Vector18& y) { return model.derivative(t, y); };
+      for (double t_sample : times) {
+        if (!advance_to_sample(t, t_sample, step, x, f, control, orthonormalise)) {
+          outcome.status = RunStatus::kCancelled;
+          return outcome;
+        }
+        record_full(t_sample, model.orbit_point(t, x.head<3>(), x.segment<3>(3)), x.tail<12>());
+      }
+    } else {
+      // Multi-rate: the centre of mass on its own adaptive RKF7(8) step (its motion is smooth
+      // over many attitude steps; it does not depend on the attitude), read between its steps
+      // by quintic Hermite interpolation, and the rotational motion on the seeds' RK4 at
+      // attitude.step_s. Each instant the RK4 asks for (t, t + h/2, t + h) costs one
+      // interpolation and one density; the 16x16 field is evaluated ~10x less often.
+      integrate::EmbeddedRk78Settings orbit_settings;
+      orbit_settings.rel_tolerance = in.orbit->rel_tolerance.value_or(kDefaultRelTolerance);
+      orbit_settings.abs_tolerance = 1e-9;  // metres and m/s: below what the relative one asks
+      orbit_settings.initial_step = in.orbit->step_s.value_or(kDefaultOrbitStep_s);
+      orbit::GreenwichTrack track(*forces, x0.head<6>(), orbit_settings);
+      // The last two instants asked for: RK4 asks for t + h/2 twice and for t + h again as the
+      // next step's t. Times only grow, so the current orbit step always holds the next one.
+      std::array<std::pair<double, attitude::OrbitPoint>, 2> recent{};
+      int recent_count = 0, recent_next = 0;
+      const auto orbit_at = [&](double tau) -> const attitude::OrbitPoint& {
+        for (int k = 0; k < recent_count; ++k) {
+          if (recent[k].first == tau) return recent[k].second;
+        }
+        Eigen::Vector3d r, v;
+        track.at(tau, r, v);
+        auto& slot = recent[recent_next];
+        recent_next = (recent_next + 1) % 2;
+        recent_count = std::min(recent_count + 1, 2);
+        slot = {tau, model.orbit_point(tau, r, v)};
+        return slot.second;
+      };
+      attitude::Vector12 y = x0.tail<12>();
+      const auto f = [&](double tau, const attitude::Vector12& state) {
+        return model.attitude_derivative(orbit_at(tau), state);
+      };
+      for (double t_sample : times) {
+        if (!advance_to_sample(t, t_sample, step, y, f, control, orthonormalise)) {
+          outcome.status = RunStatus::kCancelled;
+          return outcome;
+        }
+        record_full(t_sample, orbit_at(t), y);
+      }
     }
   } else {
     // Law 11 needs the full model (validation says so): the simplified model runs the others.

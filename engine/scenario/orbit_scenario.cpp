@@ -272,7 +272,9 @@ RunOutcome run_orbit_scenario(const OrbitScenarioInput& in, const JobTiming& tim
   if (!validate_orbit_scenario(in, timing, JobLimits::unbounded()).empty()) {
     throw std::invalid_argument("orbit scenario input is invalid");
   }
-  const orbit::ForceModel forces(force_model_settings(in));
+  orbit::ForceModelSettings force_settings = force_model_settings(in);
+  force_settings.sun_table_span_s = timing.duration_s;
+  const orbit::ForceModel forces(force_settings);
   const double mu = forces.mu();
   const double step = in.step_s.value_or(kDefaultOrbitStep_s);
   const kepler::CartesianState s0 = kepler::state_from_elements(initial_elements(in), mu);

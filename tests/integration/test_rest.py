@@ -100,7 +100,10 @@ class RestGatewayTest(unittest.TestCase):
                 s.request("POST", f"/v1/jobs/{body['id']}:cancel")
                 long_runs.append(body["id"])
                 continue
-            self.assertEqual(s.wait(body["id"])["state"], "JOB_STATE_SUCCEEDED", path.name)
+            # Quick alone (< 1 s each), but the suite shares two cores with the rest of CTest:
+            # a generous bound, and the job as it stood if it is not met.
+            job = s.wait(body["id"], timeout_s=90)
+            self.assertEqual(job["state"], "JOB_STATE_SUCCEEDED", (path.name, job))
         for job_id in long_runs:
             self.assertIn(s.wait(job_id)["state"], ("JOB_STATE_CANCELLED", "JOB_STATE_SUCCEEDED"))
 

@@ -97,14 +97,21 @@ TEST(Frames, EarthFixedVelocityRemovesTheEarthRotation) {
   EXPECT_NEAR(geo.longitude_rad, constants::kPi / 2, 1e-15);
 }
 
+// Everywhere a density model or a ground track may ask: 1e-7 m in height (measured 2.2e-8 m,
+// the rounding of 7e6 m numbers; the height alone takes one Bowring round, the same value to
+// 1e-7 m) and 1e-14 rad in latitude (two rounds).
 TEST(Geodesy, GeodeticRoundTripAndKnownPoints) {
-  for (double lat : {-89.9, -63.0, -30.0, 0.0, 10.0, 45.0, 63.0, 89.99}) {
-    for (double h : {0.0, 400e3, 36000e3}) {
+  for (double lat = -90.0; lat <= 90.0; lat += 0.25) {
+    for (double h : {-5e3, 0.0, 100e3, 400e3, 1000e3, 36000e3}) {
       const Geodetic g{lat * constants::kDegToRad, 1.1, h};
-      const Geodetic back = geodetic_from_ecef(ecef_from_geodetic(g));
-      EXPECT_NEAR(back.height_m, h, 1e-3) << lat << " " << h;
-      EXPECT_NEAR(back.latitude_rad, g.latitude_rad, 1e-12) << lat << " " << h;
-      EXPECT_NEAR(back.longitude_rad, 1.1, 1e-15);
+      const Vector3d r = ecef_from_geodetic(g);
+      const Geodetic back = geodetic_from_ecef(r);
+      ASSERT_NEAR(back.height_m, h, 1e-7) << lat << " " << h;
+      ASSERT_NEAR(geodetic_height_m(r), h, 1e-7) << lat << " " << h;
+      ASSERT_NEAR(back.latitude_rad, g.latitude_rad, 1e-14) << lat << " " << h;
+      if (std::abs(lat) < 90) {
+        ASSERT_NEAR(back.longitude_rad, 1.1, 1e-15);
+      }
     }
   }
   // On the equator the height is above the equatorial radius, at a pole above the polar radius.

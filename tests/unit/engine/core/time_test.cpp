@@ -32,6 +32,26 @@ TEST(JulianDate, CalendarRoundTripKeepsMilliseconds) {
   }
 }
 
+// Every day from 1899 to 2101 (leap centuries 1900 no, 2000 yes), at 0h and just before
+// midnight, against the calendar: the count from 1 January.
+TEST(JulianDate, DayOfYearAgreesWithTheCalendar) {
+  const JulianDate first = julian_date({1899, 1, 1, 0, 0, 0});
+  int expected = 1, year = 1899;
+  for (int d = 0; d < 202 * 366; ++d) {
+    const CalendarDate date = calendar_date(first.plus_seconds(d * kSecondsPerDay));
+    if (date.year > 2101) break;
+    if (date.year != year) year = date.year, expected = 1;
+    for (double second : {0.0, 86399.5}) {
+      const JulianDate jd = julian_date({date.year, date.month, date.day, 0, 0, 0}).plus_seconds(second);
+      ASSERT_EQ(day_of_year(jd), expected) << date.year << "-" << date.month << "-" << date.day;
+    }
+    ++expected;
+  }
+  EXPECT_EQ(day_of_year(julian_date({2000, 12, 31, 12, 0, 0})), 366);
+  EXPECT_EQ(day_of_year(julian_date({1900, 12, 31, 12, 0, 0})), 365);
+  EXPECT_EQ(day_of_year(julian_date({2007, 9, 21, 9, 10, 34})), 264);  // S0's epoch
+}
+
 // Difference in seconds without rounding both dates to one double (40 us at JD 2.45e6).
 double seconds_between(const JulianDate& later, const JulianDate& earlier) {
   return ((later.day - earlier.day) + (later.fraction - earlier.fraction)) * kSecondsPerDay;

@@ -104,13 +104,19 @@ TEST(GostAtmosphere, LevelsKpAndBulgeGeometry) {
   EXPECT_NEAR(kp_from_ap(15), 3.0, 1e-12);
   EXPECT_NEAR(kp_from_ap(13.5), 2.8333, 1e-4);
   EXPECT_THROW(kp_from_ap(-1), std::invalid_argument);
-  // A point at the bulge apex: right ascension alpha + phi1, declination delta.
+  // A point at the bulge apex: right ascension alpha + phi1, declination delta; the Sun given
+  // Earth-fixed (right ascension minus the sidereal angle).
   const double alpha = 1.0, delta = 0.3, gmst = 0.4, lag = 0.5;
-  const Eigen::Vector3d sun(std::cos(delta) * std::cos(alpha), std::cos(delta) * std::sin(alpha), std::sin(delta));
+  const Eigen::Vector3d sun_ecef(std::cos(delta) * std::cos(alpha - gmst), std::cos(delta) * std::sin(alpha - gmst),
+                                 std::sin(delta));
   const double beta = alpha - gmst + lag;
   const Eigen::Vector3d apex(std::cos(delta) * std::cos(beta), std::cos(delta) * std::sin(beta), std::sin(delta));
-  EXPECT_NEAR(GostAtmosphere::cos_bulge_angle(7e6 * apex, 1.5e11 * sun, gmst, lag), 1.0, 1e-15);
-  EXPECT_NEAR(GostAtmosphere::cos_bulge_angle(-7e6 * apex, 1.5e11 * sun, gmst, lag), -1.0, 1e-15);
+  EXPECT_NEAR(GostAtmosphere::cos_bulge_angle(7e6 * apex, 1.5e11 * sun_ecef, lag), 1.0, 1e-15);
+  EXPECT_NEAR(GostAtmosphere::cos_bulge_angle(-7e6 * apex, 1.5e11 * sun_ecef, lag), -1.0, 1e-15);
+  // 90 degrees away from the apex in longitude, on the equator: cos(phi) = 0 when delta = 0.
+  const Eigen::Vector3d equinox_sun(std::cos(alpha - gmst), std::sin(alpha - gmst), 0);
+  const Eigen::Vector3d side(std::cos(beta + 1.5707963267948966), std::sin(beta + 1.5707963267948966), 0);
+  EXPECT_NEAR(GostAtmosphere::cos_bulge_angle(7e6 * side, 1.5e11 * equinox_sun, lag), 0.0, 1e-15);
 }
 
 // Vallado Table 8-4 values and the continuity of the bands: within 1e-4 at every boundary from

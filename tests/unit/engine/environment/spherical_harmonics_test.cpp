@@ -70,7 +70,8 @@ TEST(SphericalHarmonics, ZonalDegreeTwoEqualsTheJ2Model) {
 // Central difference of U with 1 m steps: truncation ~1e-12, round-off ~U eps / h ~ 1e-8 m/s^2.
 TEST(SphericalHarmonics, AccelerationIsTheGradientOfThePotential) {
   const SphericalHarmonicGravity g(egm96_coefficients(16), 16, 16);
-  for (const Vector3d& r : {kCheckPoint, Vector3d(-1.2e6, 6.5e6, -2.9e6), Vector3d(3e5, 2e5, -6.8e6)}) {
+  // The last point is on the axis, where every Vbar_mm and Wbar_mm of m > 0 vanishes.
+  for (const Vector3d& r : {kCheckPoint, Vector3d(-1.2e6, 6.5e6, -2.9e6), Vector3d(3e5, 2e5, -6.8e6), Vector3d(0, 0, 6.9e6)}) {
     Vector3d numeric;
     for (int k = 0; k < 3; ++k) {
       Vector3d dr = Vector3d::Zero();

@@ -6,6 +6,7 @@
 
 #include "engine/core/constants.h"
 #include "engine/integrate/adaptive.h"
+#include "engine/integrate/embedded_rk78.h"
 #include "engine/integrate/rk4.h"
 #include "engine/core/kepler.h"
 
@@ -134,6 +135,82 @@ TEST(Integrators, LocatesTheDescendingNode) {
   }
   ASSERT_TRUE(node.has_value());
   EXPECT_NEAR(node->t, period / 2, 1e-6);
+}
+
+using V6 = Eigen::Matrix<double, 6, 1>;
+
+V6 two_body_v6(double, const V6& y) {
+  const double r = y.head<3>().norm();
+  V6 d;
+  d << y.tail<3>(), -kMu / (r * r * r) * y.head<3>();
+  return d;
+}
+
+// The fixed-size RKF7(8) is the same method as odeint's (Fehlberg's tableau): with every step
+// forced to h the two agree to rounding (1e-9 m after one revolution of ~7000 km), and its
+// measured order is 8.
+TEST(EmbeddedRk78, IsFehlbergsMethodOfOrderEight) {
+  const Orbit o = eccentric_orbit();
+  const auto error_with = [&](int steps) {
+    const double h = o.period / steps;
+    EmbeddedRk78<6, V6 (*)(double, const V6&)> integrator(two_body_v6, 0, Eigen::Map<const V6>(o.start.data()),
+                                                          {1e3, 1e3, h, h});
+    while (integrator.time() < o.period) integrator.step(o.period);
+    EXPECT_DOUBLE_EQ(integrator.time(), o.period);
+    return (integrator.state().head<3>() - Eigen::Map<const V6>(o.start.data()).head<3>()).norm();
+  };
+  EXPECT_NEAR(error_with(40), position_error_after_one_period_rkf78(40), 1e-6 + 1e-6 * error_with(40));
+  const double order = std::log2(error_with(40) / error_with(80));
+  EXPECT_NEAR(order, 8.0, 0.5);
+}
+
+// Adaptive: ten revolutions of the e = 0.1 orbit at rel. tolerance 1e-13 return to the start
+// within 1 cm (as AdaptiveIntegrator does), and the step grows past 10 s.
+TEST(EmbeddedRk78, AdaptiveStepsMeetTheTolerance) {
+  const Orbit o = eccentric_orbit();
+  const V6 start = Eigen::Map<const V6>(o.start.data());
+  EmbeddedRk78<6, V6 (*)(double, const V6&)> integrator(two_body_v6, 0, start, {1e-9, 1e-13, 10, 0});
+  const double end = 10 * o.period;
+  while (integrator.time() < end) integrator.step(end);
+  EXPECT_DOUBLE_EQ(integrator.time(), end);
+  EXPECT_LT((integrator.state().head<3>() - start.head<3>()).norm(), 1e-2);
+  EXPECT_GT(integrator.accepted_steps(), 100u);
+  EXPECT_LT(integrator.accepted_steps(), 2000u);
+  // The kept end derivative is the derivative of the kept state.
+  EXPECT_EQ(integrator.derivative(), two_body_v6(end, integrator.state()));
+  EXPECT_THROW(integrator.step(end), std::invalid_argument);
+}
+
+// Quintic Hermite between two exact states of the orbit: within 1e-4 m and 3e-6 m/s inside
+// 60 s steps of the e = 0.1, 7500 km orbit (r (w h)^6 / 46080 = 1.4e-5 m at the mean rate,
+// measured 3.1e-5 m nearer perigee; the velocity, the quintic's derivative, ~6/h of it), exact
+// at both ends, and exact for any quintic.
+TEST(HermiteQuintic, InterpolatesAnOrbitBetweenSteps) {
+  const Orbit o = eccentric_orbit();
+  const V6 start = Eigen::Map<const V6>(o.start.data());
+  const auto exact_at = [&](double t) {
+    return t == 0 ? start : rk4_advance(two_body_v6, 0.0, start, t, 0.05);
+  };
+  const double t0 = 1000, h = 60;
+  const V6 y0 = exact_at(t0), y1 = exact_at(t0 + h);
+  const HermiteQuintic segment{t0, h, y0.head<3>(), y0.tail<3>(), two_body_v6(t0, y0).tail<3>(),
+                               y1.head<3>(), y1.tail<3>(), two_body_v6(t0 + h, y1).tail<3>()};
+  for (double f : {0.0, 0.1, 0.37, 0.5, 0.81, 1.0}) {
+    Eigen::Vector3d r, v;
+    segment.at(t0 + f * h, r, v);
+    const V6 exact = exact_at(t0 + f * h);
+    EXPECT_LT((r - exact.head<3>()).norm(), 1e-4) << f;
+    EXPECT_LT((v - exact.tail<3>()).norm(), 3e-6) << f;
+  }
+  // p(t) = t^5 in every component: the interpolant is exact.
+  const auto p = [](double t) { return Eigen::Vector3d::Constant(std::pow(t, 5)); };
+  const auto dp = [](double t) { return Eigen::Vector3d::Constant(5 * std::pow(t, 4)); };
+  const auto d2p = [](double t) { return Eigen::Vector3d::Constant(20 * std::pow(t, 3)); };
+  const HermiteQuintic quintic{1.0, 2.0, p(1), dp(1), d2p(1), p(3), dp(3), d2p(3)};
+  Eigen::Vector3d r, v;
+  quintic.at(2.3, r, v);
+  EXPECT_NEAR(r.x(), std::pow(2.3, 5), 1e-11);
+  EXPECT_NEAR(v.x(), 5 * std::pow(2.3, 4), 1e-11);
 }
 
 }  // namespace

@@ -1,9 +1,14 @@
 #include "engine/orbit/force_model.h"
 
+#include <stdexcept>
+
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include "engine/core/constants.h"
 #include "engine/core/kepler.h"
+#include "engine/orbit/greenwich_track.h"
 
 namespace orbitlab::orbit {
 namespace {
@@ -93,6 +98,53 @@ TEST(ForceModel, DragDrainsTheEnergyIntegral) {
   const double loss = without_drag.energy_integral(5600, b.r, b.v) - with_drag.energy_integral(5600, a.r, a.v);
   EXPECT_GT(loss, 0.5);
   EXPECT_LT(loss, 50.0);
+}
+
+// The hourly Sun table: within 1e-7 of the series (the chord of 0.04 deg of arc is 7e-8 off
+// it) anywhere inside its span, so the density and the drag barely move; the series itself
+// beyond the span. A table that interpolated wrongly (a node off by one hour) is 1e-3 off.
+TEST(ForceModel, TabulatedSunFollowsTheSeries) {
+  ForceModelSettings settings = seed000_forces();
+  settings.sun = true;
+  const ForceModel series(settings);
+  settings.sun_table_span_s = 3 * 86400.0;
+  const ForceModel tabulated(settings);
+  const frames::State s = seed000_state(series.mu());
+  for (double t : {0.0, 1234.5, 3600.0, 86400.0 + 1799.0, 3 * 86400.0 - 1.0}) {
+    const Eigen::Vector3d a = series.third_bodies(t).sun_eci, b = tabulated.third_bodies(t).sun_eci;
+    EXPECT_LT((a - b).norm(), 1e-7 * a.norm()) << t;
+    EXPECT_NEAR(tabulated.density(t, s.r) / series.density(t, s.r), 1.0, 1e-8) << t;
+  }
+  const double beyond = 3 * 86400.0 + 7200.0;
+  EXPECT_EQ(series.third_bodies(beyond).sun_eci, tabulated.third_bodies(beyond).sun_eci);
+}
+
+// The multi-rate orbit (fixed-size RKF7(8) in the Greenwich frame, Hermite between steps)
+// against odeint's RKF7(8) of the same force model: within 1 cm after a day at rel. tolerance
+// 1e-13 (measured ~1 mm), also between steps; asking for a passed instant is refused.
+TEST(GreenwichTrack, AgreesWithTheGeneralAdaptivePropagator) {
+  const ForceModel forces(seed000_forces());
+  const frames::State eci = seed000_state(forces.mu());
+  const Eigen::Matrix3d m = forces.eci_to_ecef(0);
+  const Eigen::Vector3d earth_rate(0, 0, frames::kEarthRotationRate_rad_s);
+  Vector6 greenwich;
+  greenwich << m * eci.r, m * eci.v - earth_rate.cross(m * eci.r);
+  integrate::EmbeddedRk78Settings settings;
+  settings.abs_tolerance = 1e-9;
+  settings.rel_tolerance = 1e-13;
+  GreenwichTrack track(forces, greenwich, settings);
+  for (double t : {1234.5, 43200.0, 86400.0 - 17.0, 86400.0}) {
+    const frames::State reference = propagate(forces, Formulation::kGreenwich, t, 10, IntegratorSettings::Kind::kRkf78);
+    Eigen::Vector3d r, v;
+    track.at(t, r, v);
+    const Eigen::Matrix3d back = forces.eci_to_ecef(t).transpose();
+    EXPECT_LT((back * r - reference.r).norm(), 1e-2) << t;
+    EXPECT_LT((back * (v + earth_rate.cross(r)) - reference.v).norm(), 1e-5) << t;
+  }
+  EXPECT_GT(track.steps(), 500u);   // ~80 s steps
+  EXPECT_LT(track.steps(), 3000u);
+  Eigen::Vector3d r, v;
+  EXPECT_THROW(track.at(10.0, r, v), std::logic_error);
 }
 
 }  // namespace

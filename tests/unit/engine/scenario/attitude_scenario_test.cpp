@@ -108,5 +108,54 @@ TEST(AttitudeScenario, CancelsAndValidates) {
   EXPECT_THAT(errors, Contains(path_is("attitude.orbit.perigee_altitude_km")));
 }
 
+// Multi-rate (orbit.integrator RKF78: the orbit on its own adaptive step, the attitude on RK4)
+// against S0's single coupled RK4 at the same step, over two days of law 17: both carry the
+// same RK4 error of the attitude, so they differ by far less than the coupled run's own
+// step-halving difference (the accuracy it reported; measured: 1/6 to 1/20 of it, the rest
+// being the coupled RK4's orbit error of ~5 m); and against a reference (multi-rate, orbit
+// tolerance 1e-13, attitude at half the step) the multi-rate run's error is that same RK4 error
+// of the attitude (within 20 %). The inertial quaternion follows the orbit, where the coupled
+// RK4 is the less accurate: there the multi-rate run is nearer the reference than the coupled
+// run's step-halving difference. Same columns and sample times.
+TEST(AttitudeScenario, MultiRateIsAsAccurateAsTheCoupledRk4) {
+  AttitudeScenarioInput in;
+  in.orbit = seed000_orbit();
+  in.law = AttitudeScenarioInput::Law::kLaw17;
+  in.initial_rates_deg_s = {0.01, 0.0744655, 0.01};
+  in.step_s = 10;
+  const JobTiming timing{2 * 86400.0, 600};
+  const auto run = [&](bool adaptive, double step, double tolerance) {
+    AttitudeScenarioInput copy = in;
+    copy.orbit->adaptive = adaptive;
+    if (adaptive) copy.orbit->rel_tolerance = tolerance;
+    copy.step_s = step;
+    Recorder rec;
+    Control control;
+    EXPECT_EQ(run_attitude_scenario(copy, timing, rec, control).status, RunStatus::kCompleted);
+    return rec;
+  };
+  const Recorder multi_rate = run(true, 10, 1e-12), reference = run(true, 5, 1e-13);
+  const Recorder coupled = run(false, 10, 0), coupled_half = run(false, 5, 0);
+  ASSERT_EQ(multi_rate.rows.size(), coupled.rows.size());
+  ASSERT_EQ(multi_rate.columns.size(), coupled.columns.size());
+  for (std::size_t c = 0; c < coupled.columns.size(); ++c) {
+    const std::string& name = coupled.columns[c].name;
+    if (name == "altitude") continue;  // equal to the display's rounding in both
+    double to_coupled = 0, multi_rate_error = 0, halving = 0;
+    for (std::size_t i = 0; i < coupled.rows.size(); ++i) {
+      to_coupled = std::max(to_coupled, std::abs(multi_rate.rows[i][c] - coupled.rows[i][c]));
+      multi_rate_error = std::max(multi_rate_error, std::abs(multi_rate.rows[i][c] - reference.rows[i][c]));
+      halving = std::max(halving, std::abs(coupled.rows[i][c] - coupled_half.rows[i][c]));
+    }
+    if (name.size() == 2 && name[0] == 'q') {
+      EXPECT_LE(multi_rate_error, halving) << name;
+    } else {
+      EXPECT_LE(to_coupled, 0.5 * halving) << name;
+      EXPECT_LE(multi_rate_error, 1.2 * halving) << name;
+    }
+    EXPECT_GT(halving, 0.0) << name;
+  }
+}
+
 }  // namespace
 }  // namespace orbitlab::scenario
