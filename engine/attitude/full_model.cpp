@@ -122,7 +122,8 @@ FullModelOutputs FullModel::torques(const OrbitPoint& orbit, const Vector12& y) 
   const SpacecraftShape& s = settings_.shape;
   const double p = constants::kPi * s.radius_m * s.radius_m * s.body_centre_m * std::abs(v_body[0]) +
                    s.panel_area_m2 * s.panel_centre_m * std::abs(v_body[1]) +
-                   2 * s.radius_m * s.length_m * s.body_centre_m * std::hypot(v_body[1], v_body[2]);
+                   2 * s.radius_m * s.length_m * s.body_centre_m *
+                       std::sqrt(v_body[1] * v_body[1] + v_body[2] * v_body[2]);
   const double rho = settings_.aerodynamic_torque ? orbit.density : 0.0;
   out.aero_torque = rho * p * Vector3d(0, v_body[2], -v_body[1]);
 

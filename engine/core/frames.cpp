@@ -104,7 +104,7 @@ struct HeightAndLatitude {
 HeightAndLatitude geodetic_iteration(const Vector3d& r, int rounds) {
   constexpr double b = kWgs84A_m * (1 - kWgs84F);
   constexpr double second_e2 = kWgs84E2 / (1 - kWgs84E2);
-  const double p = std::hypot(r.x(), r.y());
+  const double p = std::sqrt(r.x() * r.x() + r.y() * r.y());  // no overflow at any radius here
   double cos_beta = b * p, sin_beta = kWgs84A_m * r.z();  // unnormalised
   double s = 0, c = 1;
   for (int k = 0; k < rounds; ++k) {

@@ -375,7 +375,15 @@ JobPage JobManager::list(v1::JobState state, int page_size, const std::string& p
 }
 
 v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
-  if (!find(id, caller)) throw JobError(JobError::Code::kNotFound, "no job " + id);
+  const std::optional<v1::Job> current = find(id, caller);
+  if (!current) throw JobError(JobError::Code::kNotFound, "no job " + id);
+  // A run whose final state is written but which has not yet left running_ is finished for
+  // every reader (find() says so); a cancel must not be told otherwise.
+  const v1::JobState seen = current->state();
+  if (seen == v1::JOB_STATE_SUCCEEDED || seen == v1::JOB_STATE_FAILED || seen == v1::JOB_STATE_CANCELLED) {
+    throw JobError(JobError::Code::kFailedPrecondition,
+                   "job " + id + " already finished as " + v1::JobState_Name(seen));
+  }
   {
     std::lock_guard lock(mutex_);
     if (auto it = running_.find(id); it != running_.end()) {
