@@ -254,7 +254,8 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
       // over many attitude steps; it does not depend on the attitude), read between its steps
       // by quintic Hermite interpolation, and the rotational motion on the seeds' RK4 at
       // attitude.step_s. Each instant the RK4 asks for (t, t + h/2, t + h) costs one
-      // interpolation and one density; the 16x16 field is evaluated ~10x less often.
+      // interpolation and one density; the 16x16 field is evaluated 3x less often (13 calls per
+      // ~100 s orbit step against 4 per 10 s attitude step).
       integrate::EmbeddedRk78Settings orbit_settings;
       orbit_settings.rel_tolerance = in.orbit->rel_tolerance.value_or(kDefaultRelTolerance);
       orbit_settings.abs_tolerance = 1e-9;  // metres and m/s: below what the relative one asks
