@@ -89,30 +89,60 @@ Matrix4d sdre_deviation_matrix(double r, double w, double x, double y) {
   return a;
 }
 
-ContinuousControlResult run_continuous_control(double r, double mu, const Vector4d& start,
-                                               const ContinuousControlSettings& s,
-                                               const std::function<bool(const ControlSample&)>& on_step,
-                                               const std::function<Vector4d(int)>& estimate_error) {
+namespace {
+
+void check_settings(double r, const ContinuousControlSettings& s) {
   if (!(r > 0) || !(s.horizon_s > 0) || !(s.step_s > 0) || !(s.resolve_interval_s > 0)) {
     throw std::invalid_argument("continuous control needs a positive radius, horizon, step and re-solve interval");
   }
-  const double n = std::sqrt(mu / (r * r * r));
+}
+
+// 0, step, 2 step, ..., the horizon (a last step shorter than the others, never a tiny one).
+std::vector<double> time_grid(const ContinuousControlSettings& s) {
   std::vector<double> grid = {0};
   while (grid.back() < s.horizon_s) grid.push_back(std::min(s.horizon_s, grid.back() + s.step_s));
   if (s.horizon_s - grid[grid.size() - 2] < 1e-9 * s.step_s) grid.erase(grid.end() - 2);
+  return grid;
+}
+
+Matrix4d terminal_weight(const ContinuousControlSettings& s) {
+  Matrix4d terminal = Matrix4d::Zero();
+  terminal.diagonal() << s.velocity_weight, s.velocity_weight, 1, 1;
+  return s.terminal_weight * terminal;  // k(t_k) = K F
+}
+
+}  // namespace
+
+std::vector<Matrix4d> lqr_gain_schedule(double r, double mu, const ContinuousControlSettings& s) {
+  check_settings(r, s);
+  const std::vector<double> grid = time_grid(s);
+  const InputMatrix b = input_matrix(s.channels);
+  const Matrix4d a = lqr_deviation_matrix(std::sqrt(mu / (r * r * r)));
+  std::vector<Matrix4d> gains(grid.size(), terminal_weight(s));
+  for (std::size_t j = grid.size() - 1; j > 0; --j) gains[j - 1] = riccati_step_back(gains[j], a, a, b, grid[j] - grid[j - 1]);
+  return gains;
+}
+
+ContinuousControlResult run_continuous_control(double r, double mu, const Vector4d& start,
+                                               const ContinuousControlSettings& s,
+                                               const std::function<bool(const ControlSample&)>& on_step,
+                                               const std::function<Vector4d(int)>& estimate_error,
+                                               const std::vector<Matrix4d>* lqr_schedule) {
+  check_settings(r, s);
+  const double n = std::sqrt(mu / (r * r * r));
+  const std::vector<double> grid = time_grid(s);
   const int last = static_cast<int>(grid.size()) - 1;
 
   const InputMatrix b = input_matrix(s.channels);
-  Matrix4d terminal = Matrix4d::Zero();
-  terminal.diagonal() << s.velocity_weight, s.velocity_weight, 1, 1;
-  terminal *= s.terminal_weight;  // k(t_k) = K F
+  const Matrix4d terminal = terminal_weight(s);
   // LQR's k(t) is the same on every [t_i, t_k] (A is constant): one backward pass serves all.
-  std::vector<Matrix4d> lqr_gain;
-  if (s.controlled && s.law == ControlLaw::kLqr) {
-    const Matrix4d a = lqr_deviation_matrix(n);
-    lqr_gain.assign(grid.size(), terminal);
-    for (int j = last; j > 0; --j) lqr_gain[j - 1] = riccati_step_back(lqr_gain[j], a, a, b, grid[j] - grid[j - 1]);
+  std::vector<Matrix4d> own_schedule;
+  const std::vector<Matrix4d>* lqr_gain = lqr_schedule;
+  if (s.controlled && s.law == ControlLaw::kLqr && !lqr_gain) {
+    own_schedule = lqr_gain_schedule(r, mu, s);
+    lqr_gain = &own_schedule;
   }
+  if (lqr_gain && lqr_gain->size() != grid.size()) throw std::invalid_argument("LQR gain schedule is for another time grid");
 
   const auto free_flight = [&](double drag) {
     return [&, drag](double, const Vector4d& y) { return planar_drag_derivative(y, r, n, drag, Vector2d::Zero()); };
@@ -142,7 +172,7 @@ ContinuousControlResult run_continuous_control(double r, double mu, const Vector
       if (estimate_error) estimate += estimate_error(next_resolve);
       Matrix4d k;
       if (s.law == ControlLaw::kLqr) {
-        k = lqr_gain[j];
+        k = (*lqr_gain)[j];
       } else {
         // SDRE: the flight predicted without control from now to t_k gives A(ΔX*) on the grid.
         std::vector<Matrix4d> a(grid.size(), Matrix4d::Zero());

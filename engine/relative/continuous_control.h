@@ -14,6 +14,7 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -57,11 +58,18 @@ struct ContinuousControlResult {
   int resolves = 0;                   // Riccati solutions
 };
 
+// LQR's k(t) on the run's time grid (0, step, ..., horizon): A is constant, so one backward pass
+// from k(t_k) = K F serves every re-solve of a flight and every flight with the same settings
+// and radius (a campaign's navigation runs compute it once).
+std::vector<Eigen::Matrix4d> lqr_gain_schedule(double r_m, double mu, const ContinuousControlSettings& settings);
+
 // `estimate_error(i)`, when given, is added to ΔX at the i-th re-solve (navigation error).
+// `lqr_schedule`, when given, is lqr_gain_schedule(r_m, mu, settings), computed beforehand.
 ContinuousControlResult run_continuous_control(
     double r_m, double mu, const Eigen::Vector4d& start, const ContinuousControlSettings& settings,
     const std::function<bool(const ControlSample&)>& on_step = {},
-    const std::function<Eigen::Vector4d(int)>& estimate_error = {});
+    const std::function<Eigen::Vector4d(int)>& estimate_error = {},
+    const std::vector<Eigen::Matrix4d>* lqr_schedule = nullptr);
 
 // The deviation model's matrices in ΔX order: LQR's HCW A, and SDRE's A(ΔX*) at the predicted
 // position (x, y) of the flight without control.

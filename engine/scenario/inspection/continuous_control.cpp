@@ -2,6 +2,8 @@
 // the job's time grid (NaN after a shorter case's horizon), its columns and metrics suffixed with
 // its label; Tables 4.10/4.11's flights with navigation errors, a batch of them per unit.
 #include <cmath>
+#include <memory>
+#include <mutex>
 
 #include "engine/environment/atmosphere.h"
 #include "engine/relative/continuous_control.h"
@@ -52,6 +54,14 @@ struct ResolvedControlCase {
   relative::ContinuousControlSettings settings;
 };
 
+// An LQR case's gain schedule, shared by its flight and all its navigation runs: computed by the
+// first unit that needs it (units of one plan run on several workers), never at planning time
+// (plans are built to validate and to route a job, where ~2 ms per case would show).
+struct SharedSchedule {
+  std::once_flag once;
+  std::vector<Eigen::Matrix4d> gains;
+};
+
 ResolvedControlCase resolve_control_case(const In& in, const In::ControlCase& c) {
   const double mu = relative::kS1EarthMu_m3_s2;
   ResolvedControlCase out;
@@ -90,7 +100,10 @@ class ContinuousControlPlan final : public UnitPlan {
       : in_(in),
         cases_(control_cases_of(in)),
         units_(cases_, [](const In::ControlCase& c) { return c.control.navigation_runs; }, kNavigationRunsPerUnit) {
-    for (const auto& c : cases_) resolved_.push_back(resolve_control_case(in, c));
+    for (const auto& c : cases_) {
+      resolved_.push_back(resolve_control_case(in, c));
+      schedules_.push_back(std::make_unique<SharedSchedule>());
+    }
     interval_s_ = timing.sample_interval_s;
     const double duration = timing.duration_s > 0 ? timing.duration_s : longest_horizon(in);
     rows_ = static_cast<std::size_t>(std::floor(duration / interval_s_ + 1e-9)) + 1;
@@ -117,9 +130,19 @@ class ContinuousControlPlan final : public UnitPlan {
   void summarise_navigation(std::size_t k, const std::string& l, const std::vector<UnitOutput>& outputs,
                             std::vector<SummaryMetric>& summary) const;
 
+  // LQR's schedule of case k, or nullptr (SDRE solves its own; an uncontrolled case has none).
+  const std::vector<Eigen::Matrix4d>* lqr_schedule(std::size_t k) const {
+    const ResolvedControlCase& c = resolved_[k];
+    if (c.settings.law != relative::ControlLaw::kLqr || !c.settings.controlled) return nullptr;
+    SharedSchedule& s = *schedules_[k];
+    std::call_once(s.once, [&] { s.gains = relative::lqr_gain_schedule(c.r_m, relative::kS1EarthMu_m3_s2, c.settings); });
+    return &s.gains;
+  }
+
   In in_;
   std::vector<In::ControlCase> cases_;
   std::vector<ResolvedControlCase> resolved_;
+  std::vector<std::unique_ptr<SharedSchedule>> schedules_;
   double interval_s_ = 0;
   CaseUnits units_;
   std::size_t rows_ = 0;
@@ -143,7 +166,8 @@ UnitOutput ContinuousControlPlan::run_case(std::size_t k, const std::function<bo
           ++next;
         }
         return true;
-      });
+      },
+      {}, lqr_schedule(k));
   UnitOutput out;
   out.series.push_back(std::move(block));
   out.series.push_back({r.max_deviation[0], r.max_deviation[1], r.max_deviation[2], r.max_deviation[3], r.max_control[0],
@@ -167,7 +191,8 @@ UnitOutput ContinuousControlPlan::run_navigation(const CaseUnits::Batch& batch, 
     const Eigen::Vector4d e0 = draw();
     const Eigen::Vector4d start = c.start + Eigen::Vector4d(e0[2], e0[3], e0[0], e0[1]);
     const relative::ContinuousControlResult r =
-        relative::run_continuous_control(c.r_m, relative::kS1EarthMu_m3_s2, start, c.settings, {}, [&](int) { return draw(); });
+        relative::run_continuous_control(c.r_m, relative::kS1EarthMu_m3_s2, start, c.settings, {}, [&](int) { return draw(); },
+                                         lqr_schedule(batch.case_index));
     delta_v.push_back(r.delta_v_m_s);
     energy.push_back(r.energy_difference_proxy);
   }
