@@ -151,6 +151,8 @@ add_executable(orbit_bench bench/orbit_bench.cpp)
 target_link_libraries(orbit_bench PRIVATE orbitlab_engine benchmark::benchmark)
 add_executable(s0_law17_140day_bench bench/s0_law17_140day_bench.cpp)
 target_link_libraries(s0_law17_140day_bench PRIVATE orbitlab_jobs)
+add_executable(s1_campaign_bench bench/s1_campaign_bench.cpp)
+target_link_libraries(s1_campaign_bench PRIVATE orbitlab_jobs)
 
 # Validation against the seeds' published numbers (one file per seed chapter).
 add_executable(validation_tests

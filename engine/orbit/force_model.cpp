@@ -95,6 +95,7 @@ Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v
 }
 
 Vector3d ForceModel::acceleration(double t, const Vector3d& r, const Vector3d& v, const ThirdBodies& b) const {
+  if (perturbations_.empty()) return gravity(t, r);  // the two-spacecraft flight's J2 field
   double rho = 0;
   if (atmosphere_) {
     const Eigen::Matrix3d m = eci_to_ecef(t);

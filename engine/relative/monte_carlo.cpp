@@ -88,7 +88,9 @@ TrialResult run_trial(const orbit::ForceModel& forces, const TargetOrbit& nomina
   target.arg_latitude_rad += offset.theta0_rad;
   const RelativeState start{nominal_start.rho_m + offset.state.head<3>(),
                             nominal_start.rho_dot_m_s + offset.state.tail<3>()};
-  const PassiveFlightResult r = run_passive_flight(forces, target, start, settings, cap_s, cap_s, !run_to_cap,
+  PassiveFlightSettings flight = settings;
+  flight.monitor_after_t_star = false;  // a trial reports t* alone
+  const PassiveFlightResult r = run_passive_flight(forces, target, start, flight, cap_s, cap_s, !run_to_cap,
                                                    [](const PassiveSample&) { return true; });
   TrialResult out;
   out.offset = offset;

@@ -13,10 +13,18 @@
 // ρ*max, ρ*min are the extreme distances of the nominal trajectory over one revolution by (1.1).
 // t* is the first time Δ̄ exceeds the threshold (0.05), located between steps by linear
 // interpolation for the centre drift and to the end of the revolution for the size criterion.
+//
+// Three integrators: the seeds' RK4 at a fixed step (10 s); RKF7(8) on steps of its own choosing
+// and Adams-Bashforth-Moulton 8 at a fixed step (40 s: three derivatives a minute against RK4's
+// 24, and more accurate), both with quintic Hermite dense output between steps; with these
+// (1.5) and (1.6) are checked at every step's end and at least every monitor_interval_s, and t*
+// is found by bisection on the interpolant.
 
 #include <functional>
 #include <optional>
 
+#include "engine/integrate/adams.h"
+#include "engine/integrate/embedded_rk78.h"
 #include "engine/orbit/force_model.h"
 #include "engine/relative/inspection.h"
 
@@ -35,6 +43,15 @@ NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relat
 // what the centre-drift deformation measure follows.
 Eigen::Vector2d ellipse_centre(const RelativeState& relative, double n_rad_s);
 
+// (1.2)'s right-hand side for the state (target r, v; inspector r, v; two-body Moon r, v — zero
+// and unused without it): both spacecraft feel the same third bodies, computed once.
+using FlightState = Eigen::Matrix<double, 18, 1>;
+struct FlightDerivative {
+  const orbit::ForceModel* forces;
+  FlightState operator()(double t, const FlightState& x) const;
+};
+FlightState flight_start(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative);
+
 // The two spacecraft of (1.2) in ECI — target, inspector and, when the force model uses S1's
 // two-body Moon, the Moon integrated along (it then costs no Kepler solve per evaluation) —
 // stepped by RK4. A value type: a copy is a snapshot to return to.
@@ -52,10 +69,58 @@ class TwoSpacecraftFlight {
   TargetPolar target_polar() const;
 
  private:
-  using State = Eigen::Matrix<double, 18, 1>;
   const orbit::ForceModel* forces_;
-  State y_ = State::Zero();
+  FlightState y_ = FlightState::Zero();
   double t_ = 0;
+};
+
+// The target and the inspector at one instant.
+struct FlightInstant {
+  double t_s = 0;
+  frames::State target;
+  RelativeState relative;  // in the target's OSK
+  double rate_rad_s = 0;   // the target's orbital rate |r x v| / r^2 (the OSK's)
+};
+
+FlightInstant flight_instant(double t_s, const frames::State& target, const frames::State& inspector);
+// The instant t of a step from (t0, y0, y0') to (t1, y1, y1') by quintic Hermite interpolation.
+// The inspector is interpolated relative to the target (Hermite is linear in its data, so this
+// is the difference of the two interpolants without the cancellation of two 7000 km vectors).
+FlightInstant interpolate_flight(double t_s, double t0_s, const FlightState& y0, const FlightState& dy0, double t1_s,
+                                 const FlightState& y1, const FlightState& dy1);
+
+// The same flight on RKF7(8): advance() takes one step of the integrator's choice (at most
+// max_step_s) not beyond t_limit_s; at() reads any instant of the last step.
+class AdaptiveTwoSpacecraftFlight {
+ public:
+  AdaptiveTwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative,
+                              double rel_tolerance, double first_step_s, double max_step_s);
+  void advance(double t_limit_s) { integrator_.step(t_limit_s); }
+  double time() const { return integrator_.time(); }
+  double step_start() const { return integrator_.previous_time(); }
+  FlightInstant at(double t_s) const;  // t in [step_start(), time()]
+  FlightInstant now() const;
+  std::size_t steps() const { return integrator_.accepted_steps(); }
+
+ private:
+  integrate::EmbeddedRk78<18, FlightDerivative> integrator_;
+};
+
+// The same flight by Adams-Bashforth-Moulton 8 (PECE) at a fixed step: two derivatives a step.
+// advance() takes the next step whatever the limit (a run reads its last instants from it).
+class MultistepTwoSpacecraftFlight {
+ public:
+  MultistepTwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative,
+                               double step_s);
+  void advance(double) { integrator_.step(); }
+  double time() const { return integrator_.time(); }
+  double step_start() const { return integrator_.previous_time(); }
+  FlightInstant at(double t_s) const;
+  FlightInstant now() const;
+  std::size_t steps() const { return integrator_.steps(); }
+
+ private:
+  integrate::AdamsBashforthMoulton8<18, FlightDerivative> integrator_;
 };
 
 enum class DeformationMeasure { kAuto, kCentreDrift, kRevolutionSize };
@@ -70,6 +135,8 @@ class DeformationTracker {
   double update(const RelativeState& now, double rate_rad_s, const Eigen::Vector3d& target_r_before,
                 const Eigen::Vector3d& target_r_after);
   double value() const { return value_; }
+  // Δ̄ by the centre drift at `now`, without changing the tracker.
+  double centre_drift(const RelativeState& now, double rate_rad_s) const;
 
  private:
   DeformationMeasure measure_;
@@ -81,8 +148,16 @@ class DeformationTracker {
   double value_ = 0;
 };
 
+enum class FlightIntegrator { kRk4, kRkf78, kAdams8 };
+
 struct PassiveFlightSettings {
-  double step_s = 10;
+  FlightIntegrator integrator = FlightIntegrator::kRk4;
+  double step_s = 10;                 // RK4's and Adams's step; RKF7(8)'s first one
+  double rel_tolerance = 1e-12;       // RKF7(8): per step, on every ECI coordinate
+  double monitor_interval_s = 60;     // RKF7(8), Adams: (1.5), (1.6) checked at least this often
+  // RKF7(8), Adams: keep checking (1.5), (1.6) after t* (max_deformation, region_exit_s); false
+  // makes a flight run on to its cap (run_to_cap trials) cost only its steps.
+  bool monitor_after_t_star = true;
   double threshold = 0.05;  // (1.5)
   DeformationMeasure measure = DeformationMeasure::kAuto;  // auto: centre drift for e < 0.1
   // Allowed region (1.6) as factors of the nominal sizes: ρmin·min_factor < ρ < ρmax·max_factor.

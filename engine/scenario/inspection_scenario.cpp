@@ -13,7 +13,7 @@ namespace orbitlab::scenario {
 namespace inspection {
 
 void validate_flight_steps(const In& in, const JobTiming& timing, const JobLimits& limits, const char* what, Errors& errors) {
-  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
+  const double step = flight_cost_step_s(in);
   if (std::isfinite(timing.duration_s) && timing.duration_s > 0 && timing.duration_s / step > limits.max_integration_steps) {
     errors.push_back({"inspection.flight.step_s", what});
   }
@@ -29,6 +29,8 @@ using Eigen::Vector3d;
 
 constexpr Interval kFlightStep_s{0, 600, true, false};
 constexpr Interval kThreshold{0, 1, true, true};  // (1.5)'s relative deformation
+constexpr Interval kFlightRelTolerance{1e-14, 1e-8};
+constexpr Interval kMonitorInterval_s{0, 600, true, false};
 constexpr Interval kZVelocity_m_s{-1000, 1000};
 
 // What every mode reads: the target, the start, the flight settings.
@@ -68,6 +70,25 @@ void validate_shared(const In& in, Errors& errors) {
   require_epoch_utc(errors, "inspection.flight.epoch_utc", in.flight.epoch_utc);
   require_in(errors, "inspection.flight.step_s", in.flight.step_s, kFlightStep_s, "s");
   require_in(errors, "inspection.flight.threshold", in.flight.threshold, kThreshold);
+  if (in.flight.integrator != In::Flight::Integrator::kRk4) {
+    // Only run_passive_flight has the adaptive path; the other modes step (1.1)/(1.2)/(1.3) themselves.
+    const bool passive_flights = std::holds_alternative<In::Passive>(in.mode) || std::holds_alternative<In::ThetaScan>(in.mode) ||
+                                 std::holds_alternative<In::MonteCarlo>(in.mode) || std::holds_alternative<In::ErrorSweep>(in.mode) ||
+                                 std::holds_alternative<In::PerturbationSweep>(in.mode);
+    if (!passive_flights) {
+      errors.push_back({"inspection.flight.integrator",
+                        "INTEGRATOR_RKF78 and INTEGRATOR_ADAMS8 apply to passive flights (passive, theta_scan, monte_carlo, "
+                        "error_sweep, perturbation_sweep); this mode steps with RK4 at step_s"});
+    }
+    require_in(errors, "inspection.flight.monitor_interval_s", in.flight.monitor_interval_s, kMonitorInterval_s, "s");
+  } else if (in.flight.monitor_interval_s) {
+    errors.push_back({"inspection.flight.monitor_interval_s", "applies only with INTEGRATOR_RKF78 or INTEGRATOR_ADAMS8"});
+  }
+  if (in.flight.integrator == In::Flight::Integrator::kRkf78) {
+    require_in(errors, "inspection.flight.rel_tolerance", in.flight.rel_tolerance, kFlightRelTolerance);
+  } else if (in.flight.rel_tolerance) {
+    errors.push_back({"inspection.flight.rel_tolerance", "applies only with integrator INTEGRATOR_RKF78"});
+  }
 }
 
 // The one table from a mode to its module, in the order of In::Mode's alternatives: a mode

@@ -65,6 +65,10 @@ struct InspectionScenarioInput {
     std::optional<double> step_s;
     std::optional<double> threshold;
     Deformation deformation = Deformation::kAuto;
+    enum class Integrator { kRk4, kRkf78, kAdams8 };
+    Integrator integrator = Integrator::kRk4;
+    std::optional<double> rel_tolerance;         // RKF78 only
+    std::optional<double> monitor_interval_s;    // RKF78, Adams8
   };
   // theta_0 from start_deg to last_deg() (inclusive) by step_deg.
   struct ScanRange {
@@ -178,6 +182,9 @@ struct InspectionScenarioInput {
 
 inline constexpr const char* kS1MoonEpochUtc = "2023-01-30T00:00:00Z";
 inline constexpr double kDefaultInspectionStep_s = 10.0;
+// Adams-Bashforth-Moulton 8's step: 5e-4 m in two days of the 10 km ellipse against RK4 at 1 s
+// (RK4 at 10 s: 8e-4 m; Adams at 60 s: 1.3e-2 m), with a sixth of RK4's derivatives.
+inline constexpr double kDefaultAdamsStep_s = 40.0;
 
 std::vector<FieldError> validate_inspection_scenario(const InspectionScenarioInput& input,
                                                      const JobTiming& timing, const JobLimits& limits);

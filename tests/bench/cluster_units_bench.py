@@ -21,6 +21,8 @@ def campaign(name: str, trials: int, days: float, to_cap: bool) -> dict:
     spec = example("s1-mc-circular-a10km")
     spec.update(name=name, duration_s=days * 86400)
     spec["inspection"]["monte_carlo"].update(runs=trials, run_to_cap=to_cap)
+    # The seeds' RK4 (the preset flies Adams, ~6x faster): units of the length these were sized by.
+    spec["inspection"]["flight"] = {"integrator": "INTEGRATOR_RK4"}
     return spec
 
 

@@ -29,27 +29,14 @@
 #include "server/jobs/kinds/orbit_kind.h"
 #include "server/jobs/scenario_runner.h"
 #include "server/presets.h"
+#include "tests/bench/bench_support.h"
 
 namespace {
 
 using namespace orbitlab;
 
-class NoControl final : public scenario::RunControl {
- public:
-  bool stop_requested() const override { return false; }
-  void on_progress(double) override {}
-};
-
-// Keeps every sample (the reference run only).
-class KeepingSink final : public scenario::SampleSink {
- public:
-  void on_columns(const std::vector<scenario::ColumnInfo>& c) override { columns = c; }
-  void on_sample(double, std::span<const double> values) override {
-    rows.emplace_back(values.begin(), values.end());
-  }
-  std::vector<scenario::ColumnInfo> columns;
-  std::vector<std::vector<double>> rows;
-};
+using bench::KeepingSink;  // the reference run keeps every sample
+using bench::NoControl;
 
 // Keeps nothing (timing and memory of the run alone).
 class NullSink final : public scenario::SampleSink {

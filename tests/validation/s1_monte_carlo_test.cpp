@@ -1,5 +1,6 @@
 // Validation of seed 001 (Shcherbakov), section 2.4: Monte Carlo of passive flight with errors
 // in the inspector's initial conditions, and the separate sensitivities of figs 2.17-2.19.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -61,9 +62,11 @@ struct NoStop : scenario::RunControl {
   void on_progress(double) override {}
 };
 
-scenario::InspectionScenarioInput mc(double x0_m, int runs, std::uint64_t seed) {
-  using In = scenario::InspectionScenarioInput;
+using In = scenario::InspectionScenarioInput;
+
+In mc(double x0_m, int runs, std::uint64_t seed, In::Flight::Integrator integrator = In::Flight::Integrator::kRk4) {
   In in;
+  in.flight.integrator = integrator;
   in.target.critical_argument = 1;
   in.start.position_m = {x0_m, 0, 0};
   in.seed = seed;
@@ -117,6 +120,30 @@ TEST(S1Section24, SmallEllipsesAreMoreSensitiveAndTheStatisticsConverge) {
   // Standard error of the median for 1000 trials, from the interquartile range.
   const double standard_error = 1.253 * (s.p75 - s.p25) / 1.349 / std::sqrt(1000.0);
   EXPECT_NEAR(median_t_star(more), m_small, 3 * standard_error);
+}
+
+// Issue 17: the trials on RKF7(8) and on Adams-Bashforth-Moulton 8 at 60 s (dense output, t* by
+// bisection) against the seeds' RK4 at 10 s, trial by trial, for both ellipses: every t* within
+// 2 s + 0.1 % (RK4 interpolates linearly over its 10 s step), the same verdicts, the same
+// medians to 0.1 %.
+TEST(S1Section24, DenseOutputTrialsGiveTheSeedsRk4TStar) {
+  for (const auto integrator : {In::Flight::Integrator::kRkf78, In::Flight::Integrator::kAdams8}) {
+    const char* name = integrator == In::Flight::Integrator::kRkf78 ? "rkf78" : "adams8";
+    for (double x0 : {100.0, 5000.0}) {
+      const auto rk4 = trials(mc(x0, 200, 7)), dense = trials(mc(x0, 200, 7, integrator));
+      ASSERT_EQ(rk4.size(), dense.size());
+      double worst = 0;
+      for (std::size_t i = 0; i < rk4.size(); ++i) {
+        const double a = rk4[i][0] * kDay, b = dense[i][0] * kDay;
+        EXPECT_NEAR(b, a, 2 + 1e-3 * a) << name << ", x0 " << x0 << ", trial " << i;
+        EXPECT_EQ(rk4[i][1], dense[i][1]) << "reached, " << name << ", x0 " << x0 << ", trial " << i;
+        worst = std::max(worst, std::abs(a - b));
+      }
+      RecordProperty(std::string("worst_t_star_difference_s_") + name + "_x0_" + std::to_string(static_cast<int>(x0)),
+                     std::to_string(worst));
+      EXPECT_NEAR(median_t_star(dense), median_t_star(rk4), 1e-3 * median_t_star(rk4)) << name << ", x0 " << x0;
+    }
+  }
 }
 
 }  // namespace

@@ -64,10 +64,24 @@ orbit::ForceModel forces_of(const In& in, bool moon) {
   return orbit::ForceModel(s);
 }
 
+double flight_step_s(const In& in) {
+  return in.flight.step_s.value_or(in.flight.integrator == In::Flight::Integrator::kAdams8 ? kDefaultAdamsStep_s
+                                                                                        : kDefaultInspectionStep_s);
+}
+
+double flight_cost_step_s(const In& in) {
+  return in.flight.integrator == In::Flight::Integrator::kRkf78 ? kDefaultInspectionStep_s : flight_step_s(in);
+}
+
 relative::PassiveFlightSettings flight_settings(const In& in) {
   relative::PassiveFlightSettings s;
-  s.step_s = in.flight.step_s.value_or(kDefaultInspectionStep_s);
+  s.step_s = flight_step_s(in);
   if (in.flight.threshold) s.threshold = *in.flight.threshold;  // the default is PassiveFlightSettings's (1.5)
+  s.integrator = in.flight.integrator == In::Flight::Integrator::kRkf78    ? relative::FlightIntegrator::kRkf78
+                 : in.flight.integrator == In::Flight::Integrator::kAdams8 ? relative::FlightIntegrator::kAdams8
+                                                                           : relative::FlightIntegrator::kRk4;
+  if (in.flight.rel_tolerance) s.rel_tolerance = *in.flight.rel_tolerance;
+  if (in.flight.monitor_interval_s) s.monitor_interval_s = *in.flight.monitor_interval_s;
   s.measure = in.flight.deformation == In::Flight::Deformation::kCentreDrift      ? relative::DeformationMeasure::kCentreDrift
               : in.flight.deformation == In::Flight::Deformation::kRevolutionSize ? relative::DeformationMeasure::kRevolutionSize
                                                                    : relative::DeformationMeasure::kAuto;

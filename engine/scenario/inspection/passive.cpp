@@ -32,7 +32,8 @@ RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, 
   const double mu = forces.mu();
   const auto central = [mu](double, const relative::CentralFieldState& y) { return relative::central_field_derivative(y, mu); };
   double t_nominal = 0;
-  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
+  // The nominal beside it on RK4 (at the flight's step when that is RK4 too, as always before).
+  const double step = in.flight.integrator == In::Flight::Integrator::kRk4 ? flight_step_s(in) : kDefaultInspectionStep_s;
   const relative::PassiveFlightResult r = relative::run_passive_flight(
       forces, o, rel, flight_settings(in), timing.duration_s, timing.sample_interval_s, false,
       [&](const relative::PassiveSample& s) {
@@ -62,7 +63,7 @@ RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, 
 
 void validate_theta_scan(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
   const auto& scan = std::get<In::ThetaScan>(in.mode);
-  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
+  const double step = flight_cost_step_s(in);
   validate_capped_sweep(timing, limits, "the longest passive flight of each theta_0", "a theta scan samples theta_0", errors);
   if (validate_scan_range(scan, "inspection.theta_scan", errors) && std::isfinite(timing.duration_s) && timing.duration_s > 0 &&
       scan.points() * timing.duration_s / step * (scan.with_and_without_moon ? 2 : 1) > limits.max_integration_steps) {

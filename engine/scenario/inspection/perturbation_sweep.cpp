@@ -153,7 +153,7 @@ class PerturbationSweepPlan final : public UnitPlan {
 void validate_perturbation_sweep(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
   const auto& sweep = std::get<In::PerturbationSweep>(in.mode);
   const auto finite = [](double v) { return std::isfinite(v); };
-  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
+  const double step = flight_cost_step_s(in);
   validate_capped_sweep(timing, limits, "the cap on each t*", "a perturbation sweep samples altitudes", errors);
   const auto& h = sweep.altitudes_km;
   if (h.empty() || h.size() > 1000) errors.push_back({"inspection.perturbation_sweep.altitudes_km", "list 1 to 1000 altitudes"});

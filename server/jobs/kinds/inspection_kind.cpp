@@ -94,6 +94,11 @@ In::Flight flight_input(const Pb::Flight& f) {
   out.deformation = f.deformation() == Pb::Flight::DEFORMATION_CENTRE_DRIFT      ? In::Flight::Deformation::kCentreDrift
                     : f.deformation() == Pb::Flight::DEFORMATION_REVOLUTION_SIZE ? In::Flight::Deformation::kRevolutionSize
                                                                                  : In::Flight::Deformation::kAuto;
+  out.integrator = f.integrator() == Pb::Flight::INTEGRATOR_RKF78    ? In::Flight::Integrator::kRkf78
+                   : f.integrator() == Pb::Flight::INTEGRATOR_ADAMS8 ? In::Flight::Integrator::kAdams8
+                                                                     : In::Flight::Integrator::kRk4;
+  if (f.has_rel_tolerance()) out.rel_tolerance = f.rel_tolerance();
+  if (f.has_monitor_interval_s()) out.monitor_interval_s = f.monitor_interval_s();
   return out;
 }
 

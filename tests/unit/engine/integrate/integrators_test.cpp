@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 
 #include "engine/core/constants.h"
+#include "engine/integrate/adams.h"
 #include "engine/integrate/adaptive.h"
 #include "engine/integrate/embedded_rk78.h"
 #include "engine/integrate/rk4.h"
@@ -211,6 +212,34 @@ TEST(HermiteQuintic, InterpolatesAnOrbitBetweenSteps) {
   quintic.at(2.3, r, v);
   EXPECT_NEAR(r.x(), std::pow(2.3, 5), 1e-11);
   EXPECT_NEAR(v.x(), 5 * std::pow(2.3, 4), 1e-11);
+}
+
+// Adams-Bashforth-Moulton 8: the weights are the textbook's (Hairer-Norsett-Wanner Table
+// III.1.1: AB8 starts 434241/120960; AM8 36799/120960, 139849/120960, ... 1375/120960), the steps land on the grid, and
+// one revolution of the e = 0.1 orbit converges at order 8 (fixed steps of period/200 and /400).
+TEST(AdamsBashforthMoulton8, IsOfOrderEight) {
+  EXPECT_NEAR(adams::kPredictor[0], 434241.0 / 120960, 1e-14);
+  EXPECT_NEAR(adams::kPredictor[7], -36799.0 / 120960, 1e-14);
+  EXPECT_NEAR(adams::kCorrector[0], 36799.0 / 120960, 1e-14);
+  EXPECT_NEAR(adams::kCorrector[1], 139849.0 / 120960, 1e-14);
+  EXPECT_NEAR(adams::kCorrector[7], 1375.0 / 120960, 1e-14);
+  double predictor_sum = 0, corrector_sum = 0;
+  for (int j = 0; j < adams::kSteps; ++j) predictor_sum += adams::kPredictor[j], corrector_sum += adams::kCorrector[j];
+  EXPECT_NEAR(predictor_sum, 1.0, 1e-13);  // consistency: exact for y' = constant
+  EXPECT_NEAR(corrector_sum, 1.0, 1e-13);
+
+  const Orbit o = eccentric_orbit();
+  const V6 start = Eigen::Map<const V6>(o.start.data());
+  const auto error_with = [&](int steps) {
+    AdamsBashforthMoulton8<6, V6 (*)(double, const V6&)> integrator(two_body_v6, 0, start, o.period / steps);
+    for (int k = 0; k < steps; ++k) integrator.step();
+    EXPECT_NEAR(integrator.time(), o.period, 1e-9 * o.period);
+    EXPECT_EQ(integrator.steps(), static_cast<std::size_t>(steps));
+    return (integrator.state().head<3>() - start.head<3>()).norm();
+  };
+  const double coarse = error_with(200), fine = error_with(400);
+  EXPECT_LT(coarse, 1e-2);  // 32 s steps around a 7500 km orbit
+  EXPECT_NEAR(std::log2(coarse / fine), 8.0, 0.6);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "engine/relative/passive_flight.h"
 
+#include <algorithm>
+#include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -28,12 +30,23 @@ RelativeState matched(const orbit::ForceModel& forces, const TargetOrbit& o, con
 
 // In a central field the energy-matched trajectory is closed: (1.5) holds indefinitely by both
 // measures, while the Hill start drifts out of it within days and leaves the region (1.6).
-TEST(PassiveFlight, CentralFieldKeepsTheEnergyMatchedTrajectoryAndLosesTheHillOne) {
+// Both integrators: the seeds' RK4 at 10 s and RKF7(8) with dense output.
+class PassiveFlightByIntegrator : public ::testing::TestWithParam<FlightIntegrator> {
+ protected:
+  PassiveFlightSettings settings() const {
+    PassiveFlightSettings s;
+    s.integrator = GetParam();
+    if (GetParam() == FlightIntegrator::kAdams8) s.step_s = 40;
+    return s;
+  }
+};
+
+TEST_P(PassiveFlightByIntegrator, CentralFieldKeepsTheEnergyMatchedTrajectoryAndLosesTheHillOne) {
   const orbit::ForceModel forces = point_mass();
   const TargetOrbit o = s1_circular_500km(0);
   const Vector3d rho(5000, 0, 0);
   const auto all = [](const PassiveSample&) { return true; };
-  const PassiveFlightResult kept = run_passive_flight(forces, o, matched(forces, o, rho), {}, 10 * 86400.0, 3600, false, all);
+  const PassiveFlightResult kept = run_passive_flight(forces, o, matched(forces, o, rho), settings(), 10 * 86400.0, 3600, false, all);
   EXPECT_FALSE(kept.t_star_s.has_value());
   // The osculating HCW centre wobbles by 22 m (0.0022 of 10 km) within each revolution — the
   // nonlinearity at 5 km — and does not drift: the same maximum after 0.1 and 10 days.
@@ -43,14 +56,14 @@ TEST(PassiveFlight, CentralFieldKeepsTheEnergyMatchedTrajectoryAndLosesTheHillOn
   EXPECT_NEAR(kept.nominal.rho_max_m, 10000, 5);  // the 2:1 ellipse
 
   const RelativeState hill{rho, hill_velocity(target_polar(o, forces.mu()), rho)};
-  const PassiveFlightResult lost = run_passive_flight(forces, o, hill, {}, 10 * 86400.0, 3600, false, all);
+  const PassiveFlightResult lost = run_passive_flight(forces, o, hill, settings(), 10 * 86400.0, 3600, false, all);
   ASSERT_TRUE(lost.t_star_s.has_value());
   EXPECT_LT(*lost.t_star_s, 10 * 86400.0);
   EXPECT_TRUE(lost.region_exit_s.has_value());
 
   const TargetOrbit heo = s1_molniya(40);
   const PassiveFlightResult heo_kept =
-      run_passive_flight(forces, heo, matched(forces, heo, rho), {}, 10 * 86400.0, 3600, true, all);
+      run_passive_flight(forces, heo, matched(forces, heo, rho), settings(), 10 * 86400.0, 3600, true, all);
   EXPECT_EQ(heo_kept.measure, DeformationMeasure::kRevolutionSize);
   EXPECT_FALSE(heo_kept.t_star_s.has_value());
   EXPECT_LT(heo_kept.max_deformation, 2e-3);
@@ -58,11 +71,11 @@ TEST(PassiveFlight, CentralFieldKeepsTheEnergyMatchedTrajectoryAndLosesTheHillOn
 
 // Samples at 0, dt, 2 dt, ..., the duration; the callback can stop the run; stop_at_t_star
 // ends it with a last sample at t*.
-TEST(PassiveFlight, SamplesOnTheGridAndStopsWhenAsked) {
+TEST_P(PassiveFlightByIntegrator, SamplesOnTheGridAndStopsWhenAsked) {
   const orbit::ForceModel forces = point_mass();
   const TargetOrbit o = s1_circular_500km(0);
   std::vector<double> times;
-  const PassiveFlightResult r = run_passive_flight(forces, o, matched(forces, o, Vector3d(2000, 0, 0)), {}, 2500, 1000,
+  const PassiveFlightResult r = run_passive_flight(forces, o, matched(forces, o, Vector3d(2000, 0, 0)), settings(), 2500, 1000,
                                                    false, [&](const PassiveSample& s) {
                                                      times.push_back(s.t_s);
                                                      return true;
@@ -70,21 +83,111 @@ TEST(PassiveFlight, SamplesOnTheGridAndStopsWhenAsked) {
   EXPECT_EQ(times, (std::vector<double>{0, 1000, 2000, 2500}));
   EXPECT_EQ(r.duration_s, 2500);
   int calls = 0;
-  const PassiveFlightResult stopped = run_passive_flight(forces, o, matched(forces, o, Vector3d(2000, 0, 0)), {}, 1e5, 100,
+  const PassiveFlightResult stopped = run_passive_flight(forces, o, matched(forces, o, Vector3d(2000, 0, 0)), settings(), 1e5, 100,
                                                          false, [&](const PassiveSample&) { return ++calls < 3; });
   EXPECT_TRUE(stopped.stopped);
   EXPECT_EQ(calls, 3);
 
   const RelativeState hill{Vector3d(5000, 0, 0), hill_velocity(target_polar(o, forces.mu()), Vector3d(5000, 0, 0))};
   double last = 0, last_deformation = 0;
-  const PassiveFlightResult at_t_star = run_passive_flight(forces, o, hill, {}, 30 * 86400.0, 86400, true, [&](const PassiveSample& s) {
+  const PassiveFlightResult at_t_star = run_passive_flight(forces, o, hill, settings(), 30 * 86400.0, 86400, true, [&](const PassiveSample& s) {
     last = s.t_s;
     last_deformation = s.deformation;
     return true;
   });
   ASSERT_TRUE(at_t_star.t_star_s.has_value());
-  EXPECT_NEAR(last, *at_t_star.t_star_s, 10.0);  // the step in which (1.5) broke
+  EXPECT_NEAR(last, *at_t_star.t_star_s, 60.0);  // the step (RK4) or monitor interval (RKF78) in which (1.5) broke
   EXPECT_GT(last_deformation, 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(Integrators, PassiveFlightByIntegrator,
+                         ::testing::Values(FlightIntegrator::kRk4, FlightIntegrator::kRkf78, FlightIntegrator::kAdams8),
+                         [](const auto& info) {
+                           return info.param == FlightIntegrator::kRk4 ? "Rk4" : info.param == FlightIntegrator::kRkf78 ? "Rkf78" : "Adams8";
+                         });
+
+const orbit::ForceModel& j2() {
+  static const orbit::ForceModel forces{orbit::ForceModelSettings{}};  // J2, no drag, no Moon
+  return forces;
+}
+
+// The relative state of the a = 10 km ellipse under J2 over two days, every hour, against RK4 at
+// 1 s (its truncation error ~(10/1)^4 = 1e4 times below RK4 at 10 s; ~1e-4 m of rounding):
+// RKF7(8) at its default tolerance and Adams-Bashforth-Moulton 8 at 40 s stay within 1 mm and
+// 1e-6 m/s, as RK4 at 10 s does (8e-4 m), with far fewer derivatives. Measured: RKF78 9e-5 m on
+// 1872 steps (13 derivatives each), Adams 40 s 4.8e-4 m on 4320 (2 each; at 60 s 1.3e-2 m).
+TEST(DenseTwoSpacecraftFlights, FollowAFineRk4) {
+  const TargetOrbit o = s1_circular_500km(47.5);
+  const RelativeState start = matched(j2(), o, Vector3d(5000, 0, 0));
+  TwoSpacecraftFlight fine(j2(), o, start), seeds(j2(), o, start);
+  AdaptiveTwoSpacecraftFlight adaptive(j2(), o, start, 1e-12, 10, 5677.0 / 24);
+  MultistepTwoSpacecraftFlight multistep(j2(), o, start, 40);
+  double worst[2] = {0, 0}, worst_velocity[2] = {0, 0}, worst_seeds = 0;
+  for (int hour = 1; hour <= 48; ++hour) {
+    const double t = hour * 3600.0;
+    while (fine.time() < t - 1e-9) fine.step(1);
+    while (seeds.time() < t - 1e-9) seeds.step(10);
+    while (adaptive.time() < t) adaptive.advance(t + 3600);
+    while (multistep.time() < t) multistep.advance(t);
+    const RelativeState f = fine.relative();
+    const FlightInstant at[2] = {adaptive.at(t), multistep.at(t)};
+    for (int k = 0; k < 2; ++k) {
+      worst[k] = std::max(worst[k], (at[k].relative.rho_m - f.rho_m).norm());
+      worst_velocity[k] = std::max(worst_velocity[k], (at[k].relative.rho_dot_m_s - f.rho_dot_m_s).norm());
+    }
+    worst_seeds = std::max(worst_seeds, (seeds.relative().rho_m - f.rho_m).norm());
+  }
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT(worst[k], 1e-3) << k;
+    EXPECT_LT(worst_velocity[k], 1e-6) << k;
+  }
+  EXPECT_LT(adaptive.steps(), 48 * 3600 / 60);  // longer steps than Adams's, 13 derivatives each
+  EXPECT_EQ(multistep.steps(), 48u * 90u);
+  std::printf("against RK4 at 1 s: RKF78 %.2e m, %.2e m/s (%zu steps); Adams 40 s %.2e m, %.2e m/s; RK4 10 s %.2e m\n",
+              worst[0], worst_velocity[0], adaptive.steps(), worst[1], worst_velocity[1], worst_seeds);
+}
+
+// Between steps the interpolant gives what a step landing on that instant gives.
+TEST(DenseTwoSpacecraftFlights, DenseOutputMatchesAStepToTheInstant) {
+  const TargetOrbit o = s1_circular_500km(47.5);
+  const RelativeState start = matched(j2(), o, Vector3d(5000, 0, 0));
+  AdaptiveTwoSpacecraftFlight a(j2(), o, start, 1e-12, 10, 5677.0 / 24);
+  for (int k = 0; k < 10; ++k) a.advance(1e6);
+  const double inside = a.step_start() + 0.37 * (a.time() - a.step_start());
+  AdaptiveTwoSpacecraftFlight b(j2(), o, start, 1e-12, 10, 5677.0 / 24);
+  while (b.time() < inside) b.advance(inside);
+  const FlightInstant interpolated = a.at(inside), stepped = b.now();
+  EXPECT_EQ(stepped.t_s, inside);
+  EXPECT_LT((interpolated.relative.rho_m - stepped.relative.rho_m).norm(), 1e-4);
+  EXPECT_LT((interpolated.relative.rho_dot_m_s - stepped.relative.rho_dot_m_s).norm(), 3e-7);
+  EXPECT_LT((interpolated.target.r - stepped.target.r).norm(), 0.05);
+  EXPECT_NEAR(interpolated.rate_rad_s, stepped.rate_rad_s, 1e-12);
+}
+
+// Under J2 the Hill start (2.9) breaks (1.5) within hours; the dense-output integrators place
+// t* within a second of the seeds' RK4 (which interpolates linearly across its 10 s step; they
+// bisect the interpolant).
+TEST(DensePassiveFlight, FindsTheSameTStarAsTheSeedsRk4) {
+  const TargetOrbit o = s1_circular_500km(0);
+  const Vector3d rho(5000, 0, 0);
+  const RelativeState hill{rho, hill_velocity(target_polar(o, j2().mu()), rho)};
+  const auto all = [](const PassiveSample&) { return true; };
+  const PassiveFlightResult seeds = run_passive_flight(j2(), o, hill, {}, 5 * 86400.0, 86400, true, all);
+  ASSERT_TRUE(seeds.t_star_s);
+  for (const FlightIntegrator integrator : {FlightIntegrator::kRkf78, FlightIntegrator::kAdams8}) {
+    PassiveFlightSettings dense;
+    dense.integrator = integrator;
+    if (integrator == FlightIntegrator::kAdams8) dense.step_s = 40;
+    const PassiveFlightResult a = run_passive_flight(j2(), o, hill, dense, 5 * 86400.0, 86400, true, all);
+    ASSERT_TRUE(a.t_star_s);
+    EXPECT_NEAR(*a.t_star_s, *seeds.t_star_s, 1.0);
+    // A trial that only needs t* (monitor_after_t_star = false) gets the same one and runs on.
+    dense.monitor_after_t_star = false;
+    const PassiveFlightResult c = run_passive_flight(j2(), o, hill, dense, 5 * 86400.0, 5 * 86400.0, false, all);
+    ASSERT_TRUE(c.t_star_s);
+    EXPECT_EQ(*c.t_star_s, *a.t_star_s);
+    EXPECT_EQ(c.duration_s, 5 * 86400.0);
+  }
 }
 
 }  // namespace

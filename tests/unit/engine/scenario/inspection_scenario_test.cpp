@@ -26,5 +26,28 @@ TEST(InspectionScenario, BadInputNamesTheField) {
   EXPECT_THAT(validate_inspection_scenario(table, {}, {}), has("inspection.design_table.x0_m"));
 }
 
+// The dense-output integrators apply to passive flights only; their settings only with them.
+TEST(InspectionScenario, FlightIntegratorSettingsAreChecked) {
+  const auto has = [&](const std::string& path) { return Contains(Field(&FieldError::path, path)); };
+  In passive;
+  passive.flight.integrator = In::Flight::Integrator::kAdams8;
+  EXPECT_TRUE(validate_inspection_scenario(passive, {86400, 600}, {}).empty());
+  passive.flight.rel_tolerance = 1e-12;  // RKF78's
+  passive.flight.monitor_interval_s = 0;
+  EXPECT_THAT(validate_inspection_scenario(passive, {86400, 600}, {}),
+              AllOf(has("inspection.flight.rel_tolerance"), has("inspection.flight.monitor_interval_s")));
+  passive.flight.integrator = In::Flight::Integrator::kRkf78;
+  passive.flight.rel_tolerance = 1e-3;
+  passive.flight.monitor_interval_s = 30;
+  EXPECT_THAT(validate_inspection_scenario(passive, {86400, 600}, {}), has("inspection.flight.rel_tolerance"));
+  In rk4;
+  rk4.flight.monitor_interval_s = 30;
+  EXPECT_THAT(validate_inspection_scenario(rk4, {86400, 600}, {}), has("inspection.flight.monitor_interval_s"));
+  In control;
+  control.mode = In::ContinuousControl{};
+  control.flight.integrator = In::Flight::Integrator::kAdams8;
+  EXPECT_THAT(validate_inspection_scenario(control, {}, {}), has("inspection.flight.integrator"));
+}
+
 }  // namespace
 }  // namespace orbitlab::scenario
