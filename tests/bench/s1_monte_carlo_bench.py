@@ -50,6 +50,9 @@ def main() -> int:
         rows = {int(float(s["t_s"])): s["values"] for s in result["samples"]}
         assert len(rows) == args.runs
         summary = {m["name"]: m["value"] for m in result["summary"]}
+        with open(f"/proc/{server.process.pid}/status") as status:
+            peak_kib = next(int(line.split()[1]) for line in status if line.startswith("VmHWM:"))
+        print(f"server peak RSS (VmHWM) {peak_kib / 1024:.1f} MiB")
         cores = os.cpu_count() or 1
         print(f"{args.runs} trials x 30 days (J2, {integrator} {step} s), {args.workers} workers on {cores} cores: "
               f"{wall:.2f} s wall, {args.runs / wall:.1f} trials/s, {args.runs / wall / min(cores, args.workers):.1f} trials/s per core")
