@@ -1,6 +1,7 @@
 #include "engine/core/kepler.h"
 
 #include <cmath>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -39,6 +40,23 @@ CartesianState state_from_elements(const Elements& el, double mu) {
   return s;
 }
 
+namespace {
+// The orbit plane's reference direction for u — the ascending node, or x for equatorial orbits —
+// and that direction turned +90 degrees in the plane.
+std::pair<Vector3d, Vector3d> plane_axes(const Vector3d& h, double hn) {
+  const Vector3d node = Vector3d::UnitZ().cross(h);
+  const double node_n = node.norm();
+  const Vector3d node_dir = node_n > 1e-12 * hn ? Vector3d(node / node_n) : Vector3d::UnitX();
+  return {node_dir, (h / hn).cross(node_dir)};
+}
+}  // namespace
+
+double arg_latitude_from_state(const Vector3d& r, const Vector3d& v) {
+  const Vector3d h = r.cross(v);
+  const auto [node_dir, in_plane_normal] = plane_axes(h, h.norm());
+  return wrap_two_pi(std::atan2(r.dot(in_plane_normal), r.dot(node_dir)));
+}
+
 Elements elements_from_state(const CartesianState& s, double mu) {
   const Vector3d& rv = s.r_m;
   const Vector3d& vv = s.v_m_s;
@@ -55,10 +73,8 @@ Elements elements_from_state(const CartesianState& s, double mu) {
   el.eccentricity = e_vec.norm();
   el.inclination_rad = std::atan2(std::hypot(h.x(), h.y()), h.z());
 
-  // Reference direction in the orbit plane for u: the ascending node, or x for equatorial orbits.
-  Vector3d node_dir = node_n > 1e-12 * hn ? Vector3d(node / node_n) : Vector3d::UnitX();
+  const auto [node_dir, in_plane_normal] = plane_axes(h, hn);
   el.raan_rad = node_n > 1e-12 * hn ? wrap_two_pi(std::atan2(node.y(), node.x())) : 0.0;
-  const Vector3d in_plane_normal = (h / hn).cross(node_dir);  // node_dir rotated +90 deg in plane
 
   el.arg_latitude_rad = wrap_two_pi(std::atan2(rv.dot(in_plane_normal), rv.dot(node_dir)));
   if (el.eccentricity > 1e-10) {

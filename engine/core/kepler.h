@@ -31,6 +31,8 @@ CartesianState state_from_elements(const Elements& elements, double mu_m3_s2);
 // Elements from a bound state (specific energy < 0). For e below ~1e-10 the argument of
 // perigee is set to 0 and nu = u; for equatorial orbits the node is set to the x axis.
 Elements elements_from_state(const CartesianState& state, double mu_m3_s2);
+// Its argument of latitude alone (the same number), without the other elements' trigonometry.
+double arg_latitude_from_state(const Eigen::Vector3d& r_m, const Eigen::Vector3d& v_m_s);
 
 // Anomaly conversions for 0 <= e < 1. true_from_mean solves Kepler's equation M = E - e sin E by
 // Newton iteration to machine precision.

@@ -113,6 +113,7 @@ class EmbeddedRk78 {
   const State& previous_derivative() const { return dydt_previous_; }
   std::size_t accepted_steps() const { return accepted_; }
   std::size_t rejected_steps() const { return rejected_; }
+  double next_step() const { return h_; }  // the step the next try starts from
 
  private:
   void try_step(double h, State& y_new, State& error) const {

@@ -31,11 +31,28 @@ Vector4d deviation(const Vector4d& flight, const Vector4d& nominal) {
   return {d[2], d[3], d[0], d[1]};
 }
 
-// (4.6), (4.11) with R = I: dk/dt = -kA - A^T k + k B B^T k (k symmetric).
+// (4.6), (4.11) with R = I: dk/dt = -kA - A^T k + k B B^T k (k symmetric). A has the six entries
+// of (4.2) and (4.7') — (0,1), (0,2), (1,0), (1,3), (2,0), (3,1) — and B selects channels, so
+// every entry of kA and of kB B^T k is a sum of at most two products: written out, the dense
+// products' numbers exactly (the zeros they add change nothing) at a quarter of the work.
 Matrix4d riccati_rate(const Matrix4d& k, const Matrix4d& a, const InputMatrix& b) {
-  const Matrix4d ka = k * a;
-  const InputMatrix kb = k * b;
-  return -ka - ka.transpose() + kb * kb.transpose();
+  Matrix4d ka;
+  for (int i = 0; i < 4; ++i) {
+    ka(i, 0) = k(i, 1) * a(1, 0) + k(i, 2) * a(2, 0);
+    ka(i, 1) = k(i, 0) * a(0, 1) + k(i, 3) * a(3, 1);
+    ka(i, 2) = k(i, 0) * a(0, 2);
+    ka(i, 3) = k(i, 1) * a(1, 3);
+  }
+  const double bx = b(0, 0), by = b(1, 1);
+  Matrix4d rate;
+  for (int j = 0; j < 4; ++j) {
+    const double kbx_j = k(j, 0) * bx, kby_j = k(j, 1) * by;
+    for (int i = j; i < 4; ++i) {
+      rate(i, j) = -ka(i, j) - ka(j, i) + ((k(i, 0) * bx) * kbx_j + (k(i, 1) * by) * kby_j);
+      rate(j, i) = rate(i, j);
+    }
+  }
+  return rate;
 }
 
 // One RK4 step of the Riccati equation backward, from k(t) to k(t - h); A at t and at t - h, at

@@ -14,6 +14,17 @@ namespace orbitlab::relative {
 
 using Eigen::Vector3d;
 
+double target_period_s(const TargetOrbit& target, double mu) {
+  const double a = (target.earth_radius_m + target.perigee_altitude_m) / (1 - target.eccentricity);
+  return 2 * constants::kPi * std::sqrt(a * a * a / mu);
+}
+
+TargetPolar target_polar_of(const frames::State& t, double mu) {
+  const double r = t.r.norm();
+  const double theta = kepler::elements_from_state({t.r, t.v}, mu).arg_latitude_rad;
+  return {r, t.r.dot(t.v) / r, theta, t.r.cross(t.v).norm() / (r * r)};
+}
+
 NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relative, double mu,
                            double period_s, double step_s) {
   CentralFieldState s = central_field_state(target, relative);
@@ -37,21 +48,27 @@ Eigen::Vector2d ellipse_centre(const RelativeState& rel, double n) {
   return {4 * p.x() + 2 * v.y() / n, p.y() - 2 * v.x() / n};
 }
 
-FlightState FlightDerivative::operator()(double t, const FlightState& x) const {
+template <int N>
+FlightStateOf<N> FlightDerivative<N>::operator()(double t, const FlightStateOf<N>& x) const {
   const environment::TwoBodyMoon* moon = forces->two_body_moon();
-  FlightState d = FlightState::Zero();
+  FlightStateOf<N> d = FlightStateOf<N>::Zero();
   orbit::ForceModel::ThirdBodies bodies = forces->third_bodies(t, !moon);  // once for both
-  if (moon) {
-    bodies.moon_eci = x.segment<3>(12);
-    d.segment<3>(12) = x.segment<3>(15);
-    d.segment<3>(15) = -environment::kEarthMoonMu_m3_s2 * x.segment<3>(12) / std::pow(x.segment<3>(12).norm(), 3);
+  if constexpr (N == 18) {
+    if (moon) {
+      bodies.moon_eci = x.template segment<3>(12);
+      d.template segment<3>(12) = x.template segment<3>(15);
+      d.template segment<3>(15) =
+          -environment::kEarthMoonMu_m3_s2 * x.template segment<3>(12) / std::pow(x.template segment<3>(12).norm(), 3);
+    }
   }
-  d.segment<3>(0) = x.segment<3>(3);
-  d.segment<3>(3) = forces->acceleration(t, x.segment<3>(0), x.segment<3>(3), bodies);
-  d.segment<3>(6) = x.segment<3>(9);
-  d.segment<3>(9) = forces->acceleration(t, x.segment<3>(6), x.segment<3>(9), bodies);
+  d.template segment<3>(0) = x.template segment<3>(3);
+  d.template segment<3>(3) = forces->acceleration(t, x.template segment<3>(0), x.template segment<3>(3), bodies);
+  d.template segment<3>(6) = x.template segment<3>(9);
+  d.template segment<3>(9) = forces->acceleration(t, x.template segment<3>(6), x.template segment<3>(9), bodies);
   return d;
 }
+template struct FlightDerivative<12>;
+template struct FlightDerivative<18>;
 
 FlightState flight_start(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative) {
   FlightState y = FlightState::Zero();
@@ -70,7 +87,7 @@ TwoSpacecraftFlight::TwoSpacecraftFlight(const orbit::ForceModel& forces, const 
     : forces_(&forces), y_(flight_start(forces, target, relative)) {}
 
 void TwoSpacecraftFlight::step(double h) {
-  y_ = integrate::rk4_step(FlightDerivative{forces_}, t_, y_, h);
+  y_ = integrate::rk4_step(FlightDerivative<18>{forces_}, t_, y_, h);
   t_ += h;
   if (!y_.allFinite()) throw std::runtime_error("passive flight: the state became non-finite at t = " + std::to_string(t_) + " s");
 }
@@ -98,20 +115,27 @@ integrate::EmbeddedRk78Settings adaptive_settings(double rel_tolerance, double f
   s.max_step = max_step_s;
   return s;
 }
-}  // namespace
 
-AdaptiveTwoSpacecraftFlight::AdaptiveTwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target,
-                                                         const RelativeState& relative, double rel_tolerance,
-                                                         double first_step_s, double max_step_s)
-    : integrator_(FlightDerivative{&forces}, 0, flight_start(forces, target, relative),
-                  adaptive_settings(rel_tolerance, first_step_s, max_step_s)) {}
+// The flight's first N coordinates (the Moon's last six only when N = 18, which the force model
+// must then have).
+template <int N>
+FlightStateOf<N> flight_start_of(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative) {
+  if (N < 18 && forces.two_body_moon()) throw std::invalid_argument("a flight with the two-body Moon needs its 18 coordinates");
+  return flight_start(forces, target, relative).head<N>();
+}
+template <int N>
+FlightState whole(const FlightStateOf<N>& y) {
+  FlightState w = FlightState::Zero();
+  w.head<N>() = y;
+  return w;
+}
 
-namespace {
 // The last step's end, and an instant inside it, of either dense-output integrator.
 template <class Integrator>
 FlightInstant instant_at_end(const Integrator& i) {
-  const FlightState& y = i.state();
-  return flight_instant(i.time(), {y.segment<3>(0), y.segment<3>(3)}, {y.segment<3>(6), y.segment<3>(9)});
+  const auto& y = i.state();
+  return flight_instant(i.time(), {y.template segment<3>(0), y.template segment<3>(3)},
+                        {y.template segment<3>(6), y.template segment<3>(9)});
 }
 template <class Integrator>
 FlightInstant instant_in_step(const Integrator& i, double t) {
@@ -121,28 +145,109 @@ FlightInstant instant_in_step(const Integrator& i, double t) {
 }
 }  // namespace
 
-FlightInstant AdaptiveTwoSpacecraftFlight::now() const { return instant_at_end(integrator_); }
-FlightInstant AdaptiveTwoSpacecraftFlight::at(double t) const { return instant_in_step(integrator_, t); }
+template <int N>
+AdaptiveTwoSpacecraftFlight<N>::AdaptiveTwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target,
+                                                            const RelativeState& relative, double rel_tolerance,
+                                                            double first_step_s, double max_step_s)
+    : forces_(&forces),
+      integrator_(FlightDerivative<N>{&forces}, 0, flight_start_of<N>(forces, target, relative),
+                  adaptive_settings(rel_tolerance, first_step_s, max_step_s)),
+      settings_(adaptive_settings(rel_tolerance, first_step_s, max_step_s)) {}
 
-MultistepTwoSpacecraftFlight::MultistepTwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target,
-                                                           const RelativeState& relative, double step_s)
-    : integrator_(FlightDerivative{&forces}, 0, flight_start(forces, target, relative), step_s) {}
+template <int N>
+FlightInstant AdaptiveTwoSpacecraftFlight<N>::now() const { return instant_at_end(integrator_); }
+template <int N>
+FlightInstant AdaptiveTwoSpacecraftFlight<N>::at(double t) const { return instant_in_step(integrator_, t); }
 
-FlightInstant MultistepTwoSpacecraftFlight::now() const { return instant_at_end(integrator_); }
-FlightInstant MultistepTwoSpacecraftFlight::at(double t) const { return instant_in_step(integrator_, t); }
+// Stepped to, not interpolated: on RKF7(8)'s long steps (up to a 24th of a revolution) the
+// interpolant is off by centimetres in each spacecraft's absolute position, which a restart
+// would keep (the relative state alone is interpolated well).
+template <int N>
+FlightState AdaptiveTwoSpacecraftFlight<N>::state_at(double t) const {
+  if (t >= integrator_.time()) return whole<N>(integrator_.state());
+  if (t <= integrator_.previous_time()) return whole<N>(integrator_.previous_state());
+  integrate::EmbeddedRk78Settings s = settings_;
+  s.initial_step = t - integrator_.previous_time();
+  integrate::EmbeddedRk78<N, FlightDerivative<N>> to_t(FlightDerivative<N>{forces_}, integrator_.previous_time(),
+                                                       integrator_.previous_state(), s);
+  while (to_t.time() < t) to_t.step(t);
+  return whole<N>(to_t.state());
+}
 
-FlightInstant interpolate_flight(double t, double t0, const FlightState& y0, const FlightState& d0, double t1,
-                                 const FlightState& y1, const FlightState& d1) {
-  const double h = t1 - t0;
-  const integrate::HermiteQuintic target{t0, h, y0.segment<3>(0), y0.segment<3>(3), d0.segment<3>(3),
-                                         y1.segment<3>(0), y1.segment<3>(3), d1.segment<3>(3)};
-  const integrate::HermiteQuintic offset{t0, h,
-                                         y0.segment<3>(6) - y0.segment<3>(0), y0.segment<3>(9) - y0.segment<3>(3),
-                                         d0.segment<3>(9) - d0.segment<3>(3), y1.segment<3>(6) - y1.segment<3>(0),
-                                         y1.segment<3>(9) - y1.segment<3>(3), d1.segment<3>(9) - d1.segment<3>(3)};
+template <int N>
+void AdaptiveTwoSpacecraftFlight<N>::restart(double t, const FlightState& y) {
+  integrate::EmbeddedRk78Settings s = settings_;
+  s.initial_step = std::min(integrator_.next_step(), s.max_step);
+  steps_before_ += integrator_.accepted_steps();
+  integrator_ = integrate::EmbeddedRk78<N, FlightDerivative<N>>(FlightDerivative<N>{forces_}, t, y.head<N>(), s);
+}
+
+template <int N>
+MultistepTwoSpacecraftFlight<N>::MultistepTwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target,
+                                                              const RelativeState& relative, double step_s)
+    : forces_(&forces), integrator_(FlightDerivative<N>{&forces}, 0, flight_start_of<N>(forces, target, relative), step_s) {}
+
+template <int N>
+void MultistepTwoSpacecraftFlight<N>::advance(double) {
+  integrator_.step();
+  if (!integrator_.state().allFinite()) {
+    throw std::runtime_error("passive flight: the state became non-finite at t = " + std::to_string(integrator_.time()) + " s");
+  }
+}
+
+template <int N>
+FlightInstant MultistepTwoSpacecraftFlight<N>::now() const { return instant_at_end(integrator_); }
+template <int N>
+FlightInstant MultistepTwoSpacecraftFlight<N>::at(double t) const { return instant_in_step(integrator_, t); }
+template <int N>
+FlightState MultistepTwoSpacecraftFlight<N>::state_at(double t) const {
+  const auto& i = integrator_;
+  if (t >= i.time()) return whole<N>(i.state());
+  return interpolate_state(t, i.previous_time(), i.previous_state(), i.previous_derivative(), i.time(), i.state(),
+                           i.derivative());
+}
+
+template <int N>
+void MultistepTwoSpacecraftFlight<N>::restart(double t, const FlightState& y) {
+  steps_before_ += integrator_.steps();
+  integrator_ = integrate::AdamsBashforthMoulton8<N, FlightDerivative<N>>(FlightDerivative<N>{forces_}, t, y.head<N>(),
+                                                                          integrator_.step_size());
+}
+
+template class AdaptiveTwoSpacecraftFlight<12>;
+template class AdaptiveTwoSpacecraftFlight<18>;
+template class MultistepTwoSpacecraftFlight<12>;
+template class MultistepTwoSpacecraftFlight<18>;
+
+namespace {
+// A step's quintic Hermite interpolant of the body whose position starts at index `at` of the
+// state, and of the inspector's offset from the target.
+template <int N>
+integrate::HermiteQuintic body_motion(int at, double t0, double h, const FlightStateOf<N>& y0, const FlightStateOf<N>& d0,
+                                      const FlightStateOf<N>& y1, const FlightStateOf<N>& d1) {
+  return {t0, h, y0.template segment<3>(at), y0.template segment<3>(at + 3), d0.template segment<3>(at + 3),
+          y1.template segment<3>(at), y1.template segment<3>(at + 3), d1.template segment<3>(at + 3)};
+}
+template <int N>
+integrate::HermiteQuintic offset_motion(double t0, double h, const FlightStateOf<N>& y0, const FlightStateOf<N>& d0,
+                                        const FlightStateOf<N>& y1, const FlightStateOf<N>& d1) {
+  return {t0,
+          h,
+          y0.template segment<3>(6) - y0.template segment<3>(0),
+          y0.template segment<3>(9) - y0.template segment<3>(3),
+          d0.template segment<3>(9) - d0.template segment<3>(3),
+          y1.template segment<3>(6) - y1.template segment<3>(0),
+          y1.template segment<3>(9) - y1.template segment<3>(3),
+          d1.template segment<3>(9) - d1.template segment<3>(3)};
+}
+}  // namespace
+
+template <int N>
+FlightInstant interpolate_flight(double t, double t0, const FlightStateOf<N>& y0, const FlightStateOf<N>& d0, double t1,
+                                 const FlightStateOf<N>& y1, const FlightStateOf<N>& d1) {
   frames::State target_now, offset_now;
-  target.at(t, target_now.r, target_now.v);
-  offset.at(t, offset_now.r, offset_now.v);
+  body_motion<N>(0, t0, t1 - t0, y0, d0, y1, d1).at(t, target_now.r, target_now.v);
+  offset_motion<N>(t0, t1 - t0, y0, d0, y1, d1).at(t, offset_now.r, offset_now.v);
   // The OSK maps the inertial offset: rho = R dr, rho' = R dv - w x rho.
   const frames::RotatingFrame osk = frames::s1_orbital_frame(target_now);
   const Vector3d rho = osk.rotation * offset_now.r;
@@ -150,17 +255,40 @@ FlightInstant interpolate_flight(double t, double t0, const FlightState& y0, con
   return {t, target_now, {rho, rho_dot}, osk.omega.z()};
 }
 
-void TwoSpacecraftFlight::apply_impulse(const Vector3d& delta_rho_dot) {
-  // rho' = M (dv - w x dr): an inertial velocity change δv changes rho' by M δv.
-  y_.segment<3>(9) += frames::s1_orbital_frame(target()).rotation.transpose() * delta_rho_dot;
+template <int N>
+FlightState interpolate_state(double t, double t0, const FlightStateOf<N>& y0, const FlightStateOf<N>& d0, double t1,
+                              const FlightStateOf<N>& y1, const FlightStateOf<N>& d1) {
+  const double h = t1 - t0;
+  FlightState y = FlightState::Zero();
+  Vector3d r, v;
+  for (int body = 0; body < N; body += 12) {  // the target, and the Moon when it is flown
+    body_motion<N>(body, t0, h, y0, d0, y1, d1).at(t, r, v);
+    y.segment<3>(body) = r;
+    y.segment<3>(body + 3) = v;
+  }
+  offset_motion<N>(t0, h, y0, d0, y1, d1).at(t, r, v);
+  y.segment<3>(6) = y.segment<3>(0) + r;
+  y.segment<3>(9) = y.segment<3>(3) + v;
+  return y;
 }
 
-TargetPolar TwoSpacecraftFlight::target_polar() const {
-  const frames::State t = target();
-  const double r = t.r.norm();
-  const double theta = kepler::elements_from_state({t.r, t.v}, forces_->mu()).arg_latitude_rad;
-  return {r, t.r.dot(t.v) / r, theta, t.r.cross(t.v).norm() / (r * r)};
+template FlightInstant interpolate_flight<12>(double, double, const FlightStateOf<12>&, const FlightStateOf<12>&, double,
+                                              const FlightStateOf<12>&, const FlightStateOf<12>&);
+template FlightInstant interpolate_flight<18>(double, double, const FlightStateOf<18>&, const FlightStateOf<18>&, double,
+                                              const FlightStateOf<18>&, const FlightStateOf<18>&);
+template FlightState interpolate_state<12>(double, double, const FlightStateOf<12>&, const FlightStateOf<12>&, double,
+                                           const FlightStateOf<12>&, const FlightStateOf<12>&);
+template FlightState interpolate_state<18>(double, double, const FlightStateOf<18>&, const FlightStateOf<18>&, double,
+                                           const FlightStateOf<18>&, const FlightStateOf<18>&);
+
+void apply_impulse(FlightState& y, const Vector3d& delta_rho_dot) {
+  // rho' = M (dv - w x dr): an inertial velocity change δv changes rho' by M δv.
+  const frames::State target{y.segment<3>(0), y.segment<3>(3)};
+  y.segment<3>(9) += frames::s1_orbital_frame(target).rotation.transpose() * delta_rho_dot;
 }
+
+void TwoSpacecraftFlight::apply_impulse(const Vector3d& delta_rho_dot) { relative::apply_impulse(y_, delta_rho_dot); }
+
 
 DeformationTracker::DeformationTracker(DeformationMeasure measure, const RelativeState& start, double rate,
                                        double rho_max)
@@ -185,10 +313,6 @@ double DeformationTracker::update(const RelativeState& now, double rate, const V
 
 namespace {
 
-// Steps per target revolution at most: keeps the Hermite interpolant's error in the relative
-// state ~1e-4 m on LEO (rho (n h)^6 / 46080 with n h = 2 pi / 24), far below any deformation
-// threshold, whatever step the tolerance would allow.
-constexpr double kMaxStepsPerRevolution = 24;
 
 // run_passive_flight with dense output (RKF7(8) or Adams): (1.5) and (1.6) are checked at every
 // step's end, at equal parts of a step longer than the monitor interval and at the sample
@@ -284,18 +408,22 @@ PassiveFlightResult run_passive_flight(const orbit::ForceModel& forces, const Ta
   result.measure = settings.measure == DeformationMeasure::kAuto
                        ? (target.eccentricity < 0.1 ? DeformationMeasure::kCentreDrift : DeformationMeasure::kRevolutionSize)
                        : settings.measure;
-  const double a = (target.earth_radius_m + target.perigee_altitude_m) / (1 - target.eccentricity);
-  const double period = 2 * constants::kPi * std::sqrt(a * a * a / mu);
+  const double period = target_period_s(target, mu);
   result.nominal = nominal_sizes(target_polar(target, mu), relative, mu, period, std::min(settings.step_s, 10.0));
+  const auto dense = [&](auto flight) {
+    return dense_passive_flight(std::move(flight), relative, settings, duration_s, sample_interval_s, stop_at_t_star, on_sample,
+                                std::move(result));
+  };
+  const bool moon = forces.two_body_moon() != nullptr;  // 18 coordinates with it, 12 without
   if (settings.integrator == FlightIntegrator::kRkf78) {
     if (!(settings.rel_tolerance > 0)) throw std::invalid_argument("passive flight needs a positive tolerance");
-    return dense_passive_flight(AdaptiveTwoSpacecraftFlight(forces, target, relative, settings.rel_tolerance, settings.step_s,
-                                                            period / kMaxStepsPerRevolution),
-                                relative, settings, duration_s, sample_interval_s, stop_at_t_star, on_sample, std::move(result));
+    const double max_step = period / kMaxFlightStepsPerRevolution;
+    if (moon) return dense(AdaptiveTwoSpacecraftFlight<18>(forces, target, relative, settings.rel_tolerance, settings.step_s, max_step));
+    return dense(AdaptiveTwoSpacecraftFlight<12>(forces, target, relative, settings.rel_tolerance, settings.step_s, max_step));
   }
   if (settings.integrator == FlightIntegrator::kAdams8) {
-    return dense_passive_flight(MultistepTwoSpacecraftFlight(forces, target, relative, settings.step_s), relative, settings,
-                                duration_s, sample_interval_s, stop_at_t_star, on_sample, std::move(result));
+    if (moon) return dense(MultistepTwoSpacecraftFlight<18>(forces, target, relative, settings.step_s));
+    return dense(MultistepTwoSpacecraftFlight<12>(forces, target, relative, settings.step_s));
   }
 
   TwoSpacecraftFlight flight(forces, target, relative);

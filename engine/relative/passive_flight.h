@@ -35,6 +35,11 @@ struct NominalSizes {
   double rho_min_m = 0;
   double closure_m = 0;  // distance from the start after the period (about 0 when closed)
 };
+// The target's Keplerian period from its perigee altitude and eccentricity.
+double target_period_s(const TargetOrbit& target, double mu);
+// The target's r, r', argument of latitude in [0, 2 pi) and its rate, from its ECI state.
+TargetPolar target_polar_of(const frames::State& target, double mu);
+
 // Extreme distances over one target period of the trajectory from `relative` by (1.1).
 NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relative, double mu,
                            double period_s, double step_s);
@@ -43,12 +48,19 @@ NominalSizes nominal_sizes(const TargetPolar& target, const RelativeState& relat
 // what the centre-drift deformation measure follows.
 Eigen::Vector2d ellipse_centre(const RelativeState& relative, double n_rad_s);
 
-// (1.2)'s right-hand side for the state (target r, v; inspector r, v; two-body Moon r, v — zero
-// and unused without it): both spacecraft feel the same third bodies, computed once.
-using FlightState = Eigen::Matrix<double, 18, 1>;
+// (1.2)'s state: target r, v; inspector r, v; and, when the force model uses S1's two-body Moon,
+// the Moon's r, v (N = 18). Without the Moon the dense integrators carry the 12 spacecraft
+// coordinates alone: a third less vector work per step and the same numbers (the Moon's six
+// are zeros that enter nothing). FlightState is the whole state, zeros where no Moon is flown.
+template <int N>
+using FlightStateOf = Eigen::Matrix<double, N, 1>;
+using FlightState = FlightStateOf<18>;
+
+// (1.2)'s right-hand side: both spacecraft feel the same third bodies, computed once.
+template <int N = 18>
 struct FlightDerivative {
   const orbit::ForceModel* forces;
-  FlightState operator()(double t, const FlightState& x) const;
+  FlightStateOf<N> operator()(double t, const FlightStateOf<N>& x) const;
 };
 FlightState flight_start(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative);
 
@@ -65,8 +77,7 @@ class TwoSpacecraftFlight {
   RelativeState relative() const;  // in the target's OSK now
   // An impulse: adds Δρ' (as seen in OSK) to the inspector's velocity.
   void apply_impulse(const Eigen::Vector3d& delta_rho_dot_m_s);
-  // The target's r, r', argument of latitude in [0, 2 pi) and its rate, from its ECI state.
-  TargetPolar target_polar() const;
+  TargetPolar target_polar() const { return target_polar_of(target(), forces_->mu()); }
 
  private:
   const orbit::ForceModel* forces_;
@@ -86,11 +97,26 @@ FlightInstant flight_instant(double t_s, const frames::State& target, const fram
 // The instant t of a step from (t0, y0, y0') to (t1, y1, y1') by quintic Hermite interpolation.
 // The inspector is interpolated relative to the target (Hermite is linear in its data, so this
 // is the difference of the two interpolants without the cancellation of two 7000 km vectors).
-FlightInstant interpolate_flight(double t_s, double t0_s, const FlightState& y0, const FlightState& dy0, double t1_s,
-                                 const FlightState& y1, const FlightState& dy1);
+template <int N>
+FlightInstant interpolate_flight(double t_s, double t0_s, const FlightStateOf<N>& y0, const FlightStateOf<N>& dy0,
+                                 double t1_s, const FlightStateOf<N>& y1, const FlightStateOf<N>& dy1);
+// The whole state at t the same way (the inspector as the target plus the interpolated offset):
+// what a flight restarts from after an impulse at an instant inside a step.
+template <int N>
+FlightState interpolate_state(double t_s, double t0_s, const FlightStateOf<N>& y0, const FlightStateOf<N>& dy0,
+                              double t1_s, const FlightStateOf<N>& y1, const FlightStateOf<N>& dy1);
+// Adds Δρ' (as seen in the target's OSK) to the inspector's inertial velocity in `state`.
+void apply_impulse(FlightState& state, const Eigen::Vector3d& delta_rho_dot_m_s);
+
+// RKF7(8)'s steps per target revolution at most: keeps the Hermite interpolant's error in the
+// relative state ~1e-4 m on LEO (rho (n h)^6 / 46080 with n h = 2 pi / 24), far below any
+// deformation threshold, whatever step the tolerance would allow.
+constexpr double kMaxFlightStepsPerRevolution = 24;
 
 // The same flight on RKF7(8): advance() takes one step of the integrator's choice (at most
-// max_step_s) not beyond t_limit_s; at() reads any instant of the last step.
+// max_step_s) not beyond t_limit_s; at() reads any instant of the last step. N = 12 refuses a
+// force model with the two-body Moon.
+template <int N = 18>
 class AdaptiveTwoSpacecraftFlight {
  public:
   AdaptiveTwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative,
@@ -100,27 +126,39 @@ class AdaptiveTwoSpacecraftFlight {
   double step_start() const { return integrator_.previous_time(); }
   FlightInstant at(double t_s) const;  // t in [step_start(), time()]
   FlightInstant now() const;
-  std::size_t steps() const { return integrator_.accepted_steps(); }
+  FlightState state_at(double t_s) const;  // by a step from the last step's start to t
+  // Goes on from `state` at t (an impulse's instant): the steps before are forgotten.
+  void restart(double t_s, const FlightState& state);
+  std::size_t steps() const { return steps_before_ + integrator_.accepted_steps(); }
 
  private:
-  integrate::EmbeddedRk78<18, FlightDerivative> integrator_;
+  const orbit::ForceModel* forces_;
+  integrate::EmbeddedRk78<N, FlightDerivative<N>> integrator_;
+  integrate::EmbeddedRk78Settings settings_;
+  std::size_t steps_before_ = 0;  // before the last restart
 };
 
 // The same flight by Adams-Bashforth-Moulton 8 (PECE) at a fixed step: two derivatives a step.
 // advance() takes the next step whatever the limit (a run reads its last instants from it).
+template <int N = 18>
 class MultistepTwoSpacecraftFlight {
  public:
   MultistepTwoSpacecraftFlight(const orbit::ForceModel& forces, const TargetOrbit& target, const RelativeState& relative,
                                double step_s);
-  void advance(double) { integrator_.step(); }
+  void advance(double);
   double time() const { return integrator_.time(); }
   double step_start() const { return integrator_.previous_time(); }
   FlightInstant at(double t_s) const;
   FlightInstant now() const;
-  std::size_t steps() const { return integrator_.steps(); }
+  FlightState state_at(double t_s) const;
+  // Goes on from `state` at t on a new grid (seven RKF7(8) starting steps again).
+  void restart(double t_s, const FlightState& state);
+  std::size_t steps() const { return steps_before_ + integrator_.steps(); }
 
  private:
-  integrate::AdamsBashforthMoulton8<18, FlightDerivative> integrator_;
+  const orbit::ForceModel* forces_;
+  integrate::AdamsBashforthMoulton8<N, FlightDerivative<N>> integrator_;
+  std::size_t steps_before_ = 0;  // of the grids before the last restart
 };
 
 enum class DeformationMeasure { kAuto, kCentreDrift, kRevolutionSize };

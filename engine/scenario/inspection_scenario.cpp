@@ -71,14 +71,16 @@ void validate_shared(const In& in, Errors& errors) {
   require_in(errors, "inspection.flight.step_s", in.flight.step_s, kFlightStep_s, "s");
   require_in(errors, "inspection.flight.threshold", in.flight.threshold, kThreshold);
   if (in.flight.integrator != In::Flight::Integrator::kRk4) {
-    // Only run_passive_flight has the adaptive path; the other modes step (1.1)/(1.2)/(1.3) themselves.
+    // Passive flights and their corrections have the dense-output paths; the other modes step
+    // (1.1)/(1.2)/(1.3) with thrust or design loops of their own.
     const bool passive_flights = std::holds_alternative<In::Passive>(in.mode) || std::holds_alternative<In::ThetaScan>(in.mode) ||
                                  std::holds_alternative<In::MonteCarlo>(in.mode) || std::holds_alternative<In::ErrorSweep>(in.mode) ||
-                                 std::holds_alternative<In::PerturbationSweep>(in.mode);
+                                 std::holds_alternative<In::PerturbationSweep>(in.mode) ||
+                                 std::holds_alternative<In::ImpulseMaintenance>(in.mode);
     if (!passive_flights) {
       errors.push_back({"inspection.flight.integrator",
                         "INTEGRATOR_RKF78 and INTEGRATOR_ADAMS8 apply to passive flights (passive, theta_scan, monte_carlo, "
-                        "error_sweep, perturbation_sweep); this mode steps with RK4 at step_s"});
+                        "error_sweep, perturbation_sweep, impulse_maintenance); this mode steps with RK4 at step_s"});
     }
     require_in(errors, "inspection.flight.monitor_interval_s", in.flight.monitor_interval_s, kMonitorInterval_s, "s");
   } else if (in.flight.monitor_interval_s) {

@@ -1,12 +1,15 @@
 // Benchmark and tolerance study of issue 17, item 2: a seed-001 preset of passive flights (passive,
-// theta scan, Monte Carlo, error or perturbation sweep) run exactly as the server runs it (JobSpec
+// theta scan, Monte Carlo, error or perturbation sweep, impulse maintenance) run exactly as the server runs it (JobSpec
 // -> run_spec, every unit in turn on one core), once with the seeds' RK4 at 10 s and once with
 // inspection.flight.integrator = INTEGRATOR_ADAMS8 (default) or RKF78. Reports from one run: both wall times and
 // their ratio, the largest difference of every sample column and of every summary metric (with
 // the RK4 value beside it), and how many rows change a 0/1 column (a verdict such as
 // t_star_reached).
 //   build/tests/s1_campaign_bench --preset s1-mc-circular-a10km [--runs N] [--days D] [--run-to-cap]
-//       [--integrator adams8|rkf78] [--step S] [--rel-tolerance T] [--monitor S] [--dense-only]
+//       [--integrator adams8|rkf78|rk4] [--step S] [--rel-tolerance T] [--monitor S] [--dense-only]
+//       [--as-is]  (the preset alone, any mode, timed: e.g. the continuous-control tables)
+// (--integrator rk4 --step 5: RK4 at half the step on the "dense" side, the scale of what any
+// change of integration does to a campaign whose decisions branch on thresholds)
 // (The preset as it is, whatever its own integrator, is the comparison's other side only when it
 // names none: the RK4 side always runs RK4 at the preset's step_s or 10 s.)
 // Not a test: run by hand and report the figures in the issue note.
@@ -92,7 +95,7 @@ int main(int argc, char** argv) {
   std::string preset = "s1-mc-circular-a10km";
   int runs = 0;
   double days = 0, tolerance = 0, monitor = 0, step = 0;
-  bool run_to_cap = false, dense_only = false;
+  bool run_to_cap = false, dense_only = false, as_is = false;
   std::string integrator = "adams8";
   for (int i = 1; i < argc; ++i) {
     const auto value = [&] {
@@ -111,9 +114,10 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--integrator")) integrator = value();
     else if (!std::strcmp(argv[i], "--run-to-cap")) run_to_cap = true;
     else if (!std::strcmp(argv[i], "--dense-only")) dense_only = true;
+    else if (!std::strcmp(argv[i], "--as-is")) as_is = true;
     else {
       std::fprintf(stderr, "usage: %s [--preset NAME] [--runs N] [--days D] [--run-to-cap] [--rel-tolerance T] "
-                           "[--monitor S] [--integrator adams8|rkf78] [--step S] [--dense-only]\n", argv[0]);
+                           "[--monitor S] [--integrator adams8|rkf78|rk4] [--step S] [--dense-only] [--as-is]\n", argv[0]);
       return 2;
     }
   }
@@ -129,13 +133,34 @@ int main(int argc, char** argv) {
     if (runs > 0) inspection->mutable_monte_carlo()->set_runs(runs);
     if (run_to_cap) inspection->mutable_monte_carlo()->set_run_to_cap(true);
   }
+  if (inspection->has_impulse_maintenance() && runs > 0) {  // the missions with errors of every case
+    auto* maintenance = inspection->mutable_impulse_maintenance();
+    maintenance->mutable_maintenance()->set_runs(runs);
+    for (auto& c : *maintenance->mutable_cases()) {
+      if (c.has_maintenance() && c.maintenance().has_runs()) c.mutable_maintenance()->set_runs(runs);
+    }
+  }
+  if (inspection->has_continuous_control() && runs > 0) {  // the navigation runs of every case
+    auto* control = inspection->mutable_continuous_control();
+    if (control->control().has_navigation_runs()) control->mutable_control()->set_navigation_runs(runs);
+    for (auto& c : *control->mutable_cases()) {
+      if (c.has_control() && c.control().has_navigation_runs()) c.mutable_control()->set_navigation_runs(runs);
+    }
+  }
+  if (as_is) {  // the preset as the server runs it (any mode), timed once
+    const Run once = run(spec);
+    std::printf("%s%s: %.3f s\n", preset.c_str(), runs > 0 ? (" runs " + std::to_string(runs)).c_str() : "", once.seconds);
+    return 0;
+  }
   std::printf("%s%s%s, %.1f days\n", preset.c_str(), runs > 0 ? (" runs " + std::to_string(runs)).c_str() : "",
               run_to_cap ? " run to cap" : "", spec.duration_s() / 86400);
 
   v1::JobSpec dense_spec = spec;
   auto* flight = dense_spec.mutable_inspection()->mutable_flight();
-  const bool rkf78 = integrator == "rkf78";
-  flight->set_integrator(rkf78 ? v1::InspectionScenario::Flight::INTEGRATOR_RKF78 : v1::InspectionScenario::Flight::INTEGRATOR_ADAMS8);
+  const bool rkf78 = integrator == "rkf78", other_rk4 = integrator == "rk4";
+  flight->set_integrator(rkf78 ? v1::InspectionScenario::Flight::INTEGRATOR_RKF78
+                         : other_rk4 ? v1::InspectionScenario::Flight::INTEGRATOR_RK4
+                               : v1::InspectionScenario::Flight::INTEGRATOR_ADAMS8);
   flight->clear_step_s();
   if (step > 0) flight->set_step_s(step);
   if (tolerance > 0) flight->set_rel_tolerance(tolerance);
@@ -144,6 +169,8 @@ int main(int argc, char** argv) {
   if (rkf78) {
     std::printf("RKF78 (rel. tolerance %g, monitor %g s): %.3f s\n", tolerance > 0 ? tolerance : 1e-12,
                 monitor > 0 ? monitor : 60.0, dense.seconds);
+  } else if (other_rk4) {  // the reference of what a step change alone does: RK4 at --step against 10 s
+    std::printf("RK4 (step %g s): %.3f s\n", step > 0 ? step : 10.0, dense.seconds);
   } else {
     std::printf("ADAMS8 (step %g s, monitor %g s): %.3f s\n", step > 0 ? step : 40.0, monitor > 0 ? monitor : 60.0,
                 dense.seconds);

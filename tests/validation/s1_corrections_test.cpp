@@ -21,6 +21,7 @@
 //    shrink it towards the keep-out sphere, 0.4 m/s overshoots onto a growing off-design one.
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -121,9 +122,19 @@ TEST(S1Table33, OnMolniyaSomePointsKeepTheSizeCheaplyAndOthersLetItGrow) {
 // least every 30 h, up to 95 of them, 20-95 days in all. orbitlab (1000 missions): mean impulse
 // 0.31-0.34 m/s, a correction every 13-90 h (median 23 h), 50-162 of them, 90-200 days (the
 // 200-day cap): cheaper impulses, so the 50 m/s last longer.
-TEST(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
+// Both campaigns hold with the seeds' RK4 at 10 s and with Adams 8 at 40 s, which the presets fly
+// (docs/data/flight-integrators/ compares the full presets).
+using CampaignIntegrator = scenario::InspectionScenarioInput::Flight::Integrator;
+class S1Fig319 : public ::testing::TestWithParam<CampaignIntegrator> {};
+class S1Table32 : public ::testing::TestWithParam<CampaignIntegrator> {};
+std::string integrator_name(const ::testing::TestParamInfo<CampaignIntegrator>& info) {
+  return info.param == CampaignIntegrator::kAdams8 ? "Adams8" : "Rk4";
+}
+
+TEST_P(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
   using In = scenario::InspectionScenarioInput;
   In in;
+  in.flight.integrator = GetParam();
   auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
   in.target.critical_argument = 3;  // 227.5 deg
   in.seed = 319;
@@ -149,9 +160,10 @@ TEST(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
 // Table 3.2 (30 days, errors in the start and theta_0): correcting at A/B keeps the size, at C/D
 // the trajectory shrinks (S1: the semi-minor axis 5 -> 3.69 km at C, 4.26 km at D); single
 // impulses of about 0.3 m/s (S1: 0.28-0.46 m/s; orbitlab 0.27-0.33).
-TEST(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
+TEST_P(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
   using In = scenario::InspectionScenarioInput;
   In in;
+  in.flight.integrator = GetParam();
   auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
   in.target.critical_argument = 3;
   in.seed = 32;
@@ -185,6 +197,11 @@ TEST(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
   // 0.6 deg, max 8.9 / 6.2 / 5.9 / 4.8 deg at A / B / C / D).
   for (const std::string l : {"a", "b", "c", "d"}) EXPECT_LT(value("runs_alpha_p95_" + l), 8) << l;
 }
+
+INSTANTIATE_TEST_SUITE_P(Integrators, S1Fig319, ::testing::Values(CampaignIntegrator::kRk4, CampaignIntegrator::kAdams8),
+                         integrator_name);
+INSTANTIATE_TEST_SUITE_P(Integrators, S1Table32, ::testing::Values(CampaignIntegrator::kRk4, CampaignIntegrator::kAdams8),
+                         integrator_name);
 
 // Table 3.4 / figs 3.14-3.17, the preset s1-table-3-4's six cases.
 TEST(S1Table34, FixedZenithImpulsesAtPointDSlowHoldOrOvershootTheDrift) {

@@ -34,7 +34,7 @@ Eigen::Vector3d initial_position(const In& in);  // default (5 km, 0, 0)
 relative::RelativeState initial_state(const In& in, const relative::TargetPolar& p, double mu);
 orbit::ForceModel forces_of(const In& in, bool moon);
 relative::PassiveFlightSettings flight_settings(const In& in);
-// The flight's step: step_s, else the integrator's default (RK4 10 s, Adams 60 s, RKF78's first 10 s).
+// The flight's step: step_s, else the integrator's default (RK4 10 s, Adams 40 s, RKF78's first 10 s).
 double flight_step_s(const In& in);
 // The step a flight's cost is bounded with (RKF78 as if it took RK4's default).
 double flight_cost_step_s(const In& in);

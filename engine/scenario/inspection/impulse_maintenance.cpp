@@ -272,7 +272,7 @@ RunOutcome ImpulseMaintenancePlan::merge(const std::vector<UnitOutput>& outputs,
 }  // namespace
 
 void validate_impulse_maintenance(const In& in, const JobTiming& timing, const JobLimits& limits, Errors& errors) {
-  const double step = in.flight.step_s.value_or(kDefaultInspectionStep_s);
+  const double step = flight_cost_step_s(in);
   validate_timing(timing, limits, errors);
   const auto& given = std::get<In::ImpulseMaintenance>(in.mode).cases;
   const bool at_critical = std::any_of(given.begin(), given.end(), [](const In::MaintenanceCase& c) {

@@ -1,6 +1,7 @@
 #include "engine/relative/impulse_correction.h"
 
 #include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -52,13 +53,25 @@ TEST(ImpulseMaintenance, CentralFieldNeedsNoImpulse) {
   EXPECT_NEAR(r.nominal.rho_max_m, 10000, 5);
 }
 
+// The maintenance's behaviour, whichever integrator flies it: the seeds' RK4, Adams 8 or RKF7(8)
+// with dense output (events on the interpolant, a restart at each impulse).
+class ImpulseMaintenanceByIntegrator : public ::testing::TestWithParam<FlightIntegrator> {
+ protected:
+  CorrectionSettings settings() const {
+    CorrectionSettings s;
+    s.flight.integrator = GetParam();
+    s.flight.step_s = GetParam() == FlightIntegrator::kAdams8 ? 40 : 10;
+    return s;
+  }
+};
+
 // Under J2 away from theta_0*, (1.5) breaks within a day; the correction lands on a theta_0*,
 // onto an energy-matched trajectory (its sizes close to the nominal's), with ΔV nearly along the
 // local vertical; the budget and the impulse count end the mission.
-TEST(ImpulseMaintenance, CorrectsAtACriticalArgumentOntoTheOsculatingTrajectory) {
+TEST_P(ImpulseMaintenanceByIntegrator, CorrectsAtACriticalArgumentOntoTheOsculatingTrajectory) {
   const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
   const TargetOrbit o = testing::s1_circular_500km(0);
-  CorrectionSettings s;
+  CorrectionSettings s = settings();
   s.duration_s = 10 * 86400.0;
   s.max_impulses = 3;
   const MaintenanceResult r = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), s);
@@ -93,10 +106,10 @@ TEST(ImpulseMaintenance, CorrectsAtACriticalArgumentOntoTheOsculatingTrajectory)
 
 // Points A-D: the impulse lands where the flight crosses the nominal ellipse (A entering, B
 // leaving) or the local vertical (C zenith side, D nadir side).
-TEST(ImpulseMaintenance, PointsOnTheNominalAndOnTheLocalVertical) {
+TEST_P(ImpulseMaintenanceByIntegrator, PointsOnTheNominalAndOnTheLocalVertical) {
   const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
   const TargetOrbit o = testing::s1_circular_500km(0);
-  CorrectionSettings s;
+  CorrectionSettings s = settings();
   s.duration_s = 5 * 86400.0;
   s.max_impulses = 3;
   for (const auto points : {CorrectionPoints::kNominalCrossings, CorrectionPoints::kLocalVertical}) {
@@ -123,10 +136,10 @@ TEST(ImpulseMaintenance, PointsOnTheNominalAndOnTheLocalVertical) {
 
 // Samples are those of the flight actually flown: in time order, one per interval, none from the
 // revolutions explored and abandoned.
-TEST(ImpulseMaintenance, SamplesFollowTheFlightFlown) {
+TEST_P(ImpulseMaintenanceByIntegrator, SamplesFollowTheFlightFlown) {
   const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
   const TargetOrbit o = testing::s1_circular_500km(0);
-  CorrectionSettings s;
+  CorrectionSettings s = settings();
   s.duration_s = 3 * 86400.0;
   s.max_impulses = 2;
   std::vector<double> times;
@@ -138,6 +151,48 @@ TEST(ImpulseMaintenance, SamplesFollowTheFlightFlown) {
   EXPECT_EQ(times.front(), 0);
   for (std::size_t k = 1; k < times.size(); ++k) EXPECT_NEAR(times[k] - times[k - 1], 600, 10) << k;
   EXPECT_LE(times.back(), r.duration_s + 1e-6);
+}
+
+INSTANTIATE_TEST_SUITE_P(Integrators, ImpulseMaintenanceByIntegrator,
+                         ::testing::Values(FlightIntegrator::kRk4, FlightIntegrator::kAdams8, FlightIntegrator::kRkf78),
+                         [](const auto& info) {
+                           return info.param == FlightIntegrator::kRk4 ? std::string("Rk4")
+                                  : info.param == FlightIntegrator::kAdams8 ? std::string("Adams8")
+                                                                            : std::string("Rkf78");
+                         });
+
+// The dense-output paths make the same corrections as the seeds' RK4 at 10 s: the same points
+// on the same revolutions, at the same instants (the crossings depend on the target's motion
+// alone; RK4 lands on them by re-stepping, the dense ones on the interpolant) and the same ΔV to
+// 1e-4 m/s (the inspectors differ by ~1e-3 m after days, RK4's own error); t* within RK4's 10 s
+// step (RK4 ends a stretch at the step that breaks (1.5), the others bisect).
+TEST(ImpulseMaintenance, DenseIntegratorsMakeTheSeedsRk4Corrections) {
+  const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
+  const TargetOrbit o = testing::s1_circular_500km(0);
+  for (const auto points : {CorrectionPoints::kCriticalArguments, CorrectionPoints::kLocalVertical}) {
+    CorrectionSettings s;
+    s.duration_s = 6 * 86400.0;
+    s.max_impulses = 4;
+    s.points = points;
+    const MaintenanceResult rk4 = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), s);
+    ASSERT_EQ(rk4.corrections.size(), 4u);
+    for (const auto integrator : {FlightIntegrator::kAdams8, FlightIntegrator::kRkf78}) {
+      s.flight.integrator = integrator;
+      s.flight.step_s = integrator == FlightIntegrator::kAdams8 ? 40 : 10;
+      const MaintenanceResult dense = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), s);
+      ASSERT_EQ(dense.corrections.size(), rk4.corrections.size());
+      EXPECT_NEAR(dense.initial_t_star_s, rk4.initial_t_star_s, 10);
+      for (std::size_t k = 0; k < rk4.corrections.size(); ++k) {
+        const Correction &a = rk4.corrections[k], &b = dense.corrections[k];
+        EXPECT_EQ(b.point, a.point) << k;
+        EXPECT_NEAR(b.t_s, a.t_s, 0.01) << k;
+        EXPECT_LT((b.delta_v_m_s - a.delta_v_m_s).norm(), 1e-4) << k;
+        EXPECT_NEAR(b.t_star_s, a.t_star_s, 10) << k;
+      }
+      s.flight.integrator = FlightIntegrator::kRk4;
+      s.flight.step_s = 10;
+    }
+  }
 }
 
 }  // namespace

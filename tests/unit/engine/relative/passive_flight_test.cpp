@@ -1,6 +1,7 @@
 #include "engine/relative/passive_flight.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -162,6 +163,53 @@ TEST(DenseTwoSpacecraftFlights, DenseOutputMatchesAStepToTheInstant) {
   EXPECT_LT((interpolated.relative.rho_dot_m_s - stepped.relative.rho_dot_m_s).norm(), 3e-7);
   EXPECT_LT((interpolated.target.r - stepped.target.r).norm(), 0.05);
   EXPECT_NEAR(interpolated.rate_rad_s, stepped.rate_rad_s, 1e-12);
+}
+
+// A restart from the interpolated state inside a step (what an impulse at an event does) goes on
+// as the flight would have: the whole state at the instant agrees with the relative one, and a
+// day later the restarted flights are within a millimetre of the uninterrupted ones.
+TEST(DenseTwoSpacecraftFlights, RestartInsideAStepGoesOnAsBefore) {
+  const TargetOrbit o = s1_circular_500km(47.5);
+  const RelativeState start = matched(j2(), o, Vector3d(5000, 0, 0));
+  AdaptiveTwoSpacecraftFlight a(j2(), o, start, 1e-12, 10, 5677.0 / 24), a_restarted = a;
+  MultistepTwoSpacecraftFlight m(j2(), o, start, 40), m_restarted = m;
+  for (int k = 0; k < 20; ++k) {
+    a_restarted.advance(1e6);
+    m_restarted.advance(1e6);
+  }
+  const auto restart_inside = [](auto& flight) {
+    const double t = flight.step_start() + 0.37 * (flight.time() - flight.step_start());
+    const FlightState y = flight.state_at(t);
+    const FlightInstant i = flight.at(t);
+    const frames::State osk = frames::s1_orbital_frame({y.segment<3>(0), y.segment<3>(3)})
+                                  .from_parent({y.segment<3>(6), y.segment<3>(9)});
+    EXPECT_LT((osk.r - i.relative.rho_m).norm(), 1e-4);  // RKF7(8)'s is stepped to, its interpolant's 1e-4 m
+    EXPECT_LT((osk.v - i.relative.rho_dot_m_s).norm(), 3e-7);
+    flight.restart(t, y);
+    EXPECT_EQ(flight.time(), t);
+  };
+  restart_inside(a_restarted);
+  restart_inside(m_restarted);
+  const std::size_t steps_before = m_restarted.steps();
+  const double t = 86400;
+  while (a.time() < t) a.advance(t);
+  while (a_restarted.time() < t) a_restarted.advance(t);
+  while (m.time() < t) m.advance(t);
+  while (m_restarted.time() < t) m_restarted.advance(t);
+  EXPECT_LT((a_restarted.at(t).relative.rho_m - a.at(t).relative.rho_m).norm(), 1e-3);
+  EXPECT_LT((m_restarted.at(t).relative.rho_m - m.at(t).relative.rho_m).norm(), 1e-3);
+  EXPECT_GT(m_restarted.steps(), steps_before);  // counted across the restart
+}
+
+// Adams has no step control to notice a blown-up state: it says so, as RK4's step does.
+TEST(DenseTwoSpacecraftFlights, NonFiniteStateIsAnError) {
+  const TargetOrbit o = s1_circular_500km(47.5);
+  MultistepTwoSpacecraftFlight m(j2(), o, matched(j2(), o, Vector3d(5000, 0, 0)), 40);
+  for (int k = 0; k < 8; ++k) m.advance(1e6);
+  FlightState y = m.state_at(m.time());
+  y(6) = std::nan("");
+  m.restart(m.time(), y);
+  EXPECT_THROW(for (int k = 0; k < 10; ++k) m.advance(1e6), std::runtime_error);
 }
 
 // Under J2 the Hill start (2.9) breaks (1.5) within hours; the dense-output integrators place

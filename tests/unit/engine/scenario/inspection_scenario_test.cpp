@@ -26,7 +26,8 @@ TEST(InspectionScenario, BadInputNamesTheField) {
   EXPECT_THAT(validate_inspection_scenario(table, {}, {}), has("inspection.design_table.x0_m"));
 }
 
-// The dense-output integrators apply to passive flights only; their settings only with them.
+// The dense-output integrators apply to passive flights (and their corrections) only; their
+// settings only with them.
 TEST(InspectionScenario, FlightIntegratorSettingsAreChecked) {
   const auto has = [&](const std::string& path) { return Contains(Field(&FieldError::path, path)); };
   In passive;
@@ -43,6 +44,10 @@ TEST(InspectionScenario, FlightIntegratorSettingsAreChecked) {
   In rk4;
   rk4.flight.monitor_interval_s = 30;
   EXPECT_THAT(validate_inspection_scenario(rk4, {86400, 600}, {}), has("inspection.flight.monitor_interval_s"));
+  In maintenance;  // the corrections fly the dense paths too
+  maintenance.mode = In::ImpulseMaintenance{};
+  maintenance.flight.integrator = In::Flight::Integrator::kAdams8;
+  EXPECT_TRUE(validate_inspection_scenario(maintenance, {86400, 600}, {}).empty());
   In control;
   control.mode = In::ContinuousControl{};
   control.flight.integrator = In::Flight::Integrator::kAdams8;
