@@ -15,6 +15,9 @@ using Eigen::Vector3d;
 namespace {
 const Vector3d kEarthRate(0, 0, frames::kEarthRotationRate_rad_s);
 constexpr double kSunTableStep_s = 3600.0;
+// The table covers at most this much (9 600 nodes, 0.23 MiB): a century-long job would
+// otherwise hold 21 MB of Sun; beyond it the series is evaluated as without a table.
+constexpr double kMaxSunTableSpan_s = 401 * 86400.0;
 }
 
 ForceModel::ForceModel(const ForceModelSettings& s)
@@ -38,7 +41,8 @@ ForceModel::ForceModel(const ForceModelSettings& s)
   }
   if (needs_.density) atmosphere_ = environment::make_atmosphere(s.drag->atmosphere);
   if (s.sun_table_span_s > 0 && (needs_.sun || needs_.density)) {
-    const std::size_t nodes = static_cast<std::size_t>(std::ceil(s.sun_table_span_s / kSunTableStep_s)) + 2;
+    const double span = std::min(s.sun_table_span_s, kMaxSunTableSpan_s);
+    const std::size_t nodes = static_cast<std::size_t>(std::ceil(span / kSunTableStep_s)) + 2;
     sun_table_.reserve(nodes);
     for (std::size_t k = 0; k < nodes; ++k) sun_table_.push_back(environment::sun_position_eci(tt_at(k * kSunTableStep_s)));
   }

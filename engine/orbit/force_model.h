@@ -42,7 +42,8 @@ struct ForceModelSettings {
   MoonEphemeris moon_ephemeris = MoonEphemeris::kSeries;
   // > 0: the Sun's series is evaluated once an hour over [0, span] at construction and
   // interpolated linearly in between (the Sun moves 0.04 deg an hour: the chord is within
-  // 7e-8 of the arc, far inside the series' own 0.01 deg), instead of at every call.
+  // 7e-8 of the arc, far inside the series' own 0.01 deg), instead of at every call. The table
+  // stops at 401 days (memory stays flat in duration); the series serves the rest.
   double sun_table_span_s = 0;
 };
 
@@ -82,6 +83,8 @@ class ForceModel {
   Eigen::Vector3d greenwich_acceleration(double t, const Eigen::Vector3d& r_ecef,
                                          const Eigen::Vector3d& v_ecef,
                                          std::optional<double> density = std::nullopt) const;
+
+  std::size_t sun_table_nodes() const { return sun_table_.size(); }  // tests, memory accounting
 
  private:
   Eigen::Vector3d gravity(double t, const Eigen::Vector3d& r_eci) const;

@@ -117,6 +117,12 @@ TEST(ForceModel, TabulatedSunFollowsTheSeries) {
   }
   const double beyond = 3 * 86400.0 + 7200.0;
   EXPECT_EQ(series.third_bodies(beyond).sun_eci, tabulated.third_bodies(beyond).sun_eci);
+  // A century asks for 876 000 nodes; the table stops at 401 days and the series goes on.
+  settings.sun_table_span_s = 100 * 365.25 * 86400.0;
+  const ForceModel century(settings);
+  EXPECT_EQ(century.sun_table_nodes(), 401u * 24u + 2u);
+  const double later = 50 * 365.25 * 86400.0;
+  EXPECT_EQ(series.third_bodies(later).sun_eci, century.third_bodies(later).sun_eci);
 }
 
 // The multi-rate orbit (fixed-size RKF7(8) in the Greenwich frame, Hermite between steps)
