@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "engine/integrate/embedded_rk78.h"
 #include "engine/integrate/rk4.h"
 #include "engine/relative/inspection.h"
 
@@ -67,6 +68,10 @@ Matrix4d riccati_step_back(const Matrix4d& k, const Matrix4d& a_end, const Matri
   return k - (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4);
 }
 
+// SDRE's prediction step when the Riccati equation is solved adaptively: RK4 on (1.3) is then
+// accurate to micrometres over t_k, and cubic Hermite between nodes to ~1e-7 m.
+constexpr double kSdrePredictionStep_s = 10;
+
 }  // namespace
 
 std::span<const Thruster> thruster_catalogue() {
@@ -95,7 +100,7 @@ Matrix4d lqr_deviation_matrix(double w) {
 }
 
 Matrix4d sdre_deviation_matrix(double r, double w, double x, double y) {
-  const double c = w * w - w * w * r * r * r / std::pow((r + x) * (r + x) + y * y, 1.5);  // S1 (4.7')
+  const double c = w * w - w * w * r * r * r / three_halves_power((r + x) * (r + x) + y * y);  // S1 (4.7')
   Matrix4d a = Matrix4d::Zero();
   a(0, 1) = 2 * w;
   a(0, 2) = c;
@@ -126,6 +131,44 @@ Matrix4d terminal_weight(const ContinuousControlSettings& s) {
   Matrix4d terminal = Matrix4d::Zero();
   terminal.diagonal() << s.velocity_weight, s.velocity_weight, 1, 1;
   return s.terminal_weight * terminal;  // k(t_k) = K F
+}
+
+}  // namespace
+
+namespace {
+
+// SDRE's k(t0) with settings.riccati_rel_tolerance: the flight without control predicted from
+// `from` at t0 to t_end, then (4.11) integrated backward by RKF7(8) in τ = t_end - t.
+Matrix4d adaptive_sdre_gain(double r, double n, const Vector4d& from, double t0, double t_end, double drag,
+                            const InputMatrix& b, const Matrix4d& terminal, double rel_tolerance) {
+  const auto free_rate = [&](double, const Vector4d& y) { return planar_drag_derivative(y, r, n, drag, Vector2d::Zero()); };
+  const int steps = std::max(1, static_cast<int>(std::ceil((t_end - t0) / kSdrePredictionStep_s - 1e-9)));
+  const double h = (t_end - t0) / steps;
+  std::vector<Vector4d> nodes(static_cast<std::size_t>(steps) + 1, from);
+  for (int m = 0; m < steps; ++m) nodes[m + 1] = integrate::rk4_step(free_rate, t0 + m * h, nodes[m], h);
+  // A(ΔX*) at any instant: the predicted (x, y) by cubic Hermite with (x', y') as slopes.
+  const auto a_at = [&](double t) {
+    const double u = (t - t0) / h;
+    const int m = std::clamp(static_cast<int>(std::floor(u)), 0, steps - 1);
+    const double s = u - m, s2 = s * s, s3 = s2 * s;
+    const double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + s) * h, h01 = 3 * s2 - 2 * s3, h11 = (s3 - s2) * h;
+    const Vector4d& p = nodes[m];
+    const Vector4d& q = nodes[m + 1];
+    return sdre_deviation_matrix(r, n, h00 * p[0] + h10 * p[2] + h01 * q[0] + h11 * q[2],
+                                 h00 * p[1] + h10 * p[3] + h01 * q[1] + h11 * q[3]);
+  };
+  using Flat = Eigen::Matrix<double, 16, 1>;
+  const auto backward = [&](double tau, const Flat& k) -> Flat {
+    const Matrix4d rate = -riccati_rate(Eigen::Map<const Matrix4d>(k.data()), a_at(t_end - tau), b);
+    return Eigen::Map<const Flat>(rate.data());
+  };
+  integrate::EmbeddedRk78Settings settings;
+  settings.rel_tolerance = rel_tolerance;
+  settings.abs_tolerance = rel_tolerance * 1e-6 * terminal.cwiseAbs().maxCoeff();  // entries a millionth of K F's
+  settings.initial_step = 1;
+  integrate::EmbeddedRk78<16, decltype(backward)> riccati(backward, 0, Eigen::Map<const Flat>(terminal.data()), settings);
+  while (riccati.time() < t_end - t0) riccati.step(t_end - t0);
+  return Eigen::Map<const Matrix4d>(riccati.state().data());
 }
 
 }  // namespace
@@ -190,6 +233,8 @@ ContinuousControlResult run_continuous_control(double r, double mu, const Vector
       Matrix4d k;
       if (s.law == ControlLaw::kLqr) {
         k = (*lqr_gain)[j];
+      } else if (s.riccati_rel_tolerance) {
+        k = adaptive_sdre_gain(r, n, flight, grid[j], grid[last], s.drag_m_s2, b, terminal, *s.riccati_rel_tolerance);
       } else {
         // SDRE: the flight predicted without control from now to t_k gives A(ΔX*) on the grid.
         std::vector<Matrix4d> a(grid.size(), Matrix4d::Zero());

@@ -38,6 +38,11 @@ struct ContinuousControlSettings {
   // true: u computed at each re-solve and held; false: u = -B^T k(t_i) ΔX(t) every step with
   // the gain of the last re-solve.
   bool hold_control = true;
+  // SDRE: k(t_i) by RKF7(8) at this relative tolerance, backward along the uncontrolled flight
+  // predicted by RK4 at 10 s (A between its nodes from cubic Hermite positions); unset: S1's
+  // RK4 on the run's grid for both. The Riccati solution relaxes from K F over a few seconds and
+  // then over the orbit's time scale, so adaptive steps grow from ~1 s to minutes.
+  std::optional<double> riccati_rel_tolerance;
 };
 
 struct ControlSample {

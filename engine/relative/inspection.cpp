@@ -108,7 +108,7 @@ CentralFieldState central_field_derivative(const CentralFieldState& s, double mu
   const double x = s[0], y = s[1], z = s[2], xd = s[3], yd = s[4];
   const double r = s[6], rd = s[7], wd = s[9];
   const double wdd = -2 * rd * wd / r;  // theta''
-  const double d3 = std::pow((r + x) * (r + x) + y * y + z * z, 1.5);
+  const double d3 = three_halves_power((r + x) * (r + x) + y * y + z * z);
   CentralFieldState ds;
   ds.head<3>() = s.segment<3>(3);
   ds[3] = 2 * wd * yd + wdd * y + wd * wd * x + mu / (r * r) - mu * (r + x) / d3;  // (1.1)
@@ -133,7 +133,7 @@ HcwState hcw_derivative(const HcwState& s, double n) {
 Eigen::Vector4d planar_drag_derivative(const Eigen::Vector4d& s, double r, double w, double drag,
                                        const Eigen::Vector2d& u) {
   const double x = s[0], y = s[1], xd = s[2], yd = s[3];
-  const double k = w * w * r * r * r / std::pow((r + x) * (r + x) + y * y, 1.5);  // mu / d^3, mu = theta'^2 r^3
+  const double k = w * w * r * r * r / three_halves_power((r + x) * (r + x) + y * y);  // mu / d^3, mu = theta'^2 r^3
   Eigen::Vector4d ds;
   ds[0] = xd;
   ds[1] = yd;

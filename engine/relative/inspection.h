@@ -4,6 +4,7 @@
 // z = x × y (not S0's orbital axes). One state convention for every model: the relative position
 // rho and velocity rho' (the derivative seen in OSK), in m and m/s.
 
+#include <cmath>
 #include <vector>
 
 #include <Eigen/Core>
@@ -11,6 +12,10 @@
 #include "engine/core/frames.h"
 
 namespace orbitlab::relative {
+
+// q^(3/2) of the inverse-cube terms |r|^-3 = (|r|^2)^(-3/2): q sqrt(q) is within an ulp of
+// std::pow(q, 1.5) at a tenth of its cost (pow was 40 % of a chapter-4 campaign).
+inline double three_halves_power(double q) { return q * std::sqrt(q); }
 
 // S1's constants: with them Tables 2.1/2.2 reproduce to the printed digits.
 inline constexpr double kS1EarthRadius_m = 6371.0e3;

@@ -129,6 +129,7 @@ struct InspectionScenarioInput {
     std::string thruster;                 // Table 4.13 name, or empty
     std::optional<double> max_accel_m_s2;
     bool nadir_only = false, uncontrolled = false, continuous_feedback = false;
+    std::optional<double> riccati_rel_tolerance;  // SDRE on adaptive steps; unset: RK4 at step_s
     // Tables 4.10/4.11: this many extra flights with normal navigation errors (σ per axis) in
     // the start and in the estimate at every re-solve; seeded by the job's seed.
     int navigation_runs = 0;

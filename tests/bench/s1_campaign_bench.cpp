@@ -8,6 +8,8 @@
 //   build/tests/s1_campaign_bench --preset s1-mc-circular-a10km [--runs N] [--days D] [--run-to-cap]
 //       [--integrator adams8|rkf78|rk4] [--step S] [--rel-tolerance T] [--monitor S] [--dense-only]
 //       [--as-is]  (the preset alone, any mode, timed: e.g. the continuous-control tables)
+//       [--fixed-riccati]  (a control preset whose SDRE cases set riccati_rel_tolerance, against
+//                           the same with S1's RK4 Riccati on the step grid)
 // (--integrator rk4 --step 5: RK4 at half the step on the "dense" side, the scale of what any
 // change of integration does to a campaign whose decisions branch on thresholds)
 // (The preset as it is, whatever its own integrator, is the comparison's other side only when it
@@ -53,12 +55,14 @@ bool is_flag_column(const KeepingSink& s, std::size_t column) {
   return std::all_of(s.rows.begin(), s.rows.end(), [&](const auto& row) { return row[column] == 0 || row[column] == 1; });
 }
 
-void compare(const Run& rk4, const Run& dense) {
+// `rk4` is the reference side (the seeds' method), `dense` the other; the labels name them.
+void compare(const Run& rk4, const Run& dense, const char* reference = "RK4", const char* other = "dense") {
   if (rk4.samples.rows.size() != dense.samples.rows.size()) {
-    std::printf("rows differ in number: %zu (RK4) against %zu (dense); sample columns not compared\n",
-                rk4.samples.rows.size(), dense.samples.rows.size());
+    std::printf("rows differ in number: %zu (%s) against %zu (%s); sample columns not compared\n",
+                rk4.samples.rows.size(), reference, dense.samples.rows.size(), other);
   } else {
-    std::printf("%-28s %14s %14s %10s\n", "column", "max |diff|", "max |RK4|", "flags");  // diff: dense - RK4
+    const std::string largest = std::string("max |") + reference + "|";
+    std::printf("%-28s %14s %14s %10s\n", "column", "max |diff|", largest.c_str(), "flags");
     for (std::size_t c = 0; c < rk4.samples.columns.size(); ++c) {
       double worst = 0, scale = 0;
       int flipped = 0;
@@ -79,7 +83,7 @@ void compare(const Run& rk4, const Run& dense) {
   }
   std::map<std::string, double> by_name;
   for (const auto& m : dense.outcome.summary) by_name[m.name] = m.value;
-  std::printf("\n%-36s %16s %16s %12s\n", "summary metric", "RK4", "dense", "rel. diff");
+  std::printf("\n%-36s %16s %16s %12s\n", "summary metric", reference, other, "rel. diff");
   for (const auto& m : rk4.outcome.summary) {
     const auto it = by_name.find(m.name);
     if (it == by_name.end()) continue;
@@ -95,7 +99,7 @@ int main(int argc, char** argv) {
   std::string preset = "s1-mc-circular-a10km";
   int runs = 0;
   double days = 0, tolerance = 0, monitor = 0, step = 0;
-  bool run_to_cap = false, dense_only = false, as_is = false;
+  bool run_to_cap = false, dense_only = false, as_is = false, fixed_riccati = false;
   std::string integrator = "adams8";
   for (int i = 1; i < argc; ++i) {
     const auto value = [&] {
@@ -115,9 +119,10 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--run-to-cap")) run_to_cap = true;
     else if (!std::strcmp(argv[i], "--dense-only")) dense_only = true;
     else if (!std::strcmp(argv[i], "--as-is")) as_is = true;
+    else if (!std::strcmp(argv[i], "--fixed-riccati")) fixed_riccati = true;
     else {
       std::fprintf(stderr, "usage: %s [--preset NAME] [--runs N] [--days D] [--run-to-cap] [--rel-tolerance T] "
-                           "[--monitor S] [--integrator adams8|rkf78|rk4] [--step S] [--dense-only] [--as-is]\n", argv[0]);
+                           "[--monitor S] [--integrator adams8|rkf78|rk4] [--step S] [--dense-only] [--as-is] [--fixed-riccati]\n", argv[0]);
       return 2;
     }
   }
@@ -152,6 +157,18 @@ int main(int argc, char** argv) {
     std::printf("%s%s: %.3f s\n", preset.c_str(), runs > 0 ? (" runs " + std::to_string(runs)).c_str() : "", once.seconds);
     return 0;
   }
+  if (fixed_riccati) {  // SDRE cases as the preset has them against S1's RK4 Riccati on the grid
+    const Run adaptive = run(spec);
+    auto* control = inspection->mutable_continuous_control();
+    control->mutable_control()->clear_riccati_rel_tolerance();
+    for (auto& c : *control->mutable_cases()) c.mutable_control()->clear_riccati_rel_tolerance();
+    const Run fixed = run(spec);
+    std::printf("%s%s: adaptive Riccati %.3f s, S1's RK4 on the grid %.3f s (%.2fx)\n\n", preset.c_str(),
+                runs > 0 ? (" runs " + std::to_string(runs)).c_str() : "", adaptive.seconds, fixed.seconds,
+                fixed.seconds / adaptive.seconds);
+    compare(fixed, adaptive, "RK4 grid", "adaptive");
+    return 0;
+  }
   std::printf("%s%s%s, %.1f days\n", preset.c_str(), runs > 0 ? (" runs " + std::to_string(runs)).c_str() : "",
               run_to_cap ? " run to cap" : "", spec.duration_s() / 86400);
 
@@ -178,7 +195,7 @@ int main(int argc, char** argv) {
   if (dense_only) return 0;
   spec.mutable_inspection()->mutable_flight()->clear_integrator();  // RK4
   const Run rk4 = run(spec);
-  std::printf("RK4 (step %g s): %.3f s; the dense-output run %.2fx faster\n\n",
+  std::printf("RK4 (step %g s): %.3f s; the other run %.2fx faster\n\n",
               spec.inspection().flight().has_step_s() ? spec.inspection().flight().step_s() : 10.0, rk4.seconds,
               rk4.seconds / dense.seconds);
   compare(rk4, dense);

@@ -208,7 +208,12 @@ TEST(S1Table414, NadirOnlyThrustersAt300Km) {
 // at every re-solve): SDRE needs far less delta-V than LQR and leaves a smaller |ΔE|, and LQR's
 // cost grows as it re-solves more rarely. (The printed means are not matched: orbitlab's LQR
 // costs 2-3 times, its |ΔE| 8-12 times the printed; SDRE's |ΔE| is near the printed 830-1600.)
-TEST(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
+// Both with S1's RK4 Riccati on the 1 s grid and with the adaptive one the presets use
+// (riccati_rel_tolerance 1e-10: every summary value within 0.3 % of the fixed step's, nearer the
+// exact gain; docs/data/sdre-riccati/).
+class S1Tables410And411 : public ::testing::TestWithParam<bool> {};
+
+TEST_P(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
   using In = scenario::InspectionScenarioInput;
   In in;
   auto& campaign = in.mode.emplace<In::ContinuousControl>();
@@ -224,6 +229,7 @@ TEST(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
       c.control.density_kg_m3 = 6e-12;
       c.control.resolve_count = n;
       c.control.navigation_runs = 100;
+      if (GetParam()) c.control.riccati_rel_tolerance = 1e-10;
       campaign.cases.push_back(c);
     }
   }
@@ -243,6 +249,9 @@ TEST(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
   EXPECT_EQ(testing::summary_value(scenario::run_inspection_scenario(in, timing, again, control), "delta_v_mean_sdre_n5"),
             mean("delta_v", "sdre_n5"));
 }
+
+INSTANTIATE_TEST_SUITE_P(Riccati, S1Tables410And411, ::testing::Bool(),
+                         [](const auto& info) { return info.param ? "Adaptive" : "Rk4OnTheGrid"; });
 
 }  // namespace
 }  // namespace orbitlab::relative

@@ -29,6 +29,7 @@ constexpr Interval kHorizon_s{0, 10 * 86400.0, true, false};
 constexpr Interval kStep_s{0, 60, true, false};
 constexpr Interval kResolveCount{1, 1e6};
 constexpr Interval kWeight{0, 1e12, true, true};
+constexpr Interval kRiccatiRelTolerance{1e-12, 1e-6};
 constexpr Interval kBallisticDifference_m2_kg{0, 1};
 constexpr Interval kDensity_kg_m3{0, 1e-6};
 constexpr Interval kRuns{0, 100000};
@@ -88,6 +89,7 @@ ResolvedControlCase resolve_control_case(const In& in, const In::ControlCase& c)
   s.nadir_only = k.nadir_only;
   s.controlled = !k.uncontrolled;
   s.hold_control = !k.continuous_feedback;
+  s.riccati_rel_tolerance = k.riccati_rel_tolerance;
   return out;
 }
 
@@ -291,13 +293,16 @@ void validate_continuous_control(const In& in, const JobTiming& timing, const Jo
     require_in(errors, settings + ".sigma_position_m", ctl.sigma_position_m, kSigmaPosition_m, "m");
     require_in(errors, settings + ".sigma_velocity_m_s", ctl.sigma_velocity_m_s, kSigmaVelocity_m_s, "m/s");
     require_in(errors, settings + ".max_accel_m_s2", ctl.max_accel_m_s2, kMaxAccel_m_s2, "m/s^2");
+    require_in(errors, settings + ".riccati_rel_tolerance", ctl.riccati_rel_tolerance, kRiccatiRelTolerance);
     if (finite(ctl.horizon_s) && ctl.horizon_s > 0 && ctl.step_s > 0) {
       const double n_steps = ctl.horizon_s / ctl.step_s;
       const double interval = ctl.resolve_count ? ctl.horizon_s / *ctl.resolve_count : ctl.resolve_interval_s;
       const double resolves = interval > 0 ? std::max(1.0, ctl.horizon_s / interval) : 1;
       // SDRE integrates a prediction and the Riccati equation to t_k at every re-solve.
       steps += (1 + std::max(0, ctl.navigation_runs)) *
-               (ctl.law == relative::ControlLaw::kSdre && !ctl.uncontrolled ? n_steps + resolves * n_steps : 2 * n_steps);
+               (ctl.law == relative::ControlLaw::kSdre && !ctl.uncontrolled && !ctl.riccati_rel_tolerance
+                    ? n_steps + resolves * n_steps
+                    : 2 * n_steps);
     }
   }
   if (steps > limits.max_integration_steps) errors.push_back({"inspection.continuous_control.control", "the cases need more integration steps than the server allows"});

@@ -1,6 +1,7 @@
 #include "engine/relative/continuous_control.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -88,6 +89,33 @@ TEST(ContinuousControl, HoldingTheControlMattersOnlyWhenReSolvingRarely) {
   const ContinuousControlResult rare = run_continuous_control(kR, kMu, matched_start(5000), s);
   EXPECT_GT(rare.delta_v_m_s, 3 * held.delta_v_m_s);
   EXPECT_EQ(rare.resolves, 5);
+}
+
+// SDRE with the Riccati equation on adaptive steps (RKF7(8) along a prediction on 10 s nodes) is
+// what S1's RK4 on the grid converges to: Table 4.10's N = 6 flight with both on a 0.25 s grid
+// agrees to 1e-6 in ΔV, while RK4 on the 1 s grid is 6e-5 off (the Riccati solution relaxes
+// from K F within seconds: a stiff start for a 1 s step); the tolerance changes ΔV by < 1e-8.
+TEST(ContinuousControl, SdreWithAdaptiveRiccatiIsWhatTheFixedStepConvergesTo) {
+  ContinuousControlSettings s;
+  s.law = ControlLaw::kSdre;
+  s.terminal_weight = 1e-4;
+  s.velocity_weight = 1e4;
+  s.resolve_interval_s = 5440.0 / 6;
+  s.drag_m_s2 = 8.55e-6;
+  const auto delta_v = [&](double step_s, std::optional<double> tolerance) {
+    ContinuousControlSettings t = s;
+    t.step_s = step_s;
+    t.riccati_rel_tolerance = tolerance;
+    return run_continuous_control(kR, kMu, matched_start(5000), t).delta_v_m_s;
+  };
+  const double fine_fixed = delta_v(0.25, std::nullopt), fine_adaptive = delta_v(0.25, 1e-10);
+  EXPECT_NEAR(fine_adaptive / fine_fixed, 1, 1e-6);
+  const double fixed = delta_v(1, std::nullopt), adaptive = delta_v(1, 1e-10);
+  EXPECT_NEAR(adaptive / fixed, 1, 1e-4);
+  EXPECT_GT(std::abs(adaptive / fixed - 1), 1e-5);  // RK4's own error at 1 s, not the adaptive one's
+  EXPECT_NEAR(delta_v(1, 1e-8) / delta_v(1, 1e-12), 1, 1e-8);
+  std::printf("SDRE N = 6: delta-V %.10f (RK4 1 s), %.10f (adaptive, 1 s grid), %.10f / %.10f (0.25 s grid)\n", fixed,
+              adaptive, fine_fixed, fine_adaptive);
 }
 
 TEST(ContinuousControl, DeviationMatricesAndThrusterCatalogue) {

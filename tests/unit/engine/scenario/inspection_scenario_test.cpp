@@ -54,5 +54,19 @@ TEST(InspectionScenario, FlightIntegratorSettingsAreChecked) {
   EXPECT_THAT(validate_inspection_scenario(control, {}, {}), has("inspection.flight.integrator"));
 }
 
+// SDRE's adaptive Riccati takes a tolerance in [1e-12, 1e-6].
+TEST(InspectionScenario, RiccatiToleranceIsChecked) {
+  In in;
+  auto& campaign = in.mode.emplace<In::ContinuousControl>();
+  In::ControlCase c;
+  c.control.law = relative::ControlLaw::kSdre;
+  c.control.riccati_rel_tolerance = 1e-10;
+  campaign.cases = {c};
+  EXPECT_TRUE(validate_inspection_scenario(in, {0, 600}, {}).empty());
+  std::get<In::ContinuousControl>(in.mode).cases[0].control.riccati_rel_tolerance = 1e-3;
+  EXPECT_THAT(validate_inspection_scenario(in, {0, 600}, {}),
+              Contains(Field(&FieldError::path, "inspection.continuous_control.control.riccati_rel_tolerance")));
+}
+
 }  // namespace
 }  // namespace orbitlab::scenario
