@@ -2,11 +2,12 @@
 make_fixture.py with the server of commit 0562b14) opens in today's server: every job lists and
 shows with its spec in the current layout (the same spec `orbitlab upgrade-spec` gives for the
 file that was submitted), its stored result reads back, a re-run of the migrated spec reproduces
-that result exactly, and the job left running by kill -9 runs again to completion."""
+that result (to 1e-9: the engine's last digits may move on purpose), and the job left running by kill -9 runs again to completion."""
 
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import sys
 import tempfile
@@ -32,6 +33,33 @@ def values(result: dict):
     return ([(c["name"], c.get("unit", "")) for c in result.get("columns", [])],
             [(s["t_s"], s.get("values", [])) for s in result.get("samples", [])],
             [(m["name"], m.get("value", 0.0)) for m in result.get("summary", [])])
+
+
+# The engine's numbers may move in their last digits on purpose (session 12: the inverse cube of
+# the relative models became q*sqrt(q) instead of pow(q, 1.5), within an ulp per evaluation;
+# tests/golden/README.md records each such change). A re-run reproduces the stored result to
+# this relative difference; names, units, sample times and counts exactly.
+RERUN_TOLERANCE = 1e-9
+# Values that are numerical noise about zero (a nominal trajectory's closure, ~1e-7 m) move by
+# more than that relatively: an absolute micro-unit covers them.
+RERUN_ABS_TOLERANCE = 1e-6
+
+
+def close(a, b) -> bool:
+    if isinstance(a, str) or isinstance(b, str):  # "NaN", "Infinity" in JSON
+        return a == b
+    return math.isclose(a, b, rel_tol=RERUN_TOLERANCE, abs_tol=RERUN_ABS_TOLERANCE)
+
+
+def assert_reproduces(test: unittest.TestCase, after: dict, before: dict) -> None:
+    (columns_a, samples_a, summary_a), (columns_b, samples_b, summary_b) = values(after), values(before)
+    test.assertEqual(columns_a, columns_b)
+    test.assertEqual([t for t, _ in samples_a], [t for t, _ in samples_b])
+    test.assertEqual([name for name, _ in summary_a], [name for name, _ in summary_b])
+    pairs = [(a, b) for (_, row_a), (_, row_b) in zip(samples_a, samples_b) for a, b in zip(row_a, row_b, strict=True)]
+    pairs += [(a, b) for (_, a), (_, b) in zip(summary_a, summary_b)]
+    far = [(a, b) for a, b in pairs if not close(a, b)]
+    test.assertEqual(far, [], f"{len(far)} of {len(pairs)} values differ by more than {RERUN_TOLERANCE:g}")
 
 
 class StoreUpgradeTest(unittest.TestCase):
@@ -73,7 +101,7 @@ class StoreUpgradeTest(unittest.TestCase):
                 again = self.server.submit(job["spec"])
                 self.assertEqual(self.server.wait(again["id"], timeout_s=300)["state"], "JOB_STATE_SUCCEEDED")
                 _, _, after = self.server.request("GET", f"/v1/jobs/{again['id']}/result")
-                self.assertEqual(values(after), values(before))
+                assert_reproduces(self, after, before)
 
     def test_the_job_killed_while_running_runs_again(self):
         stored = self.jobs["interrupted"]
