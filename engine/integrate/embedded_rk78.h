@@ -145,11 +145,13 @@ class EmbeddedRk78 {
 // acceleration at both ends (what an RK step of (r, v) with the end derivatives gives) fix the
 // position to O(h^6); the velocity is its derivative, O(h^5). For a LEO orbit on 60 s steps:
 // ~1e-5 m and ~1.5e-6 m/s (r (w h)^6 / 46080 and ~6/h of it); on 100 s steps ~3e-4 m.
-struct HermiteQuintic {
+// Vector: the position's type (Eigen::Vector3d in space, Eigen::Vector2d on the planar (1.3)).
+template <class Vector>
+struct HermiteQuinticOf {
   double t0, h;
-  Eigen::Vector3d r0, v0, a0, r1, v1, a1;
+  Vector r0, v0, a0, r1, v1, a1;
 
-  void at(double t, Eigen::Vector3d& r, Eigen::Vector3d& v) const {
+  void at(double t, Vector& r, Vector& v) const {
     const double s = (t - t0) / h, s2 = s * s, s3 = s2 * s, s4 = s3 * s, s5 = s4 * s;
     const double h0 = 1 - 10 * s3 + 15 * s4 - 6 * s5, h1 = s - 6 * s3 + 8 * s4 - 3 * s5,
                  h2 = 0.5 * (s2 - 3 * s3 + 3 * s4 - s5), h3 = 10 * s3 - 15 * s4 + 6 * s5,
@@ -161,5 +163,6 @@ struct HermiteQuintic {
     v = (d0 / h) * r0 + d1 * v0 + (d2 * h) * a0 + (d3 / h) * r1 + d4 * v1 + (d5 * h) * a1;
   }
 };
+using HermiteQuintic = HermiteQuinticOf<Eigen::Vector3d>;
 
 }  // namespace orbitlab::integrate

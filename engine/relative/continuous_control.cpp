@@ -183,12 +183,40 @@ std::vector<Matrix4d> lqr_gain_schedule(double r, double mu, const ContinuousCon
   return gains;
 }
 
+namespace {
+
+// The flight and its nominal side by side, (x, y, x', y') of each: one adaptive integration of
+// both keeps their steps, and so their interpolants' errors, the same.
+using FlightPair = Eigen::Matrix<double, 8, 1>;
+
+// Steps of the dense flight at most 1/48 of the target's period: the quintic Hermite between
+// step ends is then within ~1e-6 m of the flight 5 km off the target (its error grows as
+// (θ' h)^6), far inside what the tables print; RKF7(8) itself would take steps ~5x longer.
+constexpr int kDenseStepsPerRevolution = 48;
+
+// Both motions over one step as one quintic Hermite of the "position" (x, y, x_nominal,
+// y_nominal): the basis is evaluated once an instant.
+using PairMotion = integrate::HermiteQuinticOf<Vector4d>;
+
+Vector4d positions(const FlightPair& p) { return {p[0], p[1], p[4], p[5]}; }
+Vector4d velocities(const FlightPair& p) { return {p[2], p[3], p[6], p[7]}; }
+
+PairMotion pair_motion(double t0, double t1, const FlightPair& y0, const FlightPair& d0, const FlightPair& y1,
+                       const FlightPair& d1) {
+  return {t0, t1 - t0, positions(y0), velocities(y0), velocities(d0), positions(y1), velocities(y1), velocities(d1)};
+}
+
+}  // namespace
+
 ContinuousControlResult run_continuous_control(double r, double mu, const Vector4d& start,
                                                const ContinuousControlSettings& s,
                                                const std::function<bool(const ControlSample&)>& on_step,
                                                const std::function<Vector4d(int)>& estimate_error,
                                                const std::vector<Matrix4d>* lqr_schedule) {
   check_settings(r, s);
+  if (s.flight_rel_tolerance && !s.hold_control) {
+    throw std::invalid_argument("continuous feedback changes u at every step: the flight needs RK4 at step_s");
+  }
   const double n = std::sqrt(mu / (r * r * r));
   const std::vector<double> grid = time_grid(s);
   const int last = static_cast<int>(grid.size()) - 1;
@@ -224,46 +252,101 @@ ContinuousControlResult run_continuous_control(double r, double mu, const Vector
   const auto track = [&](const Vector4d& d) {
     result.max_deviation = result.max_deviation.cwiseMax(d.cwiseAbs());
   };
-  track(deviation(flight, nominal));
-  for (int j = 0; j < last; ++j) {
-    // Re-solve at the first step boundary at or after i Δt; hold u until the next one.
-    if (s.controlled && grid[j] >= next_resolve * s.resolve_interval_s - 1e-9 * s.step_s) {
-      Vector4d estimate = deviation(flight, nominal);
-      if (estimate_error) estimate += estimate_error(next_resolve);
-      Matrix4d k;
-      if (s.law == ControlLaw::kLqr) {
-        k = (*lqr_gain)[j];
-      } else if (s.riccati_rel_tolerance) {
-        k = adaptive_sdre_gain(r, n, flight, grid[j], grid[last], s.drag_m_s2, b, terminal, *s.riccati_rel_tolerance);
-      } else {
-        // SDRE: the flight predicted without control from now to t_k gives A(ΔX*) on the grid.
-        std::vector<Matrix4d> a(grid.size(), Matrix4d::Zero());
-        Vector4d predicted = flight;
-        a[j] = sdre_deviation_matrix(r, n, predicted[0], predicted[1]);
-        for (int m = j; m < last; ++m) {
-          predicted = integrate::rk4_step(uncontrolled_rate, grid[m], predicted, grid[m + 1] - grid[m]);
-          a[m + 1] = sdre_deviation_matrix(r, n, predicted[0], predicted[1]);
-        }
-        k = terminal;
-        for (int m = last; m > j; --m) k = riccati_step_back(k, a[m], a[m - 1], b, grid[m] - grid[m - 1]);
+  // Re-solve at the first step boundary at or after i Δt; u is held until the next one.
+  const auto resolve_due = [&](int j) {
+    return s.controlled && grid[j] >= next_resolve * s.resolve_interval_s - 1e-9 * s.step_s;
+  };
+  const auto resolve = [&](int j) {
+    Vector4d estimate = deviation(flight, nominal);
+    if (estimate_error) estimate += estimate_error(next_resolve);
+    Matrix4d k;
+    if (s.law == ControlLaw::kLqr) {
+      k = (*lqr_gain)[j];
+    } else if (s.riccati_rel_tolerance) {
+      k = adaptive_sdre_gain(r, n, flight, grid[j], grid[last], s.drag_m_s2, b, terminal, *s.riccati_rel_tolerance);
+    } else {
+      // SDRE: the flight predicted without control from now to t_k gives A(ΔX*) on the grid.
+      std::vector<Matrix4d> a(grid.size(), Matrix4d::Zero());
+      Vector4d predicted = flight;
+      a[j] = sdre_deviation_matrix(r, n, predicted[0], predicted[1]);
+      for (int m = j; m < last; ++m) {
+        predicted = integrate::rk4_step(uncontrolled_rate, grid[m], predicted, grid[m + 1] - grid[m]);
+        a[m + 1] = sdre_deviation_matrix(r, n, predicted[0], predicted[1]);
       }
-      gain = k;
-      u = law_output(estimate);
-      ++result.resolves;
-      ++next_resolve;
-      while (next_resolve * s.resolve_interval_s <= grid[j] + 1e-9 * s.step_s) ++next_resolve;
+      k = terminal;
+      for (int m = last; m > j; --m) k = riccati_step_back(k, a[m], a[m - 1], b, grid[m] - grid[m - 1]);
     }
-    if (s.controlled && !s.hold_control && result.resolves > 0) u = law_output(deviation(flight, nominal));
-    if (on_step && j == 0 && !on_step({grid[0], flight, nominal, u})) return result;
-    const double h = grid[j + 1] - grid[j];
-    const auto controlled_rate = [&](double, const Vector4d& y) { return planar_drag_derivative(y, r, n, s.drag_m_s2, u); };
-    flight = integrate::rk4_step(controlled_rate, grid[j], flight, h);
-    nominal = integrate::rk4_step(nominal_rate, grid[j], nominal, h);
-    if (!flight.allFinite()) throw std::runtime_error("continuous control: the state became non-finite");
-    result.delta_v_m_s += u.norm() * h;
+    gain = k;
+    u = law_output(estimate);
+    ++result.resolves;
+    ++next_resolve;
+    while (next_resolve * s.resolve_interval_s <= grid[j] + 1e-9 * s.step_s) ++next_resolve;
+  };
+  // What every grid step adds, after the flight has reached grid[j + 1].
+  const auto account = [&](int j) {
+    result.delta_v_m_s += u.norm() * (grid[j + 1] - grid[j]);
     result.max_control = result.max_control.cwiseMax(u.cwiseAbs());
     track(deviation(flight, nominal));
-    if (on_step && !on_step({grid[j + 1], flight, nominal, u})) return result;
+    return !on_step || on_step({grid[j + 1], flight, nominal, u});
+  };
+  track(deviation(flight, nominal));
+  if (!s.flight_rel_tolerance) {
+    for (int j = 0; j < last; ++j) {
+      if (resolve_due(j)) resolve(j);
+      if (s.controlled && !s.hold_control && result.resolves > 0) u = law_output(deviation(flight, nominal));
+      if (on_step && j == 0 && !on_step({grid[0], flight, nominal, u})) return result;
+      const double h = grid[j + 1] - grid[j];
+      const auto controlled_rate = [&](double, const Vector4d& y) { return planar_drag_derivative(y, r, n, s.drag_m_s2, u); };
+      flight = integrate::rk4_step(controlled_rate, grid[j], flight, h);
+      nominal = integrate::rk4_step(nominal_rate, grid[j], nominal, h);
+      if (!flight.allFinite()) throw std::runtime_error("continuous control: the state became non-finite");
+      if (!account(j)) return result;
+    }
+  } else {
+    // u is constant from one re-solve to the next, so (1.3) is smooth there: RKF7(8) restarted at
+    // each re-solve, the grid instants (the maxima, the samples) read from the interpolant.
+    integrate::EmbeddedRk78Settings flight_settings;
+    flight_settings.rel_tolerance = *s.flight_rel_tolerance;
+    flight_settings.abs_tolerance = *s.flight_rel_tolerance * 1e-3;  // a micrometre (per second) at 1e-9
+    flight_settings.initial_step = s.step_s;
+    flight_settings.max_step = 2 * std::acos(-1.0) / n / kDenseStepsPerRevolution;
+    for (int j = 0; j < last;) {
+      if (resolve_due(j)) resolve(j);
+      if (on_step && j == 0 && !on_step({grid[0], flight, nominal, u})) return result;
+      int end = j + 1;
+      while (end < last && !resolve_due(end)) ++end;
+      const Vector2d held = u;
+      const auto pair_rate = [&](double, const FlightPair& p) {
+        FlightPair rate;
+        rate << planar_drag_derivative(p.head<4>(), r, n, s.drag_m_s2, held),
+            planar_drag_derivative(p.tail<4>(), r, n, 0, Vector2d::Zero());
+        return rate;
+      };
+      FlightPair pair;
+      pair << flight, nominal;
+      integrate::EmbeddedRk78<8, decltype(pair_rate)> integrator(pair_rate, grid[j], pair, flight_settings);
+      for (int instant = j + 1; instant <= end;) {
+        integrator.step(grid[end]);
+        const double t0 = integrator.previous_time(), t1 = integrator.time();
+        const FlightPair &y0 = integrator.previous_state(), &d0 = integrator.previous_derivative();
+        const FlightPair &y1 = integrator.state(), &d1 = integrator.derivative();
+        if (!y1.allFinite()) throw std::runtime_error("continuous control: the state became non-finite");
+        const PairMotion motion = pair_motion(t0, t1, y0, d0, y1, d1);
+        for (; instant <= end && (instant == end ? t1 == grid[end] : grid[instant] <= t1); ++instant) {
+          if (instant == end || grid[instant] == t1) {
+            flight = y1.head<4>();
+            nominal = y1.tail<4>();
+          } else {
+            Vector4d position, velocity;
+            motion.at(grid[instant], position, velocity);
+            flight << position.head<2>(), velocity.head<2>();
+            nominal << position.tail<2>(), velocity.tail<2>();
+          }
+          if (!account(instant - 1)) return result;
+        }
+      }
+      j = end;
+    }
   }
   result.terminal_deviation = deviation(flight, nominal).cwiseAbs();
   const TargetPolar target{r, 0, 0, n};

@@ -43,6 +43,10 @@ struct ContinuousControlSettings {
   // RK4 on the run's grid for both. The Riccati solution relaxes from K F over a few seconds and
   // then over the orbit's time scale, so adaptive steps grow from ~1 s to minutes.
   std::optional<double> riccati_rel_tolerance;
+  // The flight and its nominal by RKF7(8) at this relative tolerance, restarted at every
+  // re-solve (u is then a constant), the grid's instants from the interpolant; unset: S1's RK4
+  // at step_s. Needs hold_control.
+  std::optional<double> flight_rel_tolerance;
 };
 
 struct ControlSample {

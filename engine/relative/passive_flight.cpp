@@ -95,11 +95,9 @@ void TwoSpacecraftFlight::step(double h) {
 frames::State TwoSpacecraftFlight::target() const { return {y_.segment<3>(0), y_.segment<3>(3)}; }
 frames::State TwoSpacecraftFlight::inspector() const { return {y_.segment<3>(6), y_.segment<3>(9)}; }
 
-RelativeState TwoSpacecraftFlight::relative() const {
-  const frames::State s = frames::s1_orbital_frame(target()).from_parent(inspector());
-  return {s.r, s.v};
-}
+RelativeState TwoSpacecraftFlight::relative() const { return relative_in_osk(target(), inspector()); }
 
+// relative_in_osk with the frame's rate, which the frame has already computed.
 FlightInstant flight_instant(double t, const frames::State& target, const frames::State& inspector) {
   const frames::RotatingFrame osk = frames::s1_orbital_frame(target);
   const frames::State s = osk.from_parent(inspector);

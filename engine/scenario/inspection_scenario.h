@@ -130,6 +130,7 @@ struct InspectionScenarioInput {
     std::optional<double> max_accel_m_s2;
     bool nadir_only = false, uncontrolled = false, continuous_feedback = false;
     std::optional<double> riccati_rel_tolerance;  // SDRE on adaptive steps; unset: RK4 at step_s
+    std::optional<double> flight_rel_tolerance;   // (1.3) by RKF7(8) between re-solves; unset: RK4
     // Tables 4.10/4.11: this many extra flights with normal navigation errors (σ per axis) in
     // the start and in the estimate at every re-solve; seeded by the job's seed.
     int navigation_runs = 0;

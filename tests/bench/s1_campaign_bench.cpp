@@ -10,6 +10,8 @@
 //       [--as-is]  (the preset alone, any mode, timed: e.g. the continuous-control tables)
 //       [--fixed-riccati]  (a control preset whose SDRE cases set riccati_rel_tolerance, against
 //                           the same with S1's RK4 Riccati on the step grid)
+//       [--control-flight T]  (a control preset with its flight and nominal by RKF7(8) at relative
+//                              tolerance T -- 0: the preset's own -- against RK4 at step_s)
 // (--integrator rk4 --step 5: RK4 at half the step on the "dense" side, the scale of what any
 // change of integration does to a campaign whose decisions branch on thresholds)
 // (The preset as it is, whatever its own integrator, is the comparison's other side only when it
@@ -100,6 +102,7 @@ int main(int argc, char** argv) {
   int runs = 0;
   double days = 0, tolerance = 0, monitor = 0, step = 0;
   bool run_to_cap = false, dense_only = false, as_is = false, fixed_riccati = false;
+  double control_flight = -1;
   std::string integrator = "adams8";
   for (int i = 1; i < argc; ++i) {
     const auto value = [&] {
@@ -120,9 +123,11 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--dense-only")) dense_only = true;
     else if (!std::strcmp(argv[i], "--as-is")) as_is = true;
     else if (!std::strcmp(argv[i], "--fixed-riccati")) fixed_riccati = true;
+    else if (!std::strcmp(argv[i], "--control-flight")) control_flight = std::atof(value());
     else {
       std::fprintf(stderr, "usage: %s [--preset NAME] [--runs N] [--days D] [--run-to-cap] [--rel-tolerance T] "
-                           "[--monitor S] [--integrator adams8|rkf78|rk4] [--step S] [--dense-only] [--as-is] [--fixed-riccati]\n", argv[0]);
+                           "[--monitor S] [--integrator adams8|rkf78|rk4] [--step S] [--dense-only] [--as-is] [--fixed-riccati] "
+                           "[--control-flight T]\n", argv[0]);
       return 2;
     }
   }
@@ -155,6 +160,22 @@ int main(int argc, char** argv) {
   if (as_is) {  // the preset as the server runs it (any mode), timed once
     const Run once = run(spec);
     std::printf("%s%s: %.3f s\n", preset.c_str(), runs > 0 ? (" runs " + std::to_string(runs)).c_str() : "", once.seconds);
+    return 0;
+  }
+  if (control_flight >= 0) {  // the control flights by RKF7(8) between re-solves against RK4 at step_s
+    auto* control = inspection->mutable_continuous_control();
+    if (control_flight > 0) {
+      for (auto& c : *control->mutable_cases()) c.mutable_control()->clear_flight_rel_tolerance();
+      control->mutable_control()->set_flight_rel_tolerance(control_flight);
+    }
+    const Run dense = run(spec);
+    control->mutable_control()->clear_flight_rel_tolerance();
+    for (auto& c : *control->mutable_cases()) c.mutable_control()->clear_flight_rel_tolerance();
+    const Run rk4 = run(spec);
+    std::printf("%s%s: flight by RKF7(8) %.3f s, by RK4 at step_s %.3f s (%.2fx)\n\n", preset.c_str(),
+                runs > 0 ? (" runs " + std::to_string(runs)).c_str() : "", dense.seconds, rk4.seconds,
+                rk4.seconds / dense.seconds);
+    compare(rk4, dense, "RK4 flight", "RKF78 flight");
     return 0;
   }
   if (fixed_riccati) {  // SDRE cases as the preset has them against S1's RK4 Riccati on the grid

@@ -208,9 +208,10 @@ TEST(S1Table414, NadirOnlyThrustersAt300Km) {
 // at every re-solve): SDRE needs far less delta-V than LQR and leaves a smaller |ΔE|, and LQR's
 // cost grows as it re-solves more rarely. (The printed means are not matched: orbitlab's LQR
 // costs 2-3 times, its |ΔE| 8-12 times the printed; SDRE's |ΔE| is near the printed 830-1600.)
-// Both with S1's RK4 Riccati on the 1 s grid and with the adaptive one the presets use
-// (riccati_rel_tolerance 1e-10: every summary value within 0.3 % of the fixed step's, nearer the
-// exact gain; docs/data/sdre-riccati/).
+// Both with S1's RK4 (Riccati and flight) on the 1 s grid and with the adaptive steps the presets
+// use (riccati_rel_tolerance 1e-10: every summary value within 0.3 % of the fixed step's, nearer
+// the exact gain, docs/data/sdre-riccati/; flight_rel_tolerance 1e-12: within 1e-7 of RK4's,
+// docs/data/control-flight/).
 class S1Tables410And411 : public ::testing::TestWithParam<bool> {};
 
 TEST_P(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
@@ -229,7 +230,10 @@ TEST_P(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
       c.control.density_kg_m3 = 6e-12;
       c.control.resolve_count = n;
       c.control.navigation_runs = 100;
-      if (GetParam()) c.control.riccati_rel_tolerance = 1e-10;
+      if (GetParam()) {
+        c.control.riccati_rel_tolerance = 1e-10;
+        c.control.flight_rel_tolerance = 1e-12;
+      }
       campaign.cases.push_back(c);
     }
   }

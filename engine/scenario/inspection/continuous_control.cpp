@@ -30,6 +30,7 @@ constexpr Interval kStep_s{0, 60, true, false};
 constexpr Interval kResolveCount{1, 1e6};
 constexpr Interval kWeight{0, 1e12, true, true};
 constexpr Interval kRiccatiRelTolerance{1e-12, 1e-6};
+constexpr Interval kFlightRelTolerance{1e-14, 1e-8};
 constexpr Interval kBallisticDifference_m2_kg{0, 1};
 constexpr Interval kDensity_kg_m3{0, 1e-6};
 constexpr Interval kRuns{0, 100000};
@@ -90,6 +91,7 @@ ResolvedControlCase resolve_control_case(const In& in, const In::ControlCase& c)
   s.controlled = !k.uncontrolled;
   s.hold_control = !k.continuous_feedback;
   s.riccati_rel_tolerance = k.riccati_rel_tolerance;
+  s.flight_rel_tolerance = k.flight_rel_tolerance;
   return out;
 }
 
@@ -294,6 +296,10 @@ void validate_continuous_control(const In& in, const JobTiming& timing, const Jo
     require_in(errors, settings + ".sigma_velocity_m_s", ctl.sigma_velocity_m_s, kSigmaVelocity_m_s, "m/s");
     require_in(errors, settings + ".max_accel_m_s2", ctl.max_accel_m_s2, kMaxAccel_m_s2, "m/s^2");
     require_in(errors, settings + ".riccati_rel_tolerance", ctl.riccati_rel_tolerance, kRiccatiRelTolerance);
+    require_in(errors, settings + ".flight_rel_tolerance", ctl.flight_rel_tolerance, kFlightRelTolerance);
+    if (ctl.flight_rel_tolerance && ctl.continuous_feedback) {
+      errors.push_back({settings + ".flight_rel_tolerance", "continuous_feedback changes u at every step: the flight needs RK4 at step_s"});
+    }
     if (finite(ctl.horizon_s) && ctl.horizon_s > 0 && ctl.step_s > 0) {
       const double n_steps = ctl.horizon_s / ctl.step_s;
       const double interval = ctl.resolve_count ? ctl.horizon_s / *ctl.resolve_count : ctl.resolve_interval_s;

@@ -31,6 +31,7 @@ scenario::InspectionScenarioInput::Control control_input(const v1::InspectionSce
   k.uncontrolled = c.uncontrolled();
   k.continuous_feedback = c.continuous_feedback();
   if (c.has_riccati_rel_tolerance()) k.riccati_rel_tolerance = c.riccati_rel_tolerance();
+  if (c.has_flight_rel_tolerance()) k.flight_rel_tolerance = c.flight_rel_tolerance();
   if (c.has_navigation_runs()) k.navigation_runs = bounded_count(c.navigation_runs(), 100000000u);
   if (c.has_sigma_position_m()) k.sigma_position_m = c.sigma_position_m();
   if (c.has_sigma_velocity_m_s()) k.sigma_velocity_m_s = c.sigma_velocity_m_s();

@@ -1,7 +1,10 @@
 #include "engine/relative/continuous_control.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -116,6 +119,59 @@ TEST(ContinuousControl, SdreWithAdaptiveRiccatiIsWhatTheFixedStepConvergesTo) {
   EXPECT_NEAR(delta_v(1, 1e-8) / delta_v(1, 1e-12), 1, 1e-8);
   std::printf("SDRE N = 6: delta-V %.10f (RK4 1 s), %.10f (adaptive, 1 s grid), %.10f / %.10f (0.25 s grid)\n", fixed,
               adaptive, fine_fixed, fine_adaptive);
+}
+
+// The flight and its nominal by RKF7(8) between re-solves give S1's RK4-at-1-s numbers: both are
+// within ~1e-10 of the exact flight (RK4's error at 1 s on a 5440 s orbit), so every result
+// agrees to 1e-8 relative (a millimetre at most in the 5 km positions of the samples), the grid
+// instants are the same, and the stop of `on_step` is honoured.
+TEST(ContinuousControl, DenseFlightGivesWhatRk4AtTheStepGives) {
+  for (const ControlLaw law : {ControlLaw::kLqr, ControlLaw::kSdre}) {
+    ContinuousControlSettings s;
+    s.law = law;
+    s.terminal_weight = 1e-4;
+    s.velocity_weight = 1e4;
+    s.resolve_interval_s = 5440.0 / 5;
+    s.drag_m_s2 = 8.55e-6;
+    s.riccati_rel_tolerance = 1e-10;
+    std::vector<ControlSample> rk4_samples, dense_samples;
+    const auto keep = [](std::vector<ControlSample>& into) {
+      return [&into](const ControlSample& c) { into.push_back(c); return true; };
+    };
+    const auto error = [](int i) { return Eigen::Vector4d(0.01 * i, -0.02, 5.0 * i, -3.0); };
+    const ContinuousControlResult rk4 = run_continuous_control(kR, kMu, matched_start(5000), s, keep(rk4_samples), error);
+    s.flight_rel_tolerance = 1e-12;
+    const ContinuousControlResult dense = run_continuous_control(kR, kMu, matched_start(5000), s, keep(dense_samples), error);
+    const auto close = [](double a, double b) { return std::abs(a - b) <= 1e-8 * std::abs(a) + 1e-12; };
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_PRED2(close, rk4.max_deviation[i], dense.max_deviation[i]) << i;
+      EXPECT_PRED2(close, rk4.terminal_deviation[i], dense.terminal_deviation[i]) << i;
+    }
+    for (int i = 0; i < 2; ++i) EXPECT_PRED2(close, rk4.max_control[i], dense.max_control[i]) << i;
+    EXPECT_PRED2(close, rk4.delta_v_m_s, dense.delta_v_m_s);
+    EXPECT_PRED2(close, rk4.energy_difference_proxy, dense.energy_difference_proxy);
+    EXPECT_EQ(rk4.resolves, dense.resolves);
+    ASSERT_EQ(rk4_samples.size(), dense_samples.size());
+    ASSERT_EQ(rk4_samples.size(), 5441u);
+    double worst_position = 0;
+    for (std::size_t j = 0; j < rk4_samples.size(); ++j) {
+      ASSERT_EQ(rk4_samples[j].t_s, dense_samples[j].t_s);
+      ASSERT_LE((rk4_samples[j].control - dense_samples[j].control).cwiseAbs().maxCoeff(), 1e-12) << j;  // u ~ 1e-5
+      worst_position = std::max({worst_position, (rk4_samples[j].flight - dense_samples[j].flight).head<2>().cwiseAbs().maxCoeff(),
+                                 (rk4_samples[j].nominal - dense_samples[j].nominal).head<2>().cwiseAbs().maxCoeff()});
+    }
+    EXPECT_LT(worst_position, 1e-3);
+    int seen = 0;
+    run_continuous_control(kR, kMu, matched_start(5000), s, [&](const ControlSample&) { return ++seen < 100; });
+    EXPECT_EQ(seen, 100);
+  }
+}
+
+TEST(ContinuousControl, DenseFlightNeedsTheHeldControl) {
+  ContinuousControlSettings s;
+  s.flight_rel_tolerance = 1e-12;
+  s.hold_control = false;
+  EXPECT_THROW(run_continuous_control(kR, kMu, matched_start(5000), s), std::invalid_argument);
 }
 
 TEST(ContinuousControl, DeviationMatricesAndThrusterCatalogue) {

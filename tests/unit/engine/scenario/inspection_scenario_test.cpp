@@ -68,5 +68,20 @@ TEST(InspectionScenario, RiccatiToleranceIsChecked) {
               Contains(Field(&FieldError::path, "inspection.continuous_control.control.riccati_rel_tolerance")));
 }
 
+TEST(InspectionScenario, ControlFlightToleranceIsChecked) {
+  In in;
+  auto& campaign = in.mode.emplace<In::ContinuousControl>();
+  In::ControlCase c;
+  c.control.flight_rel_tolerance = 1e-12;
+  campaign.cases = {c};
+  EXPECT_TRUE(validate_inspection_scenario(in, {0, 600}, {}).empty());
+  const std::string path = "inspection.continuous_control.control.flight_rel_tolerance";
+  std::get<In::ContinuousControl>(in.mode).cases[0].control.flight_rel_tolerance = 1e-6;
+  EXPECT_THAT(validate_inspection_scenario(in, {0, 600}, {}), Contains(Field(&FieldError::path, path)));
+  std::get<In::ContinuousControl>(in.mode).cases[0].control.flight_rel_tolerance = 1e-12;
+  std::get<In::ContinuousControl>(in.mode).cases[0].control.continuous_feedback = true;
+  EXPECT_THAT(validate_inspection_scenario(in, {0, 600}, {}), Contains(Field(&FieldError::path, path)));
+}
+
 }  // namespace
 }  // namespace orbitlab::scenario
