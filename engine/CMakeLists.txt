@@ -35,6 +35,7 @@ add_library(orbitlab_engine STATIC
   attitude/passive_search.cpp
   core/time.cpp
   core/frames.cpp
+  core/inertial_frames.cpp
   environment/ephemeris.cpp
   environment/gravity.cpp
   environment/spherical_harmonics.cpp

@@ -5,6 +5,7 @@ include(GoogleTest)
 add_executable(engine_unit_tests
   unit/engine/core/time_test.cpp
   unit/engine/core/frames_test.cpp
+  unit/engine/core/inertial_frames_test.cpp
   unit/engine/integrate/integrators_test.cpp
   unit/engine/core/kepler_test.cpp
   unit/engine/orbit/force_model_test.cpp
@@ -94,7 +95,7 @@ set(ORBITLAB_TEST_ENV
   "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>"
   "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
   "ORBITLAB_BUILD_DIR=${CMAKE_BINARY_DIR}")
-foreach(suite rest grpc_client restart access store_upgrade)
+foreach(suite rest grpc_client restart access store_upgrade ccsds)
   add_test(NAME integration.${suite}
     COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_${suite}.py -v)
   set_tests_properties(integration.${suite} PROPERTIES

@@ -148,8 +148,8 @@ std::vector<ColumnInfo> attitude_columns(Model model) {
                                {"m3", "N m"}};
   if (model == Model::kFull) {
     c.push_back({"altitude", "km"});
-    // The attitude quaternion of the CCSDS AEM (ATTITUDE_DIR = A2B, scalar last): it turns
-    // mean-of-date inertial components into body components, x_body = R(q)^T x_inertial.
+    // The attitude quaternion (Hamilton, scalar last; the AEM turns it into EME2000 or GCRF): it
+    // turns mean-of-epoch inertial components into body components, x_body = R(q)^T x_inertial.
     for (const char* name : {"q1", "q2", "q3", "q4"}) c.push_back({name, "1"});
   }
   return c;

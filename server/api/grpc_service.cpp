@@ -235,11 +235,18 @@ grpc::Status GrpcJobService::ExportResult(grpc::ServerContext* context,
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "format: " + unknown_enum_value(*v1::ExportFormat_descriptor(), request->format()));
     }
+    if (!v1::ExportFrame_IsValid(request->frame())) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "frame: " + unknown_enum_value(*v1::ExportFrame_descriptor(), request->frame()));
+    }
+    const ExportFrame frame = request->frame() == v1::EXPORT_FRAME_GCRF ? ExportFrame::kGcrf
+                              : request->frame() == v1::EXPORT_FRAME_MOD ? ExportFrame::kMod
+                                                                          : ExportFrame::kEme2000;
     const v1::Result result = manager_.result(request->id(), caller);
     const char* format = request->format() == v1::EXPORT_FORMAT_OEM   ? "oem"
                          : request->format() == v1::EXPORT_FORMAT_AEM ? "aem"
                                                                       : "csv";
-    TextExport text = export_result(format, manager_.get(request->id(), caller), result);
+    TextExport text = export_result(format, manager_.get(request->id(), caller), result, frame);
     response->set_content(std::move(text.content));
     response->set_content_type(std::move(text.content_type));
     response->set_filename(std::move(text.filename));

@@ -532,9 +532,19 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
                             {{"max_points", "expected a whole number of at least 2"}});
     }
   }
+  const std::string frame_name = request.param("frame").value_or("");
+  const std::optional<ExportFrame> export_frame = parse_export_frame(frame_name);
+  if (!export_frame) {
+    return error_response(400, "INVALID_ARGUMENT", "frame: expected EME2000, GCRF or MOD", {{"frame", "expected EME2000, GCRF or MOD"}});
+  }
+  if (!frame_name.empty() && format != "oem" && format != "aem") {
+    return error_response(400, "INVALID_ARGUMENT", "frame applies to the CCSDS exports (format oem or aem); the other formats keep the engine's frame",
+                          {{"frame", "only with format oem or aem"}});
+  }
   const v1::Job job = manager_.get(id, caller);  // kNotFound for another tenant's job
   const std::string resolved = format.empty() ? (wants_protobuf ? "protobuf" : "json") : format;
   const std::string tag = "\"" + id + "-" + std::to_string(job.finished_unix_ms()) + "-" + resolved +
+                          (format == "oem" || format == "aem" ? std::string("-") + export_frame_name(*export_frame) : "") +
                           (max_points ? "-" + std::to_string(max_points) : "") + "\"";
   if (job.state() == v1::JOB_STATE_SUCCEEDED && matches_if_none_match(request, tag)) {
     return not_modified(tag, kResultCaching);
@@ -549,7 +559,7 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
       return error_response(400, "INVALID_ARGUMENT", "max_points applies to json, csv and protobuf, not " + format,
                             {{"max_points", "not for " + format}});
     }
-    TextExport text = export_result(format, job, manager_.result(id, caller));
+    TextExport text = export_result(format, job, manager_.result(id, caller), *export_frame);
     res.headers.emplace("Content-Disposition", "attachment; filename=\"" + text.filename + "\"");
     res.content_type = text.content_type;
     res.body = std::move(text.content);

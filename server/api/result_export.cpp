@@ -7,10 +7,14 @@
 #include <ctime>
 #include <map>
 
+#include <Eigen/Geometry>
+
+#include "engine/core/inertial_frames.h"
 #include "engine/core/time.h"
 #include "engine/scenario/orbit_scenario.h"
 #include "server/jobs/job_kinds.h"
 #include "server/jobs/job_manager.h"
+#include "server/jobs/kinds/orbit_kind.h"
 
 namespace orbitlab::server {
 
@@ -91,48 +95,137 @@ std::string utc_now_iso8601() {
   return buffer;
 }
 
-std::string result_oem(const v1::Job& job, const v1::Result& result,
-                       const std::string& creation_date_utc) {
+namespace {
+
+// One data field of a KVN line, fixed decimals.
+void append_fixed(std::string& out, double v, int decimals) {
+  char buffer[48];
+  std::snprintf(buffer, sizeof buffer, " %.*f", decimals, v);
+  out += buffer;
+}
+
+// KVN values are one line: control characters of a free-text name become spaces.
+std::string kvn_value(std::string text) {
+  for (char& c : text) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  }
+  return text;
+}
+
+std::string object_id(const v1::Job& job) { return job.spec().object_id().empty() ? job.id() : job.spec().object_id(); }
+
+std::string orbit_propagation(const v1::OrbitScenario& o) {
+  const scenario::OrbitScenarioInput in = kinds::orbit_input(o);
+  std::string text = in.adaptive ? "RKF7(8) at relative tolerance " + number(in.rel_tolerance.value_or(scenario::kDefaultRelTolerance))
+                                 : "RK4 at " + number(in.step_s.value_or(scenario::kDefaultOrbitStep_s)) + " s";
+  switch (in.gravity) {
+    case scenario::OrbitGravity::kPointMass: text += ", point-mass Earth"; break;
+    case scenario::OrbitGravity::kJ2: text += ", J2"; break;
+    default: {
+      const int degree = in.gravity_degree.value_or(scenario::kDefaultGravityDegree);
+      text += ", EGM96 " + std::to_string(degree) + "x" + std::to_string(in.gravity_order.value_or(degree));
+    }
+  }
+  if (in.drag) text += in.drag->atmosphere == environment::AtmosphereKind::kExponential ? ", drag (exponential atmosphere)" : ", drag (GOST R 25645.166-2004)";
+  if (in.sun_gravity) text += ", Sun";
+  if (in.moon_gravity) text += in.moon_two_body_s1 ? ", Moon (S1 two-body)" : ", Moon";
+  return text;
+}
+
+// The metadata comment that says how REF_FRAME relates to the engine's frame.
+std::string frame_comment(ExportFrame frame, const std::string& epoch) {
+  const std::string own = "COMMENT orbitlab integrates in the mean equator and equinox of " + epoch +
+                          " UTC (no nutation; the precession during the job is not modelled)";
+  switch (frame) {
+    case ExportFrame::kMod: return own + "; REF_FRAME_EPOCH is that epoch\n";
+    case ExportFrame::kGcrf:
+      return own + "\nCOMMENT to EME2000 by the IAU 1976 precession (Lieske 1977) from J2000 to that epoch, then to GCRF\n"
+                   "COMMENT by the IERS frame bias (dalpha0 -14.6 mas, xi0 -16.617 mas, eta0 -6.8192 mas)\n";
+    case ExportFrame::kEme2000:
+    default: return own + "\nCOMMENT to EME2000 by the IAU 1976 precession (Lieske 1977) from J2000 to that epoch\n";
+  }
+}
+
+// What the first and last sample say about the span; CCSDS needs both.
+void require_samples(const v1::Job& job, const v1::Result& result) {
+  if (result.samples_size() == 0) {
+    throw JobError(JobError::Code::kFailedPrecondition, "job " + job.id() + " has no samples to export");
+  }
+}
+
+}  // namespace
+
+std::optional<ExportFrame> parse_export_frame(std::string_view name) {
+  if (name.empty() || name == "EME2000") return ExportFrame::kEme2000;
+  if (name == "GCRF") return ExportFrame::kGcrf;
+  if (name == "MOD") return ExportFrame::kMod;
+  return std::nullopt;
+}
+
+const char* export_frame_name(ExportFrame frame) {
+  switch (frame) {
+    case ExportFrame::kGcrf: return "GCRF";
+    case ExportFrame::kMod: return "MOD";
+    case ExportFrame::kEme2000:
+    default: return "EME2000";
+  }
+}
+
+Eigen::Matrix3d engine_frame_to(ExportFrame frame, const std::string& epoch_utc) {
+  if (frame == ExportFrame::kMod) return Eigen::Matrix3d::Identity();
+  const time::JulianDate utc = time::julian_date(time::parse_iso8601(epoch_utc.empty() ? scenario::kDefaultEpochUtc : epoch_utc));
+  const Eigen::Matrix3d to_eme2000 = frames::eme2000_to_mean_of_date(time::utc_to_tt(utc)).transpose();
+  return frame == ExportFrame::kGcrf ? Eigen::Matrix3d(frames::gcrf_to_eme2000().transpose() * to_eme2000) : to_eme2000;
+}
+
+// CCSDS 502.0-B-3 (OEM 3.0, KVN): header, one metadata block, data lines; comments only at the
+// start of each (3.2.4, 3.2.5, 7.8).
+std::string result_oem(const v1::Job& job, const v1::Result& result, const std::string& creation_date_utc, ExportFrame frame) {
   if (!offers_format(job.spec(), "oem")) {
     throw JobError(JobError::Code::kFailedPrecondition,
                    "format oem applies to orbit jobs; job " + job.id() + " is " + job.kind());
   }
   static constexpr const char* kNames[] = {"x", "y", "z", "vx", "vy", "vz"};
   const auto columns = column_indices(result, kNames);
-  const auto at = epoch_formatter(job.spec().orbit().epoch_utc());
-  const std::string object = object_name(job);
+  require_samples(job, result);
+  const std::string& epoch_utc = job.spec().orbit().epoch_utc();
+  const auto at = epoch_formatter(epoch_utc);
+  const Eigen::Matrix3d rotation = engine_frame_to(frame, epoch_utc);
+  const std::string epoch = at(0);
 
   std::string out;
-  out += "CCSDS_OEM_VERS = 2.0\n";
+  out += "CCSDS_OEM_VERS = 3.0\n";
+  out += "COMMENT orbitlab job " + job.id() + ": " + orbit_propagation(job.spec().orbit()) + "\n";
   out += "CREATION_DATE = " + creation_date_utc + "\n";
   out += "ORIGINATOR = orbitlab\n\n";
   out += "META_START\n";
-  out += "OBJECT_NAME = " + object + "\n";
-  out += "OBJECT_ID = " + job.id() + "\n";
+  out += frame_comment(frame, epoch);
+  out += "OBJECT_NAME = " + kvn_value(object_name(job)) + "\n";
+  out += "OBJECT_ID = " + object_id(job) + "\n";
   out += "CENTER_NAME = EARTH\n";
-  out += "REF_FRAME = MOD\n";
+  out += std::string("REF_FRAME = ") + export_frame_name(frame) + "\n";
+  if (frame == ExportFrame::kMod) out += "REF_FRAME_EPOCH = " + epoch + "\n";
   out += "TIME_SYSTEM = UTC\n";
-  if (result.samples_size() > 0) {
-    out += "START_TIME = " + at(result.samples(0).t_s()) + "\n";
-    out += "STOP_TIME = " + at(result.samples(result.samples_size() - 1).t_s()) + "\n";
-  }
+  out += "START_TIME = " + at(result.samples(0).t_s()) + "\n";
+  out += "STOP_TIME = " + at(result.samples(result.samples_size() - 1).t_s()) + "\n";
+  out += "INTERPOLATION = HERMITE\n";
+  out += "INTERPOLATION_DEGREE = 7\n";
   out += "META_STOP\n\n";
-  out += "COMMENT orbitlab job " + job.id() + ": RK4 propagation, mean equator and equinox of date\n";
-  out += "COMMENT (no nutation), units km and km/s\n";
+  out += "COMMENT position km, velocity km/s\n";
   for (const auto& s : result.samples()) {
+    const Eigen::Vector3d r = rotation * Eigen::Vector3d(s.values(columns[0]), s.values(columns[1]), s.values(columns[2]));
+    const Eigen::Vector3d v = rotation * Eigen::Vector3d(s.values(columns[3]), s.values(columns[4]), s.values(columns[5]));
     out += at(s.t_s());
-    for (int k = 0; k < 6; ++k) {
-      char buffer[40];
-      std::snprintf(buffer, sizeof buffer, " %.9f", s.values(columns[k]));
-      out += buffer;
-    }
+    for (int k = 0; k < 3; ++k) append_fixed(out, r[k], 9);
+    for (int k = 0; k < 3; ++k) append_fixed(out, v[k], 12);
     out += '\n';
   }
   return out;
 }
 
-std::string result_aem(const v1::Job& job, const v1::Result& result,
-                       const std::string& creation_date_utc) {
+// CCSDS 504.0-B-2 (AEM 2.0, KVN): the rotation is from REF_FRAME_A to REF_FRAME_B (ADM 2 has no
+// ATTITUDE_DIR) and the quaternion is Q1 Q2 Q3 QC, scalar last (no QUATERNION_TYPE).
+std::string result_aem(const v1::Job& job, const v1::Result& result, const std::string& creation_date_utc, ExportFrame frame) {
   if (!offers_format(job.spec(), "aem")) {
     throw JobError(JobError::Code::kFailedPrecondition,
                    "format aem applies to attitude jobs of the full model (the simplified model has "
@@ -140,46 +233,55 @@ std::string result_aem(const v1::Job& job, const v1::Result& result,
   }
   static constexpr const char* kNames[] = {"q1", "q2", "q3", "q4"};
   const auto columns = column_indices(result, kNames);
-  const auto at = epoch_formatter(job.spec().attitude().orbit().epoch_utc());
+  require_samples(job, result);
+  const v1::OrbitScenario& orbit = job.spec().attitude().orbit();
+  const auto at = epoch_formatter(orbit.epoch_utc());
+  const std::string epoch = at(0);
+  // x_A = M x_engine and x_engine = R(q) x_body, so R(q_A) = M R(q): q_A = q_M q.
+  const Eigen::Quaterniond to_frame(engine_frame_to(frame, orbit.epoch_utc()));
 
   std::string out;
-  out += "CCSDS_AEM_VERS = 1.0\n";
+  out += "CCSDS_AEM_VERS = 2.0\n";
+  out += "COMMENT orbitlab job " + job.id() + ": seed 000 full model, " +
+         (orbit.integrator() == v1::OrbitScenario::INTEGRATOR_RKF78 ? std::string("the orbit on RKF7(8) steps feeding the attitude's RK4")
+                                                                    : std::string("orbit and attitude on one RK4")) +
+         "\n";
   out += "CREATION_DATE = " + creation_date_utc + "\n";
   out += "ORIGINATOR = orbitlab\n\n";
   out += "META_START\n";
-  out += "OBJECT_NAME = " + object_name(job) + "\n";
-  out += "OBJECT_ID = " + job.id() + "\n";
+  out += frame_comment(frame, epoch);
+  out += "COMMENT quaternion Q1 Q2 Q3 QC (scalar last) of the rotation from REF_FRAME_A to SC_BODY_1:\n";
+  out += "COMMENT x_body = R(q)^T x_A, R(q) the rotation matrix of the Hamilton quaternion q\n";
+  out += "COMMENT SC_BODY_1: x1 along the cylinder, x2 normal to the panels; at zero angles (gamma = delta\n";
+  out += "COMMENT = beta = 0, seed 000's equilibrium (7)) x1 points to nadir, x2 along the orbit normal r x v\n";
+  out += "COMMENT and x3 along the orbital velocity\n";
+  out += "OBJECT_NAME = " + kvn_value(object_name(job)) + "\n";
+  out += "OBJECT_ID = " + object_id(job) + "\n";
   out += "CENTER_NAME = EARTH\n";
-  out += "REF_FRAME_A = MOD\n";
+  out += std::string("REF_FRAME_A = ") + export_frame_name(frame) + "\n";
   out += "REF_FRAME_B = SC_BODY_1\n";
-  out += "ATTITUDE_DIR = A2B\n";
   out += "TIME_SYSTEM = UTC\n";
-  if (result.samples_size() > 0) {
-    out += "START_TIME = " + at(result.samples(0).t_s()) + "\n";
-    out += "STOP_TIME = " + at(result.samples(result.samples_size() - 1).t_s()) + "\n";
-  }
+  out += "START_TIME = " + at(result.samples(0).t_s()) + "\n";
+  out += "STOP_TIME = " + at(result.samples(result.samples_size() - 1).t_s()) + "\n";
   out += "ATTITUDE_TYPE = QUATERNION\n";
-  out += "QUATERNION_TYPE = LAST\n";
+  out += "INTERPOLATION_METHOD = LAGRANGE\n";
+  out += "INTERPOLATION_DEGREE = 7\n";
   out += "META_STOP\n\n";
-  out += "COMMENT orbitlab job " + job.id() + ": seed 000 full model; inertial frame = mean equator and\n";
-  out += "COMMENT equinox of date (no nutation); body axes x1 along the cylinder, x2 normal to the panels\n";
   out += "DATA_START\n";
   for (const auto& s : result.samples()) {
+    const Eigen::Quaterniond q =
+        to_frame * Eigen::Quaterniond(s.values(columns[3]), s.values(columns[0]), s.values(columns[1]), s.values(columns[2]));
     out += at(s.t_s());
-    for (int k : columns) {
-      char buffer[40];
-      std::snprintf(buffer, sizeof buffer, " %.12f", s.values(k));
-      out += buffer;
-    }
+    for (const double c : {q.x(), q.y(), q.z(), q.w()}) append_fixed(out, c, 12);
     out += '\n';
   }
   out += "DATA_STOP\n";
   return out;
 }
 
-TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result) {
-  if (format == "oem") return {result_oem(job, result, utc_now_iso8601()), "application/ccsds-oem", job.id() + ".oem"};
-  if (format == "aem") return {result_aem(job, result, utc_now_iso8601()), "application/ccsds-aem", job.id() + ".aem"};
+TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result, ExportFrame frame) {
+  if (format == "oem") return {result_oem(job, result, utc_now_iso8601(), frame), "application/ccsds-oem", job.id() + ".oem"};
+  if (format == "aem") return {result_aem(job, result, utc_now_iso8601(), frame), "application/ccsds-aem", job.id() + ".aem"};
   return {result_csv(result), "text/csv", job.id() + ".csv"};
 }
 

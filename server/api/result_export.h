@@ -3,12 +3,18 @@
 // that both give the same bytes:
 //  - CSV: header t_s (or the abscissa, e.g. theta0_deg),<name>_<unit>..., one row per sample,
 //    shortest round-trip numbers;
-//  - CCSDS OEM 2.0 (CCSDS 502.0-B-2, KVN text) for orbit jobs: epochs in UTC from the job's
-//    epoch_utc, position/velocity in km and km/s in the engine's mean-of-date inertial frame;
-//  - CCSDS AEM 1.0 (CCSDS 504.0-B-1, KVN text) for full-model attitude jobs: the quaternion
-//    (scalar last, A2B) from the mean-of-date inertial frame to the body frame.
+//  - CCSDS OEM 3.0 (CCSDS 502.0-B-3, KVN text) for orbit jobs: epochs in UTC from the job's
+//    epoch_utc, position/velocity in km and km/s;
+//  - CCSDS AEM 2.0 (CCSDS 504.0-B-2, KVN text) for full-model attitude jobs: the quaternion
+//    (Q1 Q2 Q3 QC) from the inertial frame to the body frame;
+// both in EME2000 by default, or GCRF, or the engine's own frame (MOD: the mean equator and
+// equinox of the job's epoch). The CSV keeps the engine's frame.
 
+#include <optional>
 #include <string>
+#include <string_view>
+
+#include <Eigen/Core>
 
 #include "orbitlab/v1/orbitlab.pb.h"
 
@@ -19,13 +25,20 @@ std::string result_csv(const v1::Result& result);
 std::string result_csv_header(const v1::Result& result);
 void append_csv_row(std::string& out, const v1::Sample& sample);
 
-// Throws JobError(kFailedPrecondition) for jobs that are not of the orbit kind.
-std::string result_oem(const v1::Job& job, const v1::Result& result,
-                       const std::string& creation_date_utc);
+enum class ExportFrame { kEme2000, kGcrf, kMod };
+// "EME2000" (also the empty string), "GCRF" or "MOD"; nullopt for anything else.
+std::optional<ExportFrame> parse_export_frame(std::string_view name);
+const char* export_frame_name(ExportFrame frame);
+// x_frame = M x_engine for a job whose epoch is `epoch_utc` (empty: the engine's default).
+Eigen::Matrix3d engine_frame_to(ExportFrame frame, const std::string& epoch_utc);
 
-// Throws JobError(kFailedPrecondition) unless the job is a full-model attitude job.
-std::string result_aem(const v1::Job& job, const v1::Result& result,
-                       const std::string& creation_date_utc);
+// Throws JobError(kFailedPrecondition) for jobs that are not of the orbit kind or have no samples.
+std::string result_oem(const v1::Job& job, const v1::Result& result, const std::string& creation_date_utc,
+                       ExportFrame frame = ExportFrame::kEme2000);
+
+// Throws JobError(kFailedPrecondition) unless the job is a full-model attitude job with samples.
+std::string result_aem(const v1::Job& job, const v1::Result& result, const std::string& creation_date_utc,
+                       ExportFrame frame = ExportFrame::kEme2000);
 
 // One text export as both transports serve it.
 struct TextExport {
@@ -34,7 +47,8 @@ struct TextExport {
   std::string filename;      // <job id>.<format>
 };
 // format: "csv", "oem" or "aem" (anything else is the caller's error to report).
-TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result);
+TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result,
+                         ExportFrame frame = ExportFrame::kEme2000);
 
 // Now, UTC, as the OEM header wants it.
 std::string utc_now_iso8601();

@@ -1,5 +1,6 @@
 #include "server/jobs/scenario_runner.h"
 
+#include <algorithm>
 #include <optional>
 #include <stdexcept>
 
@@ -67,6 +68,10 @@ std::vector<scenario::FieldError> validate_spec(const v1::JobSpec& spec, const s
   if (auto unreadable = first_unreadable_field(spec, "")) return {*unreadable};
   if (spec.name().size() > kMaxNameLength) {
     errors.push_back({"name", "longer than " + std::to_string(kMaxNameLength) + " characters"});
+  }
+  if (spec.object_id().size() > 64 ||
+      !std::all_of(spec.object_id().begin(), spec.object_id().end(), [](char c) { return c >= 0x20 && c <= 0x7e; })) {
+    errors.push_back({"object_id", "at most 64 printable ASCII characters (an international designator such as 1998-067A)"});
   }
   if (spec.description().size() > kMaxDescriptionLength) {
     errors.push_back({"description", "longer than " + std::to_string(kMaxDescriptionLength) + " characters"});

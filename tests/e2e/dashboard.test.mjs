@@ -81,7 +81,7 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   assert.equal(csv.trim().split('\n').length, 1442);
   const oemHref = await page.getAttribute('[data-testid=download-oem]', 'href');
   const oem = await (await fetch(server.url + oemHref)).text();
-  assert.match(oem, /^CCSDS_OEM_VERS = 2\.0/);
+  assert.match(oem, /^CCSDS_OEM_VERS = 3\.0/);
 
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-job.png'), fullPage: true });
@@ -195,7 +195,7 @@ test('an attitude job shows the paper-style figures and a live 3D view of the bo
   assert.ok(await page.isVisible('[data-testid=download-aem]'));
   assert.ok(!(await page.isVisible('[data-testid=download-oem]')));
   const aem = await (await fetch(server.url + aemHref)).text();
-  assert.match(aem, /^CCSDS_AEM_VERS = 1\.0/);
+  assert.match(aem, /^CCSDS_AEM_VERS = 2\.0/);
   assert.match(aem, /STOP_TIME = 2008-02-08T09:10:34\.000/);
 
   mkdirSync(artifacts, { recursive: true });

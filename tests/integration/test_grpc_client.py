@@ -54,6 +54,10 @@ class GrpcClientTest(unittest.TestCase):
         rest_oem = self.server.request("GET", f"/v1/jobs/{job.id}/result?format=oem", raw=True)[2]
         strip = lambda text: [l for l in text.decode().split("\n") if not l.startswith("CREATION_DATE")]
         self.assertEqual(strip(self.client.export(job.id, "oem")), strip(rest_oem))
+        for frame in ("GCRF", "MOD"):  # and per frame
+            rest = self.server.request("GET", f"/v1/jobs/{job.id}/result?format=oem&frame={frame}", raw=True)[2]
+            self.assertEqual(strip(self.client.export(job.id, "oem", frame)), strip(rest))
+            self.assertIn(f"REF_FRAME = {frame}", strip(rest))
 
     def test_seed000_full_model_preset_decays_and_exports_oem(self):
         preset = next(p for p in self.client.presets() if p.name == "orbit-s0-full-8day")
@@ -82,7 +86,7 @@ class GrpcClientTest(unittest.TestCase):
         strip = lambda text: [l for l in text.decode().split("\n") if not l.startswith("CREATION_DATE")]
         self.assertEqual(strip(self.client.export(job.id, "aem")), strip(rest_aem))
         lines = strip(rest_aem)
-        self.assertEqual(lines[0], "CCSDS_AEM_VERS = 1.0")
+        self.assertEqual(lines[0], "CCSDS_AEM_VERS = 2.0")
         data = lines[lines.index("DATA_START") + 1:lines.index("DATA_STOP")]
         self.assertEqual(len(data), 121)
         self.assertTrue(data[0].startswith("2007-09-21T09:10:34.000 "))
@@ -313,7 +317,7 @@ class GrpcClientTest(unittest.TestCase):
         run = subprocess.run(cli + ["result", job["id"], "--format", "oem"],
                              capture_output=True, text=True, timeout=60)
         self.assertEqual(run.returncode, 0, run.stderr)
-        self.assertTrue(run.stdout.startswith("CCSDS_OEM_VERS = 2.0"))
+        self.assertTrue(run.stdout.startswith("CCSDS_OEM_VERS = 3.0"))
         run = subprocess.run(cli + ["list", "--state", "SUCCEEDED"], capture_output=True,
                              text=True, timeout=60)
         self.assertIn(job["id"], run.stdout)

@@ -54,21 +54,26 @@ class RestGatewayTest(unittest.TestCase):
         self.assertTrue(lines[0].startswith("t_s,x_km,y_km,z_km,vx_km_per_s"))
         self.assertEqual(lines[-1].split(",")[0], "86400")
 
-        # CCSDS OEM: header, metadata with the job's epoch, one data line per sample whose
-        # position/velocity equal the CSV's to the 9 printed decimals (km, km/s).
+        # CCSDS OEM: header, metadata with the job's epoch, one data line per sample; in the
+        # engine's own frame (frame=MOD) its position/velocity equal the CSV's to the printed
+        # decimals (km, km/s); by default EME2000 (tests/integration/test_ccsds.py checks those).
         _, headers, oem = s.request("GET", f"/v1/jobs/{job['id']}/result?format=oem", raw=True)
         self.assertEqual(headers["Content-Type"], "application/ccsds-oem")
         text = oem.decode().split("\n")
-        self.assertEqual(text[0], "CCSDS_OEM_VERS = 2.0")
-        self.assertIn("REF_FRAME = MOD", text)
+        self.assertEqual(text[0], "CCSDS_OEM_VERS = 3.0")
+        self.assertIn("REF_FRAME = EME2000", text)
         self.assertIn("TIME_SYSTEM = UTC", text)
         self.assertIn("START_TIME = 2007-09-21T09:10:34.000", text)
         self.assertIn("STOP_TIME = 2007-09-22T09:10:34.000", text)
+        _, _, oem_mod = s.request("GET", f"/v1/jobs/{job['id']}/result?format=oem&frame=MOD", raw=True)
+        text = oem_mod.decode().split("\n")
+        self.assertIn("REF_FRAME = MOD", text)
         data = [l.split() for l in text if l[:4] == "2007"]
         self.assertEqual(len(data), 1441)
         self.assertEqual(data[1][0], "2007-09-21T09:11:34.000")
         csv_row = [float(v) for v in lines[2].split(",")]
-        self.assertEqual([round(float(v), 9) for v in data[1][1:]], [round(v, 9) for v in csv_row[1:7]])
+        self.assertEqual([round(float(v), 9) for v in data[1][1:4]], [round(v, 9) for v in csv_row[1:4]])
+        self.assertEqual([round(float(v), 12) for v in data[1][4:7]], [round(v, 12) for v in csv_row[4:7]])
 
         _, headers, blob = s.request("GET", f"/v1/jobs/{job['id']}/result",
                                      headers={"Accept": "application/x-protobuf"}, raw=True)

@@ -117,6 +117,8 @@ def main(argv=None) -> int:
     p.add_argument("--format", choices=["json", "csv", "oem", "aem", "protobuf"], default="json",
                    help="oem = CCSDS orbit ephemeris message (orbit jobs), "
                         "aem = CCSDS attitude ephemeris message (full-model attitude jobs)")
+    p.add_argument("--frame", choices=["EME2000", "GCRF", "MOD"], default="EME2000",
+                   help="inertial frame of the oem/aem files (MOD: the engine's own, mean of the job's epoch)")
     p.add_argument("-o", "--output", help="write to a file instead of stdout")
     sub.add_parser("presets", help="list the server's presets")
     sub.add_parser("health", help="standard gRPC health check")
@@ -161,7 +163,7 @@ def main(argv=None) -> int:
                 _print(client.cancel(args.id))
             elif args.command == "result":
                 if args.format in ("csv", "oem", "aem"):
-                    data = client.export(args.id, args.format)
+                    data = client.export(args.id, args.format, args.frame)
                 else:
                     result = client.result(args.id)
                 if args.format == "protobuf":

@@ -74,14 +74,14 @@ TEST(AemExport, HeaderMetadataAndOneUnitQuaternionPerSample) {
   const v1::Job job = attitude_job(result);
   const std::vector<std::string> lines = lines_of(result_aem(job, result, "2026-12-13T00:00:00"));
   ASSERT_GT(lines.size(), 20u);
-  EXPECT_EQ(lines[0], "CCSDS_AEM_VERS = 1.0");
+  EXPECT_EQ(lines[0], "CCSDS_AEM_VERS = 2.0");
   const auto has = [&](const std::string& line) {
     return std::find(lines.begin(), lines.end(), line) != lines.end();
   };
-  EXPECT_TRUE(has("REF_FRAME_A = MOD"));
+  EXPECT_TRUE(has("REF_FRAME_A = EME2000"));
   EXPECT_TRUE(has("REF_FRAME_B = SC_BODY_1"));
-  EXPECT_TRUE(has("ATTITUDE_DIR = A2B"));
-  EXPECT_TRUE(has("QUATERNION_TYPE = LAST"));
+  EXPECT_FALSE(has("ATTITUDE_DIR = A2B"));  // ADM 2: A to B always, scalar last always
+  EXPECT_FALSE(has("QUATERNION_TYPE = LAST"));
   EXPECT_TRUE(has("START_TIME = 2007-09-21T09:10:34.000"));
   EXPECT_TRUE(has("STOP_TIME = 2007-09-21T11:10:34.000"));
 
@@ -149,7 +149,119 @@ TEST(AemExport, ServedForTheDefaultModel) {
   const v1::Job unset = attitude_job(result, v1::AttitudeScenario::MODEL_UNSPECIFIED);
   EXPECT_TRUE(offers_format(unset.spec(), "aem"));
   const std::vector<std::string> lines = lines_of(result_aem(unset, result, "2026-12-13T00:00:00"));
-  EXPECT_EQ(lines.front(), "CCSDS_AEM_VERS = 1.0");
+  EXPECT_EQ(lines.front(), "CCSDS_AEM_VERS = 2.0");
+}
+
+// The quaternions of the data lines, epoch dropped.
+std::vector<Eigen::Quaterniond> aem_quaternions(const std::string& aem) {
+  std::vector<Eigen::Quaterniond> out;
+  const std::vector<std::string> lines = lines_of(aem);
+  auto it = std::find(lines.begin(), lines.end(), "DATA_START");
+  for (++it; it != lines.end() && *it != "DATA_STOP"; ++it) {
+    std::istringstream row(*it);
+    std::string epoch;
+    double x, y, z, w;
+    row >> epoch >> x >> y >> z >> w;
+    out.emplace_back(w, x, y, z);
+  }
+  return out;
+}
+
+// MOD is the engine's own quaternion; EME2000 and GCRF rotate it by the precession (and bias) to
+// the job's epoch: R(q_EME2000) = P^T R(q_MOD), a 2007 epoch being ~0.1 deg from J2000.
+TEST(AemExport, FramesRotateTheEngineQuaternion) {
+  v1::Result result;
+  const v1::Job job = attitude_job(result);
+  const auto mod = aem_quaternions(result_aem(job, result, "2026-12-13T00:00:00", ExportFrame::kMod));
+  const auto eme = aem_quaternions(result_aem(job, result, "2026-12-13T00:00:00", ExportFrame::kEme2000));
+  const auto gcrf = aem_quaternions(result_aem(job, result, "2026-12-13T00:00:00", ExportFrame::kGcrf));
+  ASSERT_EQ(mod.size(), static_cast<std::size_t>(result.samples_size()));
+  const int q1 = result.columns_size() - 4;
+  const Eigen::Matrix3d to_eme2000 = engine_frame_to(ExportFrame::kEme2000, job.spec().attitude().orbit().epoch_utc());
+  const Eigen::Matrix3d to_gcrf = engine_frame_to(ExportFrame::kGcrf, job.spec().attitude().orbit().epoch_utc());
+  EXPECT_NEAR(Eigen::AngleAxisd(to_eme2000).angle() * 180 / 3.14159265358979323846, 0.1, 0.01);  // 7.7 years of 50.3"
+  for (std::size_t k = 0; k < mod.size(); ++k) {
+    const auto& v = result.samples(static_cast<int>(k)).values();
+    const Eigen::Quaterniond engine(v[q1 + 3], v[q1], v[q1 + 1], v[q1 + 2]);
+    EXPECT_NEAR(mod[k].coeffs().dot(engine.coeffs()), 1, 1e-11) << k;
+    EXPECT_NEAR((eme[k].toRotationMatrix() - to_eme2000 * engine.toRotationMatrix()).cwiseAbs().maxCoeff(), 0, 1e-11) << k;
+    EXPECT_NEAR((gcrf[k].toRotationMatrix() - to_gcrf * engine.toRotationMatrix()).cwiseAbs().maxCoeff(), 0, 1e-11) << k;
+    if (k > 0) EXPECT_GT(eme[k].coeffs().dot(eme[k - 1].coeffs()), 0.99) << k;  // the sign stays continuous
+  }
+}
+
+v1::Job orbit_job(v1::Result& result) {
+  v1::Job job;
+  job.set_id("j-oem");
+  job.set_kind("orbit");
+  *job.mutable_spec() = PresetCatalog::built_in().find("orbit-leo-j2-1day")->spec();
+  job.mutable_spec()->set_duration_s(3600);
+  job.mutable_spec()->set_sample_interval_s(600);
+  CollectingSink sink(result);
+  NoStop control;
+  run_spec(job.spec(), sink, control);
+  return job;
+}
+
+// OEM 3.0: the keywords in the standard's order, comments only after the version line, after
+// META_START and before the data; each data line the engine's state turned into REF_FRAME.
+TEST(OemExport, KeywordOrderAndStatesInTheChosenFrame) {
+  v1::Result result;
+  v1::Job job = orbit_job(result);
+  job.mutable_spec()->set_object_id("1998-067A");
+  for (const ExportFrame frame : {ExportFrame::kEme2000, ExportFrame::kGcrf, ExportFrame::kMod}) {
+    const std::vector<std::string> lines = lines_of(result_oem(job, result, "2026-12-13T00:00:00", frame));
+    std::vector<std::string> keys;
+    std::vector<std::string> data;
+    for (const std::string& line : lines) {
+      if (line.empty()) continue;
+      const std::size_t eq = line.find(" = ");
+      if (line.rfind("COMMENT", 0) == 0) {
+        keys.push_back("COMMENT");
+      } else if (eq != std::string::npos) {
+        keys.push_back(line.substr(0, eq));
+      } else if (line == "META_START" || line == "META_STOP") {
+        keys.push_back(line);
+      } else {
+        data.push_back(line);
+      }
+    }
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());  // runs of comments as one
+    std::vector<std::string> expected = {"CCSDS_OEM_VERS", "COMMENT",   "CREATION_DATE", "ORIGINATOR", "META_START",
+                                         "COMMENT",        "OBJECT_NAME", "OBJECT_ID",   "CENTER_NAME", "REF_FRAME"};
+    if (frame == ExportFrame::kMod) expected.push_back("REF_FRAME_EPOCH");
+    for (const char* k : {"TIME_SYSTEM", "START_TIME", "STOP_TIME", "INTERPOLATION", "INTERPOLATION_DEGREE", "META_STOP", "COMMENT"}) {
+      expected.push_back(k);
+    }
+    EXPECT_EQ(keys, expected) << export_frame_name(frame);
+    EXPECT_EQ(lines[0], "CCSDS_OEM_VERS = 3.0");
+    EXPECT_NE(std::find(lines.begin(), lines.end(), std::string("REF_FRAME = ") + export_frame_name(frame)), lines.end());
+    EXPECT_NE(std::find(lines.begin(), lines.end(), "OBJECT_ID = 1998-067A"), lines.end());
+    EXPECT_NE(std::find(lines.begin(), lines.end(), "OBJECT_NAME = orbit-leo-j2-1day"), lines.end());
+    EXPECT_NE(lines[1].find("RK4 at 10 s, J2"), std::string::npos) << lines[1];
+    ASSERT_EQ(data.size(), static_cast<std::size_t>(result.samples_size()));
+    const Eigen::Matrix3d back = engine_frame_to(frame, job.spec().orbit().epoch_utc()).transpose();
+    for (std::size_t k = 0; k < data.size(); ++k) {
+      std::istringstream row(data[k]);
+      std::string epoch;
+      Eigen::Vector3d r, v;
+      row >> epoch >> r[0] >> r[1] >> r[2] >> v[0] >> v[1] >> v[2];
+      ASSERT_FALSE(row.fail()) << data[k];
+      const auto& values = result.samples(static_cast<int>(k)).values();
+      // km and km/s, printed to 1e-9 km and 1e-12 km/s
+      EXPECT_NEAR((back * r - Eigen::Vector3d(values[0], values[1], values[2])).norm(), 0, 1e-8) << data[k];
+      EXPECT_NEAR((back * v - Eigen::Vector3d(values[3], values[4], values[5])).norm(), 0, 1e-11) << data[k];
+      if (frame != ExportFrame::kMod) EXPECT_GT((back * r - r).norm(), 1.0);  // ~0.1 deg at 7000 km
+    }
+  }
+}
+
+TEST(OemExport, ObjectIdDefaultsToTheJobId) {
+  v1::Result result;
+  const v1::Job job = orbit_job(result);
+  const std::vector<std::string> lines = lines_of(result_oem(job, result, "2026-12-13T00:00:00"));
+  EXPECT_NE(std::find(lines.begin(), lines.end(), "OBJECT_ID = j-oem"), lines.end());
+  EXPECT_NE(std::find(lines.begin(), lines.end(), "REF_FRAME = EME2000"), lines.end());
 }
 
 TEST(TextExport, ChoosesContentTypeAndFileName) {
