@@ -223,6 +223,7 @@ function renderJobHeader(job) {
   const badge = $('job-state');
   badge.textContent = state;
   badge.className = `state ${state}`;
+  badge.dataset.job = job.id;
   $('job-progress').value = Number(job.progress || 0);
   renderUnits(job);
   $('cancel-button').hidden = TERMINAL.has(state);
@@ -233,7 +234,8 @@ function renderJobHeader(job) {
   const done = state === 'SUCCEEDED';
   // The server says which formats the result offers (Job.result_formats); nothing is guessed here.
   const offered = new Set(job.result_formats || []);
-  for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem'], ['download-aem', 'aem']]) {
+  for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem'], ['download-aem', 'aem'],
+                             ['download-czml', 'czml']]) {
     const link = $(id);
     link.hidden = !done || !offered.has(format);
     link.href = withToken(`/v1/jobs/${job.id}/result?format=${format}`);

@@ -151,6 +151,9 @@ std::vector<ColumnInfo> attitude_columns(Model model) {
     // The attitude quaternion (Hamilton, scalar last; the AEM turns it into EME2000 or GCRF): it
     // turns mean-of-epoch inertial components into body components, x_body = R(q)^T x_inertial.
     for (const char* name : {"q1", "q2", "q3", "q4"}) c.push_back({name, "1"});
+    // The centre of mass in the same inertial frame (what the CZML and a globe need).
+    for (const char* name : {"x", "y", "z"}) c.push_back({name, "km"});
+    for (const char* name : {"vx", "vy", "vz"}) c.push_back({name, "km/s"});
   }
   return c;
 }
@@ -192,10 +195,14 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
   Vector3d last_h = h0;
 
   const auto record = [&](double t, const Angles& a, const Vector3d& omega, const Vector3d& h,
-                          const Vector3d& m, double altitude_km, const Eigen::Quaterniond& q) {
+                          const Vector3d& m, double altitude_km, const Eigen::Quaterniond& q,
+                          const frames::State& eci) {
     row = {a.gamma * kRadToDeg, a.delta * kRadToDeg, a.beta * kRadToDeg, omega[0] * kRadToDeg,
            omega[1] * kRadToDeg, omega[2] * kRadToDeg, h[0], h[1], h[2], h.norm(), m[0], m[1], m[2]};
-    if (in.model == Model::kFull) row.insert(row.end(), {altitude_km, q.x(), q.y(), q.z(), q.w()});
+    if (in.model == Model::kFull) {
+      row.insert(row.end(), {altitude_km, q.x(), q.y(), q.z(), q.w(), eci.r.x() / 1e3, eci.r.y() / 1e3, eci.r.z() / 1e3,
+                             eci.v.x() / 1e3, eci.v.y() / 1e3, eci.v.z() / 1e3});
+    }
     sink.on_sample(t, row);
     max_h = std::max(max_h, h.norm());
     if (t >= 0.5 * timing.duration_s) {  // the second half: steady state after the transient
@@ -233,8 +240,12 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
       // is continuous (an orbitally oriented body turns once per orbit in inertial space).
       if (q.coeffs().dot(last_q.coeffs()) < 0) q.coeffs() = -q.coeffs();
       last_q = q;
+      // point is relative to the rotating Earth: r_I = M^T r, v_I = M^T (v + w_E x r).
+      const Eigen::Matrix3d to_eci = forces->eci_to_ecef(t).transpose();
+      const frames::State eci{to_eci * point.r,
+                              to_eci * (point.v + Vector3d(0, 0, frames::kEarthRotationRate_rad_s).cross(point.r))};
       record(t, o.angles, o.omega, o.h, o.control_torque,
-             (point.r.norm() - constants::kEarthEquatorialRadius_m) / 1e3, q.normalized());
+             (point.r.norm() - constants::kEarthEquatorialRadius_m) / 1e3, q.normalized(), eci);
     };
     const auto orthonormalise = [](auto& y) { attitude::FullModel::orthonormalise(y); };
     double t = 0;
@@ -302,7 +313,8 @@ RunOutcome run_attitude_scenario(const AttitudeScenarioInput& in, const JobTimin
         return outcome;
       }
       const Vector3d m = law->drives_wheels() ? attitude::control_torque(*law, p, x) : Vector3d::Zero();
-      record(t_sample, {x[3], x[4], x[5]}, x.head<3>(), x.tail<3>(), m, 0, Eigen::Quaterniond::Identity());
+      record(t_sample, {x[3], x[4], x[5]}, x.head<3>(), x.tail<3>(), m, 0, Eigen::Quaterniond::Identity(),
+             {Vector3d::Zero(), Vector3d::Zero()});  // no orbit: the columns are not written
     }
   }
   outcome.summary = {

@@ -243,9 +243,10 @@ grpc::Status GrpcJobService::ExportResult(grpc::ServerContext* context,
                               : request->frame() == v1::EXPORT_FRAME_MOD ? ExportFrame::kMod
                                                                           : ExportFrame::kEme2000;
     const v1::Result result = manager_.result(request->id(), caller);
-    const char* format = request->format() == v1::EXPORT_FORMAT_OEM   ? "oem"
-                         : request->format() == v1::EXPORT_FORMAT_AEM ? "aem"
-                                                                      : "csv";
+    const char* format = request->format() == v1::EXPORT_FORMAT_OEM    ? "oem"
+                         : request->format() == v1::EXPORT_FORMAT_AEM  ? "aem"
+                         : request->format() == v1::EXPORT_FORMAT_CZML ? "czml"
+                                                                       : "csv";
     TextExport text = export_result(format, manager_.get(request->id(), caller), result, frame);
     response->set_content(std::move(text.content));
     response->set_content_type(std::move(text.content_type));

@@ -7,6 +7,8 @@
 #include <ctime>
 #include <map>
 
+#include <nlohmann/json.hpp>
+
 #include <Eigen/Geometry>
 
 #include "engine/core/inertial_frames.h"
@@ -279,9 +281,84 @@ std::string result_aem(const v1::Job& job, const v1::Result& result, const std::
   return out;
 }
 
+// CZML (Cesium's scene description, https://github.com/AnalyticalGraphicsInc/czml-writer/wiki):
+// a document packet with the clock, then the spacecraft: position sampled in "INERTIAL" (ICRF
+// for Cesium, so GCRF here), metres; for a full-model attitude job its orientation, which CZML
+// takes against the Earth-fixed axes, by the engine's own Earth rotation (GMST(epoch) + w_E t).
+std::string result_czml(const v1::Job& job, const v1::Result& result) {
+  if (!offers_format(job.spec(), "czml")) {
+    throw JobError(JobError::Code::kFailedPrecondition,
+                   "format czml applies to orbit jobs and full-model attitude jobs; job " + job.id() + " is " + job.kind());
+  }
+  static constexpr const char* kNames[] = {"x", "y", "z"};
+  const auto position = column_indices(result, kNames);
+  require_samples(job, result);
+  const bool attitude = job.spec().has_attitude();
+  const v1::OrbitScenario& orbit = attitude ? job.spec().attitude().orbit() : job.spec().orbit();
+  const time::JulianDate epoch =
+      time::julian_date(time::parse_iso8601(orbit.epoch_utc().empty() ? scenario::kDefaultEpochUtc : orbit.epoch_utc()));
+  const auto utc = [&](double t_s) { return time::format_iso8601(epoch.plus_seconds(t_s), 3) + "Z"; };
+  const double t0 = result.samples(0).t_s(), t1 = result.samples(result.samples_size() - 1).t_s();
+  const std::string start = utc(t0), interval = start + "/" + utc(t1);
+  const Eigen::Matrix3d to_gcrf = engine_frame_to(ExportFrame::kGcrf, orbit.epoch_utc());
+
+  nlohmann::json cartesian = nlohmann::json::array();
+  for (const auto& s : result.samples()) {
+    const Eigen::Vector3d r =
+        to_gcrf * Eigen::Vector3d(s.values(position[0]), s.values(position[1]), s.values(position[2])) * 1e3;
+    cartesian.insert(cartesian.end(), {s.t_s() - t0, r.x(), r.y(), r.z()});
+  }
+  const auto& first = result.samples(0);
+  const double r0_m = 1e3 * Eigen::Vector3d(first.values(position[0]), first.values(position[1]), first.values(position[2])).norm();
+  const double period_s = 2 * std::acos(-1.0) * std::sqrt(r0_m * r0_m * r0_m / 3.986004418e14);
+
+  nlohmann::json craft = {
+      {"id", job.id()},
+      {"name", object_name(job)},
+      {"description", "orbitlab job " + job.id() + (attitude ? std::string(": seed 000 full model") : ": " + orbit_propagation(orbit)) +
+                          "; positions in GCRF (the engine's mean equator and equinox of the epoch turned by the IAU 1976 "
+                          "precession and the IERS frame bias)"},
+      {"availability", interval},
+      {"position", {{"referenceFrame", "INERTIAL"}, {"epoch", start}, {"interpolationAlgorithm", "LAGRANGE"},
+                    {"interpolationDegree", 5}, {"cartesian", std::move(cartesian)}}},
+      {"path", {{"show", true}, {"width", 2}, {"resolution", 60}, {"leadTime", 0}, {"trailTime", period_s},
+                {"material", {{"solidColor", {{"color", {{"rgba", {0, 200, 255, 255}}}}}}}}}},
+      {"point", {{"pixelSize", 7}, {"color", {{"rgba", {255, 220, 0, 255}}}}}},
+      {"label", {{"text", object_name(job)}, {"font", "12px sans-serif"}, {"pixelOffset", {{"cartesian2", {12, 0}}}}}},
+  };
+  if (attitude) {
+    static constexpr const char* kQuaternion[] = {"q1", "q2", "q3", "q4"};
+    const auto q_columns = column_indices(result, kQuaternion);
+    const double theta0 = time::greenwich_mean_sidereal_angle_rad(epoch);
+    nlohmann::json quaternions = nlohmann::json::array();
+    Eigen::Quaterniond previous(1, 0, 0, 0);
+    for (const auto& s : result.samples()) {
+      // Body -> Earth-fixed: R_fixed(q) = E(t) R(q_engine), E the engine's MOD -> Greenwich turn.
+      const Eigen::Quaterniond earth(Eigen::AngleAxisd(-(theta0 + frames::kEarthRotationRate_rad_s * s.t_s()), Eigen::Vector3d::UnitZ()));
+      Eigen::Quaterniond q = earth * Eigen::Quaterniond(s.values(q_columns[3]), s.values(q_columns[0]), s.values(q_columns[1]),
+                                                         s.values(q_columns[2]));
+      if (q.coeffs().dot(previous.coeffs()) < 0) q.coeffs() = -q.coeffs();  // continuous for the interpolation
+      previous = q;
+      quaternions.insert(quaternions.end(), {s.t_s() - t0, q.x(), q.y(), q.z(), q.w()});
+    }
+    craft["orientation"] = {{"epoch", start}, {"interpolationAlgorithm", "LINEAR"}, {"interpolationDegree", 1},
+                            {"unitQuaternion", std::move(quaternions)}};
+  }
+  const nlohmann::json document = nlohmann::json::array({
+      {{"id", "document"},
+       {"name", object_name(job)},
+       {"version", "1.0"},
+       {"clock", {{"interval", interval}, {"currentTime", start}, {"multiplier", 60}, {"range", "LOOP_STOP"},
+                  {"step", "SYSTEM_CLOCK_MULTIPLIER"}}}},
+      std::move(craft),
+  });
+  return document.dump();
+}
+
 TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result, ExportFrame frame) {
   if (format == "oem") return {result_oem(job, result, utc_now_iso8601(), frame), "application/ccsds-oem", job.id() + ".oem"};
   if (format == "aem") return {result_aem(job, result, utc_now_iso8601(), frame), "application/ccsds-aem", job.id() + ".aem"};
+  if (format == "czml") return {result_czml(job, result), "application/json", job.id() + ".czml"};
   return {result_csv(result), "text/csv", job.id() + ".csv"};
 }
 

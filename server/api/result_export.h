@@ -40,13 +40,18 @@ std::string result_oem(const v1::Job& job, const v1::Result& result, const std::
 std::string result_aem(const v1::Job& job, const v1::Result& result, const std::string& creation_date_utc,
                        ExportFrame frame = ExportFrame::kEme2000);
 
+// CZML for CesiumJS: the position in "INERTIAL" (GCRF), a full-model job's orientation against
+// the Earth-fixed axes. Throws JobError(kFailedPrecondition) for other jobs.
+std::string result_czml(const v1::Job& job, const v1::Result& result);
+
 // One text export as both transports serve it.
 struct TextExport {
   std::string content;
-  std::string content_type;  // text/csv, application/ccsds-oem, application/ccsds-aem
+  std::string content_type;  // text/csv, application/ccsds-oem, application/ccsds-aem, application/json
   std::string filename;      // <job id>.<format>
 };
-// format: "csv", "oem" or "aem" (anything else is the caller's error to report).
+// format: "csv", "oem", "aem" or "czml" (anything else is the caller's error to report); `frame`
+// applies to oem and aem.
 TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result,
                          ExportFrame frame = ExportFrame::kEme2000);
 

@@ -50,6 +50,13 @@ async function openDashboard(page) {
   await page.waitForFunction(() => document.querySelector('[data-testid=preset-select]').options.length > 1);
 }
 
+// The job the page shows (its URL names it) has succeeded: not the previous job's badge, which
+// stays until the new job's header is drawn. Generous: CI shares two cores with other suites.
+async function waitForSucceeded(page, timeout = 240000) {
+  const id = page.url().split('/').pop();
+  await page.waitForSelector(`[data-testid=job-state][data-job="${id}"].SUCCEEDED`, { timeout });
+}
+
 // Opens the dashboard, picks a preset (optionally edits its spec) and submits it.
 async function submitPreset(page, name, edit) {
   await openDashboard(page);
@@ -66,7 +73,7 @@ async function submitPreset(page, name, edit) {
 test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => {
   const page = await newPage();
   await submitPreset(page, 'orbit-leo-j2-1day', (spec) => assert.equal(spec.orbit.inclination_deg, 63));
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   // The preset samples every 60 s over a day: 1441 points, all of which reach the plot.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
   // The ground track is drawn from the latitude/longitude columns, every sample.
@@ -82,6 +89,11 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   const oemHref = await page.getAttribute('[data-testid=download-oem]', 'href');
   const oem = await (await fetch(server.url + oemHref)).text();
   assert.match(oem, /^CCSDS_OEM_VERS = 3\.0/);
+  assert.match(oem, /REF_FRAME = EME2000/);
+  const czml = await (await fetch(server.url + await page.getAttribute('[data-testid=download-czml]', 'href'))).json();
+  assert.equal(czml[0].id, 'document');
+  assert.equal(czml[1].position.referenceFrame, 'INERTIAL');
+  assert.equal(czml[1].position.cartesian.length, 4 * 1441);
 
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-job.png'), fullPage: true });
@@ -95,7 +107,7 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
 test('the seed-000 full-model preset plots its altitude decay and ground track', async () => {
   const page = await newPage();
   await submitPreset(page, 'orbit-s0-full-8day');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   // 8 days every 60 s, all of them when watched live; if the run finished before the page
   // looked, the stored result thinned to 5000 points (the next test).
   await page.waitForFunction(() => {
@@ -128,7 +140,7 @@ test('a finished long run is plotted from its stored result, thinned by the serv
   }
   const page = await newPage();
   await page.goto(`${server.url}/#/jobs/${job.id}`);
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) > 0);
   const count = Number(await page.getAttribute('[data-testid=job-points]', 'data-count'));
   assert.ok(count > 4000 && count <= 5000, `plotted ${count} of 8641`);
@@ -208,7 +220,7 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   const page = await newPage();
   // Passive flight at theta0*_1 for 30 days, a sample every 10 min.
   await submitPreset(page, 's1-passive-circular-theta-star');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.points === '4321');
   // The allowed region arrives with the summary: 0.8 x 5 km and 1.2 x 10 km.
   await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.region === '4000,12000');
@@ -220,7 +232,7 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
 
   // A theta scan is plotted against theta0 (and, when asked, with the Moon on the same chart).
   await submitPreset(page, 's1-fig-2-14');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 144);
   const scan = page.locator('[data-testid=plots] .plot[data-column=t_star]');
   assert.match(await scan.textContent(), /theta0 \[deg\]/);
@@ -230,7 +242,7 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   // Monte Carlo: the histogram and F(t*) of both cycles, fed as units of 8 trials commit (200
   // trials here), then from the merged result; the campaign's units as a strip of cells.
   await submitPreset(page, 's1-mc-circular-a10km', (spec) => { spec.inspection.monte_carlo.runs = 200; });
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   await page.waitForFunction(() => document.querySelector('[data-testid=mc-histogram]').dataset.trials === '200');
   await page.waitForFunction(() => document.querySelector('[data-testid=unit-count]').textContent === '25 of 25 units in');
   assert.ok(await page.locator('[data-testid=unit-cells]').isVisible());
@@ -239,7 +251,7 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
 
   // Figs 2.12-2.13: every disturbance's acceleration on one log chart, every t* on another.
   await submitPreset(page, 's1-fig-2-12-13');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 15);
   const accel = page.locator('[data-testid=plots] .plot[data-column="accel_j2_a0.5km"]');
   assert.match(await accel.textContent(), /mean differential acceleration.*altitude \[km\]/s);
@@ -250,14 +262,14 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
 
   // Figs 2.8-2.11: rho*max and rho*min of every start on one chart against theta0.
   await submitPreset(page, 's1-fig-2-8');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   const sizes = page.locator('[data-testid=plots] .plot[data-column=rho_max_x1km]');
   await sizes.waitFor();
   assert.match(await sizes.textContent(), /rho\*max \(solid\).*rho_min_x5km/s);
 
   // Figs 2.1, 2.5-2.7: a family of nominal trajectories drawn together in the target frame.
   await submitPreset(page, 's1-fig-2-6');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.members === '8');
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-fig-2-6.png'), fullPage: true });
   assert.deepEqual(page.errors, []);
@@ -267,7 +279,7 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
 test('chapter-3 and chapter-4 jobs show their cases side by side and the thesis-style table', async () => {
   const page = await newPage();
   await submitPreset(page, 's1-table-4-7');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+  await waitForSucceeded(page);
   // One chart per quantity with every case on it: LQR against SDRE for each N.
   const dx = page.locator('[data-testid=plots] .plot[data-column=dx_lqr_n6]');
   await dx.waitFor();
@@ -285,8 +297,9 @@ test('chapter-3 and chapter-4 jobs show their cases side by side and the thesis-
 
   // Chapter 3: four correction points side by side, every impulse ringed on its trajectory.
   await submitPreset(page, 's1-table-3-1');
-  await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
-  await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.impulses === '40');
+  await waitForSucceeded(page);
+  await page.waitForFunction(() => document.querySelector('[data-testid=osk-view]').dataset.impulses === '40', null,
+                             { timeout: 240000 });
   const used = page.locator('[data-testid=plots] .plot[data-column="delta_v_used_theta47.5"]');
   assert.match(await used.textContent(), /delta_v_used: theta47\.5 \/ theta132\.5.*delta_v_used_theta312\.5/s);
   const impulses = page.locator('[data-testid=case-table] tr', { hasText: 'impulses' }).first();
@@ -375,7 +388,7 @@ test('on a server with tokens the page asks for one, then shows only that tenant
     await page.click('[data-testid=submit-button]');
     await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
     // The live stream (EventSource, token in the query) delivers every sample.
-    await page.waitForSelector('[data-testid=job-state].SUCCEEDED');
+    await waitForSucceeded(page);
     await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
     const csvHref = await page.getAttribute('[data-testid=download-csv]', 'href');
     assert.equal((await fetch(guarded.url + csvHref)).status, 200);

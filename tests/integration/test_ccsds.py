@@ -5,6 +5,7 @@ by an independent implementation of the IAU 1976 precession and the IERS frame b
 1 mm and 1e-9 in the rotation (both are printed to far better). The reader refuses what the
 standards forbid, so passing it means something."""
 
+import json
 import sys
 import unittest
 from pathlib import Path
@@ -119,6 +120,29 @@ class CcsdsExportTest(unittest.TestCase):
                 for (_, q), q_engine in zip(segment.data, engine):
                     r_mod = TO_MOD[frame] @ rotation_of(q)
                     self.assertLess(np.abs(r_mod - rotation_of(q_engine)).max(), 1e-9)
+
+    def test_czml_positions_are_gcrf_metres_and_the_attitude_has_its_orientation(self):
+        for job, result in ((self.orbit, self.orbit_result), (self.attitude, self.attitude_result)):
+            with self.subTest(kind=job["spec"].keys() & {"orbit", "attitude"}):
+                czml = json.loads(self.export(job, "czml"))
+                self.assertEqual([p["id"] for p in czml], ["document", job["id"]])
+                self.assertEqual(czml[0]["version"], "1.0")
+                start, stop = czml[0]["clock"]["interval"].split("/")
+                self.assertEqual(start, "2007-09-21T09:10:34.000Z")
+                craft = czml[1]
+                self.assertEqual(craft["availability"], czml[0]["clock"]["interval"])
+                self.assertEqual(craft["position"]["referenceFrame"], "INERTIAL")
+                samples = np.array(craft["position"]["cartesian"]).reshape(-1, 4)
+                engine = self.columns(result, ["x", "y", "z"])
+                back = samples[:, 1:] / 1e3 @ TO_MOD["GCRF"].T
+                self.assertLess(np.abs(back - engine).max(), 1e-6)  # km: 1 mm
+                self.assertEqual(list(samples[:, 0]), [s["t_s"] for s in result["samples"]])
+                if "attitude" in job["spec"]:
+                    q = np.array(craft["orientation"]["unitQuaternion"]).reshape(-1, 5)[:, 1:]
+                    self.assertLess(np.abs(np.linalg.norm(q, axis=1) - 1).max(), 1e-9)
+                    self.assertTrue((np.sum(q[1:] * q[:-1], axis=1) > 0).all())  # continuous sign
+                else:
+                    self.assertNotIn("orientation", craft)
 
     def test_the_reader_refuses_what_the_standards_forbid(self):
         oem = self.export(self.orbit, "oem")

@@ -114,9 +114,10 @@ def main(argv=None) -> int:
     p.add_argument("id")
     p = sub.add_parser("result", help="fetch a finished job's result")
     p.add_argument("id")
-    p.add_argument("--format", choices=["json", "csv", "oem", "aem", "protobuf"], default="json",
+    p.add_argument("--format", choices=["json", "csv", "oem", "aem", "czml", "protobuf"], default="json",
                    help="oem = CCSDS orbit ephemeris message (orbit jobs), "
-                        "aem = CCSDS attitude ephemeris message (full-model attitude jobs)")
+                        "aem = CCSDS attitude ephemeris message (full-model attitude jobs), "
+                        "czml = CesiumJS scene (both)")
     p.add_argument("--frame", choices=["EME2000", "GCRF", "MOD"], default="EME2000",
                    help="inertial frame of the oem/aem files (MOD: the engine's own, mean of the job's epoch)")
     p.add_argument("-o", "--output", help="write to a file instead of stdout")
@@ -162,7 +163,7 @@ def main(argv=None) -> int:
             elif args.command == "cancel":
                 _print(client.cancel(args.id))
             elif args.command == "result":
-                if args.format in ("csv", "oem", "aem"):
+                if args.format in ("csv", "oem", "aem", "czml"):
                     data = client.export(args.id, args.format, args.frame)
                 else:
                     result = client.result(args.id)

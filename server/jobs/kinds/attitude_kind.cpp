@@ -49,11 +49,11 @@ JobKind attitude() {
             return scenario::run_attitude_scenario(attitude_input(spec.attitude()),
                                                    {spec.duration_s(), spec.sample_interval_s()}, sink, control);
           },
-          // The AEM needs the inertial orbit, which only the full model (the default) has: decided
+          // The AEM and CZML need the inertial orbit, which only the full model (the default) has: decided
           // from the same mapping that chooses the model to run.
           [](const v1::JobSpec& spec) {
             return attitude_input(spec.attitude()).model == scenario::AttitudeScenarioInput::Model::kFull
-                       ? std::vector<std::string>{"aem"}
+                       ? std::vector<std::string>{"aem", "czml"}
                        : std::vector<std::string>{};
           }};
 }

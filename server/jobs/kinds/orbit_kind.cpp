@@ -64,7 +64,7 @@ JobKind orbit() {
             return scenario::run_orbit_scenario(orbit_input(spec.orbit()), {spec.duration_s(), spec.sample_interval_s()},
                                                 sink, control);
           },
-          [](const v1::JobSpec&) { return std::vector<std::string>{"oem"}; }};
+          [](const v1::JobSpec&) { return std::vector<std::string>{"oem", "czml"}; }};
 }
 
 }  // namespace orbitlab::server::kinds

@@ -147,7 +147,11 @@ TEST(AttitudeScenario, MultiRateIsAsAccurateAsTheCoupledRk4) {
       multi_rate_error = std::max(multi_rate_error, std::abs(multi_rate.rows[i][c] - reference.rows[i][c]));
       halving = std::max(halving, std::abs(coupled.rows[i][c] - coupled_half.rows[i][c]));
     }
-    if (name.size() == 2 && name[0] == 'q') {
+    // The quaternion and the centre of mass (x..vz) follow the orbit, which the multi-rate run
+    // integrates on its own adaptive steps: nearer the reference than RK4's step halving.
+    const bool follows_the_orbit = (name.size() == 2 && name[0] == 'q') || name == "x" || name == "y" || name == "z" ||
+                                   name == "vx" || name == "vy" || name == "vz";
+    if (follows_the_orbit) {
       EXPECT_LE(multi_rate_error, halving) << name;
     } else {
       EXPECT_LE(to_coupled, 0.5 * halving) << name;

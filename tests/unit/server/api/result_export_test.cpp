@@ -5,8 +5,11 @@
 #include <sstream>
 
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
+#include "engine/core/frames.h"
 #include "engine/core/kepler.h"
+#include "engine/core/time.h"
 #include "engine/scenario/orbit_scenario.h"
 #include "server/jobs/job_kinds.h"
 #include "server/jobs/job_manager.h"
@@ -62,6 +65,14 @@ v1::Job attitude_job(v1::Result& result, v1::AttitudeScenario::Model model = v1:
   return job;
 }
 
+int column(const v1::Result& result, const std::string& name) {
+  for (int k = 0; k < result.columns_size(); ++k) {
+    if (result.columns(k).name() == name) return k;
+  }
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
   std::istringstream in(text);
@@ -112,8 +123,7 @@ TEST(AemExport, InitialQuaternionPutsTheBodyAxesOnTheOrbitalFrame) {
   v1::Result result;
   const v1::Job job = attitude_job(result);
   const auto& values = result.samples(0).values();
-  const int q1 = result.columns_size() - 4;
-  ASSERT_EQ(result.columns(q1).name(), "q1");
+  const int q1 = column(result, "q1");
   const Eigen::Quaterniond q(values[q1 + 3], values[q1], values[q1 + 1], values[q1 + 2]);
 
   const v1::OrbitScenario& orbit = job.spec().attitude().orbit();
@@ -176,7 +186,7 @@ TEST(AemExport, FramesRotateTheEngineQuaternion) {
   const auto eme = aem_quaternions(result_aem(job, result, "2026-12-13T00:00:00", ExportFrame::kEme2000));
   const auto gcrf = aem_quaternions(result_aem(job, result, "2026-12-13T00:00:00", ExportFrame::kGcrf));
   ASSERT_EQ(mod.size(), static_cast<std::size_t>(result.samples_size()));
-  const int q1 = result.columns_size() - 4;
+  const int q1 = column(result, "q1");
   const Eigen::Matrix3d to_eme2000 = engine_frame_to(ExportFrame::kEme2000, job.spec().attitude().orbit().epoch_utc());
   const Eigen::Matrix3d to_gcrf = engine_frame_to(ExportFrame::kGcrf, job.spec().attitude().orbit().epoch_utc());
   EXPECT_NEAR(Eigen::AngleAxisd(to_eme2000).angle() * 180 / 3.14159265358979323846, 0.1, 0.01);  // 7.7 years of 50.3"
@@ -186,7 +196,9 @@ TEST(AemExport, FramesRotateTheEngineQuaternion) {
     EXPECT_NEAR(mod[k].coeffs().dot(engine.coeffs()), 1, 1e-11) << k;
     EXPECT_NEAR((eme[k].toRotationMatrix() - to_eme2000 * engine.toRotationMatrix()).cwiseAbs().maxCoeff(), 0, 1e-11) << k;
     EXPECT_NEAR((gcrf[k].toRotationMatrix() - to_gcrf * engine.toRotationMatrix()).cwiseAbs().maxCoeff(), 0, 1e-11) << k;
-    if (k > 0) EXPECT_GT(eme[k].coeffs().dot(eme[k - 1].coeffs()), 0.99) << k;  // the sign stays continuous
+    if (k > 0) {
+      EXPECT_GT(eme[k].coeffs().dot(eme[k - 1].coeffs()), 0.99) << k;  // the sign stays continuous
+    }
   }
 }
 
@@ -251,7 +263,9 @@ TEST(OemExport, KeywordOrderAndStatesInTheChosenFrame) {
       // km and km/s, printed to 1e-9 km and 1e-12 km/s
       EXPECT_NEAR((back * r - Eigen::Vector3d(values[0], values[1], values[2])).norm(), 0, 1e-8) << data[k];
       EXPECT_NEAR((back * v - Eigen::Vector3d(values[3], values[4], values[5])).norm(), 0, 1e-11) << data[k];
-      if (frame != ExportFrame::kMod) EXPECT_GT((back * r - r).norm(), 1.0);  // ~0.1 deg at 7000 km
+      if (frame != ExportFrame::kMod) {
+        EXPECT_GT((back * r - r).norm(), 1.0);  // ~0.1 deg at 7000 km
+      }
     }
   }
 }
@@ -264,6 +278,62 @@ TEST(OemExport, ObjectIdDefaultsToTheJobId) {
   EXPECT_NE(std::find(lines.begin(), lines.end(), "REF_FRAME = EME2000"), lines.end());
 }
 
+// CZML: a document packet whose clock spans the samples, then the spacecraft with positions in
+// "INERTIAL" = GCRF (metres, seconds from the epoch) that turn back into the engine's frame, and
+// for an attitude job the orientation against the Earth-fixed axes (the engine's GMST rotation).
+TEST(CzmlExport, PositionsInGcrfAndOrientationAgainstTheEarthFixedAxes) {
+  for (const bool attitude : {false, true}) {
+    v1::Result result;
+    const v1::Job job = attitude ? attitude_job(result) : orbit_job(result);
+    const nlohmann::json czml = nlohmann::json::parse(result_czml(job, result));
+    ASSERT_TRUE(czml.is_array());
+    ASSERT_EQ(czml.size(), 2u);
+    EXPECT_EQ(czml[0]["id"], "document");
+    EXPECT_EQ(czml[0]["version"], "1.0");
+    EXPECT_EQ(czml[0]["clock"]["interval"], attitude ? "2007-09-21T09:10:34.000Z/2007-09-21T11:10:34.000Z"
+                                                      : "2007-09-21T09:10:34.000Z/2007-09-21T10:10:34.000Z");
+    const nlohmann::json& craft = czml[1];
+    EXPECT_EQ(craft["id"], job.id());
+    EXPECT_EQ(craft["position"]["referenceFrame"], "INERTIAL");
+    const std::string epoch = job.spec().has_attitude() ? job.spec().attitude().orbit().epoch_utc() : job.spec().orbit().epoch_utc();
+    const Eigen::Matrix3d back = engine_frame_to(ExportFrame::kGcrf, epoch).transpose();
+    const auto& cartesian = craft["position"]["cartesian"];
+    ASSERT_EQ(cartesian.size(), 4u * result.samples_size());
+    const int x = column(result, "x");
+    for (int k = 0; k < result.samples_size(); ++k) {
+      const auto& v = result.samples(k).values();
+      EXPECT_DOUBLE_EQ(cartesian[4 * k].get<double>(), result.samples(k).t_s());
+      const Eigen::Vector3d r(cartesian[4 * k + 1].get<double>(), cartesian[4 * k + 2].get<double>(), cartesian[4 * k + 3].get<double>());
+      EXPECT_NEAR((back * r / 1e3 - Eigen::Vector3d(v[x], v[x + 1], v[x + 2])).norm(), 0, 1e-9) << k;
+    }
+    EXPECT_EQ(craft.contains("orientation"), attitude);
+    if (!attitude) continue;
+    // The position columns of the full model: its altitude column is |r| - R_e.
+    const auto& first = result.samples(0).values();
+    EXPECT_NEAR(Eigen::Vector3d(first[x], first[x + 1], first[x + 2]).norm() - 6378.137, first[column(result, "altitude")], 1e-6);
+    const auto& q = craft["orientation"]["unitQuaternion"];
+    ASSERT_EQ(q.size(), 5u * result.samples_size());
+    const int q1 = column(result, "q1");
+    const double theta0 = time::greenwich_mean_sidereal_angle_rad(time::julian_date(time::parse_iso8601(epoch)));
+    for (int k = 0; k < result.samples_size(); ++k) {
+      const auto& v = result.samples(k).values();
+      const Eigen::Quaterniond fixed(q[5 * k + 4].get<double>(), q[5 * k + 1].get<double>(), q[5 * k + 2].get<double>(),
+                                     q[5 * k + 3].get<double>());
+      const Eigen::Quaterniond engine(v[q1 + 3], v[q1], v[q1 + 1], v[q1 + 2]);
+      const double theta = theta0 + frames::kEarthRotationRate_rad_s * result.samples(k).t_s();
+      Eigen::Matrix3d to_fixed;
+      to_fixed << std::cos(theta), std::sin(theta), 0, -std::sin(theta), std::cos(theta), 0, 0, 0, 1;
+      EXPECT_NEAR((fixed.toRotationMatrix() - to_fixed * engine.toRotationMatrix()).cwiseAbs().maxCoeff(), 0, 1e-12) << k;
+    }
+  }
+}
+
+TEST(CzmlExport, RefusedForJobsWithoutAnInertialOrbit) {
+  v1::Result result;
+  const v1::Job simplified = attitude_job(result, v1::AttitudeScenario::MODEL_SIMPLIFIED);
+  EXPECT_THROW(result_czml(simplified, result), JobError);
+}
+
 TEST(TextExport, ChoosesContentTypeAndFileName) {
   v1::Result result;
   const v1::Job job = attitude_job(result);
@@ -271,7 +341,10 @@ TEST(TextExport, ChoosesContentTypeAndFileName) {
   EXPECT_EQ(export_result("aem", job, result).filename, "j-aem.aem");
   const TextExport csv = export_result("csv", job, result);
   EXPECT_EQ(csv.content_type, "text/csv");
-  EXPECT_EQ(csv.content.substr(0, csv.content.find('\n')).substr(csv.content.find(",q1")), ",q1,q2,q3,q4");
+  EXPECT_EQ(csv.content.substr(0, csv.content.find('\n')).substr(csv.content.find(",q1")),
+            ",q1,q2,q3,q4,x_km,y_km,z_km,vx_km_per_s,vy_km_per_s,vz_km_per_s");
+  EXPECT_EQ(export_result("czml", job, result).content_type, "application/json");
+  EXPECT_EQ(export_result("czml", job, result).filename, "j-aem.czml");
 }
 
 }  // namespace

@@ -30,13 +30,15 @@ TEST(JobKinds, OneEntryPerScenarioOfTheProto) {
 TEST(JobKinds, ResultFormatsComeFromTheKind) {
   v1::JobSpec orbit;
   orbit.mutable_orbit();
-  EXPECT_EQ(result_formats(orbit), (std::vector<std::string>{"json", "csv", "protobuf", "oem"}));
+  EXPECT_EQ(result_formats(orbit), (std::vector<std::string>{"json", "csv", "protobuf", "oem", "czml"}));
 
   v1::JobSpec attitude;
   attitude.mutable_attitude();  // `model` unset: the full model runs, so the AEM applies
   EXPECT_TRUE(offers_format(attitude, "aem"));
+  EXPECT_TRUE(offers_format(attitude, "czml"));
   attitude.mutable_attitude()->set_model(v1::AttitudeScenario::MODEL_SIMPLIFIED);
   EXPECT_FALSE(offers_format(attitude, "aem"));
+  EXPECT_FALSE(offers_format(attitude, "czml"));
 
   v1::JobSpec inspection;
   inspection.mutable_inspection();
