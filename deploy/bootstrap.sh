@@ -20,7 +20,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-grpcio python3-protobuf python3-grpc-tools python3-numpy
 )
-(( with_tests )) && packages+=(chromium sqlite3 openssl clang libclang-rt-14-dev postgresql python3-yaml)
+(( with_tests )) && packages+=(chromium sqlite3 openssl clang libclang-rt-14-dev postgresql python3-yaml grpc-proto)
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()

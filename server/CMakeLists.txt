@@ -70,7 +70,7 @@ add_library(orbitlab_api STATIC
   config.cpp
   server.cpp)
 target_link_libraries(orbitlab_api PUBLIC orbitlab_rest orbitlab_store_postgres Boost::headers OpenSSL::SSL gRPC::grpc++
-  CLI11::CLI11)
+  gRPC::grpc++_reflection CLI11::CLI11)
 target_compile_definitions(orbitlab_api PRIVATE
   BOOST_BEAST_USE_STD_STRING_VIEW BOOST_ASIO_NO_DEPRECATED
   ORBITLAB_DEFAULT_WEB_ROOT="${CMAKE_BINARY_DIR}/dashboard")

@@ -140,6 +140,10 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
                  "Host names the REST API answers besides IP addresses and localhost (name, .domain "
                  "for subdomains, * for any; comma-separated)")
       ->delimiter(',');
+  app.add_option("--cors-origin", c.cors_origins,
+                 "origins (scheme://host[:port], or *) whose pages may call the REST API: CORS headers "
+                 "and preflight (default: none; comma-separated)")
+      ->delimiter(',');
   app.add_option("--http-threads", c.http_threads, "threads running REST requests and event-stream pulls")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

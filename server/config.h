@@ -58,6 +58,9 @@ struct ServerConfig {
   // Host header values the REST API answers besides IP literals and localhost (DNS rebinding,
   // #14 item 9): "name", ".domain" for its subdomains, "*" for any. Probes are exempt.
   std::vector<std::string> allowed_hosts;
+  // Origins (scheme://host[:port], or "*") whose pages may call the REST API (CORS, preflight
+  // answered); empty: none, and state-changing requests from other sites are refused.
+  std::vector<std::string> cors_origins;
   // The HTTP front (server/api/rest_gateway.cpp): how many connections a client may hold and how
   // long a request may take, so idle or slow sockets cannot take the API away (#14 item 2).
   unsigned http_threads = 8;                     // threads running REST routes and stream pulls

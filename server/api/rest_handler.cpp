@@ -245,13 +245,48 @@ bool RestHandler::host_allowed(const HttpRequest& request) const {
   return false;
 }
 
+std::optional<std::string> RestHandler::cors_origin(const HttpRequest& request) const {
+  const std::string origin = request.header("Origin");
+  if (origin.empty()) return std::nullopt;
+  for (const std::string& allowed : config_.cors_origins) {
+    if (allowed == "*" || allowed == origin) return origin;
+  }
+  return std::nullopt;
+}
+
 HttpResponse RestHandler::handle(const HttpRequest& request) const {
+  const std::optional<std::string> origin = cors_origin(request);
+  HttpResponse res = handle_admitted_origin(request, origin);
+  if (origin) {
+    // The origin echoed (not "*"), so that a page may send Authorization; responses differ by it.
+    res.headers.emplace("Access-Control-Allow-Origin", *origin);
+    res.headers.emplace("Vary", "Origin");
+    res.headers.emplace("Access-Control-Expose-Headers", "ETag, Location, Content-Disposition, Retry-After, WWW-Authenticate");
+  }
+  return res;
+}
+
+HttpResponse RestHandler::handle_admitted_origin(const HttpRequest& request, const std::optional<std::string>& origin) const {
   if (!host_allowed(request)) {
     return error_response(403, "PERMISSION_DENIED",
                           "this server does not answer to Host \"" + request.header("Host") +
                               "\" (an operator adds it with --allowed-hosts)");
   }
-  if (const auto from = cross_site(request)) {
+  // A CORS preflight: what a page of an allowed origin may send.
+  if (request.method == "OPTIONS" && request.has_header("Access-Control-Request-Method")) {
+    if (!origin) {
+      return error_response(403, "PERMISSION_DENIED",
+                            "cross-origin requests from " + request.header("Origin") +
+                                " are not allowed (an operator adds the origin with --cors-origin)");
+    }
+    HttpResponse preflight;
+    preflight.status = 204;
+    preflight.headers.emplace("Access-Control-Allow-Methods", "GET, HEAD, POST, OPTIONS");
+    preflight.headers.emplace("Access-Control-Allow-Headers", "Authorization, Content-Type, Accept, If-None-Match, Last-Event-ID");
+    preflight.headers.emplace("Access-Control-Max-Age", "600");
+    return preflight;
+  }
+  if (const auto from = origin ? std::nullopt : cross_site(request)) {
     return error_response(403, "PERMISSION_DENIED",
                           "state-changing requests from another site are refused (" + *from + ")");
   }

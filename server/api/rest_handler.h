@@ -91,6 +91,9 @@ class RestHandler {
   struct Route;
   HttpResponse dispatch(const HttpRequest& request) const;
   bool host_allowed(const HttpRequest& request) const;
+  // The request's Origin when --cors-origin lets its pages call the API, else nullopt.
+  std::optional<std::string> cors_origin(const HttpRequest& request) const;
+  HttpResponse handle_admitted_origin(const HttpRequest& request, const std::optional<std::string>& origin) const;
   // The caller, or the 401/429 answer. `query_token`: also take ?access_token= (EventSource and
   // download links cannot set headers).
   std::optional<Caller> admit(const HttpRequest& request, HttpResponse& refusal, bool query_token = false) const;

@@ -307,6 +307,50 @@ TEST_F(RestHandlerTest, StateChangingRequestsFromOtherSitesAreRefused) {
   EXPECT_EQ(handler_->handle(read).status, 200);  // reads are the Host check's
 }
 
+// #18 item 3: --cors-origin lets a page of that origin call the API (a notebook widget, Open
+// MCT): preflight answered, the origin echoed with Vary, its POSTs admitted; other origins stay
+// refused as above, and without the flag nothing changes.
+TEST_F(RestHandlerTest, CorsOriginsGetPreflightAndHeaders) {
+  config_.cors_origins = {"http://notebook.example:8888"};
+  start();
+  const auto request = [&](const char* method, const char* target, const char* origin) {
+    HttpRequest r = HttpRequest::from_target(method, target);
+    r.headers.emplace("Host", "127.0.0.1:8080");
+    r.headers.emplace("Origin", origin);
+    r.headers.emplace("Sec-Fetch-Site", "cross-site");
+    return r;
+  };
+  HttpRequest preflight = request("OPTIONS", "/v1/jobs", "http://notebook.example:8888");
+  preflight.headers.emplace("Access-Control-Request-Method", "POST");
+  preflight.headers.emplace("Access-Control-Request-Headers", "content-type, authorization");
+  const HttpResponse allowed = handler_->handle(preflight);
+  EXPECT_EQ(allowed.status, 204);
+  EXPECT_EQ(allowed.header("Access-Control-Allow-Origin"), "http://notebook.example:8888");
+  EXPECT_NE(allowed.header("Access-Control-Allow-Methods").find("POST"), std::string::npos);
+  EXPECT_NE(allowed.header("Access-Control-Allow-Headers").find("Authorization"), std::string::npos);
+  EXPECT_EQ(allowed.header("Vary"), "Origin");
+
+  HttpRequest post = request("POST", "/v1/jobs", "http://notebook.example:8888");
+  post.body = kSmallOrbitJob;
+  const HttpResponse created = handler_->handle(post);
+  EXPECT_EQ(created.status, 201) << created.body;
+  EXPECT_EQ(created.header("Access-Control-Allow-Origin"), "http://notebook.example:8888");
+  EXPECT_NE(created.header("Access-Control-Expose-Headers").find("Location"), std::string::npos);
+
+  HttpRequest other = request("OPTIONS", "/v1/jobs", "http://evil.example");
+  other.headers.emplace("Access-Control-Request-Method", "POST");
+  EXPECT_EQ(handler_->handle(other).status, 403);
+  HttpRequest evil_post = request("POST", "/v1/jobs", "http://evil.example");
+  evil_post.body = kSmallOrbitJob;
+  const HttpResponse refused = handler_->handle(evil_post);
+  EXPECT_EQ(refused.status, 403);
+  EXPECT_EQ(refused.header("Access-Control-Allow-Origin"), "");
+
+  config_.cors_origins.clear();  // off by default: the same page's preflight is refused
+  EXPECT_EQ(handler_->handle(preflight).status, 403);
+  EXPECT_EQ(handler_->handle(preflight).header("Access-Control-Allow-Origin"), "");
+}
+
 // #14 item 9: DNS rebinding. A page whose name resolves to this server sends its own name as
 // Host; only IP literals, localhost, the listen host and --allowed-hosts are answered, and the
 // probes whatever the Host (kubelet sends the pod address, a Service its name).
