@@ -94,26 +94,7 @@ set_tests_properties(integration.cluster_units PROPERTIES
 set(ORBITLAB_TEST_ENV
   "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>"
   "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
-  "ORBITLAB_BUILD_DIR=${CMAKE_BINARY_DIR}"
-  "ORBITLAB_REFLECTION_STUBS=${CMAKE_BINARY_DIR}/python-reflection")
-# The client side of gRPC server reflection, for integration.api_description: generated from
-# Debian's grpc-proto (deploy/bootstrap.sh --tests installs it) with flat module names in a
-# directory of their own, since a generated package "grpc" would hide grpcio's.
-set(ORBITLAB_REFLECTION_PROTO_DIR /usr/share/grpc-proto/grpc/reflection/v1alpha)
-if(EXISTS ${ORBITLAB_REFLECTION_PROTO_DIR}/reflection.proto)
-  find_program(GRPC_PYTHON_PLUGIN grpc_python_plugin REQUIRED)
-  set(ORBITLAB_REFLECTION_STUBS ${CMAKE_BINARY_DIR}/python-reflection/reflection_pb2.py
-      ${CMAKE_BINARY_DIR}/python-reflection/reflection_pb2_grpc.py)
-  add_custom_command(OUTPUT ${ORBITLAB_REFLECTION_STUBS}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/python-reflection
-    COMMAND protobuf::protoc -I ${ORBITLAB_REFLECTION_PROTO_DIR}
-            --plugin=protoc-gen-grpc_python=${GRPC_PYTHON_PLUGIN}
-            --python_out=${CMAKE_BINARY_DIR}/python-reflection --grpc_python_out=${CMAKE_BINARY_DIR}/python-reflection
-            reflection.proto
-    DEPENDS ${ORBITLAB_REFLECTION_PROTO_DIR}/reflection.proto
-    COMMENT "Generating the gRPC reflection client stubs")
-  add_custom_target(orbitlab_reflection_stubs ALL DEPENDS ${ORBITLAB_REFLECTION_STUBS})
-endif()
+  "ORBITLAB_BUILD_DIR=${CMAKE_BINARY_DIR}")
 foreach(suite rest grpc_client restart access store_upgrade ccsds api_description)
   add_test(NAME integration.${suite}
     COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_${suite}.py -v)

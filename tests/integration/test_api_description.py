@@ -3,9 +3,12 @@ server reflection, read by a client built from Debian's grpc-proto reflection.pr
 and grpc_cli are not in Debian 12), and CORS over the real HTTP front: the preflight of an
 allowed origin answered with what a page may send, another origin refused."""
 
+import atexit
 import http.client
-import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import unittest
 from pathlib import Path
 
@@ -15,10 +18,16 @@ from google.protobuf import descriptor_pb2
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
 from orbitlab_server import OrbitlabServer  # noqa: E402
 
-STUBS = os.environ.get("ORBITLAB_REFLECTION_STUBS", "")
-if not Path(STUBS, "reflection_pb2.py").exists():
-    raise SystemExit(f"no gRPC reflection stubs in {STUBS!r}: install grpc-proto (deploy/bootstrap.sh --tests) "
-                     "and build again")
+# The reflection client from Debian's grpc-proto (deploy/bootstrap.sh --tests installs it),
+# generated here by the system protoc with flat module names: a generated package "grpc" would
+# hide grpcio's, and generating at test time does not depend on when the build was configured.
+REFLECTION_PROTO = Path("/usr/share/grpc-proto/grpc/reflection/v1alpha/reflection.proto")
+if not REFLECTION_PROTO.exists():
+    raise SystemExit(f"{REFLECTION_PROTO} is missing: install grpc-proto (deploy/bootstrap.sh --tests)")
+STUBS = tempfile.mkdtemp(prefix="orbitlab-reflection-")
+atexit.register(shutil.rmtree, STUBS, True)
+subprocess.run(["protoc", f"-I{REFLECTION_PROTO.parent}", f"--plugin=protoc-gen-grpc_python={shutil.which('grpc_python_plugin')}",
+                f"--python_out={STUBS}", f"--grpc_python_out={STUBS}", REFLECTION_PROTO.name], check=True)
 sys.path.insert(0, STUBS)
 import reflection_pb2  # noqa: E402
 import reflection_pb2_grpc  # noqa: E402
