@@ -235,11 +235,11 @@ function renderJobHeader(job) {
   // The server says which formats the result offers (Job.result_formats); nothing is guessed here.
   const offered = new Set(job.result_formats || []);
   for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem'], ['download-aem', 'aem'],
-                             ['download-czml', 'czml']]) {
+                             ['download-czml', 'czml'], ['download-summary-csv', 'summary_csv']]) {
     const link = $(id);
     link.hidden = !done || !offered.has(format);
     link.href = withToken(`/v1/jobs/${job.id}/result?format=${format}`);
-    link.download = `${job.id}.${format}`;
+    link.download = format === 'summary_csv' ? `${job.id}-summary.csv` : `${job.id}.${format}`;
   }
 }
 

@@ -246,6 +246,7 @@ grpc::Status GrpcJobService::ExportResult(grpc::ServerContext* context,
     const char* format = request->format() == v1::EXPORT_FORMAT_OEM    ? "oem"
                          : request->format() == v1::EXPORT_FORMAT_AEM  ? "aem"
                          : request->format() == v1::EXPORT_FORMAT_CZML ? "czml"
+                         : request->format() == v1::EXPORT_FORMAT_SUMMARY_CSV ? "summary_csv"
                                                                        : "csv";
     TextExport text = export_result(format, manager_.get(request->id(), caller), result, frame);
     response->set_content(std::move(text.content));

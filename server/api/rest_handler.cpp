@@ -556,8 +556,8 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
   const std::string format = request.param("format").value_or("");
   const bool wants_protobuf = request.header("Accept").find(kProtobufType) != std::string::npos;
   if (!format.empty() && format != "json" && format != "csv" && format != "protobuf" && format != "oem" &&
-      format != "aem" && format != "czml") {
-    return error_response(400, "INVALID_ARGUMENT", "format: expected json, csv, oem, aem, czml or protobuf");
+      format != "aem" && format != "czml" && format != "summary_csv") {
+    return error_response(400, "INVALID_ARGUMENT", "format: expected json, csv, summary_csv, oem, aem, czml or protobuf");
   }
   std::size_t max_points = 0;  // 0: every sample
   if (const auto text = request.param("max_points"); text && !text->empty()) {
@@ -589,7 +589,7 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
     res.headers.emplace("ETag", tag);
     res.headers.emplace("Cache-Control", kResultCaching);
   }
-  if (format == "oem" || format == "aem" || format == "czml") {  // built whole (their headers need the span)
+  if (format == "oem" || format == "aem" || format == "czml" || format == "summary_csv") {  // built whole
     if (max_points) {
       return error_response(400, "INVALID_ARGUMENT", "max_points applies to json, csv and protobuf, not " + format,
                             {{"max_points", "not for " + format}});

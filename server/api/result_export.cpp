@@ -87,6 +87,28 @@ std::string result_csv(const v1::Result& result) {
   return out;
 }
 
+namespace {
+
+// A CSV field as RFC 4180 wants it: quoted when it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+}  // namespace
+
+std::string result_summary_csv(const v1::Result& result) {
+  std::string out = "name,value,unit,group,quantity,series,index,value_name\n";
+  for (const v1::Metric& m : result.summary()) {
+    out += csv_field(m.name()) + ',' + number(m.value()) + ',' + csv_field(m.unit()) + ',' + csv_field(m.group()) + ',' +
+           csv_field(m.quantity()) + ',' + csv_field(m.series()) + ',' + (m.has_index() ? std::to_string(m.index()) : "") +
+           ',' + csv_field(m.value_name()) + '\n';
+  }
+  return out;
+}
+
 std::string utc_now_iso8601() {
   const auto now = std::chrono::system_clock::now();
   const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
@@ -359,6 +381,7 @@ TextExport export_result(const std::string& format, const v1::Job& job, const v1
   if (format == "oem") return {result_oem(job, result, utc_now_iso8601(), frame), "application/ccsds-oem", job.id() + ".oem"};
   if (format == "aem") return {result_aem(job, result, utc_now_iso8601(), frame), "application/ccsds-aem", job.id() + ".aem"};
   if (format == "czml") return {result_czml(job, result), "application/json", job.id() + ".czml"};
+  if (format == "summary_csv") return {result_summary_csv(result), "text/csv", job.id() + "-summary.csv"};
   return {result_csv(result), "text/csv", job.id() + ".csv"};
 }
 

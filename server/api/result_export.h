@@ -21,6 +21,9 @@
 namespace orbitlab::server {
 
 std::string result_csv(const v1::Result& result);
+// The summary as CSV, one metric a row: name,value,unit,group,quantity,series,index,value_name
+// (RFC 4180 quoting where a field needs it; index empty when unset).
+std::string result_summary_csv(const v1::Result& result);
 // The same in parts, for a result streamed page by page: the header line, then one row a sample.
 std::string result_csv_header(const v1::Result& result);
 void append_csv_row(std::string& out, const v1::Sample& sample);
@@ -50,7 +53,7 @@ struct TextExport {
   std::string content_type;  // text/csv, application/ccsds-oem, application/ccsds-aem, application/json
   std::string filename;      // <job id>.<format>
 };
-// format: "csv", "oem", "aem" or "czml" (anything else is the caller's error to report); `frame`
+// format: "csv", "summary_csv", "oem", "aem" or "czml" (anything else is the caller's error to report); `frame`
 // applies to oem and aem.
 TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result,
                          ExportFrame frame = ExportFrame::kEme2000);

@@ -24,7 +24,7 @@ const JobKind* find_job_kind(v1::JobSpec::ScenarioCase scenario_case) {
 std::vector<std::string> result_formats(const v1::JobSpec& spec) {
   const JobKind* kind = find_job_kind(spec.scenario_case());
   if (!kind) return {};
-  std::vector<std::string> formats = {"json", "csv", "protobuf"};
+  std::vector<std::string> formats = {"json", "csv", "summary_csv", "protobuf"};
   for (auto& format : kind->exports(spec)) formats.push_back(std::move(format));
   return formats;
 }

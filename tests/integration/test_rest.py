@@ -1,7 +1,9 @@
 """REST gateway against a real server on 127.0.0.1: submit, get, list, result formats, SSE,
 cancel, backpressure, bad input, limits, health/metrics and static files."""
 
+import csv as csv_module
 import gzip
+import io
 import http.client
 import json
 import re
@@ -53,6 +55,14 @@ class RestGatewayTest(unittest.TestCase):
         self.assertEqual(len(lines), 1442)
         self.assertTrue(lines[0].startswith("t_s,x_km,y_km,z_km,vx_km_per_s"))
         self.assertEqual(lines[-1].split(",")[0], "86400")
+
+        # The summary as CSV: one row a metric, the same names and values as the JSON's.
+        _, headers, summary_csv = s.request("GET", f"/v1/jobs/{job['id']}/result?format=summary_csv", raw=True)
+        self.assertTrue(headers["Content-Type"].startswith("text/csv"))
+        self.assertIn(f'filename="{job["id"]}-summary.csv"', headers["Content-Disposition"])
+        rows = list(csv_module.DictReader(io.StringIO(summary_csv.decode())))
+        self.assertEqual({r["name"]: float(r["value"]) for r in rows}, summary)
+        self.assertEqual(next(r for r in rows if r["name"] == "raan_drift_rate")["unit"], "deg/day")
 
         # CCSDS OEM: header, metadata with the job's epoch, one data line per sample; in the
         # engine's own frame (frame=MOD) its position/velocity equal the CSV's to the printed

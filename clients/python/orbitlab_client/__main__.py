@@ -114,7 +114,7 @@ def main(argv=None) -> int:
     p.add_argument("id")
     p = sub.add_parser("result", help="fetch a finished job's result")
     p.add_argument("id")
-    p.add_argument("--format", choices=["json", "csv", "oem", "aem", "czml", "protobuf"], default="json",
+    p.add_argument("--format", choices=["json", "csv", "summary_csv", "oem", "aem", "czml", "protobuf"], default="json",
                    help="oem = CCSDS orbit ephemeris message (orbit jobs), "
                         "aem = CCSDS attitude ephemeris message (full-model attitude jobs), "
                         "czml = CesiumJS scene (both)")
@@ -163,7 +163,7 @@ def main(argv=None) -> int:
             elif args.command == "cancel":
                 _print(client.cancel(args.id))
             elif args.command == "result":
-                if args.format in ("csv", "oem", "aem", "czml"):
+                if args.format in ("csv", "summary_csv", "oem", "aem", "czml"):
                     data = client.export(args.id, args.format, args.frame)
                 else:
                     result = client.result(args.id)

@@ -108,11 +108,12 @@ class OrbitlabClient:
 
     def export(self, job_id: str, fmt: str = "csv", frame: str = "EME2000") -> bytes:
         """The result as the server formats it: "csv", "oem" (CCSDS OEM 3.0, orbit jobs), "aem"
-        (CCSDS AEM 2.0, full-model attitude jobs) or "czml" (CesiumJS, both); the CCSDS files in
+        (CCSDS AEM 2.0, full-model attitude jobs), "czml" (CesiumJS, both) or "summary_csv"
+        (the summary, one metric a row); the CCSDS files in
         `frame` (EME2000, GCRF, or MOD: the engine's own mean equator and equinox of the job's
         epoch)."""
         formats = {"csv": pb.EXPORT_FORMAT_CSV, "oem": pb.EXPORT_FORMAT_OEM, "aem": pb.EXPORT_FORMAT_AEM,
-                   "czml": pb.EXPORT_FORMAT_CZML}
+                   "czml": pb.EXPORT_FORMAT_CZML, "summary_csv": pb.EXPORT_FORMAT_SUMMARY_CSV}
         frames = {"EME2000": pb.EXPORT_FRAME_EME2000, "GCRF": pb.EXPORT_FRAME_GCRF, "MOD": pb.EXPORT_FRAME_MOD}
         if fmt not in formats:
             raise ValueError(f"format must be one of {sorted(formats)}")

@@ -334,6 +334,31 @@ TEST(CzmlExport, RefusedForJobsWithoutAnInertialOrbit) {
   EXPECT_THROW(result_czml(simplified, result), JobError);
 }
 
+// The summary as CSV: every metric a row with its structure, fields quoted as RFC 4180 wants.
+TEST(SummaryCsv, OneRowAMetricWithItsStructure) {
+  v1::Result result;
+  v1::Metric* plain = result.add_summary();
+  plain->set_name("delta_v_lqr_n6");
+  plain->set_value(0.0625);
+  plain->set_unit("m/s");
+  plain->set_group("lqr_n6");
+  plain->set_quantity("delta_v");
+  v1::Metric* bin = result.add_summary();
+  bin->set_name("t_star_histogram3");
+  bin->set_value(12);
+  bin->set_series("t_star_histogram");
+  bin->set_index(3);
+  v1::Metric* named = result.add_summary();
+  named->set_name("ended_by");
+  named->set_value(3);
+  named->set_value_name("keep-out sphere, \"1 km\"");
+  EXPECT_EQ(result_summary_csv(result),
+            "name,value,unit,group,quantity,series,index,value_name\n"
+            "delta_v_lqr_n6,0.0625,m/s,lqr_n6,delta_v,,,\n"
+            "t_star_histogram3,12,,,,t_star_histogram,3,\n"
+            "ended_by,3,,,,,,\"keep-out sphere, \"\"1 km\"\"\"\n");
+}
+
 TEST(TextExport, ChoosesContentTypeAndFileName) {
   v1::Result result;
   const v1::Job job = attitude_job(result);
@@ -345,6 +370,8 @@ TEST(TextExport, ChoosesContentTypeAndFileName) {
             ",q1,q2,q3,q4,x_km,y_km,z_km,vx_km_per_s,vy_km_per_s,vz_km_per_s");
   EXPECT_EQ(export_result("czml", job, result).content_type, "application/json");
   EXPECT_EQ(export_result("czml", job, result).filename, "j-aem.czml");
+  EXPECT_EQ(export_result("summary_csv", job, result).filename, "j-aem-summary.csv");
+  EXPECT_EQ(export_result("summary_csv", job, result).content_type, "text/csv");
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ TEST(JobKinds, OneEntryPerScenarioOfTheProto) {
 TEST(JobKinds, ResultFormatsComeFromTheKind) {
   v1::JobSpec orbit;
   orbit.mutable_orbit();
-  EXPECT_EQ(result_formats(orbit), (std::vector<std::string>{"json", "csv", "protobuf", "oem", "czml"}));
+  EXPECT_EQ(result_formats(orbit), (std::vector<std::string>{"json", "csv", "summary_csv", "protobuf", "oem", "czml"}));
 
   v1::JobSpec attitude;
   attitude.mutable_attitude();  // `model` unset: the full model runs, so the AEM applies
@@ -42,7 +42,7 @@ TEST(JobKinds, ResultFormatsComeFromTheKind) {
 
   v1::JobSpec inspection;
   inspection.mutable_inspection();
-  EXPECT_EQ(result_formats(inspection), (std::vector<std::string>{"json", "csv", "protobuf"}));
+  EXPECT_EQ(result_formats(inspection), (std::vector<std::string>{"json", "csv", "summary_csv", "protobuf"}));
   EXPECT_TRUE(result_formats(v1::JobSpec()).empty());
 }
 
