@@ -2,11 +2,13 @@
 
 #include <cmath>
 
+#include "engine/core/constants.h"
+
 namespace orbitlab::frames {
 
 namespace {
 
-constexpr double kArcsecondToRad = 3.14159265358979323846 / (180.0 * 3600.0);
+constexpr double kArcsecondToRad = constants::kDegToRad / 3600.0;
 
 // Frame rotations (a vector's components in a frame turned by `angle` about the axis).
 Eigen::Matrix3d rotation_about_x(double angle) {

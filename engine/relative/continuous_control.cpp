@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "engine/core/constants.h"
 #include "engine/integrate/embedded_rk78.h"
 #include "engine/integrate/rk4.h"
 #include "engine/relative/inspection.h"
@@ -309,7 +310,7 @@ ContinuousControlResult run_continuous_control(double r, double mu, const Vector
     flight_settings.rel_tolerance = *s.flight_rel_tolerance;
     flight_settings.abs_tolerance = *s.flight_rel_tolerance * 1e-3;  // a micrometre (per second) at 1e-9
     flight_settings.initial_step = s.step_s;
-    flight_settings.max_step = 2 * std::acos(-1.0) / n / kDenseStepsPerRevolution;
+    flight_settings.max_step = 2 * constants::kPi / n / kDenseStepsPerRevolution;
     for (int j = 0; j < last;) {
       if (resolve_due(j)) resolve(j);
       if (on_step && j == 0 && !on_step({grid[0], flight, nominal, u})) return result;

@@ -11,6 +11,8 @@
 
 #include <Eigen/Geometry>
 
+#include "engine/core/constants.h"
+#include "engine/core/frames.h"
 #include "engine/core/inertial_frames.h"
 #include "engine/core/time.h"
 #include "engine/scenario/orbit_scenario.h"
@@ -57,11 +59,14 @@ std::array<int, N> column_indices(const v1::Result& result, const char* const (&
   return columns;
 }
 
-// The job's epoch and a formatter of "epoch + t" in UTC with milliseconds.
+// The job's epoch (UTC; unset: the engine's default).
+time::JulianDate job_epoch(const std::string& epoch_utc) {
+  return time::julian_date(time::parse_iso8601(epoch_utc.empty() ? scenario::kDefaultEpochUtc : epoch_utc));
+}
+
+// A formatter of "epoch + t" in UTC with milliseconds.
 auto epoch_formatter(const std::string& epoch_utc) {
-  const time::JulianDate epoch =
-      time::julian_date(time::parse_iso8601(epoch_utc.empty() ? scenario::kDefaultEpochUtc : epoch_utc));
-  return [epoch](double t_s) { return time::format_iso8601(epoch.plus_seconds(t_s), 3); };
+  return [epoch = job_epoch(epoch_utc)](double t_s) { return time::format_iso8601(epoch.plus_seconds(t_s), 3); };
 }
 
 std::string object_name(const v1::Job& job) { return job.spec().name().empty() ? job.id() : job.spec().name(); }
@@ -197,8 +202,7 @@ const char* export_frame_name(ExportFrame frame) {
 
 Eigen::Matrix3d engine_frame_to(ExportFrame frame, const std::string& epoch_utc) {
   if (frame == ExportFrame::kMod) return Eigen::Matrix3d::Identity();
-  const time::JulianDate utc = time::julian_date(time::parse_iso8601(epoch_utc.empty() ? scenario::kDefaultEpochUtc : epoch_utc));
-  const Eigen::Matrix3d to_eme2000 = frames::eme2000_to_mean_of_date(time::utc_to_tt(utc)).transpose();
+  const Eigen::Matrix3d to_eme2000 = frames::eme2000_to_mean_of_date(time::utc_to_tt(job_epoch(epoch_utc))).transpose();
   return frame == ExportFrame::kGcrf ? Eigen::Matrix3d(frames::gcrf_to_eme2000().transpose() * to_eme2000) : to_eme2000;
 }
 
@@ -317,9 +321,9 @@ std::string result_czml(const v1::Job& job, const v1::Result& result) {
   require_samples(job, result);
   const bool attitude = job.spec().has_attitude();
   const v1::OrbitScenario& orbit = attitude ? job.spec().attitude().orbit() : job.spec().orbit();
-  const time::JulianDate epoch =
-      time::julian_date(time::parse_iso8601(orbit.epoch_utc().empty() ? scenario::kDefaultEpochUtc : orbit.epoch_utc()));
-  const auto utc = [&](double t_s) { return time::format_iso8601(epoch.plus_seconds(t_s), 3) + "Z"; };
+  const time::JulianDate epoch = job_epoch(orbit.epoch_utc());
+  const auto at = epoch_formatter(orbit.epoch_utc());
+  const auto utc = [&](double t_s) { return at(t_s) + "Z"; };
   const double t0 = result.samples(0).t_s(), t1 = result.samples(result.samples_size() - 1).t_s();
   const std::string start = utc(t0), interval = start + "/" + utc(t1);
   const Eigen::Matrix3d to_gcrf = engine_frame_to(ExportFrame::kGcrf, orbit.epoch_utc());
@@ -332,7 +336,7 @@ std::string result_czml(const v1::Job& job, const v1::Result& result) {
   }
   const auto& first = result.samples(0);
   const double r0_m = 1e3 * Eigen::Vector3d(first.values(position[0]), first.values(position[1]), first.values(position[2])).norm();
-  const double period_s = 2 * std::acos(-1.0) * std::sqrt(r0_m * r0_m * r0_m / 3.986004418e14);
+  const double period_s = 2 * constants::kPi * std::sqrt(r0_m * r0_m * r0_m / constants::kEarthMu_m3_s2);
 
   nlohmann::json craft = {
       {"id", job.id()},
@@ -356,7 +360,7 @@ std::string result_czml(const v1::Job& job, const v1::Result& result) {
     Eigen::Quaterniond previous(1, 0, 0, 0);
     for (const auto& s : result.samples()) {
       // Body -> Earth-fixed: R_fixed(q) = E(t) R(q_engine), E the engine's MOD -> Greenwich turn.
-      const Eigen::Quaterniond earth(Eigen::AngleAxisd(-(theta0 + frames::kEarthRotationRate_rad_s * s.t_s()), Eigen::Vector3d::UnitZ()));
+      const Eigen::Quaterniond earth(frames::earth_fixed_frame(theta0 + frames::kEarthRotationRate_rad_s * s.t_s()).rotation);
       Eigen::Quaterniond q = earth * Eigen::Quaterniond(s.values(q_columns[3]), s.values(q_columns[0]), s.values(q_columns[1]),
                                                          s.values(q_columns[2]));
       if (q.coeffs().dot(previous.coeffs()) < 0) q.coeffs() = -q.coeffs();  // continuous for the interpolation
