@@ -59,9 +59,38 @@ add_library(orbitlab_auth STATIC auth/access_tokens.cpp)
 target_include_directories(orbitlab_auth PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(orbitlab_auth PUBLIC orbitlab_proto OpenSSL::Crypto nlohmann_json::nlohmann_json)
 
+# The REST routes as data: what the handler dispatches on and the OpenAPI generator describes.
+add_library(orbitlab_rest_routes STATIC api/rest_routes.cpp)
+target_include_directories(orbitlab_rest_routes PUBLIC ${PROJECT_SOURCE_DIR})
+
+# The OpenAPI document, generated at build time from the proto's descriptors (with their
+# comments) and the route table, then compiled into the server (GET /v1/openapi.json).
+add_library(orbitlab_openapi STATIC api/openapi.cpp)
+target_link_libraries(orbitlab_openapi PUBLIC orbitlab_rest_routes protobuf::libprotobuf nlohmann_json::nlohmann_json)
+add_executable(orbitlab-openapi api/openapi_main.cpp)
+target_link_libraries(orbitlab-openapi PRIVATE orbitlab_openapi)
+set(ORBITLAB_DESCRIPTOR_SET ${CMAKE_CURRENT_BINARY_DIR}/generated/orbitlab.desc)
+set(ORBITLAB_OPENAPI_JSON ${CMAKE_BINARY_DIR}/openapi.json)
+set(ORBITLAB_OPENAPI_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/openapi_document.cpp)
+list(TRANSFORM ORBITLAB_PROTO_FILES PREPEND ${ORBITLAB_PROTO_DIR}/ OUTPUT_VARIABLE ORBITLAB_PROTO_PATHS)
+add_custom_command(OUTPUT ${ORBITLAB_DESCRIPTOR_SET}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/generated
+  COMMAND protobuf::protoc -I ${ORBITLAB_PROTO_DIR} --include_imports --include_source_info
+          --descriptor_set_out=${ORBITLAB_DESCRIPTOR_SET} ${ORBITLAB_PROTO_FILES}
+  WORKING_DIRECTORY ${ORBITLAB_PROTO_DIR}
+  DEPENDS ${ORBITLAB_PROTO_PATHS}
+  COMMENT "Writing the API's descriptor set")
+add_custom_command(OUTPUT ${ORBITLAB_OPENAPI_JSON} ${ORBITLAB_OPENAPI_CPP}
+  COMMAND orbitlab-openapi ${ORBITLAB_DESCRIPTOR_SET} ${PROJECT_VERSION} ${PROJECT_SOURCE_DIR}/clients/examples
+          ${ORBITLAB_OPENAPI_JSON} ${ORBITLAB_OPENAPI_CPP}
+  DEPENDS orbitlab-openapi ${ORBITLAB_DESCRIPTOR_SET} ${ORBITLAB_PRESET_FILES}
+  COMMENT "Generating the OpenAPI document")
+add_library(orbitlab_openapi_document STATIC ${ORBITLAB_OPENAPI_CPP})
+target_include_directories(orbitlab_openapi_document PUBLIC ${PROJECT_SOURCE_DIR})
+
 # The REST API as a function of the request (no sockets, no HTTP library): unit-tested directly.
 add_library(orbitlab_rest STATIC api/rest_handler.cpp api/http_compression.cpp)
-target_link_libraries(orbitlab_rest PUBLIC orbitlab_jobs orbitlab_auth ZLIB::ZLIB)
+target_link_libraries(orbitlab_rest PUBLIC orbitlab_jobs orbitlab_auth orbitlab_rest_routes orbitlab_openapi_document ZLIB::ZLIB)
 
 # Transports: gRPC service, REST gateway, static files, configuration.
 add_library(orbitlab_api STATIC

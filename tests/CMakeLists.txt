@@ -50,12 +50,13 @@ add_executable(server_unit_tests
   unit/server/api/json_mapping_test.cpp
   unit/server/api/result_export_test.cpp
   unit/server/api/rest_handler_test.cpp
+  unit/server/api/openapi_test.cpp
   unit/server/api/sample_json_test.cpp
   unit/server/api/http_compression_test.cpp
   unit/server/util/metrics_test.cpp
   unit/server/presets_test.cpp
   unit/server/auth/access_tokens_test.cpp)
-target_link_libraries(server_unit_tests PRIVATE orbitlab_rest GTest::gmock GTest::gtest_main)
+target_link_libraries(server_unit_tests PRIVATE orbitlab_rest orbitlab_openapi GTest::gmock GTest::gtest_main)
 gtest_discover_tests(server_unit_tests PROPERTIES LABELS unit)
 
 # A real PostgreSQL 15 for the tests that need one (CTest fixture `postgres`): started once in
@@ -129,6 +130,13 @@ add_test(NAME e2e.dashboard
 set_tests_properties(e2e.dashboard PROPERTIES
   ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts;PYTHONPATH=${CMAKE_BINARY_DIR}/python"
   LABELS e2e TIMEOUT 300)
+
+# The OpenAPI document validated (swagger-parser, tests/e2e's npm packages) and the API reference
+# page in Chromium.
+add_test(NAME e2e.api_reference
+  COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/api_reference.test.mjs)
+set_tests_properties(e2e.api_reference PROPERTIES
+  ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>" LABELS e2e TIMEOUT 180)
 
 # Fuzzing: the libFuzzer targets of tests/fuzz, built by clang in a tree of their own
 # (deploy/bootstrap.sh --tests), each run for a bounded time over its seed corpus.

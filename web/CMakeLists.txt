@@ -1,14 +1,16 @@
-# The dashboard is static: its files and the vendored uPlot and three.js (from npm, installed by
-# deploy/bootstrap.sh into web/node_modules) are copied to build/dashboard, which the server serves.
+# The dashboard is static: its files and the vendored uPlot, three.js and Swagger UI (the API
+# reference at /docs/; from npm, installed by deploy/bootstrap.sh into web/node_modules) are
+# copied to build/dashboard, which the server serves.
 set(ORBITLAB_WEB_OUT ${CMAKE_BINARY_DIR}/dashboard)
 set(UPLOT_DIST ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/uplot/dist)
 set(THREE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/three)
-foreach(vendored ${UPLOT_DIST}/uPlot.iife.min.js ${THREE_DIR}/build/three.module.js)
+set(SWAGGER_UI_DIST ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/swagger-ui-dist)
+foreach(vendored ${UPLOT_DIST}/uPlot.iife.min.js ${THREE_DIR}/build/three.module.js ${SWAGGER_UI_DIST}/swagger-ui-bundle.js)
   if(NOT EXISTS ${vendored})
     message(FATAL_ERROR "${vendored} is missing: run deploy/bootstrap.sh (it runs npm ci in web/)")
   endif()
 endforeach()
-set(WEB_SOURCES index.html app.js attitude_view.js style.css)
+set(WEB_SOURCES index.html app.js attitude_view.js style.css docs/index.html docs/docs.js)
 set(WEB_OUTPUTS "")
 foreach(file IN LISTS WEB_SOURCES)
   add_custom_command(OUTPUT ${ORBITLAB_WEB_OUT}/${file}
@@ -19,7 +21,8 @@ endforeach()
 # three.module.js imports ./three.core.js; OrbitControls imports 'three' (the page's import map).
 foreach(source ${UPLOT_DIST}/uPlot.iife.min.js ${UPLOT_DIST}/uPlot.min.css
                ${THREE_DIR}/build/three.module.js ${THREE_DIR}/build/three.core.js
-               ${THREE_DIR}/examples/jsm/controls/OrbitControls.js)
+               ${THREE_DIR}/examples/jsm/controls/OrbitControls.js
+               ${SWAGGER_UI_DIST}/swagger-ui-bundle.js ${SWAGGER_UI_DIST}/swagger-ui.css)
   get_filename_component(file ${source} NAME)
   add_custom_command(OUTPUT ${ORBITLAB_WEB_OUT}/vendor/${file}
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${source} ${ORBITLAB_WEB_OUT}/vendor/${file}

@@ -19,6 +19,8 @@
 #include "server/api/json_mapping.h"
 #include "server/api/sample_json.h"
 #include "server/api/result_export.h"
+#include "server/api/openapi_document.h"
+#include "server/api/rest_routes.h"
 #include "server/jobs/job_watch.h"
 
 namespace orbitlab::server {
@@ -153,24 +155,6 @@ std::optional<std::string> HttpRequest::param(std::string_view name) const {
 std::string HttpResponse::header(std::string_view name) const {
   const auto it = headers.find(name);
   return it == headers.end() ? std::string() : it->second;
-}
-
-std::string route_label(const std::string& path) {
-  static const std::vector<std::pair<std::regex, std::string>> routes = {
-      {std::regex("^/v1/jobs$"), "/v1/jobs"},
-      {std::regex("^/v1/jobs/[^/:]+$"), "/v1/jobs/{id}"},
-      {std::regex("^/v1/jobs/[^/:]+:cancel$"), "/v1/jobs/{id}:cancel"},
-      {std::regex("^/v1/jobs/[^/:]+/result$"), "/v1/jobs/{id}/result"},
-      {std::regex("^/v1/jobs/[^/:]+/result/header$"), "/v1/jobs/{id}/result/header"},
-      {std::regex("^/v1/jobs/[^/:]+/events$"), "/v1/jobs/{id}/events"},
-      {std::regex("^/v1/presets$"), "/v1/presets"},
-      {std::regex("^/v1/presets/[^/]+$"), "/v1/presets/{name}"},
-      {std::regex("^/(v1/whoami|healthz|readyz|metrics)$"), ""},
-  };
-  for (const auto& [pattern, label] : routes) {
-    if (std::regex_match(path, pattern)) return label.empty() ? path : label;
-  }
-  return path.rfind("/v1/", 0) == 0 ? "unmatched" : "static";
 }
 
 HttpResponse error_response(int status, const std::string& code, const std::string& message,
@@ -325,77 +309,105 @@ std::optional<Caller> RestHandler::admit(const HttpRequest& request, HttpRespons
   return std::nullopt;
 }
 
-// One route: a method, a pattern over the decoded path, and what it needs of the caller.
-struct RestHandler::Route {
-  enum class Access { kOpen, kCaller, kCallerOrQueryToken };
-  const char* method;
+namespace {
+
+// The route table with each path's regex compiled once.
+struct CompiledRoute {
+  const RouteSpec* spec;
   std::regex pattern;
-  Access access;
-  std::function<HttpResponse(const RestHandler&, const HttpRequest&, const std::smatch&, const Caller&)> serve;
 };
 
+const std::vector<CompiledRoute>& compiled_routes() {
+  static const std::vector<CompiledRoute> compiled = [] {
+    std::vector<CompiledRoute> out;
+    for (const RouteSpec& spec : rest_routes()) out.push_back({&spec, std::regex(route_regex(spec.path))});
+    return out;
+  }();
+  return compiled;
+}
+
+// An enumerated query parameter (the table lists its values) with a value it does not list.
+std::optional<HttpResponse> refuse_query(const RouteSpec& route, const HttpRequest& request) {
+  for (const QueryParameter& parameter : route.query) {
+    if (parameter.values.empty()) continue;
+    const auto value = request.param(parameter.name);
+    if (!value || value->empty()) continue;
+    if (std::find(parameter.values.begin(), parameter.values.end(), *value) != parameter.values.end()) continue;
+    std::string expected;
+    for (const std::string& v : parameter.values) expected += (expected.empty() ? "" : ", ") + v;
+    return error_response(400, "INVALID_ARGUMENT", parameter.name + ": expected one of " + expected,
+                          {{parameter.name, "expected one of " + expected}});
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::string route_label(const std::string& path) {
+  for (const CompiledRoute& route : compiled_routes()) {
+    if (std::regex_match(path, route.pattern)) return route.spec->path;
+  }
+  return path.rfind("/v1/", 0) == 0 ? "unmatched" : "static";
+}
+
 HttpResponse RestHandler::dispatch(const HttpRequest& request) const {
-  using Access = Route::Access;
-  using M = const std::smatch&;
-  static const std::vector<Route> routes = {
-      {"POST", std::regex("^/v1/jobs$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest& r, M, const Caller& c) { return h.submit_job(r, c); }},
-      {"GET", std::regex("^/v1/jobs$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest& r, M, const Caller& c) { return h.list_jobs(r, c); }},
-      {"GET", std::regex("^/v1/jobs/([^/:]+)$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) {
-         return message_response(200, h.manager_.get(m[1], c));
-       }},
-      {"POST", std::regex("^/v1/jobs/([^/:]+):cancel$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) {
-         return message_response(200, h.manager_.cancel(m[1], c));
-       }},
-      {"GET", std::regex("^/v1/jobs/([^/:]+)/result$"), Access::kCallerOrQueryToken,
-       [](const RestHandler& h, const HttpRequest& r, M m, const Caller& c) { return h.job_result(r, m[1], c); }},
-      {"GET", std::regex("^/v1/jobs/([^/:]+)/result/header$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) { return h.job_result_header(m[1], c); }},
-      {"GET", std::regex("^/v1/jobs/([^/:]+)/events$"), Access::kCallerOrQueryToken,
-       [](const RestHandler& h, const HttpRequest&, M m, const Caller& c) { return h.job_events(m[1], c); }},
-      {"GET", std::regex("^/v1/presets$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest&, M, const Caller&) {
-         v1::ListPresetsResponse response;
-         for (const auto& p : h.presets_.all()) *response.add_presets() = p;
-         return message_response(200, response);
-       }},
-      {"GET", std::regex("^/v1/presets/([^/]+)$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest&, M m, const Caller&) { return h.preset(m[1]); }},
-      // Who the presented token (or none) stands for: the dashboard shows it beside the token box.
-      {"GET", std::regex("^/v1/whoami$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest&, M, const Caller& c) { return h.whoami(c); }},
-      {"GET", std::regex("^/healthz$"), Access::kOpen,
-       [](const RestHandler&, const HttpRequest&, M, const Caller&) { return json_response(200, R"({"status":"ok"})"); }},
-      {"GET", std::regex("^/readyz$"), Access::kOpen,
-       [](const RestHandler& h, const HttpRequest&, M, const Caller&) { return h.readiness(); }},
-      {"GET", std::regex("^/metrics$"), Access::kCaller,
-       [](const RestHandler& h, const HttpRequest&, M, const Caller& c) {
-         if (!c.admin) return error_response(403, "PERMISSION_DENIED", "/metrics is for operators (an admin token)");
-         HttpResponse res;
-         res.content_type = "text/plain; version=0.0.4";
-         res.body = h.metrics_.render();
-         return res;
-       }},
-  };
   // HEAD is GET without the body (the transport drops it).
   const std::string method = request.method == "HEAD" ? "GET" : request.method;
   bool path_known = false;
-  for (const auto& route : routes) {
+  for (const CompiledRoute& route : compiled_routes()) {
     std::smatch match;
     if (!std::regex_match(request.path, match, route.pattern)) continue;
     path_known = true;
-    if (method != route.method) continue;
-    if (route.access == Access::kOpen) return route.serve(*this, request, match, Caller{});
-    HttpResponse refusal;
-    const auto caller = admit(request, refusal, route.access == Access::kCallerOrQueryToken);
-    if (!caller) return refusal;
-    return route.serve(*this, request, match, *caller);
+    if (method != route.spec->method) continue;
+    const RouteAccess access = route.spec->access;
+    Caller caller;
+    if (access != RouteAccess::kOpen) {
+      HttpResponse refusal;
+      const auto admitted = admit(request, refusal, access == RouteAccess::kCallerOrQueryToken);
+      if (!admitted) return refusal;
+      caller = *admitted;
+      if (access == RouteAccess::kAdmin && !caller.admin) {
+        return error_response(403, "PERMISSION_DENIED", route.spec->path + " is for operators (an admin token)");
+      }
+    }
+    if (auto refused = refuse_query(*route.spec, request)) return std::move(*refused);
+    std::vector<std::string> parameters;
+    for (std::size_t k = 1; k < match.size(); ++k) parameters.push_back(match[k]);
+    return serve(route.spec->id, request, parameters, caller);
   }
   if (!path_known && method == "GET" && request.path.rfind("/v1/", 0) != 0) return static_file(request);
   return error_response(404, "NOT_FOUND", "no route " + request.method + " " + request.path);
+}
+
+HttpResponse RestHandler::serve(RouteId route, const HttpRequest& request, const std::vector<std::string>& parameters,
+                                const Caller& caller) const {
+  switch (route) {
+    case RouteId::kSubmitJob: return submit_job(request, caller);
+    case RouteId::kListJobs: return list_jobs(request, caller);
+    case RouteId::kGetJob: return message_response(200, manager_.get(parameters.at(0), caller));
+    case RouteId::kCancelJob: return message_response(200, manager_.cancel(parameters.at(0), caller));
+    case RouteId::kJobResult: return job_result(request, parameters.at(0), caller);
+    case RouteId::kJobResultHeader: return job_result_header(parameters.at(0), caller);
+    case RouteId::kJobEvents: return job_events(parameters.at(0), caller);
+    case RouteId::kListPresets: {
+      v1::ListPresetsResponse response;
+      for (const auto& p : presets_.all()) *response.add_presets() = p;
+      return message_response(200, response);
+    }
+    case RouteId::kGetPreset: return preset(parameters.at(0));
+    // Who the presented token (or none) stands for: the dashboard shows it beside the token box.
+    case RouteId::kWhoami: return whoami(caller);
+    case RouteId::kOpenApi: return openapi(request);
+    case RouteId::kHealth: return json_response(200, R"({"status":"ok"})");
+    case RouteId::kReadiness: return readiness();
+    case RouteId::kMetrics: {
+      HttpResponse res;
+      res.content_type = "text/plain; version=0.0.4";
+      res.body = metrics_.render();
+      return res;
+    }
+  }
+  return error_response(500, "INTERNAL", "route without a handler");
 }
 
 HttpResponse RestHandler::submit_job(const HttpRequest& request, const Caller& caller) const {
@@ -555,10 +567,7 @@ HttpResponse::Producer stream_producer(std::shared_ptr<ResultStream> stream) {
 HttpResponse RestHandler::job_result(const HttpRequest& request, const std::string& id, const Caller& caller) const {
   const std::string format = request.param("format").value_or("");
   const bool wants_protobuf = request.header("Accept").find(kProtobufType) != std::string::npos;
-  if (!format.empty() && format != "json" && format != "csv" && format != "protobuf" && format != "oem" &&
-      format != "aem" && format != "czml" && format != "summary_csv") {
-    return error_response(400, "INVALID_ARGUMENT", "format: expected json, csv, summary_csv, oem, aem, czml or protobuf");
-  }
+  // format and frame are among the route table's values (RestHandler::dispatch checked).
   std::size_t max_points = 0;  // 0: every sample
   if (const auto text = request.param("max_points"); text && !text->empty()) {
     const auto parsed = std::from_chars(text->data(), text->data() + text->size(), max_points);
@@ -709,6 +718,20 @@ HttpResponse RestHandler::readiness() const {
                                                     {"busy_workers", manager_.busy_workers()}}));
 }
 
+// The build's OpenAPI document (server/api/openapi.*), with an ETag of its content: it changes
+// only with the build.
+HttpResponse RestHandler::openapi(const HttpRequest& request) const {
+  static const std::string tag = [] {
+    const std::string& text = openapi_document_text();
+    return "\"openapi-" + std::to_string(std::hash<std::string>{}(text)) + "\"";
+  }();
+  if (matches_if_none_match(request, tag)) return not_modified(tag, kAssetCaching);
+  HttpResponse res = json_response(200, openapi_document_text());
+  res.headers.emplace("ETag", tag);
+  res.headers.emplace("Cache-Control", kAssetCaching);
+  return res;
+}
+
 // The dashboard's files: only regular files inside the web root, reached by segments that are
 // neither "." nor ".." (the path is already decoded, so "%2e%2e" arrives as ".." here).
 HttpResponse RestHandler::static_file(const HttpRequest& request) const {
@@ -728,7 +751,16 @@ HttpResponse RestHandler::static_file(const HttpRequest& request) const {
     rest.remove_prefix(slash + 1);
   }
   std::error_code ec;
-  if (std::filesystem::is_directory(file, ec)) file /= "index.html";
+  if (std::filesystem::is_directory(file, ec)) {
+    // "/docs" -> "/docs/": the page's relative links (docs.js) resolve inside its directory.
+    if (request.path.back() != '/') {
+      HttpResponse moved;
+      moved.status = 301;
+      moved.headers.emplace("Location", request.path + "/");
+      return moved;
+    }
+    file /= "index.html";
+  }
   if (!std::filesystem::is_regular_file(file, ec)) return not_found();
   // The tag is the file's size and time; the build's gzip copy beside it (file.gz, no older than
   // the file) is served as is to clients that accept it.

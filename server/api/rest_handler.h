@@ -2,7 +2,7 @@
 // RestHandler: the REST API of the README as a function of the request — (method, path, query,
 // headers, body) → (status, headers, body) — with no sockets and no HTTP library, so every route
 // is unit-tested directly (tests/unit/server/api/rest_handler_test.cpp) and a transport only
-// adapts it (rest_gateway.cpp: Boost.Beast). Owns: routing, admission (bearer tokens, rate
+// adapts it (rest_gateway.cpp: Boost.Beast). Owns: routing (by the table of rest_routes.h), admission (bearer tokens, rate
 // limits), the JSON mapping of requests and answers, error bodies, result formats, the SSE
 // stream and the dashboard's static files.
 // Promises:
@@ -26,6 +26,7 @@
 #include <utility>
 #include <vector>
 
+#include "server/api/rest_routes.h"
 #include "server/auth/access_tokens.h"
 #include "server/config.h"
 #include "server/jobs/job_manager.h"
@@ -69,8 +70,8 @@ struct HttpResponse {
   std::string header(std::string_view name) const;
 };
 
-// Route label for metrics: one per route, whatever the ids and names in the path, and one for
-// every path no route serves, so that no client can make the series grow.
+// Route label for metrics: the route table's path template, whatever the ids and names in the
+// path, and one for every path no route serves, so that no client can make the series grow.
 std::string route_label(const std::string& path);
 
 // A JSON error body with the README's shape; `fields` are (path, message) pairs.
@@ -88,8 +89,9 @@ class RestHandler {
   void stop() { stopping_ = true; }
 
  private:
-  struct Route;
   HttpResponse dispatch(const HttpRequest& request) const;
+  HttpResponse serve(RouteId route, const HttpRequest& request, const std::vector<std::string>& parameters,
+                     const Caller& caller) const;
   bool host_allowed(const HttpRequest& request) const;
   // The request's Origin when --cors-origin lets its pages call the API, else nullopt.
   std::optional<std::string> cors_origin(const HttpRequest& request) const;
@@ -106,6 +108,7 @@ class RestHandler {
   HttpResponse preset(const std::string& name) const;
   HttpResponse whoami(const Caller& caller) const;
   HttpResponse readiness() const;
+  HttpResponse openapi(const HttpRequest& request) const;
   HttpResponse static_file(const HttpRequest& request) const;
 
   JobManager& manager_;

@@ -1,7 +1,9 @@
 #include "server/api/rest_handler.h"
 #include "server/api/json_mapping.h"
 #include "server/api/result_export.h"
+#include "server/api/rest_routes.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -400,6 +402,52 @@ TEST_F(RestHandlerTest, PresetsByName) {
   EXPECT_EQ(call("GET", "/v1/presets/none-such").status, 404);
 }
 
+// The route table is the one list: every entry answers (not "no route"), and the document the
+// server serves describes exactly its routes.
+TEST_F(RestHandlerTest, EveryRouteOfTheTableIsServedAndDescribed) {
+  start();
+  const json document = json::parse(call("GET", "/v1/openapi.json").body);
+  std::size_t operations = 0;
+  for (const RouteSpec& route : rest_routes()) {
+    std::string path = route.path;
+    for (std::size_t open; (open = path.find('{')) != std::string::npos;) path.replace(open, path.find('}') - open + 1, "x");
+    const HttpResponse res = call(route.method, path);
+    EXPECT_EQ(body_of(res).find("no route"), std::string::npos) << route.method << " " << path;
+    std::string method = route.method;
+    std::transform(method.begin(), method.end(), method.begin(), ::tolower);
+    EXPECT_TRUE(document["paths"][route.path].contains(method)) << route.method << " " << route.path;
+    ++operations;
+  }
+  std::size_t described = 0;
+  for (const auto& [path, item] : document["paths"].items()) described += item.size();
+  EXPECT_EQ(described, operations);
+  EXPECT_EQ(document["openapi"], "3.0.3");
+}
+
+TEST_F(RestHandlerTest, OpenApiDocumentIsOpenAndRevalidates) {
+  start(/*tokens=*/true);
+  const HttpResponse first = call("GET", "/v1/openapi.json");
+  ASSERT_EQ(first.status, 200);
+  EXPECT_EQ(first.content_type, "application/json");
+  ASSERT_FALSE(first.header("ETag").empty());
+  HttpRequest again = HttpRequest::from_target("GET", "/v1/openapi.json");
+  again.headers.emplace("If-None-Match", first.header("ETag"));
+  EXPECT_EQ(handler_->handle(again).status, 304);
+}
+
+// An enumerated query parameter takes the table's values only, and says which.
+TEST_F(RestHandlerTest, EnumeratedQueryParametersAreCheckedByTheTable) {
+  start();
+  const std::string id = submit();
+  wait_finished(id);
+  const HttpResponse bad = call("GET", "/v1/jobs/" + id + "/result?format=xlsx");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_EQ(error_of(bad)["fields"][0]["path"], "format");
+  EXPECT_NE(error_of(bad)["message"].get<std::string>().find("summary_csv"), std::string::npos);
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=oem&frame=ITRF").status, 400);
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result?format=oem&frame=GCRF").status, 200);
+}
+
 TEST_F(RestHandlerTest, EventStreamIsPulledUntilTheFinalStatus) {
   start();
   const std::string id = submit();
@@ -448,6 +496,10 @@ TEST_F(RestHandlerTest, StaticFilesOnlyFromInsideTheWebRoot) {
     EXPECT_EQ(res.body.find("SECRET"), std::string::npos) << escape;
   }
   EXPECT_EQ(call("POST", "/index.html", "{}").status, 404);
+  // A directory without its slash is sent to it, so that its page's relative links resolve.
+  const HttpResponse directory = call("GET", "/sub");
+  EXPECT_EQ(directory.status, 301);
+  EXPECT_EQ(directory.header("Location"), "/sub/");
 }
 
 }  // namespace
