@@ -217,6 +217,7 @@ function closeStream() {
 
 function renderJobHeader(job) {
   const state = stateName(job.state);
+  view.job = job;
   view.spec = job.spec || view.spec;
   $('job-title').textContent = job.spec?.name || job.id;
   $('job-title').title = job.id;
@@ -231,7 +232,8 @@ function renderJobHeader(job) {
   err.textContent = job.error || '';
   err.hidden = !job.error;
   $('job-spec').textContent = JSON.stringify(job.spec, null, 2);
-  const done = state === 'SUCCEEDED';
+  // A failed or cancelled run's partial result is served like a finished one (Result.partial).
+  const done = state === 'SUCCEEDED' || view.partialOf === job.id;
   // The server says which formats the result offers (Job.result_formats); nothing is guessed here.
   const offered = new Set(job.result_formats || []);
   for (const [id, format] of [['download-csv', 'csv'], ['download-json', 'json'], ['download-oem', 'oem'], ['download-aem', 'aem'],
@@ -746,6 +748,14 @@ async function showSummary(id) {
   try {
     // The header only (summary and columns): a long result's samples are megabytes.
     const result = await api(`/v1/jobs/${id}/result/header`);
+    if (view.id !== id) return;
+    if (result.partial) {
+      view.partialOf = id;
+      renderJobHeader(view.job);
+      $('stream-note').textContent = `partial result · ${view.t.length} samples up to where the run stopped`;
+      $('stream-note').dataset.partial = 'true';
+      if (!(result.summary || []).length) return;
+    }
     const tbody = $('summary-table').querySelector('tbody');
     tbody.replaceChildren(...(result.summary || []).map((m) => {
       const row = document.createElement('tr');
@@ -839,7 +849,9 @@ function drawUnits() {
 function showJob(id) {
   closeStream();
   Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true, spec: null,
-    abscissa: null, region: null, regionFromSummary: false, units: { total: 0, done: new Set() }, unitPreview: false });
+    abscissa: null, region: null, regionFromSummary: false, units: { total: 0, done: new Set() }, unitPreview: false,
+    partialOf: null, job: null });
+  delete $('stream-note').dataset.partial;
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
@@ -856,7 +868,12 @@ function showJob(id) {
   api(`/v1/jobs/${id}`).then((job) => {
     if (view.id !== id) return;  // the user moved on meanwhile
     renderJobHeader(job);
-    if (stateName(job.state) === 'SUCCEEDED') return loadFinished(id);
+    const state = stateName(job.state);
+    if (state === 'SUCCEEDED') return loadFinished(id);
+    // A failed or cancelled job may have kept its samples up to where it stopped.
+    if (TERMINAL.has(state)) {
+      return loadFinished(id).catch(() => { $('stream-note').textContent = `${state.toLowerCase()} · no samples were kept`; });
+    }
     openStream(id);
   }).catch((e) => {
     $('job-title').textContent = id;

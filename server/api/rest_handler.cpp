@@ -21,6 +21,7 @@
 #include "server/api/result_export.h"
 #include "server/api/openapi_document.h"
 #include "server/api/rest_routes.h"
+#include "server/jobs/job_kinds.h"
 #include "server/jobs/job_watch.h"
 
 namespace orbitlab::server {
@@ -31,6 +32,9 @@ using nlohmann::json;
 
 constexpr const char* kJsonType = "application/json";
 constexpr const char* kProtobufType = "application/x-protobuf";
+// Marks the result of a job that failed or was cancelled while it ran (Result.partial in the
+// body too, where the format has a place for it).
+constexpr const char* kPartialHeader = "Orbitlab-Result";
 
 // Bodies quote request paths, which may be any bytes: invalid UTF-8 is replaced, not thrown
 // (a throw here once escaped to the transport and ended the process; found by the fuzzer).
@@ -245,7 +249,7 @@ HttpResponse RestHandler::handle(const HttpRequest& request) const {
     // The origin echoed (not "*"), so that a page may send Authorization; responses differ by it.
     res.headers.emplace("Access-Control-Allow-Origin", *origin);
     res.headers.emplace("Vary", "Origin");
-    res.headers.emplace("Access-Control-Expose-Headers", "ETag, Location, Content-Disposition, Retry-After, WWW-Authenticate");
+    res.headers.emplace("Access-Control-Expose-Headers", "ETag, Location, Content-Disposition, Retry-After, WWW-Authenticate, Orbitlab-Result");
   }
   return res;
 }
@@ -586,15 +590,18 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
                           {{"frame", "only with format oem or aem"}});
   }
   const v1::Job job = manager_.get(id, caller);  // kNotFound for another tenant's job
+  // A finished job's result (a partial one too) no longer changes.
+  const bool final = job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
+                     job.state() == v1::JOB_STATE_CANCELLED;
   const std::string resolved = format.empty() ? (wants_protobuf ? "protobuf" : "json") : format;
   const std::string tag = "\"" + id + "-" + std::to_string(job.finished_unix_ms()) + "-" + resolved +
                           (format == "oem" || format == "aem" ? std::string("-") + export_frame_name(*export_frame) : "") +
                           (max_points ? "-" + std::to_string(max_points) : "") + "\"";
-  if (job.state() == v1::JOB_STATE_SUCCEEDED && matches_if_none_match(request, tag)) {
+  if (final && matches_if_none_match(request, tag)) {
     return not_modified(tag, kResultCaching);
   }
   HttpResponse res;
-  if (job.state() == v1::JOB_STATE_SUCCEEDED) {
+  if (final) {
     res.headers.emplace("ETag", tag);
     res.headers.emplace("Cache-Control", kResultCaching);
   }
@@ -603,7 +610,9 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
       return error_response(400, "INVALID_ARGUMENT", "max_points applies to json, csv and protobuf, not " + format,
                             {{"max_points", "not for " + format}});
     }
-    TextExport text = export_result(format, job, manager_.result(id, caller), *export_frame);
+    const v1::Result result = manager_.result(id, caller);
+    if (result.partial()) res.headers.emplace(kPartialHeader, "partial");
+    TextExport text = export_result(format, job, result, *export_frame);
     res.headers.emplace("Content-Disposition", "attachment; filename=\"" + text.filename + "\"");
     res.content_type = text.content_type;
     res.body = std::move(text.content);
@@ -613,12 +622,14 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
   const std::size_t header_inline = static_cast<std::size_t>(header.samples_size());
   v1::Result frame = header;
   frame.clear_samples();
+  if (frame.partial()) res.headers.emplace(kPartialHeader, "partial");
   std::shared_ptr<ResultStream> stream;
   if (format == "csv") {
-    res.headers.emplace("Content-Disposition", "attachment; filename=\"" + id + ".csv\"");
+    res.headers.emplace("Content-Disposition", "attachment; filename=\"" + export_file_stem(job, frame) + ".csv\"");
     res.content_type = "text/csv";
-    stream = std::make_shared<ResultStream>(manager_, id, std::move(header), result_csv_header(frame), "",
-                                            append_csv_row, "");
+    auto writer = std::make_shared<const CsvWriter>(frame, result_epoch_utc(job.spec()));
+    stream = std::make_shared<ResultStream>(manager_, id, std::move(header), writer->header(), "",
+                                            [writer](std::string& out, const v1::Sample& s) { writer->append_row(out, s); }, "");
   } else if (format == "protobuf" || (format.empty() && wants_protobuf)) {
     res.content_type = kProtobufType;
     v1::Result before = frame;

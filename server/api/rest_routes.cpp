@@ -74,7 +74,9 @@ const std::vector<RouteSpec>& rest_routes() {
        .summary = "A job's result, in one of its formats",
        .description = "Summary and samples, streamed from the store. The formats a job offers are its result_formats; "
                       "409 if the job has no result or the format does not apply to its kind. ETag on a finished "
-                      "result (If-None-Match gives 304).",
+                      "result (If-None-Match gives 304). A job that failed or was cancelled while it ran "
+                      "keeps its samples up to where it stopped: its result is partial (Result.partial, the "
+                      "header Orbitlab-Result: partial, file names <id>-partial.<format>), without a summary.",
        .query = {{.name = "format", .type = "string",
                   .description = "json (default; protobuf with Accept: application/x-protobuf), csv, summary_csv (one "
                                  "metric a row), oem (CCSDS OEM 3.0, orbit jobs), aem (CCSDS AEM 2.0, full-model "

@@ -30,19 +30,6 @@ std::string number(double v) {
   return ec == std::errc() ? std::string(buffer, end) : std::string("nan");
 }
 
-std::string unit_suffix(const std::string& unit) {
-  if (unit.empty() || unit == "1") return "";
-  std::string out = "_";
-  for (char c : unit) {
-    if (c == '/') {
-      out += "_per_";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
 // Column positions of `names` in the result; JobError when one is missing.
 template <std::size_t N>
 std::array<int, N> column_indices(const v1::Result& result, const char* const (&names)[N]) {
@@ -69,26 +56,54 @@ auto epoch_formatter(const std::string& epoch_utc) {
   return [epoch = job_epoch(epoch_utc)](double t_s) { return time::format_iso8601(epoch.plus_seconds(t_s), 3); };
 }
 
+// The header's note on a partial result (a run that failed or was cancelled).
+std::string partial_comment(const v1::Job& job, const v1::Result& result) {
+  if (!result.partial()) return "";
+  std::string state = v1::JobState_Name(job.state());
+  if (state.rfind("JOB_STATE_", 0) == 0) state = state.substr(10);
+  return "COMMENT partial: the job " + (state == "CANCELLED" ? std::string("was cancelled") : "failed") +
+         " while it ran; these are its samples up to where it stopped\n";
+}
+
 std::string object_name(const v1::Job& job) { return job.spec().name().empty() ? job.id() : job.spec().name(); }
 
 }  // namespace
 
-std::string result_csv_header(const v1::Result& result) {
-  std::string out = result.has_abscissa() ? result.abscissa().name() + unit_suffix(result.abscissa().unit()) : "t_s";
-  for (const auto& c : result.columns()) out += ',' + c.name() + unit_suffix(c.unit());
-  out += '\n';
+std::string csv_unit_token(const std::string& unit) {
+  if (unit.empty() || unit == "1") return "nd";
+  std::string out;
+  for (const char c : unit) {
+    if (c == '/') {
+      out += "_per_";
+    } else if (c != ' ' && c != '^') {  // factors written together, powers as digits
+      out += c;
+    }
+  }
   return out;
 }
 
-void append_csv_row(std::string& out, const v1::Sample& sample) {
+CsvWriter::CsvWriter(const v1::Result& header, const std::string& epoch_utc) {
+  head_ = header.has_abscissa() ? header.abscissa().name() + "_" + csv_unit_token(header.abscissa().unit()) : "t_s";
+  // A result by abscissa (theta0, x0, trial) has no instants to place in calendar time.
+  if (!header.has_abscissa() && !epoch_utc.empty()) {
+    epoch_ = job_epoch(epoch_utc);
+    head_ += ",utc_iso8601";
+  }
+  for (const auto& c : header.columns()) head_ += ',' + c.name() + "_" + csv_unit_token(c.unit());
+  head_ += '\n';
+}
+
+void CsvWriter::append_row(std::string& out, const v1::Sample& sample) const {
   out += number(sample.t_s());
+  if (epoch_) out += ',' + time::format_iso8601(epoch_->plus_seconds(sample.t_s()), 3) + 'Z';
   for (double v : sample.values()) out += ',' + number(v);
   out += '\n';
 }
 
-std::string result_csv(const v1::Result& result) {
-  std::string out = result_csv_header(result);
-  for (const auto& s : result.samples()) append_csv_row(out, s);
+std::string result_csv(const v1::Result& result, const std::string& epoch_utc) {
+  const CsvWriter writer(result, epoch_utc);
+  std::string out = writer.header();
+  for (const auto& s : result.samples()) writer.append_row(out, s);
   return out;
 }
 
@@ -224,6 +239,7 @@ std::string result_oem(const v1::Job& job, const v1::Result& result, const std::
   std::string out;
   out += "CCSDS_OEM_VERS = 3.0\n";
   out += "COMMENT orbitlab job " + job.id() + ": " + orbit_propagation(job.spec().orbit()) + "\n";
+  out += partial_comment(job, result);
   out += "CREATION_DATE = " + creation_date_utc + "\n";
   out += "ORIGINATOR = orbitlab\n\n";
   out += "META_START\n";
@@ -274,6 +290,7 @@ std::string result_aem(const v1::Job& job, const v1::Result& result, const std::
          (orbit.integrator() == v1::OrbitScenario::INTEGRATOR_RKF78 ? std::string("the orbit on RKF7(8) steps feeding the attitude's RK4")
                                                                     : std::string("orbit and attitude on one RK4")) +
          "\n";
+  out += partial_comment(job, result);
   out += "CREATION_DATE = " + creation_date_utc + "\n";
   out += "ORIGINATOR = orbitlab\n\n";
   out += "META_START\n";
@@ -381,12 +398,17 @@ std::string result_czml(const v1::Job& job, const v1::Result& result) {
   return document.dump();
 }
 
+std::string export_file_stem(const v1::Job& job, const v1::Result& result) {
+  return job.id() + (result.partial() ? "-partial" : "");
+}
+
 TextExport export_result(const std::string& format, const v1::Job& job, const v1::Result& result, ExportFrame frame) {
-  if (format == "oem") return {result_oem(job, result, utc_now_iso8601(), frame), "application/ccsds-oem", job.id() + ".oem"};
-  if (format == "aem") return {result_aem(job, result, utc_now_iso8601(), frame), "application/ccsds-aem", job.id() + ".aem"};
-  if (format == "czml") return {result_czml(job, result), "application/json", job.id() + ".czml"};
-  if (format == "summary_csv") return {result_summary_csv(result), "text/csv", job.id() + "-summary.csv"};
-  return {result_csv(result), "text/csv", job.id() + ".csv"};
+  const std::string stem = export_file_stem(job, result);
+  if (format == "oem") return {result_oem(job, result, utc_now_iso8601(), frame), "application/ccsds-oem", stem + ".oem"};
+  if (format == "aem") return {result_aem(job, result, utc_now_iso8601(), frame), "application/ccsds-aem", stem + ".aem"};
+  if (format == "czml") return {result_czml(job, result), "application/json", stem + ".czml"};
+  if (format == "summary_csv") return {result_summary_csv(result), "text/csv", stem + "-summary.csv"};
+  return {result_csv(result, result_epoch_utc(job.spec())), "text/csv", stem + ".csv"};
 }
 
 }  // namespace orbitlab::server

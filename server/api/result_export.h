@@ -1,8 +1,7 @@
 #pragma once
 // Text exports of a stored result, shared by the REST gateway and the gRPC ExportResult call so
 // that both give the same bytes:
-//  - CSV: header t_s (or the abscissa, e.g. theta0_deg),<name>_<unit>..., one row per sample,
-//    shortest round-trip numbers;
+//  - CSV (CsvWriter): t_s or the abscissa, a UTC column for instants, <name>_<unit>...;
 //  - CCSDS OEM 3.0 (CCSDS 502.0-B-3, KVN text) for orbit jobs: epochs in UTC from the job's
 //    epoch_utc, position/velocity in km and km/s;
 //  - CCSDS AEM 2.0 (CCSDS 504.0-B-2, KVN text) for full-model attitude jobs: the quaternion
@@ -16,17 +15,34 @@
 
 #include <Eigen/Core>
 
+#include "engine/core/time.h"
+
 #include "orbitlab/v1/orbitlab.pb.h"
 
 namespace orbitlab::server {
 
-std::string result_csv(const v1::Result& result);
+// A unit as it ends a CSV column name (README "Results"): "/" is "_per_", factors are written
+// together and powers as digits, a dimensionless quantity ("" or "1") is "nd": "km/s" ->
+// "km_per_s", "N m s" -> "Nms", "m/s^2" -> "m_per_s2".
+std::string csv_unit_token(const std::string& unit);
+
+// The samples as CSV: a header t_s (or the abscissa, e.g. theta0_deg), then utc_iso8601 (the
+// instant in UTC, ms, "Z") when the samples are instants after `epoch_utc` (empty: none), then
+// one name_unit column a quantity; one row a sample, shortest round-trip numbers.
+class CsvWriter {
+ public:
+  CsvWriter(const v1::Result& header, const std::string& epoch_utc);
+  const std::string& header() const { return head_; }
+  void append_row(std::string& out, const v1::Sample& sample) const;
+
+ private:
+  std::string head_;
+  std::optional<time::JulianDate> epoch_;
+};
+std::string result_csv(const v1::Result& result, const std::string& epoch_utc = "");
 // The summary as CSV, one metric a row: name,value,unit,group,quantity,series,index,value_name
 // (RFC 4180 quoting where a field needs it; index empty when unset).
 std::string result_summary_csv(const v1::Result& result);
-// The same in parts, for a result streamed page by page: the header line, then one row a sample.
-std::string result_csv_header(const v1::Result& result);
-void append_csv_row(std::string& out, const v1::Sample& sample);
 
 enum class ExportFrame { kEme2000, kGcrf, kMod };
 // "EME2000" (also the empty string), "GCRF" or "MOD"; nullopt for anything else.
@@ -47,11 +63,14 @@ std::string result_aem(const v1::Job& job, const v1::Result& result, const std::
 // the Earth-fixed axes. Throws JobError(kFailedPrecondition) for other jobs.
 std::string result_czml(const v1::Job& job, const v1::Result& result);
 
+// "<job id>" or, for a partial result, "<job id>-partial": the stem of every export's file name.
+std::string export_file_stem(const v1::Job& job, const v1::Result& result);
+
 // One text export as both transports serve it.
 struct TextExport {
   std::string content;
   std::string content_type;  // text/csv, application/ccsds-oem, application/ccsds-aem, application/json
-  std::string filename;      // <job id>.<format>
+  std::string filename;      // <job id>.<format>, <job id>-partial.<format> for a partial result
 };
 // format: "csv", "summary_csv", "oem", "aem" or "czml" (anything else is the caller's error to report); `frame`
 // applies to oem and aem.

@@ -34,4 +34,9 @@ bool offers_format(const v1::JobSpec& spec, const std::string& format) {
   return std::find(formats.begin(), formats.end(), format) != formats.end();
 }
 
+std::string result_epoch_utc(const v1::JobSpec& spec) {
+  const JobKind* kind = find_job_kind(spec.scenario_case());
+  return kind && kind->epoch_utc ? kind->epoch_utc(spec) : std::string();
+}
+
 }  // namespace orbitlab::server

@@ -27,6 +27,9 @@ struct JobKind {
   // A validated spec's independent units (units.h), which `run` runs in process; nullptr (or a
   // null function) when the job runs as one stream. The seam a distributed run uses.
   std::unique_ptr<scenario::UnitPlan> (*plan)(const v1::JobSpec& spec) = nullptr;
+  // The UTC instant (ISO 8601) of t = 0 when the kind's samples are instants of calendar time
+  // (the CSV's utc_iso8601 column); nullptr or "" when they are not (a model without an epoch).
+  std::string (*epoch_utc)(const v1::JobSpec& spec) = nullptr;
 };
 
 const std::vector<JobKind>& job_kinds();
@@ -37,6 +40,8 @@ const JobKind* find_job_kind(v1::JobSpec::ScenarioCase scenario_case);
 // protobuf, then the kind's exports. Empty for a spec without a scenario.
 std::vector<std::string> result_formats(const v1::JobSpec& spec);
 bool offers_format(const v1::JobSpec& spec, const std::string& format);
+// The kind's epoch_utc (defaults filled in), or "" for samples that are not calendar instants.
+std::string result_epoch_utc(const v1::JobSpec& spec);
 
 namespace kinds {
 // Each defined in kinds/<name>_kind.cpp.

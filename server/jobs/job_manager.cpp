@@ -861,6 +861,7 @@ void JobManager::run_job(ClaimedJob claimed) {
   std::optional<scenario::RunOutcome> outcome;
   std::string failure;
   bool store_away = false;
+  bool store_refused = false;
   try {
     if (claimed.merge) {
       outcome = merge_job(job, sink);
@@ -873,6 +874,11 @@ void JobManager::run_job(ClaimedJob claimed) {
   } catch (const StoreUnavailable& e) {
     store_away = true;
     store_failed("run", id, e);
+  } catch (const StoreError& e) {
+    // The store refused the samples (a full disk): what it holds of them is not kept.
+    store_refused = true;
+    outcome.reset();
+    failure = e.what();
   } catch (const std::exception& e) {
     outcome.reset();
     failure = e.what();
@@ -923,11 +929,25 @@ void JobManager::run_job(ClaimedJob claimed) {
     job.set_progress(0);
   }
   if (job.state() != v1::JOB_STATE_QUEUED) job.set_finished_unix_ms(now_unix_ms());
+  // A run that failed or was cancelled keeps what it produced (#18 item 6): its samples up to
+  // where it stopped, marked partial, without a summary. What the sink holds is flushed first;
+  // a store that refuses it leaves the chunks already written.
+  const bool partial = (job.state() == v1::JOB_STATE_FAILED || job.state() == v1::JOB_STATE_CANCELLED) &&
+                       result.columns_size() > 0 && !store_refused;
+  if (partial) {
+    try {
+      sink.flush();
+    } catch (const std::exception& e) {
+      spdlog::warn("job={} last samples of the partial result not stored: {}", id, e.what());
+    }
+    result.set_partial(true);
+  }
+  const v1::Result* kept = job.state() == v1::JOB_STATE_SUCCEEDED || partial ? &result : nullptr;
 
   bool lost = false;
   running->finishing = true;
   try {
-    store_.finish_run(job, token, job.state() == v1::JOB_STATE_SUCCEEDED ? &result : nullptr);
+    store_.finish_run(job, token, kept);
   } catch (const LeaseLost& e) {
     lost = true;
     metrics_.increment("orbitlab_leases_lost_total");
@@ -937,8 +957,7 @@ void JobManager::run_job(ClaimedJob claimed) {
     // is re-run elsewhere, as after a crash.
     store_failed("finish", id, e);
     std::lock_guard lock(mutex_);
-    unsaved_[id] = {job, token,
-                    job.state() == v1::JOB_STATE_SUCCEEDED ? std::make_shared<const v1::Result>(result) : nullptr};
+    unsaved_[id] = {job, token, kept ? std::make_shared<const v1::Result>(result) : nullptr};
   } catch (const StoreError& e) {
     store_failed("finish", id, e);
     job.set_state(v1::JOB_STATE_FAILED);

@@ -27,7 +27,15 @@ void JobWatch::attach(const v1::Job& job) {
     elsewhere_ = job;
     return;
   }
-  if (job.state() == v1::JOB_STATE_SUCCEEDED) stored_header_ = manager_.result_header(id_);
+  if (job.state() == v1::JOB_STATE_SUCCEEDED) {
+    stored_header_ = manager_.result_header(id_);
+  } else {
+    try {
+      stored_header_ = manager_.result_header(id_);  // the partial result a failed or cancelled run kept
+    } catch (const JobError&) {
+      // none: the job ended before its first sample, or was cancelled while queued
+    }
+  }
   stored_job_ = job;
   elsewhere_.reset();
 }

@@ -150,9 +150,10 @@ class JobStore {
   // Samples first_index, first_index + 1, ... of the run.
   virtual void append_samples(const std::string& id, std::int64_t token, std::int64_t first_index,
                               const std::vector<v1::Sample>& samples) = 0;
-  // Ends the run and its lease. SUCCEEDED: `result` (summary and columns) is stored with the
-  // appended chunks as its samples. Any other state (FAILED, CANCELLED, or QUEUED to run again
-  // later): the run's samples are discarded. A final state also discards the job's units.
+  // Ends the run and its lease. With a `result` (summary and columns; a SUCCEEDED job's, or the
+  // partial one of a FAILED or CANCELLED run) it is stored with the appended chunks as its
+  // samples. Without (QUEUED to run again later, or nothing to keep): the run's samples are
+  // discarded. A final state also discards the job's units.
   virtual void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) = 0;
 
   // --- reads ---

@@ -28,7 +28,7 @@ ImportCounts import_sqlite_store(SqliteJobStore& from, PostgresJobStore& to,
       job.clear_units_done();
     }
     std::optional<v1::Result> header;
-    if (job.state() == v1::JOB_STATE_SUCCEEDED) header = from.get_result_header(job.id());
+    if (finished) header = from.get_result_header(job.id());  // a failed or cancelled job's partial one too
     std::int64_t copied = 0;
     const bool imported = to.import_job(job, header, [&](std::int64_t offset) {
       std::vector<v1::Sample> page = from.read_samples(job.id(), offset, kPage);

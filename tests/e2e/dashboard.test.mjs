@@ -150,6 +150,36 @@ test('a finished long run is plotted from its stored result, thinned by the serv
   await page.close();
 });
 
+test('a run cancelled while it ran shows its partial samples and offers them for download', async () => {
+  const spec = JSON.parse(readFileSync(join(here, '../../clients/examples/orbit-leo-j2-1day.json'), 'utf8'));
+  Object.assign(spec, { name: 'cancelled-midway', duration_s: 100 * 86400, sample_interval_s: 120 });
+  const submitted = await fetch(server.url + '/v1/jobs', { method: 'POST', body: JSON.stringify(spec) });
+  assert.equal(submitted.status, 201);
+  const job = await submitted.json();
+  const jobNow = async () => (await fetch(`${server.url}/v1/jobs/${job.id}`)).json();
+  const deadline = Date.now() + 120000;
+  while (Number((await jobNow()).progress || 0) < 0.002) {
+    assert.ok(Date.now() < deadline, 'the run made no progress');
+    await new Promise((resolve) => setTimeout(resolve, 50));
+  }
+  await fetch(`${server.url}/v1/jobs/${job.id}:cancel`, { method: 'POST' });
+  while ((await jobNow()).state !== 'JOB_STATE_CANCELLED') {
+    assert.ok(Date.now() < deadline, 'not cancelled');
+    await new Promise((resolve) => setTimeout(resolve, 50));
+  }
+  const page = await newPage();
+  await page.goto(`${server.url}/#/jobs/${job.id}`);
+  await page.waitForSelector('#stream-note[data-partial=true]');
+  assert.match(await page.textContent('#stream-note'), /partial result · \d+ samples up to where the run stopped/);
+  assert.ok(Number(await page.getAttribute('[data-testid=job-points]', 'data-count')) > 0);
+  assert.ok(await page.isVisible('[data-testid=download-csv]'));
+  const csv = await fetch(server.url + await page.getAttribute('[data-testid=download-csv]', 'href'));
+  assert.equal(csv.status, 200);
+  assert.match(csv.headers.get('content-disposition'), /-partial\.csv/);
+  assert.deepEqual(page.errors, []);
+  await page.close();
+});
+
 // Counts the pixels of the WebGL canvas that differ from its background: the body and its axes
 // were really drawn.
 async function litPixels(page) {

@@ -329,6 +329,9 @@ class ClusterTest(unittest.TestCase):
             source.token = tokens["blue"]
             queued = source.submit(streaming_spec("cancelled-in-source", 60))["id"]
             source.request("POST", f"/v1/jobs/{queued}:cancel")
+            source.wait(queued)
+            # Cancelled while it ran, it keeps a partial result, which moves with it.
+            partial = source.request("GET", f"/v1/jobs/{queued}/result")[0] == 200
             source.token = tokens["ops"]
             listed = [j["id"] for j in source.request("GET", "/v1/jobs?page_size=50")[2]["jobs"]]
             source.stop()
@@ -337,7 +340,7 @@ class ClusterTest(unittest.TestCase):
             command = [source.binary, "--import-sqlite", str(source.data_dir), "--store", url]
             first = subprocess.run(command, capture_output=True, text=True, timeout=120)
             self.assertEqual(first.returncode, 0, first.stderr)
-            self.assertIn("imported 5 jobs (4 results", first.stdout)
+            self.assertIn(f"imported 5 jobs ({4 + partial} results", first.stdout)
             again = subprocess.run(command, capture_output=True, text=True, timeout=120)
             self.assertIn("imported 0 jobs", again.stdout)
             self.assertIn("5 already there", again.stdout)
@@ -353,6 +356,7 @@ class ClusterTest(unittest.TestCase):
                     self.assertEqual(replica.request("GET", f"/v1/jobs/{job_id}")[0], 404)  # still not theirs
                 replica.token = tokens["blue"]
                 self.assertEqual(state(replica.request("GET", f"/v1/jobs/{queued}")[2]), "CANCELLED")
+                self.assertEqual(replica.request("GET", f"/v1/jobs/{queued}/result")[0], 200 if partial else 409)
             finally:
                 replica.cleanup()
         finally:

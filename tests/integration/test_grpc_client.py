@@ -291,9 +291,12 @@ class GrpcClientTest(unittest.TestCase):
         self.client.cancel(job.id)
         final = self.client.wait(job.id)
         self.assertEqual(final.state, pb.JOB_STATE_CANCELLED)
-        with self.assertRaises(OrbitlabError) as caught:
-            self.client.result(job.id)
-        self.assertEqual(caught.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
+        # What the run produced before the cancel is its partial result (#18 item 6).
+        partial = self.client.result(job.id)
+        self.assertTrue(partial.partial)
+        self.assertGreater(len(partial.samples), 0)
+        self.assertEqual(len(partial.summary), 0)
+        self.assertEqual(self.client.export(job.id, "csv").count(b"\n"), len(partial.samples) + 1)
 
         cancelled = self.client.list(state="CANCELLED")
         self.assertIn(job.id, [j.id for j in cancelled.jobs])

@@ -53,7 +53,9 @@ class RestGatewayTest(unittest.TestCase):
         self.assertTrue(headers["Content-Type"].startswith("text/csv"))
         lines = csv.decode().strip().split("\n")
         self.assertEqual(len(lines), 1442)
-        self.assertTrue(lines[0].startswith("t_s,x_km,y_km,z_km,vx_km_per_s"))
+        self.assertTrue(lines[0].startswith("t_s,utc_iso8601,x_km,y_km,z_km,vx_km_per_s"), lines[0])
+        self.assertEqual(lines[1].split(",")[1], "2007-09-21T09:10:34.000Z")  # the preset's epoch_utc
+        self.assertEqual(lines[-1].split(",")[1], "2007-09-22T09:10:34.000Z")
         self.assertEqual(lines[-1].split(",")[0], "86400")
 
         # The summary as CSV: one row a metric, the same names and values as the JSON's.
@@ -81,7 +83,7 @@ class RestGatewayTest(unittest.TestCase):
         data = [l.split() for l in text if l[:4] == "2007"]
         self.assertEqual(len(data), 1441)
         self.assertEqual(data[1][0], "2007-09-21T09:11:34.000")
-        csv_row = [float(v) for v in lines[2].split(",")]
+        csv_row = [float(v) for k, v in enumerate(lines[2].split(",")) if k != 1]  # column 1 is utc_iso8601
         self.assertEqual([round(float(v), 9) for v in data[1][1:4]], [round(v, 9) for v in csv_row[1:4]])
         self.assertEqual([round(float(v), 12) for v in data[1][4:7]], [round(v, 12) for v in csv_row[4:7]])
 
@@ -297,7 +299,22 @@ class RestGatewayTest(unittest.TestCase):
         final = s.wait(job["id"], timeout_s=5)
         self.assertEqual(final["state"], "JOB_STATE_CANCELLED")
         self.assertLess(time.monotonic() - t0, 1.0)
-        status, _, error = s.request("GET", f"/v1/jobs/{job['id']}/result")
+        # Its samples up to the cancel are kept, marked partial, without a summary.
+        status, headers, partial = s.request("GET", f"/v1/jobs/{job['id']}/result")
+        self.assertEqual(status, 200)
+        self.assertEqual(headers["Orbitlab-Result"], "partial")
+        self.assertTrue(partial["partial"])
+        self.assertEqual(partial["summary"], [])
+        self.assertGreater(len(partial["samples"]), 0)
+        # A job cancelled before it ran has none: 409 with its state (both workers kept busy).
+        blockers = [s.submit(long_orbit_spec(f"blocker-{k}"))["id"] for k in range(2)]
+        for blocker in blockers:
+            s.wait(blocker, states=("RUNNING",))
+        queued = s.submit(long_orbit_spec("queued-then-cancelled"))["id"]
+        s.request("POST", f"/v1/jobs/{queued}:cancel")
+        status, _, error = s.request("GET", f"/v1/jobs/{queued}/result")
+        for blocker in blockers:
+            s.request("POST", f"/v1/jobs/{blocker}:cancel")
         self.assertEqual(status, 409)
         self.assertIn("CANCELLED", error["error"]["message"])
         self.assertEqual(s.request("POST", f"/v1/jobs/{job['id']}:cancel", b"{}")[0], 409)

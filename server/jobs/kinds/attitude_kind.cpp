@@ -1,6 +1,7 @@
 // The `attitude` job kind: seed 000's gyrostat in orbital orientation
 // (engine/scenario/attitude_scenario.h).
 #include "engine/scenario/attitude_scenario.h"
+#include "engine/scenario/orbit_scenario.h"
 #include "server/jobs/job_kinds.h"
 #include "server/jobs/kinds/orbit_kind.h"
 #include "server/jobs/kinds/proto_fields.h"
@@ -55,6 +56,13 @@ JobKind attitude() {
             return attitude_input(spec.attitude()).model == scenario::AttitudeScenarioInput::Model::kFull
                        ? std::vector<std::string>{"aem", "czml"}
                        : std::vector<std::string>{};
+          },
+          nullptr,
+          // The simplified model's circular orbit has no calendar: its t is only time.
+          [](const v1::JobSpec& spec) {
+            if (attitude_input(spec.attitude()).model != scenario::AttitudeScenarioInput::Model::kFull) return std::string();
+            const std::string& epoch = spec.attitude().orbit().epoch_utc();
+            return epoch.empty() ? std::string(scenario::kDefaultEpochUtc) : epoch;
           }};
 }
 

@@ -235,6 +235,11 @@ JobKind inspection() {
           [](const v1::JobSpec& spec) {
             return scenario::plan_inspection_units(inspection_input(spec.inspection(), spec.seed()),
                                                    {spec.duration_s(), spec.sample_interval_s()});
+          },
+          // The flight's epoch places the Moon (1.3); a result indexed by time counts from it.
+          [](const v1::JobSpec& spec) {
+            const std::string& epoch = spec.inspection().flight().epoch_utc();
+            return epoch.empty() ? std::string(scenario::kS1MoonEpochUtc) : epoch;
           }};
 }
 

@@ -64,7 +64,11 @@ JobKind orbit() {
             return scenario::run_orbit_scenario(orbit_input(spec.orbit()), {spec.duration_s(), spec.sample_interval_s()},
                                                 sink, control);
           },
-          [](const v1::JobSpec&) { return std::vector<std::string>{"oem", "czml"}; }};
+          [](const v1::JobSpec&) { return std::vector<std::string>{"oem", "czml"}; },
+          nullptr,
+          [](const v1::JobSpec& spec) {
+            return spec.orbit().epoch_utc().empty() ? std::string(scenario::kDefaultEpochUtc) : spec.orbit().epoch_utc();
+          }};
 }
 
 }  // namespace orbitlab::server::kinds

@@ -195,7 +195,7 @@ TEST_F(RestHandlerTest, ResultsStreamPageByPageAndEqualTheWholeMessage) {
   EXPECT_NE(json_body.find("\"NaN\""), std::string::npos);
   EXPECT_GE(pulls, 4u) << "the frame, then one page a pull";
   EXPECT_EQ(body_of(call("GET", "/v1/jobs/" + id + "/result?format=protobuf")), whole.SerializeAsString());
-  EXPECT_EQ(body_of(call("GET", "/v1/jobs/" + id + "/result?format=csv")), result_csv(whole));
+  EXPECT_EQ(body_of(call("GET", "/v1/jobs/" + id + "/result?format=csv")), result_csv(whole, "2000-01-01T12:00:00Z"));
 
   // Not finished, or another tenant's: the answer is decided before any byte is streamed.
   EXPECT_EQ(call("GET", "/v1/jobs/jnone/result").status, 404);
@@ -243,6 +243,35 @@ TEST_F(RestHandlerTest, BadInputIsAnErrorBodyWithTheFieldPath) {
   EXPECT_EQ(call("POST", "/v1/jobs/no-such-job:cancel").status, 404);
   EXPECT_EQ(call("DELETE", "/v1/jobs/x").status, 404);
   EXPECT_EQ(call("GET", "/v1/unknown").status, 404);
+}
+
+// #18 item 6: a run cancelled while it ran serves what it produced, marked partial in the body,
+// a header and the file name.
+TEST_F(RestHandlerTest, ACancelledRunServesItsPartialResult) {
+  start();
+  const std::string id = json::parse(call("POST", "/v1/jobs", R"({"name": "long", "duration_s": 864000,
+      "sample_interval_s": 10, "orbit": {"perigee_altitude_km": 400, "apogee_altitude_km": 420,
+      "inclination_deg": 51.6, "step_s": 1}})").body)["id"];
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (json::parse(call("GET", "/v1/jobs/" + id).body)["progress"].get<double>() < 0.001 &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_EQ(call("POST", "/v1/jobs/" + id + ":cancel").status, 200);
+  ASSERT_EQ(wait_finished(id)["state"], "JOB_STATE_CANCELLED");
+  const HttpResponse res = call("GET", "/v1/jobs/" + id + "/result");
+  ASSERT_EQ(res.status, 200) << res.body;
+  EXPECT_EQ(res.header("Orbitlab-Result"), "partial");
+  const json result = json::parse(body_of(res));
+  EXPECT_EQ(result["partial"], true);
+  EXPECT_TRUE(result["summary"].empty());
+  EXPECT_GT(result["samples"].size(), 1u);
+  const HttpResponse csv = call("GET", "/v1/jobs/" + id + "/result?format=csv");
+  EXPECT_NE(csv.header("Content-Disposition").find(id + "-partial.csv"), std::string::npos);
+  const std::string csv_body = body_of(csv);
+  EXPECT_EQ(std::count(csv_body.begin(), csv_body.end(), '\n'), static_cast<long>(result["samples"].size()) + 1);
+  const std::string oem = body_of(call("GET", "/v1/jobs/" + id + "/result?format=oem"));
+  EXPECT_NE(oem.find("COMMENT partial: the job was cancelled"), std::string::npos);
 }
 
 TEST_F(RestHandlerTest, ListsCancelsAndFiltersByState) {

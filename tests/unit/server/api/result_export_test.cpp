@@ -359,6 +359,35 @@ TEST(SummaryCsv, OneRowAMetricWithItsStructure) {
             "ended_by,3,,,,,,\"keep-out sphere, \"\"1 km\"\"\"\n");
 }
 
+// One spelling of units in column names (README "Results").
+TEST(CsvExport, UnitTokensHaveOneSpelling) {
+  EXPECT_EQ(csv_unit_token("km/s"), "km_per_s");
+  EXPECT_EQ(csv_unit_token("m/s^2"), "m_per_s2");
+  EXPECT_EQ(csv_unit_token("kg/m^3"), "kg_per_m3");
+  EXPECT_EQ(csv_unit_token("N m s"), "Nms");
+  EXPECT_EQ(csv_unit_token("N m"), "Nm");
+  EXPECT_EQ(csv_unit_token("deg/day"), "deg_per_day");
+  EXPECT_EQ(csv_unit_token("1"), "nd");
+  EXPECT_EQ(csv_unit_token(""), "nd");
+}
+
+TEST(CsvExport, AResultByAbscissaHasNoUtcColumn) {
+  v1::Result result;
+  result.mutable_abscissa()->set_name("theta0");
+  result.mutable_abscissa()->set_unit("deg");
+  v1::Column* column = result.add_columns();
+  column->set_name("t_star");
+  column->set_unit("days");
+  v1::Sample* sample = result.add_samples();
+  sample->set_t_s(45);
+  sample->add_values(1.5);
+  EXPECT_EQ(result_csv(result, "2023-01-30T00:00:00Z"), "theta0_deg,t_star_days\n45,1.5\n");
+  // Every CSV column name is an identifier: letters, digits and underscores only.
+  result.mutable_columns(0)->set_unit("N m s");
+  const std::string head = result_csv(result).substr(0, result_csv(result).find('\n'));
+  EXPECT_EQ(head.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_,"), std::string::npos) << head;
+}
+
 TEST(TextExport, ChoosesContentTypeAndFileName) {
   v1::Result result;
   const v1::Job job = attitude_job(result);
@@ -367,7 +396,15 @@ TEST(TextExport, ChoosesContentTypeAndFileName) {
   const TextExport csv = export_result("csv", job, result);
   EXPECT_EQ(csv.content_type, "text/csv");
   EXPECT_EQ(csv.content.substr(0, csv.content.find('\n')).substr(csv.content.find(",q1")),
-            ",q1,q2,q3,q4,x_km,y_km,z_km,vx_km_per_s,vy_km_per_s,vz_km_per_s");
+            ",q1_nd,q2_nd,q3_nd,q4_nd,x_km,y_km,z_km,vx_km_per_s,vy_km_per_s,vz_km_per_s");
+  // The full model's samples are instants after the orbit's epoch.
+  EXPECT_EQ(csv.content.substr(0, 16), "t_s,utc_iso8601,");
+  EXPECT_NE(csv.content.find("\n0,2007-09-21T09:10:34.000Z,"), std::string::npos);
+  EXPECT_NE(csv.content.find("\n7200,2007-09-21T11:10:34.000Z,"), std::string::npos);
+  // The simplified model's circular orbit has no calendar: no UTC column.
+  v1::Result simplified;
+  const v1::Job circular = attitude_job(simplified, v1::AttitudeScenario::MODEL_SIMPLIFIED);
+  EXPECT_EQ(export_result("csv", circular, simplified).content.find("utc_iso8601"), std::string::npos);
   EXPECT_EQ(export_result("czml", job, result).content_type, "application/json");
   EXPECT_EQ(export_result("czml", job, result).filename, "j-aem.czml");
   EXPECT_EQ(export_result("summary_csv", job, result).filename, "j-aem-summary.csv");

@@ -1,6 +1,7 @@
 #include "server/jobs/job_manager.h"
 
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <limits>
 #include <set>
@@ -259,9 +260,28 @@ TEST_F(JobManagerTest, CancelStopsARunningJobWithinASecond) {
   EXPECT_EQ(cancelled.state(), v1::JOB_STATE_CANCELLED);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
   EXPECT_EQ(store_->get_job(job.id())->state(), v1::JOB_STATE_CANCELLED);
+  // What the run produced before it stopped is kept, marked partial, without a summary: every
+  // sample up to the last one streamed, in order from t = 0.
+  const v1::Result partial = m.result(job.id(), kOperator);
+  EXPECT_TRUE(partial.partial());
+  EXPECT_EQ(partial.summary_size(), 0);
+  EXPECT_GT(partial.columns_size(), 0);
+  ASSERT_GT(partial.samples_size(), 0);
+  EXPECT_EQ(partial.samples(0).t_s(), 0.0);
+  for (int k = 1; k < partial.samples_size(); ++k) EXPECT_GT(partial.samples(k).t_s(), partial.samples(k - 1).t_s());
+  EXPECT_LT(partial.samples(partial.samples_size() - 1).t_s(), long_spec().duration_s());
+}
+
+TEST_F(JobManagerTest, AJobCancelledWhileQueuedHasNoResult) {
+  JobManager& m = start(1);
+  const v1::Job running = m.submit(long_spec(), kOperator);
+  const v1::Job queued = m.submit(long_spec(), kOperator);
+  m.cancel(queued.id(), kOperator);
+  m.cancel(running.id(), kOperator);
+  ASSERT_EQ(wait_for(queued.id(), terminal).state(), v1::JOB_STATE_CANCELLED);
   try {
-    m.result(job.id(), kOperator);
-    FAIL() << "a cancelled job has a result";
+    m.result(queued.id(), kOperator);
+    FAIL() << "a job cancelled before it ran has a result";
   } catch (const JobError& e) {
     EXPECT_EQ(e.code(), JobError::Code::kFailedPrecondition);
   }
@@ -328,9 +348,11 @@ TEST_F(JobManagerTest, AFailingRunIsFailedWithItsReasonAndTheWorkerGoesOn) {
     if (spec.name() == "throws") throw std::logic_error("engine bug");
     if (spec.name() == "nan") {
       sink.on_columns({{"x", "m"}});
+      const double finite[] = {1.5};
+      sink.on_sample(0, finite);
       const double values[] = {std::numeric_limits<double>::quiet_NaN()};
-      sink.on_sample(0, values);
-      throw std::runtime_error("state became non-finite at t = 0 s");
+      sink.on_sample(60, values);
+      throw std::runtime_error("state became non-finite at t = 60 s");
     }
     return run_spec(spec, sink, control);
   });
@@ -343,7 +365,14 @@ TEST_F(JobManagerTest, AFailingRunIsFailedWithItsReasonAndTheWorkerGoesOn) {
   EXPECT_EQ(failed_a.error(), "run failed: engine bug");
   EXPECT_EQ(failed_b.state(), v1::JOB_STATE_FAILED);
   EXPECT_NE(failed_b.error().find("non-finite"), std::string::npos);
-  EXPECT_EQ(store_->read_samples(b.id(), 0, 10).size(), 0u);  // nothing of the failed run kept
+  // The run's samples up to its failure are its partial result; a run that failed before any
+  // sample has none.
+  const v1::Result partial = m.result(b.id(), kOperator);
+  EXPECT_TRUE(partial.partial());
+  ASSERT_EQ(partial.samples_size(), 2);
+  EXPECT_EQ(partial.samples(0).values(0), 1.5);
+  EXPECT_TRUE(std::isnan(partial.samples(1).values(0)));
+  EXPECT_THROW(m.result(a.id(), kOperator), JobError);
   EXPECT_EQ(wait_for(c.id(), terminal).state(), v1::JOB_STATE_SUCCEEDED);
 }
 
