@@ -20,7 +20,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-grpcio python3-protobuf python3-grpc-tools python3-numpy
 )
-(( with_tests )) && packages+=(chromium sqlite3 openssl clang libclang-rt-14-dev postgresql python3-yaml grpc-proto)
+(( with_tests )) && packages+=(chromium sqlite3 openssl clang libclang-rt-14-dev postgresql python3-yaml grpc-proto
+  python3-venv python3-pip python3-setuptools python3-wheel)  # the pip-installed client's test
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()

@@ -40,6 +40,24 @@ const char* code_name(grpc::StatusCode code) {
   }
 }
 
+// google.rpc.Status carrying google.rpc.BadRequest (in our wire-compatible messages), serialized
+// for the trailer grpc-status-details-bin: the rejected fields with their paths.
+std::string field_error_details(const JobError& e) {
+  v1::FieldErrors fields;
+  for (const auto& f : e.fields()) {
+    auto* violation = fields.add_field_violations();
+    violation->set_field(f.path);
+    violation->set_description(f.message);
+  }
+  v1::ErrorStatus status;
+  status.set_code(static_cast<int>(grpc_code(e.code())));
+  status.set_message(e.what());
+  v1::ErrorDetail* detail = status.add_details();
+  detail->set_type_url("type.googleapis.com/google.rpc.BadRequest");
+  detail->set_value(fields.SerializeAsString());
+  return status.SerializeAsString();
+}
+
 }  // namespace
 
 GrpcJobService::GrpcJobService(JobManager& manager, const PresetCatalog& presets,
@@ -130,7 +148,8 @@ grpc::Status GrpcJobService::handle(const char* method, grpc::ServerContext* con
       status = body(a.caller);
     }
   } catch (const JobError& e) {
-    status = grpc::Status(grpc_code(e.code()), e.what());
+    status = e.fields().empty() ? grpc::Status(grpc_code(e.code()), e.what())
+                                : grpc::Status(grpc_code(e.code()), e.what(), field_error_details(e));
   } catch (const std::exception& e) {
     spdlog::error("grpc {}: {}", method, e.what());
     status = grpc::Status(grpc::StatusCode::INTERNAL, e.what());

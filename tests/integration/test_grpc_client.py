@@ -14,7 +14,7 @@ import grpc
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))
 from orbitlab_server import REPO, OrbitlabServer, example, long_orbit_spec  # noqa: E402
 
-from orbitlab_client import OrbitlabClient, OrbitlabError  # noqa: E402
+from orbitlab_client import OrbitlabClient, OrbitlabError, SpecError  # noqa: E402
 from orbitlab.v1 import orbitlab_pb2 as pb  # noqa: E402
 from orbitlab.v1 import orbitlab_pb2_grpc as pb_grpc  # noqa: E402
 
@@ -259,6 +259,15 @@ class GrpcClientTest(unittest.TestCase):
         rest = self.server.request("POST", "/v1/jobs", bad)[2]
         self.assertEqual(caught.exception.message, rest["error"]["message"])
         self.assertIn("orbit.eccentricity", caught.exception.message)
+        # The fields come as google.rpc.BadRequest in the rich status: a SpecError naming them,
+        # the same paths as REST's error.fields.
+        self.assertIsInstance(caught.exception, SpecError)
+        self.assertEqual([path for path, _ in caught.exception.fields], [f["path"] for f in rest["error"]["fields"]])
+        self.assertRegex(str(caught.exception), r"\n  orbit\.eccentricity: ")
+        # A field the proto does not have is refused by the client's parser, with its path.
+        with self.assertRaises(SpecError) as caught:
+            self.client.submit({"orbit": {"perigee_km": 400}})
+        self.assertEqual(caught.exception.fields[0][0], "orbit.perigee_km")
         with self.assertRaises(OrbitlabError) as caught:
             self.client.get("jmissing")
         self.assertEqual(caught.exception.code, grpc.StatusCode.NOT_FOUND)
