@@ -1,6 +1,7 @@
 #include "server/api/openapi.h"
 
 #include <algorithm>
+#include <cctype>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -81,8 +82,6 @@ class SchemaBuilder {
     if (!type) throw std::runtime_error("openapi: no enum " + full_name + " in the descriptors");
     return reference(type);
   }
-
-  const EnumDescriptor* find_enum(const std::string& full_name) const { return pool_.FindEnumTypeByName(full_name); }
 
   json take_components() { return std::move(components_); }
 
@@ -189,15 +188,8 @@ std::string tag_of(const std::string& path) {
 }
 
 json parameter_schema(SchemaBuilder& schemas, const QueryParameter& parameter) {
-  if (!parameter.enum_message.empty()) {
-    // The proto enum's names, and each without its common prefix (as the handler accepts them).
-    const EnumDescriptor* type = schemas.find_enum(parameter.enum_message);
-    if (!type) throw std::runtime_error("openapi: no enum " + parameter.enum_message + " in the descriptors");
-    schemas.enum_ref(parameter.enum_message);
-    json names = json::array();
-    for (int k = 0; k < type->value_count(); ++k) names.push_back(type->value(k)->name());
-    return {{"type", "string"}, {"enum", names}};
-  }
+  // A proto enum's names, as its component lists them (the description says what else is taken).
+  if (!parameter.enum_message.empty()) return schemas.enum_ref(parameter.enum_message);
   json schema = {{"type", parameter.type}};
   if (!parameter.values.empty()) schema["enum"] = parameter.values;
   if (parameter.minimum) schema["minimum"] = *parameter.minimum;

@@ -591,17 +591,17 @@ HttpResponse RestHandler::job_result(const HttpRequest& request, const std::stri
   }
   const v1::Job job = manager_.get(id, caller);  // kNotFound for another tenant's job
   // A finished job's result (a partial one too) no longer changes.
-  const bool final = job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
+  const bool finished = job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
                      job.state() == v1::JOB_STATE_CANCELLED;
   const std::string resolved = format.empty() ? (wants_protobuf ? "protobuf" : "json") : format;
   const std::string tag = "\"" + id + "-" + std::to_string(job.finished_unix_ms()) + "-" + resolved +
                           (format == "oem" || format == "aem" ? std::string("-") + export_frame_name(*export_frame) : "") +
                           (max_points ? "-" + std::to_string(max_points) : "") + "\"";
-  if (final && matches_if_none_match(request, tag)) {
+  if (finished && matches_if_none_match(request, tag)) {
     return not_modified(tag, kResultCaching);
   }
   HttpResponse res;
-  if (final) {
+  if (finished) {
     res.headers.emplace("ETag", tag);
     res.headers.emplace("Cache-Control", kResultCaching);
   }
