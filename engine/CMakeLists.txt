@@ -25,6 +25,16 @@ orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/gost_r_25645_166_2004_tableA1_ap_kp.
   kGostApKpCsv ${ORBITLAB_ENGINE_GEN}/gost_ap_kp_data.cpp)
 orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/density_exponential_vallado.csv
   kExponentialAtmosphereCsv ${ORBITLAB_ENGINE_GEN}/exponential_atmosphere_data.cpp)
+# NRLMSISE-00: one table per file (data/nrlmsise00/README.md); sam.csv is read by no model function.
+set(ORBITLAB_NRLMSISE00_SOURCES)
+foreach(table pt ps pd pdl ptm pdm ptl pma pavgm zn1 zn2 zn3 alpha altl)
+  string(SUBSTRING ${table} 0 1 first)
+  string(TOUPPER ${first} first)
+  string(SUBSTRING ${table} 1 -1 rest)
+  orbitlab_embed_text(${ORBITLAB_ENGINE_DATA}/nrlmsise00/${table}.csv
+    kNrlmsise00${first}${rest}Csv ${ORBITLAB_ENGINE_GEN}/nrlmsise00_${table}_data.cpp)
+  list(APPEND ORBITLAB_NRLMSISE00_SOURCES ${ORBITLAB_ENGINE_GEN}/nrlmsise00_${table}_data.cpp)
+endforeach()
 
 add_library(orbitlab_engine STATIC
   attitude/averaging.cpp
@@ -44,7 +54,10 @@ add_library(orbitlab_engine STATIC
   ${ORBITLAB_ENGINE_GEN}/gost_semiannual_data.cpp
   ${ORBITLAB_ENGINE_GEN}/gost_ap_kp_data.cpp
   ${ORBITLAB_ENGINE_GEN}/exponential_atmosphere_data.cpp
+  ${ORBITLAB_NRLMSISE00_SOURCES}
   environment/atmosphere.cpp
+  environment/csv_text.cpp
+  environment/nrlmsise00.cpp
   integrate/adaptive.cpp
   orbit/force_model.cpp
   orbit/greenwich_track.cpp

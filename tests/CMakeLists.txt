@@ -11,6 +11,7 @@ add_executable(engine_unit_tests
   unit/engine/orbit/force_model_test.cpp
   unit/engine/orbit/acceleration_model_test.cpp
   unit/engine/environment/atmosphere_test.cpp
+  unit/engine/environment/nrlmsise00_test.cpp
   unit/engine/environment/ephemeris_test.cpp
   unit/engine/environment/gravity_test.cpp
   unit/engine/environment/spherical_harmonics_test.cpp
@@ -160,6 +161,8 @@ add_executable(orbit_bench bench/orbit_bench.cpp)
 target_link_libraries(orbit_bench PRIVATE orbitlab_engine benchmark::benchmark)
 add_executable(s0_law17_140day_bench bench/s0_law17_140day_bench.cpp)
 target_link_libraries(s0_law17_140day_bench PRIVATE orbitlab_jobs)
+add_executable(atmosphere_comparison bench/atmosphere_comparison.cpp)
+target_link_libraries(atmosphere_comparison PRIVATE orbitlab_jobs)
 add_executable(s1_campaign_bench bench/s1_campaign_bench.cpp)
 target_link_libraries(s1_campaign_bench PRIVATE orbitlab_jobs)
 

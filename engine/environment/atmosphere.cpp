@@ -1,11 +1,12 @@
 #include "engine/environment/atmosphere.h"
 
-#include <charconv>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "engine/core/constants.h"
+#include "engine/environment/csv_text.h"
+#include "engine/environment/nrlmsise00.h"
 
 namespace orbitlab::environment {
 
@@ -20,43 +21,9 @@ namespace {
 constexpr double kGostRho0_kg_m3 = 1.58868e-8;
 
 // Rows of a '#'-commented CSV with a header line, split at commas.
-std::vector<std::vector<std::string_view>> csv_rows(std::string_view text) {
-  std::vector<std::vector<std::string_view>> rows;
-  bool header_seen = false;
-  std::size_t start = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view line = text.substr(start, end - start);
-    start = end + 1;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (line.empty() || line.front() == '#') continue;
-    if (!header_seen) {
-      header_seen = true;
-      continue;
-    }
-    std::vector<std::string_view> fields;
-    std::size_t from = 0;
-    for (;;) {
-      const std::size_t comma = line.find(',', from);
-      fields.push_back(line.substr(from, comma == std::string_view::npos ? std::string_view::npos
-                                                                         : comma - from));
-      if (comma == std::string_view::npos) break;
-      from = comma + 1;
-    }
-    rows.push_back(std::move(fields));
-  }
-  return rows;
-}
+std::vector<std::vector<std::string_view>> csv_rows(std::string_view text) { return csv_fields(text, true); }
 
-double number(std::string_view text) {
-  double value = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || end != text.data() + text.size()) {
-    throw std::invalid_argument("atmosphere table: not a number: " + std::string(text));
-  }
-  return value;
-}
+double number(std::string_view text) { return csv_number(text, "atmosphere table"); }
 
 template <std::size_t N>
 double polynomial(const std::array<double, N>& p, double x) {
@@ -218,6 +185,8 @@ std::unique_ptr<AtmosphereModel> make_atmosphere(const AtmosphereSettings& s) {
       return std::make_unique<ExponentialAtmosphere>();
     case AtmosphereKind::kGost2004:
       return std::make_unique<GostAtmosphere>(s.weather);
+    case AtmosphereKind::kNrlmsise00:
+      return std::make_unique<Nrlmsise00Atmosphere>(s.weather);
   }
   return nullptr;
 }

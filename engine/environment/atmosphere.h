@@ -2,12 +2,13 @@
 // Upper-atmosphere density: a small interface (AtmosphereModel), its settings and a factory, with
 //  - GOST R 25645.166-2004 (the model S0 uses), from the standard's Tables 1-3;
 //  - a static piecewise-exponential model (Vallado Table 8-4) for quick studies.
-// A further model (e.g. NRLMSISE-00) implements AtmosphereModel and adds one factory case.
+//  - NRLMSISE-00 (nrlmsise00.h), the model the field's other tools run.
 // Heights are geodetic, above the WGS-84 ellipsoid (the standard is referred to the PZ-90
 // ellipsoid; the difference, < 2 m, is far below the model's accuracy).
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -36,8 +37,11 @@ class AtmosphereModel {
 struct SpaceWeather {
   double f10_7 = 150;  // daily solar flux, sfu
   double f81 = 150;    // 81-day weighted mean, sfu
-  double kp = 2.6667;  // daily-mean Kp (Ap 12 = Kp 3-)
+  double kp = 2.6667;  // daily-mean Kp (Ap 12 = Kp 3-): what GOST reads
   bool kp_is_three_hourly = false;
+  double ap = 12;      // daily Ap, nT: what NRLMSISE-00 reads
+  // NRLMSISE-00 only: the 3-hour ap history instead of the daily Ap (Nrlmsise00Inputs::ap_history).
+  std::optional<std::array<double, 7>> ap_history;
 };
 
 // Table A.1: Ap (nT) to Kp, linear between the tabulated thirds; throws outside 0..400.
@@ -103,7 +107,7 @@ class ExponentialAtmosphere final : public AtmosphereModel {
   std::vector<Band> bands_;
 };
 
-enum class AtmosphereKind { kNone, kExponential, kGost2004 };
+enum class AtmosphereKind { kNone, kExponential, kGost2004, kNrlmsise00 };
 
 struct AtmosphereSettings {
   AtmosphereKind kind = AtmosphereKind::kNone;

@@ -1,5 +1,7 @@
 #include "engine/scenario/orbit_scenario.h"
 
+#include <algorithm>
+#include <array>
 #include <limits>
 #include <cmath>
 #include <sstream>
@@ -143,6 +145,16 @@ void validate_drag(const OrbitScenarioInput& in, const DragInput& d, bool size_o
   require_in(errors, "orbit.drag.f10_7_sfu", d.f10_7_sfu, kSolarFlux_sfu, "sfu");
   require_in(errors, "orbit.drag.f81_sfu", d.f81_sfu, kSolarFlux_sfu, "sfu");
   require_in(errors, "orbit.drag.ap", d.ap, kAp_nT, "nT");
+  if (!d.ap_history.empty()) {
+    require(errors, "orbit.drag.ap_history", d.atmosphere == environment::AtmosphereKind::kNrlmsise00,
+            "a 3-hour ap history is read by ATMOSPHERE_NRLMSISE00 only");
+    require(errors, "orbit.drag.ap_history", d.ap_history.size() == 7,
+            "NRLMSISE-00's ap history has 7 elements (daily Ap, the 3-hour ap now, 3, 6 and 9 h before, the means "
+            "of 12-33 h and 36-57 h before); " + std::to_string(d.ap_history.size()) + " given");
+    for (std::size_t k = 0; d.ap_history.size() == 7 && k < 7; ++k) {
+      require_in(errors, "orbit.drag.ap_history[" + std::to_string(k) + "]", d.ap_history[k], kAp_nT, "nT");
+    }
+  }
   if (size_ok && d.atmosphere == environment::AtmosphereKind::kGost2004) {
     const SizeSI size = orbit_size(in);
     const double perigee_km = (size.a_m * (1 - size.e) - constants::kEarthEquatorialRadius_m) / kKm;
@@ -166,8 +178,17 @@ orbit::ForceModelSettings force_model_settings(const OrbitScenarioInput& in) {
   if (in.drag) {
     orbit::DragSettings drag;
     drag.atmosphere.kind = in.drag->atmosphere;
-    drag.atmosphere.weather = {in.drag->f10_7_sfu, in.drag->f81_sfu,
-                               environment::kp_from_ap(in.drag->ap), false};
+    environment::SpaceWeather& weather = drag.atmosphere.weather;
+    weather.f10_7 = in.drag->f10_7_sfu;
+    weather.f81 = in.drag->f81_sfu;
+    weather.kp = environment::kp_from_ap(in.drag->ap);
+    weather.kp_is_three_hourly = false;
+    weather.ap = in.drag->ap;
+    if (in.drag->ap_history.size() == 7) {
+      std::array<double, 7> history{};
+      std::copy(in.drag->ap_history.begin(), in.drag->ap_history.end(), history.begin());
+      weather.ap_history = history;
+    }
     drag.cd_area_over_mass_m2_kg = in.drag->cd_area_over_mass_m2_kg;
     s.drag = drag;
   }

@@ -25,6 +25,7 @@ struct DragInput {
   double f10_7_sfu = 150;
   double f81_sfu = 150;
   double ap = 12;
+  std::vector<double> ap_history;  // NRLMSISE-00 only: empty, or the model's 7-element 3-hour history
 };
 
 struct OrbitScenarioInput {

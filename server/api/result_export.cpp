@@ -170,7 +170,13 @@ std::string orbit_propagation(const v1::OrbitScenario& o) {
       text += ", EGM96 " + std::to_string(degree) + "x" + std::to_string(in.gravity_order.value_or(degree));
     }
   }
-  if (in.drag) text += in.drag->atmosphere == environment::AtmosphereKind::kExponential ? ", drag (exponential atmosphere)" : ", drag (GOST R 25645.166-2004)";
+  if (in.drag) {
+    switch (in.drag->atmosphere) {
+      case environment::AtmosphereKind::kExponential: text += ", drag (exponential atmosphere)"; break;
+      case environment::AtmosphereKind::kNrlmsise00: text += ", drag (NRLMSISE-00)"; break;
+      default: text += ", drag (GOST R 25645.166-2004)";
+    }
+  }
   if (in.sun_gravity) text += ", Sun";
   if (in.moon_gravity) text += in.moon_two_body_s1 ? ", Moon (S1 two-body)" : ", Moon";
   return text;

@@ -7,6 +7,7 @@
 
 #include "engine/attitude/full_model.h"
 #include "engine/attitude/linear_analysis.h"
+#include "engine/environment/atmosphere.h"
 #include "engine/environment/gravity.h"
 #include "engine/integrate/rk4.h"
 #include "engine/environment/spherical_harmonics.h"
@@ -49,6 +50,25 @@ void BM_SphericalHarmonicGradient(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SphericalHarmonicGradient);
+
+// One density evaluation, as the force model asks for it (Arg: 0 GOST, 1 NRLMSISE-00, 2 exponential).
+void BM_AtmosphereDensity(benchmark::State& state) {
+  environment::AtmosphereSettings settings;
+  settings.kind = state.range(0) == 0   ? environment::AtmosphereKind::kGost2004
+                  : state.range(0) == 1 ? environment::AtmosphereKind::kNrlmsise00
+                                        : environment::AtmosphereKind::kExponential;
+  const auto atmosphere = environment::make_atmosphere(settings);
+  environment::AtmosphereQuery q;
+  q.r_ecef_m = Eigen::Vector3d(4.0e6, 3.0e6, 4.2e6).normalized() * 6.79e6;  // ~420 km, seed 000's heights
+  q.geodetic_height_m = q.r_ecef_m.norm() - 6.371e6;
+  q.utc = time::julian_date({2007, 9, 21, 9, 10, 34.0});
+  q.sun_ecef_m = Eigen::Vector3d(1.2e11, -0.9e11, 0.1e11);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(atmosphere->density(q));
+    q.r_ecef_m.x() += 1.0;
+  }
+}
+BENCHMARK(BM_AtmosphereDensity)->Arg(0)->Arg(1)->Arg(2);
 
 struct NullSink final : scenario::SampleSink {
   void on_columns(const std::vector<scenario::ColumnInfo>&) override {}
@@ -120,11 +140,11 @@ BENCHMARK(BM_Seed000FullModelOneDay)->Arg(5)->Arg(10)->Arg(20)->Unit(benchmark::
 // Issue #4 target: the 140-day law-17 run in <= 20 s. One simulated day of it here (RK4, 2 s
 // steps, full model); the 140-day time is 140 x this.
 void BM_Seed000Law17AttitudeOneDay(benchmark::State& state) {
+  environment::AtmosphereSettings gost;
+  gost.kind = environment::AtmosphereKind::kGost2004;  // S0's weather: the SpaceWeather defaults
   const orbit::ForceModel forces(orbit::ForceModelSettings{
       orbit::ForceModelSettings::Gravity::kSphericalHarmonics, 16, 16,
-      time::julian_date({2007, 9, 21, 9, 10, 34}),
-      orbit::DragSettings{{environment::AtmosphereKind::kGost2004, {150, 150, 2.6667, false}}, 1.81e-3},
-      false, false});
+      time::julian_date({2007, 9, 21, 9, 10, 34}), orbit::DragSettings{gost, 1.81e-3}, false, false});
   attitude::FullModelSettings settings;
   settings.orbit_rate_rad_s = 1.1251361e-3;
   const auto pitch = attitude::law17_triple_root_gains(attitude::seed000_gyrostat());

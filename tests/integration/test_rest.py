@@ -124,6 +124,37 @@ class RestGatewayTest(unittest.TestCase):
         for job_id in long_runs:
             self.assertIn(s.wait(job_id)["state"], ("JOB_STATE_CANCELLED", "JOB_STATE_SUCCEEDED"))
 
+    def test_nrlmsise00_drag_as_the_readme_writes_it(self):
+        s = self.server
+        readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+        found = re.search(r'`("drag": \{"atmosphere": "ATMOSPHERE_NRLMSISE00".*?\})`', readme, re.S)
+        self.assertIsNotNone(found, "README's NRLMSISE-00 example")
+        drag = json.loads("{" + found.group(1).replace("\n", " ") + "}")["drag"]
+        self.assertEqual(len(drag["ap_history"]), 7)
+        spec = example("orbit-leo-j2-1day")
+        spec.update(name="msis", duration_s=6 * 3600)
+        spec["orbit"]["drag"] = drag
+        status, _, job = s.request("POST", "/v1/jobs", spec)
+        self.assertEqual(status, 201, job)
+        done = s.wait(job["id"])
+        self.assertEqual(done["state"], "JOB_STATE_SUCCEEDED", done)
+        self.assertEqual(done["spec"]["orbit"]["drag"]["atmosphere"], "ATMOSPHERE_NRLMSISE00")
+        _, _, result = s.request("GET", f"/v1/jobs/{job['id']}/result?format=json")
+        summary = {m["name"]: m["value"] for m in result["summary"]}
+        self.assertLess(summary["mean_semi_major_axis_rate"], 0)  # it decays
+        _, _, oem = s.request("GET", f"/v1/jobs/{job['id']}/result?format=oem", raw=True)
+        self.assertIn(b"drag (NRLMSISE-00)", oem)
+
+        for changed, path in ((dict(atmosphere="ATMOSPHERE_GOST_2004"), "orbit.drag.ap_history"),
+                              (dict(ap_history=[12] * 6), "orbit.drag.ap_history"),
+                              (dict(ap_history=[12, 12, 500, 12, 12, 12, 12]), "orbit.drag.ap_history[2]")):
+            with self.subTest(path=path, changed=changed):
+                bad = json.loads(json.dumps(spec))
+                bad["orbit"]["drag"].update(changed)
+                status, _, error = s.request("POST", "/v1/jobs", bad)
+                self.assertEqual(status, 400, error)
+                self.assertIn(path, [f["path"] for f in error["error"].get("fields", [])], error)
+
     def test_bad_input_is_refused_with_the_field_path_and_changes_nothing(self):
         s = self.server
         before = len(s.request("GET", "/v1/jobs?page_size=500")[2]["jobs"])

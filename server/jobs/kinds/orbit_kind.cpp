@@ -33,13 +33,21 @@ scenario::OrbitScenarioInput orbit_input(const v1::OrbitScenario& o) {
   if (o.has_drag()) {
     const auto& d = o.drag();
     scenario::DragInput drag;
-    drag.atmosphere = d.atmosphere() == v1::OrbitScenario::Drag::ATMOSPHERE_EXPONENTIAL
-                          ? environment::AtmosphereKind::kExponential
-                          : environment::AtmosphereKind::kGost2004;
+    switch (d.atmosphere()) {
+      case v1::OrbitScenario::Drag::ATMOSPHERE_EXPONENTIAL:
+        drag.atmosphere = environment::AtmosphereKind::kExponential;
+        break;
+      case v1::OrbitScenario::Drag::ATMOSPHERE_NRLMSISE00:
+        drag.atmosphere = environment::AtmosphereKind::kNrlmsise00;
+        break;
+      default:
+        drag.atmosphere = environment::AtmosphereKind::kGost2004;
+    }
     drag.cd_area_over_mass_m2_kg = d.cd_area_over_mass_m2_kg();
     if (d.has_f10_7_sfu()) drag.f10_7_sfu = d.f10_7_sfu();
     if (d.has_f81_sfu()) drag.f81_sfu = d.f81_sfu();
     if (d.has_ap()) drag.ap = d.ap();
+    drag.ap_history.assign(d.ap_history().begin(), d.ap_history().end());
     in.drag = drag;
   }
   in.sun_gravity = o.sun_gravity();

@@ -11,7 +11,11 @@ namespace orbitlab::environment {
 namespace {
 
 GostAtmosphere gost(double f10_7, double f81, double kp) {
-  return GostAtmosphere(SpaceWeather{f10_7, f81, kp, false});
+  SpaceWeather weather;
+  weather.f10_7 = f10_7;
+  weather.f81 = f81;
+  weather.kp = kp;
+  return GostAtmosphere(weather);
 }
 
 int level_of(double f0) {

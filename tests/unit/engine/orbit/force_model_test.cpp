@@ -20,7 +20,7 @@ ForceModelSettings seed000_forces() {
   s.epoch_utc = time::moscow_decree_to_utc({2007, 9, 21, 12, 10, 34});  // S0 section 1
   DragSettings drag;
   drag.atmosphere.kind = environment::AtmosphereKind::kGost2004;
-  drag.atmosphere.weather = {150, 150, environment::kp_from_ap(12), false};
+  drag.atmosphere.weather.kp = environment::kp_from_ap(12);  // S0: F10.7 = F81 = 150, Ap = 12
   drag.cd_area_over_mass_m2_kg = 1.81e-3;
   s.drag = drag;
   return s;

@@ -81,6 +81,28 @@ TEST(AttitudeScenario, WheelMomentumLimitIsRespected) {
   EXPECT_GT(largest, 4.9);  // the limit was reached, so the cap was exercised
 }
 
+// The full model's drag and aerodynamic torque read the orbit's atmosphere: under law 15 the
+// wheels store the torques' integral, so NRLMSISE-00 in place of GOST moves the stored momentum
+// (the aerodynamic share) but, with densities within ~10 % of each other at 400-450 km, not by much.
+TEST(AttitudeScenario, FullModelFeelsTheNrlmsise00Atmosphere) {
+  AttitudeScenarioInput in;
+  in.orbit = seed000_orbit();
+  in.law = AttitudeScenarioInput::Law::kLaw15;
+  in.initial_rates_deg_s = {0.01, 0.0645 + 0.01, 0.01};
+  const auto final_momentum = [&](environment::AtmosphereKind kind) {
+    AttitudeScenarioInput copy = in;
+    copy.orbit->drag->atmosphere = kind;
+    Recorder rec;
+    Control control;
+    EXPECT_EQ(run_attitude_scenario(copy, {3 * 3600, 600}, rec, control).status, RunStatus::kCompleted);
+    return rec.rows.back()[9];  // h_norm, N m s
+  };
+  const double gost = final_momentum(environment::AtmosphereKind::kGost2004);
+  const double msis = final_momentum(environment::AtmosphereKind::kNrlmsise00);
+  EXPECT_NE(msis, gost);
+  EXPECT_NEAR(msis / gost, 1.0, 0.5);
+}
+
 TEST(AttitudeScenario, CancelsAndValidates) {
   AttitudeScenarioInput in;
   in.orbit = seed000_orbit();

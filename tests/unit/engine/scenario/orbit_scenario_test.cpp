@@ -205,6 +205,33 @@ TEST(OrbitScenario, Seed000FullModelDecays) {
   EXPECT_NEAR(fall_km, -rate, 0.5 * std::abs(rate));
 }
 
+// The same orbit in NRLMSISE-00 (J2 field, one day): the two models agree on the density at
+// 400-450 km to tens of per cent at S0's moderate activity (docs/atmosphere-nrlmsise00.md), so
+// the decay rates must too; a factor 1.5 either way would mean a wrong unit or input mapping.
+TEST(OrbitScenario, Seed000OrbitDecaysInNrlmsise00AsInGost) {
+  OrbitScenarioInput in = seed000_orbit();
+  in.epoch_utc = "2007-09-21T09:10:34Z";
+  DragInput drag;
+  drag.cd_area_over_mass_m2_kg = 1.8e-3;
+  in.drag = drag;
+  Recorder gost_rec, msis_rec;
+  Control control;
+  const double gost = summary(run_orbit_scenario(in, {86400, 60}, gost_rec, control), "mean_semi_major_axis_rate");
+  in.drag->atmosphere = environment::AtmosphereKind::kNrlmsise00;
+  const double msis = summary(run_orbit_scenario(in, {86400, 60}, msis_rec, control), "mean_semi_major_axis_rate");
+  EXPECT_LT(msis, 0.0);
+  EXPECT_GT(msis / gost, 1 / 1.5);
+  EXPECT_LT(msis / gost, 1.5);
+
+  // A geomagnetic storm in the 3-hour history heats the thermosphere: faster decay.
+  in.drag->ap = 4;
+  Recorder quiet_rec, storm_rec;
+  const double quiet = summary(run_orbit_scenario(in, {86400, 60}, quiet_rec, control), "mean_semi_major_axis_rate");
+  in.drag->ap_history = {150, 200, 180, 150, 120, 100, 60};
+  const double storm = summary(run_orbit_scenario(in, {86400, 60}, storm_rec, control), "mean_semi_major_axis_rate");
+  EXPECT_LT(storm, 1.5 * quiet);
+}
+
 TEST(OrbitScenario, MoonAndSunPerturbTheOrbitSlightly) {
   OrbitScenarioInput in = seed000_orbit();
   in.epoch_utc = "2023-01-30T00:00:00Z";
@@ -373,7 +400,18 @@ TEST(OrbitValidation, RejectsBadFieldsWithTheirPaths) {
   draggy.drag->ap = 500;
   EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag.ap")));
   draggy.drag->ap = 12;
+  draggy.drag->ap_history = {12, 12, 12, 12, 12, 12, 12};  // GOST reads no history
+  EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag.ap_history")));
+  draggy.drag->atmosphere = environment::AtmosphereKind::kNrlmsise00;
+  EXPECT_TRUE(errors_for(draggy).empty());
+  draggy.drag->ap_history[3] = 500;
+  EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag.ap_history[3]")));
+  draggy.drag->ap_history = {12, 12, 12, 12, 12, 12};
+  EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag.ap_history")));
+  draggy.drag->ap_history.clear();
   draggy.perigee_altitude_km = 100;
+  EXPECT_TRUE(errors_for(draggy).empty());  // NRLMSISE-00 has no lower limit above the ground
+  draggy.drag->atmosphere = environment::AtmosphereKind::kGost2004;
   EXPECT_THAT(errors_for(draggy), Contains(path_is("orbit.drag")));
 
   OrbitScenarioInput loose = seed000_orbit();
