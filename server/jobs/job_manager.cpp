@@ -196,6 +196,7 @@ void JobManager::reap() {
       } else {
         spdlog::warn("job={} unit={} lease expired after attempt {}: the job is {}", job.id, job.unit, job.attempt,
                      v1::JobState_Name(job.state));
+        keep_partial_units(job.id);
       }
     } else if (job.state == v1::JOB_STATE_QUEUED) {
       spdlog::info("job={} attempt {} was interrupted (its lease expired), queued again", job.id, job.attempt);
@@ -420,7 +421,12 @@ v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {
     }
     case CancelRequest::Outcome::kCancelled:
       if (last_queue_depth_ > 0) --last_queue_depth_;
-      spdlog::info("job={} cancelled while queued", id);
+      if (job.units_done() > 0) {
+        spdlog::info("job={} cancelled while its units ran", id);
+        keep_partial_units(id);
+      } else {
+        spdlog::info("job={} cancelled while queued", id);
+      }
       return job;
     case CancelRequest::Outcome::kAlreadyFinished:
       break;
@@ -697,6 +703,46 @@ scenario::RunOutcome JobManager::merge_job(const v1::Job& job, scenario::SampleS
   return outcome;
 }
 
+// The rows of the units committed before the end, in unit order, without a summary: the merge
+// never ran. Their outputs stay readable for a minute after the end (kUnitOutputsKept), and the
+// end was just now. Best effort: if this process dies first, the job stays without them.
+void JobManager::keep_partial_units(const std::string& id) {
+  try {
+    const std::optional<v1::Job> job = store_.get_job(id);
+    if (!job || job->units_total() == 0 || job->units_done() == 0) return;
+    if (job->state() != v1::JOB_STATE_FAILED && job->state() != v1::JOB_STATE_CANCELLED) return;
+    std::vector<store::UnitOutput> records;
+    for (const std::string& bytes : store_.unit_outputs(id)) {
+      if (!records.emplace_back().ParseFromString(bytes)) throw StoreError("an unreadable unit output");
+    }
+    std::sort(records.begin(), records.end(), [](const auto& a, const auto& b) { return a.unit() < b.unit(); });
+    v1::UnitRows header;
+    describe_rows(*job, header);
+    v1::Result result;
+    result.set_job_id(id);
+    result.set_partial(true);
+    *result.mutable_columns() = header.columns();
+    if (header.has_abscissa()) *result.mutable_abscissa() = header.abscissa();
+    for (const store::UnitOutput& record : records) {
+      for (const auto& row : record.rows()) {
+        v1::Sample* sample = result.add_samples();
+        sample->set_t_s(row.abscissa());
+        *sample->mutable_values() = row.values();
+      }
+    }
+    {
+      std::lock_guard lock(plans_mutex_);
+      plans_.erase(id);
+    }
+    if (result.samples_size() == 0) return;
+    if (store_.keep_partial_result(id, result)) {
+      spdlog::info("job={} kept the rows of its {} committed units as its partial result", id, records.size());
+    }
+  } catch (const std::exception& e) {
+    spdlog::warn("job={} the rows of its committed units were not kept: {}", id, e.what());
+  }
+}
+
 std::vector<std::pair<std::int64_t, v1::UnitRows>> JobManager::committed_units(const v1::Job& job, std::int64_t after,
                                                                                int max_count) {
   std::vector<std::pair<std::int64_t, v1::UnitRows>> events;
@@ -781,6 +827,7 @@ void JobManager::run_unit(ClaimedJob claimed, std::chrono::steady_clock::duratio
       spdlog::error("job={} unit={} failed: {}", id, unit, failure);
       store_.fail_unit(claimed, "unit " + std::to_string(unit) + " failed: " + failure);
       outcome = "failed";
+      keep_partial_units(id);
     } else if (!output) {
       store_.release_unit(claimed);  // shutting down: another worker takes it
       outcome = "released";

@@ -156,6 +156,9 @@ class JobManager {
   // next units of the job.
   std::shared_ptr<const scenario::UnitPlan> plan_for(const v1::Job& job);
   scenario::RunOutcome merge_job(const v1::Job& job, scenario::SampleSink& sink);
+  // A campaign run as units that this process just ended FAILED or CANCELLED (cancel, a failed
+  // unit, a unit's last lease expired) keeps its committed units' rows as its partial result.
+  void keep_partial_units(const std::string& id);
   void reap();
   std::string new_job_id();
   void finish_channel(const std::string& id, const v1::Job& final_status);

@@ -155,6 +155,11 @@ class JobStore {
   // samples. Without (QUEUED to run again later, or nothing to keep): the run's samples are
   // discarded. A final state also discards the job's units.
   virtual void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) = 0;
+  // A FAILED or CANCELLED job without a result gets `result` (its samples inline) as its partial
+  // one: how a campaign run as units keeps its committed units' rows once it has ended, written
+  // by whichever replica ended it. False, and nothing written, if it has a result or is not in
+  // one of those states.
+  virtual bool keep_partial_result(const std::string& id, const v1::Result& result) = 0;
 
   // --- reads ---
   // Up to max_count appended samples from index `from` on (fewer at the end, none past it).
@@ -225,6 +230,8 @@ constexpr std::chrono::milliseconds kUnitOutputsKept{60000};
 void mark_reaped(v1::Job& job, bool cancel_requested, std::uint32_t max_attempts, std::int64_t now_unix_ms);
 // A chunk of samples as stored: a serialized SampleBatch of samples [first, first + count).
 std::string encode_chunk(const v1::Sample* first, std::size_t count);
+// Samples per stored chunk when a store writes samples it was handed whole (imports, partials).
+constexpr std::size_t kChunkSamples = 1024;
 // Reading: appends the samples of stored chunk `bytes` (its first sample's index `first`) from
 // index `next` on, up to `end` (exclusive), advancing `next`. False when the chunk begins past
 // `next` (a gap: what follows is not contiguous with what was asked). `id` names the job in errors.

@@ -812,6 +812,33 @@ void PostgresJobStore::finish_run(const v1::Job& job, std::int64_t token, const 
   note_changes(changed);
 }
 
+bool PostgresJobStore::keep_partial_result(const std::string& id, const v1::Result& result) {
+  v1::Result header = result;
+  header.clear_samples();
+  const std::string header_bytes = serialize(header);
+  const std::vector<v1::Sample> samples(result.samples().begin(), result.samples().end());
+  std::set<std::string> changed;
+  const bool kept = transact("keep partial result", [&](pqxx::work& tx) {
+    const pqxx::result job = tx.exec_params("SELECT state FROM jobs WHERE id = $1 FOR UPDATE", id);
+    if (job.empty()) return false;
+    const int state = job[0][0].as<int>();
+    if (state != v1::JOB_STATE_FAILED && state != v1::JOB_STATE_CANCELLED) return false;
+    if (!tx.exec_params("SELECT 1 FROM results WHERE job_id = $1", id).empty()) return false;
+    tx.exec_params("DELETE FROM result_chunks WHERE job_id = $1", id);
+    for (std::size_t k = 0; k < samples.size(); k += store_rules::kChunkSamples) {
+      const std::size_t count = std::min(samples.size() - k, store_rules::kChunkSamples);
+      tx.exec_params("INSERT INTO result_chunks (job_id, first_index, count, token, samples) VALUES ($1, $2, $3, 0, $4)",
+                     id, static_cast<std::int64_t>(k), static_cast<int>(count),
+                     bytes_param(store_rules::encode_chunk(samples.data() + k, count)));
+    }
+    tx.exec_params("INSERT INTO results (job_id, result) VALUES ($1, $2)", id, bytes_param(header_bytes));
+    announce(tx, changed, id);
+    return true;
+  });
+  note_changes(changed);
+  return kept;
+}
+
 bool PostgresJobStore::import_job(const v1::Job& job, const std::optional<v1::Result>& header,
                                   const std::function<std::vector<v1::Sample>(std::int64_t from)>& next_samples) {
   return transact("import", [&](pqxx::work& tx) {
@@ -824,8 +851,8 @@ bool PostgresJobStore::import_job(const v1::Job& job, const std::optional<v1::Re
       const std::vector<v1::Sample> page = next_samples(from);
       if (page.empty()) break;
       // Chunks of the size a run writes.
-      for (std::size_t k = 0; k < page.size(); k += 1024) {
-        const std::size_t end = std::min(page.size(), k + 1024);
+      for (std::size_t k = 0; k < page.size(); k += store_rules::kChunkSamples) {
+        const std::size_t end = std::min(page.size(), k + store_rules::kChunkSamples);
         tx.exec_params("INSERT INTO result_chunks (job_id, first_index, count, token, samples) VALUES ($1, $2, $3, 0, $4)",
                        job.id(), from + static_cast<std::int64_t>(k), static_cast<int>(end - k),
                        bytes_param(store_rules::encode_chunk(page.data() + k, end - k)));

@@ -702,6 +702,37 @@ void SqliteJobStore::finish_run(const v1::Job& job, std::int64_t token, const v1
   if (job.state() == v1::JOB_STATE_QUEUED) note_change(kQueue);
 }
 
+bool SqliteJobStore::keep_partial_result(const std::string& id, const v1::Result& result) {
+  v1::Result header = result;
+  header.clear_samples();
+  const std::string header_bytes = serialize(header);
+  const std::vector<v1::Sample> samples(result.samples().begin(), result.samples().end());
+  std::lock_guard lock(mutex_);
+  Transaction tx(db_);
+  Statement row(db_, "SELECT job FROM jobs WHERE id = ?1");
+  row.bind(1, id);
+  if (!row.step()) return false;
+  const v1::JobState state = parse_job(row.column_blob(0)).state();
+  if (state != v1::JOB_STATE_FAILED && state != v1::JOB_STATE_CANCELLED) return false;
+  Statement has_result(db_, "SELECT 1 FROM results WHERE job_id = ?1");
+  has_result.bind(1, id);
+  if (has_result.step()) return false;
+  Statement(db_, "DELETE FROM result_chunks WHERE job_id = ?1").bind(1, id).run();
+  for (std::size_t k = 0; k < samples.size(); k += store_rules::kChunkSamples) {
+    const std::size_t count = std::min(samples.size() - k, store_rules::kChunkSamples);
+    Statement(db_, "INSERT INTO result_chunks(job_id, first_index, count, samples) VALUES(?, ?, ?, ?)")
+        .bind(1, id)
+        .bind(2, static_cast<std::int64_t>(k))
+        .bind(3, static_cast<std::int64_t>(count))
+        .bind_blob(4, store_rules::encode_chunk(samples.data() + k, count))
+        .run();
+  }
+  Statement(db_, "INSERT INTO results(job_id, result) VALUES(?, ?)").bind(1, id).bind_blob(2, header_bytes).run();
+  tx.commit();
+  note_change(id);
+  return true;
+}
+
 std::optional<v1::Job> SqliteJobStore::get_job(const std::string& id) {
   std::lock_guard lock(mutex_);
   Statement stmt(db_, "SELECT job FROM jobs WHERE id = ?");

@@ -45,6 +45,7 @@ class SqliteJobStore final : public JobStore {
   void append_samples(const std::string& id, std::int64_t token, std::int64_t first_index,
                       const std::vector<v1::Sample>& samples) override;
   void finish_run(const v1::Job& job, std::int64_t token, const v1::Result* result) override;
+  bool keep_partial_result(const std::string& id, const v1::Result& result) override;
   std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from,
                                        std::int64_t max_count) override;
   std::int64_t count_samples(const std::string& id) override;

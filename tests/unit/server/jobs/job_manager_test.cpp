@@ -98,6 +98,10 @@ class RefusingStore final : public JobStore {
     if (finishes_to_fail.fetch_sub(1) > 0) throw StoreUnavailable("connection refused");
     inner_.finish_run(job, token, result);
   }
+  bool keep_partial_result(const std::string& id, const v1::Result& result) override {
+    refuse();
+    return inner_.keep_partial_result(id, result);
+  }
   std::vector<v1::Sample> read_samples(const std::string& id, std::int64_t from, std::int64_t max_count) override {
     return inner_.read_samples(id, from, max_count);
   }
@@ -622,6 +626,54 @@ TEST_F(JobManagerTest, AWatcherOfACampaignSeesEachUnitsRowsAsItCommitsThenTheRes
     }
   }
   ASSERT_EQ(replayed.size(), static_cast<std::size_t>(result.samples_size()));  // then the result itself
+}
+
+// A campaign run as units and cancelled once some units committed keeps their rows, in unit
+// order and as they were sent, as its partial result: no summary, the merge never ran.
+TEST_F(JobManagerTest, ACancelledCampaignKeepsItsCommittedUnitsRowsAsItsPartialResult) {
+  auto preset = PresetCatalog::built_in().find("s1-mc-circular-a10km");
+  ASSERT_TRUE(preset.has_value());
+  v1::JobSpec spec = preset->spec();
+  spec.set_duration_s(3 * 86400.0);
+  auto& mc = *spec.mutable_inspection()->mutable_monte_carlo();
+  mc.set_runs(160);  // 20 units of 8 trials, a fraction of a second each: cancelled well before the end
+  mc.set_run_to_cap(true);
+  JobManager& m = start(1);
+  const v1::Job job = m.submit(spec, kOperator);
+  JobWatch watch(m, job.id(), kOperator);
+  std::vector<v1::UnitRows> units;
+  for (const auto until = std::chrono::steady_clock::now() + 60s;
+       units.size() < 2 && !watch.finished() && std::chrono::steady_clock::now() < until;) {
+    const auto event = watch.next(100ms);
+    if (event && event->has_unit_rows()) units.push_back(event->unit_rows());
+  }
+  ASSERT_GE(units.size(), 2u);
+  m.cancel(job.id(), kOperator);
+  const v1::Job done = wait_for(job.id(), terminal, 30s);
+  ASSERT_EQ(done.state(), v1::JOB_STATE_CANCELLED);
+  ASSERT_GE(done.units_done(), 2u);
+  ASSERT_LT(done.units_done(), 20u);
+
+  const v1::Result partial = m.result(job.id(), kOperator);
+  EXPECT_TRUE(partial.partial());
+  EXPECT_EQ(partial.summary_size(), 0);
+  ASSERT_EQ(partial.columns_size(), units[0].columns_size());
+  for (int k = 0; k < partial.columns_size(); ++k) EXPECT_EQ(partial.columns(k).name(), units[0].columns(k).name());
+  std::ptrdiff_t previous = -1;
+  std::sort(units.begin(), units.end(), [](const auto& a, const auto& b) { return a.unit() < b.unit(); });
+  for (const v1::UnitRows& u : units) {
+    const auto found = std::find_if(partial.samples().begin(), partial.samples().end(), [&](const v1::Sample& s) {
+      return s.SerializeAsString() == u.samples(0).SerializeAsString();
+    });
+    ASSERT_NE(found, partial.samples().end()) << "unit " << u.unit();
+    EXPECT_GT(found - partial.samples().begin(), previous) << "unit " << u.unit() << " out of order";
+    previous = found - partial.samples().begin();
+    for (int k = 0; k < u.samples_size(); ++k) EXPECT_EQ((found + k)->SerializeAsString(), u.samples(k).SerializeAsString());
+  }
+  // A second end does not replace it.
+  v1::Result other = partial;
+  other.clear_samples();
+  EXPECT_FALSE(store_->keep_partial_result(job.id(), other));
 }
 
 }  // namespace

@@ -167,6 +167,46 @@ TEST_P(JobStoreConformance, StreamedChunksAreReadAcrossTheirBordersAndJoinTheRes
   EXPECT_THROW(store_->append_samples("a", c->token, 10, samples(10, 1)), LeaseLost);
 }
 
+// A partial result handed whole (a campaign's committed units, kept after its end): only for a
+// FAILED or CANCELLED job without a result, read back across chunk borders, never replaced.
+TEST_P(JobStoreConformance, APartialResultIsKeptOnceForAnEndedJobOnly) {
+  store_->insert_job(job("p"));
+  v1::Result partial;
+  partial.set_job_id("p");
+  partial.set_partial(true);
+  partial.add_columns()->set_name("x");
+  for (const v1::Sample& s : samples(0, 2500)) *partial.add_samples() = s;  // three chunks
+  EXPECT_FALSE(store_->keep_partial_result("p", partial));  // still queued
+  EXPECT_FALSE(store_->get_result("p").has_value());
+  ASSERT_TRUE(store_->request_cancel("p", "by request").has_value());
+  EXPECT_TRUE(store_->keep_partial_result("p", partial));
+  const auto kept = store_->get_result("p");
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_TRUE(kept->partial());
+  ASSERT_EQ(kept->samples_size(), 2500);
+  EXPECT_EQ(kept->samples(2499).values(0), 24990.0);
+  EXPECT_EQ(store_->count_samples("p"), 2500);
+  EXPECT_EQ(times(store_->read_samples("p", 1023, 3)), (std::vector<double>{1023, 1024, 1025}));
+  EXPECT_EQ(store_->get_result_header("p")->samples_size(), 0);
+
+  v1::Result other = partial;
+  other.clear_samples();
+  EXPECT_FALSE(store_->keep_partial_result("p", other));
+  EXPECT_EQ(store_->count_samples("p"), 2500);
+  EXPECT_FALSE(store_->keep_partial_result("absent", partial));
+
+  // A job that succeeded has its own result.
+  store_->insert_job(job("s"));
+  const auto c = store_->claim_job(rules());
+  ASSERT_TRUE(c.has_value());
+  v1::Job done = c->job;
+  done.set_state(v1::JOB_STATE_SUCCEEDED);
+  v1::Result header;
+  header.set_job_id("s");
+  store_->finish_run(done, c->token, &header);
+  EXPECT_FALSE(store_->keep_partial_result("s", partial));
+}
+
 // The fencing promise: once a lease has expired, nothing its holder writes lands, and after a
 // re-claim only the new run's writes count.
 TEST_P(JobStoreConformance, WritesOfAnExpiredOrReplacedLeaseAreRefused) {
