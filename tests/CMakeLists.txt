@@ -132,6 +132,13 @@ set_tests_properties(e2e.dashboard PROPERTIES
   ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts;PYTHONPATH=${CMAKE_BINARY_DIR}/python"
   LABELS e2e TIMEOUT 300)
 
+# The globe: an orbit job's CZML in the dashboard's CesiumJS, no request off the loopback server.
+add_test(NAME e2e.globe
+  COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/globe.test.mjs)
+set_tests_properties(e2e.globe PROPERTIES
+  ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts"
+  LABELS e2e TIMEOUT 300)
+
 # The OpenAPI document validated (swagger-parser, tests/e2e's npm packages) and the API reference
 # page in Chromium.
 add_test(NAME e2e.api_reference

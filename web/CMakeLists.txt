@@ -1,16 +1,18 @@
-# The dashboard is static: its files and the vendored uPlot, three.js and Swagger UI (the API
-# reference at /docs/; from npm, installed by deploy/bootstrap.sh into web/node_modules) are
-# copied to build/dashboard, which the server serves.
+# The dashboard is static: its files and the vendored uPlot, three.js, CesiumJS (the globe) and
+# Swagger UI (the API reference at /docs/; from npm, installed by deploy/bootstrap.sh into
+# web/node_modules) are copied to build/dashboard, which the server serves.
 set(ORBITLAB_WEB_OUT ${CMAKE_BINARY_DIR}/dashboard)
 set(UPLOT_DIST ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/uplot/dist)
 set(THREE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/three)
 set(SWAGGER_UI_DIST ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/swagger-ui-dist)
-foreach(vendored ${UPLOT_DIST}/uPlot.iife.min.js ${THREE_DIR}/build/three.module.js ${SWAGGER_UI_DIST}/swagger-ui-bundle.js)
+set(CESIUM_BUILD ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/cesium/Build/Cesium)
+foreach(vendored ${UPLOT_DIST}/uPlot.iife.min.js ${THREE_DIR}/build/three.module.js ${SWAGGER_UI_DIST}/swagger-ui-bundle.js
+                 ${CESIUM_BUILD}/Cesium.js)
   if(NOT EXISTS ${vendored})
     message(FATAL_ERROR "${vendored} is missing: run deploy/bootstrap.sh (it runs npm ci in web/)")
   endif()
 endforeach()
-set(WEB_SOURCES index.html app.js attitude_view.js style.css docs/index.html docs/docs.js)
+set(WEB_SOURCES index.html app.js attitude_view.js globe_view.js style.css docs/index.html docs/docs.js)
 set(WEB_OUTPUTS "")
 foreach(file IN LISTS WEB_SOURCES)
   add_custom_command(OUTPUT ${ORBITLAB_WEB_OUT}/${file}
@@ -40,4 +42,10 @@ foreach(output IN LISTS WEB_OUTPUTS)
     DEPENDS ${output})
   list(APPEND WEB_PACKED ${output}.gz)
 endforeach()
-add_custom_target(orbitlab_web ALL DEPENDS ${WEB_OUTPUTS} ${WEB_PACKED})
+# CesiumJS is ~400 files: copied as a tree, again only when its package changes (its version).
+set(CESIUM_STAMP ${CMAKE_CURRENT_BINARY_DIR}/cesium.stamp)
+add_custom_command(OUTPUT ${CESIUM_STAMP}
+  COMMAND ${CMAKE_COMMAND} -DSOURCE=${CESIUM_BUILD} -DDESTINATION=${ORBITLAB_WEB_OUT}/vendor/cesium
+          -DGZIP=${GZIP_EXECUTABLE} -DSTAMP=${CESIUM_STAMP} -P ${CMAKE_CURRENT_SOURCE_DIR}/copy_cesium.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/cesium/package.json ${CMAKE_CURRENT_SOURCE_DIR}/copy_cesium.cmake)
+add_custom_target(orbitlab_web ALL DEPENDS ${WEB_OUTPUTS} ${WEB_PACKED} ${CESIUM_STAMP})

@@ -243,6 +243,27 @@ function renderJobHeader(job) {
     link.href = withToken(`/v1/jobs/${job.id}/result?format=${format}`);
     link.download = format === 'summary_csv' ? `${job.id}-summary.csv` : `${job.id}.${format}`;
   }
+  $('globe-panel').hidden = !done || !offered.has('czml');
+}
+
+// The globe (CesiumJS, ~6 MB: loaded only on request) from the job's CZML export.
+async function showGlobe() {
+  const id = view.id;
+  const note = $('globe-note');
+  const holder = $('globe');
+  $('globe-button').disabled = true;
+  note.textContent = 'loading CesiumJS and the CZML…';
+  try {
+    const [{ GlobeView }, czml] = await Promise.all([import('./globe_view.js'), api(`/v1/jobs/${id}/result?format=czml`)]);
+    if (view.id !== id) return;
+    holder.hidden = false;
+    view.globe = view.globe || new GlobeView(holder);
+    await view.globe.show(czml);
+    note.textContent = 'drag to turn, scroll to zoom; the time slider moves the craft';
+  } catch (e) {
+    note.textContent = `globe unavailable: ${e.message}`;
+    $('globe-button').disabled = false;
+  }
 }
 
 function buildPlotControls() {
@@ -856,6 +877,11 @@ function showJob(id) {
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
   $('ground-panel').hidden = true;
+  $('globe-panel').hidden = true;
+  view.globe?.destroy();
+  $('globe').hidden = true;
+  $('globe-button').disabled = false;
+  $('globe-note').textContent = '';
   $('osk-panel').hidden = true;
   $('mc-panel').hidden = true;
   $('figures-panel').hidden = true;
@@ -944,6 +970,7 @@ $('token-input').addEventListener('keydown', (e) => { if (e.key === 'Enter') use
 $('token-forget').addEventListener('click', () => useToken(''));
 $('preset-select').addEventListener('change', (e) => showPreset(e.target.value));
 $('submit-button').addEventListener('click', submitJob);
+$('globe-button').addEventListener('click', showGlobe);
 $('state-filter').addEventListener('change', () => refreshJobs());
 $('more-button').addEventListener('click', () => refreshJobs({ append: true }));
 $('cancel-button').addEventListener('click', async () => {

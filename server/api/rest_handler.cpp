@@ -111,6 +111,7 @@ const char* content_type_of(const std::filesystem::path& file) {
       {".css", "text/css"},          {".json", kJsonType},         {".svg", "image/svg+xml"},
       {".png", "image/png"},         {".ico", "image/x-icon"},     {".txt", "text/plain"},
       {".map", kJsonType},           {".woff2", "font/woff2"},     {".wasm", "application/wasm"},
+      {".jpg", "image/jpeg"},        {".xml", "application/xml"},  // CesiumJS's imagery tiles and their index
   };
   const auto it = types.find(file.extension().string());
   return it == types.end() ? "application/octet-stream" : it->second;
