@@ -21,10 +21,14 @@ foreach(file IN LISTS WEB_SOURCES)
   list(APPEND WEB_OUTPUTS ${ORBITLAB_WEB_OUT}/${file})
 endforeach()
 # three.module.js imports ./three.core.js; OrbitControls imports 'three' (the page's import map).
+# land-110m.json (world-atlas: Natural Earth's 1:110m land as TopoJSON) and topojson-client draw
+# the ground track's coastlines.
 foreach(source ${UPLOT_DIST}/uPlot.iife.min.js ${UPLOT_DIST}/uPlot.min.css
                ${THREE_DIR}/build/three.module.js ${THREE_DIR}/build/three.core.js
                ${THREE_DIR}/examples/jsm/controls/OrbitControls.js
-               ${SWAGGER_UI_DIST}/swagger-ui-bundle.js ${SWAGGER_UI_DIST}/swagger-ui.css)
+               ${SWAGGER_UI_DIST}/swagger-ui-bundle.js ${SWAGGER_UI_DIST}/swagger-ui.css
+               ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/topojson-client/dist/topojson-client.min.js
+               ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/world-atlas/land-110m.json)
   get_filename_component(file ${source} NAME)
   add_custom_command(OUTPUT ${ORBITLAB_WEB_OUT}/vendor/${file}
     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${source} ${ORBITLAB_WEB_OUT}/vendor/${file}

@@ -386,8 +386,32 @@ function chartData(k, extras) {
   return [view.t, view.series[k], ...extras.map((e) => e.values())];
 }
 
-// Equirectangular map: longitude -180..180 to x, latitude 90..-90 to y, a 30 deg grid, and the
-// track as a line that breaks where it wraps around the date line.
+// Natural Earth's land outlines (world-atlas, TopoJSON), fetched once: rings of [lon, lat] deg.
+let coastlines = null;
+function loadCoastlines() {
+  if (!coastlines) {
+    coastlines = fetch('vendor/land-110m.json')
+      .then((r) => (r.ok ? r.json() : Promise.reject(new Error(`HTTP ${r.status}`))))
+      .then((topology) => topojson.feature(topology, topology.objects.land).features
+        .flatMap((f) => (f.geometry.type === 'Polygon' ? [f.geometry.coordinates] : f.geometry.coordinates))
+        .flat())
+      .catch(() => []);
+  }
+  return coastlines;
+}
+
+// A polyline of [lon, lat] that breaks where it wraps around the date line.
+function strokeLonLat(ctx, points, x, y) {
+  ctx.beginPath();
+  points.forEach(([lon, lat], k) => {
+    const jump = k > 0 && Math.abs(lon - points[k - 1][0]) > 180;
+    if (k === 0 || jump) ctx.moveTo(x(lon), y(lat)); else ctx.lineTo(x(lon), y(lat));
+  });
+  ctx.stroke();
+}
+
+// Equirectangular map: longitude -180..180 to x, latitude 90..-90 to y, coastlines, a 30 deg
+// grid, the track and a start and an end marker.
 function drawGroundTrack() {
   const names = view.columns.map((c) => c.name);
   const lat = view.series[names.indexOf('latitude')];
@@ -396,8 +420,16 @@ function drawGroundTrack() {
   if (!lat || !lon) { panel.hidden = true; return; }
   panel.hidden = false;
   const canvas = $('ground-track');
+  // The map fills the panel's width at the screen's resolution (2:1, as the projection is).
+  const scale = window.devicePixelRatio || 1;
+  const cssWidth = Math.max(300, Math.round(canvas.clientWidth || 900));
+  if (canvas.width !== Math.round(cssWidth * scale)) {
+    canvas.width = Math.round(cssWidth * scale);
+    canvas.height = Math.round((cssWidth / 2) * scale);
+  }
   const ctx = canvas.getContext('2d');
-  const w = canvas.width, h = canvas.height;
+  ctx.setTransform(scale, 0, 0, scale, 0, 0);
+  const w = cssWidth, h = cssWidth / 2;
   const x = (deg) => ((deg + 180) / 360) * w;
   const y = (deg) => ((90 - deg) / 180) * h;
   ctx.clearRect(0, 0, w, h);
@@ -413,18 +445,26 @@ function drawGroundTrack() {
     ctx.beginPath(); ctx.moveTo(0, y(g)); ctx.lineTo(w, y(g)); ctx.stroke();
     if (g > -90 && g < 90) ctx.fillText(`${g}°`, 2, y(g) - 2);
   }
+  if (Array.isArray(view.coastlines)) {
+    ctx.strokeStyle = '#5d6b5a';
+    ctx.lineWidth = 1;
+    for (const ring of view.coastlines) strokeLonLat(ctx, ring, x, y);
+    canvas.dataset.coastlines = String(view.coastlines.length);
+  } else {
+    loadCoastlines().then((rings) => { view.coastlines = rings; drawGroundTrack(); });
+  }
   ctx.strokeStyle = '#4ea1ff';
   ctx.lineWidth = 1.5;
-  ctx.beginPath();
-  for (let k = 0; k < lat.length; k++) {
-    const jump = k > 0 && Math.abs(lon[k] - lon[k - 1]) > 180;
-    if (k === 0 || jump) ctx.moveTo(x(lon[k]), y(lat[k])); else ctx.lineTo(x(lon[k]), y(lat[k]));
-  }
-  ctx.stroke();
+  strokeLonLat(ctx, Array.from(lat, (v, k) => [lon[k], v]), x, y);
+  const marker = (k, colour, text) => {
+    ctx.fillStyle = colour;
+    ctx.beginPath(); ctx.arc(x(lon[k]), y(lat[k]), 4, 0, 2 * Math.PI); ctx.fill();
+    ctx.font = '11px sans-serif';
+    ctx.fillText(text, x(lon[k]) + 6, y(lat[k]) - 6);
+  };
   if (lat.length) {
-    const last = lat.length - 1;
-    ctx.fillStyle = '#f0b429';
-    ctx.beginPath(); ctx.arc(x(lon[last]), y(lat[last]), 4, 0, 2 * Math.PI); ctx.fill();
+    marker(0, '#3ddc84', 'start');
+    marker(lat.length - 1, '#f0b429', TERMINAL.has(stateName(view.job?.state)) ? 'end' : 'now');
   }
   canvas.dataset.points = String(lat.length);
 }
@@ -971,6 +1011,7 @@ $('token-forget').addEventListener('click', () => useToken(''));
 $('preset-select').addEventListener('change', (e) => showPreset(e.target.value));
 $('submit-button').addEventListener('click', submitJob);
 $('globe-button').addEventListener('click', showGlobe);
+window.addEventListener('resize', () => { if (!$('ground-panel').hidden) drawGroundTrack(); });
 $('state-filter').addEventListener('change', () => refreshJobs());
 $('more-button').addEventListener('click', () => refreshJobs({ append: true }));
 $('cancel-button').addEventListener('click', async () => {

@@ -74,6 +74,8 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
   // The ground track is drawn from the latitude/longitude columns, every sample.
   await page.waitForFunction(() => document.querySelector('[data-testid=ground-track]').dataset.points === '1441');
+  // Under it, the coastlines of Natural Earth's 1:110m land (vendored, not fetched from afar).
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=ground-track]').dataset.coastlines) > 50);
   const plots = await page.locator('[data-testid=plots] .plot canvas').count();
   assert.ok(plots >= 3, `expected at least 3 plots, got ${plots}`);
   await page.waitForSelector('[data-testid=summary-table] tr');
