@@ -132,6 +132,10 @@ set_tests_properties(e2e.dashboard PROPERTIES
   ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts;PYTHONPATH=${CMAKE_BINARY_DIR}/python"
   LABELS e2e TIMEOUT 300)
 
+# The dashboard's tick labels (web/plot_format.js) in Node.
+add_test(NAME web.plot_format COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/plot_format.test.mjs)
+set_tests_properties(web.plot_format PROPERTIES LABELS unit TIMEOUT 60)
+
 # The globe: an orbit job's CZML in the dashboard's CesiumJS, no request off the loopback server.
 add_test(NAME e2e.globe
   COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/globe.test.mjs)

@@ -12,7 +12,7 @@ foreach(vendored ${UPLOT_DIST}/uPlot.iife.min.js ${THREE_DIR}/build/three.module
     message(FATAL_ERROR "${vendored} is missing: run deploy/bootstrap.sh (it runs npm ci in web/)")
   endif()
 endforeach()
-set(WEB_SOURCES index.html app.js attitude_view.js globe_view.js style.css docs/index.html docs/docs.js)
+set(WEB_SOURCES index.html app.js attitude_view.js globe_view.js plot_format.js style.css docs/index.html docs/docs.js)
 set(WEB_OUTPUTS "")
 foreach(file IN LISTS WEB_SOURCES)
   add_custom_command(OUTPUT ${ORBITLAB_WEB_OUT}/${file}

@@ -1,6 +1,8 @@
 // orbitlab dashboard: job list, submit panel, and a live job page. Talks only to the REST
 // gateway of the server that serves it (same origin); no build step, no CDN.
 
+import { tickLabels, logTickLabels } from './plot_format.js';
+
 const TERMINAL = new Set(['SUCCEEDED', 'FAILED', 'CANCELLED']);
 const $ = (id) => document.getElementById(id);
 const stateName = (s) => String(s || '').replace(/^JOB_STATE_/, '');
@@ -200,6 +202,7 @@ const view = {
   abscissa: null,  // what t holds when not time (a scan's theta0, a table's x0)
   region: null,    // inspection jobs: the allowed region (1.6) once the summary is known
   units: { total: 0, done: new Set() },  // a campaign's units: how many, which are in
+  logScale: new Set(),  // columns the user plots on a log scale
 };
 
 // The x axis of a job's plots: time in hours, or the result's abscissa.
@@ -226,6 +229,7 @@ function renderJobHeader(job) {
   badge.className = `state ${state}`;
   badge.dataset.job = job.id;
   $('job-progress').value = Number(job.progress || 0);
+  $('job-eta').textContent = progressText(job);
   renderUnits(job);
   $('cancel-button').hidden = TERMINAL.has(state);
   const err = $('job-error');
@@ -244,6 +248,24 @@ function renderJobHeader(job) {
     link.download = format === 'summary_csv' ? `${job.id}-summary.csv` : `${job.id}.${format}`;
   }
   $('globe-panel').hidden = !done || !offered.has('czml');
+}
+
+// "42.0 % · about 3 min left" while it runs (the rate so far carried on), the wall time once done.
+function duration(seconds) {
+  if (seconds < 90) return `${Math.round(seconds)} s`;
+  if (seconds < 5400) return `${Math.round(seconds / 60)} min`;
+  return `${(seconds / 3600).toFixed(1)} h`;
+}
+function progressText(job) {
+  const state = stateName(job.state);
+  const started = Number(job.started_unix_ms || 0), finished = Number(job.finished_unix_ms || 0);
+  if (TERMINAL.has(state)) return started && finished ? `ran ${duration((finished - started) / 1000)}` : '';
+  if (state !== 'RUNNING') return '';
+  const p = Number(job.progress || 0);
+  const percent = `${(100 * p).toFixed(1)} %`;
+  const elapsed = (Date.now() - started) / 1000;
+  if (!started || p < 0.01 || elapsed < 2) return percent;
+  return `${percent} · about ${duration((elapsed * (1 - p)) / p)} left`;
 }
 
 // The globe (CesiumJS, ~6 MB: loaded only on request) from the job's CZML export.
@@ -283,6 +305,77 @@ function buildPlotControls() {
   });
 }
 
+// While a time-based job runs, its plots span the whole duration, so the x-axis does not rescale
+// with every batch; afterwards (and for results by abscissa) the data's own range.
+function xRange(u, min, max) {
+  const running = view.job && !TERMINAL.has(stateName(view.job.state));
+  const hours = Number(view.spec?.duration_s) / 3600;
+  return running && !view.abscissa && hours > 0 ? [0, hours] : [min, max];
+}
+
+// The scales and axes every plot shares: readable ticks at any magnitude, a label with its unit
+// on both axes; a log y scale when asked (or for a perturbation sweep, whose values span decades).
+function plotAxes(yLabel, log, { xSize = 50, ySize = 80, range = xRange } = {}) {
+  return {
+    scales: { x: { time: false, range }, ...(log ? { y: { distr: 3 } } : {}) },
+    axes: [{ label: xLabel(), stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: xSize, values: (u, splits) => tickLabels(splits) },
+           { label: yLabel, stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: ySize,
+             values: (u, splits) => (log ? logTickLabels(splits) : tickLabels(splits)) }],
+  };
+}
+
+// A plot's picture with its title, as PNG.
+function exportPng(holder, chart, name) {
+  const plot = chart.ctx.canvas;
+  const title = chart.root.querySelector('.u-title')?.textContent || name;
+  const out = document.createElement('canvas');
+  out.width = plot.width;
+  out.height = plot.height + 28;
+  const ctx = out.getContext('2d');
+  ctx.fillStyle = '#0c1116';
+  ctx.fillRect(0, 0, out.width, out.height);
+  ctx.fillStyle = '#e6edf3';
+  ctx.font = '16px sans-serif';
+  ctx.fillText(title, 8, 20);
+  ctx.drawImage(plot, 0, 28);
+  out.toBlob((blob) => {
+    const link = document.createElement('a');
+    link.href = URL.createObjectURL(blob);
+    link.download = `${view.id}-${name}.png`;
+    link.click();
+    setTimeout(() => URL.revokeObjectURL(link.href), 10000);
+  }, 'image/png');
+}
+
+// Above each plot: a log toggle (only where every value is positive) and the PNG export.
+function plotTools(holder, k, name, chartOf) {
+  const tools = document.createElement('div');
+  tools.className = 'plot-tools';
+  const log = document.createElement('label');
+  const box = document.createElement('input');
+  box.type = 'checkbox';
+  box.dataset.testid = 'plot-log';
+  box.checked = view.logScale.has(k);
+  box.addEventListener('change', () => {
+    const values = view.series[k] || [];
+    if (box.checked && !(values.length && values.every((v) => v > 0))) {
+      box.checked = false;
+      log.title = 'a log scale needs every value positive';
+      return;
+    }
+    if (box.checked) view.logScale.add(k); else view.logScale.delete(k);
+    buildCharts();
+  });
+  log.append(box, ' log');
+  const png = document.createElement('button');
+  png.type = 'button';
+  png.textContent = 'PNG';
+  png.dataset.testid = 'plot-png';
+  png.addEventListener('click', () => exportPng(holder, chartOf(), name));
+  tools.append(log, png);
+  holder.append(tools);
+}
+
 function buildCharts() {
   const plots = $('plots');
   plots.replaceChildren();
@@ -297,18 +390,18 @@ function buildCharts() {
     const extras = chartExtras(column.name);
     const title = familyOf(column.name)?.title
       ?? (view.abscissa?.name === 'theta0' && column.name.startsWith('rho_max_') ? 'rho*max (solid), rho*min (dashed)' : column.name);
+    // Accelerations and t* of a perturbation sweep span decades: log scale from the start.
+    const log = view.abscissa?.name === 'altitude' || view.logScale.has(k);
+    holder.dataset.log = String(log);
+    plotTools(holder, k, column.name, () => view.charts.get(k)?.chart);
     const options = {
       title: `${title} [${column.unit}]`,
       width, height: 240,
-      // Accelerations and t* of a perturbation sweep span decades: log scale.
-      scales: { x: { time: false }, ...(view.abscissa?.name === 'altitude' ? { y: { distr: 3 } } : {}) },
-      axes: [{ label: xLabel(), stroke: '#8a99a8', grid: { stroke: '#2a3440' } },
-             { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70,
-               // Log axes of a perturbation sweep reach 1e-13: label them in exponent form.
-               ...(view.abscissa?.name === 'altitude' ? { values: (u, splits) => splits.map((v) => (v == null ? '' : v.toExponential(0))) } : {}) }],
+      ...plotAxes(`${column.name} [${column.unit}]`, log),
       series: [{ label: xLabel() }, { label: column.name, stroke: '#4ea1ff', width: 1.5 },
                ...extras.map((e) => ({ label: e.label, stroke: e.stroke, width: 1.2, dash: e.dash }))],
       legend: { show: true },
+      hooks: { setScale: [(u, key) => { if (key === 'x') holder.dataset.xMax = String(u.scales.x.max); }] },
     };
     view.charts.set(k, { chart: new uPlot(options, chartData(k, extras), holder), extras });
   }
@@ -509,13 +602,9 @@ function buildFigures() {
         holder.dataset.window = transient ? 'transient' : 'whole';
         box.append(holder);
         const chart = new uPlot({
-          width, height: 150,
-          // Accelerations and t* of a perturbation sweep span decades: log scale.
-      scales: { x: { time: false }, ...(view.abscissa?.name === 'altitude' ? { y: { distr: 3 } } : {}) },
-          axes: [{ stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 30 },
-                 { stroke: '#8a99a8', grid: { stroke: '#2a3440' }, size: 70,
-               // Log axes of a perturbation sweep reach 1e-13: label them in exponent form.
-               ...(view.abscissa?.name === 'altitude' ? { values: (u, splits) => splits.map((v) => (v == null ? '' : v.toExponential(0))) } : {}) }],
+          width, height: 170,
+          ...plotAxes(`${figure.symbols[j]} [${figure.unit}]`, false,
+            { xSize: 40, ySize: 80, range: transient ? () => [0, view.transientH] : xRange }),
           series: [{ label: 't [h]' }, { label: `${figure.symbols[j]} [${figure.unit}]`, stroke: '#4ea1ff', width: 1.2 }],
           legend: { show: true },
         }, [[], []], holder);
@@ -911,7 +1000,7 @@ function showJob(id) {
   closeStream();
   Object.assign(view, { id, columns: [], t: [], series: [], selected: new Set(), figures: [], followLive: true, spec: null,
     abscissa: null, region: null, regionFromSummary: false, units: { total: 0, done: new Set() }, unitPreview: false,
-    partialOf: null, job: null });
+    partialOf: null, job: null, logScale: new Set() });
   delete $('stream-note').dataset.partial;
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;

@@ -79,8 +79,16 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   const plots = await page.locator('[data-testid=plots] .plot canvas').count();
   assert.ok(plots >= 3, `expected at least 3 plots, got ${plots}`);
   await page.waitForSelector('[data-testid=summary-table] tr');
+  assert.match(await page.textContent('[data-testid=job-eta]'), /^ran \d+ s$/);
   const summary = await page.textContent('[data-testid=summary-table]');
   assert.match(summary, /raan_drift_rate/);
+  // A plot exports as PNG, and goes on a log scale (every altitude is positive).
+  const altitude = '[data-testid=plots] .plot[data-column=altitude]';
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click(`${altitude} [data-testid=plot-png]`)]);
+  assert.match(download.suggestedFilename(), /^j[0-9a-f]+-altitude\.png$/);
+  assert.deepEqual([...readFileSync(await download.path()).subarray(0, 4)], [0x89, 0x50, 0x4e, 0x47]);
+  await page.click(`${altitude} [data-testid=plot-log]`);
+  await page.waitForSelector(`${altitude}[data-log=true] canvas`);
   const csvHref = await page.getAttribute('[data-testid=download-csv]', 'href');
   const csv = await (await fetch(server.url + csvHref)).text();
   assert.equal(csv.trim().split('\n').length, 1442);
@@ -144,6 +152,25 @@ test('a finished long run is plotted from its stored result, thinned by the serv
   assert.ok(count > 4000 && count <= 5000, `plotted ${count} of 8641`);
   assert.match(await page.textContent('#stream-note'), /finished · \d+ samples plotted/);
   await page.waitForSelector('[data-testid=summary-table] tr');
+  assert.deepEqual(page.errors, []);
+  await page.close();
+});
+
+test('while a job runs, its plots span its whole duration', async () => {
+  const spec = JSON.parse(readFileSync(join(here, '../../clients/examples/orbit-leo-j2-1day.json'), 'utf8'));
+  Object.assign(spec, { name: 'running-plots', duration_s: 100 * 86400, sample_interval_s: 120 });
+  spec.orbit.step_s = 1;
+  const submitted = await fetch(server.url + '/v1/jobs', { method: 'POST', body: JSON.stringify(spec) });
+  assert.equal(submitted.status, 201);
+  const job = await submitted.json();
+  const page = await newPage();
+  await page.goto(`${server.url}/#/jobs/${job.id}`);
+  await page.waitForSelector(`[data-testid=job-state][data-job="${job.id}"].RUNNING`);
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) > 10);
+  await page.waitForSelector('[data-testid=plots] .plot[data-column=altitude][data-x-max="2400"]');
+  // Progress in per cent, then with the time it will take at the rate so far.
+  await page.waitForFunction(() => /^\d+\.\d % · about \d+(\.\d)? (s|min|h) left$/.test(document.querySelector('[data-testid=job-eta]').textContent));
+  await fetch(`${server.url}/v1/jobs/${job.id}:cancel`, { method: 'POST' });
   assert.deepEqual(page.errors, []);
   await page.close();
 });

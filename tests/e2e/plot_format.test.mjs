@@ -1,0 +1,32 @@
+// The dashboard's tick labels (web/plot_format.js), in Node: readable at any magnitude, no "-0",
+// no two neighbouring ticks printed alike.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { tickLabels, logTickLabels } from '../../web/plot_format.js';
+
+const distinct = (labels) => labels.every((l, k) => k === 0 || l !== labels[k - 1]);
+
+test('small control accelerations get their digits, not 0, 0, -0, -0', () => {
+  const labels = tickLabels([-2e-6, -1e-6, -1e-22, 1e-6, 2e-6]);
+  assert.deepEqual(labels, ['-2×10⁻⁶', '-1×10⁻⁶', '0', '1×10⁻⁶', '2×10⁻⁶']);
+});
+
+test('ordinary values keep as many decimals as the step needs', () => {
+  assert.deepEqual(tickLabels([6795.3, 6795.35, 6795.4]), ['6795.30', '6795.35', '6795.40']);
+  assert.deepEqual(tickLabels([0, 2.5, 5, 7.5]), ['0.0', '2.5', '5.0', '7.5']);
+  assert.deepEqual(tickLabels([0.002, 0.003, 0.004]), ['0.002', '0.003', '0.004']);
+  assert.deepEqual(tickLabels([-0.5, 0, 0.5]), ['-0.5', '0.0', '0.5']);
+});
+
+test('large and tiny magnitudes share a power of ten', () => {
+  assert.deepEqual(tickLabels([0, 2e7, 4e7]), ['0', '2×10⁷', '4×10⁷']);
+  assert.deepEqual(tickLabels([1.5e-12, 2e-12, 2.5e-12]), ['1.5×10⁻¹²', '2.0×10⁻¹²', '2.5×10⁻¹²']);
+  for (const ticks of [[1e-9, 1.1e-9, 1.2e-9], [123456789, 123456790, 123456791], [-3e-5, -2e-5, -1e-5]]) {
+    assert.ok(distinct(tickLabels(ticks)), tickLabels(ticks).join(' '));
+  }
+});
+
+test('gaps stay empty and a log axis reads in powers of ten', () => {
+  assert.deepEqual(tickLabels([null, 1, 2]), ['', '1', '2']);
+  assert.deepEqual(logTickLabels([1e-13, 1e-12, 1, 10, 100, 2e-3]), ['10⁻¹³', '10⁻¹²', '1', '10¹', '10²', '2×10⁻³']);
+});

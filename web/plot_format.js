@@ -1,0 +1,58 @@
+// Tick labels a reader can read at any magnitude: plain decimals, as many as the tick step needs,
+// for values from 1e-3 to 1e6; otherwise one shared power of ten, in exponent form. A tick that
+// is zero within the step prints as 0 (never -0), and neighbouring ticks never print alike.
+
+const superscript = (n) => String(n).replace(/[-0-9]/g, (c) => '⁻⁰¹²³⁴⁵⁶⁷⁸⁹'['-0123456789'.indexOf(c)]);
+
+function stepOf(ticks) {
+  let step = Infinity;
+  for (let k = 1; k < ticks.length; k++) {
+    const d = Math.abs(ticks[k] - ticks[k - 1]);
+    if (d > 0) step = Math.min(step, d);
+  }
+  if (step === Infinity) step = Math.abs(ticks[0]) || 1;
+  return step;
+}
+
+// Decimals that print the step and every tick exactly (ticks are round multiples of the step).
+function decimalsFor(values, step) {
+  let d = Math.min(12, Math.max(0, -Math.floor(Math.log10(step) + 1e-9)));
+  const exact = (v) => {
+    const x = v * 10 ** d;
+    return Math.abs(x - Math.round(x)) <= 1e-6 * Math.max(1, Math.abs(x));
+  };
+  while (d < 12 && !values.every(exact)) d++;
+  return d;
+}
+
+// splits: the tick values (null entries, uPlot's gaps, print as '').
+export function tickLabels(splits) {
+  const ticks = splits.filter((v) => v != null && Number.isFinite(v));
+  if (ticks.length === 0) return splits.map(() => '');
+  const step = stepOf(ticks);
+  const largest = Math.max(...ticks.map(Math.abs));
+  const clean = (v) => (Math.abs(v) < step * 1e-6 ? 0 : v);
+  if (largest === 0 || (largest >= 1e-3 && largest < 1e6)) {
+    const decimals = decimalsFor(ticks.map(clean), step);
+    return splits.map((v) => (v == null || !Number.isFinite(v) ? '' : clean(v).toFixed(decimals)));
+  }
+  const power = Math.floor(Math.log10(largest));
+  const scale = 10 ** power;
+  const decimals = decimalsFor(ticks.map((v) => clean(v) / scale), step / scale);
+  return splits.map((v) => {
+    if (v == null || !Number.isFinite(v)) return '';
+    const m = clean(v) / scale;
+    return m === 0 ? '0' : `${m.toFixed(decimals)}×10${superscript(power)}`;
+  });
+}
+
+// A log axis: each tick as a power of ten (1, 10, 10², ..., 10⁻³) or its multiple.
+export function logTickLabels(splits) {
+  return splits.map((v) => {
+    if (v == null || !(v > 0)) return '';
+    const power = Math.floor(Math.log10(v) + 1e-9);
+    const m = v / 10 ** power;
+    const head = Math.abs(m - 1) < 1e-9 ? '' : `${Number(m.toPrecision(2))}×`;
+    return power === 0 ? (head ? String(Number(m.toPrecision(2))) : '1') : `${head}10${superscript(power)}`;
+  });
+}
