@@ -1,7 +1,7 @@
 // orbitlab dashboard: job list, submit panel, and a live job page. Talks only to the REST
 // gateway of the server that serves it (same origin); no build step, no CDN.
 
-import { tickLabels, logTickLabels } from './plot_format.js';
+import { tickLabels, logTickLabels, duration, progressText } from './plot_format.js';
 
 const TERMINAL = new Set(['SUCCEEDED', 'FAILED', 'CANCELLED']);
 const $ = (id) => document.getElementById(id);
@@ -63,6 +63,8 @@ function showTokenNeeded(message) {
 async function refreshWhoami() {
   try {
     const me = await api('/v1/whoami');
+    // An operator of a server with tokens sees every tenant's jobs: the list names their tenant.
+    seesTenants = Boolean(me.tokens_required && me.admin);
     $('token-error').hidden = true;
     $('token-who').textContent = !me.tokens_required ? 'open server'
       : `${me.tenant || 'anonymous'}${me.admin ? ' (operator)' : ''}`;
@@ -97,6 +99,16 @@ async function pollReady() {
 
 // ---------- job list ----------
 let nextPageToken = '';
+let seesTenants = false;
+
+// How long a job ran (or has run so far): "" before it starts.
+function wallTime(job) {
+  const started = Number(job.started_unix_ms || 0);
+  if (!started) return '';
+  const finished = Number(job.finished_unix_ms || 0);
+  const seconds = ((finished || Date.now()) - started) / 1000;
+  return finished ? duration(seconds) : `${duration(seconds)}…`;
+}
 async function refreshJobs({ append = false } = {}) {
   const filter = $('state-filter').value;
   const params = new URLSearchParams({ page_size: '50' });
@@ -109,16 +121,17 @@ async function refreshJobs({ append = false } = {}) {
   for (const job of page.jobs || []) {
     const row = document.createElement('tr');
     row.dataset.jobId = job.id;
-    const cells = [job.spec?.name || job.id, job.kind, null, null, formatTime(job.created_unix_ms)];
+    const cells = [job.spec?.name || job.id, job.id, job.kind, 'state', 'progress', formatTime(job.created_unix_ms),
+      wallTime(job), String(job.attempt || ''), ...(seesTenants ? [job.tenant || '-'] : [])];
     cells.forEach((value, k) => {
       const td = document.createElement('td');
-      if (k === 2) td.append(stateBadge(job.state));
-      else if (k === 3) {
+      if (k === 3) td.append(stateBadge(job.state));
+      else if (k === 4) {
         const bar = document.createElement('progress');
         bar.max = 1; bar.value = Number(job.progress || 0);
         td.append(bar);
       } else td.textContent = value ?? '';
-      if (k === 0) td.title = job.id;
+      if (k === 1) td.className = 'job-id';
       row.append(td);
     });
     row.addEventListener('click', () => { location.hash = `#/jobs/${job.id}`; });
@@ -126,6 +139,7 @@ async function refreshJobs({ append = false } = {}) {
   }
   nextPageToken = page.next_page_token || '';
   $('more-button').hidden = !nextPageToken;
+  document.querySelector('#job-table .tenant-col').hidden = !seesTenants;
 }
 
 // ---------- submit panel ----------
@@ -226,10 +240,11 @@ function renderJobHeader(job) {
   $('job-title').title = job.id;
   const badge = $('job-state');
   badge.textContent = state;
+  badge.hidden = false;
   badge.className = `state ${state}`;
   badge.dataset.job = job.id;
   $('job-progress').value = Number(job.progress || 0);
-  $('job-eta').textContent = progressText(job);
+  $('job-eta').textContent = progressText(job, Date.now());
   renderUnits(job);
   $('cancel-button').hidden = TERMINAL.has(state);
   const err = $('job-error');
@@ -248,24 +263,6 @@ function renderJobHeader(job) {
     link.download = format === 'summary_csv' ? `${job.id}-summary.csv` : `${job.id}.${format}`;
   }
   $('globe-panel').hidden = !done || !offered.has('czml');
-}
-
-// "42.0 % · about 3 min left" while it runs (the rate so far carried on), the wall time once done.
-function duration(seconds) {
-  if (seconds < 90) return `${Math.round(seconds)} s`;
-  if (seconds < 5400) return `${Math.round(seconds / 60)} min`;
-  return `${(seconds / 3600).toFixed(1)} h`;
-}
-function progressText(job) {
-  const state = stateName(job.state);
-  const started = Number(job.started_unix_ms || 0), finished = Number(job.finished_unix_ms || 0);
-  if (TERMINAL.has(state)) return started && finished ? `ran ${duration((finished - started) / 1000)}` : '';
-  if (state !== 'RUNNING') return '';
-  const p = Number(job.progress || 0);
-  const percent = `${(100 * p).toFixed(1)} %`;
-  const elapsed = (Date.now() - started) / 1000;
-  if (!started || p < 0.01 || elapsed < 2) return percent;
-  return `${percent} · about ${duration((elapsed * (1 - p)) / p)} left`;
 }
 
 // The globe (CesiumJS, ~6 MB: loaded only on request) from the job's CZML export.
@@ -1032,7 +1029,8 @@ function showJob(id) {
     openStream(id);
   }).catch((e) => {
     $('job-title').textContent = id;
-    $('job-error').textContent = e.message;
+    $('job-state').hidden = true;  // no badge for a job that is not there
+    $('job-error').textContent = e.status === 404 ? `There is no job ${id} here (or not for this token).` : e.message;
     $('job-error').hidden = false;
     $('stream-note').textContent = '';
   });

@@ -1,4 +1,4 @@
-// Tick labels a reader can read at any magnitude: plain decimals, as many as the tick step needs,
+// How the dashboard writes numbers and times. Tick labels a reader can read at any magnitude: plain decimals, as many as the tick step needs,
 // for values from 1e-3 to 1e6; otherwise one shared power of ten, in exponent form. A tick that
 // is zero within the step prints as 0 (never -0), and neighbouring ticks never print alike.
 
@@ -55,4 +55,27 @@ export function logTickLabels(splits) {
     const head = Math.abs(m - 1) < 1e-9 ? '' : `${Number(m.toPrecision(2))}×`;
     return power === 0 ? (head ? String(Number(m.toPrecision(2))) : '1') : `${head}10${superscript(power)}`;
   });
+}
+
+// A span of time as a person says it: "45 s", "12 min", "3.5 h".
+export function duration(seconds) {
+  if (seconds < 90) return `${Math.round(seconds)} s`;
+  if (seconds < 5400) return `${Math.round(seconds / 60)} min`;
+  return `${(seconds / 3600).toFixed(1)} h`;
+}
+
+// A job's progress: "42.0 % · about 3 min left" while it runs (the rate so far carried on; the
+// per cent alone until 1 % and 2 s are in), its wall time once it has ended, "" before it starts.
+export function progressText(job, nowMs) {
+  const state = String(job.state || '').replace(/^JOB_STATE_/, '');
+  const started = Number(job.started_unix_ms || 0), finished = Number(job.finished_unix_ms || 0);
+  if (['SUCCEEDED', 'FAILED', 'CANCELLED'].includes(state)) {
+    return started && finished ? `ran ${duration((finished - started) / 1000)}` : '';
+  }
+  if (state !== 'RUNNING') return '';
+  const p = Number(job.progress || 0);
+  const percent = `${(100 * p).toFixed(1)} %`;
+  const elapsed = (nowMs - started) / 1000;
+  if (!started || p < 0.01 || elapsed < 2) return percent;
+  return `${percent} · about ${duration((elapsed * (1 - p)) / p)} left`;
 }

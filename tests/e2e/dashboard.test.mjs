@@ -104,8 +104,19 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-job.png'), fullPage: true });
 
+  const id = page.url().split('/').pop();
   await page.goto(server.url + '/#/');
   await page.waitForSelector('[data-testid=job-table] tbody tr .state.SUCCEEDED');
+  // Its row names it by id, with how long it ran and its attempt.
+  const cells = await page.locator(`[data-testid=job-table] tr[data-job-id="${id}"] td`).allTextContents();
+  assert.equal(cells[1], id);
+  assert.match(cells[6], /^\d+ s$/);
+  assert.equal(cells[7], '1');
+
+  // A job id the server does not know: said so, without an empty badge.
+  await page.goto(`${server.url}/#/jobs/j00000000deadbeef`);
+  await page.waitForFunction(() => /There is no job j00000000deadbeef/.test(document.querySelector('#job-error').textContent));
+  assert.equal(await page.isVisible('[data-testid=job-state]'), false);
   assert.deepEqual(page.errors, []);
   await page.close();
 });
@@ -158,7 +169,8 @@ test('a finished long run is plotted from its stored result, thinned by the serv
 
 test('while a job runs, its plots span its whole duration', async () => {
   const spec = JSON.parse(readFileSync(join(here, '../../clients/examples/orbit-leo-j2-1day.json'), 'utf8'));
-  Object.assign(spec, { name: 'running-plots', duration_s: 100 * 86400, sample_interval_s: 120 });
+  // About ten seconds of engine work at 1 s steps (as tests/support's long_orbit_spec).
+  Object.assign(spec, { name: 'running-plots', duration_s: 200 * 86400, sample_interval_s: 86400 });
   spec.orbit.step_s = 1;
   const submitted = await fetch(server.url + '/v1/jobs', { method: 'POST', body: JSON.stringify(spec) });
   assert.equal(submitted.status, 201);
@@ -166,13 +178,20 @@ test('while a job runs, its plots span its whole duration', async () => {
   const page = await newPage();
   await page.goto(`${server.url}/#/jobs/${job.id}`);
   await page.waitForSelector(`[data-testid=job-state][data-job="${job.id}"].RUNNING`);
-  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) > 10);
-  await page.waitForSelector('[data-testid=plots] .plot[data-column=altitude][data-x-max="2400"]');
-  // Progress in per cent, then with the time it will take at the rate so far.
-  await page.waitForFunction(() => /^\d+\.\d % · about \d+(\.\d)? (s|min|h) left$/.test(document.querySelector('[data-testid=job-eta]').textContent));
-  await fetch(`${server.url}/v1/jobs/${job.id}:cancel`, { method: 'POST' });
-  assert.deepEqual(page.errors, []);
+  await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) > 1);
+  await page.waitForSelector('[data-testid=plots] .plot[data-column=altitude][data-x-max="4800"]');
+  // Its progress in per cent (with the time left once 1 % is in: plot_format.test.mjs).
+  assert.match(await page.textContent('[data-testid=job-eta]'), /^\d+\.\d %/);
+  // Cancelled (or done), so that it leaves the worker to the next tests.
   await page.close();
+  await fetch(`${server.url}/v1/jobs/${job.id}:cancel`, { method: 'POST' });
+  for (const deadline = Date.now() + 60000; ;) {
+    const state = (await (await fetch(`${server.url}/v1/jobs/${job.id}`)).json()).state;
+    if (['JOB_STATE_CANCELLED', 'JOB_STATE_SUCCEEDED'].includes(state)) break;
+    assert.ok(Date.now() < deadline, `still ${state}`);
+    await new Promise((resolve) => setTimeout(resolve, 50));
+  }
+  assert.deepEqual(page.errors, []);
 });
 
 test('a run cancelled while it ran shows its partial samples and offers them for download', async () => {

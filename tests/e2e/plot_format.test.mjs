@@ -1,8 +1,8 @@
-// The dashboard's tick labels (web/plot_format.js), in Node: readable at any magnitude, no "-0",
-// no two neighbouring ticks printed alike.
+// The dashboard's tick labels and progress text (web/plot_format.js), in Node: ticks readable at
+// any magnitude, no "-0", no two neighbouring ticks printed alike; progress with the time left.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { tickLabels, logTickLabels } from '../../web/plot_format.js';
+import { tickLabels, logTickLabels, progressText } from '../../web/plot_format.js';
 
 const distinct = (labels) => labels.every((l, k) => k === 0 || l !== labels[k - 1]);
 
@@ -29,4 +29,17 @@ test('large and tiny magnitudes share a power of ten', () => {
 test('gaps stay empty and a log axis reads in powers of ten', () => {
   assert.deepEqual(tickLabels([null, 1, 2]), ['', '1', '2']);
   assert.deepEqual(logTickLabels([1e-13, 1e-12, 1, 10, 100, 2e-3]), ['10⁻¹³', '10⁻¹²', '1', '10¹', '10²', '2×10⁻³']);
+});
+
+test('progress reads in per cent, then with the time left at the rate so far, then the wall time', () => {
+  const t0 = Date.UTC(2026, 11, 17, 12, 0, 0);
+  const running = (progress, seconds) => progressText({ state: 'JOB_STATE_RUNNING', progress, started_unix_ms: String(t0) }, t0 + 1000 * seconds);
+  assert.equal(progressText({ state: 'JOB_STATE_QUEUED' }, t0), '');
+  assert.equal(running(0.005, 10), '0.5 %');
+  assert.equal(running(0.5, 1), '50.0 %');
+  assert.equal(running(0.25, 60), '25.0 % · about 3 min left');
+  assert.equal(running(0.9, 90), '90.0 % · about 10 s left');
+  assert.equal(running(0.01, 3600), '1.0 % · about 99.0 h left');
+  assert.equal(progressText({ state: 'JOB_STATE_SUCCEEDED', started_unix_ms: String(t0), finished_unix_ms: String(t0 + 42000) }, t0), 'ran 42 s');
+  assert.equal(progressText({ state: 'JOB_STATE_CANCELLED' }, t0), '');
 });
