@@ -77,6 +77,11 @@ bool parse_config(int argc, char** argv, ServerConfig& c, int& exit_code) {
                  "how often idle workers look in the store for jobs submitted to other replicas")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--retain-days", c.retain_days,
+                 "delete finished jobs (succeeded, failed, cancelled) and their results this many days after "
+                 "they finished, fractions allowed (0: keep every job)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--web-root", c.web_root, "directory of the dashboard's static files");
   app.add_option("--workers", c.workers, "simulation worker threads (0: one per core)")
       ->capture_default_str();

@@ -26,6 +26,9 @@ struct ServerConfig {
   double heartbeat_s = 10;
   std::string replica_name;  // the owner of this replica's leases (default: host, pid, random)
   double queue_poll_s = 0.5;  // how often idle workers look for jobs submitted elsewhere
+  // Finished jobs are deleted with their results this many days after they finished (#19);
+  // 0 keeps them. One replica of a cluster sweeps at a time.
+  double retain_days = 0;
   std::filesystem::path web_root;  // default: the dashboard built next to the binary
   unsigned workers = 0;            // 0: one per core
   std::size_t queue_capacity = 256;

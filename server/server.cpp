@@ -124,6 +124,7 @@ Server::Server(ServerConfig config) : config_(std::move(config)) {
   jm.lease = ms(config_.lease_s);
   jm.heartbeat = ms(config_.heartbeat_s);
   jm.queue_poll = ms(config_.queue_poll_s);
+  jm.retain_finished = ms(config_.retain_days * 86400.0);
   // Several tenants (tokens) share the queue and the workers; a lone one has them all.
   const bool tenants = !config_.tokens_file.empty();
   jm.max_queued_per_tenant = config_.max_queued_per_tenant

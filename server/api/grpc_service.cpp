@@ -184,7 +184,11 @@ grpc::Status GrpcJobService::ListJobs(grpc::ServerContext* context, const v1::Li
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "state: " + unknown_enum_value(*v1::JobState_descriptor(), request->state()));
     }
-    JobPage page = manager_.list(request->state(), request->page_size(), request->page_token(), caller);
+    JobFilter filter;
+    filter.state = request->state();
+    filter.kind = request->kind();
+    filter.name_prefix = request->name_prefix();
+    JobPage page = manager_.list(filter, request->page_size(), request->page_token(), caller);
     for (auto& job : page.jobs) *response->add_jobs() = std::move(job);
     response->set_next_page_token(page.next_page_token);
     return grpc::Status::OK;
@@ -195,6 +199,14 @@ grpc::Status GrpcJobService::CancelJob(grpc::ServerContext* context, const v1::C
                                        v1::Job* response) {
   return handle("CancelJob", context, [&](const Caller& caller) {
     *response = manager_.cancel(request->id(), caller);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status GrpcJobService::DeleteJob(grpc::ServerContext* context, const v1::DeleteJobRequest* request,
+                                       v1::DeleteJobResponse*) {
+  return handle("DeleteJob", context, [&](const Caller& caller) {
+    manager_.remove(request->id(), caller);
     return grpc::Status::OK;
   });
 }

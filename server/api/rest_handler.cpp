@@ -270,7 +270,7 @@ HttpResponse RestHandler::handle_admitted_origin(const HttpRequest& request, con
     }
     HttpResponse preflight;
     preflight.status = 204;
-    preflight.headers.emplace("Access-Control-Allow-Methods", "GET, HEAD, POST, OPTIONS");
+    preflight.headers.emplace("Access-Control-Allow-Methods", "GET, HEAD, POST, DELETE, OPTIONS");
     preflight.headers.emplace("Access-Control-Allow-Headers", "Authorization, Content-Type, Accept, If-None-Match, Last-Event-ID");
     preflight.headers.emplace("Access-Control-Max-Age", "600");
     return preflight;
@@ -391,6 +391,12 @@ HttpResponse RestHandler::serve(RouteId route, const HttpRequest& request, const
     case RouteId::kListJobs: return list_jobs(request, caller);
     case RouteId::kGetJob: return message_response(200, manager_.get(parameters.at(0), caller));
     case RouteId::kCancelJob: return message_response(200, manager_.cancel(parameters.at(0), caller));
+    case RouteId::kDeleteJob: {
+      manager_.remove(parameters.at(0), caller);
+      HttpResponse res;
+      res.status = 204;
+      return res;
+    }
     case RouteId::kJobResult: return job_result(request, parameters.at(0), caller);
     case RouteId::kJobResultHeader: return job_result_header(parameters.at(0), caller);
     case RouteId::kJobEvents: return job_events(parameters.at(0), caller);
@@ -443,7 +449,11 @@ HttpResponse RestHandler::list_jobs(const HttpRequest& request, const Caller& ca
       return error_response(400, "INVALID_ARGUMENT", "page_size: expected a non-negative integer");
     }
   }
-  JobPage page = manager_.list(state, page_size, request.param("page_token").value_or(""), caller);
+  JobFilter filter;
+  filter.state = state;
+  filter.kind = request.param("kind").value_or("");
+  filter.name_prefix = request.param("name").value_or("");
+  JobPage page = manager_.list(filter, page_size, request.param("page_token").value_or(""), caller);
   v1::ListJobsResponse response;
   for (auto& job : page.jobs) *response.add_jobs() = std::move(job);
   response.set_next_page_token(page.next_page_token);

@@ -17,6 +17,7 @@ enum class RouteId {
   kListJobs,
   kGetJob,
   kCancelJob,
+  kDeleteJob,
   kJobResult,
   kJobResultHeader,
   kJobEvents,

@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "server/jobs/job_kinds.h"
@@ -168,6 +169,8 @@ JobManager::JobManager(JobStore& store, Metrics& metrics, JobManagerConfig confi
                     "Runs abandoned because their lease expired or passed to another run.");
   metrics_.describe("orbitlab_jobs_reaped_total", Metrics::Type::kCounter,
                     "Jobs of expired leases put back in the queue or failed, by this replica.");
+  metrics_.describe("orbitlab_jobs_deleted_total", Metrics::Type::kCounter,
+                    "Finished jobs deleted with their results, by reason (request, retention), by this replica.");
   metrics_.describe("orbitlab_units_finished_total", Metrics::Type::kCounter,
                     "Units of campaigns run here, by outcome (committed, failed, released, abandoned).");
   metrics_.describe_histogram("orbitlab_unit_run_seconds", "Wall time of units run here, store writes included.",
@@ -220,6 +223,7 @@ void JobManager::start() {
   for (unsigned k = 0; k < config_.workers; ++k) workers_.emplace_back([this] { worker_loop(); });
   keeper_ = std::thread([this] { keeper_loop(); });
   queue_watch_ = std::thread([this] { queue_watch_loop(); });
+  if (config_.retain_finished.count() > 0) retention_ = std::thread([this] { retention_loop(); });
   accepting_ = true;
   spdlog::info("job manager {}: {} workers, lease {} ms, heartbeat {} ms", config_.owner, config_.workers,
                config_.lease.count(), config_.heartbeat.count());
@@ -250,6 +254,7 @@ void JobManager::shutdown(std::chrono::milliseconds drain) {
   }
   keeper_wake_.notify_all();
   if (keeper_.joinable()) keeper_.join();
+  if (retention_.joinable()) retention_.join();
 }
 
 v1::Job JobManager::submit(const v1::JobSpec& spec, const Caller& caller) {
@@ -354,13 +359,21 @@ v1::Job JobManager::get(const std::string& id, const Caller& caller) {
   throw JobError(JobError::Code::kNotFound, "no job " + id);
 }
 
-JobPage JobManager::list(v1::JobState state, int page_size, const std::string& page_token, const Caller& caller) {
+JobPage JobManager::list(JobFilter filter, int page_size, const std::string& page_token, const Caller& caller) {
   if (page_size <= 0) page_size = 50;
   page_size = std::min(page_size, 500);
+  if (!filter.kind.empty()) {
+    const auto& kinds = job_kinds();
+    if (std::none_of(kinds.begin(), kinds.end(), [&](const JobKind& k) { return k.name == filter.kind; })) {
+      std::string known;
+      for (const JobKind& k : kinds) known += (known.empty() ? "" : ", ") + std::string(k.name);
+      throw JobError(JobError::Code::kInvalidArgument, "kind: no job kind \"" + filter.kind + "\" (kinds: " + known + ")");
+    }
+  }
+  filter.tenant = caller.admin ? std::nullopt : std::optional<std::string>(caller.tenant);
   JobPage page;
   try {
-    page = store_.list_jobs(state, page_size, page_token,
-                            caller.admin ? std::nullopt : std::optional<std::string>(caller.tenant));
+    page = store_.list_jobs(filter, page_size, page_token);
   } catch (const std::invalid_argument& e) {
     throw JobError(JobError::Code::kInvalidArgument, e.what());
   } catch (const StoreError& e) {
@@ -373,6 +386,77 @@ JobPage JobManager::list(v1::JobState state, int page_size, const std::string& p
   std::lock_guard lock(mutex_);
   for (v1::Job& job : page.jobs) present_locked(job);
   return page;
+}
+
+void JobManager::remove(const std::string& id, const Caller& caller) {
+  const std::optional<v1::Job> current = find(id, caller);
+  if (!current) throw JobError(JobError::Code::kNotFound, "no job " + id);
+  DeleteOutcome outcome;
+  try {
+    outcome = store_.delete_job(id);
+  } catch (const StoreError& e) {
+    throw JobError(JobError::Code::kUnavailable, std::string("job store unavailable: ") + e.what());
+  }
+  if (outcome == DeleteOutcome::kNotFound) throw JobError(JobError::Code::kNotFound, "no job " + id);
+  if (outcome == DeleteOutcome::kNotFinished) {
+    throw JobError(JobError::Code::kFailedPrecondition,
+                   "job " + id + " is " + v1::JobState_Name(current->state()) + ": cancel it before deleting it");
+  }
+  {
+    std::lock_guard lock(plans_mutex_);
+    plans_.erase(id);
+  }
+  metrics_.increment("orbitlab_jobs_deleted_total", {{"reason", "request"}});
+  spdlog::info("job={} deleted", id);
+  try {
+    store_.reclaim_space();
+  } catch (const StoreError& e) {  // the job is gone; its space comes back at the next reclaim
+    spdlog::warn("job={} deleted, but its space was not reclaimed yet: {}", id, e.what());
+  }
+}
+
+namespace {
+// A retention sweep is due every tenth of the retention time, at least every 10 min and at most
+// every second.
+std::chrono::milliseconds retention_period(std::chrono::milliseconds retain) {
+  return std::clamp(retain / 10, std::chrono::milliseconds(1000), std::chrono::milliseconds(600000));
+}
+}  // namespace
+
+std::size_t JobManager::sweep_retention() {
+  if (config_.retain_finished.count() <= 0) return 0;
+  if (!store_.claim_periodic_task("retention", config_.owner, retention_period(config_.retain_finished))) return 0;
+  const std::int64_t before = store_rules::now_ms() - config_.retain_finished.count();
+  std::size_t deleted = 0;
+  for (;;) {
+    const std::vector<std::string> ids = store_.delete_finished_before(before, store_rules::kRetentionBatch);
+    deleted += ids.size();
+    {
+      std::lock_guard lock(plans_mutex_);
+      for (const std::string& id : ids) plans_.erase(id);
+    }
+    if (static_cast<int>(ids.size()) < store_rules::kRetentionBatch) break;
+  }
+  if (deleted > 0) {
+    metrics_.increment("orbitlab_jobs_deleted_total", {{"reason", "retention"}}, static_cast<double>(deleted));
+    store_.reclaim_space();
+    spdlog::info("retention: deleted {} jobs finished more than {} s ago", deleted,
+                 config_.retain_finished.count() / 1000.0);
+  }
+  return deleted;
+}
+
+void JobManager::retention_loop() {
+  for (;;) {
+    try {
+      sweep_retention();
+    } catch (const StoreError& e) {
+      spdlog::warn("retention sweep: store failed: {}", e.what());
+    }
+    std::unique_lock lock(mutex_);
+    keeper_wake_.wait_for(lock, retention_period(config_.retain_finished), [this] { return keeper_stop_; });
+    if (keeper_stop_) return;
+  }
 }
 
 v1::Job JobManager::cancel(const std::string& id, const Caller& caller) {

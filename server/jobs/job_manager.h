@@ -80,6 +80,9 @@ struct JobManagerConfig {
   // How long a worker waits before it tries a job again after the store refused to mark it
   // RUNNING (a full disk).
   std::chrono::milliseconds store_retry_interval{1000};
+  // Finished jobs older than this (since they finished) are deleted, with their results, by
+  // whichever replica's sweep holds the store's "retention" task; zero: kept for ever.
+  std::chrono::milliseconds retain_finished{0};
 };
 
 class JobManager {
@@ -97,8 +100,14 @@ class JobManager {
   // tenant's job is kNotFound.
   v1::Job submit(const v1::JobSpec& spec, const Caller& caller);
   v1::Job get(const std::string& id, const Caller& caller);
-  JobPage list(v1::JobState state, int page_size, const std::string& page_token, const Caller& caller);
+  // filter.tenant is the caller's (every tenant's for an operator); an unknown kind is kInvalidArgument.
+  JobPage list(JobFilter filter, int page_size, const std::string& page_token, const Caller& caller);
   v1::Job cancel(const std::string& id, const Caller& caller);
+  // Deletes a finished job and its result, and gives the space back; kFailedPrecondition while
+  // it is queued or running, kNotFound if the caller may not see it.
+  void remove(const std::string& id, const Caller& caller);
+  // One retention sweep if it is due here (the store's periodic task): how many jobs it deleted.
+  std::size_t sweep_retention();
   v1::Result result(const std::string& id, const Caller& caller);
   // The result without its streamed samples, and those samples read in pieces: how a watcher
   // replays a long run without holding it whole (after get() has admitted its caller).
@@ -147,6 +156,7 @@ class JobManager {
   double finished_busy_seconds_ = 0;  // under mutex_
   void worker_loop();
   void keeper_loop();
+  void retention_loop();
   // Wakes idle workers when work is queued anywhere (the store's change feed).
   void queue_watch_loop();
   void run_job(ClaimedJob claimed);
@@ -206,6 +216,7 @@ class JobManager {
   std::vector<std::thread> workers_;
   std::thread keeper_;
   std::thread queue_watch_;
+  std::thread retention_;  // only with config_.retain_finished
   std::unique_ptr<TaskPool> tasks_;
   std::mt19937_64 id_random_;
   std::atomic<bool> accepting_{false};

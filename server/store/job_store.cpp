@@ -1,5 +1,6 @@
 #include "server/store/job_store.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace orbitlab::server {
@@ -50,6 +51,16 @@ std::string serialize(const google::protobuf::Message& message) {
   if (!message.SerializeToString(&bytes)) throw StoreError("cannot serialize record");
   return bytes;
 }
+
+bool is_finished(v1::JobState state) {
+  return state == v1::JOB_STATE_SUCCEEDED || state == v1::JOB_STATE_FAILED || state == v1::JOB_STATE_CANCELLED;
+}
+
+std::int64_t finished_ms_column(const v1::Job& job) {
+  return is_finished(job.state()) ? std::max<std::int64_t>(job.finished_unix_ms(), 1) : 0;
+}
+
+std::string name_prefix_upper_bound(const std::string& prefix) { return prefix + "\xF4\x8F\xBF\xBF"; }
 
 std::int64_t parse_page_token(const std::string& token) {
   if (token.empty()) return INT64_MAX;

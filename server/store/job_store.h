@@ -59,6 +59,18 @@ struct JobPage {
   std::string next_page_token;  // empty on the last page
 };
 
+// Which jobs a list shows: every field left empty matches all. Served from indexed columns of
+// both stores (state, kind, name, tenant beside each job), never by reading the specs.
+struct JobFilter {
+  v1::JobState state = v1::JOB_STATE_UNSPECIFIED;
+  std::string kind = {};         // JobKind's name, e.g. "orbit"
+  std::string name_prefix = {};  // spec.name begins with it, byte for byte (case matters)
+  std::optional<std::string> tenant = {};  // no tenant: every tenant's
+};
+
+// What delete_job did.
+enum class DeleteOutcome { kDeleted, kNotFound, kNotFinished };
+
 struct ClaimRules {
   std::string owner;                  // who claims: a replica's name, unique while it lives
   std::chrono::milliseconds lease{30000};
@@ -172,13 +184,26 @@ class JobStore {
   virtual std::optional<v1::Result> get_result(const std::string& id) = 0;
   // The same without the appended samples (those are read with read_samples).
   virtual std::optional<v1::Result> get_result_header(const std::string& id) = 0;
-  // Newest first; state UNSPECIFIED means all, no tenant every tenant's. page_token comes from a
-  // previous page.
-  virtual JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token,
-                            const std::optional<std::string>& tenant) = 0;
+  // Newest first, the jobs `filter` matches. page_token comes from a previous page of the same filter.
+  virtual JobPage list_jobs(const JobFilter& filter, int page_size, const std::string& page_token) = 0;
   // Oldest first.
   virtual std::vector<v1::Job> jobs_in_state(v1::JobState state) = 0;
   virtual std::map<v1::JobState, std::int64_t> count_by_state() = 0;
+  // --- deletion and retention (#19) ---
+  // Removes a finished job (SUCCEEDED, FAILED, CANCELLED) with its result, samples and units'
+  // outputs; a queued or running one is left alone (kNotFinished).
+  virtual DeleteOutcome delete_job(const std::string& id) = 0;
+  // Deletes up to max_count finished jobs that finished before `finished_before_unix_ms` (the
+  // servers' clocks, as in Job.finished_unix_ms), earliest first; returns their ids.
+  virtual std::vector<std::string> delete_finished_before(std::int64_t finished_before_unix_ms, int max_count) = 0;
+  // Gives the space of deleted rows back to the file system (SQLite: incremental vacuum and a
+  // checkpoint; PostgreSQL: VACUUM, which truncates empty pages at a table's end). Throws StoreError.
+  virtual void reclaim_space() = 0;
+  // A task that one claimer of the store at a time runs once per `period` (retention): true when
+  // `owner` may run it now, which holds the others off for `period` on the store's clock.
+  virtual bool claim_periodic_task(const std::string& task, const std::string& owner,
+                                   std::chrono::milliseconds period) = 0;
+
   // After a failed write (a full disk): gives back what space it can (e.g. a write-ahead log)
   // so that the next small write may succeed. Best effort, never throws.
   virtual void release_space() {}
@@ -209,6 +234,16 @@ namespace store_rules {
 std::int64_t now_ms();
 // A record's bytes; StoreError if it cannot be serialized.
 std::string serialize(const google::protobuf::Message& message);
+// SUCCEEDED, FAILED or CANCELLED: nothing will run it again.
+bool is_finished(v1::JobState state);
+// A job's finished_ms column, what retention compares: its end, 0 while it is not finished.
+std::int64_t finished_ms_column(const v1::Job& job);
+// The byte string just above every name that begins with `prefix` (prefix + U+10FFFF, the largest
+// code point): names in [prefix, upper] are those beginning with it, except the ones continuing
+// with U+10FFFF itself. A range both stores' indexes serve (bytewise: SQLite BINARY, PostgreSQL "C").
+std::string name_prefix_upper_bound(const std::string& prefix);
+// Finished jobs deleted per transaction by a retention sweep.
+constexpr int kRetentionBatch = 100;
 // A list page token (the sequence number to list below): INT64_MAX for none; invalid_argument
 // for anything this server did not issue.
 std::int64_t parse_page_token(const std::string& token);

@@ -102,6 +102,24 @@ CREATE INDEX unit_outputs_in_commit_order ON unit_outputs (job_id, ordinal);
 CREATE INDEX unit_outputs_retired ON unit_outputs (keep_until) WHERE keep_until IS NOT NULL;
 INSERT INTO tenants (tenant) SELECT DISTINCT tenant FROM jobs ON CONFLICT DO NOTHING;
 )sql"},
+    // What lists filter on and retention looks for (#19). Adds only: readable_by stays 2. Jobs
+    // written before have kind NULL and are filled from their records by the first server of
+    // this schema (fill_listing_columns); "C" so a name prefix is a bytewise range of the index.
+    {3, 2, "jobs' kind, name and end beside them (filters, retention); once-per-period tasks",
+     R"sql(
+ALTER TABLE jobs ADD COLUMN kind text COLLATE "C";
+ALTER TABLE jobs ADD COLUMN name text COLLATE "C";
+ALTER TABLE jobs ADD COLUMN finished_ms bigint NOT NULL DEFAULT 0;
+CREATE INDEX jobs_by_kind ON jobs (kind, seq);
+CREATE INDEX jobs_by_name ON jobs (name, seq);
+CREATE INDEX jobs_by_finish ON jobs (finished_ms) WHERE finished_ms > 0;
+CREATE INDEX jobs_unlisted ON jobs (seq) WHERE kind IS NULL;
+CREATE TABLE periodic_tasks (
+  task text PRIMARY KEY,
+  owner text NOT NULL,
+  due_at timestamptz NOT NULL
+);
+)sql"},
 };
 constexpr int kCurrentVersion = kMigrations[std::size(kMigrations) - 1].version;
 // pg_advisory_xact_lock's key for schema changes: any constant the application owns.
@@ -366,7 +384,27 @@ PostgresJobStore::PostgresJobStore(PostgresStoreOptions options) : options_(std:
                      m.version, m.readable_by, m.description);
     }
   });
+  fill_listing_columns();
   if (options_.listen) listener_ = std::thread([this] { listen_loop(); });
+}
+
+void PostgresJobStore::fill_listing_columns() {
+  if (known_schema_version() < 3) return;
+  for (;;) {
+    const std::size_t filled = transact("fill listing columns", [&](pqxx::work& tx) {
+      // Rows an older release inserted, or finished (its writes leave finished_ms at 0).
+      const pqxx::result rows = tx.exec(
+          "SELECT id, job FROM jobs WHERE kind IS NULL OR (finished_ms = 0 AND state IN (3, 4, 5))"
+          " ORDER BY seq LIMIT 500 FOR UPDATE SKIP LOCKED");
+      for (const auto& row : rows) {
+        const v1::Job job = parse_job(row[1]);
+        tx.exec_params("UPDATE jobs SET kind = $1, name = $2, finished_ms = $3 WHERE id = $4", job.kind(),
+                       job.spec().name(), store_rules::finished_ms_column(job), job.id());
+      }
+      return rows.size();
+    });
+    if (filled < 500) return;
+  }
 }
 
 int PostgresJobStore::current_schema_version() { return kCurrentVersion; }
@@ -422,10 +460,10 @@ void PostgresJobStore::insert_job_as_units(const v1::Job& job, const std::vector
     announce(tx, changed, kQueue);
     announce(tx, changed, job.id());
     const pqxx::row seq = tx.exec_params1(
-        "INSERT INTO jobs (id, tenant, state, job, unit_count, unit_weight_total) VALUES ($1, $2, $3, $4, $5, $6)"
-        " RETURNING seq",
+        "INSERT INTO jobs (id, tenant, state, job, unit_count, unit_weight_total, kind, name, finished_ms)"
+        " VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING seq",
         job.id(), job.tenant(), static_cast<int>(job.state()), bytes_param(serialize(job)),
-        static_cast<int>(unit_weights.size()), total);
+        static_cast<int>(unit_weights.size()), total, job.kind(), job.spec().name(), store_rules::finished_ms_column(job));
     tx.exec_params("INSERT INTO tenants (tenant) VALUES ($1) ON CONFLICT DO NOTHING", job.tenant());
     if (!unit_weights.empty()) {
       tx.exec_params(
@@ -605,8 +643,9 @@ std::vector<ReapedJob> PostgresJobStore::reap_expired(std::uint32_t max_attempts
       store_rules::mark_reaped(job, row[1].as<bool>(), max_attempts, now_ms());
       // The lease row first: a fenced write in flight holds it (FOR SHARE) and is waited for.
       tx.exec_params("DELETE FROM leases WHERE job_id = $1", job.id());
-      tx.exec_params("UPDATE jobs SET state = $1, job = $2, run_token = 0, cancel_requested = false WHERE id = $3",
-                     static_cast<int>(job.state()), bytes_param(serialize(job)), job.id());
+      tx.exec_params(
+          "UPDATE jobs SET state = $1, job = $2, run_token = 0, cancel_requested = false, finished_ms = $4 WHERE id = $3",
+          static_cast<int>(job.state()), bytes_param(serialize(job)), job.id(), store_rules::finished_ms_column(job));
       tx.exec_params("DELETE FROM result_chunks WHERE job_id = $1", job.id());
       if (job.state() != v1::JOB_STATE_QUEUED) delete_units(tx, job.id());
       reaped.push_back({job.id(), job.state(), job.attempt()});
@@ -627,8 +666,8 @@ std::vector<ReapedJob> PostgresJobStore::reap_expired(std::uint32_t max_attempts
       if (found.empty()) continue;
       v1::Job job = parse_job(found[0][0]);
       store_rules::mark_unit_failed(job, store_rules::unit_interrupted_reason(unit, attempt), now_ms());
-      tx.exec_params("UPDATE jobs SET state = $1, job = $2 WHERE id = $3", static_cast<int>(job.state()),
-                     bytes_param(serialize(job)), id);
+      tx.exec_params("UPDATE jobs SET state = $1, job = $2, finished_ms = $4 WHERE id = $3", static_cast<int>(job.state()),
+                     bytes_param(serialize(job)), id, store_rules::finished_ms_column(job));
       delete_units(tx, id);
       reaped.push_back({id, v1::JOB_STATE_FAILED, attempt, unit});
     }
@@ -687,8 +726,8 @@ void PostgresJobStore::fail_unit(const ClaimedJob& unit, const std::string& reas
     const pqxx::row row = tx.exec_params1("SELECT job FROM jobs WHERE id = $1 FOR UPDATE", unit.job.id());
     v1::Job job = parse_job(row[0]);
     store_rules::mark_unit_failed(job, reason, now_ms());
-    tx.exec_params("UPDATE jobs SET state = $1, job = $2 WHERE id = $3", static_cast<int>(job.state()),
-                   bytes_param(serialize(job)), job.id());
+    tx.exec_params("UPDATE jobs SET state = $1, job = $2, finished_ms = $4 WHERE id = $3", static_cast<int>(job.state()),
+                   bytes_param(serialize(job)), job.id(), store_rules::finished_ms_column(job));
     delete_units(tx, job.id());
   });
   note_changes(changed);
@@ -746,8 +785,8 @@ std::optional<CancelRequest> PostgresJobStore::request_cancel(const std::string&
       job.set_state(v1::JOB_STATE_CANCELLED);
       job.set_error(reason);
       job.set_finished_unix_ms(now_ms());
-      tx.exec_params("UPDATE jobs SET state = $1, job = $2 WHERE id = $3", static_cast<int>(job.state()),
-                     bytes_param(serialize(job)), id);
+      tx.exec_params("UPDATE jobs SET state = $1, job = $2, finished_ms = $4 WHERE id = $3", static_cast<int>(job.state()),
+                     bytes_param(serialize(job)), id, store_rules::finished_ms_column(job));
       request.outcome = CancelRequest::Outcome::kCancelled;
     } else if (job.state() == v1::JOB_STATE_RUNNING) {
       tx.exec_params("UPDATE jobs SET cancel_requested = true WHERE id = $1", id);
@@ -802,8 +841,9 @@ void PostgresJobStore::finish_run(const v1::Job& job, std::int64_t token, const 
     } else {
       tx.exec_params("DELETE FROM result_chunks WHERE job_id = $1", job.id());
     }
-    tx.exec_params("UPDATE jobs SET state = $1, job = $2, run_token = 0, cancel_requested = false WHERE id = $3",
-                   static_cast<int>(job.state()), bytes_param(serialize(job)), job.id());
+    tx.exec_params(
+        "UPDATE jobs SET state = $1, job = $2, run_token = 0, cancel_requested = false, finished_ms = $4 WHERE id = $3",
+        static_cast<int>(job.state()), bytes_param(serialize(job)), job.id(), store_rules::finished_ms_column(job));
     tx.exec_params("DELETE FROM leases WHERE job_id = $1", job.id());
     if (job.state() != v1::JOB_STATE_QUEUED) delete_units(tx, job.id());
     announce(tx, changed, job.id());
@@ -843,8 +883,10 @@ bool PostgresJobStore::import_job(const v1::Job& job, const std::optional<v1::Re
                                   const std::function<std::vector<v1::Sample>(std::int64_t from)>& next_samples) {
   return transact("import", [&](pqxx::work& tx) {
     const pqxx::result inserted = tx.exec_params(
-        "INSERT INTO jobs (id, tenant, state, job) VALUES ($1, $2, $3, $4) ON CONFLICT (id) DO NOTHING RETURNING seq",
-        job.id(), job.tenant(), static_cast<int>(job.state()), bytes_param(serialize(job)));
+        "INSERT INTO jobs (id, tenant, state, job, kind, name, finished_ms) VALUES ($1, $2, $3, $4, $5, $6, $7)"
+        " ON CONFLICT (id) DO NOTHING RETURNING seq",
+        job.id(), job.tenant(), static_cast<int>(job.state()), bytes_param(serialize(job)), job.kind(), job.spec().name(),
+        store_rules::finished_ms_column(job));
     if (inserted.empty()) return false;
     tx.exec_params("INSERT INTO tenants (tenant) VALUES ($1) ON CONFLICT DO NOTHING", job.tenant());
     for (std::int64_t from = 0;;) {
@@ -927,21 +969,24 @@ std::optional<v1::Result> PostgresJobStore::get_result(const std::string& id) {
   return result;
 }
 
-JobPage PostgresJobStore::list_jobs(v1::JobState state, int page_size, const std::string& page_token,
-                                    const std::optional<std::string>& tenant) {
+JobPage PostgresJobStore::list_jobs(const JobFilter& filter, int page_size, const std::string& page_token) {
   const std::int64_t before = store_rules::parse_page_token(page_token);
   return transact("list", [&](pqxx::work& tx) {
-    const bool all = state == v1::JOB_STATE_UNSPECIFIED;
-    std::string sql = "SELECT seq, job FROM jobs WHERE seq < $1";
-    if (!all) sql += " AND state = $3";
-    if (tenant) sql += all ? " AND tenant = $3" : " AND tenant = $4";
-    sql += " ORDER BY seq DESC LIMIT $2";
-    const std::int64_t limit = static_cast<std::int64_t>(page_size) + 1;
-    pqxx::result rows;
-    if (all && !tenant) rows = tx.exec_params(sql, before, limit);
-    else if (all) rows = tx.exec_params(sql, before, limit, *tenant);
-    else if (!tenant) rows = tx.exec_params(sql, before, limit, static_cast<int>(state));
-    else rows = tx.exec_params(sql, before, limit, static_cast<int>(state), *tenant);
+    std::vector<std::string> params{std::to_string(before), std::to_string(static_cast<std::int64_t>(page_size) + 1)};
+    std::string sql = "SELECT seq, job FROM jobs WHERE seq < $1::bigint";
+    const auto add = [&](const std::string& condition, std::string value) {
+      params.push_back(std::move(value));
+      sql += " AND " + condition + "$" + std::to_string(params.size());
+    };
+    if (filter.state != v1::JOB_STATE_UNSPECIFIED) add("state = ", std::to_string(static_cast<int>(filter.state)));
+    if (filter.tenant) add("tenant = ", *filter.tenant);
+    if (!filter.kind.empty()) add("kind = ", filter.kind);
+    if (!filter.name_prefix.empty()) {
+      add("name >= ", filter.name_prefix);
+      add("name <= ", store_rules::name_prefix_upper_bound(filter.name_prefix));
+    }
+    sql += " ORDER BY seq DESC LIMIT $2::bigint";
+    const pqxx::result rows = tx.exec_params(sql, pqxx::prepare::make_dynamic_params(params));
     JobPage page;
     std::int64_t last_seq = 0;
     for (const auto& row : rows) {
@@ -953,6 +998,66 @@ JobPage PostgresJobStore::list_jobs(v1::JobState state, int page_size, const std
       page.jobs.push_back(parse_job(row[1]));
     }
     return page;
+  });
+}
+
+DeleteOutcome PostgresJobStore::delete_job(const std::string& id) {
+  std::set<std::string> changed;
+  const DeleteOutcome outcome = transact("delete", [&](pqxx::work& tx) {
+    const pqxx::result row = tx.exec_params("SELECT state FROM jobs WHERE id = $1 FOR UPDATE", id);
+    if (row.empty()) return DeleteOutcome::kNotFound;
+    if (!store_rules::is_finished(static_cast<v1::JobState>(row[0][0].as<int>()))) return DeleteOutcome::kNotFinished;
+    tx.exec_params("DELETE FROM jobs WHERE id = $1", id);  // results, chunks, units, outputs: ON DELETE CASCADE
+    announce(tx, changed, id);
+    return DeleteOutcome::kDeleted;
+  });
+  note_changes(changed);
+  return outcome;
+}
+
+std::vector<std::string> PostgresJobStore::delete_finished_before(std::int64_t finished_before_unix_ms, int max_count) {
+  fill_listing_columns();  // what an older replica beside this one wrote meanwhile
+  std::set<std::string> changed;
+  auto ids = transact("delete finished", [&](pqxx::work& tx) {
+    std::vector<std::string> deleted;
+    const pqxx::result rows = tx.exec_params(
+        "DELETE FROM jobs WHERE id IN (SELECT id FROM jobs WHERE finished_ms > 0 AND finished_ms < $1"
+        " ORDER BY finished_ms LIMIT $2 FOR UPDATE SKIP LOCKED) RETURNING id",
+        finished_before_unix_ms, max_count);
+    for (const auto& row : rows) {
+      deleted.push_back(row[0].as<std::string>());
+      announce(tx, changed, deleted.back());
+    }
+    return deleted;
+  });
+  note_changes(changed);
+  return ids;
+}
+
+void PostgresJobStore::reclaim_space() {
+  PooledConnection connection = acquire();
+  try {
+    // VACUUM runs outside a transaction block. Plain VACUUM (not FULL): other replicas keep
+    // working; it gives back the empty pages at each table's end (and its TOAST table's).
+    pqxx::nontransaction tx(*connection);
+    tx.exec("VACUUM (SKIP_LOCKED) result_chunks, results, unit_outputs, units, leases, jobs");
+  } catch (const pqxx::broken_connection& e) {
+    connection.broke();
+    throw StoreUnavailable(std::string("job store unreachable (reclaim space): ") + one_line(e.what()));
+  } catch (const pqxx::sql_error& e) {
+    throw StoreError(std::string("job store reclaim space failed: ") + one_line(e.what()));
+  }
+}
+
+bool PostgresJobStore::claim_periodic_task(const std::string& task, const std::string& owner,
+                                           std::chrono::milliseconds period) {
+  return transact("claim periodic task", [&](pqxx::work& tx) {
+    const pqxx::result won = tx.exec_params(
+        "INSERT INTO periodic_tasks (task, owner, due_at) VALUES ($1, $2, clock_timestamp() + $3 * interval '1 millisecond')"
+        " ON CONFLICT (task) DO UPDATE SET owner = excluded.owner, due_at = excluded.due_at"
+        " WHERE periodic_tasks.due_at <= clock_timestamp() RETURNING task",
+        task, owner, static_cast<std::int64_t>(period.count()));
+    return !won.empty();
   });
 }
 

@@ -95,8 +95,12 @@ class PostgresJobStore final : public JobStore {
   std::optional<v1::Job> get_job(const std::string& id) override;
   std::optional<v1::Result> get_result(const std::string& id) override;
   std::optional<v1::Result> get_result_header(const std::string& id) override;
-  JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token,
-                    const std::optional<std::string>& tenant) override;
+  JobPage list_jobs(const JobFilter& filter, int page_size, const std::string& page_token) override;
+  DeleteOutcome delete_job(const std::string& id) override;
+  std::vector<std::string> delete_finished_before(std::int64_t finished_before_unix_ms, int max_count) override;
+  void reclaim_space() override;
+  bool claim_periodic_task(const std::string& task, const std::string& owner,
+                           std::chrono::milliseconds period) override;
   std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
   std::map<v1::JobState, std::int64_t> count_by_state() override;
 
@@ -125,6 +129,8 @@ class PostgresJobStore final : public JobStore {
   template <typename Work>
   auto transact_once(const char* what, Work& work);
 
+  // Fills kind, name and finished_ms of jobs that a release before schema 3 inserted or finished.
+  void fill_listing_columns();
   PostgresStoreOptions options_;
   std::vector<SchemaMigration> migrations_;  // this release's, then options_.later_migrations
   void note_changes(const std::set<std::string>& keys);

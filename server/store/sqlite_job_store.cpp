@@ -27,7 +27,7 @@ using store_rules::serialize;
 // in the store — leases, fencing tokens, cancel requests, tenants' turns (#15); 6: jobs run as
 // units (#16) — units with their leases, units' outputs, the jobs' unit counts. Older stores
 // are upgraded in place, in one transaction: version-1 results hold their samples inline.
-constexpr int kSchemaVersion = 6;
+constexpr int kSchemaVersion = 7;
 
 // RAII prepared statement with typed binds; every failure becomes a StoreError.
 class Statement {
@@ -156,6 +156,9 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
     exec("PRAGMA journal_mode=WAL");
     exec("PRAGMA synchronous=FULL");
     exec("PRAGMA foreign_keys=ON");
+    // Deleted jobs' pages go back to the file system (reclaim_space); takes effect for a new
+    // file, an older one is converted once below.
+    exec("PRAGMA auto_vacuum=INCREMENTAL");
     exec(
         "CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);"
         "CREATE TABLE IF NOT EXISTS jobs(seq INTEGER PRIMARY KEY AUTOINCREMENT,"
@@ -183,27 +186,31 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
         " unit INTEGER NOT NULL, ordinal INTEGER NOT NULL, output BLOB NOT NULL,"
         " keep_until_ms INTEGER NOT NULL DEFAULT 0, PRIMARY KEY(job_id, unit));"
         "CREATE INDEX IF NOT EXISTS unit_outputs_in_commit_order ON unit_outputs(job_id, ordinal);"
-        "CREATE INDEX IF NOT EXISTS unit_outputs_retired ON unit_outputs(keep_until_ms) WHERE keep_until_ms > 0;");
+        "CREATE INDEX IF NOT EXISTS unit_outputs_retired ON unit_outputs(keep_until_ms) WHERE keep_until_ms > 0;"
+        // Once-per-period tasks (retention): who ran one last, and when it is due again.
+        "CREATE TABLE IF NOT EXISTS periodic_tasks(task TEXT PRIMARY KEY, owner TEXT NOT NULL,"
+        " due_ms INTEGER NOT NULL);");
     const bool lacks_run_token = [&] {
       Statement columns(db_, "SELECT count(*) FROM pragma_table_info('jobs') WHERE name = 'run_token'");
       return columns.step() && columns.column_int(0) == 0;
     }();
-    Statement version(db_, "SELECT value FROM meta WHERE key = 'schema_version'");
-    if (version.step()) {
+    // The version statement ends before the VACUUM below, which needs no statement open.
+    if (Statement version(db_, "SELECT value FROM meta WHERE key = 'schema_version'"); version.step()) {
       const std::string stored = version.column_blob(0);
-      if (stored == "1" || stored == "2" || stored == "3" || stored == "4" || stored == "5") {
+      if (stored == "1" || stored == "2" || stored == "3" || stored == "4" || stored == "5" || stored == "6") {
         Transaction tx(db_);
         // 1 -> 2 added result_chunks (created above); 2 -> 3 the jobs' tenant, which jobs
         // stored before tokens existed do not have: they are the anonymous tenant's.
         if (stored == "1" || stored == "2") exec("ALTER TABLE jobs ADD COLUMN tenant TEXT NOT NULL DEFAULT ''");
-        if (stored != "4") upgrade_jobs_to_schema4();
+        if (stored == "1" || stored == "2" || stored == "3") upgrade_jobs_to_schema4();
         // 4 -> 5: the run's token and a cancel request beside each job; RUNNING jobs of an
         // older store have no lease and are re-queued by the first reap.
         if (lacks_run_token) {
           exec("ALTER TABLE jobs ADD COLUMN run_token INTEGER NOT NULL DEFAULT 0");
           exec("ALTER TABLE jobs ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0");
         }
-        add_unit_columns();  // 5 -> 6
+        add_unit_columns();     // 5 -> 6
+        add_listing_columns();  // 6 -> 7
         Statement(db_, "UPDATE meta SET value = ? WHERE key = 'schema_version'")
             .bind(1, std::to_string(kSchemaVersion))
             .run();
@@ -218,12 +225,22 @@ SqliteJobStore::SqliteJobStore(const std::filesystem::path& file) {
         exec("ALTER TABLE jobs ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0");
       }
       add_unit_columns();
+      add_listing_columns();
       Statement(db_, "INSERT INTO meta(key, value) VALUES('schema_version', ?)")
           .bind(1, std::to_string(kSchemaVersion))
           .run();
     }
     exec("CREATE INDEX IF NOT EXISTS jobs_by_tenant ON jobs(tenant, seq)");
     exec("CREATE INDEX IF NOT EXISTS jobs_by_tenant_state ON jobs(tenant, state)");
+    exec("CREATE INDEX IF NOT EXISTS jobs_by_kind ON jobs(kind, seq)");
+    exec("CREATE INDEX IF NOT EXISTS jobs_by_name ON jobs(name, seq)");
+    exec("CREATE INDEX IF NOT EXISTS jobs_by_finish ON jobs(finished_ms) WHERE finished_ms > 0");
+    // A file made before schema 7 keeps freed pages until it is rebuilt once with auto_vacuum.
+    const bool incremental = [&] {
+      Statement mode(db_, "PRAGMA auto_vacuum");
+      return mode.step() && mode.column_int(0) == 2;
+    }();
+    if (!incremental) exec("VACUUM");
     // Claims walk the tenants' table: every tenant with work in the queue has a row.
     exec("INSERT OR IGNORE INTO tenants(tenant) SELECT DISTINCT tenant FROM jobs WHERE state IN (1, 2)");
     // Held by the exclusive lock above, the file is this process's: a lease in it belongs to a
@@ -244,6 +261,27 @@ void SqliteJobStore::add_unit_columns() {
   exec("ALTER TABLE jobs ADD COLUMN units_done INTEGER NOT NULL DEFAULT 0");
   exec("ALTER TABLE jobs ADD COLUMN unit_weight_total REAL NOT NULL DEFAULT 0");
   exec("ALTER TABLE jobs ADD COLUMN unit_weight_done REAL NOT NULL DEFAULT 0");
+}
+
+// 6 -> 7: what lists filter on and retention looks for, beside each job (#19), filled from the
+// jobs themselves.
+void SqliteJobStore::add_listing_columns() {
+  Statement has(db_, "SELECT count(*) FROM pragma_table_info('jobs') WHERE name = 'kind'");
+  if (has.step() && has.column_int(0) > 0) return;
+  exec("ALTER TABLE jobs ADD COLUMN kind TEXT NOT NULL DEFAULT ''");
+  exec("ALTER TABLE jobs ADD COLUMN name TEXT NOT NULL DEFAULT ''");
+  exec("ALTER TABLE jobs ADD COLUMN finished_ms INTEGER NOT NULL DEFAULT 0");
+  std::vector<v1::Job> jobs;
+  {
+    Statement all(db_, "SELECT job FROM jobs");
+    while (all.step()) jobs.push_back(parse_job(all.column_blob(0)));
+  }
+  Statement fill(db_, "UPDATE jobs SET kind = ?1, name = ?2, finished_ms = ?3 WHERE id = ?4");
+  for (const v1::Job& job : jobs) {
+    fill.reset();
+    fill.bind(1, job.kind()).bind(2, job.spec().name()).bind(3, store_rules::finished_ms_column(job)).bind(4, job.id());
+    fill.run();
+  }
 }
 
 // 3 -> 4: every job re-encoded (results did not change shape). Runs inside the caller's
@@ -301,13 +339,18 @@ void SqliteJobStore::insert_job_as_units(const v1::Job& job, const std::vector<d
   for (const double w : unit_weights) total += w;
   std::lock_guard lock(mutex_);
   Transaction tx(db_);
-  Statement(db_, "INSERT INTO jobs(id, state, job, tenant, unit_count, unit_weight_total) VALUES(?, ?, ?, ?, ?, ?)")
+  Statement(db_,
+            "INSERT INTO jobs(id, state, job, tenant, unit_count, unit_weight_total, kind, name, finished_ms)"
+            " VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?)")
       .bind(1, job.id())
       .bind(2, static_cast<std::int64_t>(job.state()))
       .bind_blob(3, serialize(job))
       .bind(4, job.tenant())
       .bind(5, static_cast<std::int64_t>(unit_weights.size()))
       .bind_double(6, total)
+      .bind(7, job.kind())
+      .bind(8, job.spec().name())
+      .bind(9, store_rules::finished_ms_column(job))
       .run();
   const std::int64_t seq = sqlite3_last_insert_rowid(db_);
   Statement(db_, "INSERT OR IGNORE INTO tenants(tenant) VALUES(?1)").bind(1, job.tenant()).run();
@@ -323,8 +366,11 @@ void SqliteJobStore::insert_job_as_units(const v1::Job& job, const std::vector<d
 }
 
 void SqliteJobStore::update_job_locked(const v1::Job& job) {
-  Statement stmt(db_, "UPDATE jobs SET state = ?, job = ? WHERE id = ?");
-  stmt.bind(1, static_cast<std::int64_t>(job.state())).bind_blob(2, serialize(job)).bind(3, job.id());
+  Statement stmt(db_, "UPDATE jobs SET state = ?, job = ?, finished_ms = ? WHERE id = ?");
+  stmt.bind(1, static_cast<std::int64_t>(job.state()))
+      .bind_blob(2, serialize(job))
+      .bind(3, store_rules::finished_ms_column(job))
+      .bind(4, job.id());
   stmt.run();
   if (sqlite3_changes(db_) != 1) throw StoreError("job store has no job " + job.id());
 }
@@ -478,10 +524,12 @@ std::vector<ReapedJob> SqliteJobStore::reap_expired(std::uint32_t max_attempts) 
   std::vector<ReapedJob> reaped;
   for (auto& [job, cancel] : found) {
     store_rules::mark_reaped(job, cancel, max_attempts, now_ms());
-    Statement(db_, "UPDATE jobs SET state = ?1, job = ?2, run_token = 0, cancel_requested = 0 WHERE id = ?3")
+    Statement(db_,
+              "UPDATE jobs SET state = ?1, job = ?2, run_token = 0, cancel_requested = 0, finished_ms = ?4 WHERE id = ?3")
         .bind(1, static_cast<std::int64_t>(job.state()))
         .bind_blob(2, serialize(job))
         .bind(3, job.id())
+        .bind(4, store_rules::finished_ms_column(job))
         .run();
     Statement(db_, "DELETE FROM leases WHERE job_id = ?1").bind(1, job.id()).run();
     Statement(db_, "DELETE FROM result_chunks WHERE job_id = ?1").bind(1, job.id()).run();
@@ -823,19 +871,23 @@ std::optional<v1::Result> SqliteJobStore::get_result(const std::string& id) {
   return result;
 }
 
-JobPage SqliteJobStore::list_jobs(v1::JobState state, int page_size, const std::string& page_token,
-                                  const std::optional<std::string>& tenant) {
+JobPage SqliteJobStore::list_jobs(const JobFilter& filter, int page_size, const std::string& page_token) {
   const std::int64_t before = store_rules::parse_page_token(page_token);
   std::lock_guard lock(mutex_);
-  const bool all = state == v1::JOB_STATE_UNSPECIFIED;
   std::string sql = "SELECT seq, job FROM jobs WHERE seq < ?1";
-  if (!all) sql += " AND state = ?3";
-  if (tenant) sql += " AND tenant = ?4";
+  if (filter.state != v1::JOB_STATE_UNSPECIFIED) sql += " AND state = ?3";
+  if (filter.tenant) sql += " AND tenant = ?4";
+  if (!filter.kind.empty()) sql += " AND kind = ?5";
+  if (!filter.name_prefix.empty()) sql += " AND name >= ?6 AND name <= ?7";
   sql += " ORDER BY seq DESC LIMIT ?2";
   Statement stmt(db_, sql.c_str());
   stmt.bind(1, before).bind(2, static_cast<std::int64_t>(page_size) + 1);
-  if (!all) stmt.bind(3, static_cast<std::int64_t>(state));
-  if (tenant) stmt.bind(4, *tenant);
+  if (filter.state != v1::JOB_STATE_UNSPECIFIED) stmt.bind(3, static_cast<std::int64_t>(filter.state));
+  if (filter.tenant) stmt.bind(4, *filter.tenant);
+  if (!filter.kind.empty()) stmt.bind(5, filter.kind);
+  if (!filter.name_prefix.empty()) {
+    stmt.bind(6, filter.name_prefix).bind(7, store_rules::name_prefix_upper_bound(filter.name_prefix));
+  }
   JobPage page;
   std::int64_t last_seq = 0;
   while (stmt.step()) {
@@ -847,6 +899,65 @@ JobPage SqliteJobStore::list_jobs(v1::JobState state, int page_size, const std::
     page.jobs.push_back(parse_job(stmt.column_blob(1)));
   }
   return page;
+}
+
+void SqliteJobStore::delete_job_locked(const std::string& id) {
+  for (const char* sql : {"DELETE FROM results WHERE job_id = ?1", "DELETE FROM result_chunks WHERE job_id = ?1",
+                          "DELETE FROM leases WHERE job_id = ?1", "DELETE FROM units WHERE job_id = ?1",
+                          "DELETE FROM unit_outputs WHERE job_id = ?1", "DELETE FROM jobs WHERE id = ?1"}) {
+    Statement(db_, sql).bind(1, id).run();
+  }
+}
+
+DeleteOutcome SqliteJobStore::delete_job(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Transaction tx(db_);
+  Statement row(db_, "SELECT state FROM jobs WHERE id = ?1");
+  row.bind(1, id);
+  if (!row.step()) return DeleteOutcome::kNotFound;
+  if (!store_rules::is_finished(static_cast<v1::JobState>(row.column_int(0)))) return DeleteOutcome::kNotFinished;
+  delete_job_locked(id);
+  tx.commit();
+  note_change(id);
+  return DeleteOutcome::kDeleted;
+}
+
+std::vector<std::string> SqliteJobStore::delete_finished_before(std::int64_t finished_before_unix_ms, int max_count) {
+  std::lock_guard lock(mutex_);
+  Transaction tx(db_);
+  std::vector<std::string> ids;
+  {
+    Statement old(db_, "SELECT id FROM jobs WHERE finished_ms > 0 AND finished_ms < ?1 ORDER BY finished_ms LIMIT ?2");
+    old.bind(1, finished_before_unix_ms).bind(2, max_count);
+    while (old.step()) ids.push_back(old.column_blob(0));
+  }
+  for (const std::string& id : ids) delete_job_locked(id);
+  tx.commit();
+  for (const std::string& id : ids) note_change(id);
+  return ids;
+}
+
+void SqliteJobStore::reclaim_space() {
+  std::lock_guard lock(mutex_);
+  exec("PRAGMA incremental_vacuum");
+  // In WAL mode the file shrinks when the log is copied back; TRUNCATE empties the log too.
+  exec("PRAGMA wal_checkpoint(TRUNCATE)");
+}
+
+bool SqliteJobStore::claim_periodic_task(const std::string& task, const std::string& owner,
+                                         std::chrono::milliseconds period) {
+  std::lock_guard lock(mutex_);
+  const std::int64_t now = now_ms();
+  Statement(db_,
+            "INSERT INTO periodic_tasks(task, owner, due_ms) VALUES(?1, ?2, ?3)"
+            " ON CONFLICT(task) DO UPDATE SET owner = excluded.owner, due_ms = excluded.due_ms"
+            " WHERE periodic_tasks.due_ms <= ?4")
+      .bind(1, task)
+      .bind(2, owner)
+      .bind(3, now + period.count())
+      .bind(4, now)
+      .run();
+  return sqlite3_changes(db_) == 1;
 }
 
 std::vector<v1::Job> SqliteJobStore::jobs_in_state(v1::JobState state) {

@@ -52,8 +52,12 @@ class SqliteJobStore final : public JobStore {
   std::optional<v1::Job> get_job(const std::string& id) override;
   std::optional<v1::Result> get_result(const std::string& id) override;
   std::optional<v1::Result> get_result_header(const std::string& id) override;
-  JobPage list_jobs(v1::JobState state, int page_size, const std::string& page_token,
-                            const std::optional<std::string>& tenant) override;
+  JobPage list_jobs(const JobFilter& filter, int page_size, const std::string& page_token) override;
+  DeleteOutcome delete_job(const std::string& id) override;
+  std::vector<std::string> delete_finished_before(std::int64_t finished_before_unix_ms, int max_count) override;
+  void reclaim_space() override;
+  bool claim_periodic_task(const std::string& task, const std::string& owner,
+                           std::chrono::milliseconds period) override;
   std::vector<v1::Job> jobs_in_state(v1::JobState state) override;
   std::map<v1::JobState, std::int64_t> count_by_state() override;
   void release_space() override;
@@ -65,6 +69,8 @@ class SqliteJobStore final : public JobStore {
   void exec(const char* sql);
   void upgrade_jobs_to_schema4();
   void add_unit_columns();
+  void add_listing_columns();
+  void delete_job_locked(const std::string& id);
   std::int64_t next_token_locked();
   void delete_units_locked(const std::string& id);
   void check_unit_lease_locked(const ClaimedJob& unit);

@@ -11,7 +11,7 @@ ImportCounts import_sqlite_store(SqliteJobStore& from, PostgresJobStore& to,
   std::vector<v1::Job> jobs;
   std::string token;
   do {
-    JobPage page = from.list_jobs(v1::JOB_STATE_UNSPECIFIED, 500, token, std::nullopt);
+    JobPage page = from.list_jobs({}, 500, token);
     for (auto& job : page.jobs) jobs.push_back(std::move(job));
     token = page.next_page_token;
   } while (!token.empty());

@@ -314,6 +314,25 @@ class GrpcClientTest(unittest.TestCase):
         metrics = self.server.request("GET", "/metrics", raw=True)[2].decode()
         self.assertIn('orbitlab_grpc_requests_total{method="CancelJob",code="OK"}', metrics)
 
+    def test_list_filters_and_delete(self):
+        """#19: ListJobs filters by kind and name prefix; DeleteJob takes a finished job only."""
+        job = self.client.submit(long_orbit_spec("grpc-delete-me"))
+        with self.assertRaises(OrbitlabError) as refused:
+            self.client.delete(job.id)  # queued or running
+        self.assertEqual(refused.exception.code, grpc.StatusCode.FAILED_PRECONDITION)
+        self.client.cancel(job.id)
+        self.assertEqual(self.client.wait(job.id).state, pb.JOB_STATE_CANCELLED)
+        listed = self.client.list(kind="orbit", name_prefix="grpc-delete")
+        self.assertEqual([j.id for j in listed.jobs], [job.id])
+        self.assertEqual(len(self.client.list(kind="inspection", name_prefix="grpc-delete").jobs), 0)
+        with self.assertRaises(OrbitlabError) as bad:
+            self.client.list(kind="rocket")
+        self.assertEqual(bad.exception.code, grpc.StatusCode.INVALID_ARGUMENT)
+        self.client.delete(job.id)
+        with self.assertRaises(OrbitlabError) as gone:
+            self.client.get(job.id)
+        self.assertEqual(gone.exception.code, grpc.StatusCode.NOT_FOUND)
+
     def test_command_line(self):
         cli = [str(REPO / "clients" / "orbitlab"), "--server", self.server.grpc_target]
         run = subprocess.run(cli + ["submit", "orbit-leo-two-body-1orbit", "--watch"],
@@ -333,6 +352,13 @@ class GrpcClientTest(unittest.TestCase):
         run = subprocess.run(cli + ["list", "--state", "SUCCEEDED"], capture_output=True,
                              text=True, timeout=60)
         self.assertIn(job["id"], run.stdout)
+        run = subprocess.run(cli + ["list", "--kind", "orbit", "--name", "orbit-leo-two-body"],
+                             capture_output=True, text=True, timeout=60)
+        self.assertIn(job["id"], run.stdout)
+        run = subprocess.run(cli + ["delete", job["id"]], capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        run = subprocess.run(cli + ["get", job["id"]], capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 2)
         run = subprocess.run(cli + ["get", "jmissing"], capture_output=True, text=True, timeout=60)
         self.assertEqual(run.returncode, 2)
         self.assertIn("NOT_FOUND", run.stderr)

@@ -643,5 +643,44 @@ class ConfigFileTest(unittest.TestCase):
             server.cleanup()
 
 
+
+class RetentionTest(unittest.TestCase):
+    """#19: with --retain-days, a finished job is deleted that long after it finished, with its
+    result; queued and running jobs stay whatever their age."""
+
+    def test_finished_jobs_go_once_the_retention_time_has_passed(self):
+        retain_s = 20.0  # sweeps every 2 s
+        server = OrbitlabServer("--workers", "1", "--retain-days", repr(retain_s / 86400)).start()
+        self.addCleanup(server.cleanup)
+        done = server.submit(example("orbit-leo-two-body-1orbit"))["id"]
+        finished = server.wait(done)
+        self.assertEqual(finished["state"], "JOB_STATE_SUCCEEDED")
+        still_running = long_orbit_spec("retained-while-running")
+        still_running["duration_s"] = 400 * 86400
+        still_running["orbit"]["step_s"] = 0.1  # about a minute on a fast machine: it outlasts the wait
+        running = server.submit(still_running)["id"]
+        server.wait(running, states=("RUNNING",))
+        deadline = time.monotonic() + retain_s + 60
+        status = 200
+        while status == 200 and time.monotonic() < deadline:
+            status = server.request("GET", f"/v1/jobs/{done}")[0]
+            if status == 200:
+                time.sleep(0.2)
+        self.assertEqual(status, 404)
+        gone_after_s = time.time() - int(finished["finished_unix_ms"]) / 1000
+        self.assertGreaterEqual(gone_after_s, retain_s - 1)  # not before its time (clock steps aside)
+        self.assertEqual(server.request("GET", f"/v1/jobs/{done}/result?format=csv", raw=True)[0], 404)
+        self.assertEqual(server.request("GET", f"/v1/jobs/{running}")[2]["state"], "JOB_STATE_RUNNING")
+        metrics = server.request("GET", "/metrics", raw=True)[2].decode()
+        self.assertIn('orbitlab_jobs_deleted_total{reason="retention"} 1', metrics)
+        self.assertIn("retention: deleted 1 jobs", server.log())
+        server.request("POST", f"/v1/jobs/{running}:cancel")
+
+    def test_a_negative_retention_is_refused(self):
+        server = OrbitlabServer("--retain-days", "-1")
+        self.addCleanup(server.cleanup)
+        with self.assertRaisesRegex(RuntimeError, "retain-days"):
+            server.start(timeout_s=10)
+
 if __name__ == "__main__":
     unittest.main()

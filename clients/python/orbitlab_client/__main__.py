@@ -1,10 +1,12 @@
-"""orbitlab command line: submit, watch, get, list, cancel, result, presets (over gRPC), and
+"""orbitlab command line: submit, watch, get, list, cancel, delete, result, presets (over gRPC), and
 upgrade-spec (offline).
 
     orbitlab submit clients/examples/orbit-leo-j2-1day.json --watch
     orbitlab submit orbit-leo-j2-1day          # a preset name works too
     orbitlab watch JOB_ID
     orbitlab result JOB_ID --format csv -o out.csv
+    orbitlab list --kind orbit --name orbit-leo  # filters: kind, name prefix, state
+    orbitlab delete JOB_ID                     # a finished job and its result
     orbitlab upgrade-spec old.json > new.json  # an inspection spec of the old flat layout
 """
 
@@ -110,7 +112,11 @@ def main(argv=None) -> int:
     p.add_argument("--state", help="QUEUED, RUNNING, SUCCEEDED, FAILED or CANCELLED")
     p.add_argument("--page-size", type=int, default=50)
     p.add_argument("--page-token", default="")
+    p.add_argument("--kind", default="", help="orbit, attitude, attitude_analysis or inspection")
+    p.add_argument("--name", default="", help="only names beginning with this (case matters)")
     p = sub.add_parser("cancel", help="cancel a queued or running job")
+    p.add_argument("id")
+    p = sub.add_parser("delete", help="delete a finished job and its result")
     p.add_argument("id")
     p = sub.add_parser("result", help="fetch a finished job's result")
     p.add_argument("id")
@@ -154,7 +160,7 @@ def main(argv=None) -> int:
             if args.command == "get":
                 _print(client.get(args.id))
             elif args.command == "list":
-                page = client.list(args.state, args.page_size, args.page_token)
+                page = client.list(args.state, args.page_size, args.page_token, args.kind, args.name)
                 for job in page.jobs:
                     print(f"{job.id}  {state_name(job.state):9s}  {job.kind:8s}  "
                           f"{100 * job.progress:5.1f} %  {job.spec.name}")
@@ -162,6 +168,9 @@ def main(argv=None) -> int:
                     print(f"(more: --page-token {page.next_page_token})", file=sys.stderr)
             elif args.command == "cancel":
                 _print(client.cancel(args.id))
+            elif args.command == "delete":
+                client.delete(args.id)
+                print(f"deleted {args.id}", file=sys.stderr)
             elif args.command == "result":
                 if args.format in ("csv", "summary_csv", "oem", "aem", "czml"):
                     data = client.export(args.id, args.format, args.frame)

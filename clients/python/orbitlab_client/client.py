@@ -215,8 +215,10 @@ class OrbitlabClient:
         return Job(self._call(self._stub.GetJob, pb.GetJobRequest(id=job_id)))
 
     def list(self, state: Optional[str] = None, page_size: int = 50,
-             page_token: str = "") -> pb.ListJobsResponse:
-        request = pb.ListJobsRequest(page_size=page_size, page_token=page_token)
+             page_token: str = "", kind: str = "", name_prefix: str = "") -> pb.ListJobsResponse:
+        """Newest first; kind ("orbit", ...) and name_prefix (spec.name begins with it) filter."""
+        request = pb.ListJobsRequest(page_size=page_size, page_token=page_token,
+                                     kind=kind, name_prefix=name_prefix)
         if state:
             name = state if state.startswith("JOB_STATE_") else "JOB_STATE_" + state.upper()
             request.state = pb.JobState.Value(name)
@@ -224,6 +226,10 @@ class OrbitlabClient:
 
     def cancel(self, job_id: str) -> Job:
         return Job(self._call(self._stub.CancelJob, pb.CancelJobRequest(id=job_id)))
+
+    def delete(self, job_id: str) -> None:
+        """Deletes a finished job and its result (FAILED_PRECONDITION while it is queued or running)."""
+        self._call(self._stub.DeleteJob, pb.DeleteJobRequest(id=job_id))
 
     def result(self, job_id: str) -> Result:
         return Result(self._call(self._stub.GetResult, pb.GetResultRequest(id=job_id)))

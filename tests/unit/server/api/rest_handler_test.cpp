@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "server/jobs/job_kinds.h"
 #include "server/store/sqlite_job_store.h"
 
 namespace orbitlab::server {
@@ -285,6 +286,74 @@ TEST_F(RestHandlerTest, ListsCancelsAndFiltersByState) {
   const HttpResponse late_cancel = call("POST", "/v1/jobs/" + id + ":cancel");
   EXPECT_EQ(late_cancel.status, 409);
   EXPECT_EQ(error_of(late_cancel)["status"], "FAILED_PRECONDITION");
+}
+
+// #19: DELETE /v1/jobs/{id} takes a finished job of the caller's tenant with its result; a
+// running one is refused with 409 until it is cancelled.
+TEST_F(RestHandlerTest, DeletesOnlyFinishedJobsOfTheCallersTenant) {
+  start(/*tokens=*/true);
+  const std::string id = submit("alpha-token");
+  ASSERT_EQ(wait_finished(id, "alpha-token")["state"], "JOB_STATE_SUCCEEDED");
+  EXPECT_EQ(call("DELETE", "/v1/jobs/" + id, "", "beta-token").status, 404);
+  const std::string running = json::parse(call("POST", "/v1/jobs", R"({"name": "long", "duration_s": 864000,
+      "sample_interval_s": 10, "orbit": {"perigee_altitude_km": 400, "apogee_altitude_km": 420,
+      "inclination_deg": 51.6, "step_s": 1}})", "alpha-token").body)["id"];
+  const HttpResponse refused = call("DELETE", "/v1/jobs/" + running, "", "alpha-token");
+  EXPECT_EQ(refused.status, 409);
+  EXPECT_NE(error_of(refused)["message"].get<std::string>().find("cancel it"), std::string::npos);
+
+  const HttpResponse deleted = call("DELETE", "/v1/jobs/" + id, "", "alpha-token");
+  EXPECT_EQ(deleted.status, 204);
+  EXPECT_TRUE(deleted.body.empty());
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id, "", "alpha-token").status, 404);
+  EXPECT_EQ(call("GET", "/v1/jobs/" + id + "/result", "", "alpha-token").status, 404);
+  EXPECT_EQ(call("DELETE", "/v1/jobs/" + id, "", "alpha-token").status, 404);
+
+  ASSERT_EQ(call("POST", "/v1/jobs/" + running + ":cancel", "", "alpha-token").status, 200);
+  ASSERT_EQ(wait_finished(running, "alpha-token")["state"], "JOB_STATE_CANCELLED");
+  EXPECT_EQ(call("DELETE", "/v1/jobs/" + running, "", "ops-token").status, 204);  // an operator's reach
+  EXPECT_TRUE(json::parse(call("GET", "/v1/jobs", "", "alpha-token").body)["jobs"].empty());
+}
+
+// #19: ?kind= and ?name= (a prefix) filter the list; an unknown kind is refused by the table.
+TEST_F(RestHandlerTest, ListsFilterByKindAndNamePrefix) {
+  start();
+  const std::string first = submit();
+  const HttpResponse other = call("POST", "/v1/jobs", R"({"name": "orbit-leo-check", "duration_s": 600,
+      "sample_interval_s": 60, "orbit": {"perigee_altitude_km": 400, "apogee_altitude_km": 420,
+      "inclination_deg": 51.6}})");
+  ASSERT_EQ(other.status, 201);
+  const std::string second = json::parse(other.body)["id"];
+  const auto ids = [&](const std::string& query) {
+    std::vector<std::string> v;
+    const json page = json::parse(call("GET", "/v1/jobs" + query).body);
+    for (const auto& job : page["jobs"]) v.push_back(job["id"]);
+    return v;
+  };
+  EXPECT_EQ(ids("?kind=orbit"), (std::vector<std::string>{second, first}));
+  EXPECT_TRUE(ids("?kind=inspection").empty());
+  EXPECT_EQ(ids("?name=orbit-leo"), std::vector<std::string>{second});
+  EXPECT_EQ(ids("?name=t&kind=orbit"), std::vector<std::string>{first});
+  EXPECT_TRUE(ids("?name=T").empty());  // case matters
+  const HttpResponse bad = call("GET", "/v1/jobs?kind=rocket");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_EQ(error_of(bad)["fields"][0]["path"], "kind");
+}
+
+// The kind filter's accepted values are the registry's kinds, every one.
+TEST(RestRoutesTest, TheKindFilterNamesEveryJobKind) {
+  std::vector<std::string> kinds;
+  for (const JobKind& kind : job_kinds()) kinds.emplace_back(kind.name);
+  bool found = false;
+  for (const RouteSpec& route : rest_routes()) {
+    if (route.id != RouteId::kListJobs) continue;
+    for (const QueryParameter& q : route.query) {
+      if (q.name != "kind") continue;
+      EXPECT_EQ(q.values, kinds);
+      found = true;
+    }
+  }
+  EXPECT_TRUE(found);
 }
 
 TEST_F(RestHandlerTest, TokensBindJobsToTenants) {

@@ -109,9 +109,20 @@ class RefusingStore final : public JobStore {
   std::optional<v1::Job> get_job(const std::string& id) override { return inner_.get_job(id); }
   std::optional<v1::Result> get_result(const std::string& id) override { return inner_.get_result(id); }
   std::optional<v1::Result> get_result_header(const std::string& id) override { return inner_.get_result_header(id); }
-  JobPage list_jobs(v1::JobState state, int page_size, const std::string& token,
-                    const std::optional<std::string>& tenant) override {
-    return inner_.list_jobs(state, page_size, token, tenant);
+  JobPage list_jobs(const JobFilter& filter, int page_size, const std::string& token) override {
+    return inner_.list_jobs(filter, page_size, token);
+  }
+  DeleteOutcome delete_job(const std::string& id) override {
+    refuse();
+    return inner_.delete_job(id);
+  }
+  std::vector<std::string> delete_finished_before(std::int64_t before, int max_count) override {
+    refuse();
+    return inner_.delete_finished_before(before, max_count);
+  }
+  void reclaim_space() override { inner_.reclaim_space(); }
+  bool claim_periodic_task(const std::string& task, const std::string& owner, std::chrono::milliseconds period) override {
+    return inner_.claim_periodic_task(task, owner, period);
   }
   std::vector<v1::Job> jobs_in_state(v1::JobState state) override { return inner_.jobs_in_state(state); }
   std::map<v1::JobState, std::int64_t> count_by_state() override { return inner_.count_by_state(); }
@@ -204,7 +215,7 @@ TEST_F(JobManagerTest, InvalidSpecIsRejectedWithFieldsAndNothingIsStored) {
     EXPECT_EQ(e.fields()[0].path, "duration_s");
     EXPECT_EQ(e.fields()[1].path, "orbit.apogee_altitude_km");
   }
-  EXPECT_TRUE(store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::nullopt).jobs.empty());
+  EXPECT_TRUE(store_->list_jobs({}, 10, "").jobs.empty());
 }
 
 // A tenant sees only its own jobs, and another tenant's job is answered as a missing one.
@@ -228,10 +239,10 @@ TEST_F(JobManagerTest, ATenantSeesOnlyItsOwnJobsAndAnOperatorSeesAll) {
   expect_not_found([&] { m.cancel(theirs.id(), red); });
   expect_not_found([&] { m.result(theirs.id(), red); });
   expect_not_found([&] { JobWatch(m, theirs.id(), red); });
-  const JobPage reds = m.list(v1::JOB_STATE_UNSPECIFIED, 10, "", red);
+  const JobPage reds = m.list({}, 10, "", red);
   ASSERT_EQ(reds.jobs.size(), 1u);
   EXPECT_EQ(reds.jobs[0].id(), mine.id());
-  EXPECT_EQ(m.list(v1::JOB_STATE_UNSPECIFIED, 10, "", kOperator).jobs.size(), 2u);
+  EXPECT_EQ(m.list({}, 10, "", kOperator).jobs.size(), 2u);
   wait_for(theirs.id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; });
   EXPECT_EQ(m.cancel(theirs.id(), kOperator).id(), theirs.id());  // the operator may
   EXPECT_EQ(wait_for(theirs.id(), terminal).state(), v1::JOB_STATE_CANCELLED);

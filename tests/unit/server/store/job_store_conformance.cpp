@@ -1,5 +1,6 @@
 #include "tests/unit/server/store/job_store_conformance.h"
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -20,6 +21,29 @@ std::vector<double> times(const std::vector<v1::Sample>& samples) {
   std::vector<double> t;
   for (const auto& s : samples) t.push_back(s.t_s());
   return t;
+}
+
+void run_with_samples(JobStore& store, const std::string& id, int count) {
+  ClaimRules rules;
+  rules.owner = "test";
+  const auto claimed = store.claim_job(rules);
+  ASSERT_TRUE(claimed.has_value());
+  ASSERT_EQ(claimed->job.id(), id);
+  for (int first = 0; first < count; first += 1000) {
+    std::vector<v1::Sample> batch;
+    for (int k = first; k < std::min(count, first + 1000); ++k) {
+      v1::Sample s;
+      s.set_t_s(k);
+      for (int v = 0; v < 12; ++v) s.add_values(k * 1.000001 + v);
+      batch.push_back(std::move(s));
+    }
+    store.append_samples(id, claimed->token, first, batch);
+  }
+  v1::Result header;
+  header.set_job_id(id);
+  v1::Job done = claimed->job;
+  done.set_state(v1::JOB_STATE_SUCCEEDED);
+  store.finish_run(done, claimed->token, &header);
 }
 
 namespace {
@@ -78,23 +102,145 @@ TEST_P(JobStoreConformance, ListsNewestFirstByStateAndTenantInPages) {
     for (const auto& j : p.jobs) v.push_back(j.id());
     return v;
   };
-  const JobPage first = store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "", std::nullopt);
+  const JobPage first = store_->list_jobs({}, 3, "");
   EXPECT_EQ(ids(first), (std::vector<std::string>{"j6", "j5", "j4"}));
   ASSERT_FALSE(first.next_page_token.empty());
-  const JobPage second = store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, first.next_page_token, std::nullopt);
+  const JobPage second = store_->list_jobs({}, 3, first.next_page_token);
   EXPECT_EQ(ids(second), (std::vector<std::string>{"j3", "j2", "j1"}));
-  const JobPage third = store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, second.next_page_token, std::nullopt);
+  const JobPage third = store_->list_jobs({}, 3, second.next_page_token);
   EXPECT_EQ(ids(third), std::vector<std::string>{"j0"});
   EXPECT_TRUE(third.next_page_token.empty());
-  EXPECT_EQ(ids(store_->list_jobs(v1::JOB_STATE_SUCCEEDED, 10, "", std::nullopt)), (std::vector<std::string>{"j5", "j2"}));
-  EXPECT_EQ(ids(store_->list_jobs(v1::JOB_STATE_QUEUED, 10, "", std::string("red"))),
+  EXPECT_EQ(ids(store_->list_jobs({.state = v1::JOB_STATE_SUCCEEDED}, 10, "")), (std::vector<std::string>{"j5", "j2"}));
+  EXPECT_EQ(ids(store_->list_jobs({.state = v1::JOB_STATE_QUEUED, .tenant = "red"}, 10, "")),
             (std::vector<std::string>{"j6", "j4", "j0"}));
-  EXPECT_EQ(ids(store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::string("green"))), std::vector<std::string>{});
-  EXPECT_THROW(store_->list_jobs(v1::JOB_STATE_UNSPECIFIED, 3, "garbage", std::nullopt), std::invalid_argument);
+  EXPECT_EQ(ids(store_->list_jobs({.tenant = "green"}, 10, "")), std::vector<std::string>{});
+  EXPECT_THROW(store_->list_jobs({}, 3, "garbage"), std::invalid_argument);
   EXPECT_EQ(store_->count_by_state()[v1::JOB_STATE_QUEUED], 5);
   const auto queued = store_->jobs_in_state(v1::JOB_STATE_QUEUED);
   ASSERT_EQ(queued.size(), 5u);
   EXPECT_EQ(queued.front().id(), "j0");  // oldest first
+}
+
+// Filters by kind and name prefix (#19) combine with state, tenant and pages; the prefix is
+// bytewise, so case matters and a multi-byte character is matched whole.
+TEST_P(JobStoreConformance, ListsFilterByKindAndNamePrefix) {
+  const struct {
+    const char* id;
+    const char* kind;
+    const char* name;
+    const char* tenant;
+  } rows[] = {{"a", "orbit", "orbit-leo-j2-1day", "red"},   {"b", "inspection", "s1-table-2-1", "red"},
+              {"c", "orbit", "orbit-leo-drag", "blue"},     {"d", "orbit", "Orbit-leo", "red"},
+              {"e", "attitude", "s0-law17", "red"},         {"f", "orbit", "orbit-leo-j2-1day", "red"},
+              {"g", "orbit", "\xCE\xB4v-sweep", "red"},     {"h", "orbit", "", "red"}};
+  for (const auto& r : rows) {
+    v1::Job j = job(r.id, r.tenant);
+    j.set_kind(r.kind);
+    j.mutable_spec()->set_name(r.name);
+    store_->insert_job(j);
+  }
+  const auto ids = [&](const JobFilter& filter, int page_size = 20, const std::string& token = "") {
+    std::vector<std::string> v;
+    for (const auto& j : store_->list_jobs(filter, page_size, token).jobs) v.push_back(j.id());
+    return v;
+  };
+  using Ids = std::vector<std::string>;
+  EXPECT_EQ(ids({.kind = "orbit"}), (Ids{"h", "g", "f", "d", "c", "a"}));
+  EXPECT_EQ(ids({.kind = "inspection"}), Ids{"b"});
+  EXPECT_EQ(ids({.kind = "attitude_analysis"}), Ids{});
+  EXPECT_EQ(ids({.name_prefix = "orbit-leo"}), (Ids{"f", "c", "a"}));
+  EXPECT_EQ(ids({.name_prefix = "orbit-leo-j2-1day"}), (Ids{"f", "a"}));
+  EXPECT_EQ(ids({.name_prefix = "Orbit"}), Ids{"d"});
+  EXPECT_EQ(ids({.name_prefix = "\xCE\xB4"}), Ids{"g"});
+  EXPECT_EQ(ids({.name_prefix = "s"}), (Ids{"e", "b"}));
+  EXPECT_EQ(ids({.name_prefix = "x"}), Ids{});
+  EXPECT_EQ(ids({.kind = "orbit", .name_prefix = "orbit-leo", .tenant = "red"}), (Ids{"f", "a"}));
+  EXPECT_EQ(ids({.state = v1::JOB_STATE_SUCCEEDED, .kind = "orbit"}), Ids{});
+  // Pages of a filtered list.
+  const JobPage first = store_->list_jobs({.kind = "orbit"}, 4, "");
+  ASSERT_EQ(first.jobs.size(), 4u);
+  EXPECT_EQ(ids({.kind = "orbit"}, 4, first.next_page_token), (Ids{"c", "a"}));
+}
+
+// A finished job is deleted with its result, samples and units' outputs; a queued or running
+// one is refused until it ends.
+TEST_P(JobStoreConformance, ADeletedJobGoesWithItsResultAndAnUnfinishedOneIsKept) {
+  store_->insert_job(job("a"));
+  EXPECT_EQ(store_->delete_job("a"), DeleteOutcome::kNotFinished);
+  const auto c = store_->claim_job(rules());
+  ASSERT_TRUE(c.has_value());
+  store_->append_samples("a", c->token, 0, samples(0, 3000));
+  EXPECT_EQ(store_->delete_job("a"), DeleteOutcome::kNotFinished);
+  v1::Result header;
+  header.set_job_id("a");
+  header.add_columns()->set_name("x");
+  v1::Job done = c->job;
+  done.set_state(v1::JOB_STATE_SUCCEEDED);
+  done.set_finished_unix_ms(store_rules::now_ms());
+  store_->finish_run(done, c->token, &header);
+  store_->insert_job(job("b"));
+  EXPECT_EQ(store_->delete_job("a"), DeleteOutcome::kDeleted);
+  EXPECT_FALSE(store_->get_job("a").has_value());
+  EXPECT_FALSE(store_->get_result("a").has_value());
+  EXPECT_EQ(store_->count_samples("a"), 0);
+  EXPECT_EQ(store_->delete_job("a"), DeleteOutcome::kNotFound);
+  EXPECT_TRUE(store_->get_job("b").has_value());
+  // A cancelled campaign with committed units' outputs.
+  ASSERT_TRUE(store_->request_cancel("b", "by request").has_value());
+  v1::Job campaign = job("u");
+  campaign.set_units_total(2);
+  store_->insert_job_as_units(campaign, {1, 1});
+  const auto unit = store_->claim_job(rules());
+  ASSERT_TRUE(unit.has_value());
+  ASSERT_EQ(unit->job.id(), "u");
+  store_->commit_unit(*unit, "output", rules());
+  ASSERT_TRUE(store_->request_cancel("u", "by request").has_value());
+  EXPECT_EQ(store_->delete_job("u"), DeleteOutcome::kDeleted);
+  EXPECT_TRUE(store_->unit_outputs("u").empty());
+  store_->reclaim_space();
+  EXPECT_EQ(store_->list_jobs({}, 10, "").jobs.size(), 1u);
+}
+
+// Retention deletes the jobs that finished before the cut-off, earliest first, in batches;
+// unfinished ones stay whatever their age.
+TEST_P(JobStoreConformance, RetentionDeletesJobsFinishedBeforeTheCutOffEarliestFirst) {
+  const std::int64_t now = store_rules::now_ms();
+  const struct {
+    const char* id;
+    v1::JobState state;
+    std::int64_t finished_ago_ms;
+  } rows[] = {{"old-1", v1::JOB_STATE_SUCCEEDED, 5000}, {"old-2", v1::JOB_STATE_FAILED, 9000},
+              {"old-3", v1::JOB_STATE_CANCELLED, 7000}, {"new", v1::JOB_STATE_SUCCEEDED, 10},
+              {"queued", v1::JOB_STATE_QUEUED, 0}};
+  for (const auto& r : rows) {
+    v1::Job j = job(r.id, "", r.state);
+    j.set_created_unix_ms(now - 20000);
+    if (r.state != v1::JOB_STATE_QUEUED) j.set_finished_unix_ms(now - r.finished_ago_ms);
+    store_->insert_job(j);
+  }
+  EXPECT_EQ(store_->delete_finished_before(now - 1000, 2), (std::vector<std::string>{"old-2", "old-3"}));
+  EXPECT_EQ(store_->delete_finished_before(now - 1000, 2), std::vector<std::string>{"old-1"});
+  EXPECT_TRUE(store_->delete_finished_before(now - 1000, 2).empty());
+  EXPECT_TRUE(store_->get_job("new").has_value());
+  EXPECT_TRUE(store_->get_job("queued").has_value());
+  // A job that ends now is past no cut-off yet; cancelled later, it counts from its end.
+  ASSERT_TRUE(store_->request_cancel("queued", "by request").has_value());
+  EXPECT_TRUE(store_->delete_finished_before(now - 1000, 10).empty());
+}
+
+// A periodic task is run by one claimer per period, whoever asks first once it is due.
+TEST_P(JobStoreConformance, APeriodicTaskIsHeldByOneClaimerPerPeriod) {
+  EXPECT_TRUE(store_->claim_periodic_task("retention", "replica-a", 300ms));
+  EXPECT_FALSE(store_->claim_periodic_task("retention", "replica-b", 300ms));
+  EXPECT_FALSE(store_->claim_periodic_task("retention", "replica-a", 300ms));
+  EXPECT_TRUE(store_->claim_periodic_task("other", "replica-b", 300ms));
+  bool taken = false;
+  for (const auto until = std::chrono::steady_clock::now() + 10s; !taken && std::chrono::steady_clock::now() < until;) {
+    taken = store_->claim_periodic_task("retention", "replica-b", 60s);
+    if (!taken) std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_TRUE(taken);
+  EXPECT_FALSE(store_->claim_periodic_task("retention", "replica-a", 60s));
 }
 
 // Claims take the tenant with the fewest running jobs, then the one served longest ago, then

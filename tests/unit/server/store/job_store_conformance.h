@@ -35,6 +35,9 @@ class JobStoreConformance : public ::testing::TestWithParam<StoreFactory> {
 // Samples t = k s with one value 10 k, k = from .. from + count - 1; and the times of samples.
 std::vector<v1::Sample> samples(int from, int count);
 std::vector<double> times(const std::vector<v1::Sample>& samples);
+// Claims the store's next job (it must be `id`) and runs it to SUCCEEDED with `count` samples of
+// 12 values each, appended 1000 at a time: a result of about 100 bytes a sample.
+void run_with_samples(JobStore& store, const std::string& id, int count);
 
 inline void PrintTo(const StoreFactory& factory, std::ostream* out) { *out << factory.name; }
 

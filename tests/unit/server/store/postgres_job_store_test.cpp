@@ -278,6 +278,47 @@ TEST_F(PostgresJobStoreTest, SampleChunksAreStoredExternalWithoutCompression) {
             "e");
 }
 
+// Jobs a release before schema 3 wrote (kind and name NULL) are filled from their records by
+// the next server to open the store, and found by the filters.
+TEST_F(PostgresJobStoreTest, JobsWrittenBeforeTheListingColumnsAreFilledAndFound) {
+  {
+    PostgresJobStore store(options_for(database_));
+    v1::Job j = job("old");
+    j.mutable_spec()->set_name("orbit-leo-j2-1day");
+    store.insert_job(j);
+  }
+  {
+    pqxx::connection c(url_of(database_));
+    pqxx::work tx(c);
+    tx.exec("UPDATE jobs SET kind = NULL, name = NULL");
+    tx.commit();
+  }
+  PostgresJobStore reopened(options_for(database_));
+  EXPECT_EQ(reopened.list_jobs({.kind = "orbit", .name_prefix = "orbit-leo"}, 10, "").jobs.size(), 1u);
+}
+
+// Deleting a job gives its space back (#19): VACUUM truncates the emptied pages at the end of
+// the chunks' table and its TOAST table.
+TEST_F(PostgresJobStoreTest, DeletingAJobShrinksItsRelations) {
+  PostgresJobStore store(options_for(database_));
+  store.insert_job(job("small"));
+  testing::run_with_samples(store, "small", 10);
+  store.insert_job(job("big"));
+  testing::run_with_samples(store, "big", 20000);
+  const auto size = [&] {
+    pqxx::connection c(url_of(database_));
+    pqxx::work tx(c);
+    return tx.exec1("SELECT pg_total_relation_size('result_chunks')")[0].as<std::int64_t>();
+  };
+  const std::int64_t before = size();
+  ASSERT_GT(before, 2'000'000);  // 20 000 samples of 13 doubles
+  EXPECT_EQ(store.delete_job("big"), DeleteOutcome::kDeleted);
+  store.reclaim_space();
+  const std::int64_t after = size();
+  EXPECT_LT(after, before / 4) << before << " -> " << after << " bytes";
+  EXPECT_EQ(store.get_result("small")->samples_size(), 10);
+}
+
 TEST_F(PostgresJobStoreTest, AnUnreachableDatabaseIsUnavailableNotAnError) {
   PostgresStoreOptions options;
   // A port nothing listens on (the fixture's, plus one, is very unlikely to be taken).

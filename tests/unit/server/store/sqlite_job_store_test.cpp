@@ -103,6 +103,7 @@ TEST_F(SqliteJobStoreTest, UsesWriteAheadLogging) {
 
 using testing::samples;
 using testing::times;
+using testing::run_with_samples;
 
 // A store written by the first schema (whole results inline) opens, upgrades and reads back.
 TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead) {
@@ -137,7 +138,63 @@ TEST_F(SqliteJobStoreTest, SchemaOneStoreIsUpgradedAndItsInlineResultsStillRead)
   reopened.append_samples("new", claimed->token, 0, samples(0, 2));  // and the chunk table
   EXPECT_EQ(reopened.read_samples("new", 0, 5).size(), 2u);
   // Jobs from before tenants are the anonymous tenant's.
-  EXPECT_EQ(reopened.list_jobs(v1::JOB_STATE_UNSPECIFIED, 10, "", std::string()).jobs.size(), 2u);
+  EXPECT_EQ(reopened.list_jobs({.tenant = std::string()}, 10, "").jobs.size(), 2u);
+}
+
+// A schema-6 store (before the listing columns, without auto_vacuum) opens at schema 7: its
+// jobs are found by kind and name, and the file is converted to incremental vacuum.
+TEST_F(SqliteJobStoreTest, ASchemaSixStoreGainsListingColumnsAndGivesSpaceBack) {
+  {
+    SqliteJobStore store(db());
+    v1::Job old = job("old");
+    old.mutable_spec()->set_name("orbit-leo-j2-1day");
+    store.insert_job(old);
+  }
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(db().c_str(), &raw), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(raw, "DROP INDEX jobs_by_kind; DROP INDEX jobs_by_name; DROP INDEX jobs_by_finish;"
+                           " ALTER TABLE jobs DROP COLUMN kind; ALTER TABLE jobs DROP COLUMN name;"
+                           " ALTER TABLE jobs DROP COLUMN finished_ms; DROP TABLE periodic_tasks;"
+                           " UPDATE meta SET value = '6' WHERE key = 'schema_version';"
+                           " PRAGMA auto_vacuum = NONE; VACUUM;",
+                           nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  {
+    SqliteJobStore reopened(db());
+    EXPECT_EQ(reopened.list_jobs({.kind = "orbit", .name_prefix = "orbit-leo"}, 10, "").jobs.size(), 1u);
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(db().c_str(), &raw), SQLITE_OK);
+  sqlite3_stmt* mode = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "PRAGMA auto_vacuum", -1, &mode, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(mode), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(mode, 0), 2);  // incremental
+  sqlite3_finalize(mode);
+  sqlite3_close(raw);
+}
+
+// Deleting a job gives its pages back to the file system (#19): the file shrinks.
+TEST_F(SqliteJobStoreTest, DeletingAJobShrinksTheFile) {
+  SqliteJobStore store(db());
+  store.insert_job(job("small"));
+  run_with_samples(store, "small", 10);
+  store.insert_job(job("big"));
+  run_with_samples(store, "big", 20000);
+  const auto size = [&] {
+    std::uintmax_t bytes = fs::file_size(db());
+    if (fs::exists(dir_ / "orbitlab.db-wal")) bytes += fs::file_size(dir_ / "orbitlab.db-wal");
+    return bytes;
+  };
+  store.reclaim_space();  // only the checkpoint: nothing is free yet
+  const std::uintmax_t before = size();
+  ASSERT_GT(before, 2'000'000u);  // 20 000 samples of 13 doubles
+  EXPECT_EQ(store.delete_job("big"), DeleteOutcome::kDeleted);
+  store.reclaim_space();
+  const std::uintmax_t after = size();
+  EXPECT_LT(after, before / 10) << before << " -> " << after << " bytes";
+  EXPECT_EQ(store.get_result("small")->samples_size(), 10);
 }
 
 // A schema-3 store (inspection specs in the flat layout) opens at schema 5 with every spec
@@ -187,7 +244,7 @@ TEST_F(SqliteJobStoreTest, SchemaThreeInspectionSpecsAreReencoded) {
   sqlite3_stmt* stmt = nullptr;
   ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT value FROM meta WHERE key = 'schema_version'", -1, &stmt, nullptr), SQLITE_OK);
   ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
-  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)), "6");
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)), "7");
   sqlite3_finalize(stmt);
   sqlite3_close(raw);
 }
