@@ -100,6 +100,20 @@ async function pollReady() {
 // ---------- job list ----------
 let nextPageToken = '';
 let seesTenants = false;
+let listRequests = 0;
+// The jobs picked for a comparison (id -> kind), kept across list refreshes and pages.
+const comparePicks = new Map();
+
+// What the picks allow: 2 to 4 jobs of one kind.
+function showComparePick() {
+  const kinds = new Set(comparePicks.values());
+  const n = comparePicks.size;
+  const ok = n >= 2 && n <= 4 && kinds.size === 1;
+  $('compare-button').disabled = !ok;
+  $('compare-pick').textContent = n === 0 ? ''
+    : kinds.size > 1 ? `${n} picked, of ${kinds.size} kinds: compare jobs of one kind`
+      : n > 4 ? `${n} picked: at most 4` : n < 2 ? '1 picked: pick another' : `${n} ${[...kinds][0]} jobs picked`;
+}
 
 // How long a job ran (or has run so far): "" before it starts.
 function wallTime(job) {
@@ -110,12 +124,16 @@ function wallTime(job) {
   return finished ? duration(seconds) : `${duration(seconds)}…`;
 }
 async function refreshJobs({ append = false } = {}) {
-  const filter = $('state-filter').value;
   const params = new URLSearchParams({ page_size: '50' });
-  if (filter) params.set('state', filter);
+  // Served by the store's indexed columns (state, kind, name prefix), page by page.
+  for (const [id, name] of [['state-filter', 'state'], ['kind-filter', 'kind'], ['name-filter', 'name']]) {
+    if ($(id).value) params.set(name, $(id).value);
+  }
   if (append && nextPageToken) params.set('page_token', nextPageToken);
   let page;
+  const asked = ++listRequests;
   try { page = await api(`/v1/jobs?${params}`); } catch { return; }
+  if (asked !== listRequests) return;  // a newer list (another filter) was asked for meanwhile
   const tbody = $('job-table').querySelector('tbody');
   if (!append) tbody.replaceChildren();
   for (const job of page.jobs || []) {
@@ -134,6 +152,20 @@ async function refreshJobs({ append = false } = {}) {
       if (k === 1) td.className = 'job-id';
       row.append(td);
     });
+    const pick = document.createElement('td');
+    const box = document.createElement('input');
+    box.type = 'checkbox';
+    box.dataset.testid = 'compare-box';
+    box.checked = comparePicks.has(job.id);
+    box.disabled = stateName(job.state) !== 'SUCCEEDED';
+    box.title = box.disabled ? 'only finished jobs are compared' : 'compare this job';
+    box.addEventListener('click', (e) => e.stopPropagation());
+    box.addEventListener('change', () => {
+      if (box.checked) comparePicks.set(job.id, job.kind); else comparePicks.delete(job.id);
+      showComparePick();
+    });
+    pick.append(box);
+    row.append(pick);
     row.addEventListener('click', () => { location.hash = `#/jobs/${job.id}`; });
     tbody.append(row);
   }
@@ -159,19 +191,84 @@ function showPreset(name) {
   $('spec-editor').value = JSON.stringify(spec, null, 2);
 }
 
+// A refused spec: its field errors once, as a list whose items select the field in the editor;
+// the message alone when no field is named.
 function showSubmitError(message, fields = []) {
   const box = $('submit-error');
-  box.replaceChildren(document.createTextNode(message));
-  if (fields.length) {
-    const list = document.createElement('ul');
-    for (const f of fields) {
-      const item = document.createElement('li');
-      item.textContent = `${f.path}: ${f.message}`;
-      list.append(item);
-    }
-    box.append(list);
+  if (!fields.length) {
+    box.replaceChildren(document.createTextNode(message));
+    box.hidden = false;
+    return;
   }
+  const list = document.createElement('ul');
+  for (const f of fields) {
+    const item = document.createElement('li');
+    const path = document.createElement('a');
+    path.href = '#';
+    path.className = 'field-path';
+    path.textContent = f.path;
+    path.addEventListener('click', (e) => { e.preventDefault(); selectField(f.path); });
+    item.append(path, document.createTextNode(`: ${f.message}`));
+    list.append(item);
+  }
+  box.replaceChildren(document.createTextNode(`The spec has ${fields.length} error${fields.length > 1 ? 's' : ''}:`), list);
   box.hidden = false;
+}
+
+// Selects the key of a field path ("orbit.drag.ap_history[2]") in the spec editor.
+function selectField(path) {
+  const editor = $('spec-editor');
+  const text = editor.value;
+  let at = 0;
+  let found = -1;
+  let key = '';
+  for (const segment of path.split('.')) {
+    key = `"${segment.replace(/\[\d+\]$/, '')}"`;
+    const next = text.indexOf(key, at);
+    if (next < 0) break;
+    found = next;
+    at = next + key.length;
+  }
+  editor.focus();
+  if (found >= 0) editor.setSelectionRange(found, found + key.length);
+}
+
+function openSpecFile(file) {
+  file.text().then((text) => {
+    $('submit-error').hidden = true;
+    try { JSON.parse(text); } catch (e) {
+      showSubmitError(`${file.name} is not valid JSON: ${e.message}`);
+      return;
+    }
+    $('spec-editor').value = text;
+    $('preset-select').value = '';
+    $('preset-description').textContent = `from ${file.name}`;
+  });
+}
+
+// A new job from a finished (or any) job's spec: the editor gets it, the user changes and submits.
+function editAndResubmit(job) {
+  location.hash = '#/';
+  $('spec-editor').value = JSON.stringify(job.spec, null, 2);
+  $('preset-select').value = '';
+  $('preset-description').textContent = `edited from job ${job.id} (${job.spec?.name || 'no name'})`;
+  $('submit-error').hidden = true;
+  $('spec-editor').focus();
+}
+
+async function deleteJob(id) {
+  try {
+    await api(`/v1/jobs/${id}`, { method: 'DELETE' });
+    closeStream();
+    view.id = null;  // the list keeps the note below
+    location.hash = '#/';
+    $('list-note').textContent = `Deleted job ${id} and its result.`;
+    $('list-note').hidden = false;
+  } catch (e) {
+    $('delete-confirm').hidden = true;
+    $('job-error').textContent = e.message;
+    $('job-error').hidden = false;
+  }
 }
 
 async function submitJob() {
@@ -247,10 +344,14 @@ function renderJobHeader(job) {
   $('job-eta').textContent = progressText(job, Date.now());
   renderUnits(job);
   $('cancel-button').hidden = TERMINAL.has(state);
+  $('delete-button').hidden = !TERMINAL.has(state) || !$('delete-confirm').hidden;
+  const specText = JSON.stringify(job.spec, null, 2);
+  $('download-spec').href = `data:application/json;charset=utf-8,${encodeURIComponent(specText)}`;
+  $('download-spec').download = `${job.id}-spec.json`;
   const err = $('job-error');
   err.textContent = job.error || '';
   err.hidden = !job.error;
-  $('job-spec').textContent = JSON.stringify(job.spec, null, 2);
+  $('job-spec').textContent = specText;
   // A failed or cancelled run's partial result is served like a finished one (Result.partial).
   const done = state === 'SUCCEEDED' || view.partialOf === job.id;
   // The server says which formats the result offers (Job.result_formats); nothing is guessed here.
@@ -891,6 +992,13 @@ function onSamples(batch) {
   scheduleRedraw();
 }
 
+// A summary value: 8 significant digits, or scientific where that would hide it.
+function metricText(raw) {
+  const value = Number(raw);
+  return Math.abs(value) !== 0 && (Math.abs(value) < 1e-3 || Math.abs(value) >= 1e7)
+    ? value.toExponential(4) : value.toPrecision(8);
+}
+
 async function showSummary(id) {
   try {
     // The header only (summary and columns): a long result's samples are megabytes.
@@ -906,9 +1014,7 @@ async function showSummary(id) {
     const tbody = $('summary-table').querySelector('tbody');
     tbody.replaceChildren(...(result.summary || []).map((m) => {
       const row = document.createElement('tr');
-      const value = Number(m.value);
-      const text = Math.abs(value) !== 0 && (Math.abs(value) < 1e-3 || Math.abs(value) >= 1e7)
-        ? value.toExponential(4) : value.toPrecision(8);
+      const text = metricText(m.value);
       for (const t of [m.name, m.value_name ? `${text} (${m.value_name})` : text, m.unit === '1' ? '' : m.unit]) {
         const td = document.createElement('td');
         td.textContent = t;
@@ -999,6 +1105,8 @@ function showJob(id) {
     abscissa: null, region: null, regionFromSummary: false, units: { total: 0, done: new Set() }, unitPreview: false,
     partialOf: null, job: null, logScale: new Set() });
   delete $('stream-note').dataset.partial;
+  $('delete-confirm').hidden = true;
+  $('delete-button').hidden = true;
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
@@ -1078,8 +1186,193 @@ function openStream(id) {
   });
 }
 
+// ---------- comparison (#19 item 2) ----------
+const COMPARE_COLOURS = ['#4ea1ff', '#f0883e', '#3fb950', '#d2a8ff'];
+const compare = { ids: [], jobs: [], results: [], x: [], columns: [], selected: new Set(), charts: [] };
+
+async function showCompare(ids) {
+  closeStream();
+  view.id = null;
+  $('jobs-view').hidden = true;
+  $('job-view').hidden = true;
+  $('compare-plots').replaceChildren();
+  $('compare-controls').replaceChildren();
+  $('compare-summary').replaceChildren();
+  $('compare-jobs').replaceChildren();
+  $('compare-error').hidden = true;
+  Object.assign(compare, { ids, jobs: [], results: [], x: [], columns: [], selected: new Set(), charts: [] });
+  const fail = (message) => {
+    $('compare-error').textContent = message;
+    $('compare-error').hidden = false;
+    $('compare-note').textContent = '';
+  };
+  if (ids.length < 2 || ids.length > 4) return fail(`A comparison takes 2 to 4 jobs; this link names ${ids.length}.`);
+  $('compare-note').textContent = 'loading…';
+  let jobs;
+  try { jobs = await Promise.all(ids.map((id) => api(`/v1/jobs/${id}`))); } catch (e) {
+    return fail(e.status === 404 ? `${e.message}: it was deleted, or is not this token's.` : e.message);
+  }
+  if (compare.ids !== ids) return;  // the user moved on
+  const unfinished = jobs.find((j) => stateName(j.state) !== 'SUCCEEDED');
+  if (unfinished) return fail(`Job ${unfinished.id} is ${stateName(unfinished.state)}: only finished jobs are compared.`);
+  const kinds = new Set(jobs.map((j) => j.kind));
+  if (kinds.size > 1) return fail(`These jobs are of ${kinds.size} kinds (${[...kinds].join(', ')}): compare jobs of one kind.`);
+  // Long results come thinned by the server (both ends kept), as on a job's page.
+  const results = await Promise.all(ids.map((id) => api(`/v1/jobs/${id}/result?max_points=${PLOT_POINTS}`)));
+  if (compare.ids !== ids) return;
+  compare.jobs = jobs;
+  compare.results = results;
+  const abscissae = new Set(results.map((r) => r.abscissa?.name || ''));
+  if (abscissae.size > 1) return fail('These results are sampled over different quantities and cannot share an axis.');
+  compare.abscissa = results[0].abscissa?.name ? results[0].abscissa : null;
+  const xOf = (s) => (compare.abscissa ? Number(s.t_s) : Number(s.t_s) / 3600);
+  // Shared columns: the same name and unit in every result, in the first one's order.
+  const columnsOf = (r) => new Map((r.columns || []).map((c, k) => [`${c.name} [${c.unit}]`, k]));
+  const maps = results.map(columnsOf);
+  compare.columns = (results[0].columns || []).filter((c) => maps.every((m) => m.has(`${c.name} [${c.unit}]`)))
+    .map((c) => ({ ...c, index: maps.map((m) => m.get(`${c.name} [${c.unit}]`)) }));
+  // The union of the abscissae; a series has a value only where it was sampled.
+  compare.x = [...new Set(results.flatMap((r) => (r.samples || []).map(xOf)))].sort((a, b) => a - b);
+  compare.at = results.map((r) => new Map((r.samples || []).map((s, i) => [xOf(s), i])));
+  renderCompareJobs();
+  // Defaults: the job page's usual plots among the columns some run has a value in.
+  const valued = (c) => results.some((r, j) => (r.samples || []).some((s) => Number.isFinite(Number(s.values?.[c.index[j]]))));
+  const names = compare.columns.filter(valued).map((c) => c.name);
+  const defaults = DEFAULT_PLOTS.filter((n) => names.includes(n));
+  compare.selected = new Set((defaults.length ? defaults : names).slice(0, 4));
+  buildCompareControls();
+  buildCompareCharts();
+  renderCompareSummary();
+  $('compare-note').textContent = `${jobs.length} ${[...kinds][0]} jobs · ${compare.columns.length} shared columns · ${compare.x.length} abscissae in all`;
+}
+
+function renderCompareJobs() {
+  const table = $('compare-jobs');
+  const head = document.createElement('tr');
+  for (const h of ['', 'Job', 'Id', 'Samples', 'Wall time', 'Created']) {
+    const th = document.createElement('th');
+    th.textContent = h;
+    head.append(th);
+  }
+  table.append(head);
+  compare.jobs.forEach((job, j) => {
+    const row = document.createElement('tr');
+    const swatch = document.createElement('span');
+    swatch.className = 'swatch';
+    swatch.style.background = COMPARE_COLOURS[j];
+    const cells = [swatch, job.spec?.name || job.id, job.id, String((compare.results[j].samples || []).length),
+      wallTime(job), formatTime(job.created_unix_ms)];
+    for (const c of cells) {
+      const td = document.createElement('td');
+      if (c instanceof Node) td.append(c); else td.textContent = c;
+      row.append(td);
+    }
+    row.querySelector('td:nth-child(3)').className = 'job-id';
+    table.append(row);
+  });
+}
+
+function buildCompareControls() {
+  const box = $('compare-controls');
+  for (const column of compare.columns) {
+    const label = document.createElement('label');
+    const input = document.createElement('input');
+    input.type = 'checkbox';
+    input.checked = compare.selected.has(column.name);
+    input.addEventListener('change', () => {
+      if (input.checked) compare.selected.add(column.name); else compare.selected.delete(column.name);
+      buildCompareCharts();
+    });
+    label.append(input, ` ${column.name}`);
+    box.append(label);
+  }
+}
+
+function buildCompareCharts() {
+  const plots = $('compare-plots');
+  plots.replaceChildren();
+  const width = Math.max(420, Math.floor((plots.clientWidth || 960) / 2) - 24);
+  const xName = compare.abscissa ? `${compare.abscissa.name} [${compare.abscissa.unit}]` : 't [h]';
+  for (const column of compare.columns.filter((c) => compare.selected.has(c.name))) {
+    const holder = document.createElement('div');
+    holder.className = 'plot';
+    holder.dataset.column = column.name;
+    plots.append(holder);
+    const ys = compare.results.map((r, j) => compare.x.map((x) => {
+      const i = compare.at[j].get(x);
+      const v = i === undefined ? null : Number(r.samples[i].values?.[column.index[j]]);
+      return v === null || !Number.isFinite(v) ? null : v;
+    }));
+    holder.dataset.points = String(compare.x.length);
+    holder.dataset.values = ys.map((y) => y.filter((v) => v !== null).length).join(',');
+    const axes = plotAxes(`${column.name} [${column.unit}]`, false, { range: (u, min, max) => [min, max] });
+    axes.axes[0].label = xName;
+    const chart = new uPlot({
+      title: `${column.name} [${column.unit}]`,
+      width, height: 240, ...axes,
+      series: [{ label: xName }, ...compare.jobs.map((job, j) => ({
+        label: job.spec?.name || job.id, stroke: COMPARE_COLOURS[j], width: 1.5, spanGaps: true,
+        points: { show: compare.x.length < 60 },
+      }))],
+      legend: { show: true },
+    }, [compare.x, ...ys], holder);
+    const tools = document.createElement('div');
+    tools.className = 'plot-tools';
+    const png = document.createElement('button');
+    png.type = 'button';
+    png.textContent = 'PNG';
+    png.dataset.testid = 'plot-png';
+    png.addEventListener('click', () => exportPng(holder, chart, `compare-${column.name}`));
+    tools.append(png);
+    holder.prepend(tools);
+  }
+}
+
+// Every metric of any job, one row each: its value per job and how they differ (B - A and
+// relative for two jobs; max - min for more). Rows that differ are marked.
+function renderCompareSummary() {
+  const table = $('compare-summary');
+  const names = [];
+  const byJob = compare.results.map((r) => new Map((r.summary || []).map((m) => [m.name, m])));
+  for (const r of compare.results) for (const m of r.summary || []) if (!names.includes(m.name)) names.push(m.name);
+  const head = document.createElement('tr');
+  const two = compare.jobs.length === 2;
+  for (const h of ['Metric', 'Unit', ...compare.jobs.map((j) => j.spec?.name || j.id), two ? 'B − A' : 'max − min', two ? '(B − A)/|A|' : '']) {
+    const th = document.createElement('th');
+    th.textContent = h;
+    head.append(th);
+  }
+  table.append(head);
+  for (const name of names) {
+    const metrics = byJob.map((m) => m.get(name));
+    const values = metrics.map((m) => (m ? Number(m.value) : NaN));
+    const row = document.createElement('tr');
+    row.dataset.metric = name;
+    const unit = metrics.find(Boolean)?.unit;
+    const cells = [name, unit === '1' ? '' : unit || '',
+      ...metrics.map((m) => (m ? `${metricText(m.value)}${m.value_name ? ` (${m.value_name})` : ''}` : '—'))];
+    const known = values.filter(Number.isFinite);
+    let difference = '';
+    let relative = '';
+    if (known.length === values.length) {
+      const d = two ? values[1] - values[0] : Math.max(...values) - Math.min(...values);
+      difference = metricText(d);
+      if (two && values[0] !== 0) relative = `${(100 * d / Math.abs(values[0])).toPrecision(3)} %`;
+      if (d !== 0) row.className = 'differs';
+    } else row.className = 'differs';
+    cells.push(difference, relative);
+    for (const c of cells) {
+      const td = document.createElement('td');
+      td.textContent = c;
+      row.append(td);
+    }
+    table.append(row);
+  }
+}
+
 function showList() {
   closeStream();
+  if (view.id) $('list-note').hidden = true;  // a note is about what was just done
   view.id = null;
   $('job-view').hidden = true;
   $('jobs-view').hidden = false;
@@ -1087,6 +1380,12 @@ function showList() {
 }
 
 function route() {
+  const compare = location.hash.match(/^#\/compare\/([^/]+)$/);
+  if (compare) {
+    $('compare-view').hidden = false;
+    return showCompare(decodeURIComponent(compare[1]).split(',').filter(Boolean));
+  }
+  $('compare-view').hidden = true;
   const match = location.hash.match(/^#\/jobs\/([^/]+)$/);
   if (match) showJob(decodeURIComponent(match[1])); else showList();
 }
@@ -1100,6 +1399,17 @@ $('submit-button').addEventListener('click', submitJob);
 $('globe-button').addEventListener('click', showGlobe);
 window.addEventListener('resize', () => { if (!$('ground-panel').hidden) drawGroundTrack(); });
 $('state-filter').addEventListener('change', () => refreshJobs());
+$('kind-filter').addEventListener('change', () => refreshJobs());
+let nameFilterTimer = 0;
+$('name-filter').addEventListener('input', () => {
+  clearTimeout(nameFilterTimer);
+  nameFilterTimer = setTimeout(() => refreshJobs(), 250);
+});
+$('spec-file').addEventListener('change', (e) => { if (e.target.files[0]) openSpecFile(e.target.files[0]); e.target.value = ''; });
+$('edit-button').addEventListener('click', () => { if (view.job) editAndResubmit(view.job); });
+$('delete-button').addEventListener('click', () => { $('delete-button').hidden = true; $('delete-confirm').hidden = false; });
+$('delete-no').addEventListener('click', () => { $('delete-confirm').hidden = true; $('delete-button').hidden = false; });
+$('delete-yes').addEventListener('click', () => deleteJob(view.id));
 $('more-button').addEventListener('click', () => refreshJobs({ append: true }));
 $('cancel-button').addEventListener('click', async () => {
   try { renderJobHeader(await api(`/v1/jobs/${view.id}:cancel`, { method: 'POST', body: '{}' })); }
@@ -1112,7 +1422,8 @@ $('attitude-time').addEventListener('input', (e) => {
 $('attitude-scale').addEventListener('change', showAttitudeSample);
 window.addEventListener('resize', () => view.attitude?.resize());
 window.addEventListener('hashchange', route);
-setInterval(() => { if (!view.id) refreshJobs(); }, 2000);
+$('compare-button').addEventListener('click', () => { location.hash = `#/compare/${[...comparePicks.keys()].join(',')}`; });
+setInterval(() => { if (!view.id && $('compare-view').hidden) refreshJobs(); }, 2000);
 setInterval(pollReady, 3000);
 pollReady();
 refreshWhoami();

@@ -410,6 +410,131 @@ test('case results stored before they carried groups still show their cases side
   }
 });
 
+// A test with its own page, which keeps a screenshot of the page when it fails (artifacts/failed-*.png).
+function pageTest(title, body) {
+  test(title, async () => {
+    const page = await newPage();
+    try {
+      await body(page);
+    } catch (error) {
+      mkdirSync(artifacts, { recursive: true });
+      const file = `failed-${title.replace(/[^a-z0-9]+/gi, '-').slice(0, 60)}.png`;
+      await page.screenshot({ path: join(artifacts, file), fullPage: true }).catch(() => {});
+      throw error;
+    } finally {
+      await page.close();
+    }
+  });
+}
+
+// Waits until the job table lists exactly these ids, in this order.
+async function waitForListed(page, want) {
+  await page.waitForFunction((ids) => {
+    const rows = [...document.querySelectorAll('[data-testid=job-table] tbody tr')].map((r) => r.dataset.jobId);
+    return JSON.stringify(rows) === JSON.stringify(ids);
+  }, want);
+}
+
+pageTest('runs are filtered by name and kind, their spec downloaded, edited and resubmitted, and deleted', async (page) => {
+  const name = `e2e-manage-${Date.now()}`;
+  await submitPreset(page, 'orbit-leo-two-body-1orbit', (spec) => { spec.name = name; });
+  await waitForSucceeded(page);
+  const first = page.url().split('/').pop();
+  // The spec downloads as the JSON the job was accepted with.
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('[data-testid=download-spec]')]);
+  assert.equal(download.suggestedFilename(), `${first}-spec.json`);
+  const spec = JSON.parse(readFileSync(await download.path(), 'utf8'));
+  assert.equal(spec.name, name);
+  assert.ok(spec.orbit, 'an orbit spec');
+  // Edit and resubmit: the editor holds that spec; changed, it is a new job.
+  await page.click('[data-testid=edit-button]');
+  await page.waitForSelector('#jobs-view:not([hidden])');
+  const edited = JSON.parse(await page.inputValue('[data-testid=spec-editor]'));
+  assert.deepEqual(edited, spec);
+  edited.name = `${name}-again`;
+  edited.duration_s = spec.duration_s / 2;
+  await page.fill('[data-testid=spec-editor]', JSON.stringify(edited, null, 2));
+  await page.click('[data-testid=submit-button]');
+  await page.waitForURL(/#\/jobs\/j[0-9a-f]+$/);
+  await waitForSucceeded(page);
+  const second = page.url().split('/').pop();
+  assert.notEqual(second, first);
+  // The list, filtered by the server: a name prefix, a longer one, a kind.
+  await page.goto(server.url + '/#/');
+  await page.fill('[data-testid=name-filter]', name);
+  await waitForListed(page, [second, first]);
+  await page.fill('[data-testid=name-filter]', `${name}-again`);
+  await waitForListed(page, [second]);
+  await page.selectOption('[data-testid=kind-filter]', 'inspection');
+  await waitForListed(page, []);
+  await page.selectOption('[data-testid=kind-filter]', 'orbit');
+  await page.fill('[data-testid=name-filter]', name);
+  await waitForListed(page, [second, first]);
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-filtered-list.png'), fullPage: true });
+  // Delete the first: asked once more, then gone from the server and the list.
+  await page.goto(`${server.url}/#/jobs/${first}`);
+  await waitForSucceeded(page);
+  await page.click('[data-testid=delete-button]');
+  await page.click('[data-testid=delete-yes]');
+  await page.waitForFunction((id) => {
+    const note = document.querySelector('[data-testid=list-note]');
+    return !note.hidden && note.textContent.includes(id);
+  }, first);
+  assert.equal((await fetch(`${server.url}/v1/jobs/${first}`)).status, 404);
+  await waitForListed(page, [second]);
+  assert.deepEqual(page.errors, []);
+});
+
+pageTest('two finished runs are compared: overlaid on the union of their samples, summaries side by side, by a URL', async (page) => {
+  const name = `e2e-compare-${Date.now()}`;
+  // The same orbit sampled every 30 s and, a little higher, every 45 s.
+  await submitPreset(page, 'orbit-leo-two-body-1orbit', (spec) => { spec.name = `${name}-a`; });
+  await waitForSucceeded(page);
+  const a = page.url().split('/').pop();
+  await submitPreset(page, 'orbit-leo-two-body-1orbit', (spec) => {
+    spec.name = `${name}-b`;
+    spec.sample_interval_s = 45;
+    spec.orbit.apogee_altitude_km = 460;
+  });
+  await waitForSucceeded(page);
+  const b = page.url().split('/').pop();
+  await page.goto(server.url + '/#/');
+  await page.fill('[data-testid=name-filter]', name);
+  await waitForListed(page, [b, a]);
+  assert.equal(await page.isDisabled('[data-testid=compare-button]'), true);
+  await page.check(`[data-testid=job-table] tr[data-job-id="${a}"] [data-testid=compare-box]`);
+  await page.check(`[data-testid=job-table] tr[data-job-id="${b}"] [data-testid=compare-box]`);
+  assert.match(await page.textContent('[data-testid=compare-pick]'), /2 orbit jobs picked/);
+  await page.click('[data-testid=compare-button]');
+  await page.waitForURL(new RegExp(`#/compare/${a},${b}$`));
+  const check = async () => {
+    const plot = page.locator('[data-testid=compare-plots] .plot[data-column=altitude]');
+    await plot.waitFor();
+    // 187 samples every 30 s and 125 every 45 s over 5580 s share the 63 multiples of 90 s.
+    assert.equal(await plot.getAttribute('data-points'), String(187 + 125 - 63));
+    assert.equal(await plot.getAttribute('data-values'), '187,125');
+    assert.equal(await plot.locator('.u-legend .u-series').count(), 3);  // x and the two runs
+    const rows = page.locator('[data-testid=compare-summary] tr[data-metric]');
+    assert.ok(await rows.count() > 3);
+    // The higher orbit's elements differ: those rows are marked, with B - A.
+    const differing = page.locator('[data-testid=compare-summary] tr.differs');
+    assert.ok(await differing.count() > 0);
+    const cells = await differing.first().locator('td').allTextContents();
+    assert.notEqual(cells[4], '');
+  };
+  await check();
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-compare.png'), fullPage: true });
+  // The URL reopens the comparison.
+  await page.reload();
+  await check();
+  // A link naming one job says what a comparison takes.
+  await page.goto(`${server.url}/#/compare/${a}`);
+  await page.waitForFunction(() => /2 to 4 jobs/.test(document.querySelector('[data-testid=compare-error]').textContent));
+  assert.deepEqual(page.errors, []);
+});
+
 test('an invalid spec shows the field errors inline and submits nothing', async () => {
   const page = await newPage();
   await openDashboard(page);
@@ -422,8 +547,16 @@ test('an invalid spec shows the field errors inline and submits nothing', async 
   const error = page.locator('[data-testid=submit-error]');
   await error.waitFor({ state: 'visible' });
   const text = await error.textContent();
-  assert.match(text, /duration_s/);
-  assert.match(text, /orbit\.eccentricity/);
+  assert.match(text, /^The spec has \d+ errors:/);
+  // Each field's error once (the message used to repeat them above the list).
+  assert.equal(text.split('orbit.eccentricity').length - 1, 1, text);
+  assert.equal(text.split('duration_s').length - 1, 1, text);
+  // A field's path selects it in the editor.
+  await page.click('[data-testid=submit-error] .field-path >> text=orbit.eccentricity');
+  assert.equal(await page.evaluate(() => {
+    const editor = document.querySelector('[data-testid=spec-editor]');
+    return editor.value.slice(editor.selectionStart, editor.selectionEnd);
+  }), '"eccentricity"');
   await page.fill('[data-testid=spec-editor]', '{ not json');
   await page.click('[data-testid=submit-button]');
   await page.waitForFunction(() => /not valid JSON/.test(document.querySelector('[data-testid=submit-error]').textContent));
