@@ -1,7 +1,9 @@
 // orbitlab dashboard: job list, submit panel, and a live job page. Talks only to the REST
 // gateway of the server that serves it (same origin); no build step, no CDN.
 
-import { tickLabels, logTickLabels, duration, progressText } from './plot_format.js';
+import {
+  tickLabels, logTickLabels, duration, progressText, niceStep, ticksUpTo, timeUnitForDays, quantile,
+} from './plot_format.js';
 
 const TERMINAL = new Set(['SUCCEEDED', 'FAILED', 'CANCELLED']);
 const $ = (id) => document.getElementById(id);
@@ -445,6 +447,90 @@ function exportPng(holder, chart, name) {
   }, 'image/png');
 }
 
+// An SVG element with attributes (and text).
+const SVG_NS = 'http://www.w3.org/2000/svg';
+function svg(name, attrs = {}, text = '') {
+  const el = document.createElementNS(SVG_NS, name);
+  for (const [k, v] of Object.entries(attrs)) el.setAttribute(k, String(v));
+  if (text) el.textContent = text;
+  return el;
+}
+
+// A plot as SVG, drawn again from its data and scales (uPlot draws on a canvas): the visible
+// series as paths, round ticks with the dashboard's labels, the axis labels and the title.
+function chartSvg(chart, title, xName, yName) {
+  const ratio = window.devicePixelRatio || 1;
+  const head = 26;
+  const area = { left: chart.bbox.left / ratio, top: chart.bbox.top / ratio + head,
+    width: chart.bbox.width / ratio, height: chart.bbox.height / ratio };
+  const w = Math.round(area.left + area.width + 20), h = Math.round(area.top + area.height + 46);
+  const root = svg('svg', { xmlns: SVG_NS, width: w, height: h, viewBox: `0 0 ${w} ${h}` });
+  root.append(svg('rect', { x: 0, y: 0, width: w, height: h, fill: '#0c1116' }));
+  root.append(svg('text', { x: w / 2, y: 18, 'text-anchor': 'middle', fill: '#e6edf3', 'font-size': 15,
+    'font-family': 'sans-serif' }, title));
+  const grid = svg('g', { stroke: '#2a3440', 'stroke-width': 1 });
+  const labels = svg('g', { fill: '#8a99a8', 'font-size': 11, 'font-family': 'sans-serif' });
+  const ticksOf = (key) => {
+    const { min, max, distr } = chart.scales[key];
+    if (!(max > min)) return [];
+    if (distr === 3) {
+      const out = [];
+      for (let e = Math.ceil(Math.log10(min)); e <= Math.floor(Math.log10(max)); e++) out.push(10 ** e);
+      return out;
+    }
+    const step = niceStep(max - min, key === 'x' ? 8 : 5);
+    const out = [];
+    for (let v = Math.ceil(min / step) * step; v <= max + step * 1e-9; v += step) out.push(Number(v.toPrecision(12)));
+    return out;
+  };
+  const xs = ticksOf('x');
+  tickLabels(xs).forEach((text, k) => {
+    const x = area.left + chart.valToPos(xs[k], 'x');
+    grid.append(svg('line', { x1: x, x2: x, y1: area.top, y2: area.top + area.height }));
+    labels.append(svg('text', { x, y: area.top + area.height + 14, 'text-anchor': 'middle' }, text));
+  });
+  const ys = ticksOf('y');
+  (chart.scales.y.distr === 3 ? logTickLabels(ys) : tickLabels(ys)).forEach((text, k) => {
+    const y = area.top + chart.valToPos(ys[k], 'y');
+    grid.append(svg('line', { x1: area.left, x2: area.left + area.width, y1: y, y2: y }));
+    labels.append(svg('text', { x: area.left - 6, y: y + 4, 'text-anchor': 'end' }, text));
+  });
+  labels.append(svg('text', { x: area.left + area.width / 2, y: h - 10, 'text-anchor': 'middle' }, xName));
+  labels.append(svg('text', { x: 14, y: area.top + area.height / 2, 'text-anchor': 'middle',
+    transform: `rotate(-90 14 ${area.top + area.height / 2})` }, yName));
+  root.append(grid, labels);
+  const clip = svg('clipPath', { id: 'plot-area' });
+  clip.append(svg('rect', { x: area.left, y: area.top, width: area.width, height: area.height }));
+  root.append(clip);
+  const [xData, ...series] = chart.data;
+  series.forEach((ys, j) => {
+    const s = chart.series[j + 1];
+    if (!s.show) return;
+    let d = '';
+    let pen = 'M';
+    for (let i = 0; i < xData.length; i++) {
+      const v = ys[i];
+      if (v == null || !Number.isFinite(v)) { if (!s.spanGaps) pen = 'M'; continue; }
+      d += `${pen}${(area.left + chart.valToPos(xData[i], 'x')).toFixed(2)} ${(area.top + chart.valToPos(v, 'y')).toFixed(2)} `;
+      pen = 'L';
+    }
+    const stroke = typeof s.stroke === 'function' ? s.stroke(chart, j + 1) : s.stroke;
+    root.append(svg('path', { d: d.trim(), fill: 'none', stroke, 'stroke-width': s.width || 1.5, 'clip-path': 'url(#plot-area)',
+      ...(s.dash?.length ? { 'stroke-dasharray': s.dash.join(' ') } : {}) }));
+  });
+  return root;
+}
+
+function downloadSvg(root, fileName) {
+  const blob = new Blob([`<?xml version="1.0" encoding="UTF-8"?>\n${new XMLSerializer().serializeToString(root)}`],
+    { type: 'image/svg+xml' });
+  const link = document.createElement('a');
+  link.href = URL.createObjectURL(blob);
+  link.download = fileName;
+  link.click();
+  setTimeout(() => URL.revokeObjectURL(link.href), 10000);
+}
+
 // Above each plot: a log toggle (only where every value is positive) and the PNG export.
 function plotTools(holder, k, name, chartOf) {
   const tools = document.createElement('div');
@@ -470,7 +556,17 @@ function plotTools(holder, k, name, chartOf) {
   png.textContent = 'PNG';
   png.dataset.testid = 'plot-png';
   png.addEventListener('click', () => exportPng(holder, chartOf(), name));
-  tools.append(log, png);
+  const asSvg = document.createElement('button');
+  asSvg.type = 'button';
+  asSvg.textContent = 'SVG';
+  asSvg.dataset.testid = 'plot-svg';
+  asSvg.addEventListener('click', () => {
+    const chart = chartOf();
+    const column = view.columns[k];
+    downloadSvg(chartSvg(chart, chart.root.querySelector('.u-title')?.textContent || name, xLabel(),
+      `${column.name} [${column.unit}]`), `${view.id}-${name}.svg`);
+  });
+  tools.append(log, png, asSvg);
   holder.append(tools);
 }
 
@@ -869,8 +965,37 @@ function drawOsk() {
   canvas.dataset.region = view.region ? `${view.region.min.toFixed(0)},${view.region.max.toFixed(0)}` : '';
 }
 
+// A plot frame as SVG: axes from 0 to xMax and yMax with round ticks, labels with units.
+function svgFrame(xMax, yMax, xStep, yStep, xLabel, yLabel, yTicks = null) {
+  const w = 640, h = 320, left = 62, right = 14, top = 14, bottom = 46;
+  const root = svg('svg', { xmlns: SVG_NS, width: w, height: h, viewBox: `0 0 ${w} ${h}`, class: 'mc-svg' });
+  root.append(svg('rect', { x: 0, y: 0, width: w, height: h, fill: '#0c1116' }));
+  const x = (v) => left + (v / xMax) * (w - left - right);
+  const y = (v) => h - bottom - (v / yMax) * (h - top - bottom);
+  const grid = svg('g', { stroke: '#2a3440', 'stroke-width': 1 });
+  const labels = svg('g', { fill: '#8a99a8', 'font-size': 11, 'font-family': 'sans-serif' });
+  const xs = ticksUpTo(xMax, xStep);
+  tickLabels(xs).forEach((text, k) => {
+    grid.append(svg('line', { x1: x(xs[k]), x2: x(xs[k]), y1: top, y2: h - bottom }));
+    labels.append(svg('text', { x: x(xs[k]), y: h - bottom + 14, 'text-anchor': 'middle' }, text));
+  });
+  const ys = yTicks || ticksUpTo(yMax, yStep);
+  tickLabels(ys).forEach((text, k) => {
+    grid.append(svg('line', { x1: left, x2: w - right, y1: y(ys[k]), y2: y(ys[k]) }));
+    labels.append(svg('text', { x: left - 6, y: y(ys[k]) + 4, 'text-anchor': 'end' }, text));
+  });
+  labels.append(svg('text', { x: (left + w - right) / 2, y: h - 8, 'text-anchor': 'middle' }, xLabel));
+  labels.append(svg('text', { x: 14, y: (top + h - bottom) / 2, 'text-anchor': 'middle',
+    transform: `rotate(-90 14 ${(top + h - bottom) / 2})` }, yLabel));
+  root.append(grid, labels);
+  return { root, x, y, top, bottom: h - bottom };
+}
+
 // Monte Carlo jobs: per cycle, the histogram of t* and its empirical distribution F(t*) (figs
-// 2.20-2.27), redrawn as trials arrive. Axes run to the largest t* seen (the cap when reached).
+// 2.20-2.27), redrawn as trials arrive; as SVG, in the unit the values read best in (t* comes in
+// days: 0.004 d is 5.8 min). As the thesis does, the axis ends at the 97.5 % quantile (the tail
+// is long); the trials beyond it are counted in the legend. Bins are round steps of that unit.
+const MC_QUANTILES = [0.5, 0.9, 0.975];
 function drawMonteCarlo() {
   const panel = $('mc-panel');
   if (view.abscissa?.name !== 'run') { panel.hidden = true; return; }
@@ -878,59 +1003,83 @@ function drawMonteCarlo() {
   if (!cycles.length) { panel.hidden = true; return; }
   panel.hidden = false;
   const colours = ['#4ea1ff', '#f0b429', '#3fb950', '#ff6b6b'];
-  const sorted = cycles.map(([, k]) => view.series[k].filter((v) => v !== null).slice().sort((a, b) => a - b));
-  // As the thesis does for clarity, the axis ends at the 97.5 % quantile (the tail is long);
-  // trials beyond it fall into the last bin and the F(t*) curve leaves the frame.
-  const top = Math.max(1e-9, ...sorted.map((v) => (v.length ? v[Math.min(v.length - 1, Math.floor(0.975 * v.length))] : 0)));
-  const frame = (canvas, yLabel) => {
-    const ctx = canvas.getContext('2d');
-    const w = canvas.width, h = canvas.height, left = 50, bottom = h - 30;
-    ctx.clearRect(0, 0, w, h);
-    ctx.strokeStyle = '#2a3440';
-    ctx.fillStyle = '#8a99a8';
-    ctx.font = '12px sans-serif';
-    ctx.beginPath(); ctx.moveTo(left, 10); ctx.lineTo(left, bottom); ctx.lineTo(w - 10, bottom); ctx.stroke();
-    ctx.fillText('t* [days]', w - 70, h - 8);
-    ctx.fillText(`${top.toPrecision(3)}`, w - 50, bottom + 14);
-    ctx.fillText('0', left - 4, bottom + 14);
-    ctx.fillText(yLabel, 4, 20);
-    return { ctx, x: (t) => left + (t / top) * (w - 10 - left), y: (f) => bottom - f * (bottom - 10) };
-  };
-  const bins = 40;
+  const sortedDays = cycles.map(([, k]) => view.series[k].filter((v) => v !== null).slice().sort((a, b) => a - b));
+  const topDays = Math.max(1e-9, ...sortedDays.map((v) => (v.length ? quantile(v, 0.975) : 0)));
+  const unit = timeUnitForDays(topDays);
+  const sorted = sortedDays.map((v) => v.map((t) => t * unit.perDay));
+  const width = niceStep(topDays * unit.perDay, 25);
+  const bins = Math.max(1, Math.ceil((topDays * unit.perDay) / width - 1e-9));
+  const xMax = bins * width;
   const counts = sorted.map((v) => {
     const c = new Array(bins).fill(0);
-    for (const t of v) c[Math.min(bins - 1, Math.floor((t / top) * bins))] += 1;
-    return c;
-  });
-  const most = Math.max(1, ...counts.flat());
-  const hist = frame($('mc-histogram'), `${most} trials`);
-  counts.forEach((c, j) => {
-    hist.ctx.fillStyle = colours[j % colours.length] + 'aa';
-    const width = (hist.x(top) - hist.x(0)) / bins / cycles.length;
-    c.forEach((n, b) => {
-      const x0 = hist.x((b / bins) * top) + j * width;
-      hist.ctx.fillRect(x0, hist.y(n / most), width, hist.y(0) - hist.y(n / most));
-    });
-  });
-  const cdf = frame($('mc-cdf'), 'F(t*)  1');
-  sorted.forEach((v, j) => {
-    cdf.ctx.strokeStyle = colours[j % colours.length];
-    cdf.ctx.lineWidth = 1.5;
-    cdf.ctx.beginPath();
-    cdf.ctx.moveTo(cdf.x(0), cdf.y(0));
-    for (let i = 0; i < v.length && v[i] <= top; i++) {
-      cdf.ctx.lineTo(cdf.x(v[i]), cdf.y(i / v.length));
-      cdf.ctx.lineTo(cdf.x(v[i]), cdf.y((i + 1) / v.length));
+    let beyond = 0;
+    for (const t of v) {
+      const b = Math.floor(t / width);
+      if (b < bins) c[b] += 1; else beyond += 1;
     }
-    cdf.ctx.stroke();
+    return { c, beyond };
   });
+  const most = Math.max(1, ...counts.flatMap(({ c }) => c));
+  const yStep = Math.max(1, niceStep(most, 5));
+  const xStep = niceStep(xMax, 6);
+  const xName = `t* [${unit.name}]`;
+  const quantiles = sorted.map((v) => MC_QUANTILES.map((p) => quantile(v, p)));
+  const markQuantiles = (frame) => {
+    const g = svg('g', { 'stroke-dasharray': '4 3', 'stroke-width': 1 });
+    quantiles.forEach((qs, j) => qs.forEach((q, i) => {
+      if (!(q <= xMax)) return;
+      g.append(svg('line', { x1: frame.x(q), x2: frame.x(q), y1: frame.top, y2: frame.bottom, stroke: colours[j % colours.length] }));
+      g.append(svg('text', { x: frame.x(q) + 2, y: frame.top + 10 + 11 * j, fill: colours[j % colours.length], 'font-size': 10,
+        'font-family': 'sans-serif' }, `${(100 * MC_QUANTILES[i]).toFixed(MC_QUANTILES[i] === 0.975 ? 1 : 0)} %`));
+    }));
+    frame.root.append(g);
+  };
+
+  const hist = svgFrame(xMax, Math.ceil(most / yStep) * yStep, xStep, yStep, xName, `trials per ${tickLabels([width])[0]} ${unit.name}`);
+  const barWidth = (hist.x(width) - hist.x(0)) / cycles.length;
+  counts.forEach(({ c }, j) => {
+    const g = svg('g', { fill: colours[j % colours.length], 'fill-opacity': 0.75 });
+    c.forEach((n, b) => {
+      if (!n) return;
+      const yTop = hist.y(n);
+      g.append(svg('rect', { x: hist.x(b * width) + j * barWidth, y: yTop, width: Math.max(0.5, barWidth - 0.5), height: hist.bottom - yTop }));
+    });
+    hist.root.append(g);
+  });
+  markQuantiles(hist);
+
+  const cdf = svgFrame(xMax, 1, xStep, 0.2, xName, 'F(t*)');
+  sorted.forEach((v, j) => {
+    let d = `M ${cdf.x(0)} ${cdf.y(0)}`;
+    for (let i = 0; i < v.length && v[i] <= xMax; i++) d += ` H ${cdf.x(v[i])} V ${cdf.y((i + 1) / v.length)}`;
+    const last = v.filter((t) => t <= xMax).length;
+    d += ` H ${cdf.x(xMax)}`;
+    cdf.root.append(svg('path', { d, fill: 'none', stroke: colours[j % colours.length], 'stroke-width': 1.5,
+      'data-last': last }));
+  });
+  markQuantiles(cdf);
+
+  $('mc-histogram').replaceChildren(hist.root);
+  $('mc-cdf').replaceChildren(cdf.root);
+  const fmt = (t) => `${Number(t).toPrecision(3)} ${unit.name}`;
   $('mc-legend').replaceChildren(...cycles.map(([name], j) => {
     const item = document.createElement('span');
     item.style.color = colours[j % colours.length];
-    item.textContent = `■ ${name.replace(/^t_star_/, '')} (${sorted[j].length} trials)`;
+    const [q50, q90, q975] = quantiles[j];
+    item.textContent = `■ ${name.replace(/^t_star_/, '')} (${sorted[j].length} trials): median ${fmt(q50)}, 90 % ${fmt(q90)}, `
+      + `97.5 % ${fmt(q975)}${counts[j].beyond ? `; ${counts[j].beyond} beyond ${fmt(xMax)}` : ''}`;
     return item;
   }));
-  $('mc-histogram').dataset.trials = String(sorted[0].length);
+  Object.assign($('mc-histogram').dataset, {
+    trials: String(sorted[0].length), unit: unit.name, bins: String(bins), binWidth: String(width),
+    medianDays: String(quantile(sortedDays[0], 0.5)),
+  });
+}
+
+// A Monte Carlo plot as an SVG file.
+function exportSvg(id) {
+  const root = $(id).querySelector('svg');
+  if (root) downloadSvg(root, `${view.id}-${id}.svg`);
 }
 
 function scheduleRedraw() {
@@ -972,11 +1121,12 @@ function onSamples(batch) {
       : names.some((n) => n.startsWith('delta_y_dot0')) ? names.filter((n) => n.startsWith('delta_y_dot0'))
       : view.abscissa?.name === 'theta0' && names.some((n) => n.startsWith('rho_max_')) ? [names.find((n) => n.startsWith('rho_max_'))]
       : view.abscissa?.name === 'altitude' ? [names.find((n) => n.startsWith('accel_')), names.find((n) => n.startsWith('t_star_'))]
-      : view.abscissa?.name === 'run' ? names.filter((n) => /^t_star_(?!reached)/.test(n))
+      : view.abscissa?.name === 'run' ? []  // the Monte Carlo panel shows t*; by run index it says little
       : view.spec?.inspection ? ['distance', 'x', 'y']
       : DEFAULT_PLOTS;
     const wanted = defaults.map((n) => names.indexOf(n)).filter((k) => k >= 0);
-    view.selected = new Set(wanted.length ? wanted.slice(0, 4) : [0, 1, 2, 3].filter((k) => k < names.length));
+    view.selected = new Set(wanted.length ? wanted.slice(0, 4)
+      : view.abscissa?.name === 'run' ? [] : [0, 1, 2, 3].filter((k) => k < names.length));
     buildPlotControls();
     buildCharts();
     buildFigures();
@@ -1323,7 +1473,13 @@ function buildCompareCharts() {
     png.textContent = 'PNG';
     png.dataset.testid = 'plot-png';
     png.addEventListener('click', () => exportPng(holder, chart, `compare-${column.name}`));
-    tools.append(png);
+    const asSvg = document.createElement('button');
+    asSvg.type = 'button';
+    asSvg.textContent = 'SVG';
+    asSvg.dataset.testid = 'plot-svg';
+    asSvg.addEventListener('click', () => downloadSvg(chartSvg(chart, `${column.name} [${column.unit}]`, xName,
+      `${column.name} [${column.unit}]`), `compare-${column.name}.svg`));
+    tools.append(png, asSvg);
     holder.prepend(tools);
   }
 }
@@ -1422,6 +1578,9 @@ $('attitude-time').addEventListener('input', (e) => {
 $('attitude-scale').addEventListener('change', showAttitudeSample);
 window.addEventListener('resize', () => view.attitude?.resize());
 window.addEventListener('hashchange', route);
+for (const button of document.querySelectorAll('[data-testid=mc-svg]')) {
+  button.addEventListener('click', () => exportSvg(button.dataset.plot));
+}
 $('compare-button').addEventListener('click', () => { location.hash = `#/compare/${[...comparePicks.keys()].join(',')}`; });
 setInterval(() => { if (!view.id && $('compare-view').hidden) refreshJobs(); }, 2000);
 setInterval(pollReady, 3000);

@@ -79,3 +79,35 @@ export function progressText(job, nowMs) {
   if (!started || p < 0.01 || elapsed < 2) return percent;
   return `${percent} · about ${duration((elapsed * (1 - p)) / p)} left`;
 }
+
+// A round step (1, 2 or 5 times a power of ten) that cuts `span` into about `count` parts.
+export function niceStep(span, count) {
+  if (!(span > 0) || !(count > 0)) return 1;
+  const raw = span / count;
+  const power = 10 ** Math.floor(Math.log10(raw));
+  const mantissa = raw / power;
+  return (mantissa <= 1 ? 1 : mantissa <= 2 ? 2 : mantissa <= 5 ? 5 : 10) * power;
+}
+
+// The multiples of `step` from 0 to `max` (inclusive within rounding).
+export function ticksUpTo(max, step) {
+  const ticks = [];
+  for (let k = 0; k * step <= max * (1 + 1e-9); k++) ticks.push(Number((k * step).toPrecision(12)));
+  return ticks;
+}
+
+// The unit a span of days reads best in: seconds under two minutes, minutes under two hours,
+// hours under two days, else days; `perDay` converts.
+export function timeUnitForDays(days) {
+  const seconds = days * 86400;
+  if (seconds < 120) return { name: 's', perDay: 86400 };
+  if (seconds < 7200) return { name: 'min', perDay: 1440 };
+  if (seconds < 172800) return { name: 'h', perDay: 24 };
+  return { name: 'd', perDay: 1 };
+}
+
+// The p-quantile of ascending values, by the nearest rank (as the engine's summary's p05...p95).
+export function quantile(sorted, p) {
+  if (!sorted.length) return NaN;
+  return sorted[Math.min(sorted.length - 1, Math.max(0, Math.ceil(p * sorted.length) - 1))];
+}

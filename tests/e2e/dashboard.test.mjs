@@ -87,6 +87,12 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   const [download] = await Promise.all([page.waitForEvent('download'), page.click(`${altitude} [data-testid=plot-png]`)]);
   assert.match(download.suggestedFilename(), /^j[0-9a-f]+-altitude\.png$/);
   assert.deepEqual([...readFileSync(await download.path()).subarray(0, 4)], [0x89, 0x50, 0x4e, 0x47]);
+  // And as SVG, drawn again from the data: a path per series, the axis labels.
+  const [svgFile] = await Promise.all([page.waitForEvent('download'), page.click(`${altitude} [data-testid=plot-svg]`)]);
+  assert.match(svgFile.suggestedFilename(), /^j[0-9a-f]+-altitude\.svg$/);
+  const svgText = readFileSync(await svgFile.path(), 'utf8');
+  assert.match(svgText, /<path d="M[^"]+L/);
+  assert.match(svgText, /altitude \[km\]/);
   await page.click(`${altitude} [data-testid=plot-log]`);
   await page.waitForSelector(`${altitude}[data-log=true] canvas`);
   const csvHref = await page.getAttribute('[data-testid=download-csv]', 'href');
@@ -321,6 +327,22 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   await page.waitForFunction(() => document.querySelector('[data-testid=unit-count]').textContent === '25 of 25 units in');
   assert.ok(await page.locator('[data-testid=unit-cells]').isVisible());
   assert.match(await page.textContent('#mc-legend'), /position \(200 trials\).*velocity \(200 trials\)/);
+  // Drawn as SVG: round bins in the unit the values read in, the quantiles marked; the median it
+  // marks is the summary's (the same nearest-rank rule), and t* by run index is not plotted.
+  const histogram = page.locator('[data-testid=mc-histogram]');
+  assert.match(await histogram.getAttribute('data-unit'), /^(s|min|h|d)$/);
+  assert.ok(Number(await histogram.getAttribute('data-bins')) >= 10);
+  assert.ok(await histogram.locator('svg rect').count() > 10);
+  assert.equal(await page.locator('[data-testid=mc-cdf] svg line[stroke-dasharray], [data-testid=mc-cdf] svg g[stroke-dasharray] line').count(), 6);
+  await page.waitForSelector('[data-testid=summary-table] tr');
+  const summaryMedian = await page.evaluate(() => [...document.querySelectorAll('[data-testid=summary-table] tr')]
+    .map((r) => [...r.children].map((td) => td.textContent)).find((cells) => cells[0] === 't_star_median_position')?.[1]);
+  assert.ok(summaryMedian, 'the summary has t_star_median_position');
+  assert.ok(Math.abs(Number(await histogram.getAttribute('data-median-days')) / Number(summaryMedian) - 1) < 1e-6);
+  assert.equal(await page.locator('[data-testid=plots] .plot').count(), 0);
+  const [svgFile] = await Promise.all([page.waitForEvent('download'), page.click('[data-testid=mc-svg][data-plot=mc-histogram]')]);
+  assert.match(svgFile.suggestedFilename(), /^j[0-9a-f]+-mc-histogram\.svg$/);
+  assert.match(readFileSync(await svgFile.path(), 'utf8'), /^<\?xml[^]*<svg[^]*<rect/);
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-mc.png'), fullPage: true });
 
   // Figs 2.12-2.13: every disturbance's acceleration on one log chart, every t* on another.

@@ -2,7 +2,9 @@
 // any magnitude, no "-0", no two neighbouring ticks printed alike; progress with the time left.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { tickLabels, logTickLabels, progressText } from '../../web/plot_format.js';
+import {
+  tickLabels, logTickLabels, progressText, niceStep, ticksUpTo, timeUnitForDays, quantile,
+} from '../../web/plot_format.js';
 
 const distinct = (labels) => labels.every((l, k) => k === 0 || l !== labels[k - 1]);
 
@@ -42,4 +44,26 @@ test('progress reads in per cent, then with the time left at the rate so far, th
   assert.equal(running(0.01, 3600), '1.0 % · about 99.0 h left');
   assert.equal(progressText({ state: 'JOB_STATE_SUCCEEDED', started_unix_ms: String(t0), finished_unix_ms: String(t0 + 42000) }, t0), 'ran 42 s');
   assert.equal(progressText({ state: 'JOB_STATE_CANCELLED' }, t0), '');
+});
+
+test('histogram bins are round steps, and t* reads in the unit its scale needs', () => {
+  assert.equal(niceStep(2.71, 25), 0.2);
+  assert.equal(niceStep(30, 25), 2);
+  assert.equal(niceStep(7, 6), 2);
+  assert.equal(niceStep(0.0058, 5), 0.002);
+  assert.deepEqual(ticksUpTo(1, 0.2), [0, 0.2, 0.4, 0.6, 0.8, 1]);
+  // 0.004 days is 5.8 minutes, not "0.004 days".
+  assert.deepEqual(timeUnitForDays(0.004), { name: 'min', perDay: 1440 });
+  assert.equal(timeUnitForDays(0.001).name, 's');
+  assert.equal(timeUnitForDays(0.5).name, 'h');
+  assert.equal(timeUnitForDays(30).name, 'd');
+});
+
+test('quantiles by the nearest rank, as the engine\'s summary', () => {
+  const values = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10];
+  assert.equal(quantile(values, 0.5), 5);
+  assert.equal(quantile(values, 0.9), 9);
+  assert.equal(quantile(values, 0.975), 10);
+  assert.equal(quantile(values, 0.05), 1);
+  assert.ok(Number.isNaN(quantile([], 0.5)));
 });
