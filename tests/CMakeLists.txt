@@ -130,7 +130,7 @@ add_test(NAME e2e.dashboard
   COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.test.mjs)
 set_tests_properties(e2e.dashboard PROPERTIES
   ENVIRONMENT "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>;ORBITLAB_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts;PYTHONPATH=${CMAKE_BINARY_DIR}/python"
-  LABELS e2e TIMEOUT 300)
+  LABELS e2e TIMEOUT 600)
 
 # The dashboard's tick labels (web/plot_format.js) in Node.
 add_test(NAME web.plot_format COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/e2e/plot_format.test.mjs)

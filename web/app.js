@@ -1172,7 +1172,7 @@ async function showSummary(id) {
       }
       return row;
     }));
-    $('summary-panel').hidden = false;
+    $('summary-panel').hidden = !(result.summary || []).length;  // no empty heading
     showCaseTable(result.summary || []);
     const metric = (name) => (result.summary || []).find((m) => m.name === name)?.value;
     if (view.spec?.inspection && metric('rho_max') !== undefined) {
@@ -1260,6 +1260,7 @@ function showJob(id) {
   $('jobs-view').hidden = true;
   $('job-view').hidden = false;
   $('summary-panel').hidden = true;
+  $('table-panel').hidden = true;
   $('ground-panel').hidden = true;
   $('globe-panel').hidden = true;
   view.globe?.destroy();
@@ -1303,7 +1304,67 @@ async function loadFinished(id) {
   view.columns = [];
   onSamples(result);  // a Result has a sample batch's shape: columns, abscissa, samples
   $('stream-note').textContent = `finished · ${view.t.length} samples plotted`;
+  showResultTable(id, result);
   showSummary(id);
+}
+
+// A result over an abscissa with few samples (Tables 2.1/2.2, scans) is a table: a row per
+// abscissa value, a column per result column, grouped under their case where the result names
+// one (Column.group). Monte Carlo trials have their own panel.
+const TABLE_ROWS = 100;
+function showResultTable(id, result) {
+  const panel = $('table-panel');
+  const samples = result.samples || [];
+  panel.hidden = !(view.abscissa && view.abscissa.name !== 'run' && samples.length && samples.length <= TABLE_ROWS);
+  if (panel.hidden) return;
+  const columns = result.columns || [];
+  const table = $('result-table');
+  const groups = [];
+  columns.forEach((c, k) => {
+    const last = groups[groups.length - 1];
+    if (last && last.name === (c.group || '')) last.span += 1; else groups.push({ name: c.group || '', span: 1, first: k });
+  });
+  const rows = [];
+  if (groups.some((g) => g.name)) {
+    const row = document.createElement('tr');
+    const corner = document.createElement('th');
+    row.append(corner);
+    for (const g of groups) {
+      const th = document.createElement('th');
+      th.colSpan = g.span;
+      th.textContent = g.name;
+      th.className = 'group';
+      row.append(th);
+    }
+    rows.push(row);
+  }
+  const head = document.createElement('tr');
+  for (const [name, unit] of [[view.abscissa.name, view.abscissa.unit], ...columns.map((c) => [c.group ? (c.quantity || c.name) : c.name, c.unit])]) {
+    const th = document.createElement('th');
+    th.append(document.createTextNode(name));
+    if (unit && unit !== '1') {
+      const u = document.createElement('span');
+      u.className = 'unit';
+      u.textContent = `[${unit}]`;
+      th.append(document.createElement('br'), u);
+    }
+    head.append(th);
+  }
+  rows.push(head);
+  for (const s of samples) {
+    const row = document.createElement('tr');
+    for (const v of [s.t_s, ...(s.values || [])]) {
+      const td = document.createElement('td');
+      const n = Number(v);
+      td.textContent = Number.isInteger(n) ? String(n) : Number.isFinite(n) ? metricText(n) : '—';
+      td.dataset.value = String(v);
+      row.append(td);
+    }
+    rows.push(row);
+  }
+  table.replaceChildren(...rows);
+  $('table-csv').href = withToken(`/v1/jobs/${id}/result?format=csv`);
+  $('table-csv').download = `${id}.csv`;
 }
 
 function openStream(id) {
@@ -1328,6 +1389,10 @@ function openStream(id) {
     if (TERMINAL.has(stateName(job.state))) {
       closeStream();
       $('stream-note').textContent = `finished · ${view.t.length} samples`;
+      // A short result over an abscissa is also a table: its stored rows, exactly.
+      if (stateName(job.state) === 'SUCCEEDED' && view.abscissa && view.abscissa.name !== 'run' && view.t.length <= TABLE_ROWS) {
+        api(`/v1/jobs/${id}/result`).then((result) => { if (view.id === id) showResultTable(id, result); }).catch(() => {});
+      }
       showSummary(id);
     }
   });

@@ -1,10 +1,11 @@
-// Dashboard end to end, in Debian's headless Chromium driven by playwright-core: open the page,
+// Dashboard end to end, in Debian's headless Chromium driven by playwright-core (a failing test
+// keeps a screenshot of each page it had open in the artifacts): open the page,
 // submit a preset, watch the plot receive points, see SUCCEEDED, see the summary and the CSV
 // link; with --tokens, the page asks for a token, shows whose it is and only that tenant's jobs;
 // an attitude job shows the paper-style figures and the live 3D body-axes view; then an
 // invalid spec shows its field errors inline. A screenshot is kept as an artifact
 // in tests/e2e/artifacts/ (or $ORBITLAB_ARTIFACTS).
-import { test, before, after } from 'node:test';
+import { test as nodeTest, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { copyFileSync, mkdirSync, mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
 import { execFileSync } from 'node:child_process';
@@ -30,10 +31,32 @@ after(async () => {
   await server?.stop();
 });
 
+// The pages the running test opened: a failing test leaves a screenshot of each still open in
+// the artifacts (failed-<test>-<k>.png), to see what the browser showed.
+let pagesOfTest = [];
+function test(title, body) {
+  nodeTest(title, async (t) => {
+    pagesOfTest = [];
+    try {
+      await body(t);
+    } catch (error) {
+      mkdirSync(artifacts, { recursive: true });
+      const stem = `failed-${title.replace(/[^a-z0-9]+/gi, '-').slice(0, 60)}`;
+      for (const [k, page] of pagesOfTest.entries()) {
+        if (page.isClosed()) continue;
+        await page.screenshot({ path: join(artifacts, `${stem}-${k}.png`), fullPage: true }).catch(() => {});
+        await page.close().catch(() => {});
+      }
+      throw error;
+    }
+  });
+}
+
 // A page with generous timeouts (CI machines share two cores with the parallel C++ and Python
 // suites) that records uncaught page errors.
 async function newPage(viewport = { width: 1400, height: 1000 }, timeout = 90000) {
   const page = await browser.newPage({ viewport });
+  pagesOfTest.push(page);
   page.setDefaultTimeout(timeout);
   page.errors = [];
   page.on('pageerror', (e) => page.errors.push(e.message));
@@ -432,20 +455,12 @@ test('case results stored before they carried groups still show their cases side
   }
 });
 
-// A test with its own page, which keeps a screenshot of the page when it fails (artifacts/failed-*.png).
+// A test with a page of its own, closed after it (after its screenshot, when it fails).
 function pageTest(title, body) {
   test(title, async () => {
     const page = await newPage();
-    try {
-      await body(page);
-    } catch (error) {
-      mkdirSync(artifacts, { recursive: true });
-      const file = `failed-${title.replace(/[^a-z0-9]+/gi, '-').slice(0, 60)}.png`;
-      await page.screenshot({ path: join(artifacts, file), fullPage: true }).catch(() => {});
-      throw error;
-    } finally {
-      await page.close();
-    }
+    await body(page);
+    await page.close();
   });
 }
 
@@ -554,6 +569,31 @@ pageTest('two finished runs are compared: overlaid on the union of their samples
   // A link naming one job says what a comparison takes.
   await page.goto(`${server.url}/#/compare/${a}`);
   await page.waitForFunction(() => /2 to 4 jobs/.test(document.querySelector('[data-testid=compare-error]').textContent));
+  assert.deepEqual(page.errors, []);
+});
+
+pageTest('a result over an abscissa is read back as a table, equal to its CSV', async (page) => {
+  // Table 2.1: y_dot0 for five x0 at two altitudes.
+  await submitPreset(page, 's1-table-2-1');
+  await waitForSucceeded(page);
+  const table = page.locator('[data-testid=result-table]');
+  await table.locator('td').first().waitFor();
+  const rows = await table.locator('tr').evaluateAll((trs) => trs.map((tr) => [...tr.children].map((c) => c.dataset.value ?? c.textContent)));
+  const header = rows.find((r) => r[0].startsWith('x0'));
+  assert.ok(header, JSON.stringify(rows[0]));
+  const body = rows.filter((r) => r !== header && r.length === header.length && !r[0].startsWith('x0'));
+  assert.equal(body.length, 5);
+  // Every cell is the CSV's number (the CSV has the abscissa first, then the same columns).
+  const csv = (await (await fetch(server.url + await page.getAttribute('[data-testid=table-csv]', 'href'))).text()).trim().split('\n');
+  assert.equal(csv.length, 1 + 5);
+  csv.slice(1).forEach((line, i) => {
+    line.split(',').forEach((cell, k) => assert.ok(Math.abs(Number(cell) - Number(body[i][k])) <= 1e-12 * Math.max(1, Math.abs(Number(cell))),
+      `row ${i} column ${k}: ${cell} vs ${body[i][k]}`));
+  });
+  // A table job has no summary: no empty heading.
+  assert.equal(await page.isVisible('#summary-panel'), false);
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-s1-table-2-1.png'), fullPage: true });
   assert.deepEqual(page.errors, []);
 });
 
