@@ -1149,6 +1149,69 @@ function metricText(raw) {
     ? value.toExponential(4) : value.toPrecision(8);
 }
 
+// The summary as its structure says: a section per case or cycle (Metric.group; the metrics of
+// the whole run first), within it the metrics by their name without the group, an enumeration by
+// its value's name, and a list of like metrics (Metric.series: histogram bins, impulses) as one
+// row of its elements in index order.
+function renderSummaryTable(summary) {
+  const groups = [];
+  for (const m of summary) {
+    const name = m.group || '';
+    let group = groups.find((g) => g.name === name);
+    if (!group) groups.push(group = { name, entries: [], series: new Map() });
+    if (m.series) {
+      let list = group.series.get(m.series);
+      if (!list) {
+        list = { series: m.series, unit: m.unit, items: [] };
+        group.series.set(m.series, list);
+        group.entries.push(list);
+      }
+      list.items.push(m);
+    } else group.entries.push(m);
+  }
+  const cellsRow = (cells, attrs = {}) => {
+    const row = document.createElement('tr');
+    Object.assign(row.dataset, attrs);
+    for (const c of cells) {
+      const td = document.createElement('td');
+      td.textContent = c;
+      row.append(td);
+    }
+    return row;
+  };
+  const unitText = (unit) => (unit === '1' ? '' : unit || '');
+  const rows = [];
+  const sections = groups.length > 1 || groups.some((g) => g.name);
+  for (const group of groups) {
+    if (sections) {
+      const row = document.createElement('tr');
+      row.className = 'summary-group';
+      row.dataset.group = group.name;
+      const th = document.createElement('th');
+      th.colSpan = 3;
+      th.textContent = group.name || 'whole run';
+      row.append(th);
+      rows.push(row);
+    }
+    for (const entry of group.entries) {
+      if (entry.series) {
+        const items = entry.items.slice().sort((a, b) => Number(a.index ?? 0) - Number(b.index ?? 0));
+        const row = cellsRow([entry.series, items.map((m) => metricText(m.value).replace(/\.?0+$/, '')).join(', '), unitText(entry.unit)],
+          { series: entry.series, group: group.name, count: String(items.length) });
+        row.title = items.map((m) => `${m.index ?? ''}: ${m.value}`).join('\n');
+        row.className = 'summary-series';
+        rows.push(row);
+        continue;
+      }
+      const m = entry;
+      const text = metricText(m.value);
+      rows.push(cellsRow([group.name ? (m.quantity || m.name) : m.name, m.value_name ? `${m.value_name} (${text})` : text,
+        unitText(m.unit)], { metric: m.name }));
+    }
+  }
+  $('summary-table').querySelector('tbody').replaceChildren(...rows);
+}
+
 async function showSummary(id) {
   try {
     // The header only (summary and columns): a long result's samples are megabytes.
@@ -1161,17 +1224,7 @@ async function showSummary(id) {
       $('stream-note').dataset.partial = 'true';
       if (!(result.summary || []).length) return;
     }
-    const tbody = $('summary-table').querySelector('tbody');
-    tbody.replaceChildren(...(result.summary || []).map((m) => {
-      const row = document.createElement('tr');
-      const text = metricText(m.value);
-      for (const t of [m.name, m.value_name ? `${text} (${m.value_name})` : text, m.unit === '1' ? '' : m.unit]) {
-        const td = document.createElement('td');
-        td.textContent = t;
-        row.append(td);
-      }
-      return row;
-    }));
+    renderSummaryTable(result.summary || []);
     $('summary-panel').hidden = !(result.summary || []).length;  // no empty heading
     showCaseTable(result.summary || []);
     const metric = (name) => (result.summary || []).find((m) => m.name === name)?.value;

@@ -358,9 +358,15 @@ test('inspection jobs show the trajectory in the target frame, the deformation a
   assert.ok(await histogram.locator('svg rect').count() > 10);
   assert.equal(await page.locator('[data-testid=mc-cdf] svg line[stroke-dasharray], [data-testid=mc-cdf] svg g[stroke-dasharray] line').count(), 6);
   await page.waitForSelector('[data-testid=summary-table] tr');
-  const summaryMedian = await page.evaluate(() => [...document.querySelectorAll('[data-testid=summary-table] tr')]
-    .map((r) => [...r.children].map((td) => td.textContent)).find((cells) => cells[0] === 't_star_median_position')?.[1]);
+  const summaryMedian = await page.textContent('[data-testid=summary-table] tr[data-metric=t_star_median_position] td:nth-child(2)');
   assert.ok(summaryMedian, 'the summary has t_star_median_position');
+  // The summary by its structure: a section per cycle, each histogram one row of its 20 bins.
+  assert.deepEqual(await page.locator('[data-testid=summary-table] tr.summary-group').evaluateAll((rows) => rows.map((r) => r.dataset.group)),
+    ['', 'position', 'velocity']);
+  assert.equal(await page.locator('[data-testid=summary-table] tr[data-series=t_star_histogram]').count(), 2);
+  assert.equal(await page.getAttribute('[data-testid=summary-table] tr[data-series=t_star_histogram][data-group=position]', 'data-count'), '20');
+  assert.equal(await page.locator('[data-testid=summary-table] tr[data-metric=t_star_histogram_3_position]').count(), 0);
+  assert.equal(await page.textContent('[data-testid=summary-table] tr[data-metric=t_star_median_position] td'), 't_star_median');
   assert.ok(Math.abs(Number(await histogram.getAttribute('data-median-days')) / Number(summaryMedian) - 1) < 1e-6);
   assert.equal(await page.locator('[data-testid=plots] .plot').count(), 0);
   const [svgFile] = await Promise.all([page.waitForEvent('download'), page.click('[data-testid=mc-svg][data-plot=mc-histogram]')]);
