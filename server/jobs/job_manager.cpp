@@ -402,10 +402,6 @@ void JobManager::remove(const std::string& id, const Caller& caller) {
     throw JobError(JobError::Code::kFailedPrecondition,
                    "job " + id + " is " + v1::JobState_Name(current->state()) + ": cancel it before deleting it");
   }
-  {
-    std::lock_guard lock(plans_mutex_);
-    plans_.erase(id);
-  }
   metrics_.increment("orbitlab_jobs_deleted_total", {{"reason", "request"}});
   spdlog::info("job={} deleted", id);
   try {
@@ -431,11 +427,8 @@ std::size_t JobManager::sweep_retention() {
   for (;;) {
     const std::vector<std::string> ids = store_.delete_finished_before(before, store_rules::kRetentionBatch);
     deleted += ids.size();
-    {
-      std::lock_guard lock(plans_mutex_);
-      for (const std::string& id : ids) plans_.erase(id);
-    }
-    if (static_cast<int>(ids.size()) < store_rules::kRetentionBatch) break;
+    // A first sweep over a long backlog gives way to a shutdown between its batches.
+    if (static_cast<int>(ids.size()) < store_rules::kRetentionBatch || stopping_) break;
   }
   if (deleted > 0) {
     metrics_.increment("orbitlab_jobs_deleted_total", {{"reason", "retention"}}, static_cast<double>(deleted));

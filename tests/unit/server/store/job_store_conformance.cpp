@@ -230,17 +230,20 @@ TEST_P(JobStoreConformance, RetentionDeletesJobsFinishedBeforeTheCutOffEarliestF
 
 // A periodic task is run by one claimer per period, whoever asks first once it is due.
 TEST_P(JobStoreConformance, APeriodicTaskIsHeldByOneClaimerPerPeriod) {
-  EXPECT_TRUE(store_->claim_periodic_task("retention", "replica-a", 300ms));
-  EXPECT_FALSE(store_->claim_periodic_task("retention", "replica-b", 300ms));
-  EXPECT_FALSE(store_->claim_periodic_task("retention", "replica-a", 300ms));
-  EXPECT_TRUE(store_->claim_periodic_task("other", "replica-b", 300ms));
+  // A period far longer than these calls take, however busy the machine.
+  EXPECT_TRUE(store_->claim_periodic_task("retention", "replica-a", 60s));
+  EXPECT_FALSE(store_->claim_periodic_task("retention", "replica-b", 60s));
+  EXPECT_FALSE(store_->claim_periodic_task("retention", "replica-a", 60s));
+  EXPECT_TRUE(store_->claim_periodic_task("other", "replica-b", 60s));
+  // Once due, the next to ask takes it, and holds the others off in turn.
+  EXPECT_TRUE(store_->claim_periodic_task("short", "replica-a", 200ms));
   bool taken = false;
   for (const auto until = std::chrono::steady_clock::now() + 10s; !taken && std::chrono::steady_clock::now() < until;) {
-    taken = store_->claim_periodic_task("retention", "replica-b", 60s);
+    taken = store_->claim_periodic_task("short", "replica-b", 60s);
     if (!taken) std::this_thread::sleep_for(20ms);
   }
   EXPECT_TRUE(taken);
-  EXPECT_FALSE(store_->claim_periodic_task("retention", "replica-a", 60s));
+  EXPECT_FALSE(store_->claim_periodic_task("short", "replica-a", 60s));
 }
 
 // Claims take the tenant with the fewest running jobs, then the one served longest ago, then
