@@ -125,7 +125,7 @@ RunOutcome run_search_or_averaging(const AttitudeAnalysisInput& in, RunControl& 
   auto& m = out.summary;
   const auto history = [&m](const std::vector<double>& values, const std::string& name) {
     for (std::size_t k = 0; k < values.size(); ++k) {
-      m.push_back({name + "_iteration_" + std::to_string(k), values[k], ""});
+      m.push_back(series_element(name + "_iteration_" + std::to_string(k), values[k], "", name + "_iteration", static_cast<int>(k)));
     }
   };
   if (in.analysis == AttitudeAnalysisInput::Analysis::kPassiveSearch) {
@@ -133,7 +133,7 @@ RunOutcome run_search_or_averaging(const AttitudeAnalysisInput& in, RunControl& 
     m = {{"gamma", r.angles.gamma * kRadToDeg, "deg"},   {"delta", r.angles.delta * kRadToDeg, "deg"},
          {"beta", r.angles.beta * kRadToDeg, "deg"},     {"omega1", r.omega[0] * kRadToDeg, "deg/s"},
          {"omega2", r.omega[1] * kRadToDeg, "deg/s"},    {"omega3", r.omega[2] * kRadToDeg, "deg/s"},
-         {"iterations", static_cast<double>(r.iterations), ""}, {"converged", r.converged ? 1.0 : 0.0, ""}};
+         {"iterations", static_cast<double>(r.iterations), ""}, flag_metric("converged", r.converged)};
     history(r.phi_history, "phi");
   } else {
     const attitude::FullModel passive(forces, model, attitude::ControlLaw::kPassive);
@@ -163,7 +163,7 @@ RunOutcome run_search_or_averaging(const AttitudeAnalysisInput& in, RunControl& 
          {"beta", r.angles.beta * kRadToDeg, "deg"},
          {"polar_gamma", r.polar_angles.gamma * kRadToDeg, "deg"}, {"polar_delta", r.polar_angles.delta * kRadToDeg, "deg"},
          {"polar_beta", r.polar_angles.beta * kRadToDeg, "deg"},
-         {"iterations", static_cast<double>(r.iterations), ""}, {"converged", r.converged ? 1.0 : 0.0, ""}};
+         {"iterations", static_cast<double>(r.iterations), ""}, flag_metric("converged", r.converged)};
     history(r.psi_history, "psi");
   }
   control.on_progress(1.0);
@@ -207,11 +207,12 @@ RunOutcome run_attitude_analysis(const AttitudeAnalysisInput& in, SampleSink& si
     }
     m.push_back({"triple_root_alpha", alpha, "1/s"});
   }
+  // The gains by axis (1..3), as the preprint's tables list them.
   for (int axis = 0; axis < 3; ++axis) {
     const std::string n = std::to_string(axis + 1);
-    m.push_back({"k_omega" + n, k.k_omega[axis], "N m s"});
-    m.push_back({"k_h" + n, k.k_h[axis], "1/s"});
-    if (!law17) m.push_back({"k_a" + n, k.k_a[axis], "N m"});
+    m.push_back(series_element("k_omega" + n, k.k_omega[axis], "N m s", "k_omega", axis + 1));
+    m.push_back(series_element("k_h" + n, k.k_h[axis], "1/s", "k_h", axis + 1));
+    if (!law17) m.push_back(series_element("k_a" + n, k.k_a[axis], "N m", "k_a", axis + 1));
   }
   m.push_back({"orbit_rate", p.orbit_rate_rad_s, "rad/s"});
 
@@ -236,14 +237,17 @@ RunOutcome run_attitude_analysis(const AttitudeAnalysisInput& in, SampleSink& si
   m.push_back({"stability_degree_q1", attitude::stability_degree(roots1), "1/s"});
   m.push_back({"stability_degree_q2", attitude::stability_degree(roots2), "1/s"});
   m.push_back({"stability_degree", attitude::stability_degree(all9), "1/s"});
-  for (std::size_t r = 0; r < roots1.size(); ++r) {
-    m.push_back({"q1_root" + std::to_string(r + 1) + "_re", roots1[r].real(), "1/s"});
-    m.push_back({"q1_root" + std::to_string(r + 1) + "_im", roots1[r].imag(), "1/s"});
-  }
-  for (std::size_t r = 0; r < roots2.size(); ++r) {
-    m.push_back({"q2_root" + std::to_string(r + 1) + "_re", roots2[r].real(), "1/s"});
-    m.push_back({"q2_root" + std::to_string(r + 1) + "_im", roots2[r].imag(), "1/s"});
-  }
+  // The roots of each subsystem, numbered from 1: its real and imaginary parts as two series.
+  const auto add_roots = [&m](const std::string& subsystem, const auto& roots) {
+    for (std::size_t r = 0; r < roots.size(); ++r) {
+      const std::string root = subsystem + "_root" + std::to_string(r + 1);
+      const int index = static_cast<int>(r + 1);
+      m.push_back(series_element(root + "_re", roots[r].real(), "1/s", subsystem + "_root_re", index));
+      m.push_back(series_element(root + "_im", roots[r].imag(), "1/s", subsystem + "_root_im", index));
+    }
+  };
+  add_roots("q1", roots1);
+  add_roots("q2", roots2);
   control.on_progress(1.0);
   return out;
 }

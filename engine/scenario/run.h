@@ -58,7 +58,34 @@ struct SummaryMetric {
   // An element of a list of like metrics: the list's name and the element's position.
   std::string series = {};
   std::optional<int> index = {};
+  enum class Kind { kNumber, kFlag, kLowerBound };
+  // A flag is 1 = yes, 0 = no; a lower bound is a quantity the run's cap cut short (t* > value).
+  Kind kind = Kind::kNumber;
+  // An element of a series that samples a function (F(t*) at 0.25 days): where, in at_unit.
+  std::optional<double> at = {};
+  std::string at_unit = {};
 };
+
+inline SummaryMetric flag_metric(std::string name, bool yes) {
+  SummaryMetric m{std::move(name), yes ? 1.0 : 0.0, ""};
+  m.kind = SummaryMetric::Kind::kFlag;
+  return m;
+}
+
+// `value` of a quantity that was not reached before the run's cap: a lower bound when capped.
+inline SummaryMetric capped_metric(std::string name, double value, std::string unit, bool capped) {
+  SummaryMetric m{std::move(name), value, std::move(unit)};
+  if (capped) m.kind = SummaryMetric::Kind::kLowerBound;
+  return m;
+}
+
+// Element `index` of the series `series` (its name stays `name`, as results always had it).
+inline SummaryMetric series_element(std::string name, double value, std::string unit, std::string series, int index) {
+  SummaryMetric m{std::move(name), value, std::move(unit)};
+  m.series = std::move(series);
+  m.index = index;
+  return m;
+}
 
 // Marks columns or metrics [first, end) as the group's: name = quantity + "_" + group.
 template <class Item>

@@ -103,7 +103,7 @@ const std::vector<RouteSpec>& rest_routes() {
                    json_schema(200, kCzmlSchema, "format=czml"),
                    text("application/x-protobuf", "format=protobuf: the Result's protobuf encoding", kProtobufSchema),
                    text("text/csv", "format=csv: t_s (or the abscissa) and one column a quantity; format=summary_csv: "
-                                    "name,value,unit,group,quantity,series,index,value_name"),
+                                    "name,value,unit,group,quantity,series,index,value_name,value_kind,at,at_unit"),
                    text("application/ccsds-oem", "format=oem: CCSDS 502.0-B-3 KVN"),
                    text("application/ccsds-aem", "format=aem: CCSDS 504.0-B-2 KVN"),
                    {.status = 304, .description = "Not modified (If-None-Match matched the ETag)"}},

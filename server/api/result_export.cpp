@@ -120,11 +120,15 @@ std::string csv_field(const std::string& text) {
 }  // namespace
 
 std::string result_summary_csv(const v1::Result& result) {
-  std::string out = "name,value,unit,group,quantity,series,index,value_name\n";
+  std::string out = "name,value,unit,group,quantity,series,index,value_name,value_kind,at,at_unit\n";
   for (const v1::Metric& m : result.summary()) {
+    const char* kind = m.value_kind() == v1::METRIC_VALUE_KIND_FLAG          ? "flag"
+                       : m.value_kind() == v1::METRIC_VALUE_KIND_LOWER_BOUND ? "lower_bound"
+                                                                              : "number";
     out += csv_field(m.name()) + ',' + number(m.value()) + ',' + csv_field(m.unit()) + ',' + csv_field(m.group()) + ',' +
            csv_field(m.quantity()) + ',' + csv_field(m.series()) + ',' + (m.has_index() ? std::to_string(m.index()) : "") +
-           ',' + csv_field(m.value_name()) + '\n';
+           ',' + csv_field(m.value_name()) + ',' + kind + ',' + (m.has_at() ? number(m.at()) : "") + ',' +
+           csv_field(m.at_unit()) + '\n';
   }
   return out;
 }

@@ -40,7 +40,9 @@ class CsvWriter {
   std::optional<time::JulianDate> epoch_;
 };
 std::string result_csv(const v1::Result& result, const std::string& epoch_utc = "");
-// The summary as CSV, one metric a row: name,value,unit,group,quantity,series,index,value_name
+// The summary as CSV, one metric a row:
+// name,value,unit,group,quantity,series,index,value_name,value_kind,at,at_unit
+// (value_kind: number, flag (1 = yes) or lower_bound (the run's cap cut the quantity short))
 // (RFC 4180 quoting where a field needs it; index empty when unset).
 std::string result_summary_csv(const v1::Result& result);
 

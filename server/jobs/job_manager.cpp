@@ -1043,6 +1043,11 @@ void JobManager::run_job(ClaimedJob claimed) {
       metric->set_value_name(m.value_name);
       metric->set_series(m.series);
       if (m.index) metric->set_index(static_cast<std::uint32_t>(*m.index));
+      metric->set_value_kind(m.kind == scenario::SummaryMetric::Kind::kFlag         ? v1::METRIC_VALUE_KIND_FLAG
+                             : m.kind == scenario::SummaryMetric::Kind::kLowerBound ? v1::METRIC_VALUE_KIND_LOWER_BOUND
+                                                                                      : v1::METRIC_VALUE_KIND_NUMBER);
+      if (m.at) metric->set_at(*m.at);
+      metric->set_at_unit(m.at_unit);
     }
   } else if (running->cancel_requested) {
     job.set_state(v1::JOB_STATE_CANCELLED);

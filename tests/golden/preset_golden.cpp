@@ -6,6 +6,8 @@
 //   preset_golden --check FILE   compare with FILE (exit 1 on any difference)
 //   preset_golden --record FILE  write FILE anew (only when a change of output is intended,
 //                                said in the commit that does it)
+//   ... --dump DIR               also write each preset's recorded text to DIR/<preset>.txt, so
+//                                that a change of structure can be diffed against its values
 //
 // A preset that plans units (a campaign) is also run as the server runs it (#16): each unit on
 // its own, last unit first, its output through the store's record (unit_codec) and back, then
@@ -97,7 +99,9 @@ class RecordingSink final : public scenario::SampleSink {
     for (const auto& m : outcome.summary) {
       out_ << "metric " << m.name << " [" << m.unit << "] " << bits(m.value) << structure(m.group, m.quantity)
            << (m.value_name.empty() ? "" : " = " + m.value_name)
-           << (m.index ? " series " + m.series + " index " + std::to_string(*m.index) : "") << '\n';
+           << (m.index ? " series " + m.series + " index " + std::to_string(*m.index) : "")
+           << (m.kind == scenario::SummaryMetric::Kind::kFlag ? " flag" : m.kind == scenario::SummaryMetric::Kind::kLowerBound ? " lower-bound" : "")
+           << (m.at ? " at " + bits(*m.at) + " " + m.at_unit : "") << '\n';
     }
   }
   std::string text() const { return out_.str(); }
@@ -127,6 +131,7 @@ struct Golden {
   std::string hash;
   std::size_t samples = 0;
   double seconds = 0;
+  std::string text;        // what was hashed, kept only for --dump
   std::string units_hash;  // of the run as units; empty for a preset without units
   int units = 0;
   double plan_seconds = 0;  // building the plan from the spec, as every replica does once per job
@@ -148,7 +153,7 @@ std::string run_as_units(const scenario::UnitPlan& plan, const std::string& name
   return server::sha256_hex(sink.text());
 }
 
-Golden run_preset(const v1::Preset& preset) {
+Golden run_preset(const v1::Preset& preset, bool keep_text) {
   v1::JobSpec spec = preset.spec();
   shorten(spec);
   const auto errors = server::validate_spec(spec, scenario::JobLimits::unbounded());
@@ -166,6 +171,7 @@ Golden run_preset(const v1::Preset& preset) {
   sink.on_outcome(server::run_spec(spec, sink, control));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   golden.hash = server::sha256_hex(sink.text());
+  if (keep_text) golden.text = sink.text();
   golden.samples = sink.samples();
   golden.seconds = seconds;
   return golden;
@@ -189,12 +195,14 @@ std::map<std::string, std::string> read_golden(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3 || (std::string(argv[1]) != "--check" && std::string(argv[1]) != "--record")) {
-    std::cerr << "usage: preset_golden --check|--record FILE\n";
+  const bool dump = argc == 5 && std::string(argv[3]) == "--dump";
+  if ((argc != 3 && !dump) || (std::string(argv[1]) != "--check" && std::string(argv[1]) != "--record")) {
+    std::cerr << "usage: preset_golden --check|--record FILE [--dump DIR]\n";
     return 2;
   }
   const bool record = std::string(argv[1]) == "--record";
   const std::string path = argv[2];
+  const std::string dump_dir = dump ? argv[4] : "";
   try {
     const auto catalog = server::PresetCatalog::built_in();
     const auto& presets = catalog.all();
@@ -204,7 +212,7 @@ int main(int argc, char** argv) {
     auto worker = [&] {
       for (std::size_t k = next++; k < presets.size(); k = next++) {
         try {
-          results[k] = run_preset(presets[k]);
+          results[k] = run_preset(presets[k], dump);
         } catch (const std::exception& e) {
           failures[k] = e.what();
         }
@@ -214,6 +222,14 @@ int main(int argc, char** argv) {
     for (unsigned t = 0; t < std::max(1u, std::min(2u, std::thread::hardware_concurrency())); ++t) threads.emplace_back(worker);
     for (auto& t : threads) t.join();
 
+    if (dump) {
+      for (std::size_t k = 0; k < presets.size(); ++k) {
+        const std::string file = dump_dir + "/" + presets[k].name() + ".txt";
+        std::ofstream out(file);
+        out << results[k].text;
+        if (!out) throw std::runtime_error("cannot write " + file);
+      }
+    }
     int bad = 0;
     for (std::size_t k = 0; k < presets.size(); ++k) {
       if (!failures[k].empty()) {

@@ -148,7 +148,9 @@ RunOutcome run_design_family(const In& in, const JobTiming& timing, SampleSink& 
   }
   std::vector<ColumnInfo> columns;
   for (const Member& m : members) {
+    const std::size_t first = columns.size();
     for (const char* axis : {"x", "y", "z"}) columns.push_back({axis + m.label, "m"});
+    if (!m.label.empty()) assign_group(columns, first, m.label.substr(1));  // one member of the family
   }
   sink.on_columns(columns);
   std::vector<relative::CentralFieldState> states;
@@ -170,10 +172,12 @@ RunOutcome run_design_family(const In& in, const JobTiming& timing, SampleSink& 
   RunOutcome out;
   for (const Member& m : members) {
     const relative::NominalSizes sizes = relative::nominal_sizes(m.polar, m.start, mu, m.period_s, step);
+    const std::size_t first = out.summary.size();
     out.summary.push_back({"y_dot0" + m.label, m.start.rho_dot_m_s.y(), "m/s"});
     out.summary.push_back({"rho_max" + m.label, sizes.rho_max_m, "m"});
     out.summary.push_back({"rho_min" + m.label, sizes.rho_min_m, "m"});
     out.summary.push_back({"target_period" + m.label, m.period_s, "s"});
+    if (!m.label.empty()) assign_group(out.summary, first, m.label.substr(1));
   }
   return out;
 }
@@ -237,10 +241,12 @@ class DesignTablePlan final : public UnitPlan {
     std::vector<ColumnInfo> columns;
     for (double e : table_.eccentricities) {
       for (double h : table_.perigee_altitudes_km) {
-        const std::string block = "_h" + number(h) + "km_e" + number(e);
-        columns.push_back({"y_dot0" + block, "m/s"});
-        columns.push_back({"y_dot0_hill" + block, "m/s"});
-        columns.push_back({"delta_y_dot0" + block, "m/s"});
+        const std::string block = "h" + number(h) + "km_e" + number(e);
+        const std::size_t first = columns.size();
+        columns.push_back({"y_dot0_" + block, "m/s"});
+        columns.push_back({"y_dot0_hill_" + block, "m/s"});
+        columns.push_back({"delta_y_dot0_" + block, "m/s"});
+        assign_group(columns, first, block);  // a block of Tables 2.1/2.2: one orbit
       }
     }
     sink.on_columns(columns);

@@ -2,6 +2,8 @@
 // the designed start with one error added (error sweep, figs 2.17-2.19).
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <tuple>
 
 #include "engine/core/constants.h"
 #include "engine/scenario/inspection/modes.h"
@@ -107,11 +109,22 @@ class MonteCarloPlan final : public UnitPlan {
                               std::vector<SummaryMetric>& summary) {
     const relative::Statistics st = relative::statistics(t_star, reached);
     const std::string l = "_" + label;
-    for (const auto& [name, value] : std::vector<std::pair<std::string, double>>{
-             {"t_star_mean", st.mean}, {"t_star_sd", st.standard_deviation}, {"t_star_min", st.minimum},
-             {"t_star_p05", st.p05}, {"t_star_p25", st.p25}, {"t_star_median", st.p50}, {"t_star_p75", st.p75},
-             {"t_star_p95", st.p95}, {"t_star_max", st.maximum}}) {
-      summary.push_back({name + l, value, "days"});
+    // A trial that never broke (1.5) holds the cap as its t*: a statistic that takes it in (the
+    // mean, a quantile at or above the shortest capped t*) bounds the true one from below. The
+    // standard deviation of such a sample is neither, and stays a number.
+    double shortest_capped = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < t_star.size(); ++j) {
+      if (!reached[j]) shortest_capped = std::min(shortest_capped, t_star[j]);
+    }
+    const bool any_capped = std::isfinite(shortest_capped);
+    const auto bounded = [&](double v) { return v >= shortest_capped; };
+    for (const auto& [name, value, capped] : std::vector<std::tuple<std::string, double, bool>>{
+             {"t_star_mean", st.mean, any_capped}, {"t_star_sd", st.standard_deviation, false},
+             {"t_star_min", st.minimum, bounded(st.minimum)}, {"t_star_p05", st.p05, bounded(st.p05)},
+             {"t_star_p25", st.p25, bounded(st.p25)}, {"t_star_median", st.p50, bounded(st.p50)},
+             {"t_star_p75", st.p75, bounded(st.p75)}, {"t_star_p95", st.p95, bounded(st.p95)},
+             {"t_star_max", st.maximum, bounded(st.maximum)}}) {
+      summary.push_back(capped_metric(name + l, value, "days", capped));
     }
     summary.push_back({"t_star_reached_fraction" + l, st.reached_fraction, ""});
     // The histogram of figs 2.20-2.23: 20 equal bins from 0 to the largest t*.
@@ -124,9 +137,14 @@ class MonteCarloPlan final : public UnitPlan {
                          "t_star_histogram", static_cast<int>(b)});
     }
     // The empirical distribution F(t*) of figs 2.24-2.27 at a few durations.
+    int point = 0;
     for (double days : {0.25, 0.5, 1.0, 2.0, 5.0, 10.0}) {
       const auto below = std::count_if(t_star.begin(), t_star.end(), [days](double t) { return t <= days; });
-      summary.push_back({"t_star_cdf_" + number(days) + "d" + l, static_cast<double>(below) / t_star.size(), ""});
+      SummaryMetric f = series_element("t_star_cdf_" + number(days) + "d" + l, static_cast<double>(below) / t_star.size(), "",
+                                       "t_star_cdf", point++);
+      f.at = days;
+      f.at_unit = "days";
+      summary.push_back(f);
     }
   }
 

@@ -50,14 +50,16 @@ RunOutcome run_passive(const In& in, const JobTiming& timing, SampleSink& sink, 
   if (r.stopped) return {RunStatus::kCancelled, {}};
   RunOutcome out;
   add_initial_conditions(out.summary, theta0, rel, p);
-  out.summary.push_back({"t_star", (r.t_star_s ? *r.t_star_s : r.duration_s) / kDay_s, "days"});
-  out.summary.push_back({"t_star_reached", r.t_star_s ? 1.0 : 0.0, ""});
-  out.summary.push_back({"region_exit", (r.region_exit_s ? *r.region_exit_s : r.duration_s) / kDay_s, "days"});
-  out.summary.push_back({"region_exit_reached", r.region_exit_s ? 1.0 : 0.0, ""});
+  // A flight still within (1.5) or its region at the end says only that t* is longer than the run.
+  out.summary.push_back(capped_metric("t_star", (r.t_star_s ? *r.t_star_s : r.duration_s) / kDay_s, "days", !r.t_star_s));
+  out.summary.push_back(flag_metric("t_star_reached", r.t_star_s.has_value()));
+  out.summary.push_back(capped_metric("region_exit", (r.region_exit_s ? *r.region_exit_s : r.duration_s) / kDay_s, "days", !r.region_exit_s));
+  out.summary.push_back(flag_metric("region_exit_reached", r.region_exit_s.has_value()));
   out.summary.push_back({"rho_max", r.nominal.rho_max_m, "m"});
   out.summary.push_back({"rho_min", r.nominal.rho_min_m, "m"});
   out.summary.push_back({"max_deformation", r.max_deformation, ""});
-  out.summary.push_back({"deformation_measure", r.measure == relative::DeformationMeasure::kCentreDrift ? 1.0 : 2.0, ""});
+  const bool centre_drift = r.measure == relative::DeformationMeasure::kCentreDrift;
+  out.summary.push_back({"deformation_measure", centre_drift ? 1.0 : 2.0, "", {}, {}, centre_drift ? "centre drift" : "revolution size"});
   return out;
 }
 
@@ -115,16 +117,18 @@ class ThetaScanPlan final : public UnitPlan {
   }
   RunOutcome merge(const std::vector<UnitOutput>& outputs, SampleSink&) const override {
     double best_theta = scan_.start_deg, best = -1;
+    bool best_reached = true;
     for (const UnitOutput& o : outputs) {
       const UnitRow& row = o.rows.front();
       if (row.values[0] > best) {
         best = row.values[0];
         best_theta = row.abscissa;
+        best_reached = row.values[1] != 0;
       }
     }
     RunOutcome out;
     out.summary.push_back({"best_theta0", best_theta, "deg"});
-    out.summary.push_back({"best_t_star", best, "days"});
+    out.summary.push_back(capped_metric("best_t_star", best, "days", !best_reached));
     const auto critical = relative::critical_arguments_of_latitude(in_.target.inclination_deg * kDegToRad);
     for (std::size_t k = 0; k < critical.size(); ++k) {
       out.summary.push_back({"theta0_star_" + std::to_string(k + 1), critical[k] * kRadToDeg, "deg"});

@@ -1,5 +1,8 @@
 #include "engine/scenario/attitude_analysis.h"
 
+#include <algorithm>
+#include <map>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -41,6 +44,40 @@ TEST(AttitudeAnalysis, Law17DefaultsReproduceSection5) {
   EXPECT_EQ(sink.columns, 0u);
   EXPECT_EQ(sink.samples, 0u);
   EXPECT_DOUBLE_EQ(progress.last, 1.0);
+}
+
+// The gains by axis and the roots by number are series (the dashboard's tables); the search's
+// verdict is a flag.
+TEST(AttitudeAnalysis, GainsAndRootsAreSeriesAndConvergenceAFlag) {
+  AttitudeAnalysisInput in;
+  in.law = attitude::ControlLaw::kLaw19;
+  in.k_omega = {300, 300, 700};
+  in.k_h = {-0.1, 0.05, -0.05};
+  in.k_a = {0.055, 0.1, 0.9};
+  NullSink sink;
+  Progress progress;
+  const RunOutcome out = run_attitude_analysis(in, sink, progress);
+  std::map<std::string, std::vector<int>> series;
+  for (const auto& m : out.summary) {
+    if (m.index) series[m.series].push_back(*m.index);
+  }
+  for (const char* gain : {"k_omega", "k_h", "k_a"}) EXPECT_EQ(series[gain], (std::vector<int>{1, 2, 3})) << gain;
+  ASSERT_FALSE(series["q1_root_re"].empty());
+  EXPECT_EQ(series["q1_root_re"], series["q1_root_im"]);
+  EXPECT_EQ(series["q1_root_re"].front(), 1);
+  EXPECT_EQ(series["q2_root_re"], series["q2_root_im"]);
+
+  AttitudeAnalysisInput search;
+  search.analysis = AttitudeAnalysisInput::Analysis::kPassiveSearch;
+  search.orbit = OrbitScenarioInput{};
+  search.orbit->perigee_altitude_km = 425;
+  search.orbit->apogee_altitude_km = 425;
+  const RunOutcome found = run_attitude_analysis(search, sink, progress);
+  const auto converged = std::find_if(found.summary.begin(), found.summary.end(), [](const SummaryMetric& m) { return m.name == "converged"; });
+  ASSERT_NE(converged, found.summary.end());
+  EXPECT_EQ(converged->kind, SummaryMetric::Kind::kFlag);
+  const auto history = std::count_if(found.summary.begin(), found.summary.end(), [](const SummaryMetric& m) { return m.series == "phi_iteration"; });
+  EXPECT_GT(history, 0);
 }
 
 TEST(AttitudeAnalysis, KeepGivenGainsSkipsTheSynthesis) {

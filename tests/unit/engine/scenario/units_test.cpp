@@ -236,13 +236,15 @@ TEST(Units, ImpulseMaintenanceCasesAndMissions) {
   expect_units_independent_of_order_and_process(in, {2 * 86400.0, 600});
 }
 
+// The columns a run declares, nothing else.
+struct Structure : SampleSink {
+  std::vector<ColumnInfo> columns;
+  void on_columns(const std::vector<ColumnInfo>& c) override { columns = c; }
+  void on_sample(double, std::span<const double>) override {}
+};
+
 // Columns and metrics of a case or cycle name it and their quantity; enumerations say their value.
 TEST(Units, ResultsSayTheirStructure) {
-  struct Structure : SampleSink {
-    std::vector<ColumnInfo> columns;
-    void on_columns(const std::vector<ColumnInfo>& c) override { columns = c; }
-    void on_sample(double, std::span<const double>) override {}
-  };
   In in;
   auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
   In::MaintenanceCase best;
@@ -269,6 +271,53 @@ TEST(Units, ResultsSayTheirStructure) {
   run_inspection_scenario(monte_carlo(), {86400.0, 0}, mc, control);
   EXPECT_EQ(mc.columns[9].group, "velocity");
   EXPECT_EQ(mc.columns[9].quantity, "t_star");
+}
+
+// A Monte Carlo statistic that takes in a trial stopped by the cap is a lower bound, the rest
+// numbers; F(t*) is a series placed at its durations; a design table's block is an orbit.
+TEST(Units, CappedStatisticsAreLowerBoundsAndDistributionPointsArePlaced) {
+  Structure sink;
+  Sequential control;
+  const RunOutcome out = run_inspection_scenario(monte_carlo(), {0.5 * 86400.0, 0}, sink, control);
+  const auto find = [&out](const std::string& name) {
+    const auto it = std::find_if(out.summary.begin(), out.summary.end(), [&name](const SummaryMetric& m) { return m.name == name; });
+    if (it == out.summary.end()) throw std::out_of_range(name);
+    return *it;
+  };
+  int capped_cycles = 0;
+  for (const char* cycle : {"position", "velocity"}) {
+    const std::string l = std::string("_") + cycle;
+    const bool capped = find("t_star_reached_fraction" + l).value < 1;
+    capped_cycles += capped;
+    EXPECT_EQ(find("t_star_max" + l).kind, capped ? SummaryMetric::Kind::kLowerBound : SummaryMetric::Kind::kNumber) << cycle;
+    EXPECT_EQ(find("t_star_mean" + l).kind, find("t_star_max" + l).kind) << cycle;
+    EXPECT_EQ(find("t_star_sd" + l).kind, SummaryMetric::Kind::kNumber) << cycle;
+    // Below the shortest capped t*, a quantile is a number.
+    const SummaryMetric min = find("t_star_min" + l);
+    EXPECT_EQ(min.kind == SummaryMetric::Kind::kLowerBound, capped && min.value >= 0.5 - 1e-9) << cycle;
+    std::vector<double> at;
+    for (const SummaryMetric& m : out.summary) {
+      if (m.series == "t_star_cdf" && m.group == cycle) {
+        EXPECT_EQ(m.index, static_cast<int>(at.size()));
+        EXPECT_EQ(m.at_unit, "days");
+        at.push_back(m.at.value_or(-1));
+      }
+    }
+    EXPECT_EQ(at, (std::vector<double>{0.25, 0.5, 1, 2, 5, 10})) << cycle;
+  }
+  EXPECT_GT(capped_cycles, 0) << "half a day should cut some trials short";
+
+  In table;
+  auto& design_table = table.mode.emplace<In::DesignTable>();
+  design_table.x0_m = {1000, 2000};
+  design_table.perigee_altitudes_km = {500};
+  design_table.eccentricities = {0, 0.01};
+  Structure columns;
+  run_inspection_scenario(table, {0, 0}, columns, control);
+  ASSERT_EQ(columns.columns.size(), 6u);
+  EXPECT_EQ(columns.columns[3].name, "y_dot0_h500km_e0.01");
+  EXPECT_EQ(columns.columns[3].group, "h500km_e0.01");
+  EXPECT_EQ(columns.columns[4].quantity, "y_dot0_hill");
 }
 
 TEST(Units, StreamingModesHaveNoUnits) {

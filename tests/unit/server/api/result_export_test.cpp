@@ -352,11 +352,29 @@ TEST(SummaryCsv, OneRowAMetricWithItsStructure) {
   named->set_name("ended_by");
   named->set_value(3);
   named->set_value_name("keep-out sphere, \"1 km\"");
+  v1::Metric* flag = result.add_summary();
+  flag->set_name("t_star_reached");
+  flag->set_value_kind(v1::METRIC_VALUE_KIND_FLAG);
+  v1::Metric* bound = result.add_summary();
+  bound->set_name("t_star");
+  bound->set_value(30);
+  bound->set_unit("days");
+  bound->set_value_kind(v1::METRIC_VALUE_KIND_LOWER_BOUND);
+  v1::Metric* point = result.add_summary();
+  point->set_name("t_star_cdf_0.25d");
+  point->set_value(0.5);
+  point->set_series("t_star_cdf");
+  point->set_index(0);
+  point->set_at(0.25);
+  point->set_at_unit("days");
   EXPECT_EQ(result_summary_csv(result),
-            "name,value,unit,group,quantity,series,index,value_name\n"
-            "delta_v_lqr_n6,0.0625,m/s,lqr_n6,delta_v,,,\n"
-            "t_star_histogram3,12,,,,t_star_histogram,3,\n"
-            "ended_by,3,,,,,,\"keep-out sphere, \"\"1 km\"\"\"\n");
+            "name,value,unit,group,quantity,series,index,value_name,value_kind,at,at_unit\n"
+            "delta_v_lqr_n6,0.0625,m/s,lqr_n6,delta_v,,,,number,,\n"
+            "t_star_histogram3,12,,,,t_star_histogram,3,,number,,\n"
+            "ended_by,3,,,,,,\"keep-out sphere, \"\"1 km\"\"\",number,,\n"
+            "t_star_reached,0,,,,,,,flag,,\n"
+            "t_star,30,days,,,,,,lower_bound,,\n"
+            "t_star_cdf_0.25d,0.5,,,,t_star_cdf,0,,number,0.25,days\n");
 }
 
 // One spelling of units in column names (README "Results").

@@ -1,4 +1,6 @@
 // Tests of engine/scenario/inspection/passive.cpp: passive flight and the theta scan.
+#include <algorithm>
+
 #include "engine/core/constants.h"
 #include "engine/relative/inspection.h"
 #include "tests/unit/engine/scenario/inspection/test_support.h"
@@ -22,6 +24,15 @@ TEST(InspectionScenario, PassiveFlightAtTheCriticalArgumentHolds) {
   ASSERT_EQ(rec.columns[8].name, "x_nominal");
   EXPECT_NEAR(summary(out, "theta0"), 47.5, 0.05);
   EXPECT_EQ(summary(out, "t_star_reached"), 0.0);
+  // Still within (1.5) at the end: t* reads "> 10 days", the flag "no".
+  const auto find = [&out](const std::string& name) {
+    return *std::find_if(out.summary.begin(), out.summary.end(), [&name](const SummaryMetric& m) { return m.name == name; });
+  };
+  EXPECT_EQ(find("t_star").kind, SummaryMetric::Kind::kLowerBound);
+  EXPECT_DOUBLE_EQ(find("t_star").value, 10.0);
+  EXPECT_EQ(find("t_star_reached").kind, SummaryMetric::Kind::kFlag);
+  EXPECT_EQ(find("rho_max").kind, SummaryMetric::Kind::kNumber);
+  EXPECT_FALSE(find("deformation_measure").value_name.empty());
   EXPECT_LT(rec.rows.back()[7], 0.05);
   // The nominal (1.1) trajectory beside it stays on its 5 x 10 km ellipse.
   for (const auto& row : rec.rows) {
