@@ -1149,26 +1149,109 @@ function metricText(raw) {
     ? value.toExponential(4) : value.toPrecision(8);
 }
 
+// How a metric's value reads (Metric.value_kind): a flag as yes/no, a value the run's cap cut
+// short as "> v" (a flight still inside its region at the end), an enumeration by its name.
+function metricValueText(m) {
+  const text = metricText(m.value);
+  if (m.value_kind === 'METRIC_VALUE_KIND_FLAG') return Number(m.value) ? 'yes' : 'no';
+  if (m.value_kind === 'METRIC_VALUE_KIND_LOWER_BOUND') return `> ${shortNumber(m.value)}`;
+  return m.value_name ? `${m.value_name} (${text})` : text;
+}
+const shortNumber = (v) => metricText(v).replace(/\.?0+$/, '').replace(/\.?0+e/, 'e');
+const unitText = (unit) => (unit === '1' ? '' : unit || '');
+
+// CSV of rows of cells, quoted where a cell needs it, as a link that downloads it.
+function csvLink(filename, rows, title) {
+  const field = (v) => { const t = String(v ?? ''); return /[",\n]/.test(t) ? `"${t.replace(/"/g, '""')}"` : t; };
+  const a = document.createElement('a');
+  a.className = 'button csv-link';
+  a.textContent = 'CSV';
+  a.title = title;
+  a.download = filename;
+  a.href = `data:text/csv;charset=utf-8,${encodeURIComponent(rows.map((r) => r.map(field).join(',')).join('\n') + '\n')}`;
+  return a;
+}
+const SUMMARY_CSV_HEAD = ['name', 'value', 'unit', 'group', 'quantity', 'series', 'index', 'value_name', 'value_kind', 'at', 'at_unit'];
+const VALUE_KINDS = { METRIC_VALUE_KIND_FLAG: 'flag', METRIC_VALUE_KIND_LOWER_BOUND: 'lower_bound' };
+const summaryCsvRow = (m) => [m.name, m.value, m.unit, m.group, m.quantity, m.series, m.index ?? '', m.value_name,
+  VALUE_KINDS[m.value_kind] || 'number', m.at ?? '', m.at_unit];
+
+// Lists of like metrics (Metric.series) written element by element together, with the same
+// indices — a mission's impulses (t, t*, ΔV, …), a subsystem's roots (re, im), a law's gains by
+// axis — or one list that samples a function at stated points (F(t*) at 0.25 … 10 days,
+// Metric.at): one table, a row per element, a column per list. Lists written one after the
+// other (Q1's roots, then Q2's) stay apart.
+function seriesBlocks(entries) {
+  const key = (list) => list.items.map((m) => `${m.index ?? ''}@${m.at ?? ''}`).join(',');
+  const interleaved = (a, b) => b.positions[0] < a.positions[a.positions.length - 1];
+  const out = [];
+  for (const entry of entries) {
+    const last = out[out.length - 1];
+    if (entry.series && last?.lists && key(last.lists[0]) === key(entry) && interleaved(last.lists[last.lists.length - 1], entry)) last.lists.push(entry);
+    else if (entry.series) out.push({ lists: [entry] });
+    else out.push(entry);
+  }
+  return out.flatMap((e) => (!e.lists || e.lists.length > 1 || e.lists[0].items.some((m) => m.at !== undefined) ? [e] : e.lists));
+}
+
+function seriesTable(block, group, id) {
+  const items = (list) => list.items.slice().sort((a, b) => Number(a.index ?? 0) - Number(b.index ?? 0));
+  const first = items(block.lists[0]);
+  const at = first[0].at !== undefined;
+  const head = [at ? `at [${first[0].at_unit}]` : '#', ...block.lists.map((l) => `${l.series}${unitText(l.unit) ? ` [${l.unit}]` : ''}`)];
+  const body = first.map((m, k) => [at ? shortNumber(m.at) : String(m.index ?? k),
+    ...block.lists.map((l) => { const e = items(l)[k]; return e ? metricValueText(e) : ''; })]);
+  const table = document.createElement('table');
+  table.className = 'series-table';
+  table.dataset.series = block.lists.map((l) => l.series).join(' ');
+  const line = (cells, tag) => {
+    const row = document.createElement('tr');
+    for (const c of cells) { const cell = document.createElement(tag); cell.textContent = c; row.append(cell); }
+    return row;
+  };
+  table.append(line(head, 'th'), ...body.map((cells) => line(cells, 'td')));
+  const caption = document.createElement('div');
+  caption.className = 'series-caption';
+  caption.textContent = commonPrefix(block.lists.map((l) => l.series)).replace(/_+$/, '') || block.lists.map((l) => l.series).join(', ');
+  const csvHead = [at ? `at_${csvToken(first[0].at_unit)}` : 'index', ...block.lists.map((l) => l.series)];
+  const csvRows = first.map((m, k) => [at ? m.at : m.index ?? k, ...block.lists.map((l) => items(l)[k]?.value ?? '')]);
+  caption.append(' ', csvLink(`${id}-${group ? `${group}-` : ''}${block.lists[0].series}.csv`, [csvHead, ...csvRows],
+    'this table as CSV'));
+  const holder = document.createElement('td');
+  holder.colSpan = 3;
+  holder.append(caption, table);
+  const row = document.createElement('tr');
+  row.className = 'summary-block';
+  row.dataset.group = group;
+  row.append(holder);
+  return row;
+}
+const commonPrefix = (names) => names.reduce((p, n) => { let k = 0; while (k < p.length && p[k] === n[k]) ++k; return p.slice(0, k); });
+const csvToken = (unit) => String(unit || '').replace(/[^A-Za-z0-9]+/g, '_');
+
 // The summary as its structure says: a section per case or cycle (Metric.group; the metrics of
-// the whole run first), within it the metrics by their name without the group, an enumeration by
-// its value's name, and a list of like metrics (Metric.series: histogram bins, impulses) as one
-// row of its elements in index order.
-function renderSummaryTable(summary) {
+// the whole run first) with its own CSV, within it the metrics by their name without the group,
+// values as their kind reads, lists of like metrics as tables (seriesBlocks) or, a lone list
+// such as a histogram's bins, as one row of its elements. onlyLists: the lists alone (the rest
+// is in the cases' pivot table).
+function renderSummaryTable(summary, { id = view.id, onlyLists = false } = {}) {
   const groups = [];
-  for (const m of summary) {
+  summary.forEach((m, position) => {
     const name = m.group || '';
     let group = groups.find((g) => g.name === name);
-    if (!group) groups.push(group = { name, entries: [], series: new Map() });
+    if (!group) groups.push(group = { name, entries: [], series: new Map(), metrics: [] });
+    group.metrics.push(m);
     if (m.series) {
       let list = group.series.get(m.series);
       if (!list) {
-        list = { series: m.series, unit: m.unit, items: [] };
+        list = { series: m.series, unit: m.unit, items: [], positions: [] };
         group.series.set(m.series, list);
         group.entries.push(list);
       }
       list.items.push(m);
-    } else group.entries.push(m);
-  }
+      list.positions.push(position);
+    } else if (!onlyLists) group.entries.push(m);
+  });
   const cellsRow = (cells, attrs = {}) => {
     const row = document.createElement('tr');
     Object.assign(row.dataset, attrs);
@@ -1179,24 +1262,30 @@ function renderSummaryTable(summary) {
     }
     return row;
   };
-  const unitText = (unit) => (unit === '1' ? '' : unit || '');
   const rows = [];
   const sections = groups.length > 1 || groups.some((g) => g.name);
   for (const group of groups) {
+    if (!group.entries.length) continue;
     if (sections) {
       const row = document.createElement('tr');
       row.className = 'summary-group';
       row.dataset.group = group.name;
       const th = document.createElement('th');
       th.colSpan = 3;
-      th.textContent = group.name || 'whole run';
+      th.textContent = `${group.name || 'whole run'} `;
+      th.append(csvLink(`${id}-summary-${group.name || 'run'}.csv`, [SUMMARY_CSV_HEAD, ...group.metrics.map(summaryCsvRow)],
+        'this section of the summary as CSV'));
       row.append(th);
       rows.push(row);
     }
-    for (const entry of group.entries) {
+    for (const entry of seriesBlocks(group.entries)) {
+      if (entry.lists) {
+        rows.push(seriesTable(entry, group.name, id));
+        continue;
+      }
       if (entry.series) {
         const items = entry.items.slice().sort((a, b) => Number(a.index ?? 0) - Number(b.index ?? 0));
-        const row = cellsRow([entry.series, items.map((m) => metricText(m.value).replace(/\.?0+$/, '')).join(', '), unitText(entry.unit)],
+        const row = cellsRow([entry.series, items.map((m) => shortNumber(m.value)).join(', '), unitText(entry.unit)],
           { series: entry.series, group: group.name, count: String(items.length) });
         row.title = items.map((m) => `${m.index ?? ''}: ${m.value}`).join('\n');
         row.className = 'summary-series';
@@ -1204,12 +1293,14 @@ function renderSummaryTable(summary) {
         continue;
       }
       const m = entry;
-      const text = metricText(m.value);
-      rows.push(cellsRow([group.name ? (m.quantity || m.name) : m.name, m.value_name ? `${m.value_name} (${text})` : text,
-        unitText(m.unit)], { metric: m.name }));
+      const row = cellsRow([group.name ? (m.quantity || m.name) : m.name, metricValueText(m), unitText(m.unit)], { metric: m.name });
+      if (m.value_kind && m.value_kind !== 'METRIC_VALUE_KIND_NUMBER') row.dataset.kind = VALUE_KINDS[m.value_kind];
+      if (m.value_kind === 'METRIC_VALUE_KIND_LOWER_BOUND') row.title = `${m.value} ${unitText(m.unit)}: the run ended before it was reached`;
+      rows.push(row);
     }
   }
   $('summary-table').querySelector('tbody').replaceChildren(...rows);
+  return rows.length;
 }
 
 async function showSummary(id) {
@@ -1217,6 +1308,10 @@ async function showSummary(id) {
     // The header only (summary and columns): a long result's samples are megabytes.
     const result = await api(`/v1/jobs/${id}/result/header`);
     if (view.id !== id) return;
+    if (!(result.columns || []).length) {  // an analysis: its gains and roots are the summary
+      $('plots-panel').hidden = true;
+      $('stream-note').textContent = 'finished · the result is its summary';
+    }
     if (result.partial) {
       view.partialOf = id;
       renderJobHeader(view.job);
@@ -1224,9 +1319,9 @@ async function showSummary(id) {
       $('stream-note').dataset.partial = 'true';
       if (!(result.summary || []).length) return;
     }
-    renderSummaryTable(result.summary || []);
+    renderSummaryTable(result.summary || [], { id });
     $('summary-panel').hidden = !(result.summary || []).length;  // no empty heading
-    showCaseTable(result.summary || []);
+    showCaseTable(id, result.summary || []);
     const metric = (name) => (result.summary || []).find((m) => m.name === name)?.value;
     if (view.spec?.inspection && metric('rho_max') !== undefined) {
       // (1.6) with the factors of passive_flight.h: 0.8 rho*min .. 1.2 rho*max.
@@ -1237,29 +1332,41 @@ async function showSummary(id) {
   } catch { /* no result: the state line says why */ }
 }
 
-// Chapter 4's tables: one row per metric, one column per control case, as the thesis prints them.
-function showCaseTable(summary) {
+// Chapters 3's and 4's tables: one row per quantity, one column per case, as the thesis prints
+// them; the cases' lists (impulses) follow as tables of their own.
+function showCaseTable(id, summary) {
   const table = $('case-table');
   const labels = controlLabels();
   table.hidden = labels.length < 2;
-  $('summary-table').hidden = !table.hidden;  // the pivot says it all
+  $('case-csv').hidden = table.hidden;
   if (table.hidden) return;
+  renderSummaryTable(summary, { id, onlyLists: true });
   const rows = new Map();
   for (const m of summary) {
     const own = caseOf(m, labels);
-    if (!own) continue;
+    if (!own || m.series) continue;
     if (!rows.has(own.base)) rows.set(own.base, { unit: m.unit, values: {} });
-    rows.get(own.base).values[own.label] = m.value_name || Number(m.value);
+    rows.get(own.base).values[own.label] = m;
   }
   const cell = (tag, text) => { const c = document.createElement(tag); c.textContent = text; return c; };
   const head = document.createElement('tr');
   head.append(cell('th', 'metric'), cell('th', 'unit'), ...labels.map((l) => cell('th', l)));
-  const format = (v) => (v === undefined ? '' : typeof v === 'string' ? v : Math.abs(v) !== 0 && (Math.abs(v) < 1e-3 || Math.abs(v) >= 1e5) ? v.toExponential(3) : v.toPrecision(4));
+  const format = (m) => {
+    if (!m) return '';
+    if (m.value_name || (m.value_kind && m.value_kind !== 'METRIC_VALUE_KIND_NUMBER')) return m.value_name || metricValueText(m);
+    const v = Number(m.value);
+    return Math.abs(v) !== 0 && (Math.abs(v) < 1e-3 || Math.abs(v) >= 1e5) ? v.toExponential(3) : v.toPrecision(4);
+  };
   table.replaceChildren(head, ...[...rows].map(([base, { unit, values }]) => {
     const row = document.createElement('tr');
+    row.dataset.quantity = base;
     row.append(cell('td', base), cell('td', unit === '1' ? '' : unit), ...labels.map((l) => cell('td', format(values[l]))));
     return row;
   }));
+  const csv = csvLink(`${id}-cases.csv`, [['quantity', 'unit', ...labels],
+    ...[...rows].map(([base, { unit, values }]) => [base, unit, ...labels.map((l) => values[l]?.value ?? '')])], 'this table as CSV');
+  $('case-csv').replaceWith(Object.assign(csv, { id: 'case-csv' }));
+  $('case-csv').dataset.testid = 'case-csv';
 }
 
 // A campaign run as units (Job.units_total): one cell per unit, filled as the unit's rows
@@ -1325,6 +1432,7 @@ function showJob(id) {
   $('figures-panel').hidden = true;
   $('figures').replaceChildren();
   $('plots').replaceChildren();
+  $('plots-panel').hidden = false;
   $('plot-controls').replaceChildren();
   $('job-points').textContent = '';
   $('stream-note').textContent = 'connecting to the event stream…';
@@ -1624,7 +1732,7 @@ function renderCompareSummary() {
     row.dataset.metric = name;
     const unit = metrics.find(Boolean)?.unit;
     const cells = [name, unit === '1' ? '' : unit || '',
-      ...metrics.map((m) => (m ? `${metricText(m.value)}${m.value_name ? ` (${m.value_name})` : ''}` : '—'))];
+      ...metrics.map((m) => (m ? metricValueText(m) : '—'))];
     const known = values.filter(Number.isFinite);
     let difference = '';
     let relative = '';

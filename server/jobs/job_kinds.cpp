@@ -25,6 +25,7 @@ std::vector<std::string> result_formats(const v1::JobSpec& spec) {
   const JobKind* kind = find_job_kind(spec.scenario_case());
   if (!kind) return {};
   std::vector<std::string> formats = {"json", "csv", "summary_csv", "protobuf"};
+  if (kind->summary_only) formats.erase(formats.begin() + 1);  // a CSV of no samples is a header
   for (auto& format : kind->exports(spec)) formats.push_back(std::move(format));
   return formats;
 }

@@ -30,14 +30,16 @@ struct JobKind {
   // The UTC instant (ISO 8601) of t = 0 when the kind's samples are instants of calendar time
   // (the CSV's utc_iso8601 column); nullptr or "" when they are not (a model without an epoch).
   std::string (*epoch_utc)(const v1::JobSpec& spec) = nullptr;
+  // The result is its summary alone (no columns, no samples): no CSV of samples is offered.
+  bool summary_only = false;
 };
 
 const std::vector<JobKind>& job_kinds();
 // nullptr for SCENARIO_NOT_SET.
 const JobKind* find_job_kind(v1::JobSpec::ScenarioCase scenario_case);
 
-// Every format GET /v1/jobs/{id}/result and ExportResult serve for this spec: json, csv,
-// protobuf, then the kind's exports. Empty for a spec without a scenario.
+// Every format GET /v1/jobs/{id}/result and ExportResult serve for this spec: json, csv (not
+// for a summary-only kind), summary_csv, protobuf, then the kind's exports. Empty for a spec without a scenario.
 std::vector<std::string> result_formats(const v1::JobSpec& spec);
 bool offers_format(const v1::JobSpec& spec, const std::string& format);
 // The kind's epoch_utc (defaults filled in), or "" for samples that are not calendar instants.

@@ -39,6 +39,8 @@ function test(title, body) {
     pagesOfTest = [];
     try {
       await body(t);
+      // Nothing the dashboard shows may depend on the network beyond its own server.
+      for (const page of pagesOfTest) assert.deepEqual(page.offsite, [], 'requests off the loopback server');
     } catch (error) {
       mkdirSync(artifacts, { recursive: true });
       const stem = `failed-${title.replace(/[^a-z0-9]+/gi, '-').slice(0, 60)}`;
@@ -53,13 +55,23 @@ function test(title, body) {
 }
 
 // A page with generous timeouts (CI machines share two cores with the parallel C++ and Python
-// suites) that records uncaught page errors.
+// suites) that records uncaught page errors and refuses requests off the loopback server.
 async function newPage(viewport = { width: 1400, height: 1000 }, timeout = 90000) {
   const page = await browser.newPage({ viewport });
   pagesOfTest.push(page);
   page.setDefaultTimeout(timeout);
   page.errors = [];
   page.on('pageerror', (e) => page.errors.push(e.message));
+  // A request to any address but the loopback server's is refused and recorded: the test fails.
+  page.offsite = [];
+  await page.route('**/*', (route) => {
+    const url = new URL(route.request().url());
+    if (url.protocol === 'data:' || url.protocol === 'blob:' || ['127.0.0.1', 'localhost', '[::1]'].includes(url.hostname)) {
+      return route.continue();
+    }
+    page.offsite.push(url.href);
+    return route.abort();
+  });
   return page;
 }
 
@@ -93,6 +105,10 @@ test('submit a preset, watch it live, see SUCCEEDED and the plots', async () => 
   const page = await newPage();
   await submitPreset(page, 'orbit-leo-j2-1day', (spec) => assert.equal(spec.orbit.inclination_deg, 63));
   await waitForSucceeded(page);
+  // The suite's guard: a request off the loopback server is refused and recorded (TEST-NET-1).
+  await page.evaluate(() => fetch('http://192.0.2.1/probe').catch(() => null));
+  assert.deepEqual(page.offsite, ['http://192.0.2.1/probe']);
+  page.offsite.length = 0;
   // The preset samples every 60 s over a day: 1441 points, all of which reach the plot.
   await page.waitForFunction(() => Number(document.querySelector('[data-testid=job-points]').dataset.count) === 1441);
   // The ground track is drawn from the latitude/longitude columns, every sample.
@@ -600,6 +616,71 @@ pageTest('a result over an abscissa is read back as a table, equal to its CSV', 
   assert.equal(await page.isVisible('#summary-panel'), false);
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: join(artifacts, 'dashboard-s1-table-2-1.png'), fullPage: true });
+  assert.deepEqual(page.errors, []);
+});
+
+// A data: link's CSV as rows of cells (the dashboard's per-table downloads; no cell is quoted here).
+const csvOfLink = async (link) => decodeURIComponent((await link.getAttribute('href')).replace(/^data:text\/csv;charset=utf-8,/, ''))
+  .trim().split('\n').map((line) => line.split(','));
+
+pageTest('summaries read as tables: an analysis\'s gains and roots, flags as yes/no, capped t* as "> d", each table as CSV', async (page) => {
+  // Section 6's law-19 analysis: its result is its summary, so no plots and no samples CSV.
+  await submitPreset(page, 's0-law19-analysis');
+  await waitForSucceeded(page);
+  const roots = page.locator('[data-testid=summary-table] table.series-table[data-series="q2_root_re q2_root_im"]');
+  await roots.waitFor();
+  const id = page.url().split('/').pop();
+  const result = await (await fetch(`${server.url}/v1/jobs/${id}/result`)).json();
+  const byName = new Map(result.summary.map((m) => [m.name, m]));
+  const cells = await roots.locator('tr').evaluateAll((trs) => trs.map((tr) => [...tr.children].map((c) => c.textContent)));
+  assert.deepEqual(cells[0], ['#', 'q2_root_re [1/s]', 'q2_root_im [1/s]']);
+  const q2 = result.summary.filter((m) => m.series === 'q2_root_re');
+  assert.equal(cells.length, 1 + q2.length);
+  // Each row is root k of Q2: the real and imaginary parts the result holds (paper: -2.01e-4 +- 1.13e-3 i, ...).
+  cells.slice(1).forEach(([k, re, im]) => {
+    assert.ok(Math.abs(Number(re) / byName.get(`q2_root${k}_re`).value - 1) < 1e-4, `root ${k}: ${re}`);
+    assert.ok(Math.abs(Number(im) - byName.get(`q2_root${k}_im`).value) <= 1e-4 * Math.abs(byName.get(`q2_root${k}_im`).value) + 1e-12);
+  });
+  assert.ok(cells.slice(1).some(([, , im]) => Math.abs(Number(im)) > 1e-3), 'the oscillating pair is there');
+  const gains = page.locator('[data-testid=summary-table] table.series-table[data-series="k_omega k_h k_a"]');
+  assert.deepEqual(await gains.locator('tr').evaluateAll((trs) => trs.map((tr) => tr.children[0].textContent)), ['#', '1', '2', '3']);
+  // k_omega3 = 721.26 N m s by the synthesis (the preprint's value)
+  assert.ok(Math.abs(Number(await gains.locator('tr').nth(3).locator('td').nth(1).textContent()) - 721.26) < 0.01);
+  // Its CSV: a row per root, the same numbers unrounded.
+  const rootsCsv = await csvOfLink(page.locator('[data-testid=summary-table] tr.summary-block',
+    { has: page.locator('table.series-table[data-series="q2_root_re q2_root_im"]') }).locator('a.csv-link'));
+  assert.deepEqual(rootsCsv[0], ['index', 'q2_root_re', 'q2_root_im']);
+  rootsCsv.slice(1).forEach(([k, re]) => assert.equal(Number(re), byName.get(`q2_root${k}_re`).value));
+  assert.equal(await page.isVisible('#plots-panel'), false);
+  assert.equal(await page.isVisible('[data-testid=download-csv]'), false);
+  assert.equal(await page.isVisible('[data-testid=download-summary-csv]'), true);
+
+  // A passive flight cut at one day while still inside (1.5): t* "> 1" day, its flag "no".
+  await submitPreset(page, 's1-passive-circular-theta-star', (spec) => { spec.duration_s = 86400; });
+  await waitForSucceeded(page);
+  const tStar = page.locator('[data-testid=summary-table] tr[data-metric=t_star]');
+  await tStar.waitFor();
+  assert.equal(await tStar.getAttribute('data-kind'), 'lower_bound');
+  assert.equal(await tStar.locator('td').nth(1).textContent(), '> 1');
+  assert.equal(await page.textContent('[data-testid=summary-table] tr[data-metric=t_star_reached] td:nth-child(2)'), 'no');
+  assert.match(await page.textContent('[data-testid=summary-table] tr[data-metric=deformation_measure] td:nth-child(2)'),
+    /^(centre drift|revolution size) \([12]\.0+\)$/);
+
+  // Monte Carlo cycles: a section each with its CSV; F(t*) a table at its durations.
+  await submitPreset(page, 's1-mc-circular-a10km', (spec) => { spec.inspection.monte_carlo.runs = 24; });
+  await waitForSucceeded(page);
+  const cdf = page.locator('[data-testid=summary-table] tr.summary-block[data-group=position] table[data-series=t_star_cdf]');
+  await cdf.waitFor();
+  assert.deepEqual(await cdf.locator('tr').evaluateAll((trs) => trs.map((tr) => tr.children[0].textContent)),
+    ['at [days]', '0.25', '0.5', '1', '2', '5', '10']);
+  const section = await csvOfLink(page.locator('[data-testid=summary-table] tr.summary-group[data-group=velocity] a.csv-link'));
+  assert.deepEqual(section[0], ['name', 'value', 'unit', 'group', 'quantity', 'series', 'index', 'value_name', 'value_kind', 'at', 'at_unit']);
+  assert.ok(section.length > 30 && section.slice(1).every((r) => r[3] === 'velocity'), 'the velocity cycle\'s metrics, all of them');
+  const mcId = page.url().split('/').pop();
+  const serverCsv = await (await fetch(`${server.url}/v1/jobs/${mcId}/result?format=summary_csv`)).text();
+  for (const row of section.slice(1)) assert.ok(serverCsv.includes(`${row[0]},`), `${row[0]} is in the server's summary CSV`);
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: join(artifacts, 'dashboard-summary-tables.png'), fullPage: true });
   assert.deepEqual(page.errors, []);
 });
 

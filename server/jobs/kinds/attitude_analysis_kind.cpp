@@ -55,7 +55,10 @@ JobKind attitude_analysis() {
           [](const v1::JobSpec& spec, scenario::SampleSink& sink, scenario::RunControl& control) {
             return scenario::run_attitude_analysis(attitude_analysis_input(spec.attitude_analysis()), sink, control);
           },
-          [](const v1::JobSpec&) { return std::vector<std::string>{}; }};
+          [](const v1::JobSpec&) { return std::vector<std::string>{}; },
+          nullptr,
+          nullptr,
+          /*summary_only=*/true};
 }
 
 }  // namespace orbitlab::server::kinds

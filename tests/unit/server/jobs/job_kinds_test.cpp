@@ -43,6 +43,9 @@ TEST(JobKinds, ResultFormatsComeFromTheKind) {
   v1::JobSpec inspection;
   inspection.mutable_inspection();
   EXPECT_EQ(result_formats(inspection), (std::vector<std::string>{"json", "csv", "summary_csv", "protobuf"}));
+  v1::JobSpec analysis;
+  analysis.mutable_attitude_analysis();  // gains and roots: a summary, no samples to put in a CSV
+  EXPECT_EQ(result_formats(analysis), (std::vector<std::string>{"json", "summary_csv", "protobuf"}));
   EXPECT_TRUE(result_formats(v1::JobSpec()).empty());
 }
 
