@@ -97,7 +97,7 @@ set(ORBITLAB_TEST_ENV
   "ORBITLAB_SERVER=$<TARGET_FILE:orbitlab-server>"
   "PYTHONPATH=${CMAKE_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/clients/python"
   "ORBITLAB_BUILD_DIR=${CMAKE_BINARY_DIR}")
-foreach(suite rest grpc_client restart access store_upgrade ccsds api_description python_package)
+foreach(suite rest grpc_client restart access store_upgrade ccsds api_description python_package studies)
   add_test(NAME integration.${suite}
     COMMAND ${ORBITLAB_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_${suite}.py -v)
   set_tests_properties(integration.${suite} PROPERTIES

@@ -75,7 +75,7 @@ Vector9 rotation_part(const Vector18& x) {
 
 PassiveResiduals passive_residuals(const FullModel& model, const orbit::ForceModel& forces,
                                    const FullModelSettings& settings, const frames::State& orbit, const Params& p,
-                                   double tau, int intervals, double step) {
+                                   double tau, int intervals, double step, bool aero_in_partials) {
   const double omega0 = settings.orbit_rate_rad_s;
   const auto initial = [&](const Params& q) {
     return model.initial_state(orbit, Angles{q[0], q[1], q[2]}, q.tail<3>(), Vector3d::Zero());
@@ -99,7 +99,7 @@ PassiveResiduals passive_residuals(const FullModel& model, const orbit::ForceMod
     const Vector18 xs = z.head<18>();
     const Eigen::Map<const Sensitivity> phi_t(z.data() + 18);
     const Vector3d r = xs.head<3>(), v = xs.segment<3>(3);
-    const double rho = aero ? forces.density(t, forces.eci_to_ecef(t).transpose() * r) : 0.0;
+    const double rho = aero && aero_in_partials ? forces.density(t, forces.eci_to_ecef(t).transpose() * r) : 0.0;
     Augmented dz;
     dz.head<18>() = model.derivative(t, xs);
     Eigen::Map<Sensitivity>(dz.data() + 18) = rotation_jacobian(rotation_part(xs), r, v, rho, settings, mu) * phi_t;
@@ -140,10 +140,12 @@ PassiveResiduals passive_residuals(const FullModel& model, const orbit::ForceMod
 
 PassiveSearchResult search_passive_mode(const orbit::ForceModel& forces, const FullModelSettings& settings,
                                         const frames::State& orbit, const PassiveSearchSettings& s) {
+  using Partials = PassiveSearchSettings::Partials;
   const FullModel model(forces, settings, ControlLaw::kPassive);
   FullModelSettings no_aero = settings;
   no_aero.aerodynamic_torque = false;
-  const FullModel partial_model(forces, s.partials_without_aero ? no_aero : settings, ControlLaw::kPassive);
+  const bool motion_without_aero = s.partials == Partials::kMotionWithoutAero;
+  const FullModel partial_model(forces, motion_without_aero ? no_aero : settings, ControlLaw::kPassive);
   const double omega0 = settings.orbit_rate_rad_s;
   const double horizon = s.horizon_s > 0 ? s.horizon_s : 4 * constants::kPi / omega0;
   const double tau = horizon / s.intervals;
@@ -153,14 +155,15 @@ PassiveSearchResult search_passive_mode(const orbit::ForceModel& forces, const F
   scale << 1e-5, 1e-5, 1e-5, 1e-5 * omega0, 1e-5 * omega0, 1e-5 * omega0;
 
   PassiveSearchResult result;
-  const FullModelSettings& partial_settings = s.partials_without_aero ? no_aero : settings;
+  const FullModelSettings& partial_settings = motion_without_aero ? no_aero : settings;
+  const bool aero_in_partials = s.partials == Partials::kExact;
   // The residuals always come from the full model; the Jacobian from the variational equations
-  // of `partial_model` (which, without aerodynamics, also gives its own residuals).
+  // along `partial_model`'s motion (which, without aerodynamics, also gives its own residuals).
   Eigen::VectorXd r = passive_residuals(model, forces, settings, orbit, p, tau, s.intervals, s.step_s).residuals;
   result.phi_history.push_back(r.squaredNorm());
   for (int it = 0; it < s.max_iterations; ++it) {
     const Eigen::MatrixXd j =
-        passive_residuals(partial_model, forces, partial_settings, orbit, p, tau, s.intervals, s.step_s).jacobian;
+        passive_residuals(partial_model, forces, partial_settings, orbit, p, tau, s.intervals, s.step_s, aero_in_partials).jacobian;
     // Column scaling keeps the normal equations well conditioned (angles vs rates).
     const Eigen::MatrixXd js = j * scale.asDiagonal();
     const Params step = scale.asDiagonal() * Params((js.transpose() * js).ldlt().solve(-js.transpose() * r));

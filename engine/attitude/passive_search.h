@@ -20,9 +20,15 @@ struct PassiveSearchSettings {
   int intervals = 80;     // N
   double step_s = 2.0;    // RK4 step of the flow
   int max_iterations = 15;
-  // S0 drops the aerodynamic terms from the variational equations: the partials then come from
-  // the flow without the aerodynamic torque (the residuals always from the full model).
-  bool partials_without_aero = true;
+  // Where the partials of the residuals come from (the residuals always from the full model).
+  // S0: "the variational equations, in which the terms of the aerodynamic torque were dropped",
+  // which reads two ways; the exact partials are the third choice (issue 20).
+  enum class Partials {
+    kMotionWithoutAero,        // the variational equations of the motion without the aerodynamic torque
+    kFullMotionWithoutAeroTerms,  // along the full motion, its aerodynamic terms dropped from them
+    kExact,                    // along the full motion, aerodynamic terms kept: Gauss-Newton on Phi' itself
+  };
+  Partials partials = Partials::kMotionWithoutAero;
 };
 
 // The residuals of S0 (8) at p = (gamma, delta, beta, omega_1..3) and, from the variational
@@ -31,9 +37,12 @@ struct PassiveResiduals {
   Eigen::VectorXd residuals;      // 3 (N + 1): omega(n tau) - omega_0 a_2(n tau)
   Eigen::MatrixXd jacobian;       // 3 (N + 1) x 6
 };
+// Along the motion of `model`; the variational equations keep the aerodynamic terms when
+// `settings.aerodynamic_torque` and `aero_in_partials` both hold.
 PassiveResiduals passive_residuals(const FullModel& model, const orbit::ForceModel& forces,
                                    const FullModelSettings& settings, const frames::State& orbit_eci,
-                                   const Eigen::Matrix<double, 6, 1>& p, double tau, int intervals, double step_s);
+                                   const Eigen::Matrix<double, 6, 1>& p, double tau, int intervals, double step_s,
+                                   bool aero_in_partials = true);
 
 struct PassiveSearchResult {
   Angles angles;

@@ -73,6 +73,9 @@ std::vector<FieldError> validate_attitude_analysis(const AttitudeAnalysisInput& 
     require_vector3(errors, "attitude_analysis.initial_angles_deg", in.initial_angles_deg);
     require_vector3(errors, "attitude_analysis.initial_rates_deg_s", in.initial_rates_deg_s);
     require_in(errors, "attitude_analysis.averaging_span_s", in.averaging_span_s, kAveragingSpan_s, "s");
+    if (in.search_partials && in.analysis != AttitudeAnalysisInput::Analysis::kPassiveSearch) {
+      errors.push_back({"attitude_analysis.search_partials", "applies to ANALYSIS_PASSIVE_SEARCH only"});
+    }
     return errors;
   }
   if (!in.law) {
@@ -129,7 +132,9 @@ RunOutcome run_search_or_averaging(const AttitudeAnalysisInput& in, RunControl& 
     }
   };
   if (in.analysis == AttitudeAnalysisInput::Analysis::kPassiveSearch) {
-    const attitude::PassiveSearchResult r = attitude::search_passive_mode(forces, model, {s0.r_m, s0.v_m_s}, {});
+    attitude::PassiveSearchSettings search;
+    if (in.search_partials) search.partials = *in.search_partials;
+    const attitude::PassiveSearchResult r = attitude::search_passive_mode(forces, model, {s0.r_m, s0.v_m_s}, search);
     m = {{"gamma", r.angles.gamma * kRadToDeg, "deg"},   {"delta", r.angles.delta * kRadToDeg, "deg"},
          {"beta", r.angles.beta * kRadToDeg, "deg"},     {"omega1", r.omega[0] * kRadToDeg, "deg/s"},
          {"omega2", r.omega[1] * kRadToDeg, "deg/s"},    {"omega3", r.omega[2] * kRadToDeg, "deg/s"},

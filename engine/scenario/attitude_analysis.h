@@ -7,6 +7,7 @@
 
 #include "engine/attitude/control_law.h"
 #include "engine/attitude/gyrostat.h"
+#include "engine/attitude/passive_search.h"
 #include "engine/scenario/orbit_scenario.h"
 #include "engine/scenario/run.h"
 
@@ -25,6 +26,8 @@ struct AttitudeAnalysisInput {
   std::vector<double> initial_angles_deg;      // A0 averaging
   std::vector<double> initial_rates_deg_s;
   std::optional<double> averaging_span_s;
+  // Passive search: where its Gauss-Newton partials come from (S0's wording reads two ways).
+  std::optional<attitude::PassiveSearchSettings::Partials> search_partials;  // unset = the motion without aerodynamics
 };
 
 std::vector<FieldError> validate_attitude_analysis(const AttitudeAnalysisInput& input);

@@ -134,6 +134,7 @@ class GrpcClientTest(unittest.TestCase):
         self.assertAlmostEqual(summaries["s0-law17-analysis"]["k_omega2"], 28.80, places=2)
         self.assertAlmostEqual(summaries["s0-law19-analysis"]["k_omega3"], 721.26, delta=0.2)
         self.assertAlmostEqual(summaries["s0-passive-search"]["delta"], 1.34, delta=0.02)
+        self.assertAlmostEqual(summaries["s0-passive-search"]["gamma"], 0.06, delta=0.006)  # issue 20: the partials as worded
         self.assertAlmostEqual(summaries["s0-a0-averaging"]["delta"], 0.801, delta=0.01)
         ratio = (summaries["s0-law15-8day"]["final_wheel_momentum"] /
                  summaries["s0-law11-a0-8day"]["final_wheel_momentum"])

@@ -220,6 +220,23 @@ TEST(S0FullModel, Law11WithAveragedA0AccumulatesFarLessMomentumThanLaw15) {
   EXPECT_NEAR(ratio, 23.0, 2.0);
 }
 
+// A0 of (13): the passive motion from these initial conditions over 2 days on RK4 at 2 s, A(t)
+// every 60 s, averaged by Gauss-Newton from gamma = delta = beta = 0 (as the preset runs it).
+AveragingResult average_passive_motion(const orbit::ForceModel& forces, const FullModelSettings& s, const frames::State& orbit,
+                                       const Angles& angles, const Vector3d& omega) {
+  const FullModel model(forces, s, ControlLaw::kPassive);
+  Vector18 x = model.initial_state(orbit, angles, omega, Vector3d::Zero());
+  const auto f = [&](double t, const Vector18& y) { return model.derivative(t, y); };
+  std::vector<Eigen::Matrix3d> samples;
+  for (double t = 0; t <= 2 * 86400;) {
+    if (std::fmod(t, 60.0) == 0) samples.push_back(FullModel::attitude_matrix(x));
+    x = integrate::rk4_step(f, t, x, 2.0);
+    t += 2.0;
+    FullModel::orthonormalise(x);
+  }
+  return average_attitude(samples, {0, 0, 0});
+}
+
 // Section 4: A0 = the orthogonal matrix closest in the mean (13) to A(t) of the passive mode of
 // section 3 over T = 2 days. From the paper's passive initial conditions (gamma = 0.06,
 // delta = 1.34, beta = -0.07 deg, omega = (-1.35e-5, 0.0655, 8.68e-6) deg/s) the Gauss-Newton
@@ -230,21 +247,9 @@ TEST(S0FullModel, AveragingThePassiveModeGivesThePrintedA0) {
   static const orbit::ForceModel forces(seed000_forces());
   FullModelSettings s;
   s.orbit_rate_rad_s = seed000_omega0();
-  const FullModel model(forces, s, ControlLaw::kPassive);
   const double d = kDegToRad;
-  Vector18 x = model.initial_state(testing::seed000_orbit(forces.mu()), Angles{0.06 * d, 1.34 * d, -0.07 * d},
-                                   Vector3d(-1.35e-5 * d, 0.0655 * d, 8.68e-6 * d), Vector3d::Zero());
-  const auto f = [&](double t, const Vector18& y) { return model.derivative(t, y); };
-  std::vector<Eigen::Matrix3d> samples;
-  for (double t = 0; t <= 2 * 86400;) {
-    if (std::fmod(t, 60.0) == 0) {
-      samples.push_back(FullModel::attitude_matrix(x));
-    }
-    x = integrate::rk4_step(f, t, x, 2.0);
-    t += 2.0;
-    FullModel::orthonormalise(x);
-  }
-  const AveragingResult r = average_attitude(samples, {0, 0, 0});
+  const AveragingResult r = average_passive_motion(forces, s, testing::seed000_orbit(forces.mu()), Angles{0.06 * d, 1.34 * d, -0.07 * d},
+                                                   Vector3d(-1.35e-5 * d, 0.0655 * d, 8.68e-6 * d));
   RecordProperty("gamma_deg", std::to_string(r.angles.gamma * kRadToDeg));
   RecordProperty("delta_deg", std::to_string(r.angles.delta * kRadToDeg));
   RecordProperty("beta_deg", std::to_string(r.angles.beta * kRadToDeg));
@@ -257,6 +262,29 @@ TEST(S0FullModel, AveragingThePassiveModeGivesThePrintedA0) {
   EXPECT_NEAR(r.angles.delta * kRadToDeg, 0.801, 0.01);
   EXPECT_NEAR(r.angles.gamma * kRadToDeg, -0.002, 0.002);
   EXPECT_NEAR(r.angles.beta * kRadToDeg, -0.005, 0.003);
+}
+
+// Section 4's best variant of issue 20's study (docs/data/seed000-sections-3-4/a0-averaging.csv):
+// A0 averaged over 2 days of the passive motion from orbitlab's own section-3 search (partials
+// of the motion without aerodynamics) rather than from the printed initial conditions. Measured:
+// gamma -0.00207, delta 0.8022, beta -0.00663 deg. Tolerance 10 % of the printed gamma and
+// delta; beta is not reached on the study's grid (every variant but the exact partials, whose
+// gamma is 12 times off, gives -0.0066 against the printed -0.005): checked within -0.0070 ..
+// -0.0060 deg so that a change shows.
+TEST(S0FullModel, AveragingFromOrbitlabsOwnSearchIsTheClosestA0) {
+  static const orbit::ForceModel forces(seed000_forces());
+  FullModelSettings s;
+  s.orbit_rate_rad_s = seed000_omega0();
+  const frames::State orbit = testing::seed000_orbit(forces.mu());
+  const PassiveSearchResult found = search_passive_mode(forces, s, orbit, {});
+  const AveragingResult r = average_passive_motion(forces, s, orbit, found.angles, found.omega);
+  RecordProperty("a0_deg", std::to_string(r.angles.gamma * kRadToDeg) + " " + std::to_string(r.angles.delta * kRadToDeg) +
+                               " " + std::to_string(r.angles.beta * kRadToDeg));
+  EXPECT_TRUE(r.converged);
+  EXPECT_NEAR(r.angles.gamma * kRadToDeg, -0.002, 0.1 * 0.002);
+  EXPECT_NEAR(r.angles.delta * kRadToDeg, 0.801, 0.1 * 0.801);
+  EXPECT_GT(r.angles.beta * kRadToDeg, -0.0070);
+  EXPECT_LT(r.angles.beta * kRadToDeg, -0.0060);
 }
 
 // Section 3: Gauss-Newton on Phi' (8) over two orbital periods, N = 80, from the equilibrium (7),
@@ -286,6 +314,34 @@ TEST(S0FullModel, PassiveSearchFindsThePrintedInitialConditions) {
   EXPECT_NEAR(r.omega[0] * kRadToDeg, -1.35e-5, 2e-5);
   EXPECT_NEAR(r.omega[1] * kRadToDeg, 0.0655, 1e-4);
   EXPECT_NEAR(r.omega[2] * kRadToDeg, 8.68e-6, 2e-5);
+}
+
+// Section 3, the paper's words read literally (issue 20's study, docs/data/seed000-sections-3-4/):
+// "the variational equations, in which the terms of the aerodynamic torque were dropped" are
+// those of the full motion, only their aerodynamic terms dropped. Of the variants swept (epoch
+// UTC+3/UTC+4, C_D A/m 0.9e-3..3.6e-3, omega_0 printed or mean motion, three readings of the
+// partials) this one alone brings five of the six printed cells within 10 %. Measured: 0.0615,
+// 1.343, -0.0667 deg, (-1.308e-5, 0.06548, 6.43e-6) deg/s. Tolerance: 10 % of each printed value
+// (the study's target); omega3 is not reached on the grid: 26 % below, checked to lie between
+// 5e-6 and the printed 8.68e-6 deg/s so that a change of the search shows.
+TEST(S0FullModel, PassiveSearchWithOnlyTheAerodynamicTermsDroppedReproducesFiveOfSixCells) {
+  static const orbit::ForceModel forces(seed000_forces());
+  FullModelSettings s;
+  s.orbit_rate_rad_s = seed000_omega0();
+  PassiveSearchSettings search;
+  search.partials = PassiveSearchSettings::Partials::kFullMotionWithoutAeroTerms;
+  const PassiveSearchResult r = search_passive_mode(forces, s, testing::seed000_orbit(forces.mu()), search);
+  RecordProperty("gamma_deg", std::to_string(r.angles.gamma * kRadToDeg));
+  RecordProperty("omega_deg_s", std::to_string(r.omega[0] * kRadToDeg) + " " + std::to_string(r.omega[2] * kRadToDeg));
+  EXPECT_TRUE(r.converged);
+  const auto within_10_percent = [](double value, double printed) { EXPECT_NEAR(value, printed, 0.1 * std::abs(printed)); };
+  within_10_percent(r.angles.gamma * kRadToDeg, 0.06);
+  within_10_percent(r.angles.delta * kRadToDeg, 1.34);
+  within_10_percent(r.angles.beta * kRadToDeg, -0.07);
+  within_10_percent(r.omega[0] * kRadToDeg, -1.35e-5);
+  within_10_percent(r.omega[1] * kRadToDeg, 0.0655);
+  EXPECT_GT(r.omega[2] * kRadToDeg, 5e-6);
+  EXPECT_LT(r.omega[2] * kRadToDeg, 8.68e-6);
 }
 
 }  // namespace

@@ -34,6 +34,15 @@ scenario::AttitudeAnalysisInput attitude_analysis_input(const v1::AttitudeAnalys
   in.initial_angles_deg.assign(a.initial_angles_deg().begin(), a.initial_angles_deg().end());
   in.initial_rates_deg_s.assign(a.initial_rates_deg_s().begin(), a.initial_rates_deg_s().end());
   if (a.has_averaging_span_s()) in.averaging_span_s = a.averaging_span_s();
+  using Partials = attitude::PassiveSearchSettings::Partials;
+  switch (a.search_partials()) {
+    case v1::AttitudeAnalysisScenario::SEARCH_PARTIALS_MOTION_WITHOUT_AERO: in.search_partials = Partials::kMotionWithoutAero; break;
+    case v1::AttitudeAnalysisScenario::SEARCH_PARTIALS_FULL_MOTION_WITHOUT_AERO_TERMS:
+      in.search_partials = Partials::kFullMotionWithoutAeroTerms;
+      break;
+    case v1::AttitudeAnalysisScenario::SEARCH_PARTIALS_EXACT: in.search_partials = Partials::kExact; break;
+    default: break;
+  }
   return in;
 }
 

@@ -120,6 +120,10 @@ TEST(AttitudeAnalysis, RejectsBadInputWithPaths) {
   search.orbit->perigee_altitude_km = 400;  // apogee missing
   EXPECT_THAT(validate_attitude_analysis(search), Contains(path_is("attitude_analysis.orbit.apogee_altitude_km")));
   search.orbit->apogee_altitude_km = 450;
+  AttitudeAnalysisInput averaging = search;
+  averaging.analysis = AttitudeAnalysisInput::Analysis::kA0Averaging;
+  averaging.search_partials = attitude::PassiveSearchSettings::Partials::kExact;
+  EXPECT_THAT(validate_attitude_analysis(averaging), Contains(path_is("attitude_analysis.search_partials")));
   search.averaging_span_s = 10;
   EXPECT_THAT(validate_attitude_analysis(search), Contains(path_is("attitude_analysis.averaging_span_s")));
 }
