@@ -1,7 +1,8 @@
-"""The seed-000 study of issue 20 (clients/studies/seed000_sections_3_4.py) runs end to end on a
-real server in its quick form: its CSVs hold the printed row and one row per variant, and the
-verdicts the docs quote (the literal reading of the partials: five cells within 10 %, the other
-reading three) come out of them."""
+"""The studies of issue 20 (clients/studies/) run end to end on a real server in their quick
+form: their CSVs hold the printed row and one row per variant, each difference is the one its
+values give, and the verdicts the docs quote come out of them (seed 000: the literal reading
+of the partials brings five cells within 10 %, the other reading three; Table 3.1: the preset's
+choices bring one of twelve)."""
 
 import csv
 import os
@@ -12,16 +13,34 @@ import unittest
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-STUDY = REPO / "clients" / "studies" / "seed000_sections_3_4.py"
+STUDIES = REPO / "clients" / "studies"
 
 
-class Seed000StudyTest(unittest.TestCase):
-    def test_the_quick_study_writes_its_tables_and_verdicts(self):
-        out = Path(tempfile.mkdtemp(prefix="orbitlab-study-"))
-        binary = os.environ.get("ORBITLAB_SERVER", str(REPO / "build" / "orbitlab-server"))
-        run = subprocess.run([sys.executable, str(STUDY), "--server", binary, "--out", str(out), "--smoke"],
-                             capture_output=True, text=True, timeout=240)
-        self.assertEqual(run.returncode, 0, run.stderr)
+def run_quick_study(script: str):
+    """Runs clients/studies/<script> --smoke on a server of its own; (its stdout, its --out dir)."""
+    out = Path(tempfile.mkdtemp(prefix="orbitlab-study-"))
+    binary = os.environ.get("ORBITLAB_SERVER", str(REPO / "build" / "orbitlab-server"))
+    run = subprocess.run([sys.executable, str(STUDIES / script), "--server", binary, "--out", str(out), "--smoke"],
+                         capture_output=True, text=True, timeout=240)
+    if run.returncode != 0:
+        raise AssertionError(run.stderr)
+    return run.stdout, out
+
+
+def assert_differences_follow(test, rows, cells):
+    printed = rows[0]
+    test.assertEqual(printed["variant"], "printed")
+    for row in rows[1:]:
+        for cell in cells:
+            expected = abs(float(row[cell]) - float(printed[cell])) / abs(float(printed[cell]))
+            test.assertAlmostEqual(float(row[f"rel_diff_{cell}"]), expected, delta=1e-3 * max(1, expected))
+        within = sum(float(row[f"rel_diff_{cell}"]) <= 0.1 for cell in cells)
+        test.assertEqual(int(row["cells_within_10pct"]), within)
+
+
+class StudiesTest(unittest.TestCase):
+    def test_the_quick_seed000_study_writes_its_tables_and_verdicts(self):
+        stdout, out = run_quick_study("seed000_sections_3_4.py")
         search = list(csv.DictReader((out / "passive-search.csv").open()))
         self.assertEqual(search[0]["variant"], "printed")
         self.assertEqual(float(search[0]["omega3"]), 8.68e-6)
@@ -29,14 +48,26 @@ class Seed000StudyTest(unittest.TestCase):
         self.assertEqual(set(by_partials), {"motion without aero", "full motion, aero terms dropped"})
         self.assertEqual(by_partials["full motion, aero terms dropped"]["cells_within_10pct"], "5")
         self.assertEqual(by_partials["motion without aero"]["cells_within_10pct"], "3")
-        for row in search[1:]:  # each difference is the one its values give
-            for cell in ("gamma", "delta", "beta", "omega1", "omega2", "omega3"):
-                printed = float(search[0][cell])
-                self.assertAlmostEqual(float(row[f"rel_diff_{cell}"]), abs(float(row[cell]) - printed) / abs(printed), places=3)
+        assert_differences_follow(self, search, ("gamma", "delta", "beta", "omega1", "omega2", "omega3"))
         averaging = list(csv.DictReader((out / "a0-averaging.csv").open()))
         self.assertEqual([row["start"] for row in averaging[1:]], ["printed", "own search", "own search"])
         self.assertTrue(all(float(row["rel_diff_beta"]) > 0.3 for row in averaging[1:]), "beta of A0 is not reached")
-        self.assertIn("section 3: best variant UTC+3/cd0.00181/mean motion/full motion, aero terms dropped", run.stdout)
+        self.assertIn("section 3: best variant UTC+3/cd0.00181/mean motion/full motion, aero terms dropped", stdout)
+
+    def test_the_quick_table_3_1_study_writes_its_table(self):
+        # 45 days: the first passive stretch (33-37 days from 0.2 deg past theta_0*) and all ten impulses.
+        stdout, out = run_quick_study("shcherbakov_table_3_1.py")
+        rows = list(csv.DictReader((out / "table-3-1.csv").open()))
+        self.assertEqual(len(rows), 1 + 4)  # two readings of the labels, two of the sum
+        cells = [k for k in rows[0] if k.startswith(("sum_dv_", "sum_t_star_", "rho_max_final_"))]
+        self.assertEqual(len(cells), 12)
+        assert_differences_follow(self, rows, cells)
+        reference = rows[1]
+        # J2 is symmetric under theta -> theta + 180 deg: 47.5 and 227.5 deg fly alike.
+        self.assertAlmostEqual(float(reference["sum_dv_47.5"]), float(reference["sum_dv_227.5"]), places=4)
+        self.assertLess(float(reference["rho_max_final_47.5"]), 10)    # shrinks from 10 km
+        self.assertGreater(float(reference["rho_max_final_132.5"]), 10)  # grows
+        self.assertIn("Table 3.1: best variant", stdout)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,115 @@
+"""What the studies of clients/studies share: a server on loopback (or a running one), every
+variant submitted at once and followed to its end, each judged on the printed cells of its
+table, and the tables written as CSV."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path[:0] = [str(REPO / "clients" / "python"), str(REPO / "build" / "python")]
+from orbitlab_client import JobState, OrbitlabClient  # noqa: E402
+
+EXAMPLES = REPO / "clients" / "examples"
+WITHIN = 0.10  # issue 20's target: every cell within 10 %
+
+
+def study_arguments(doc: str, out: str, smoke: str) -> argparse.Namespace:
+    """Every study's command line: --target (a running server) or --server (a binary started
+    on loopback), --out (the CSVs' directory, by default docs/data/<out>), --smoke."""
+    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--target", help="host:port of a running server's gRPC")
+    parser.add_argument("--server", default=str(REPO / "build" / "orbitlab-server"), help="binary to start on loopback")
+    parser.add_argument("--out", default=str(REPO / "docs" / "data" / out))
+    parser.add_argument("--smoke", action="store_true", help=smoke)
+    return parser.parse_args()
+
+
+def preset(name: str) -> dict:
+    """A preset of clients/examples as a spec to vary (its description dropped)."""
+    spec = json.loads((EXAMPLES / f"{name}.json").read_text())
+    spec.pop("description", None)
+    return spec
+
+
+@contextmanager
+def study_client(target: str | None, binary: str, workers: int = 2):
+    """A client of `target`, or of a server started here on 127.0.0.1 with its own data."""
+    process = None
+    if not target:
+        data = Path(tempfile.mkdtemp(prefix="orbitlab-study-"))
+        process = subprocess.Popen([binary, "--http-listen", "127.0.0.1:0", "--grpc-listen", "127.0.0.1:0",
+                                    "--data-dir", str(data), "--workers", str(workers)],
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        ports = data / "ports.json"
+        deadline = time.monotonic() + 30
+        while not ports.exists():
+            if process.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError("the server did not start")
+            time.sleep(0.05)
+        target = f"127.0.0.1:{json.loads(ports.read_text())['grpc']}"
+    try:
+        with OrbitlabClient(target, timeout_s=120) as client:
+            yield client
+    finally:
+        if process:
+            process.terminate()
+            process.wait(timeout=30)
+
+
+def run_all(client: OrbitlabClient, specs: list[dict]) -> list[dict]:
+    """Submits every spec, waits for each; returns each summary as name -> value."""
+    jobs = [client.submit(spec).id for spec in specs]
+    summaries = []
+    for k, job_id in enumerate(jobs):
+        final = client.wait(job_id)
+        if final.state != JobState.SUCCEEDED:
+            raise RuntimeError(f"{specs[k]['name']}: {final.state} {final.error}")
+        summaries.append({name: value for name, (value, _) in client.result(job_id).summary_dict().items()})
+        print(f"  {k + 1}/{len(jobs)} {specs[k]['name']}", file=sys.stderr)
+    return summaries
+
+
+def judged(values: dict, printed: dict) -> dict:
+    """Per printed cell |orbitlab - printed| / |printed|; how many are within 10 % and the largest."""
+    differences = {k: abs(values[k] - p) / abs(p) for k, p in printed.items()}
+    return {"differences": differences, "within": sum(d <= WITHIN for d in differences.values()),
+            "largest": max(differences.values())}
+
+
+def best(rows: list[dict]) -> dict:
+    """The variant with the most cells within 10 %, then the smallest largest difference."""
+    return max(rows, key=lambda r: (r["judged"]["within"], -r["judged"]["largest"]))
+
+
+def write_table(path: Path, choices: list[str], rows: list[dict], printed: dict) -> None:
+    """One row per variant (its choices, every cell, its differences, the verdict); the printed
+    values first."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    keys = list(printed)
+    with path.open("w", newline="") as f:
+        out = csv.writer(f)
+        out.writerow(["variant", *choices, *keys, *[f"rel_diff_{k}" for k in keys], "cells_within_10pct", "largest_rel_diff"])
+        out.writerow(["printed", *[""] * len(choices), *[printed[k] for k in keys], *[""] * len(keys), "", ""])
+        for r in rows:
+            out.writerow([r["variant"], *[r["choices"][c] for c in choices], *[repr(r["values"][k]) for k in keys],
+                          *[f"{r['judged']['differences'][k]:.4g}" for k in keys], r["judged"]["within"],
+                          f"{r['judged']['largest']:.4g}"])
+
+
+def print_verdict(title: str, rows: list[dict], printed: dict, reference: dict) -> None:
+    """The docs' table: each cell printed, by the reference variant and by the best one."""
+    top = best(rows)
+    print(f"\n{title}: best variant {top['variant']} ({top['judged']['within']} of {len(printed)} cells within 10 %)")
+    print(f"| cell | paper | reference: {reference['variant']} | best variant |")
+    print("|---|---|---|---|")
+    for k, p in printed.items():
+        print(f"| {k} | {p:g} | {reference['values'][k]:.4g} | {top['values'][k]:.4g} |")
