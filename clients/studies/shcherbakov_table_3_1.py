@@ -35,7 +35,7 @@ import math
 import sys
 from pathlib import Path
 
-from study_support import judged, preset, print_verdict, run_all, study_arguments, study_client, write_table
+from study_support import preset, report, run_all, study_arguments, study_client, variant_row
 
 POINTS = ["47.5", "132.5", "227.5", "312.5"]  # the preset's cases theta<angle>
 # Table 3.1 by its header's angles (312.6 read as 312.5); the text's final sizes by angle (km).
@@ -46,7 +46,6 @@ OFFSETS = {"0.2 deg past": 0.2, "0.2 deg before": -0.2}
 ENERGY = {"central field (2.8)": False, "whole field": True}
 TRIGGER = {"(1.5) breaks": False, "(1.5) or leaving (1.6)": True}
 SUMS = ["magnitudes", "components"]
-CHOICES = ["offset", "energy", "trigger", "labels", "sum"]
 
 
 def printed_cells() -> dict:
@@ -109,12 +108,9 @@ def main() -> int:
     rows = []
     for (o, e, t), summary in zip(grid, summaries):
         for (reading, labels), sum_of in itertools.product(LABELS.items(), SUMS):
-            values = cells_of(summary, labels, sum_of)
-            rows.append({"variant": f"{o}/{e}/{t}/{reading}/{sum_of}",
-                         "choices": {"offset": o, "energy": e, "trigger": t, "labels": reading, "sum": sum_of},
-                         "values": values, "judged": judged(values, printed)})
-    write_table(Path(args.out) / "table-3-1.csv", CHOICES, rows, printed)
-    print_verdict("Table 3.1", rows, printed, rows[0])
+            choices = {"offset": o, "energy": e, "trigger": t, "labels": reading, "sum": sum_of}
+            rows.append(variant_row(choices, cells_of(summary, labels, sum_of), printed))
+    report(Path(args.out) / "table-3-1.csv", "Table 3.1", rows, printed)
     return 0
 
 

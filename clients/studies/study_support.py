@@ -113,3 +113,16 @@ def print_verdict(title: str, rows: list[dict], printed: dict, reference: dict) 
     print("|---|---|---|---|")
     for k, p in printed.items():
         print(f"| {k} | {p:g} | {reference['values'][k]:.4g} | {top['values'][k]:.4g} |")
+
+
+def variant_row(choices: dict, values: dict, printed: dict) -> dict:
+    """A variant as the tables hold it: named by its choices joined with "/", judged."""
+    return {"variant": "/".join(str(v) for v in choices.values()), "choices": choices, "values": values,
+            "judged": judged(values, printed)}
+
+
+def report(path: Path, title: str, rows: list[dict], printed: dict) -> None:
+    """Writes the variants' CSV (columns: the first row's choices) and prints the verdict, the
+    first row (the preset's own choices) as the reference."""
+    write_table(path, list(rows[0]["choices"]), rows, printed)
+    print_verdict(title, rows, printed, rows[0])

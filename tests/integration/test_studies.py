@@ -2,7 +2,8 @@
 form: their CSVs hold the printed row and one row per variant, each difference is the one its
 values give, and the verdicts the docs quote come out of them (seed 000: the literal reading
 of the partials brings five cells within 10 %, the other reading three; Table 3.1: the preset's
-choices bring one of twelve)."""
+choices bring one of twelve; Table 3.3: each of the four readings of its labels is the same
+run)."""
 
 import csv
 import os
@@ -68,6 +69,18 @@ class StudiesTest(unittest.TestCase):
         self.assertLess(float(reference["rho_max_final_47.5"]), 10)    # shrinks from 10 km
         self.assertGreater(float(reference["rho_max_final_132.5"]), 10)  # grows
         self.assertIn("Table 3.1: best variant", stdout)
+
+    def test_the_quick_table_3_3_study_reads_one_run_four_ways(self):
+        stdout, out = run_quick_study("shcherbakov_table_3_3.py")
+        rows = list(csv.DictReader((out / "table-3-3.csv").open()))
+        self.assertEqual(len(rows), 1 + 4)
+        cells = [k for k in rows[0] if k.startswith(("rho_max_", "t_star_", "sum_t_star_", "sum_dv_"))]
+        self.assertEqual(len(cells), 48)
+        assert_differences_follow(self, rows, cells)
+        by_reading = {row["labels"]: row for row in rows[1:]}
+        # theta -> theta + 180 reads the 40.2 column from the 220.2 case: the same numbers moved.
+        self.assertEqual(by_reading["theta + 180"]["sum_dv_40.2"], by_reading["header angles"]["sum_dv_220.2"])
+        self.assertIn("Table 3.3: best variant", stdout)
 
 
 if __name__ == "__main__":
