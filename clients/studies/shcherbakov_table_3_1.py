@@ -29,13 +29,12 @@ table-3-1.csv under --out and prints the table the docs quote:
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 import sys
 from pathlib import Path
 
-from study_support import preset, report, run_all, study_arguments, study_client, variant_row
+from study_support import campaign_variant, preset, report, run_all, study_arguments, study_client, variant_row
 
 POINTS = ["47.5", "132.5", "227.5", "312.5"]  # the preset's cases theta<angle>
 # Table 3.1 by its header's angles (312.6 read as 312.5); the text's final sizes by angle (km).
@@ -58,11 +57,7 @@ def printed_cells() -> dict:
 
 
 def variant_spec(base: dict, offset: float, field_energy: bool, region: bool, name: str) -> dict:
-    spec = copy.deepcopy(base)
-    spec["name"] = name
-    campaign = spec["inspection"]["impulse_maintenance"]
-    campaign["maintenance"]["match_field_energy"] = field_energy
-    campaign["maintenance"]["region_trigger"] = region
+    spec, campaign = campaign_variant(base, name, match_field_energy=field_energy, region_trigger=region)
     for case in campaign["cases"]:
         case["arg_latitude_offset_deg"] = offset
     return spec

@@ -26,13 +26,12 @@ as 0). Writes table-3-3.csv under --out and prints the table the docs quote:
 
 from __future__ import annotations
 
-import copy
 import datetime
 import itertools
 import sys
 from pathlib import Path
 
-from study_support import preset, report, run_all, study_arguments, study_client, variant_row
+from study_support import campaign_variant, preset, report, run_all, study_arguments, study_client, variant_row
 
 POINTS = ["40.2", "139.8", "220.2", "319.8"]  # the preset's cases theta<angle>
 # Table 3.3 by its header's angles: rho*max [km] and t* [days] after corrections 1..5, sum t*, sum dV [m/s].
@@ -65,11 +64,9 @@ def printed_cells() -> dict:
 
 
 def variant_spec(base: dict, days_after: float, field_energy: bool, name: str) -> dict:
-    spec = copy.deepcopy(base)
-    spec["name"] = name
+    spec, _ = campaign_variant(base, name, match_field_energy=field_energy)
     epoch = MOON_EPOCH + datetime.timedelta(days=days_after)
     spec["inspection"]["flight"]["epoch_utc"] = epoch.strftime("%Y-%m-%dT%H:%M:%SZ")
-    spec["inspection"]["impulse_maintenance"]["maintenance"]["match_field_energy"] = field_energy
     return spec
 
 

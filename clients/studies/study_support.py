@@ -5,6 +5,7 @@ table, and the tables written as CSV."""
 from __future__ import annotations
 
 import argparse
+import copy
 import csv
 import json
 import subprocess
@@ -126,3 +127,13 @@ def report(path: Path, title: str, rows: list[dict], printed: dict) -> None:
     first row (the preset's own choices) as the reference."""
     write_table(path, list(rows[0]["choices"]), rows, printed)
     print_verdict(title, rows, printed, rows[0])
+
+
+def campaign_variant(base: dict, name: str, **maintenance) -> tuple[dict, dict]:
+    """A copy of an impulse-maintenance preset named `name` with these campaign-wide maintenance
+    settings (match_field_energy=True, ...); returns it and its campaign, to vary the cases."""
+    spec = copy.deepcopy(base)
+    spec["name"] = name
+    campaign = spec["inspection"]["impulse_maintenance"]
+    campaign["maintenance"].update(maintenance)
+    return spec, campaign

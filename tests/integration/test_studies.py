@@ -3,7 +3,7 @@ form: their CSVs hold the printed row and one row per variant, each difference i
 values give, and the verdicts the docs quote come out of them (seed 000: the literal reading
 of the partials brings five cells within 10 %, the other reading three; Table 3.1: the preset's
 choices bring one of twelve; Table 3.3: each of the four readings of its labels is the same
-run)."""
+run; Table 3.4: the printed start barely corrects, a drift makes it fire every revolution)."""
 
 import csv
 import os
@@ -81,6 +81,18 @@ class StudiesTest(unittest.TestCase):
         # theta -> theta + 180 reads the 40.2 column from the 220.2 case: the same numbers moved.
         self.assertEqual(by_reading["theta + 180"]["sum_dv_40.2"], by_reading["header angles"]["sum_dv_220.2"])
         self.assertIn("Table 3.3: best variant", stdout)
+
+    def test_the_quick_table_3_4_study_sweeps_the_drift(self):
+        stdout, out = run_quick_study("shcherbakov_table_3_4.py")
+        rows = list(csv.DictReader((out / "table-3-4.csv").open()))
+        self.assertEqual([row["drift_m_s"] for row in rows[1:]], ["0.0", "-0.0318"])
+        assert_differences_follow(self, rows, [k for k in rows[0] if k.startswith(("impulses_", "sum_"))])
+        printed_start, drifting = rows[1], rows[2]
+        # 10 days from the printed start: (1.5) holds, nothing to correct; the drift calls for 0.3 m/s a revolution.
+        self.assertEqual(float(printed_start["impulses_0.3"]), 0)
+        self.assertGreater(float(drifting["impulses_0.3"]), 30)
+        self.assertAlmostEqual(float(drifting["sum_dv_0.3"]), 0.3 * float(drifting["impulses_0.3"]), places=6)
+        self.assertIn("Table 3.4: best variant", stdout)
 
 
 if __name__ == "__main__":
