@@ -117,6 +117,27 @@ TEST(S1Table33, OnMolniyaSomePointsKeepTheSizeCheaplyAndOthersLetItGrow) {
   EXPECT_GE(grown, 1);
 }
 
+// Issue 20's best variant of Table 3.3 (docs/data/shcherbakov-ch3/table-3-3.csv: 15 of 48 cells
+// within 10 %): the osculating trajectory matched in the whole field. At 319.8 deg, the point
+// that keeps the size, every printed size after a correction (20, 20.1, 20.2, 20.3, 20.4 km)
+// and stretch (25.6, 29.1, 30, 31, 34.2 days) and the sum of t* (149.9 days) come within 10 %.
+// Measured: 20.2-21.3 km, 27.7-33.1 days, 146.4 days. Tolerance: 10 %, the study's target. Its
+// ΣΔV (0.64 against 0.26 m/s) and the other points' rows are not reached on the study's grid.
+TEST(S1Table33, TheWholeFieldTrajectoryReproducesThePointThatKeepsTheSize) {
+  const orbit::ForceModel forces = s1_field(true);
+  const MaintenanceResult r = maintain(forces, testing::s1_molniya(0), 4, 0, 5, 70 * 86400.0, true);
+  ASSERT_EQ(r.corrections.size(), 5u);
+  const double sizes_km[] = {20, 20.1, 20.2, 20.3, 20.4}, stretches_days[] = {25.6, 29.1, 30, 31, 34.2};
+  for (std::size_t k = 0; k < 5; ++k) {
+    RecordProperty("correction" + std::to_string(k + 1), std::to_string(r.corrections[k].sizes_after.rho_max_m) + " m, " +
+                                                           std::to_string(r.corrections[k].t_star_s / 86400) + " d");
+    EXPECT_NEAR(r.corrections[k].sizes_after.rho_max_m / 1000, sizes_km[k], 0.1 * sizes_km[k]) << k;
+    EXPECT_NEAR(r.corrections[k].t_star_s / 86400, stretches_days[k], 0.1 * stretches_days[k]) << k;
+  }
+  EXPECT_NEAR(r.total_t_star_s / 86400, 149.9, 0.1 * 149.9);
+  EXPECT_GT(r.total_delta_v_m_s, 1.1 * 0.26);  // not reached: the record of what the grid gives
+}
+
 // Section 3.2, figs 3.19-3.22: missions kept going until 50 m/s are spent, with errors in the
 // start, theta_0 and every impulse. S1 (95 %): the mean impulse at most 2 m/s, a correction at
 // least every 30 h, up to 95 of them, 20-95 days in all. orbitlab (1000 missions): mean impulse
@@ -203,6 +224,35 @@ INSTANTIATE_TEST_SUITE_P(Integrators, S1Fig319, ::testing::Values(CampaignIntegr
 INSTANTIATE_TEST_SUITE_P(Integrators, S1Table32, ::testing::Values(CampaignIntegrator::kRk4, CampaignIntegrator::kAdams8),
                          integrator_name);
 
+// SamSat-M's three printed cases (0.2, 0.3, 0.4 m/s to zenith at D, 50 m/s, 1 km keep-out), the
+// target `offset_deg` past theta_0* = 227.5 deg, the start's y_0' offset by `drift` (m/s), each
+// labelled `prefix` + 2, 3, 4.
+void add_fixed_zenith_cases(scenario::InspectionScenarioInput::ImpulseMaintenance& campaign, const std::string& prefix,
+                            double drift, double offset_deg) {
+  for (const double dv : {0.2, 0.3, 0.4}) {
+    scenario::InspectionScenarioInput::MaintenanceCase c;
+    c.label = prefix + std::to_string(static_cast<int>(dv * 10));
+    c.arg_latitude_offset_deg = offset_deg;
+    c.along_track_velocity_offset_m_s = drift;
+    c.maintenance.points = CorrectionPoints::kLocalVertical;
+    c.maintenance.point = 2;  // D
+    c.maintenance.fixed_magnitude_m_s = dv;
+    c.maintenance.max_impulses = 100000;
+    c.maintenance.budget_m_s = 50;
+    c.maintenance.keep_out_m = 1000;
+    campaign.cases.push_back(c);
+  }
+}
+
+// 70 days of the campaign, as the preset runs it.
+scenario::RunOutcome run_fixed_zenith(const scenario::InspectionScenarioInput& in) {
+  const scenario::JobTiming timing{70 * 86400.0, 3600};
+  EXPECT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
+  testing::ScenarioTable table;
+  testing::NeverStop control;
+  return scenario::run_inspection_scenario(in, timing, table, control);
+}
+
 // Table 3.4 / figs 3.14-3.17, the preset s1-table-3-4's six cases.
 TEST(S1Table34, FixedZenithImpulsesAtPointDSlowHoldOrOvershootTheDrift) {
   using In = scenario::InspectionScenarioInput;
@@ -210,26 +260,9 @@ TEST(S1Table34, FixedZenithImpulsesAtPointDSlowHoldOrOvershootTheDrift) {
   auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
   in.target.critical_argument = 3;  // 227.5 deg
   const double holding_dv = 0.3;
-  for (const double drift_offset : {0.0, -holding_dv / (3 * constants::kPi)}) {
-    for (const double dv : {0.2, 0.3, 0.4}) {
-      In::MaintenanceCase c;
-      c.label = (drift_offset == 0 ? "dv" : "drift_dv") + std::to_string(static_cast<int>(dv * 10));
-      c.arg_latitude_offset_deg = 0.2;
-      c.along_track_velocity_offset_m_s = drift_offset;
-      c.maintenance.points = CorrectionPoints::kLocalVertical;
-      c.maintenance.point = 2;  // D
-      c.maintenance.fixed_magnitude_m_s = dv;
-      c.maintenance.max_impulses = 100000;
-      c.maintenance.budget_m_s = 50;
-      c.maintenance.keep_out_m = 1000;
-      campaign.cases.push_back(c);
-    }
-  }
-  const scenario::JobTiming timing{70 * 86400.0, 3600};
-  ASSERT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
-  testing::ScenarioTable table;
-  testing::NeverStop control;
-  const scenario::RunOutcome out = scenario::run_inspection_scenario(in, timing, table, control);
+  add_fixed_zenith_cases(campaign, "dv", 0.0, 0.2);
+  add_fixed_zenith_cases(campaign, "drift_dv", -holding_dv / (3 * constants::kPi), 0.2);
+  const scenario::RunOutcome out = run_fixed_zenith(in);
   const auto value = [&](const std::string& name) { return testing::summary_value(out, name); };
   const double period_days = 2 * constants::kPi / std::sqrt(constants::kEarthMu_m3_s2 / std::pow(kS1EarthRadius_m + 500e3, 3)) / 86400;
   const auto impulses = [&](const std::string& l) { return static_cast<int>(value("impulses_" + l)); };
@@ -258,6 +291,26 @@ TEST(S1Table34, FixedZenithImpulsesAtPointDSlowHoldOrOvershootTheDrift) {
   // 0.4 m/s: more than the drift needs — the trajectory grows off the nominal (fig 3.16's black one).
   EXPECT_GT(rho_min_after("drift_dv4", 20), 1.05 * 5000);
 }
+
+// Issue 20's best variant of Table 3.4 (docs/data/shcherbakov-ch3/table-3-4.csv: one drift for
+// the whole table, swept 0 .. -0.064 m/s): y_0' lowered by 0.016 m/s, the target 0.2 deg before
+// theta_0*. One cell comes within 10 %: 0.4 m/s spends the 50 m/s (S1: 50), in 125 impulses
+// (S1: 143). The others are not reached on the grid: 0.3 m/s fires 45 times (S1: 160), 0.2 m/s
+// 17 times for 3.4 m/s (S1: 40, 8 m/s). Checked as measured, so that a change shows.
+TEST(S1Table34, TheBestDriftOnTheGridSpendsTheBudgetAtPointFourTenths) {
+  using In = scenario::InspectionScenarioInput;
+  In in;
+  auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
+  in.target.critical_argument = 3;  // 227.5 deg
+  add_fixed_zenith_cases(campaign, "dv", -0.016, -0.2);
+  const scenario::RunOutcome out = run_fixed_zenith(in);
+  const auto value = [&](const std::string& name) { return testing::summary_value(out, name); };
+  EXPECT_NEAR(value("delta_v_total_dv4"), 50, 0.1 * 50);
+  EXPECT_NEAR(value("impulses_dv4"), 143, 0.15 * 143);
+  EXPECT_LT(value("impulses_dv3"), 0.5 * 160);
+  EXPECT_LT(value("delta_v_total_dv2"), 0.5 * 8);
+}
+
 
 }  // namespace
 }  // namespace orbitlab::relative
