@@ -1160,15 +1160,20 @@ function metricValueText(m) {
 const shortNumber = (v) => metricText(v).replace(/\.?0+$/, '').replace(/\.?0+e/, 'e');
 const unitText = (unit) => (unit === '1' ? '' : unit || '');
 
-// CSV of rows of cells, quoted where a cell needs it, as a link that downloads it.
-function csvLink(filename, rows, title) {
+// Rows of cells as a data: URL of CSV, each cell quoted where it needs it.
+function csvHref(rows) {
   const field = (v) => { const t = String(v ?? ''); return /[",\n]/.test(t) ? `"${t.replace(/"/g, '""')}"` : t; };
+  return `data:text/csv;charset=utf-8,${encodeURIComponent(rows.map((r) => r.map(field).join(',')).join('\n') + '\n')}`;
+}
+
+// A link that downloads these rows as CSV.
+function csvLink(filename, rows, title) {
   const a = document.createElement('a');
   a.className = 'button csv-link';
   a.textContent = 'CSV';
   a.title = title;
   a.download = filename;
-  a.href = `data:text/csv;charset=utf-8,${encodeURIComponent(rows.map((r) => r.map(field).join(',')).join('\n') + '\n')}`;
+  a.href = csvHref(rows);
   return a;
 }
 const SUMMARY_CSV_HEAD = ['name', 'value', 'unit', 'group', 'quantity', 'series', 'index', 'value_name', 'value_kind', 'at', 'at_unit'];
@@ -1300,7 +1305,6 @@ function renderSummaryTable(summary, { id = view.id, onlyLists = false } = {}) {
     }
   }
   $('summary-table').querySelector('tbody').replaceChildren(...rows);
-  return rows.length;
 }
 
 async function showSummary(id) {
@@ -1319,7 +1323,8 @@ async function showSummary(id) {
       $('stream-note').dataset.partial = 'true';
       if (!(result.summary || []).length) return;
     }
-    renderSummaryTable(result.summary || [], { id });
+    // With the cases' pivot table, the summary table keeps the lists (impulses) alone.
+    renderSummaryTable(result.summary || [], { id, onlyLists: controlLabels().length > 1 });
     $('summary-panel').hidden = !(result.summary || []).length;  // no empty heading
     showCaseTable(id, result.summary || []);
     const metric = (name) => (result.summary || []).find((m) => m.name === name)?.value;
@@ -1340,7 +1345,6 @@ function showCaseTable(id, summary) {
   table.hidden = labels.length < 2;
   $('case-csv').hidden = table.hidden;
   if (table.hidden) return;
-  renderSummaryTable(summary, { id, onlyLists: true });
   const rows = new Map();
   for (const m of summary) {
     const own = caseOf(m, labels);
@@ -1363,10 +1367,9 @@ function showCaseTable(id, summary) {
     row.append(cell('td', base), cell('td', unit === '1' ? '' : unit), ...labels.map((l) => cell('td', format(values[l]))));
     return row;
   }));
-  const csv = csvLink(`${id}-cases.csv`, [['quantity', 'unit', ...labels],
-    ...[...rows].map(([base, { unit, values }]) => [base, unit, ...labels.map((l) => values[l]?.value ?? '')])], 'this table as CSV');
-  $('case-csv').replaceWith(Object.assign(csv, { id: 'case-csv' }));
-  $('case-csv').dataset.testid = 'case-csv';
+  $('case-csv').download = `${id}-cases.csv`;
+  $('case-csv').href = csvHref([['quantity', 'unit', ...labels],
+    ...[...rows].map(([base, { unit, values }]) => [base, unit, ...labels.map((l) => values[l]?.value ?? '')])]);
 }
 
 // A campaign run as units (Job.units_total): one cell per unit, filled as the unit's rows

@@ -114,6 +114,18 @@ std::vector<Vector3d> starts_of(const In& in, const std::vector<double>& positio
   return starts;
 }
 
+void add_distribution_points(std::vector<SummaryMetric>& m, const std::vector<double>& days,
+                             std::initializer_list<double> at_days, const std::string& stem, const std::string& suffix) {
+  int point = 0;
+  for (double d : at_days) {
+    const auto below = std::count_if(days.begin(), days.end(), [d](double v) { return v <= d; });
+    SummaryMetric f = series_element(stem + "_" + number(d) + "d" + suffix, static_cast<double>(below) / days.size(), "", stem, point++);
+    f.at = d;
+    f.at_unit = "days";
+    m.push_back(f);
+  }
+}
+
 std::string start_label(const Vector3d& rho) {
   std::string label;
   const char* axes[] = {"x", "y", "z"};

@@ -3,6 +3,7 @@
 // model, passive-flight settings, column helpers, and the validation helpers of every mode.
 // Each mode lives in its own file beside this one (modes.h lists them).
 
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,10 @@ extern const std::vector<ColumnInfo> kRelativeColumns;  // x, y, z, x', y', z', 
 std::vector<double> relative_row(const relative::RelativeState& rel);
 void add_initial_conditions(std::vector<SummaryMetric>& m, double theta0_deg, const relative::RelativeState& rel,
                             const relative::TargetPolar& p);
+// The empirical distribution of `days` at each of `at_days`: a series `stem` placed by Metric.at,
+// each element named stem + "_" + d + "d" + suffix (F(t*) of figs 2.24-2.27, F(Σt*) of fig 3.19).
+void add_distribution_points(std::vector<SummaryMetric>& m, const std::vector<double>& days,
+                             std::initializer_list<double> at_days, const std::string& stem, const std::string& suffix);
 
 // The starts of a family or size scan: positions_m as triples, or the start's one position.
 std::vector<Eigen::Vector3d> starts_of(const In& in, const std::vector<double>& positions_m);

@@ -213,16 +213,7 @@ void ImpulseMaintenancePlan::summarise_missions(std::size_t k, const std::string
     }
   }
   // F(Σt*) of fig 3.19 at a few durations.
-  const std::vector<double>& days = values[kDays];
-  int point = 0;
-  for (double d : {20.0, 50.0, 95.0}) {
-    const auto below = std::count_if(days.begin(), days.end(), [d](double v) { return v <= d; });
-    SummaryMetric f = series_element("runs_mission_cdf_" + number(d) + "d" + l, static_cast<double>(below) / days.size(), "",
-                                     "runs_mission_cdf", point++);
-    f.at = d;
-    f.at_unit = "days";
-    summary.push_back(f);
-  }
+  add_distribution_points(summary, values[kDays], {20.0, 50.0, 95.0}, "runs_mission_cdf", l);
 }
 
 RunOutcome ImpulseMaintenancePlan::merge(const std::vector<UnitOutput>& outputs, SampleSink& sink) const {

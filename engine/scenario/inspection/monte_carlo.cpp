@@ -137,15 +137,7 @@ class MonteCarloPlan final : public UnitPlan {
                          "t_star_histogram", static_cast<int>(b)});
     }
     // The empirical distribution F(t*) of figs 2.24-2.27 at a few durations.
-    int point = 0;
-    for (double days : {0.25, 0.5, 1.0, 2.0, 5.0, 10.0}) {
-      const auto below = std::count_if(t_star.begin(), t_star.end(), [days](double t) { return t <= days; });
-      SummaryMetric f = series_element("t_star_cdf_" + number(days) + "d" + l, static_cast<double>(below) / t_star.size(), "",
-                                       "t_star_cdf", point++);
-      f.at = days;
-      f.at_unit = "days";
-      summary.push_back(f);
-    }
+    add_distribution_points(summary, t_star, {0.25, 0.5, 1.0, 2.0, 5.0, 10.0}, "t_star_cdf", l);
   }
 
   In::MonteCarlo mc_;
