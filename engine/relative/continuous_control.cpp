@@ -27,6 +27,13 @@ InputMatrix input_matrix(ControlChannels channels) {
   return b;
 }
 
+// B of the Riccati equation: the law's own, or both channels for a single-channel law that drops
+// the other input of the two-channel gain.
+InputMatrix riccati_input_matrix(const ContinuousControlSettings& s) {
+  return s.single_channel_gain == SingleChannelGain::kTwoChannelDropped ? input_matrix(ControlChannels::kBoth)
+                                                                        : input_matrix(s.channels);
+}
+
 // ΔX = (Δx', Δy', Δx, Δy) from two (x, y, x', y') states.
 Vector4d deviation(const Vector4d& flight, const Vector4d& nominal) {
   const Vector4d d = flight - nominal;
@@ -118,6 +125,21 @@ void check_settings(double r, const ContinuousControlSettings& s) {
   if (!(r > 0) || !(s.horizon_s > 0) || !(s.step_s > 0) || !(s.resolve_interval_s > 0)) {
     throw std::invalid_argument("continuous control needs a positive radius, horizon, step and re-solve interval");
   }
+  if (s.controlled && s.thrust_model != ThrustModel::kThrottled && !(s.max_accel_m_s2 && *s.max_accel_m_s2 > 0)) {
+    throw std::invalid_argument("an on/off thruster needs its acceleration limit");
+  }
+}
+
+// What the thruster gives for the law's u in one channel (0 when the law asks for none).
+double thrust_given(double asked, const ContinuousControlSettings& s) {
+  if (!s.max_accel_m_s2) return asked;
+  const double limit = *s.max_accel_m_s2;
+  switch (s.thrust_model) {
+    case ThrustModel::kThrottled: return std::clamp(asked, -limit, limit);
+    case ThrustModel::kOnOff: return asked == 0 ? 0 : std::copysign(limit, asked);
+    case ThrustModel::kOnOffNearest: return std::abs(asked) < 0.5 * limit ? 0 : std::copysign(limit, asked);
+  }
+  return asked;
 }
 
 // 0, step, 2 step, ..., the horizon (a last step shorter than the others, never a tiny one).
@@ -177,7 +199,7 @@ Matrix4d adaptive_sdre_gain(double r, double n, const Vector4d& from, double t0,
 std::vector<Matrix4d> lqr_gain_schedule(double r, double mu, const ContinuousControlSettings& s) {
   check_settings(r, s);
   const std::vector<double> grid = time_grid(s);
-  const InputMatrix b = input_matrix(s.channels);
+  const InputMatrix b = riccati_input_matrix(s);
   const Matrix4d a = lqr_deviation_matrix(std::sqrt(mu / (r * r * r)));
   std::vector<Matrix4d> gains(grid.size(), terminal_weight(s));
   for (std::size_t j = grid.size() - 1; j > 0; --j) gains[j - 1] = riccati_step_back(gains[j], a, a, b, grid[j] - grid[j - 1]);
@@ -213,7 +235,8 @@ ContinuousControlResult run_continuous_control(double r, double mu, const Vector
                                                const ContinuousControlSettings& s,
                                                const std::function<bool(const ControlSample&)>& on_step,
                                                const std::function<Vector4d(int)>& estimate_error,
-                                               const std::vector<Matrix4d>* lqr_schedule) {
+                                               const std::vector<Matrix4d>* lqr_schedule,
+                                               const Vector4d* nominal_start) {
   check_settings(r, s);
   if (s.flight_rel_tolerance && !s.hold_control) {
     throw std::invalid_argument("continuous feedback changes u at every step: the flight needs RK4 at step_s");
@@ -222,7 +245,7 @@ ContinuousControlResult run_continuous_control(double r, double mu, const Vector
   const std::vector<double> grid = time_grid(s);
   const int last = static_cast<int>(grid.size()) - 1;
 
-  const InputMatrix b = input_matrix(s.channels);
+  const InputMatrix b = riccati_input_matrix(s), b_law = input_matrix(s.channels);
   const Matrix4d terminal = terminal_weight(s);
   // LQR's k(t) is the same on every [t_i, t_k] (A is constant): one backward pass serves all.
   std::vector<Matrix4d> own_schedule;
@@ -240,15 +263,14 @@ ContinuousControlResult run_continuous_control(double r, double mu, const Vector
   const auto uncontrolled_rate = free_flight(s.drag_m_s2);
 
   ContinuousControlResult result;
-  Vector4d flight = start, nominal = start;
+  Vector4d flight = start, nominal = nominal_start ? *nominal_start : start;
   Vector2d u = Vector2d::Zero();
   int next_resolve = 0;
   Matrix4d gain = Matrix4d::Zero();
   const auto law_output = [&](const Vector4d& dx) {
-    Vector2d out = -b.transpose() * gain * dx;  // (4.5), (4.10)
+    Vector2d out = -b_law.transpose() * gain * dx;  // (4.5), (4.10)
     if (s.nadir_only) out[0] = std::min(out[0], 0.0);
-    if (s.max_accel_m_s2) out = out.cwiseMax(-*s.max_accel_m_s2).cwiseMin(*s.max_accel_m_s2);
-    return out;
+    return Vector2d(thrust_given(out[0], s), thrust_given(out[1], s));
   };
   const auto track = [&](const Vector4d& d) {
     result.max_deviation = result.max_deviation.cwiseMax(d.cwiseAbs());

@@ -22,6 +22,12 @@ namespace orbitlab::relative {
 
 enum class ControlLaw { kLqr, kSdre };
 enum class ControlChannels { kBoth, kXOnly, kYOnly };
+// How a thruster with a limit gives the law's u: throttled (u clipped at the limit), or on/off
+// at the limit — whenever the law asks for any thrust, or when it asks for at least half.
+enum class ThrustModel { kThrottled, kOnOff, kOnOffNearest };
+// A single-channel law's gain: the Riccati equation with that one input, or the two-channel
+// law's gain with the other input dropped (Table 4.12 does not say which).
+enum class SingleChannelGain { kOwnRiccati, kTwoChannelDropped };
 
 struct ContinuousControlSettings {
   ControlLaw law = ControlLaw::kLqr;
@@ -34,6 +40,8 @@ struct ContinuousControlSettings {
   double drag_m_s2 = 0;        // P_y of (1.3) (see differential_drag_m_s2)
   std::optional<double> max_accel_m_s2;  // thrust limit per channel
   bool nadir_only = false;     // u_x <= 0 only (one thruster firing toward the Earth)
+  ThrustModel thrust_model = ThrustModel::kThrottled;  // on/off needs max_accel_m_s2
+  SingleChannelGain single_channel_gain = SingleChannelGain::kOwnRiccati;
   bool controlled = true;      // false: u = 0 (the uncontrolled reference of Table 4.14)
   // true: u computed at each re-solve and held; false: u = -B^T k(t_i) ΔX(t) every step with
   // the gain of the last re-solve.
@@ -74,11 +82,13 @@ std::vector<Eigen::Matrix4d> lqr_gain_schedule(double r_m, double mu, const Cont
 
 // `estimate_error(i)`, when given, is added to ΔX at the i-th re-solve (navigation error).
 // `lqr_schedule`, when given, is lqr_gain_schedule(r_m, mu, settings), computed beforehand.
+// `nominal_start`, when given, is where the nominal begins (the designed start, the flight
+// leaving from a start with navigation errors); otherwise both begin at `start`.
 ContinuousControlResult run_continuous_control(
     double r_m, double mu, const Eigen::Vector4d& start, const ContinuousControlSettings& settings,
     const std::function<bool(const ControlSample&)>& on_step = {},
     const std::function<Eigen::Vector4d(int)>& estimate_error = {},
-    const std::vector<Eigen::Matrix4d>* lqr_schedule = nullptr);
+    const std::vector<Eigen::Matrix4d>* lqr_schedule = nullptr, const Eigen::Vector4d* nominal_start = nullptr);
 
 // The deviation model's matrices in ΔX order: LQR's HCW A, and SDRE's A(ΔX*) at the predicted
 // position (x, y) of the flight without control.

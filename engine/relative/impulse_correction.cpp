@@ -56,8 +56,17 @@ std::optional<Proposal> propose(const orbit::ForceModel& forces, const Correctio
   const double mu = forces.mu();
   RelativeState after = b;
   try {
+    TargetPolar reference = p;
+    if (s.nominal_target_radius_m) {
+      reference.r_m = *s.nominal_target_radius_m;
+      reference.r_dot_m_s = 0;
+      reference.theta_dot_rad_s = std::sqrt(mu / std::pow(reference.r_m, 3));
+    }
     if (s.fixed_magnitude_m_s) {
       after.rho_dot_m_s.x() += *s.fixed_magnitude_m_s;  // along the local vertical (zenith)
+    } else if (s.hill_drift_free) {
+      after.rho_dot_m_s = hill_velocity(reference, b.rho_m);  // (1.1)'s closed HCW ellipse
+      after.rho_dot_m_s.z() = b.rho_dot_m_s.z();
     } else {
       double perturbing = 0;
       if (s.match_field_energy) {
@@ -65,7 +74,7 @@ std::optional<Proposal> propose(const orbit::ForceModel& forces, const Correctio
         perturbing = (-forces.energy_integral(t, r_inspector, Vector3d::Zero()) - mu / r_inspector.norm()) -
                      (-forces.energy_integral(t, r_target, Vector3d::Zero()) - mu / r_target.norm());
       }
-      after.rho_dot_m_s = energy_matched_velocity(p, b.rho_m, b.rho_dot_m_s.z(), mu, perturbing);  // (2.8)
+      after.rho_dot_m_s = energy_matched_velocity(reference, b.rho_m, b.rho_dot_m_s.z(), mu, perturbing);  // (2.8)
     }
   } catch (const std::domain_error&) {
     return std::nullopt;

@@ -57,6 +57,12 @@ struct CorrectionSettings {
   // only in S1's central field (2.8): a correction off the x axis then leaves no J2 energy
   // mismatch to drift on.
   bool match_field_energy = false;
+  // Other readings of (3.1)'s osculating trajectory (Table 3.1 does not print its own): HCW's
+  // drift-free condition (x' = θ' y / 2, y' = -2 θ' x) instead of equal energies, or (2.8) with
+  // the target's nominal circular state (this radius, r' = 0, θ' = sqrt(mu / r^3)) instead of
+  // its osculating one.
+  bool hill_drift_free = false;
+  std::optional<double> nominal_target_radius_m;
   // Added to every impulse as flown (execution errors, Table 3.5); unset: none.
   std::function<Eigen::Vector3d()> execution_error;
 };

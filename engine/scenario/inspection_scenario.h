@@ -129,12 +129,20 @@ struct InspectionScenarioInput {
     std::string thruster;                 // Table 4.13 name, or empty
     std::optional<double> max_accel_m_s2;
     bool nadir_only = false, uncontrolled = false, continuous_feedback = false;
+    relative::ThrustModel thrust_model = relative::ThrustModel::kThrottled;  // on/off needs a limit
+    relative::SingleChannelGain single_channel_gain = relative::SingleChannelGain::kOwnRiccati;
     std::optional<double> riccati_rel_tolerance;  // SDRE on adaptive steps; unset: RK4 at step_s
     std::optional<double> flight_rel_tolerance;   // (1.3) by RKF7(8) between re-solves; unset: RK4
     // Tables 4.10/4.11: this many extra flights with normal navigation errors (σ per axis) in
     // the start and in the estimate at every re-solve; seeded by the job's seed.
     int navigation_runs = 0;
     double sigma_position_m = 10, sigma_velocity_m_s = 0.033;
+    // Where the errors enter (the thesis: "at the start and when the law is formed"), and
+    // whether the nominal begins at the designed start (a start error is then a deviation the
+    // law must remove) rather than at the flown one (a start error only moves the nominal).
+    enum class NavigationErrors { kStartAndEstimates, kStartOnly, kEstimatesOnly };
+    NavigationErrors navigation_errors = NavigationErrors::kStartAndEstimates;
+    bool nominal_from_design = false;
   };
   struct ControlCase {
     std::string label;  // empty for a single unnamed case
@@ -155,6 +163,8 @@ struct InspectionScenarioInput {
     std::optional<double> max_passive_s;
     bool region_trigger = false;
     bool match_field_energy = false;  // osculating trajectories matched in the whole field (J2)
+    bool hill_drift_free = false;      // osculating trajectories by HCW's drift-free condition
+    bool nominal_target_state = false;  // (2.8) with the circular target's nominal r, θ'
     // Section 3.2's statistics: this many more missions with normal errors in the start (σ per
     // in-plane axis), in theta_0 and in every impulse (σ per in-plane axis), seeded by the job.
     int runs = 0;

@@ -31,7 +31,7 @@ constexpr Interval kResolveCount{1, 1e6};
 constexpr Interval kWeight{0, 1e12, true, true};
 constexpr Interval kRiccatiRelTolerance{1e-12, 1e-6};
 constexpr Interval kFlightRelTolerance{1e-14, 1e-8};
-constexpr Interval kBallisticDifference_m2_kg{0, 1};
+constexpr Interval kBallisticDifference_m2_kg{-1, 1};
 constexpr Interval kDensity_kg_m3{0, 1e-6};
 constexpr Interval kRuns{0, 100000};
 constexpr Interval kSigmaPosition_m{0, 1e5, false, true};
@@ -88,6 +88,8 @@ ResolvedControlCase resolve_control_case(const In& in, const In::ControlCase& c)
   s.max_accel_m_s2 = k.max_accel_m_s2;
   if (const relative::Thruster* t = k.thruster.empty() ? nullptr : relative::find_thruster(k.thruster)) s.max_accel_m_s2 = t->max_accel_m_s2;
   s.nadir_only = k.nadir_only;
+  s.thrust_model = k.thrust_model;
+  s.single_channel_gain = k.single_channel_gain;
   s.controlled = !k.uncontrolled;
   s.hold_control = !k.continuous_feedback;
   s.riccati_rel_tolerance = k.riccati_rel_tolerance;
@@ -192,11 +194,14 @@ UnitOutput ContinuousControlPlan::run_navigation(const CaseUnits::Batch& batch, 
       const double x = ctl.sigma_position_m * noise.normal(), y = ctl.sigma_position_m * noise.normal();
       return Eigen::Vector4d(vx, vy, x, y);
     };
-    const Eigen::Vector4d e0 = draw();
+    using Errors = In::Control::NavigationErrors;
+    const Eigen::Vector4d e0 = ctl.navigation_errors == Errors::kEstimatesOnly ? Eigen::Vector4d::Zero() : draw();
     const Eigen::Vector4d start = c.start + Eigen::Vector4d(e0[2], e0[3], e0[0], e0[1]);
+    std::function<Eigen::Vector4d(int)> estimate_error;
+    if (ctl.navigation_errors != Errors::kStartOnly) estimate_error = [&](int) { return draw(); };
     const relative::ContinuousControlResult r =
-        relative::run_continuous_control(c.r_m, relative::kS1EarthMu_m3_s2, start, c.settings, {}, [&](int) { return draw(); },
-                                         lqr_schedule(batch.case_index));
+        relative::run_continuous_control(c.r_m, relative::kS1EarthMu_m3_s2, start, c.settings, {}, estimate_error,
+                                         lqr_schedule(batch.case_index), ctl.nominal_from_design ? &c.start : nullptr);
     delta_v.push_back(r.delta_v_m_s);
     energy.push_back(r.energy_difference_proxy);
   }
@@ -297,6 +302,10 @@ void validate_continuous_control(const In& in, const JobTiming& timing, const Jo
     require_in(errors, settings + ".max_accel_m_s2", ctl.max_accel_m_s2, kMaxAccel_m_s2, "m/s^2");
     require_in(errors, settings + ".riccati_rel_tolerance", ctl.riccati_rel_tolerance, kRiccatiRelTolerance);
     require_in(errors, settings + ".flight_rel_tolerance", ctl.flight_rel_tolerance, kFlightRelTolerance);
+    const bool on_off = ctl.thrust_model != relative::ThrustModel::kThrottled && !ctl.uncontrolled;
+    if (on_off && ctl.thruster.empty() && !(ctl.max_accel_m_s2 && *ctl.max_accel_m_s2 > 0)) {
+      errors.push_back({settings + ".thrust_model", "an on/off thruster needs a thruster or a positive max_accel_m_s2 (its level)"});
+    }
     if (ctl.flight_rel_tolerance && ctl.continuous_feedback) {
       errors.push_back({settings + ".flight_rel_tolerance", "continuous_feedback changes u at every step: the flight needs RK4 at step_s"});
     }

@@ -109,6 +109,8 @@ CaseSetup ImpulseMaintenancePlan::setup_of(const In::MaintenanceCase& c) const {
   s.max_passive_s = c.maintenance.max_passive_s;
   s.region_trigger = c.maintenance.region_trigger;
   s.match_field_energy = c.maintenance.match_field_energy;
+  s.hill_drift_free = c.maintenance.hill_drift_free;
+  if (c.maintenance.nominal_target_state) s.nominal_target_radius_m = relative::target_polar(u.target, mu).r_m;
   s.duration_s = timing_.duration_s;
   return u;
 }
@@ -297,6 +299,10 @@ void validate_impulse_maintenance(const In& in, const JobTiming& timing, const J
     require_in(errors, settings + ".keep_out_m", m.keep_out_m, kKeepOut_m, "m");
     require(errors, settings + ".max_passive_s", !m.max_passive_s || *m.max_passive_s > 0, "must be positive");
     require_in(errors, settings + ".runs", m.runs, kMissions);
+    require(errors, settings + ".hill_drift_free", !(m.hill_drift_free && m.match_field_energy),
+            "is another osculating trajectory than match_field_energy's: choose one");
+    require(errors, settings + ".nominal_target_state", !m.nominal_target_state || in.target.eccentricity == 0,
+            "needs a circular target (its nominal radius)");
     for (const auto& [v, name] : {std::pair{m.sigma_position_m, ".sigma_position_m"}, {m.sigma_velocity_m_s, ".sigma_velocity_m_s"},
                                   {m.sigma_theta0_deg, ".sigma_theta0_deg"}, {m.sigma_impulse_m_s, ".sigma_impulse_m_s"}}) {
       require_in(errors, settings + name, v, kSigma);

@@ -30,11 +30,22 @@ scenario::InspectionScenarioInput::Control control_input(const v1::InspectionSce
   k.nadir_only = c.nadir_only();
   k.uncontrolled = c.uncontrolled();
   k.continuous_feedback = c.continuous_feedback();
+  k.thrust_model = c.thrust_model() == Pb::THRUST_MODEL_ON_OFF           ? relative::ThrustModel::kOnOff
+                   : c.thrust_model() == Pb::THRUST_MODEL_ON_OFF_NEAREST ? relative::ThrustModel::kOnOffNearest
+                                                                         : relative::ThrustModel::kThrottled;
+  k.single_channel_gain = c.single_channel_gain() == Pb::SINGLE_CHANNEL_GAIN_TWO_CHANNEL
+                              ? relative::SingleChannelGain::kTwoChannelDropped
+                              : relative::SingleChannelGain::kOwnRiccati;
   if (c.has_riccati_rel_tolerance()) k.riccati_rel_tolerance = c.riccati_rel_tolerance();
   if (c.has_flight_rel_tolerance()) k.flight_rel_tolerance = c.flight_rel_tolerance();
   if (c.has_navigation_runs()) k.navigation_runs = bounded_count(c.navigation_runs(), 100000000u);
   if (c.has_sigma_position_m()) k.sigma_position_m = c.sigma_position_m();
   if (c.has_sigma_velocity_m_s()) k.sigma_velocity_m_s = c.sigma_velocity_m_s();
+  using Errors = scenario::InspectionScenarioInput::Control::NavigationErrors;
+  k.navigation_errors = c.navigation_errors() == Pb::NAVIGATION_ERRORS_START_ONLY       ? Errors::kStartOnly
+                        : c.navigation_errors() == Pb::NAVIGATION_ERRORS_ESTIMATES_ONLY ? Errors::kEstimatesOnly
+                                                                                        : Errors::kStartAndEstimates;
+  k.nominal_from_design = c.nominal_from_design();
   return k;
 }
 
@@ -52,6 +63,8 @@ scenario::InspectionScenarioInput::Maintenance maintenance_input(const v1::Inspe
   if (m.has_max_passive_s()) out.max_passive_s = m.max_passive_s();
   out.region_trigger = m.region_trigger();
   out.match_field_energy = m.match_field_energy();
+  out.hill_drift_free = m.hill_drift_free();
+  out.nominal_target_state = m.nominal_target_state();
   if (m.has_runs()) out.runs = bounded_count(m.runs(), 100000000u);
   if (m.has_sigma_position_m()) out.sigma_position_m = m.sigma_position_m();
   if (m.has_sigma_velocity_m_s()) out.sigma_velocity_m_s = m.sigma_velocity_m_s();

@@ -22,6 +22,17 @@ Eigen::Vector4d matched_start(double x0) {
   return {x0, 0, v.x(), v.y()};
 }
 
+// The tables' settings: K = 1e-4, f = 1e4, re-solved every t_k / N, 400 km's drag.
+ContinuousControlSettings table_settings(ControlLaw law, int n) {
+  ContinuousControlSettings s;
+  s.law = law;
+  s.terminal_weight = 1e-4;
+  s.velocity_weight = 1e4;
+  s.resolve_interval_s = 5440.0 / n;
+  s.drag_m_s2 = 8.55e-6;
+  return s;
+}
+
 // Without drag the flight is the nominal: no deviation, no control, no energy difference.
 TEST(ContinuousControl, WithoutDragTheNominalNeedsNoControl) {
   ContinuousControlSettings s;
@@ -99,12 +110,7 @@ TEST(ContinuousControl, HoldingTheControlMattersOnlyWhenReSolvingRarely) {
 // agrees to 1e-6 in ΔV, while RK4 on the 1 s grid is 6e-5 off (the Riccati solution relaxes
 // from K F within seconds: a stiff start for a 1 s step); the tolerance changes ΔV by < 1e-8.
 TEST(ContinuousControl, SdreWithAdaptiveRiccatiIsWhatTheFixedStepConvergesTo) {
-  ContinuousControlSettings s;
-  s.law = ControlLaw::kSdre;
-  s.terminal_weight = 1e-4;
-  s.velocity_weight = 1e4;
-  s.resolve_interval_s = 5440.0 / 6;
-  s.drag_m_s2 = 8.55e-6;
+  ContinuousControlSettings s = table_settings(ControlLaw::kSdre, 6);
   const auto delta_v = [&](double step_s, std::optional<double> tolerance) {
     ContinuousControlSettings t = s;
     t.step_s = step_s;
@@ -127,12 +133,7 @@ TEST(ContinuousControl, SdreWithAdaptiveRiccatiIsWhatTheFixedStepConvergesTo) {
 // instants are the same, and the stop of `on_step` is honoured.
 TEST(ContinuousControl, DenseFlightGivesWhatRk4AtTheStepGives) {
   for (const ControlLaw law : {ControlLaw::kLqr, ControlLaw::kSdre}) {
-    ContinuousControlSettings s;
-    s.law = law;
-    s.terminal_weight = 1e-4;
-    s.velocity_weight = 1e4;
-    s.resolve_interval_s = 5440.0 / 5;
-    s.drag_m_s2 = 8.55e-6;
+    ContinuousControlSettings s = table_settings(law, 5);
     s.riccati_rel_tolerance = 1e-10;
     std::vector<ControlSample> rk4_samples, dense_samples;
     const auto keep = [](std::vector<ControlSample>& into) {
@@ -172,6 +173,73 @@ TEST(ContinuousControl, DenseFlightNeedsTheHeldControl) {
   s.flight_rel_tolerance = 1e-12;
   s.hold_control = false;
   EXPECT_THROW(run_continuous_control(kR, kMu, matched_start(5000), s), std::invalid_argument);
+}
+
+// An on/off thruster gives its level or nothing: every u_x of the flight is 0 or -limit (nadir
+// only), each costs what it fired (ΔV = limit × time on), and neither is the throttled law.
+TEST(ContinuousControl, OnOffThrustersFireAtTheirLevelOrNotAtAll) {
+  ContinuousControlSettings s = table_settings(ControlLaw::kSdre, 5);
+  s.channels = ControlChannels::kXOnly;
+  s.nadir_only = true;
+  s.max_accel_m_s2 = 0.17e-3;
+  const auto fired_s = [&](ThrustModel model, double& delta_v) {
+    ContinuousControlSettings t = s;
+    t.thrust_model = model;
+    double on = 0;
+    const auto watch = [&](const ControlSample& c) {
+      EXPECT_TRUE(c.control[0] == 0 || c.control[0] == -0.17e-3) << c.control[0];
+      on += c.control[0] != 0;
+      return true;
+    };
+    delta_v = run_continuous_control(kR, kMu, matched_start(5000), t, watch).delta_v_m_s;
+    return on * t.step_s;
+  };
+  double any_dv = 0, nearest_dv = 0;
+  const double any_s = fired_s(ThrustModel::kOnOff, any_dv), nearest_s = fired_s(ThrustModel::kOnOffNearest, nearest_dv);
+  EXPECT_GT(any_s, 0);
+  EXPECT_GT(nearest_s, 0);
+  const double throttled = run_continuous_control(kR, kMu, matched_start(5000), s).delta_v_m_s;
+  EXPECT_GT(std::abs(any_dv / throttled - 1), 0.01);
+  EXPECT_GT(std::abs(nearest_dv / throttled - 1), 0.01);
+  EXPECT_NEAR(any_dv, 0.17e-3 * any_s, 1e-9);
+  EXPECT_NEAR(nearest_dv, 0.17e-3 * nearest_s, 1e-9);
+  s.max_accel_m_s2.reset();
+  s.thrust_model = ThrustModel::kOnOff;
+  EXPECT_THROW(run_continuous_control(kR, kMu, matched_start(5000), s), std::invalid_argument);
+}
+
+// A single-channel law from the two-channel gain (the other input dropped) is another law than
+// the one-input Riccati solution: same channel used, different ΔV; with both channels the choice
+// changes nothing.
+TEST(ContinuousControl, SingleChannelGainFromTheTwoChannelLawDiffers) {
+  ContinuousControlSettings s = table_settings(ControlLaw::kLqr, 5);
+  s.channels = ControlChannels::kXOnly;
+  const ContinuousControlResult own = run_continuous_control(kR, kMu, matched_start(5000), s);
+  s.single_channel_gain = SingleChannelGain::kTwoChannelDropped;
+  const ContinuousControlResult dropped = run_continuous_control(kR, kMu, matched_start(5000), s);
+  EXPECT_EQ(own.max_control[1], 0.0);
+  EXPECT_EQ(dropped.max_control[1], 0.0);
+  EXPECT_GT(dropped.max_control[0], 0.0);
+  EXPECT_GT(std::abs(dropped.delta_v_m_s / own.delta_v_m_s - 1), 0.01);
+  s.channels = ControlChannels::kBoth;
+  const ContinuousControlResult both_dropped = run_continuous_control(kR, kMu, matched_start(5000), s);
+  s.single_channel_gain = SingleChannelGain::kOwnRiccati;
+  EXPECT_EQ(run_continuous_control(kR, kMu, matched_start(5000), s).delta_v_m_s, both_dropped.delta_v_m_s);
+}
+
+// A nominal begun at another start makes the difference of starts the first deviation: without
+// drag and control the deviation is then the free HCW motion between the two, not zero.
+TEST(ContinuousControl, TheNominalMayBeginAtTheDesignedStart) {
+  ContinuousControlSettings s;
+  s.controlled = false;
+  const Eigen::Vector4d designed = matched_start(5000);
+  const Eigen::Vector4d flown = designed + Eigen::Vector4d(10, -10, 0.033, 0);
+  const ContinuousControlResult same = run_continuous_control(kR, kMu, flown, s);
+  const ContinuousControlResult apart = run_continuous_control(kR, kMu, flown, s, {}, {}, nullptr, &designed);
+  EXPECT_LT(same.max_deviation.norm(), 1e-9);
+  EXPECT_GE(apart.max_deviation[2], 10.0);      // Δx starts at 10 m
+  EXPECT_GE(apart.max_deviation[0], 0.033);     // Δx' at 0.033 m/s
+  EXPECT_GT(apart.max_deviation[3], 100.0);     // the velocity error drifts along-track
 }
 
 TEST(ContinuousControl, DeviationMatricesAndThrusterCatalogue) {

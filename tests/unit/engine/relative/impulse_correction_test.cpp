@@ -104,6 +104,32 @@ TEST_P(ImpulseMaintenanceByIntegrator, CorrectsAtACriticalArgumentOntoTheOsculat
   }
 }
 
+// The readings of (3.1)'s osculating trajectory are other impulses at the same points: HCW's
+// drift-free condition and (2.8) with the target's nominal circular state each change the first
+// correction's ΔV (by more than 0.1 %), not where or when it is made.
+TEST_P(ImpulseMaintenanceByIntegrator, OsculatingTrajectoryReadingsAreOtherImpulses) {
+  const orbit::ForceModel j2 = field(orbit::ForceModelSettings::Gravity::kJ2);
+  const TargetOrbit o = testing::s1_circular_500km(0);
+  CorrectionSettings s = settings();
+  s.duration_s = 3 * 86400.0;
+  s.max_impulses = 1;
+  const auto first = [&](const CorrectionSettings& t) {
+    const MaintenanceResult r = run_impulse_maintenance(j2, o, matched(j2, o, {5000, 0, 0}), t);
+    EXPECT_EQ(r.corrections.size(), 1u);
+    return r.corrections.empty() ? Correction{} : r.corrections[0];
+  };
+  const Correction energy = first(s);
+  CorrectionSettings hill = s;
+  hill.hill_drift_free = true;
+  CorrectionSettings nominal = s;
+  nominal.nominal_target_radius_m = target_polar(o, j2.mu()).r_m;
+  for (const Correction& other : {first(hill), first(nominal)}) {
+    EXPECT_EQ(other.point, energy.point);
+    EXPECT_NEAR(other.t_s, energy.t_s, 1e-6);
+    EXPECT_GT((other.delta_v_m_s - energy.delta_v_m_s).norm(), 1e-3 * energy.delta_v_m_s.norm());
+  }
+}
+
 // Points A-D: the impulse lands where the flight crosses the nominal ellipse (A entering, B
 // leaving) or the local vertical (C zenith side, D nadir side).
 TEST_P(ImpulseMaintenanceByIntegrator, PointsOnTheNominalAndOnTheLocalVertical) {

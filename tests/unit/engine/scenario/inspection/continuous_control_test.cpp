@@ -58,5 +58,51 @@ TEST(InspectionScenario, ContinuousControlCasesShareTheTimeAxis) {
 }
 
 
+// Tables 4.10/4.11's navigation errors by where they enter: an error in the start alone, with the
+// nominal begun at the flown start, only moves the nominal (each flight's ΔE within 2 % of the
+// case's own, the drag's effect); with the nominal from the designed start, or with errors in the
+// estimates, the law answers them (ΔE and ΔV change). An on/off thrust model needs a limit.
+TEST(InspectionScenario, NavigationErrorsEnterWhereTheSpecSays) {
+  In in;
+  auto& campaign = in.mode.emplace<In::ContinuousControl>();
+  in.target.perigee_altitude_km = 400;
+  in.seed = 3;
+  In::ControlCase c;
+  c.control.density_kg_m3 = 6e-12;
+  c.control.terminal_weight = 1e-4;
+  c.control.velocity_weight = 1e4;
+  c.control.resolve_count = 5;
+  c.control.navigation_runs = 20;
+  using Errors = In::Control::NavigationErrors;
+  const auto run = [&](Errors where, bool from_design) {
+    In::ControlCase k = c;
+    k.control.navigation_errors = where;
+    k.control.nominal_from_design = from_design;
+    campaign.cases = {k};
+    EXPECT_TRUE(validate_inspection_scenario(in, {0, 600}, {}).empty());
+    Recorder rec;
+    Control control;
+    return run_inspection_scenario(in, {0, 600}, rec, control);
+  };
+  const RunOutcome start_only = run(Errors::kStartOnly, false);
+  const double own = summary(start_only, "energy_difference_proxy");
+  EXPECT_NEAR(summary(start_only, "energy_difference_proxy_mean") / own, 1, 0.02);
+  EXPECT_NEAR(summary(start_only, "delta_v_mean") / summary(start_only, "delta_v"), 1, 0.02);
+  const RunOutcome designed = run(Errors::kStartOnly, true);
+  EXPECT_GT(summary(designed, "delta_v_mean"), 1.5 * summary(designed, "delta_v"));
+  const RunOutcome estimates = run(Errors::kEstimatesOnly, false);
+  EXPECT_GT(summary(estimates, "delta_v_mean"), 1.5 * summary(estimates, "delta_v"));
+  const RunOutcome both = run(Errors::kStartAndEstimates, false);
+  EXPECT_NE(summary(both, "delta_v_mean"), summary(estimates, "delta_v_mean"));
+
+  c.control.navigation_runs = 0;
+  c.control.thrust_model = relative::ThrustModel::kOnOff;
+  campaign.cases = {c};
+  EXPECT_THAT(validate_inspection_scenario(in, {0, 600}, {}),
+              Contains(Field(&FieldError::path, "inspection.continuous_control.control.thrust_model")));
+  campaign.cases[0].control.thruster = "CHT";
+  EXPECT_TRUE(validate_inspection_scenario(in, {0, 600}, {}).empty());
+}
+
 }  // namespace
 }  // namespace orbitlab::scenario
