@@ -6,9 +6,11 @@ combination of:
 
   offset     "the target's angular position is set with an error (0.2 deg)": the target starts
              0.2 deg past theta_0* (the preset) or 0.2 deg before it
-  energy     the osculating trajectory of (3.1) matches the energies in the central field, as
-             (2.8) prints it (the preset), or in the whole field, J2 included
-             (`match_field_energy`)
+  trajectory the osculating trajectory of (3.1): the energies matched in the central field as
+             (2.8) prints it with the target's osculating state (the preset), in the whole field,
+             J2 included (`match_field_energy`), (2.8) with the target's nominal circular state
+             (`nominal_target_state`), or HCW's drift-free condition x' = n y / 2, y' = -2 n x
+             instead of equal energies (`hill_drift_free`)
   trigger    a correction when (1.5) breaks (the preset), or also on leaving the allowed region
              (1.6) (`region_trigger`, section 3.2's methodology)
   labels     which column of the table is which point: by the angles its header prints
@@ -42,7 +44,8 @@ PRINTED_BY_HEADER = {"47.5": (3.2, 20.6), "132.5": (5.1, 20.0), "312.5": (7.7, 2
 SIZES_KM = {"47.5": 6, "227.5": 6, "312.5": 23, "132.5": 13}
 LABELS = {"header angles": {p: p for p in POINTS}, "text numbering": {"47.5": "47.5", "132.5": "312.5", "312.5": "132.5", "227.5": "227.5"}}
 OFFSETS = {"0.2 deg past": 0.2, "0.2 deg before": -0.2}
-ENERGY = {"central field (2.8)": False, "whole field": True}
+TRAJECTORY = {"central field (2.8)": {}, "whole field": {"match_field_energy": True},
+              "(2.8), nominal target": {"nominal_target_state": True}, "Hill drift-free": {"hill_drift_free": True}}
 TRIGGER = {"(1.5) breaks": False, "(1.5) or leaving (1.6)": True}
 SUMS = ["magnitudes", "components"]
 
@@ -56,8 +59,8 @@ def printed_cells() -> dict:
     return cells
 
 
-def variant_spec(base: dict, offset: float, field_energy: bool, region: bool, name: str) -> dict:
-    spec, campaign = campaign_variant(base, name, match_field_energy=field_energy, region_trigger=region)
+def variant_spec(base: dict, offset: float, trajectory: dict, region: bool, name: str) -> dict:
+    spec, campaign = campaign_variant(base, name, region_trigger=region, **trajectory)
     for case in campaign["cases"]:
         case["arg_latitude_offset_deg"] = offset
     return spec
@@ -89,21 +92,21 @@ def cells_of(summary: dict, labels: dict, sum_of: str) -> dict:
 
 def main() -> int:
     args = study_arguments(__doc__, "shcherbakov-ch3", "the preset's choices only, 45 days (a quick check)")
-    offsets, energies, triggers = list(OFFSETS), list(ENERGY), list(TRIGGER)
+    offsets, trajectories, triggers = list(OFFSETS), list(TRAJECTORY), list(TRIGGER)
     base = preset("s1-table-3-1")
     if args.smoke:
-        offsets, energies, triggers = offsets[:1], energies[:1], triggers[:1]
+        offsets, trajectories, triggers = offsets[:1], trajectories[:1], triggers[:1]
         base["duration_s"] = 45 * 86400
-    grid = list(itertools.product(offsets, energies, triggers))
+    grid = list(itertools.product(offsets, trajectories, triggers))
     printed = printed_cells()
     with study_client(args.target, args.server) as client:
         print(f"Table 3.1: {len(grid)} campaigns of four cases", file=sys.stderr)
-        summaries = run_all(client, [variant_spec(base, OFFSETS[o], ENERGY[e], TRIGGER[t], f"s1-study-table-3-1 {o}/{e}/{t}")
+        summaries = run_all(client, [variant_spec(base, OFFSETS[o], TRAJECTORY[e], TRIGGER[t], f"s1-study-table-3-1 {o}/{e}/{t}")
                                      for o, e, t in grid])
     rows = []
     for (o, e, t), summary in zip(grid, summaries):
         for (reading, labels), sum_of in itertools.product(LABELS.items(), SUMS):
-            choices = {"offset": o, "energy": e, "trigger": t, "labels": reading, "sum": sum_of}
+            choices = {"offset": o, "trajectory": e, "trigger": t, "labels": reading, "sum": sum_of}
             rows.append(variant_row(choices, cells_of(summary, labels, sum_of), printed))
     report(Path(args.out) / "table-3-1.csv", "Table 3.1", rows, printed)
     return 0

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import copy
 import csv
+import itertools
 import json
 import subprocess
 import sys
@@ -79,11 +80,41 @@ def run_all(client: OrbitlabClient, specs: list[dict]) -> list[dict]:
     return summaries
 
 
+def choice_grid(choices: dict[str, dict], keep: dict[str, int] | None = None) -> list[dict]:
+    """Every combination of the choices (name -> {label: value}) as name -> label, in order;
+    `keep` cuts the named choices to their first labels (a quick check)."""
+    labels = [list(options)[:(keep or {}).get(name, len(options))] for name, options in choices.items()]
+    return [dict(zip(choices, combination)) for combination in itertools.product(*labels)]
+
+
+def run_grid(client: OrbitlabClient, title: str, grid: list[dict], spec_of) -> list[dict]:
+    """One job per combination (spec_of(combination, job name)); each job's summary."""
+    print(f"{title}: {len(grid)} campaigns", file=sys.stderr)
+    return run_all(client, [spec_of(c, f"s1-study {title} {'/'.join(c.values())}") for c in grid])
+
+
+def grid_study(doc: str, out: str, smoke: str, title: str, choices: dict[str, dict], smoke_keep: dict[str, int],
+               spec_of, cells_of, printed: dict, csv_name: str) -> int:
+    """A whole study of one table: its command line, a job per combination of the choices (all
+    of them, or `smoke_keep`'s first labels with --smoke), each judged, the CSV and the verdict."""
+    args = study_arguments(doc, out, smoke)
+    grid = choice_grid(choices, smoke_keep if args.smoke else None)
+    with study_client(args.target, args.server) as client:
+        summaries = run_grid(client, title, grid, spec_of)
+    rows = [variant_row(choice, cells_of(summary), printed) for choice, summary in zip(grid, summaries)]
+    report(Path(args.out) / csv_name, title, rows, printed)
+    return 0
+
+
 def judged(values: dict, printed: dict) -> dict:
-    """Per printed cell |orbitlab - printed| / |printed|; how many are within 10 % and the largest."""
+    """Per printed cell |orbitlab - printed| / |printed|; how many are within 10 %, the median
+    (how far the variant is as a whole) and the largest."""
     differences = {k: abs(values[k] - p) / abs(p) for k, p in printed.items()}
+    ordered = sorted(differences.values())
+    middle = len(ordered) // 2
+    median = ordered[middle] if len(ordered) % 2 else 0.5 * (ordered[middle - 1] + ordered[middle])
     return {"differences": differences, "within": sum(d <= WITHIN for d in differences.values()),
-            "largest": max(differences.values())}
+            "median": median, "largest": ordered[-1]}
 
 
 def best(rows: list[dict]) -> dict:
@@ -92,24 +123,29 @@ def best(rows: list[dict]) -> dict:
 
 
 def write_table(path: Path, choices: list[str], rows: list[dict], printed: dict) -> None:
-    """One row per variant (its choices, every cell, its differences, the verdict); the printed
-    values first."""
+    """One row per variant (its choices, every cell, what else it measured, its differences, the
+    verdict); the printed values first."""
     path.parent.mkdir(parents=True, exist_ok=True)
     keys = list(printed)
+    context = [k for k in rows[0]["values"] if k not in printed]  # not printed: for the reader
     with path.open("w", newline="") as f:
         out = csv.writer(f)
-        out.writerow(["variant", *choices, *keys, *[f"rel_diff_{k}" for k in keys], "cells_within_10pct", "largest_rel_diff"])
-        out.writerow(["printed", *[""] * len(choices), *[printed[k] for k in keys], *[""] * len(keys), "", ""])
+        out.writerow(["variant", *choices, *keys, *context, *[f"rel_diff_{k}" for k in keys], "cells_within_10pct",
+                      "median_rel_diff", "largest_rel_diff"])
+        out.writerow(["printed", *[""] * len(choices), *[printed[k] for k in keys], *[""] * len(context), *[""] * len(keys),
+                      "", "", ""])
         for r in rows:
-            out.writerow([r["variant"], *[r["choices"][c] for c in choices], *[repr(r["values"][k]) for k in keys],
+            out.writerow([r["variant"], *[r["choices"][c] for c in choices], *[repr(r["values"][k]) for k in keys + context],
                           *[f"{r['judged']['differences'][k]:.4g}" for k in keys], r["judged"]["within"],
-                          f"{r['judged']['largest']:.4g}"])
+                          f"{r['judged']['median']:.4g}", f"{r['judged']['largest']:.4g}"])
 
 
 def print_verdict(title: str, rows: list[dict], printed: dict, reference: dict) -> None:
     """The docs' table: each cell printed, by the reference variant and by the best one."""
     top = best(rows)
-    print(f"\n{title}: best variant {top['variant']} ({top['judged']['within']} of {len(printed)} cells within 10 %)")
+    print(f"\n{title}: best variant {top['variant']} ({top['judged']['within']} of {len(printed)} cells within 10 %, "
+          f"median difference {top['judged']['median']:.2g}; reference {reference['judged']['within']}, "
+          f"median {reference['judged']['median']:.2g})")
     print(f"| cell | paper | reference: {reference['variant']} | best variant |")
     print("|---|---|---|---|")
     for k, p in printed.items():

@@ -3,7 +3,10 @@ form: their CSVs hold the printed row and one row per variant, each difference i
 values give, and the verdicts the docs quote come out of them (seed 000: the literal reading
 of the partials brings five cells within 10 %, the other reading three; Table 3.1: the preset's
 choices bring one of twelve; Table 3.3: each of the four readings of its labels is the same
-run; Table 3.4: the printed start barely corrects, a drift makes it fire every revolution)."""
+run; Table 3.4: the printed start barely corrects, a drift makes it fire every revolution; Table
+4.12: the two-channel gain is nearer the printed single-channel rows; Table 4.14: no thrust model
+touches the uncontrolled column; Tables 4.10/4.11: a start error alone is nearly inert; figs
+3.23/3.24: the presets' Molniya run corrects once)."""
 
 import csv
 import os
@@ -93,6 +96,56 @@ class StudiesTest(unittest.TestCase):
         self.assertGreater(float(drifting["impulses_0.3"]), 30)
         self.assertAlmostEqual(float(drifting["sum_dv_0.3"]), 0.3 * float(drifting["impulses_0.3"]), places=6)
         self.assertIn("Table 3.4: best variant", stdout)
+
+    def test_the_quick_table_4_12_study_compares_the_single_channel_gains(self):
+        stdout, out = run_quick_study("shcherbakov_table_4_12.py")
+        rows = list(csv.DictReader((out / "table-4-12.csv").open()))
+        self.assertEqual([row["gain"] for row in rows[1:]], ["own Riccati", "two-channel, other dropped"])
+        cells = [k for k in rows[0] if k.endswith(("_n6", "_n5", "_n4")) and not k.startswith("rel_diff_")]
+        self.assertEqual(len(cells), 66)  # the printed zeros (the unused channel's u) are not judged
+        assert_differences_follow(self, rows, cells)
+        own, dropped = rows[1], rows[2]
+        # The two-channel gain brings the u_x deviations to the printed scale; the own one is 6-8 times off.
+        self.assertGreater(float(own["dx_max_ux_n6"]), 5 * 34.2)
+        self.assertLess(float(dropped["median_rel_diff"]), float(own["median_rel_diff"]))
+        self.assertIn("Table 4.12: best variant", stdout)
+
+    def test_the_quick_table_4_14_study_compares_the_thrust_models(self):
+        stdout, out = run_quick_study("shcherbakov_table_4_14.py")
+        rows = list(csv.DictReader((out / "table-4-14.csv").open()))
+        self.assertEqual([row["thrust"] for row in rows[1:]], ["throttled", "on/off", "on/off nearest"])
+        cells = [k for k in rows[0] if k.startswith(("delta_v_", "energy_"))]
+        self.assertEqual(len(cells), 27)
+        assert_differences_follow(self, rows, cells)
+        # No thruster, no thrust model: the uncontrolled column is the same in every variant.
+        for h in (300, 400, 500):
+            self.assertEqual(len({row[f"energy_none_h{h}"] for row in rows[1:]}), 1)
+        self.assertIn("Table 4.14: best variant", stdout)
+
+    def test_the_quick_tables_4_10_4_11_study_places_the_errors(self):
+        stdout, out = run_quick_study("shcherbakov_tables_4_10_4_11.py")
+        for file in ("table-4-10.csv", "table-4-11.csv"):
+            rows = list(csv.DictReader((out / file).open()))
+            cells = [k for k in rows[0] if k.startswith(("delta_v_mean_", "energy_mean_"))]
+            self.assertEqual(len(cells), 12)
+            assert_differences_follow(self, rows, cells)
+        rows = list(csv.DictReader((out / "table-4-10.csv").open()))
+        both, start_only = rows[1], rows[2]
+        self.assertEqual(start_only["errors"], "start only")
+        # A start error alone only moves the nominal it begins: the law has almost nothing to do.
+        self.assertLess(float(start_only["delta_v_mean_lqr_n6"]), 0.1 * float(both["delta_v_mean_lqr_n6"]))
+        self.assertIn("Table 4.10: best variant", stdout)
+        self.assertIn("Table 4.11: best variant", stdout)
+
+    def test_the_quick_figs_3_23_3_24_study_counts_the_impulses(self):
+        stdout, out = run_quick_study("shcherbakov_figs_3_23_3_24.py")
+        rows = list(csv.DictReader((out / "figs-3-23-3-24.csv").open()))
+        self.assertEqual([row["point"] for row in rows[1:]], ["3", "1"])  # the presets' point first
+        assert_differences_follow(self, rows, ["mean_impulse_molniya", "mean_impulse_gto"])
+        presets, first_point = rows[1], rows[2]
+        self.assertEqual(float(presets["impulses_molniya"]), 1)  # the dashboard's one ringed impulse
+        self.assertGreater(float(first_point["impulses_gto"]), 5)  # theta_0*1 on the GTO fires often
+        self.assertIn("Figs 3.23/3.24: best variant", stdout)
 
 
 if __name__ == "__main__":
