@@ -6,9 +6,11 @@
 // (2-3) are all that differ; 10 % for Table 4.1's longer horizons; 35 % for SDRE at 500 km,
 // whose rows want a density nearer 1.3e-12 than the 1.5e-12 that fits LQR's.
 // Not compared (S1's own inconsistencies, see physics.md): Table 4.1's and the N = 6 terminal
-// rows, Table 4.9's SDRE columns for 2 and 10 km, Tables 4.12 and 4.14 beyond their rankings.
+// rows, Table 4.9's SDRE columns for 2 and 10 km; Tables 4.12 and 4.14 only in the cells their
+// closest variant on issue 20's grid reaches (docs/reproducing-shcherbakov-ch3-4.md).
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -35,6 +37,9 @@ struct Case {
   ControlChannels channels = ControlChannels::kBoth;
   bool nadir_only = false;
   std::optional<double> max_accel;
+  ThrustModel thrust_model = ThrustModel::kThrottled;
+  SingleChannelGain single_channel_gain = SingleChannelGain::kOwnRiccati;
+  bool hold_control = true;
 };
 
 ContinuousControlResult run(const Case& c) {
@@ -51,6 +56,9 @@ ContinuousControlResult run(const Case& c) {
   s.drag_m_s2 = differential_drag_m_s2(density_at(c.altitude_km), 0.0242, r, kMu);
   s.nadir_only = c.nadir_only;
   s.max_accel_m_s2 = c.max_accel;
+  s.thrust_model = c.thrust_model;
+  s.single_channel_gain = c.single_channel_gain;
+  s.hold_control = c.hold_control;
   return run_continuous_control(r, kMu, {c.x0_m, 0, v.x(), v.y()}, s);
 }
 
@@ -204,6 +212,61 @@ TEST(S1Table414, NadirOnlyThrustersAt300Km) {
   }
 }
 
+// Table 4.12's closest law on issue 20's grid (clients/studies/shcherbakov_table_4_12.py,
+// docs/data/shcherbakov-ch4/): the single-channel law from the two-channel SDRE gain with the
+// other input dropped, fed back from ΔX every step, brings the N = 6 deviations to the printed
+// scale (4 of 66 cells within 10 %, the study's criterion, checked here; median difference 62 %)
+// where the one-input Riccati gain held between re-solves, the preset's, is 6-8 times too large.
+TEST(S1Table412, TheTwoChannelGainFedBackContinuouslyIsTheClosestSingleChannelLaw) {
+  Case c;
+  c.law = ControlLaw::kSdre;
+  c.resolve_interval_s = 5440.0 / 6;
+  c.single_channel_gain = SingleChannelGain::kTwoChannelDropped;
+  c.hold_control = false;
+  c.channels = ControlChannels::kXOnly;
+  const ContinuousControlResult ux = run(c);
+  EXPECT_NEAR(ux.max_deviation[2] / 34.2, 1, 0.1) << ux.max_deviation[2];           // |Δx|max
+  EXPECT_NEAR(ux.terminal_deviation[1] / 0.0857, 1, 0.1) << ux.terminal_deviation[1];  // |Δy'(t_k)|
+  c.channels = ControlChannels::kYOnly;
+  const ContinuousControlResult uy = run(c);
+  EXPECT_NEAR(uy.max_deviation[0] / 0.811, 1, 0.1) << uy.max_deviation[0];          // |Δx'|max
+  EXPECT_LT(ux.energy_difference_proxy, 0.5 * uy.energy_difference_proxy);          // the finding holds
+  Case preset = c;
+  preset.channels = ControlChannels::kXOnly;
+  preset.single_channel_gain = SingleChannelGain::kOwnRiccati;
+  preset.hold_control = true;
+  EXPECT_GT(run(preset).max_deviation[2], 5 * 34.2);
+}
+
+// Table 4.14's closest thruster model on issue 20's grid (clients/studies/shcherbakov_table_4_14.py):
+// on/off at the printed levels with u fed back every step (10 of 27 cells within 10 %; the
+// throttled preset 8). At 500 km it gives the printed row's pattern, three thrusters with the
+// same cost: V_x within 3 % of one another (printed 0.07 for each; 15 %: 0.061 here) and |ΔE|
+// within 10 % of the printed 190, where a throttled thruster gives 1100-2250.
+TEST(S1Table414, OnOffThrustersFedBackContinuouslyCostTheSameAt500Km) {
+  Case c;
+  c.altitude_km = 500;
+  c.law = ControlLaw::kLqr;
+  c.channels = ControlChannels::kXOnly;
+  c.nadir_only = true;
+  c.thrust_model = ThrustModel::kOnOff;
+  c.hold_control = false;
+  std::vector<double> costs;
+  for (const char* name : {"RIT 10 EVO", "CHT", "U-M1"}) {
+    c.max_accel = find_thruster(name)->max_accel_m_s2;
+    const ContinuousControlResult r = run(c);
+    EXPECT_NEAR(r.energy_difference_proxy / 190, 1, 0.1) << name << " " << r.energy_difference_proxy;
+    EXPECT_NEAR(r.delta_v_m_s / 0.07, 1, 0.15) << name << " " << r.delta_v_m_s;
+    costs.push_back(r.delta_v_m_s);
+  }
+  EXPECT_NEAR(costs[0] / costs[2], 1, 0.03);
+  EXPECT_NEAR(costs[1] / costs[2], 1, 0.03);
+  c.thrust_model = ThrustModel::kThrottled;
+  c.hold_control = true;
+  c.law = ControlLaw::kSdre;
+  EXPECT_GT(run(c).energy_difference_proxy, 5 * 190);  // the preset's throttled thruster
+}
+
 // Tables 4.10/4.11's finding with navigation errors (σ 10 m, 0.033 m/s per axis in the start and
 // at every re-solve): SDRE needs far less delta-V than LQR and leaves a smaller |ΔE|, and LQR's
 // cost grows as it re-solves more rarely. (The printed means are not matched: orbitlab's LQR
@@ -256,6 +319,80 @@ TEST_P(S1Tables410And411, WithNavigationErrorsSdreCostsFarLessThanLqr) {
 
 INSTANTIATE_TEST_SUITE_P(Riccati, S1Tables410And411, ::testing::Bool(),
                          [](const auto& info) { return info.param ? "Adaptive" : "Rk4OnTheGrid"; });
+
+// The job of clients/studies/shcherbakov_tables_4_10_4_11.py for one error model: Table 4.10's
+// six cases (N = 6, 5, 4 at 5 km), then Table 4.11's 2 and 10 km at N = 5, in the study's order
+// (a flight's errors are drawn from the job's seed, its case's index and its own), 200 flights
+// each, so the means are the study's CSV rows to the last digit.
+scenario::RunOutcome navigation_study(double sigma_scale, bool nominal_from_design, bool continuous_feedback) {
+  using In = scenario::InspectionScenarioInput;
+  In in;
+  auto& campaign = in.mode.emplace<In::ContinuousControl>();
+  in.target.perigee_altitude_km = 400;
+  in.seed = 410;
+  const auto add = [&](const std::string& label, ControlLaw law, int n, std::optional<double> x0_m) {
+    In::ControlCase c;
+    c.label = label;
+    c.x0_m = x0_m;
+    c.control.law = law;
+    c.control.terminal_weight = 1e-4;
+    c.control.velocity_weight = 1e4;
+    c.control.density_kg_m3 = 6e-12;
+    c.control.resolve_count = n;
+    c.control.navigation_runs = 200;
+    c.control.sigma_position_m = 10 * sigma_scale;
+    c.control.sigma_velocity_m_s = 0.033 * sigma_scale;
+    c.control.nominal_from_design = nominal_from_design;
+    c.control.riccati_rel_tolerance = 1e-10;
+    if (continuous_feedback) {
+      c.control.continuous_feedback = true;
+    } else {
+      c.control.flight_rel_tolerance = 1e-12;
+    }
+    campaign.cases.push_back(c);
+  };
+  for (int n : {6, 5, 4}) {
+    add("lqr_n" + std::to_string(n), ControlLaw::kLqr, n, std::nullopt);
+    add("sdre_n" + std::to_string(n), ControlLaw::kSdre, n, std::nullopt);
+  }
+  for (const char* km : {"2", "10"}) {
+    add(std::string("lqr_x") + km + "km", ControlLaw::kLqr, 5, std::stod(km) * 1e3);
+    add(std::string("sdre_x") + km + "km", ControlLaw::kSdre, 5, std::stod(km) * 1e3);
+  }
+  const scenario::JobTiming timing{0, 600};
+  EXPECT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
+  testing::ScenarioTable table;
+  testing::NeverStop control;
+  return scenario::run_inspection_scenario(in, timing, table, control);
+}
+
+// Issue 20's best variant of Table 4.10 (docs/data/shcherbakov-ch4/table-4-10.csv): errors in the
+// start and at every re-solve, read as 2 sigma bounds (5 m, 0.0165 m/s per axis), u held. LQR's
+// mean V_x at N = 5 and 4 (5.36, 6.8 m/s) and SDRE's |ΔE| at N = 4 (830) come within 10 %
+// (measured 5.54, 6.33, 844); LQR's |ΔE| stays 4-5 times the printed one and SDRE's V_x 1.1-2.4
+// times. Tolerance: 10 %, the study's target, on the study's own flights.
+TEST(S1Table410, TwoSigmaErrorsGiveLqrsCostAndSdresEnergyAtTheLongestInterval) {
+  const scenario::RunOutcome out = navigation_study(0.5, false, false);
+  const auto mean = [&](const std::string& name) { return testing::summary_value(out, name); };
+  EXPECT_NEAR(mean("delta_v_mean_lqr_n5") / 5.36, 1, 0.1) << mean("delta_v_mean_lqr_n5");
+  EXPECT_NEAR(mean("delta_v_mean_lqr_n4") / 6.8, 1, 0.1) << mean("delta_v_mean_lqr_n4");
+  EXPECT_NEAR(mean("energy_difference_proxy_mean_sdre_n4") / 830, 1, 0.1) << mean("energy_difference_proxy_mean_sdre_n4");
+  EXPECT_GT(mean("energy_difference_proxy_mean_lqr_n5"), 3 * 5810);  // not reached
+}
+
+// Issue 20's best variant of Table 4.11 (table-4-11.csv; 3 of 12 cells within 10 %, tied on cells
+// with the held 2 sigma variant, chosen by the smaller largest difference): the nominal from the
+// designed start, 2 sigma errors, u fed back every step. SDRE's mean V_x at 2, 5, 10 km (0.4, 0.41,
+// 0.42 m/s) comes within 10 % (measured 0.38-0.40), while LQR's errors are then nearly inert
+// (V_x 0.07 against 5.3). Tolerance: 10 %, the study's target.
+TEST(S1Table411, FeedbackFromTheDesignedStartGivesSdresCostAtEverySize) {
+  const scenario::RunOutcome out = navigation_study(0.5, true, true);
+  const auto mean = [&](const std::string& name) { return testing::summary_value(out, name); };
+  EXPECT_NEAR(mean("delta_v_mean_sdre_x2km") / 0.4, 1, 0.1) << mean("delta_v_mean_sdre_x2km");
+  EXPECT_NEAR(mean("delta_v_mean_sdre_n5") / 0.41, 1, 0.1) << mean("delta_v_mean_sdre_n5");
+  EXPECT_NEAR(mean("delta_v_mean_sdre_x10km") / 0.42, 1, 0.1) << mean("delta_v_mean_sdre_x10km");
+  EXPECT_LT(mean("delta_v_mean_lqr_n5"), 0.1 * 5.36);  // not reached
+}
 
 }  // namespace
 }  // namespace orbitlab::relative

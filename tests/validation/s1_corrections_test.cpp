@@ -47,7 +47,8 @@ orbit::ForceModel s1_field(bool moon) {
 }
 
 MaintenanceResult maintain(const orbit::ForceModel& forces, TargetOrbit target, int point, double offset_deg, int impulses,
-                           std::optional<double> max_passive_s = std::nullopt, bool match_field_energy = false) {
+                           std::optional<double> max_passive_s = std::nullopt, bool match_field_energy = false,
+                           bool hill_drift_free = false) {
   const auto critical = critical_arguments_of_latitude(target.inclination_rad);
   target.arg_latitude_rad = critical[point - 1] + offset_deg * kDegToRad;
   const TargetPolar p = target_polar(target, forces.mu());
@@ -58,6 +59,7 @@ MaintenanceResult maintain(const orbit::ForceModel& forces, TargetOrbit target, 
   s.duration_s = 400 * 86400.0;
   s.max_passive_s = max_passive_s;
   s.match_field_energy = match_field_energy;
+  s.hill_drift_free = hill_drift_free;
   return run_impulse_maintenance(forces, target, start, s);
 }
 
@@ -99,6 +101,30 @@ TEST(S1Table31, PointsShrinkOrGrowTheTrajectory) {
     EXPECT_LT(r.total_delta_v_m_s, 10.0);
   }
   EXPECT_GT(grow_cost, shrink_cost);
+}
+
+// Issue 20's best variant of Table 3.1 (docs/data/shcherbakov-ch3/table-3-1.csv: 3 of 12 cells
+// within 10 %, the preset 1): the osculating trajectory by HCW's drift-free condition instead of
+// equal energies. The shrinking points' ΣΔV (3.2 and 3.3 m/s at 47.5 and 227.5 deg) and the
+// final ρ*max at 132.5 deg (13 km) come within 10 %; measured 2.99 m/s, 13.6 km. Tolerance: 10 %,
+// the study's target. The growing points' ΣΔV, every Σt* (2-5 days against 20-24) and the other
+// final sizes are not reached on the study's grid.
+TEST(S1Table31, TheHillDriftFreeTrajectoryReproducesTheShrinkingPointsCost) {
+  const orbit::ForceModel j2 = s1_field(false);
+  const struct {
+    int point;
+    double sum_dv_m_s;
+  } shrinking[] = {{1, 3.2}, {3, 3.3}};
+  for (const auto& row : shrinking) {
+    const MaintenanceResult r = maintain(j2, testing::s1_circular_500km(0), row.point, 0.2, 10, std::nullopt, false, true);
+    ASSERT_EQ(r.corrections.size(), 10u) << row.point;
+    EXPECT_NEAR(r.total_delta_v_m_s / row.sum_dv_m_s, 1, 0.1) << row.point << ": " << r.total_delta_v_m_s;
+  }
+  const MaintenanceResult growing = maintain(j2, testing::s1_circular_500km(0), 2, 0.2, 10, std::nullopt, false, true);
+  ASSERT_EQ(growing.corrections.size(), 10u);
+  EXPECT_NEAR(growing.corrections.back().sizes_after.rho_max_m / 13e3, 1, 0.1) << growing.corrections.back().sizes_after.rho_max_m;
+  const MaintenanceResult preset = maintain(j2, testing::s1_circular_500km(0), 1, 0.2, 10);
+  EXPECT_GT(std::abs(preset.total_delta_v_m_s / 3.2 - 1), 0.1);  // the energy-matched reading: 2.67 m/s
 }
 
 TEST(S1Table33, OnMolniyaSomePointsKeepTheSizeCheaplyAndOthersLetItGrow) {
