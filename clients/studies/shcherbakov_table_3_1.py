@@ -20,6 +20,8 @@ combination of:
   sum        the sum of Delta V: of the impulses' magnitudes, or of their components along the
              local vertical and the track, |dV cos alpha| + |dV sin alpha| (no run: from each
              impulse's size and its angle alpha to the vertical)
+  t* counts  the sum of t*: the passive stretches after each correction, or also the first one,
+             from the start to the first correction (no run)
 
 Judged on the table's eight cells (sum of Delta V and of t* per point) and the text's four
 final sizes (the semi-major axis rho*max after the tenth impulse: 6, 13, 6 and 23 km). Writes
@@ -48,6 +50,7 @@ TRAJECTORY = {"central field (2.8)": {}, "whole field": {"match_field_energy": T
               "(2.8), nominal target": {"nominal_target_state": True}, "Hill drift-free": {"hill_drift_free": True}}
 TRIGGER = {"(1.5) breaks": False, "(1.5) or leaving (1.6)": True}
 SUMS = ["magnitudes", "components"]
+T_STAR = {"after corrections": False, "with the first stretch": True}
 
 
 def printed_cells() -> dict:
@@ -76,13 +79,14 @@ def delta_v_sum(summary: dict, label: str, sum_of: str) -> float:
     return total
 
 
-def cells_of(summary: dict, labels: dict, sum_of: str) -> dict:
+def cells_of(summary: dict, labels: dict, sum_of: str, with_first: bool) -> dict:
     """The twelve cells of a run, each printed column read as the point `labels` says it is."""
     values = {}
     for column, point in labels.items():
         label = f"theta{point}"
         values[f"sum_dv_{column}"] = delta_v_sum(summary, label, sum_of)
-        values[f"sum_t_star_{column}"] = summary[f"t_star_total_{label}"]
+        first = summary[f"t_star_initial_{label}"] if with_first else 0.0
+        values[f"sum_t_star_{column}"] = summary[f"t_star_total_{label}"] + first
     for p in POINTS:
         label = f"theta{p}"
         last = int(summary[f"impulses_{label}"])
@@ -105,9 +109,9 @@ def main() -> int:
                                      for o, e, t in grid])
     rows = []
     for (o, e, t), summary in zip(grid, summaries):
-        for (reading, labels), sum_of in itertools.product(LABELS.items(), SUMS):
-            choices = {"offset": o, "trajectory": e, "trigger": t, "labels": reading, "sum": sum_of}
-            rows.append(variant_row(choices, cells_of(summary, labels, sum_of), printed))
+        for (reading, labels), sum_of, counted in itertools.product(LABELS.items(), SUMS, T_STAR):
+            choices = {"offset": o, "trajectory": e, "trigger": t, "labels": reading, "sum": sum_of, "t_star": counted}
+            rows.append(variant_row(choices, cells_of(summary, labels, sum_of, T_STAR[counted]), printed))
     report(Path(args.out) / "table-3-1.csv", "Table 3.1", rows, printed)
     return 0
 

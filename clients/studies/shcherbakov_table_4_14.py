@@ -12,10 +12,13 @@ per altitude), all with one combination of:
             (they differ for BET-1mN: 0.02 printed, 0.16 from 0.7 mN)
   law       SDRE (the preset: "the rest as in the study above", section 4.4's SDRE) or LQR
   feedback  u held between the N = 5 re-solves (the preset) or recomputed every step
+  sign      Delta sigma = +0.0242 m^2/kg (the preset) or -0.0242: with the other sign the law
+            asks for zenith thrust, which a nadir thruster cannot give
+  density   the presets' (one per altitude, fitted to Tables 4.2-4.9; the uncontrolled column
+            comes out 8483 / 1456 / 364 against 8410 / 1440 / 330) or scaled to make that column
+            the printed one (the drift is linear in the density: x 0.991 / 0.989 / 0.907)
 
-The density is the presets' (the uncontrolled column reproduces with it: 8483 / 1456 / 364
-against 8410 / 1440 / 330), and Delta sigma's sign is the one with which a nadir thruster fires
-at all (with the other the law asks for zenith thrust only). One combination for the table,
+One combination for the table,
 judged on its 27 printed cells (V_x of each thruster, |Delta E| of each thruster and of none, by
 altitude). Writes table-4-14.csv under --out:
 
@@ -38,6 +41,9 @@ PRINTED = {300: ((1.7, 0.7, 0.6, 0.1), (1700, 3140, 4360, 7900, 8410)),
            500: ((0.07, 0.07, 0.07, 0.04), (190, 190, 190, 60, 330))}
 THRUST = {"throttled": "THRUST_MODEL_THROTTLED", "on/off": "THRUST_MODEL_ON_OFF", "on/off nearest": "THRUST_MODEL_ON_OFF_NEAREST"}
 LEVEL = {"printed mm/s^2": False, "thrust / 4.5 kg": True}
+SIGN = {"+": 1.0, "-": -1.0}
+UNCONTROLLED = {300: 8483.251967313508, 400: 1455.7485711033798, 500: 363.96400594506827}  # the presets' density
+DENSITY = {"presets'": {h: 1.0 for h in PRINTED}, "fitted to u_x = 0": {h: PRINTED[h][1][4] / UNCONTROLLED[h] for h in PRINTED}}
 LAW = {"SDRE": "LAW_SDRE", "LQR": "LAW_LQR"}
 FEEDBACK = {"held": False, "continuous": True}
 
@@ -56,8 +62,10 @@ def variant_spec(base: dict, choice: dict, name: str) -> dict:
     spec = copy.deepcopy(base)
     spec["name"] = name
     spec["inspection"]["continuous_control"]["control"].update(
-        law=LAW[choice["law"]], continuous_feedback=FEEDBACK[choice["feedback"]], thrust_model=THRUST[choice["thrust"]])
+        law=LAW[choice["law"]], continuous_feedback=FEEDBACK[choice["feedback"]], thrust_model=THRUST[choice["thrust"]],
+        ballistic_difference_m2_kg=0.0242 * SIGN[choice["sign"]])
     for case in spec["inspection"]["continuous_control"]["cases"]:
+        case["control"]["density_kg_m3"] *= DENSITY[choice["density"]][case["perigee_altitude_km"]]
         thruster = case["label"].split("_")[0]
         if LEVEL[choice["level"]] and thruster in THRUSTERS:
             del case["control"]["thruster"]
@@ -78,7 +86,8 @@ def cells_of(summary: dict) -> dict:
 def main() -> int:
     base = preset("s1-table-4-14")
     return grid_study(__doc__, "shcherbakov-ch4", "the three thrust models of the preset's law only (a quick check)", "Table 4.14",
-                      {"thrust": THRUST, "level": LEVEL, "law": LAW, "feedback": FEEDBACK}, {"level": 1, "law": 1, "feedback": 1},
+                      {"thrust": THRUST, "level": LEVEL, "law": LAW, "feedback": FEEDBACK, "sign": SIGN, "density": DENSITY},
+                      {"level": 1, "law": 1, "feedback": 1, "sign": 1, "density": 1},
                       lambda choice, name: variant_spec(base, choice, name), cells_of, printed_cells(), "table-4-14.csv")
 
 

@@ -62,11 +62,13 @@ class StudiesTest(unittest.TestCase):
         # 45 days: the first passive stretch (33-37 days from 0.2 deg past theta_0*) and all ten impulses.
         stdout, out = run_quick_study("shcherbakov_table_3_1.py")
         rows = list(csv.DictReader((out / "table-3-1.csv").open()))
-        self.assertEqual(len(rows), 1 + 4)  # two readings of the labels, two of the sum
+        self.assertEqual(len(rows), 1 + 8)  # two readings of the labels, of the sum and of what t* counts
         cells = [k for k in rows[0] if k.startswith(("sum_dv_", "sum_t_star_", "rho_max_final_"))]
         self.assertEqual(len(cells), 12)
         assert_differences_follow(self, rows, cells)
-        reference = rows[1]
+        reference, with_first = rows[1], rows[2]
+        self.assertEqual(with_first["t_star"], "with the first stretch")
+        self.assertGreater(float(with_first["sum_t_star_47.5"]), float(reference["sum_t_star_47.5"]) + 30)  # 33-37 days first
         # J2 is symmetric under theta -> theta + 180 deg: 47.5 and 227.5 deg fly alike.
         self.assertAlmostEqual(float(reference["sum_dv_47.5"]), float(reference["sum_dv_227.5"]), places=4)
         self.assertLess(float(reference["rho_max_final_47.5"]), 10)    # shrinks from 10 km

@@ -164,6 +164,58 @@ TEST(S1Table33, TheWholeFieldTrajectoryReproducesThePointThatKeepsTheSize) {
   EXPECT_GT(r.total_delta_v_m_s, 1.1 * 0.26);  // not reached: the record of what the grid gives
 }
 
+// Figs 3.23/3.24 against issue 20's grid (docs/data/shcherbakov-ch3/figs-3-23-3-24.csv; no
+// variant brings a mean impulse within 10 %): the presets' Molniya run corrects once, 0.13 m/s
+// against the printed mean 0.2; on the GTO the printed 0.6 m/s lies within what theta_0*1 with the
+// central-field trajectory gives over the Moon's phase (0.54-0.87 m/s at 0, 1/4, 1/2, 3/4 of a
+// sidereal month after S1's epoch) and far above theta_0*3's, the presets' (0.055 m/s). The
+// presets' 70 days with J2 and S1's Moon, (1.5) or the allowed region (1.6) calling for a
+// correction; checked as measured, so that a change shows.
+TEST(S1Figs323And324, TheGtosPrintedMeanImpulseLiesWithinTheFirstPointsMoonPhases) {
+  using In = scenario::InspectionScenarioInput;
+  const auto mean_impulse = [](bool gto, int point, double days_after_epoch, int& impulses) {
+    In in;
+    if (gto) {
+      in.target.perigee_altitude_km = 200;
+      in.target.eccentricity = 0.73;
+    } else {
+      in.target.perigee_altitude_km = 497;
+      in.target.eccentricity = 0.74;
+      in.target.inclination_deg = 63.4;
+      in.target.arg_perigee_deg = 270;
+    }
+    in.target.critical_argument = point;
+    in.flight.moon = true;
+    in.flight.epoch_utc = time::format_iso8601(time::julian_date(time::parse_iso8601("2023-01-30T00:00:00Z")).plus_seconds(days_after_epoch * 86400.0), 0);
+    auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
+    In::MaintenanceCase c;
+    c.maintenance.point = point;
+    c.maintenance.max_impulses = 100000;
+    c.maintenance.region_trigger = true;
+    campaign.cases = {c};
+    const scenario::JobTiming timing{70 * 86400.0, 600};
+    EXPECT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
+    testing::ScenarioTable table;
+    testing::NeverStop control;
+    const scenario::RunOutcome out = scenario::run_inspection_scenario(in, timing, table, control);
+    impulses = static_cast<int>(testing::summary_value(out, "impulses"));
+    return impulses ? testing::summary_value(out, "delta_v_total") / impulses : 0.0;
+  };
+  int impulses = 0;
+  EXPECT_NEAR(mean_impulse(false, 3, 0, impulses), 0.13, 0.01);
+  EXPECT_EQ(impulses, 1);
+  EXPECT_LT(mean_impulse(true, 3, 0, impulses), 0.1);
+  double lowest = 1e9, highest = 0;
+  for (const double quarter : {0.0, 0.25, 0.5, 0.75}) {
+    const double mean = mean_impulse(true, 1, quarter * 27.32, impulses);
+    EXPECT_GE(impulses, 4) << quarter;
+    lowest = std::min(lowest, mean);
+    highest = std::max(highest, mean);
+  }
+  EXPECT_LT(lowest, 0.6);
+  EXPECT_GT(highest, 0.6);
+}
+
 // Section 3.2, figs 3.19-3.22: missions kept going until 50 m/s are spent, with errors in the
 // start, theta_0 and every impulse. S1 (95 %): the mean impulse at most 2 m/s, a correction at
 // least every 30 h, up to 95 of them, 20-95 days in all. orbitlab (1000 missions): mean impulse
