@@ -14,6 +14,8 @@ column is Table 4.10's N = 5 one), all with one combination of:
   sigma     how Tables 2.5/2.6's sigma (10 m, 0.033 m/s) is read: per axis (the presets), per
             vector (sigma / sqrt 2 per in-plane axis), or as a 2 sigma or 3 sigma bound
             (sigma / 2, sigma / 3 per axis)
+  predict   SDRE's prediction A(Delta X*) from the true state (the presets) or from the
+            estimate, what the spacecraft knows (`predict_from_estimate`; LQR has none)
   feedback  u computed at each re-solve from the estimate and held until the next (the presets,
             what reproduces Tables 4.2 and 4.7 without errors) or recomputed from Delta X every
             step with the re-solve's gain (`continuous_feedback`; the flight then by RK4 at 1 s)
@@ -46,6 +48,7 @@ ERRORS = {"start and estimates": "NAVIGATION_ERRORS_START_AND_ESTIMATES", "start
 NOMINAL = {"from the flown start": False, "from the designed start": True}
 SIGMA = {"per axis": 1.0, "per vector": 1 / math.sqrt(2), "2 sigma": 1 / 2, "3 sigma": 1 / 3}
 FEEDBACK = {"held": False, "continuous": True}
+PREDICT = {"true state": False, "estimate": True}
 SIGMA_POSITION_M, SIGMA_VELOCITY_M_S = 10.0, 0.033  # Tables 2.5/2.6
 
 
@@ -56,7 +59,7 @@ def printed_cells(table: dict) -> dict:
     return cells
 
 
-def variant_spec(runs: int, errors: str, from_design: bool, scale: float, continuous: bool, name: str) -> dict:
+def variant_spec(runs: int, errors: str, from_design: bool, scale: float, predict: bool, continuous: bool, name: str) -> dict:
     spec = copy.deepcopy(preset("s1-table-4-10"))
     spec["name"] = name
     campaign = spec["inspection"]["continuous_control"]
@@ -65,6 +68,7 @@ def variant_spec(runs: int, errors: str, from_design: bool, scale: float, contin
         case["control"]["resolve_count"] = 5
     campaign["cases"] += extra
     campaign["control"].update(navigation_runs=runs, navigation_errors=errors, nominal_from_design=from_design,
+                               predict_from_estimate=predict,
                                sigma_position_m=SIGMA_POSITION_M * scale, sigma_velocity_m_s=SIGMA_VELOCITY_M_S * scale)
     if continuous:  # u changes every step: the dense flight between re-solves does not apply
         campaign["control"]["continuous_feedback"] = True
@@ -84,13 +88,13 @@ def cells_of(summary: dict, table: dict) -> dict:
 
 def main() -> int:
     args = study_arguments(__doc__, "shcherbakov-ch4", "two variants, 10 flights per case, a quarter orbit (a quick check)")
-    errors, nominals, sigmas, feedbacks = list(ERRORS), list(NOMINAL), list(SIGMA), list(FEEDBACK)
+    errors, nominals, sigmas, predicts, feedbacks = list(ERRORS), list(NOMINAL), list(SIGMA), list(PREDICT), list(FEEDBACK)
     runs = 200
     if args.smoke:
-        errors, nominals, sigmas, feedbacks, runs = errors[:2], nominals[:1], sigmas[:1], feedbacks[:1], 10
-    grid = list(itertools.product(errors, nominals, sigmas, feedbacks))
-    specs = [variant_spec(runs, ERRORS[e], NOMINAL[n], SIGMA[s], FEEDBACK[f], f"s1-study-tables-4-10-11 {e}/{n}/{s}/{f}")
-             for e, n, s, f in grid]
+        errors, nominals, sigmas, predicts, feedbacks, runs = errors[:2], nominals[:1], sigmas[:1], predicts[:1], feedbacks[:1], 10
+    grid = list(itertools.product(errors, nominals, sigmas, predicts, feedbacks))
+    specs = [variant_spec(runs, ERRORS[e], NOMINAL[n], SIGMA[s], PREDICT[p], FEEDBACK[f],
+                          f"s1-study-tables-4-10-11 {e}/{n}/{s}/{p}/{f}") for e, n, s, p, f in grid]
     if args.smoke:
         for spec in specs:
             spec["inspection"]["continuous_control"]["control"]["horizon_s"] = 1360
@@ -99,8 +103,8 @@ def main() -> int:
         summaries = run_all(client, specs)
     for title, table, file in (("Table 4.10", TABLE_4_10, "table-4-10.csv"), ("Table 4.11", TABLE_4_11, "table-4-11.csv")):
         printed = printed_cells(table)
-        rows = [variant_row({"errors": e, "nominal": n, "sigma": s, "feedback": f}, cells_of(summary, table), printed)
-                for (e, n, s, f), summary in zip(grid, summaries)]
+        rows = [variant_row({"errors": e, "nominal": n, "sigma": s, "predict": p, "feedback": f}, cells_of(summary, table), printed)
+                for (e, n, s, p, f), summary in zip(grid, summaries)]
         report(Path(args.out) / file, title, rows, printed)
     return 0
 

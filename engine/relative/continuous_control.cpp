@@ -281,16 +281,22 @@ ContinuousControlResult run_continuous_control(double r, double mu, const Vector
   };
   const auto resolve = [&](int j) {
     Vector4d estimate = deviation(flight, nominal);
-    if (estimate_error) estimate += estimate_error(next_resolve);
+    // SDRE's prediction starts from the flight as it is, or as the estimate has it.
+    Vector4d known = flight;
+    if (estimate_error) {
+      const Vector4d error = estimate_error(next_resolve);
+      estimate += error;
+      if (s.predict_from_estimate) known += Vector4d(error[2], error[3], error[0], error[1]);
+    }
     Matrix4d k;
     if (s.law == ControlLaw::kLqr) {
       k = (*lqr_gain)[j];
     } else if (s.riccati_rel_tolerance) {
-      k = adaptive_sdre_gain(r, n, flight, grid[j], grid[last], s.drag_m_s2, b, terminal, *s.riccati_rel_tolerance);
+      k = adaptive_sdre_gain(r, n, known, grid[j], grid[last], s.drag_m_s2, b, terminal, *s.riccati_rel_tolerance);
     } else {
       // SDRE: the flight predicted without control from now to t_k gives A(ΔX*) on the grid.
       std::vector<Matrix4d> a(grid.size(), Matrix4d::Zero());
-      Vector4d predicted = flight;
+      Vector4d predicted = known;
       a[j] = sdre_deviation_matrix(r, n, predicted[0], predicted[1]);
       for (int m = j; m < last; ++m) {
         predicted = integrate::rk4_step(uncontrolled_rate, grid[m], predicted, grid[m + 1] - grid[m]);

@@ -42,6 +42,9 @@ struct ContinuousControlSettings {
   bool nadir_only = false;     // u_x <= 0 only (one thruster firing toward the Earth)
   ThrustModel thrust_model = ThrustModel::kThrottled;  // on/off needs max_accel_m_s2
   SingleChannelGain single_channel_gain = SingleChannelGain::kOwnRiccati;
+  // SDRE with navigation errors: predict A(ΔX*) from the estimated state (what the spacecraft
+  // knows) instead of the true one.
+  bool predict_from_estimate = false;
   bool controlled = true;      // false: u = 0 (the uncontrolled reference of Table 4.14)
   // true: u computed at each re-solve and held; false: u = -B^T k(t_i) ΔX(t) every step with
   // the gain of the last re-solve.

@@ -143,6 +143,7 @@ struct InspectionScenarioInput {
     enum class NavigationErrors { kStartAndEstimates, kStartOnly, kEstimatesOnly };
     NavigationErrors navigation_errors = NavigationErrors::kStartAndEstimates;
     bool nominal_from_design = false;
+    bool predict_from_estimate = false;  // SDRE's prediction from the estimate, not the true state
   };
   struct ControlCase {
     std::string label;  // empty for a single unnamed case

@@ -90,6 +90,7 @@ ResolvedControlCase resolve_control_case(const In& in, const In::ControlCase& c)
   s.nadir_only = k.nadir_only;
   s.thrust_model = k.thrust_model;
   s.single_channel_gain = k.single_channel_gain;
+  s.predict_from_estimate = k.predict_from_estimate;
   s.controlled = !k.uncontrolled;
   s.hold_control = !k.continuous_feedback;
   s.riccati_rel_tolerance = k.riccati_rel_tolerance;

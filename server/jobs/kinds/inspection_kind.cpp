@@ -46,6 +46,7 @@ scenario::InspectionScenarioInput::Control control_input(const v1::InspectionSce
                         : c.navigation_errors() == Pb::NAVIGATION_ERRORS_ESTIMATES_ONLY ? Errors::kEstimatesOnly
                                                                                         : Errors::kStartAndEstimates;
   k.nominal_from_design = c.nominal_from_design();
+  k.predict_from_estimate = c.predict_from_estimate();
   return k;
 }
 

@@ -227,6 +227,26 @@ TEST(ContinuousControl, SingleChannelGainFromTheTwoChannelLawDiffers) {
   EXPECT_EQ(run_continuous_control(kR, kMu, matched_start(5000), s).delta_v_m_s, both_dropped.delta_v_m_s);
 }
 
+// With navigation errors SDRE may predict from what it knows, the estimate: another gain, so
+// another ΔV; LQR's gain does not depend on the state, so nothing changes for it; without errors
+// the setting changes nothing.
+TEST(ContinuousControl, SdreMayPredictFromTheEstimate) {
+  const auto error = [](int i) { return Eigen::Vector4d(0.03, -0.02 * i, 50.0, -30.0 * i); };
+  for (const ControlLaw law : {ControlLaw::kSdre, ControlLaw::kLqr}) {
+    ContinuousControlSettings s = table_settings(law, 5);
+    const double truth = run_continuous_control(kR, kMu, matched_start(5000), s, {}, error).delta_v_m_s;
+    const double plain = run_continuous_control(kR, kMu, matched_start(5000), s).delta_v_m_s;
+    s.predict_from_estimate = true;
+    const double known = run_continuous_control(kR, kMu, matched_start(5000), s, {}, error).delta_v_m_s;
+    EXPECT_EQ(run_continuous_control(kR, kMu, matched_start(5000), s).delta_v_m_s, plain);
+    if (law == ControlLaw::kSdre) {
+      EXPECT_NE(known, truth);
+    } else {
+      EXPECT_EQ(known, truth);
+    }
+  }
+}
+
 // A nominal begun at another start makes the difference of starts the first deviation: without
 // drag and control the deviation is then the free HCW motion between the two, not zero.
 TEST(ContinuousControl, TheNominalMayBeginAtTheDesignedStart) {
