@@ -5,7 +5,7 @@ of the partials brings five cells within 10 %, the other reading three; Table 3.
 choices bring one of twelve; Table 3.3: each of the four readings of its labels is the same
 run; Table 3.4: the printed start barely corrects, a drift makes it fire every revolution; Table
 4.12: the two-channel gain is nearer the printed single-channel rows; Table 4.14: no thrust model
-touches the uncontrolled column; Tables 4.10/4.11: a start error alone is nearly inert; figs
+touches the uncontrolled column; Tables 4.1-4.9: the printed |dE| is the proxy of |dx(t_k)|; Tables 4.10/4.11: a start error alone is nearly inert; figs
 3.23/3.24: the presets' Molniya run corrects once)."""
 
 import csv
@@ -138,6 +138,20 @@ class StudiesTest(unittest.TestCase):
         self.assertLess(float(start_only["delta_v_mean_lqr_n6"]), 0.1 * float(both["delta_v_mean_lqr_n6"]))
         self.assertIn("Table 4.10: best variant", stdout)
         self.assertIn("Table 4.11: best variant", stdout)
+
+    def test_the_quick_tables_4_1_4_9_study_reads_every_row(self):
+        stdout, out = run_quick_study("shcherbakov_tables_4_1_4_9.py")
+        for file, cells in (("table-4-2.csv", 36), ("table-4-7.csv", 72)):
+            rows = list(csv.DictReader((out / file).open()))
+            keys = [k for k in rows[0] if k.startswith(("dx_", "dy_", "u_", "delta_v_", "energy_"))]
+            self.assertEqual(len(keys), cells)
+            assert_differences_follow(self, rows, keys)
+        proxy, true = list(csv.DictReader((out / "table-4-2.csv").open()))[1:3]
+        self.assertEqual(true["energy"], "true |dE|")
+        # The printed |dE| column is 2 (mu/r^2)|dx(t_k)| at 400 km: 17.39 m/s^2 per metre.
+        self.assertAlmostEqual(float(proxy["energy_n6"]) / float(proxy["dx_final_n6"]), 2 * 3.986e14 / 6771e3 ** 2, delta=0.05)
+        self.assertNotEqual(true["energy_n6"], proxy["energy_n6"])
+        self.assertIn("Table 4.2: best variant", stdout)
 
     def test_the_quick_figs_3_23_3_24_study_counts_the_impulses(self):
         stdout, out = run_quick_study("shcherbakov_figs_3_23_3_24.py")

@@ -212,6 +212,42 @@ TEST(S1Table414, NadirOnlyThrustersAt300Km) {
   }
 }
 
+// Tables 4.3 and 4.4 reproduce in every printed cell (issue 20's study of Tables 4.1-4.9,
+// clients/studies/shcherbakov_tables_4_1_4_9.py: 36 of 36 each with the presets' choices): per
+// column the maxima of |Δx|, |Δy|, |Δx'|, |Δy'|, |u_x|, |u_y|, their values at t_k, V_x and
+// |ΔE(t_k)| (S1's proxy). Tolerance: 10 %, the issue's target (measured: 6.9 % at most, the
+// fitted density's share and the printed digits); V_x printed to two digits gets the rounding on top.
+TEST(S1Tables43And44, EveryPrintedCellIsWithinTenPercent) {
+  struct Column {
+    double altitude_km, x0_m;
+    double cells[12];  // m, m, 1e-2 m/s, 1e-2 m/s, 1e-5 m/s^2 (x2), m, m, 1e-2 m/s (x2), m/s, m^2/s^2
+  };
+  const Column columns[] = {
+      {300, 5000, {697.3, 230, 169, 129, 170, 34.3, 697.3, 230, 169, 129, 2.57, 12000}},
+      {400, 5000, {111.1, 34.9, 27, 19, 27.4, 5.5, 111.1, 34.4, 27, 19, 0.41, 1900}},
+      {500, 5000, {24.6, 7.2, 6, 4, 6, 1.2, 24.6, 7.2, 6, 4, 0.09, 400}},
+      {400, 2000, {107.8, 33.2, 26, 19, 26.6, 5.3, 107.8, 33.2, 26, 19, 0.4, 1800}},
+      {400, 10000, {110.4, 34.3, 27, 19, 27.4, 5.3, 110.4, 34.3, 27, 19, 0.41, 1900}},
+  };
+  for (const Column& column : columns) {
+    Case c;
+    c.altitude_km = column.altitude_km;
+    c.x0_m = column.x0_m;
+    c.terminal_weight = 1;
+    c.velocity_weight = 1;
+    const ContinuousControlResult r = run(c);
+    // ΔX order (Δx', Δy', Δx, Δy): the table's rows are Δx, Δy, Δx', Δy'.
+    const double measured[12] = {r.max_deviation[2],      r.max_deviation[3],      r.max_deviation[0] / 1e-2, r.max_deviation[1] / 1e-2,
+                                 r.max_control[0] / 1e-5, r.max_control[1] / 1e-5, r.terminal_deviation[2],  r.terminal_deviation[3],
+                                 r.terminal_deviation[0] / 1e-2, r.terminal_deviation[1] / 1e-2, r.delta_v_m_s, r.energy_difference_proxy};
+    for (int k = 0; k < 12; ++k) {
+      const double slack = k == 10 ? 0.005 : 0;
+      EXPECT_NEAR(measured[k], column.cells[k], 0.1 * column.cells[k] + slack)
+          << column.altitude_km << " km, x0 " << column.x0_m << " m, row " << k + 1;
+    }
+  }
+}
+
 // Table 4.12's closest law on issue 20's grid (clients/studies/shcherbakov_table_4_12.py,
 // docs/data/shcherbakov-ch4/): the single-channel law from the two-channel SDRE gain with the
 // other input dropped, fed back from ΔX every step, brings the N = 6 deviations to the printed
