@@ -1,11 +1,12 @@
 """The studies of issue 20 (clients/studies/) run end to end on a real server in their quick
 form: their CSVs hold the printed row and one row per variant, each difference is the one its
 values give, and the verdicts the docs quote come out of them (seed 000: the literal reading
-of the partials brings five cells within 10 %, the other reading three; Table 3.1: the preset's
-choices bring one of twelve; Table 3.3: each of the four readings of its labels is the same
-run; Table 3.4: the printed start barely corrects, a drift makes it fire every revolution; Table
-4.12: the two-channel gain is nearer the printed single-channel rows; Table 4.14: no thrust model
-touches the uncontrolled column; Tables 4.1-4.9: the printed |dE| is the proxy of |dx(t_k)|; Tables 4.10/4.11: a start error alone is nearly inert; figs
+of the partials brings five cells within 10 %, the other reading three; Table 3.1: counting
+the first stretch adds its month to the sum of t*; Tables 3.2 and 3.3: each reading of their
+labels is the same run; Table 3.4: the printed start barely corrects, a drift makes it fire
+every revolution; Tables 4.1-4.9: the printed |dE| is the proxy of |dx(t_k)|; Tables
+4.10/4.11: a start error alone is nearly inert; Table 4.12: the two-channel gain is nearer the
+printed single-channel rows; Table 4.14: no thrust model touches the uncontrolled column; figs
 3.23/3.24: the presets' Molniya run corrects once)."""
 
 import csv
@@ -74,6 +75,19 @@ class StudiesTest(unittest.TestCase):
         self.assertLess(float(reference["rho_max_final_47.5"]), 10)    # shrinks from 10 km
         self.assertGreater(float(reference["rho_max_final_132.5"]), 10)  # grows
         self.assertIn("Table 3.1: best variant", stdout)
+
+    def test_the_quick_table_3_2_study_reads_the_points_four_ways(self):
+        stdout, out = run_quick_study("shcherbakov_table_3_2.py")
+        rows = list(csv.DictReader((out / "table-3-2.csv").open()))
+        self.assertEqual(len(rows), 1 + 4)
+        cells = [k for k in rows[0] if k.startswith(("t_star_", "delta_v_", "total_delta_v_", "final_rho_min_"))]
+        self.assertEqual(len(cells), 26)
+        assert_differences_follow(self, rows, cells)
+        by_reading = {row["labels"]: row for row in rows[1:]}
+        # One run read with A and B swapped: the same numbers in the other row.
+        self.assertEqual(by_reading["A <-> B"]["t_star_low_a"], by_reading["orbitlab's fig 3.5"]["t_star_low_b"])
+        self.assertEqual(by_reading["C <-> D"]["final_rho_min_c"], by_reading["orbitlab's fig 3.5"]["final_rho_min_d"])
+        self.assertIn("Table 3.2: best variant", stdout)
 
     def test_the_quick_table_3_3_study_reads_one_run_four_ways(self):
         stdout, out = run_quick_study("shcherbakov_table_3_3.py")

@@ -256,13 +256,12 @@ TEST_P(S1Fig319, StochasticMaintenanceKeepsImpulsesSmallAndFrequent) {
   EXPECT_EQ(testing::summary_value(out, "impulses"), 0);
 }
 
-// Table 3.2 (30 days, errors in the start and theta_0): correcting at A/B keeps the size, at C/D
-// the trajectory shrinks (S1: the semi-minor axis 5 -> 3.69 km at C, 4.26 km at D); single
-// impulses of about 0.3 m/s (S1: 0.28-0.46 m/s; orbitlab 0.27-0.33).
-TEST_P(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
+// The preset s1-table-3-2: 30 days at fig 3.5's points A-D (cases a-d) from theta_0*3, `runs`
+// missions each with errors in the start and theta_0 (seed 32).
+scenario::RunOutcome run_table_3_2(CampaignIntegrator integrator, int runs, bool nominal_target_state) {
   using In = scenario::InspectionScenarioInput;
   In in;
-  in.flight.integrator = GetParam();
+  in.flight.integrator = integrator;
   auto& campaign = in.mode.emplace<In::ImpulseMaintenance>();
   in.target.critical_argument = 3;
   in.seed = 32;
@@ -275,15 +274,24 @@ TEST_P(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
     c.maintenance.points = points;
     c.maintenance.point = point;
     c.maintenance.max_impulses = 100000;
-    c.maintenance.runs = 6;
+    c.maintenance.runs = runs;
     c.maintenance.sigma_impulse_m_s = 0;
+    c.maintenance.nominal_target_state = nominal_target_state;
     campaign.cases.push_back(c);
   }
   const scenario::JobTiming timing{30 * 86400.0, 86400};
-  ASSERT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
+  EXPECT_TRUE(scenario::validate_inspection_scenario(in, timing, {}).empty());
   testing::ScenarioTable table;
   testing::NeverStop control;
-  const scenario::RunOutcome out = scenario::run_inspection_scenario(in, timing, table, control);
+  return scenario::run_inspection_scenario(in, timing, table, control);
+}
+
+// Table 3.2 (30 days, errors in the start and theta_0): correcting at A/B keeps the size, at C/D
+// the trajectory shrinks (S1: the semi-minor axis 5 -> 3.69 km at C, 4.26 km at D); single
+// impulses of about 0.3 m/s (S1: 0.28-0.46 m/s; orbitlab 0.27-0.33).
+TEST_P(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
+  using In = scenario::InspectionScenarioInput;
+  const scenario::RunOutcome out = run_table_3_2(GetParam(), 6, false);
   const auto value = [&](const std::string& name) { return testing::summary_value(out, name); };
   for (const std::string l : {"a", "b", "c", "d"}) {
     EXPECT_GT(value("runs_mean_delta_v_median_" + l), 0.2) << l;
@@ -295,6 +303,24 @@ TEST_P(S1Table32, PointsAThroughDOnTheNominalAndOnTheLocalVertical) {
   // 8 deg at A, C): 95 % of the impulses within 8 deg (orbitlab, 6 missions: p95 2.7 / 2.3 / 1.6 /
   // 0.6 deg, max 8.9 / 6.2 / 5.9 / 4.8 deg at A / B / C / D).
   for (const std::string l : {"a", "b", "c", "d"}) EXPECT_LT(value("runs_alpha_p95_" + l), 8) << l;
+}
+
+// Issue 20's best variant of Table 3.2 (docs/data/shcherbakov-ch3/table-3-2.csv, 500 missions a
+// point: 4 of 26 cells within 10 %, the preset 3): (2.8) with the target's nominal circular state,
+// fig 3.5's C and D read the other way round. The single impulses' printed bounds at A (0.28),
+// at D read as orbitlab's C (0.29-0.3) and at C read as orbitlab's D (up to 0.38 m/s) come within
+// 10 %; here on the study's first 100 missions (the same draws), Adams 8 at 40 s as the preset
+// (measured 0.270, 0.281-0.311, 0.371 m/s).
+// Not reached: t* between impulses (orbitlab 11-240 h against 3.75-9.45) and so ΣΔV (at most
+// 18.5 m/s against 21.8-53), the final semi-minor axes (4.77-4.9 against 3.69 and 4.26 km).
+TEST(S1Table32, TheNominalTargetStateBringsTheSingleImpulsesBounds) {
+  const scenario::RunOutcome out = run_table_3_2(CampaignIntegrator::kAdams8, 100, true);
+  const auto value = [&](const std::string& name) { return testing::summary_value(out, name); };
+  EXPECT_NEAR(value("runs_mean_delta_v_p05_a"), 0.28, 0.028);
+  EXPECT_NEAR(value("runs_mean_delta_v_p05_c"), 0.29, 0.029);
+  EXPECT_NEAR(value("runs_mean_delta_v_p95_c"), 0.3, 0.03);
+  EXPECT_NEAR(value("runs_mean_delta_v_p95_d"), 0.38, 0.038);
+  EXPECT_GT(value("runs_mean_t_star_p05_a"), 1.1 * 6.45);  // not reached: hours between impulses
 }
 
 INSTANTIATE_TEST_SUITE_P(Integrators, S1Fig319, ::testing::Values(CampaignIntegrator::kRk4, CampaignIntegrator::kAdams8),
