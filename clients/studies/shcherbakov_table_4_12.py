@@ -23,10 +23,9 @@ construction). Writes table-4-12.csv under --out:
 
 from __future__ import annotations
 
-import copy
 import sys
 
-from study_support import grid_study, preset
+from study_support import control_variant, grid_study, preset
 
 # Per case: |dx|max, |dy|max [m], |dx'|max, |dy'|max [1e-2 m/s], |u|max of its channel [1e-5 m/s^2],
 # |dx(tk)|, |dy(tk)| [m], |dx'(tk)|, |dy'(tk)| [1e-2 m/s], V_x [m/s], |dE(tk)| [m^2/s^2]
@@ -51,11 +50,8 @@ def printed_cells() -> dict:
 
 
 def variant_spec(base: dict, choice: dict, name: str) -> dict:
-    spec = copy.deepcopy(base)
-    spec["name"] = name
-    spec["inspection"]["continuous_control"]["control"].update(
-        law=LAW[choice["law"]], continuous_feedback=FEEDBACK[choice["feedback"]], single_channel_gain=GAIN[choice["gain"]],
-        ballistic_difference_m2_kg=0.0242 * SIGN[choice["sign"]])
+    spec, _ = control_variant(base, name, law=LAW[choice["law"]], continuous_feedback=FEEDBACK[choice["feedback"]],
+                              single_channel_gain=GAIN[choice["gain"]], ballistic_difference_m2_kg=0.0242 * SIGN[choice["sign"]])
     return spec
 
 

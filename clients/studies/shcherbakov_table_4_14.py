@@ -28,10 +28,9 @@ altitude). Writes table-4-14.csv under --out:
 
 from __future__ import annotations
 
-import copy
 import sys
 
-from study_support import grid_study, preset
+from study_support import control_variant, grid_study, preset
 
 THRUSTERS = {"rit10evo": ("RIT 10 EVO", 5e-3), "cht": ("CHT", 1e-3), "um1": ("U-M1", 0.78e-3), "bet1mn": ("BET-1mN", 0.7e-3)}
 MASS_KG = 4.5  # SamSat-M (Table 4.13's accelerations are thrust / this, except BET-1mN's)
@@ -59,12 +58,9 @@ def printed_cells() -> dict:
 
 
 def variant_spec(base: dict, choice: dict, name: str) -> dict:
-    spec = copy.deepcopy(base)
-    spec["name"] = name
-    spec["inspection"]["continuous_control"]["control"].update(
-        law=LAW[choice["law"]], continuous_feedback=FEEDBACK[choice["feedback"]], thrust_model=THRUST[choice["thrust"]],
-        ballistic_difference_m2_kg=0.0242 * SIGN[choice["sign"]])
-    for case in spec["inspection"]["continuous_control"]["cases"]:
+    spec, campaign = control_variant(base, name, law=LAW[choice["law"]], continuous_feedback=FEEDBACK[choice["feedback"]],
+                                     thrust_model=THRUST[choice["thrust"]], ballistic_difference_m2_kg=0.0242 * SIGN[choice["sign"]])
+    for case in campaign["cases"]:
         case["control"]["density_kg_m3"] *= DENSITY[choice["density"]][case["perigee_altitude_km"]]
         thruster = case["label"].split("_")[0]
         if LEVEL[choice["level"]] and thruster in THRUSTERS:

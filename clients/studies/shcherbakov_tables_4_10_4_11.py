@@ -30,13 +30,12 @@ study's resolution). Writes table-4-10.csv and table-4-11.csv under --out:
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 import sys
 from pathlib import Path
 
-from study_support import preset, report, run_all, study_arguments, study_client, variant_row
+from study_support import control_variant, preset, report, run_all, study_arguments, study_client, variant_row
 
 # (V_x mean [m/s], |Delta E| mean [m^2/s^2]) per case label
 TABLE_4_10 = {"lqr_n6": (2.29, 2930), "sdre_n6": (0.51, 1600), "lqr_n5": (5.36, 5810), "sdre_n5": (0.41, 1320),
@@ -60,16 +59,13 @@ def printed_cells(table: dict) -> dict:
 
 
 def variant_spec(runs: int, errors: str, from_design: bool, scale: float, predict: bool, continuous: bool, name: str) -> dict:
-    spec = copy.deepcopy(preset("s1-table-4-10"))
-    spec["name"] = name
-    campaign = spec["inspection"]["continuous_control"]
+    spec, campaign = control_variant(preset("s1-table-4-10"), name, navigation_runs=runs, navigation_errors=errors,
+                                     nominal_from_design=from_design, predict_from_estimate=predict,
+                                     sigma_position_m=SIGMA_POSITION_M * scale, sigma_velocity_m_s=SIGMA_VELOCITY_M_S * scale)
     extra = [c for c in preset("s1-table-4-11")["inspection"]["continuous_control"]["cases"] if "x5km" not in c["label"]]
     for case in extra:
         case["control"]["resolve_count"] = 5
     campaign["cases"] += extra
-    campaign["control"].update(navigation_runs=runs, navigation_errors=errors, nominal_from_design=from_design,
-                               predict_from_estimate=predict,
-                               sigma_position_m=SIGMA_POSITION_M * scale, sigma_velocity_m_s=SIGMA_VELOCITY_M_S * scale)
     if continuous:  # u changes every step: the dense flight between re-solves does not apply
         campaign["control"]["continuous_feedback"] = True
         del campaign["control"]["flight_rel_tolerance"]

@@ -24,12 +24,11 @@ of |Delta x|, |Delta y|, |Delta x'|, |Delta y'|, |u_x|, |u_y|, their values at t
 
 from __future__ import annotations
 
-import copy
 import itertools
 import sys
 from pathlib import Path
 
-from study_support import preset, report, run_all, study_arguments, study_client, variant_row
+from study_support import control_variant, preset, report, run_all, study_arguments, study_client, variant_row
 
 # The printed rows, in the thesis's order and units (velocities 1e-2 m/s but Table 4.1's final
 # ones, 1e-5 m/s; accelerations 1e-5 m/s^2).
@@ -86,10 +85,7 @@ def printed_cells(table: str) -> dict:
 
 
 def variant_spec(table: str, continuous: bool, fitted_density: bool, name: str, smoke: bool) -> dict:
-    spec = copy.deepcopy(preset(f"s1-table-{table}"))
-    spec["name"] = name
-    campaign = spec["inspection"]["continuous_control"]
-    campaign["control"]["continuous_feedback"] = continuous
+    spec, campaign = control_variant(preset(f"s1-table-{table}"), name, continuous_feedback=continuous)
     if not fitted_density:
         campaign["control"].pop("density_kg_m3", None)
         for case in campaign["cases"]:

@@ -168,8 +168,17 @@ def report(path: Path, title: str, rows: list[dict], printed: dict) -> None:
 def campaign_variant(base: dict, name: str, **maintenance) -> tuple[dict, dict]:
     """A copy of an impulse-maintenance preset named `name` with these campaign-wide maintenance
     settings (match_field_energy=True, ...); returns it and its campaign, to vary the cases."""
+    return _variant(base, name, "impulse_maintenance", "maintenance", maintenance)
+
+
+def control_variant(base: dict, name: str, **control) -> tuple[dict, dict]:
+    """The same for a continuous-control preset and its campaign-wide control settings."""
+    return _variant(base, name, "continuous_control", "control", control)
+
+
+def _variant(base: dict, name: str, mode: str, key: str, settings: dict) -> tuple[dict, dict]:
     spec = copy.deepcopy(base)
     spec["name"] = name
-    campaign = spec["inspection"]["impulse_maintenance"]
-    campaign["maintenance"].update(maintenance)
+    campaign = spec["inspection"][mode]
+    campaign[key].update(settings)
     return spec, campaign
